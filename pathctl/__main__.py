@@ -1,0 +1,5 @@
+"""``python -m pathctl`` runs the command line."""
+
+from pathctl.cli import main
+
+raise SystemExit(main())

@@ -1,0 +1,350 @@
+"""Curves r(s) parametrized by arc length s (metres), vectorized over arrays of s.
+
+A :class:`Curve` gives the position and its derivatives with respect to s up to the third,
+``curve.jet(s, n)``; since s is arc length, ``r'(s) = T(s)`` is a unit vector (eq. 1a). Each curve
+declares its domain [s_min, s_max] (possibly unbounded) and its smoothness class C^k, which the
+frames check against Table 1 of the paper (Serret–Frenet needs C3, Bishop C2).
+
+Shapes: a scalar s gives arrays of shape (3,) per derivative; an array of shape (m,) gives (m, 3).
+"""
+
+from __future__ import annotations
+
+import math
+from abc import ABC, abstractmethod
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from scipy.optimize import brentq
+
+from pathctl.errors import DomainError, InvalidParameterError, ProjectionError
+
+FloatArray = NDArray[np.float64]
+
+#: Smoothness class of an analytic curve (C-infinity).
+C_INFINITY = math.inf
+
+#: Highest derivative order a curve provides (r, r', r'', r''').
+MAX_ORDER = 3
+
+
+def as_vector3(value: ArrayLike, name: str) -> FloatArray:
+    """Return ``value`` as a finite float64 vector of shape (3,), or raise a clear error."""
+    v = np.asarray(value, dtype=float)
+    if v.shape != (3,):
+        raise InvalidParameterError(f"{name} must be a 3-D vector, got shape {v.shape}")
+    if not np.all(np.isfinite(v)):
+        raise InvalidParameterError(f"{name} must be finite, got {v}")
+    return v
+
+
+class Curve(ABC):
+    """A regular curve r(s) in R^3 parametrized by arc length s.
+
+    Subclasses implement :meth:`_jet` on a 1-D float array already checked to lie in the domain.
+    """
+
+    #: Lower and upper end of the domain of s in metres (``-inf``/``inf`` when unbounded).
+    s_min: float = -math.inf
+    s_max: float = math.inf
+    #: Smoothness class k of C^k (``C_INFINITY`` for analytic curves).
+    smoothness: float = C_INFINITY
+
+    @property
+    def bounded(self) -> bool:
+        """True when both ends of the domain are finite."""
+        return math.isfinite(self.s_min) and math.isfinite(self.s_max)
+
+    @property
+    def length(self) -> float:
+        """Arc length of the domain in metres (``inf`` when unbounded)."""
+        return self.s_max - self.s_min
+
+    @property
+    def breakpoints(self) -> FloatArray:
+        """Values of s inside the domain where derivatives above the smoothness class jump."""
+        return np.empty(0)
+
+    # -- evaluation -------------------------------------------------------------------------
+
+    def check_s(self, s: ArrayLike) -> FloatArray:
+        """Return s as a float array after checking it is finite and inside the domain."""
+        arr = np.asarray(s, dtype=float)
+        if not np.all(np.isfinite(arr)):
+            raise DomainError(f"curve parameter s must be finite, got {s!r}")
+        if arr.size and (arr.min() < self.s_min or arr.max() > self.s_max):
+            bad = arr.min() if arr.min() < self.s_min else arr.max()
+            raise DomainError(
+                f"s = {bad:.9g} m lies outside the domain [{self.s_min:.9g}, {self.s_max:.9g}] m"
+                f" of {self!r}"
+            )
+        return arr
+
+    def jet(self, s: ArrayLike, order: int = MAX_ORDER) -> FloatArray:
+        """Return ``[r, r', ..., r^(order)]`` at s, shape ``(order + 1, *np.shape(s), 3)``.
+
+        Derivatives are with respect to arc length: r' = T (unit), r'' = dT/ds, r''' = d²T/ds².
+        """
+        if order not in range(MAX_ORDER + 1):
+            raise InvalidParameterError(f"order must be 0..{MAX_ORDER}, got {order!r}")
+        arr = self.check_s(s)
+        out = self._jet(arr.reshape(-1), order)
+        return out.reshape((order + 1, *arr.shape, 3))
+
+    def __call__(self, s: ArrayLike, order: int = 0) -> FloatArray:
+        """Return the ``order``-th derivative of r at s (``order = 0``: the position, m)."""
+        return self.jet(s, order)[order]
+
+    @abstractmethod
+    def _jet(self, s: FloatArray, order: int) -> FloatArray:
+        """Derivatives 0..order at the 1-D array s, shape (order + 1, len(s), 3)."""
+
+    # -- orthogonal projection ------------------------------------------------------------------
+
+    def orthogonality(self, p: ArrayLike, s: ArrayLike) -> FloatArray:
+        """Residual of eq. (17), ``<T(s), p - r(s)>`` in metres (zero at an orthogonal projection)."""
+        r, t = self.jet(s, 1)
+        return np.einsum("...i,...i->...", t, np.asarray(p, dtype=float) - r)
+
+    def project(
+        self,
+        p: ArrayLike,
+        s_guess: float | None = None,
+        *,
+        window: tuple[float, float] | None = None,
+        tol: float = 1e-12,
+    ) -> float:
+        """Arc length s* of the orthogonal projection of the point p (m) on the curve.
+
+        s* solves ``<T(s*), p - r(s*)> = 0`` (eq. 17) to ``tol`` (scaled by max(1, |p - r|)).
+        With ``s_guess``, the local solution nearest the guess is returned (Newton's method, the
+        derivative of the residual being ``<dT/ds, p - r> - 1``). Without it, the globally nearest
+        orthogonal projection over ``window`` (default: the whole domain, which must then be
+        bounded) is returned.
+        """
+        point = as_vector3(p, "p")
+        if s_guess is not None:
+            return self._newton_projection(point, float(self.check_s(s_guess)), tol)
+        lo, hi = window if window is not None else (self.s_min, self.s_max)
+        if not (math.isfinite(lo) and math.isfinite(hi)) or hi <= lo:
+            raise ProjectionError(
+                f"a global projection needs a finite search window; the domain of {self!r} is"
+                f" [{self.s_min}, {self.s_max}]: pass window=(s_lo, s_hi) or s_guess"
+            )
+        self.check_s([lo, hi])
+        return self._global_projection(point, lo, hi, tol)
+
+    def _residual_and_slope(self, p: FloatArray, s: float) -> tuple[float, float, float]:
+        r, t, dt = self.jet(s, 2)
+        e = p - r
+        return float(t @ e), float(dt @ e) - 1.0, float(np.linalg.norm(e))
+
+    def _newton_projection(self, p: FloatArray, s: float, tol: float) -> float:
+        for _ in range(100):
+            f, df, dist = self._residual_and_slope(p, s)
+            if abs(f) <= tol * max(1.0, dist):
+                return s
+            if df >= 0.0:
+                raise ProjectionError(
+                    f"orthogonal projection near s = {s:.9g} m is singular or not a nearest point"
+                    f" (<dT/ds, p - r> - 1 = {df:.3g} >= 0); give a better s_guess or use the"
+                    " global projection"
+                )
+            s_new = min(max(s - f / df, self.s_min), self.s_max)
+            if s_new == s:
+                break
+            s = s_new
+        f, _, dist = self._residual_and_slope(p, s)
+        if abs(f) <= tol * max(1.0, dist):
+            return s
+        raise ProjectionError(
+            f"no orthogonal projection of p = {p} near s = {s:.9g} m (residual {f:.3g} m): the"
+            " nearest point may be an end of the curve"
+        )
+
+    def _global_projection(self, p: FloatArray, lo: float, hi: float, tol: float) -> float:
+        n = max(2001, int(math.ceil((hi - lo) / 0.01)) + 1)
+        grid = np.linspace(lo, hi, min(n, 200_001))
+        f = self.orthogonality(p, grid)
+        # Minima of |p - r|^2 are where f = -0.5 d|p - r|^2/ds changes sign from + to -.
+        idx = np.nonzero((f[:-1] >= 0.0) & (f[1:] <= 0.0) & ((f[:-1] != 0.0) | (f[1:] != 0.0)))[0]
+        candidates = []
+        for i in idx:
+            a, b = grid[i], grid[i + 1]
+            if f[i] == 0.0 or f[i + 1] == 0.0:
+                candidates.append(a if f[i] == 0.0 else b)
+                continue
+            s = brentq(lambda x: float(self.orthogonality(p, x)), a, b, xtol=1e-15)
+            candidates.append(self._newton_polish(p, s, a, b))
+        if not candidates:
+            raise ProjectionError(
+                f"p = {p} has no orthogonal projection on {self!r} within [{lo:.6g}, {hi:.6g}] m:"
+                " the nearest point is an end of the search window"
+            )
+        dists = [float(np.linalg.norm(p - self(s))) for s in candidates]
+        best = candidates[int(np.argmin(dists))]
+        f_best, _, dist = self._residual_and_slope(p, best)
+        if abs(f_best) > tol * max(1.0, dist):
+            raise ProjectionError(
+                f"projection of p = {p} did not converge (residual {f_best:.3g} m at s = {best:.9g})"
+            )
+        return best
+
+    def _newton_polish(self, p: FloatArray, s: float, a: float, b: float) -> float:
+        for _ in range(3):
+            f, df, _ = self._residual_and_slope(p, s)
+            if df >= 0.0 or f == 0.0:
+                break
+            s_new = s - f / df
+            if not (a <= s_new <= b):
+                break
+            s = s_new
+        return s
+
+
+class Helix(Curve):
+    """Cylindrical helix of eq. (57): ``r(s) = (a cos(s/c), a sin(s/c), b s/c)``, c = sqrt(a² + b²).
+
+    ``a`` is the radius (m, > 0) and ``2 pi b`` the rise per turn (m). Curvature κ = a/c² and torsion
+    τ = b/c² are constant. The domain is unbounded unless ``s_min``/``s_max`` are given.
+    """
+
+    def __init__(
+        self, a: float = 1.0, b: float = 0.1, *, s_min: float = -math.inf, s_max: float = math.inf
+    ) -> None:
+        a, b = float(a), float(b)
+        if not (math.isfinite(a) and a > 0.0):
+            raise InvalidParameterError(f"helix radius a must be a finite number > 0, got {a!r}")
+        if not math.isfinite(b):
+            raise InvalidParameterError(f"helix pitch parameter b must be finite, got {b!r}")
+        if not (s_min < s_max) or math.isnan(s_min) or math.isnan(s_max):
+            raise InvalidParameterError(f"need s_min < s_max, got [{s_min}, {s_max}]")
+        self.a, self.b = a, b
+        self.c = math.hypot(a, b)
+        self.s_min, self.s_max = float(s_min), float(s_max)
+
+    @property
+    def kappa(self) -> float:
+        """Curvature a/c² (1/m)."""
+        return self.a / self.c**2
+
+    @property
+    def tau(self) -> float:
+        """Torsion b/c² (1/m)."""
+        return self.b / self.c**2
+
+    def _jet(self, s: FloatArray, order: int) -> FloatArray:
+        a, b, c = self.a, self.b, self.c
+        phi = s / c
+        cs, sn = np.cos(phi), np.sin(phi)
+        zero = np.zeros_like(s)
+        out = np.empty((order + 1, s.size, 3))
+        # d^k/ds^k of (a cos phi, a sin phi) rotates by 90 degrees and scales by 1/c per order.
+        planar = [(cs, sn), (-sn, cs), (-cs, -sn), (sn, -cs)]
+        for k in range(order + 1):
+            x, y = planar[k]
+            scale = a / c**k
+            z = b * s / c if k == 0 else (np.full_like(s, b / c) if k == 1 else zero)
+            out[k, :, 0] = scale * x
+            out[k, :, 1] = scale * y
+            out[k, :, 2] = z
+        return out
+
+    def __repr__(self) -> str:
+        return f"Helix(a={self.a:g}, b={self.b:g})"
+
+
+class Line(Curve):
+    """Straight line ``r(s) = origin + s u`` with unit direction u; curvature zero everywhere."""
+
+    def __init__(
+        self,
+        origin: ArrayLike,
+        direction: ArrayLike,
+        *,
+        s_min: float = -math.inf,
+        s_max: float = math.inf,
+    ) -> None:
+        self.origin = as_vector3(origin, "origin")
+        d = as_vector3(direction, "direction")
+        norm = float(np.linalg.norm(d))
+        if norm < 1e-12:
+            raise InvalidParameterError("line direction must be a non-zero vector")
+        if not (s_min < s_max):
+            raise InvalidParameterError(f"need s_min < s_max, got [{s_min}, {s_max}]")
+        self.direction = d / norm
+        self.s_min, self.s_max = float(s_min), float(s_max)
+
+    @classmethod
+    def through(cls, start: ArrayLike, end: ArrayLike) -> Line:
+        """The segment from ``start`` (s = 0) to ``end`` (s = its length)."""
+        a, b = as_vector3(start, "start"), as_vector3(end, "end")
+        length = float(np.linalg.norm(b - a))
+        if length < 1e-12:
+            raise InvalidParameterError("a line segment needs two distinct points")
+        return cls(a, b - a, s_min=0.0, s_max=length)
+
+    def _jet(self, s: FloatArray, order: int) -> FloatArray:
+        out = np.zeros((order + 1, s.size, 3))
+        out[0] = self.origin + s[:, None] * self.direction
+        if order >= 1:
+            out[1] = self.direction
+        return out
+
+    def __repr__(self) -> str:
+        return f"Line(origin={self.origin.tolist()}, direction={self.direction.tolist()})"
+
+
+class Circle(Curve):
+    """Circle of radius R (m) about ``center`` in the plane normal to ``normal``.
+
+    ``r(s) = center + R (cos(s/R) e1 + sin(s/R) e2)`` with e1 the unit ``start`` direction projected
+    on the plane and e2 = normal x e1, so the circle runs counter-clockwise about ``normal``.
+    """
+
+    def __init__(
+        self,
+        center: ArrayLike = (0.0, 0.0, 0.0),
+        radius: float = 1.0,
+        normal: ArrayLike = (0.0, 0.0, 1.0),
+        start: ArrayLike = (1.0, 0.0, 0.0),
+        *,
+        s_min: float = -math.inf,
+        s_max: float = math.inf,
+    ) -> None:
+        self.center = as_vector3(center, "center")
+        radius = float(radius)
+        if not (math.isfinite(radius) and radius > 0.0):
+            raise InvalidParameterError(
+                f"circle radius must be a finite number > 0, got {radius!r}"
+            )
+        n = as_vector3(normal, "normal")
+        if np.linalg.norm(n) < 1e-12:
+            raise InvalidParameterError("circle normal must be a non-zero vector")
+        n = n / np.linalg.norm(n)
+        e1 = as_vector3(start, "start")
+        e1 = e1 - (e1 @ n) * n
+        if np.linalg.norm(e1) < 1e-9:
+            raise InvalidParameterError("circle start direction must not be parallel to its normal")
+        if not (s_min < s_max):
+            raise InvalidParameterError(f"need s_min < s_max, got [{s_min}, {s_max}]")
+        self.radius = radius
+        self.normal = n
+        self.e1 = e1 / np.linalg.norm(e1)
+        self.e2 = np.cross(n, self.e1)
+        self.s_min, self.s_max = float(s_min), float(s_max)
+
+    def _jet(self, s: FloatArray, order: int) -> FloatArray:
+        R = self.radius
+        phi = s / R
+        cs, sn = np.cos(phi)[:, None], np.sin(phi)[:, None]
+        planar = [(cs, sn), (-sn, cs), (-cs, -sn), (sn, -cs)]
+        out = np.empty((order + 1, s.size, 3))
+        for k in range(order + 1):
+            x, y = planar[k]
+            out[k] = R ** (1 - k) * (x * self.e1 + y * self.e2)
+        out[0] += self.center
+        return out
+
+    def __repr__(self) -> str:
+        return f"Circle(center={self.center.tolist()}, radius={self.radius:g})"

@@ -1,0 +1,54 @@
+"""One exception hierarchy for pathctl.
+
+Every error raised on purpose by pathctl derives from :class:`PathctlError`, and its message says
+what was wrong and what would be valid. The subclasses also derive from the matching built-in
+exception (``ValueError``, ``KeyError``...), so generic handlers keep working.
+"""
+
+from __future__ import annotations
+
+
+class PathctlError(Exception):
+    """Base class of every error pathctl raises on purpose."""
+
+
+class InvalidParameterError(PathctlError, ValueError):
+    """A constructor or function argument has a value outside its valid set."""
+
+
+class DomainError(PathctlError, ValueError):
+    """A curve parameter s is not finite or lies outside the curve's domain."""
+
+
+class SmoothnessError(PathctlError, ValueError):
+    """A curve is not smooth enough for the frame asked of it (Table 1: SF needs C3, Bishop C2)."""
+
+
+class ZeroCurvatureError(PathctlError, ValueError):
+    """The Serret–Frenet frame is undefined where the curvature vanishes (eq. 1b)."""
+
+    def __init__(self, s: float, kappa: float, tol: float) -> None:
+        self.s = float(s)
+        self.kappa = float(kappa)
+        super().__init__(
+            f"Serret–Frenet frame undefined at s = {self.s:.9g} m: curvature κ = {self.kappa:.3g} 1/m"
+            f" is below the threshold {tol:.3g} 1/m (eq. 1b divides by κ). Use the Bishop frame,"
+            " which is defined where κ = 0."
+        )
+
+
+class ProjectionError(PathctlError, ValueError):
+    """The orthogonal projection of a point on a curve does not exist or was not found."""
+
+
+class UnknownNameError(PathctlError, KeyError):
+    """A name (frame, formulation, robot, link...) is not among the valid ones."""
+
+    def __init__(self, kind: str, name: str, valid: list[str] | tuple[str, ...]) -> None:
+        self.kind = kind
+        self.name = name
+        self.valid = list(valid)
+        super().__init__(f"unknown {kind} {name!r}; valid {kind}s: {', '.join(map(str, valid))}")
+
+    def __str__(self) -> str:  # KeyError would otherwise print the repr of the message
+        return str(self.args[0])

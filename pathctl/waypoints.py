@@ -1,0 +1,151 @@
+"""A curve through user-supplied 3-D waypoints, re-parametrized by arc length.
+
+An interpolating B-spline g(u) of degree 3 or 5 (scipy's ``make_interp_spline``, chord-length
+parameter u) is re-parametrized by arc length ``s(u) = ∫ |g'(u)| du``. The map u(s) is inverted by
+Newton's method on a composite Gauss–Legendre quadrature of |g'|, and the s-derivatives follow from
+g's u-derivatives by the chain rule (Faà di Bruno), so |r'(s)| = 1 holds to rounding error.
+
+A spline of degree k with simple knots is of class C^(k-1): cubic -> C2 (Bishop only), quintic -> C4.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import ArrayLike
+from scipy.interpolate import make_interp_spline
+
+from pathctl.curves import Curve, FloatArray
+from pathctl.errors import InvalidParameterError
+
+_GL_X, _GL_W = np.polynomial.legendre.leggauss(12)
+_SUBDIVISIONS = 8  # sub-intervals per knot span for the arc-length table
+
+
+class WaypointSpline(Curve):
+    """Interpolating spline through ``waypoints`` (shape (n, 3), metres), with s in [0, length].
+
+    ``degree`` is 3 (class C2) or 5 (class C4); at least degree + 1 waypoints are needed and no two
+    consecutive waypoints may coincide.
+    """
+
+    def __init__(self, waypoints: ArrayLike, degree: int = 3) -> None:
+        pts = np.asarray(waypoints, dtype=float)
+        if degree not in (3, 5):
+            raise InvalidParameterError(f"spline degree must be 3 or 5, got {degree!r}")
+        if pts.ndim != 2 or pts.shape[1] != 3:
+            raise InvalidParameterError(f"waypoints must have shape (n, 3), got {pts.shape}")
+        if not np.all(np.isfinite(pts)):
+            raise InvalidParameterError("waypoints must be finite numbers")
+        if len(pts) < degree + 1:
+            raise InvalidParameterError(
+                f"a degree-{degree} spline needs at least {degree + 1} waypoints, got {len(pts)}"
+            )
+        chords = np.linalg.norm(np.diff(pts, axis=0), axis=1)
+        scale = max(float(np.ptp(pts, axis=0).max()), 1e-300)
+        repeated = np.nonzero(chords <= 1e-12 * scale)[0]
+        if repeated.size:
+            i = int(repeated[0])
+            raise InvalidParameterError(
+                f"waypoints {i} and {i + 1} coincide ({pts[i].tolist()}); consecutive waypoints"
+                " must be distinct"
+            )
+        u = np.concatenate([[0.0], np.cumsum(chords)])
+        self.waypoints = pts
+        self.degree = degree
+        self.smoothness = float(degree - 1)
+        self._g = make_interp_spline(u, pts, k=degree)
+        self._dg = [self._g.derivative(k) for k in range(1, 4)]
+        knots = np.unique(self._g.t[degree : len(self._g.t) - degree])
+        self._u_nodes, self._s_nodes = self._arc_length_table(knots)
+        self._u_knots = knots
+        self.s_min, self.s_max = 0.0, float(self._s_nodes[-1])
+        speed_min = float(self._speed(np.linspace(knots[0], knots[-1], 20 * len(pts))).min())
+        if speed_min <= 1e-9 * (u[-1] / len(pts)):
+            raise InvalidParameterError(
+                "the spline through these waypoints has a cusp (|dg/du| ≈ 0); space them more evenly"
+            )
+
+    # -- arc length --------------------------------------------------------------------------
+
+    def _speed(self, u: FloatArray) -> FloatArray:
+        return np.linalg.norm(self._dg[0](u), axis=-1)
+
+    def _quad_speed(self, a: FloatArray, b: FloatArray) -> FloatArray:
+        """∫_a^b |g'(u)| du elementwise, by 12-point Gauss–Legendre (a, b in one knot span)."""
+        half = 0.5 * (b - a)
+        u = 0.5 * (a + b)[:, None] + half[:, None] * _GL_X[None, :]
+        return half * (self._speed(u.reshape(-1)).reshape(u.shape) @ _GL_W)
+
+    def _arc_length_table(self, knots: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """Nodes u_j (every knot included) and s(u_j), refined until the quadrature converges.
+
+        An interval is split while its 12-point Gauss–Legendre arc length differs from the sum over
+        its two halves by more than 1e-15 of the total length.
+        """
+        u = np.unique(
+            np.concatenate(
+                [
+                    np.linspace(a, b, _SUBDIVISIONS + 1)
+                    for a, b in zip(knots[:-1], knots[1:], strict=True)
+                ]
+            )
+        )
+        for _ in range(30):
+            a, b = u[:-1], u[1:]
+            m = 0.5 * (a + b)
+            whole = self._quad_speed(a, b)
+            halves = self._quad_speed(a, m) + self._quad_speed(m, b)
+            bad = np.abs(whole - halves) > 1e-15 * max(halves.sum(), 1.0)
+            if not bad.any():
+                break
+            u = np.sort(np.concatenate([u, m[bad]]))
+        lengths = self._quad_speed(u[:-1], u[1:])
+        return u, np.concatenate([[0.0], np.cumsum(lengths)])
+
+    def u_of_s(self, s: FloatArray) -> FloatArray:
+        """Spline parameter u at arc length s (inverse of s(u)), by Newton's method."""
+        shape = np.shape(s)
+        s = np.atleast_1d(np.asarray(s, dtype=float)).reshape(-1)
+        j = np.clip(np.searchsorted(self._s_nodes, s, side="right") - 1, 0, len(self._u_nodes) - 2)
+        s0, s1 = self._s_nodes[j], self._s_nodes[j + 1]
+        u0, u1 = self._u_nodes[j], self._u_nodes[j + 1]
+        u = u0 + (s - s0) / (s1 - s0) * (u1 - u0)
+        for _ in range(8):
+            step = (s0 + self._quad_speed(u0, u) - s) / self._speed(u)
+            u = np.clip(u - step, u0, u1)
+            if np.max(np.abs(step), initial=0.0) < 1e-15 * (1.0 + np.abs(u).max()):
+                break
+        return u.reshape(shape)
+
+    @property
+    def breakpoints(self) -> FloatArray:
+        """Arc lengths of the interior knots, where r^(degree) jumps."""
+        return np.interp(self._u_knots[1:-1], self._u_nodes, self._s_nodes)
+
+    def _jet(self, s: FloatArray, order: int) -> FloatArray:
+        u = self.u_of_s(s)
+        g = [self._g(u)] + [d(u) for d in self._dg[:order]]
+        out = np.empty((order + 1, s.size, 3))
+        out[0] = g[0]
+        if order == 0:
+            return out
+        g1 = g[1]
+        sigma = np.linalg.norm(g1, axis=-1)[:, None]
+        u1 = 1.0 / sigma  # du/ds
+        out[1] = g1 * u1
+        if order == 1:
+            return out
+        g2 = g[2]
+        sigma_u = np.sum(g1 * g2, axis=-1, keepdims=True) / sigma
+        u2 = -sigma_u / sigma**3  # d²u/ds²
+        out[2] = g2 * u1**2 + g1 * u2
+        if order == 2:
+            return out
+        g3 = g[3]
+        sigma_uu = (np.sum(g2 * g2 + g1 * g3, axis=-1, keepdims=True) - sigma_u**2) / sigma
+        u3 = (-sigma_uu / sigma**3 + 3.0 * sigma_u**2 / sigma**4) / sigma  # d³u/ds³
+        out[3] = g3 * u1**3 + 3.0 * g2 * u1 * u2 + g1 * u3
+        return out
+
+    def __repr__(self) -> str:
+        return f"WaypointSpline({len(self.waypoints)} waypoints, degree={self.degree})"
