@@ -52,3 +52,8 @@ class UnknownNameError(PathctlError, KeyError):
 
     def __str__(self) -> str:  # KeyError would otherwise print the repr of the message
         return str(self.args[0])
+
+
+class RobotModelError(PathctlError, ValueError):
+    """A robot description cannot be used: missing or malformed URDF, floating base, mimic joints,
+    too few degrees of freedom for a 3-D path."""
