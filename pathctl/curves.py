@@ -1,9 +1,10 @@
 """Curves r(s) parametrized by arc length s (metres), vectorized over arrays of s.
 
-A :class:`Curve` gives the position and its derivatives with respect to s up to the third,
-``curve.jet(s, n)``; since s is arc length, ``r'(s) = T(s)`` is a unit vector (eq. 1a). Each curve
-declares its domain [s_min, s_max] (possibly unbounded) and its smoothness class C^k, which the
-frames check against Table 1 of the paper (Serret–Frenet needs C3, Bishop C2).
+A :class:`Curve` gives the position and its derivatives with respect to s up to the fourth,
+``curve.jet(s, n)`` (the fourth serves the time derivative of the torsion in the controller).
+Since s is arc length, ``r'(s) = T(s)`` is a unit vector (eq. 1a). Each curve declares its domain
+[s_min, s_max] (possibly unbounded) and its smoothness class C^k, which the frames check
+against Table 1 of the paper (Serret–Frenet needs C3, Bishop C2).
 
 Shapes: a scalar s gives arrays of shape (3,) per derivative; an array of shape (m,) gives (m, 3).
 """
@@ -24,8 +25,8 @@ FloatArray = NDArray[np.float64]
 #: Smoothness class of an analytic curve (C-infinity).
 C_INFINITY = math.inf
 
-#: Highest derivative order a curve provides (r, r', r'', r''').
-MAX_ORDER = 3
+#: Highest derivative order a curve provides (r, r', r'', r''', r'''').
+MAX_ORDER = 4
 
 
 def as_vector3(value: ArrayLike, name: str) -> FloatArray:
@@ -240,7 +241,7 @@ class Helix(Curve):
         zero = np.zeros_like(s)
         out = np.empty((order + 1, s.size, 3))
         # d^k/ds^k of (a cos phi, a sin phi) rotates by 90 degrees and scales by 1/c per order.
-        planar = [(cs, sn), (-sn, cs), (-cs, -sn), (sn, -cs)]
+        planar = [(cs, sn), (-sn, cs), (-cs, -sn), (sn, -cs), (cs, sn)]
         for k in range(order + 1):
             x, y = planar[k]
             scale = a / c**k
@@ -338,7 +339,7 @@ class Circle(Curve):
         R = self.radius
         phi = s / R
         cs, sn = np.cos(phi)[:, None], np.sin(phi)[:, None]
-        planar = [(cs, sn), (-sn, cs), (-cs, -sn), (sn, -cs)]
+        planar = [(cs, sn), (-sn, cs), (-cs, -sn), (sn, -cs), (cs, sn)]
         out = np.empty((order + 1, s.size, 3))
         for k in range(order + 1):
             x, y = planar[k]

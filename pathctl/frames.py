@@ -50,7 +50,9 @@ class FrameSample:
 
     ``S[..., :, 0]`` is T, ``S[..., :, 1]`` M1 (N or N1), ``S[..., :, 2]`` M2 (B or N2).
     ``c1``, ``c2`` (1/m) are the components of dT/ds along M1, M2; ``w`` (1/m) the rotation rate
-    about T.
+    about T; ``dc1``, ``dc2``, ``dw`` (1/m²) their derivatives with respect to s (for the exact time
+    derivative of the kinematic controller). Serret–Frenet: (κ, 0, τ, κ', 0, τ'); Bishop:
+    (k1, k2, 0, k1', k2', 0).
     """
 
     s: FloatArray
@@ -59,6 +61,9 @@ class FrameSample:
     c1: FloatArray
     c2: FloatArray
     w: FloatArray
+    dc1: FloatArray
+    dc2: FloatArray
+    dw: FloatArray
 
     @property
     def T(self) -> FloatArray:
@@ -121,10 +126,10 @@ class Frame(ABC):
         """The frame at s (scalar or 1-D array, metres)."""
         arr = self.check_s(s)
         flat = arr.reshape(-1)
-        r, S, c1, c2, w = self._evaluate(flat)
+        values = self._evaluate(flat)
         if arr.ndim == 0:
-            return FrameSample(arr[()], r[0], S[0], c1[0], c2[0], w[0])
-        return FrameSample(arr, r, S, c1, c2, w)
+            return FrameSample(arr[()], *(v[0] for v in values))
+        return FrameSample(arr, *values)
 
     __call__ = evaluate
 
@@ -174,9 +179,13 @@ class SerretFrenet(Frame):
         self.kappa_tol = float(kappa_tol)
 
     def _evaluate(self, s: FloatArray) -> tuple[FloatArray, ...]:
-        jet = self.curve.jet(s, 3)
-        S, kappa, tau, _ = _serret_frenet(jet, s, self.kappa_tol)
-        return jet[0], S, kappa, np.zeros_like(kappa), tau
+        jet = self.curve.jet(s, 4)
+        S, kappa, tau, zero = _serret_frenet(jet, s, self.kappa_tol)
+        # Differentiating eq. (3): κ' = <r''', N> and τ' = <T x r'', r''''>/κ² - 2 τ κ'/κ.
+        dkappa = np.einsum("ij,ij->i", jet[3], S[..., 1])
+        cross = np.cross(jet[1], jet[2])
+        dtau = np.einsum("ij,ij->i", cross, jet[4]) / kappa**2 - 2.0 * tau * dkappa / kappa
+        return jet[0], S, kappa, zero, tau, dkappa, zero, dtau
 
 
 def _axis_reference(
@@ -397,7 +406,7 @@ class Bishop(Frame):
         i = np.clip(np.searchsorted(x, s, side="right") - 1, 0, len(x) - 2)
         axis = self._axis[i]
         phi = self._phi[i] - self._twist_integral(x[i], s, axis)
-        jet = self.curve.jet(s, self._order)
+        jet = self.curve.jet(s, 3)
         f1, f2, _ = self._reference_frame(s, jet, axis)
         cp, sp = np.cos(phi)[:, None], np.sin(phi)[:, None]
         n1 = cp * f1 + sp * f2
@@ -405,8 +414,12 @@ class Bishop(Frame):
         t, dt = jet[1], jet[2]
         k1 = np.einsum("ij,ij->i", dt, n1)
         k2 = np.einsum("ij,ij->i", dt, n2)
+        # k1' = <r''', N1> + <r'', N1'> = <r''', N1>, since N1' = -k1 T is normal to r''.
+        dk1 = np.einsum("ij,ij->i", jet[3], n1)
+        dk2 = np.einsum("ij,ij->i", jet[3], n2)
         S = np.stack([t, n1, n2], axis=-1)
-        return jet[0], S, k1, k2, np.zeros_like(k1)
+        zero = np.zeros_like(k1)
+        return jet[0], S, k1, k2, zero, dk1, dk2, zero
 
     def theta(self, s: ArrayLike) -> FloatArray:
         """Angle θ(s) of eqs. (6)-(7) from the Bishop normals to the Serret–Frenet ones (rad).

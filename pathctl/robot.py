@@ -193,6 +193,12 @@ class Robot:
             raise RobotModelError(
                 f"{model.name} has a floating base ({floating[0]}); pathctl controls fixed-base arms"
             )
+        multi = [model.names[i] for i in range(1, model.njoints) if model.joints[i].nv != 1]
+        if multi:
+            raise RobotModelError(
+                f"{model.name} has joints with more than one degree of freedom ({', '.join(multi)});"
+                " pathctl handles revolute, continuous and prismatic joints"
+            )
         if model.nv < 3:
             raise RobotModelError(
                 f"{model.name} has {model.nv} degrees of freedom; following a 3-D path needs at"
@@ -289,6 +295,17 @@ class Robot:
             self.model, self.data, self.frame_id, _LOCAL_WORLD_ALIGNED
         )
         return np.array(acc.linear)
+
+    def kinematics(self, q: ArrayLike, v: ArrayLike) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """(p, J, J̇) in one pass: the guidance point (m), its 3 x nv Jacobian in world axes and the
+        Jacobian's time derivative along q̇ = v (LOCAL_WORLD_ALIGNED, linear rows)."""
+        q, v = self.check_q(q), self.check_v(v)
+        m, d = self.model, self.data
+        pin.computeJointJacobiansTimeVariation(m, d, q, v)  # also runs forward kinematics
+        p = np.array(pin.updateFramePlacement(m, d, self.frame_id).translation)
+        J = pin.getFrameJacobian(m, d, self.frame_id, _LOCAL_WORLD_ALIGNED)[:3]
+        Jdot = pin.getFrameJacobianTimeVariation(m, d, self.frame_id, _LOCAL_WORLD_ALIGNED)[:3]
+        return p, np.array(J), np.array(Jdot)
 
     def manipulability(self, q: ArrayLike) -> float:
         """Yoshikawa's measure sqrt(det(J Jᵀ)) of the position Jacobian (m^3 for 3 revolute axes)."""

@@ -54,7 +54,7 @@ class WaypointSpline(Curve):
         self.degree = degree
         self.smoothness = float(degree - 1)
         self._g = make_interp_spline(u, pts, k=degree)
-        self._dg = [self._g.derivative(k) for k in range(1, 4)]
+        self._dg = [self._g.derivative(k) for k in range(1, min(degree, 4) + 1)]
         knots = np.unique(self._g.t[degree : len(self._g.t) - degree])
         self._u_nodes, self._s_nodes = self._arc_length_table(knots)
         self._u_knots = knots
@@ -125,6 +125,7 @@ class WaypointSpline(Curve):
     def _jet(self, s: FloatArray, order: int) -> FloatArray:
         u = self.u_of_s(s)
         g = [self._g(u)] + [d(u) for d in self._dg[:order]]
+        g += [np.zeros_like(g[0])] * (order + 1 - len(g))  # derivatives above the degree vanish
         out = np.empty((order + 1, s.size, 3))
         out[0] = g[0]
         if order == 0:
@@ -145,6 +146,22 @@ class WaypointSpline(Curve):
         sigma_uu = (np.sum(g2 * g2 + g1 * g3, axis=-1, keepdims=True) - sigma_u**2) / sigma
         u3 = (-sigma_uu / sigma**3 + 3.0 * sigma_u**2 / sigma**4) / sigma  # d³u/ds³
         out[3] = g3 * u1**3 + 3.0 * g2 * u1 * u2 + g1 * u3
+        if order == 3:
+            return out
+        g4 = g[4]
+        dot23 = np.sum(g2 * g3, axis=-1, keepdims=True)
+        dot14 = np.sum(g1 * g4, axis=-1, keepdims=True)
+        sigma_uuu = (3.0 * dot23 + dot14 - 3.0 * sigma_u * sigma_uu) / sigma
+        # f(u) = du/ds = 1/sigma and its u-derivatives give d^4u/ds^4 = f (f_u^3 + 4 f f_u f_uu + f^2 f_uuu).
+        f, f_u = u1, -sigma_u / sigma**2
+        f_uu = -sigma_uu / sigma**2 + 2.0 * sigma_u**2 / sigma**3
+        f_uuu = (
+            -sigma_uuu / sigma**2
+            + 6.0 * sigma_u * sigma_uu / sigma**3
+            - 6.0 * sigma_u**3 / sigma**4
+        )
+        u4 = f * (f_u**3 + 4.0 * f * f_u * f_uu + f**2 * f_uuu)
+        out[4] = g4 * u1**4 + 6.0 * g3 * u1**2 * u2 + g2 * (3.0 * u2**2 + 4.0 * u1 * u3) + g1 * u4
         return out
 
     def __repr__(self) -> str:

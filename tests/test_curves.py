@@ -53,9 +53,9 @@ def test_unit_speed_and_derivatives_by_finite_differences(curve):
     s = np.linspace(lo + 3 * h, hi - 3 * h, 57)
     # Avoid the spline's knots, where r''' jumps.
     s = s[np.all(np.abs(s[:, None] - curve.breakpoints[None, :]) > 3 * h, axis=1)]
-    jet = curve.jet(s, 3)
+    jet = curve.jet(s, 4)
     assert np.max(np.abs(np.linalg.norm(jet[1], axis=-1) - 1.0)) < 1e-12
-    for k in range(3):
+    for k in range(3 if curve.smoothness < 4 else 4):
         fd = central_difference(lambda x, k=k: curve(x, k), s, h)
         scale = 1.0 + np.abs(jet[k + 1]).max()
         assert np.max(np.abs(fd - jet[k + 1])) < 1e-7 * scale, f"order {k + 1}"
@@ -196,4 +196,4 @@ def test_bad_evaluation(helix):
     with pytest.raises(DomainError, match="finite"):
         helix(np.array([0.0, np.inf]))
     with pytest.raises(InvalidParameterError, match="order"):
-        helix.jet(0.0, 4)
+        helix.jet(0.0, 5)

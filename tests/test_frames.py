@@ -213,3 +213,25 @@ def test_all_variants_are_listed():
         "bishop-sf-init",
         "bishop-arbitrary",
     )
+
+
+@pytest.mark.parametrize(
+    "make",
+    [
+        SerretFrenet,
+        Bishop.initialised_as_serret_frenet,
+        Bishop.from_serret_frenet,
+    ],
+    ids=["serret-frenet", "bishop-transport", "bishop-from-sf"],
+)
+def test_invariant_derivatives_by_finite_differences(make):
+    t = np.linspace(0.0, 5.0, 15)
+    curve = WaypointSpline(np.column_stack([np.cos(t), np.sin(t), 0.3 * t**1.5]), 5)
+    frame = make(curve)
+    h = 1e-4
+    s = np.linspace(0.05, curve.length - 0.05, 41)
+    s = s[np.all(np.abs(s[:, None] - curve.breakpoints[None, :]) > 3 * h, axis=1)]
+    f, fp, fm = frame(s), frame(s + h), frame(s - h)
+    for name in ("c1", "c2", "w"):
+        fd = (getattr(fp, name) - getattr(fm, name)) / (2 * h)
+        np.testing.assert_allclose(getattr(f, "d" + name), fd, atol=1e-6, err_msg=name)

@@ -94,6 +94,17 @@ def test_jdot_qdot_by_finite_differences(arm):
     np.testing.assert_allclose(arm.jacobian_dot_times_v(q, v), fd, atol=1e-7)
 
 
+def test_kinematics_in_one_pass(arm):
+    q, v, _, _ = random_state(arm)
+    p, J, Jdot = arm.kinematics(q, v)
+    np.testing.assert_allclose(p, arm.position(q), atol=1e-14)
+    np.testing.assert_allclose(J, arm.jacobian(q), atol=1e-14)
+    h = 1e-6
+    fd = (arm.jacobian(arm.integrate(q, v, h)) - arm.jacobian(arm.integrate(q, v, -h))) / (2 * h)
+    np.testing.assert_allclose(Jdot, fd, atol=1e-7)
+    np.testing.assert_allclose(Jdot @ v, arm.jacobian_dot_times_v(q, v), atol=1e-12)
+
+
 def test_mdot_equals_c_plus_ct(arm):
     """Ṁ = C + Cᵀ (eq. 49), hence Ṁ - 2C is skew-symmetric, with Ṁ by finite differences."""
     q, v, _, _ = random_state(arm)
