@@ -1,0 +1,218 @@
+"""The cascade of Section 4: kinematic controller (41) -> dynamic (42) or adaptive (51)-(52).
+
+The kinematic controller gives the joint velocity reference
+
+    q̇_ref = J⁻¹ P⁻¹ (ξ̇_d - K_k e_ξ - R),   e_ξ = ξ - ξ_d                     (eq. 41)
+
+and its exact time derivative q̈_ref along the closed loop (analytic: the frame invariants'
+s-derivatives, J̇ from Pinocchio). For arms with more than 3 joints J⁻¹ becomes the (damped)
+pseudo-inverse J⁺ = Jᵀ (J Jᵀ + λ² I)⁻¹ plus the null-space term (I - J⁺ J) z, z = -k_n (q ⊖ q_rest),
+which keeps a rest posture. λ is zero unless the manipulability μ = sqrt(det(J Jᵀ)) drops under a
+threshold μ0: then λ² = λ_max² (1 - μ²/μ0²)², whose time derivative is part of q̈_ref too.
+
+With λ = 0 the task-space closed loop is ė_ξ = -K_k e_ξ + P J ė_q (eq. 43 when q̇ = q̇_ref).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from pathctl.curves import FloatArray
+from pathctl.errors import InvalidParameterError
+from pathctl.frames import Frame
+from pathctl.pace import ConstantPace
+from pathctl.parameters import UnknownParameters
+from pathctl.projection import PathState, check_formulation
+from pathctl.robot import Robot
+
+
+def gain_matrix(value: ArrayLike, size: int, name: str) -> FloatArray:
+    """A gain as a (size x size) positive-definite matrix from a scalar, a diagonal or a matrix."""
+    K = np.asarray(value, dtype=float)
+    if K.ndim == 0:
+        K = K * np.eye(size)
+    elif K.ndim == 1:
+        if K.shape != (size,):
+            raise InvalidParameterError(f"{name} diagonal must have {size} entries, got {K.shape}")
+        K = np.diag(K)
+    if K.shape != (size, size) or not np.all(np.isfinite(K)):
+        raise InvalidParameterError(
+            f"{name} must be a finite scalar, {size} diagonal entries or a"
+            f" {size}x{size} matrix, got shape {K.shape}"
+        )
+    eig = np.linalg.eigvalsh(0.5 * (K + K.T))
+    if eig.min() <= 0.0:
+        raise InvalidParameterError(
+            f"{name} must be positive definite; the smallest eigenvalue of its symmetric part is"
+            f" {eig.min():.3g}"
+        )
+    return K
+
+
+@dataclass(frozen=True)
+class KinematicOutput:
+    """What the kinematic level computed at one instant (SI units)."""
+
+    qdot_ref: FloatArray
+    qddot_ref: FloatArray
+    state: PathState
+    p: FloatArray
+    pdot: FloatArray
+    xi_d: FloatArray
+    e_xi: FloatArray
+    sdot: float
+    manipulability: float
+    damping: float
+
+
+class KinematicController:
+    """Eq. (41) for ``robot`` following ``frame`` (its curve) at ``pace`` in ``formulation``.
+
+    ``Kk``: scalar, diagonal or 3x3 gain (1/s). ``q_rest``/``k_null`` (1/s): the rest posture kept
+    in the null space of redundant arms. ``mu0``/``lambda_max``: the damped least squares switch.
+    """
+
+    def __init__(
+        self,
+        robot: Robot,
+        frame: Frame,
+        pace: ConstantPace,
+        *,
+        formulation: str = "off-path",
+        Kk: ArrayLike = 0.5,
+        q_rest: ArrayLike | None = None,
+        k_null: float = 1.0,
+        mu0: float = 1e-3,
+        lambda_max: float = 0.05,
+    ) -> None:
+        self.robot = robot
+        self.frame = frame
+        self.pace = pace
+        self.formulation = check_formulation(formulation)
+        self.Kk = gain_matrix(Kk, 3, "Kk")
+        self.q_rest = robot.check_q(q_rest) if q_rest is not None else None
+        self.k_null = float(k_null)
+        self.mu0 = float(mu0)
+        self.lambda_max = float(lambda_max)
+
+    def __call__(self, t: float, q: FloatArray, qdot: FloatArray, s: float) -> KinematicOutput:
+        robot = self.robot
+        p, J, Jdot = robot.kinematics(q, qdot)
+        pdot = J @ qdot
+        s_d, sdot_d, sddot_d = self.pace(t)
+        frame = self.frame(s)
+        xi_d = np.array([s_d, 0.0, 0.0])
+        xidot_d = np.array([sdot_d, 0.0, 0.0])
+        d = frame.S.T @ (p - frame.r)
+        e = np.array([s, d[1], d[2]]) - xi_d
+        beta = xidot_d - self.Kk @ e
+        # On the path (eqs. 18-28) the virtual object's velocity is read as ṙ = T ṡ_d.
+        state = PathState(self.formulation, frame, d, sdot_d)
+        sdot, ddot = state.rates(pdot)
+        e_dot = np.array([sdot, ddot[1], ddot[2]]) - xidot_d
+        beta_dot = np.array([sddot_d, 0.0, 0.0]) - self.Kk @ e_dot
+        rho_dot = sddot_d if self.formulation == "on-path" else 0.0
+        v, v_dot = state.pdot_for(beta, beta_dot, pdot, rho_dot)
+        qdot_ref, qddot_ref, mu, lam2 = self._joint_level(q, qdot, J, Jdot, v, v_dot)
+        return KinematicOutput(
+            qdot_ref, qddot_ref, state, p, pdot, xi_d, e, sdot, mu, float(np.sqrt(lam2))
+        )
+
+    def _joint_level(
+        self,
+        q: FloatArray,
+        qdot: FloatArray,
+        J: FloatArray,
+        Jdot: FloatArray,
+        v: FloatArray,
+        v_dot: FloatArray,
+    ) -> tuple[FloatArray, FloatArray, float, float]:
+        """q̇_ref = J⁺ v + (I - J⁺J) z and its time derivative (J⁺ damped near singularities)."""
+        A0 = J @ J.T
+        mu2 = max(float(np.linalg.det(A0)), 0.0)
+        n = J.shape[1]
+        lam2, lam2_dot = 0.0, 0.0
+        if mu2 < self.mu0**2:
+            x = 1.0 - mu2 / self.mu0**2
+            lam2 = self.lambda_max**2 * x**2
+            mu2_dot = (
+                2.0 * mu2 * float(np.trace(np.linalg.solve(A0, Jdot @ J.T))) if mu2 > 0 else 0.0
+            )
+            lam2_dot = -2.0 * self.lambda_max**2 * x * mu2_dot / self.mu0**2
+        if n == 3 and lam2 == 0.0:
+            qdot_ref = np.linalg.solve(J, v)
+            qddot_ref = np.linalg.solve(J, v_dot - Jdot @ qdot_ref)
+            return qdot_ref, qddot_ref, float(np.sqrt(mu2)), lam2
+        A = A0 + lam2 * np.eye(3)
+        A_dot = Jdot @ J.T + J @ Jdot.T + lam2_dot * np.eye(3)
+        Jp = np.linalg.solve(A, J).T  # Jᵀ A⁻¹ (A symmetric)
+        Jp_dot = np.linalg.solve(A, Jdot).T - Jp @ A_dot @ np.linalg.inv(A)
+        qdot_ref = Jp @ v
+        qddot_ref = Jp_dot @ v + Jp @ v_dot
+        if n > 3 and self.q_rest is not None:
+            z = -self.k_null * self.robot.difference(self.q_rest, q)
+            z_dot = -self.k_null * qdot
+            N = np.eye(n) - Jp @ J
+            qdot_ref = qdot_ref + N @ z
+            qddot_ref = qddot_ref - (Jp_dot @ J + Jp @ Jdot) @ z + N @ z_dot
+        return qdot_ref, qddot_ref, float(np.sqrt(mu2)), lam2
+
+
+class ComputedTorque:
+    """The dynamic controller of eq. (42): u = M q̈_ref + C(q, q̇) q̇_ref + D - K_d (q̇ - q̇_ref)."""
+
+    n_params = 0
+
+    def __init__(self, robot: Robot, Kd: ArrayLike = 100.0) -> None:
+        self.robot = robot
+        self.Kd = gain_matrix(Kd, robot.nv, "Kd")
+
+    def __call__(
+        self,
+        q: FloatArray,
+        qdot: FloatArray,
+        qdot_ref: FloatArray,
+        qddot_ref: FloatArray,
+        a_hat: FloatArray,
+    ) -> tuple[FloatArray, FloatArray]:
+        """(u, d â/dt); the latter is empty for this non-adaptive law."""
+        r = self.robot
+        # rnea gives M q̈_ref + C(q, q̇) q̇ + D; correct the velocity the Coriolis term multiplies.
+        u = r.inverse_dynamics(q, qdot, qddot_ref) + r.coriolis_matrix(q, qdot) @ (qdot_ref - qdot)
+        u -= self.Kd @ (qdot - qdot_ref)
+        return u, np.empty(0)
+
+
+class AdaptiveController:
+    """The adaptive law of eqs. (51)-(52) with unknowns π = π0 + A a (:mod:`pathctl.parameters`):
+
+    u = M0 q̈_ref + C0 q̇_ref + D0 + Y_a â - K_d ė_q,   d â/dt = -Γ Y_aᵀ ė_q,   ė_q = q̇ - q̇_ref.
+    """
+
+    def __init__(
+        self, unknown: UnknownParameters, Kd: ArrayLike = 100.0, Gamma: ArrayLike = 50.0
+    ) -> None:
+        self.unknown = unknown
+        self.robot = unknown.robot
+        self.Kd = gain_matrix(Kd, self.robot.nv, "Kd")
+        self.Gamma = gain_matrix(Gamma, unknown.size, "Gamma")
+
+    @property
+    def n_params(self) -> int:
+        return self.unknown.size
+
+    def __call__(
+        self,
+        q: FloatArray,
+        qdot: FloatArray,
+        qdot_ref: FloatArray,
+        qddot_ref: FloatArray,
+        a_hat: FloatArray,
+    ) -> tuple[FloatArray, FloatArray]:
+        known, Ya = self.unknown.split(q, qdot, qdot_ref, qddot_ref)
+        e_qdot = qdot - qdot_ref
+        u = known + Ya @ a_hat - self.Kd @ e_qdot
+        return u, -self.Gamma @ (Ya.T @ e_qdot)
