@@ -349,3 +349,24 @@ class Circle(Curve):
 
     def __repr__(self) -> str:
         return f"Circle(center={self.center.tolist()}, radius={self.radius:g})"
+
+
+class Shifted(Curve):
+    """``curve`` translated by ``offset`` (m): r(s) = r0(s) + offset; same domain and class."""
+
+    def __init__(self, curve: Curve, offset: ArrayLike) -> None:
+        self.base = curve
+        self.offset = as_vector3(offset, "offset")
+        self.s_min, self.s_max, self.smoothness = curve.s_min, curve.s_max, curve.smoothness
+
+    @property
+    def breakpoints(self) -> FloatArray:
+        return self.base.breakpoints
+
+    def _jet(self, s: FloatArray, order: int) -> FloatArray:
+        out = self.base._jet(s, order)
+        out[0] += self.offset
+        return out
+
+    def __repr__(self) -> str:
+        return f"{self.base!r} shifted by {self.offset.tolist()}"

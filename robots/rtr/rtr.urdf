@@ -28,7 +28,7 @@
     <child link="link1"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
-    <limit lower="-3.14159265" upper="3.14159265" effort="2000" velocity="3.0"/>
+    <limit lower="-6.28318531" upper="6.28318531" effort="2000" velocity="3.0"/>
   </joint>
   <link name="link1">
     <inertial>

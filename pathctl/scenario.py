@@ -1,0 +1,377 @@
+"""Scenario files (TOML) -> robot, path, frame, controllers, initial state and simulation settings.
+
+A scenario names a robot, a path, a frame variant, a formulation, a controller with its gains, the
+pace, the initial state and the duration. Shipped scenarios live in ``pathctl/scenarios`` (found
+from any working directory); ``extends = "other"`` starts from another scenario and overrides its
+keys. Every key is checked: a misspelt section or key is an error that lists the valid ones. All
+checks that can be made before integrating are made in :meth:`Scenario.build`: names, gains, the
+start's distance to the orthogonal singularity, the Jacobian at the start, and the reach of the
+path over the run.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover
+    import tomli as tomllib
+
+from pathctl.control import AdaptiveController, ComputedTorque, KinematicController
+from pathctl.curves import Circle, Curve, Helix, Line, Shifted
+from pathctl.errors import InvalidParameterError, PathctlError, UnknownNameError
+from pathctl.frames import Frame, make_frame
+from pathctl.pace import ConstantPace
+from pathctl.parameters import UnknownParameters
+from pathctl.projection import PathState
+from pathctl.results import Results
+from pathctl.robot import Robot
+from pathctl.simulate import ClosedLoop, simulate
+from pathctl.waypoints import WaypointSpline
+
+SCENARIO_DIR = Path(__file__).resolve().parent / "scenarios"
+DEFAULT_SCENARIO = "default"
+
+#: Every section and key a scenario may hold, with its default (None: required or optional).
+SCHEMA: dict[str, dict[str, Any]] = {
+    "robot": {"name": "rtr", "frame": None, "lock": None, "q_lock": None},
+    "path": {
+        "type": "helix",
+        "a": 1.0,
+        "b": 0.1,
+        "origin": None,
+        "direction": None,
+        "length": None,
+        "center": None,
+        "radius": None,
+        "normal": None,
+        "start": None,
+        "points": None,
+        "degree": 3,
+        "offset": None,
+    },
+    "frame": {"variant": "bishop-sf-init", "angle": math.pi / 3, "n1_0": None, "theta0": 0.0},
+    "control": {
+        "formulation": "off-path",
+        "Kk": 0.5,
+        "dynamic": "computed-torque",
+        "Kd": 100.0,
+        "Gamma": 50.0,
+        "unknown": ["q3.mcx"],
+        "a0": None,
+        "q_rest": None,
+        "k_null": 1.0,
+        "mu0": 1e-3,
+        "lambda_max": 0.05,
+    },
+    "pace": {"sdot": 0.2},
+    "initial": {"q": None, "qdot": None, "s": "projection", "window": [0.0, 5.0]},
+    "simulation": {
+        "duration": 30.0,
+        "rtol": 1e-9,
+        "atol": 1e-11,
+        "method": "DOP853",
+        "output_rate": 100.0,
+        "margin_stop": 1e-9,
+        "mu_stop": 1e-6,
+        "margin_start": 1e-3,
+    },
+}
+TOP_LEVEL = ("name", "description", "extends")
+PATH_TYPES = ("helix", "line", "circle", "waypoints")
+DYNAMIC_CONTROLLERS = ("computed-torque", "adaptive")
+
+
+def scenario_names() -> list[str]:
+    """Names of the shipped scenarios."""
+    return sorted(p.stem for p in SCENARIO_DIR.glob("*.toml"))
+
+
+def _read(ref: str | Path, seen: tuple[str, ...] = ()) -> dict[str, Any]:
+    path = Path(ref)
+    if not path.suffix == ".toml" or not path.is_file():
+        if str(ref) not in scenario_names():
+            if path.suffix == ".toml":
+                raise PathctlError(f"no scenario file at {path}")
+            raise UnknownNameError("scenario", str(ref), scenario_names())
+        path = SCENARIO_DIR / f"{ref}.toml"
+    try:
+        cfg = tomllib.loads(path.read_text())
+    except tomllib.TOMLDecodeError as exc:
+        raise PathctlError(f"{path} is not valid TOML: {exc}") from exc
+    parent = cfg.pop("extends", None)
+    if parent is None:
+        return cfg
+    if parent in seen:
+        raise PathctlError(f"scenario {path.stem!r} extends itself through {' -> '.join(seen)}")
+    base = _read(parent, (*seen, path.stem))
+    base.pop("name", None)
+    base.pop("description", None)
+    return _merge(base, cfg)
+
+
+def _merge(base: dict[str, Any], over: dict[str, Any]) -> dict[str, Any]:
+    out = copy.deepcopy(base)
+    for key, value in over.items():
+        if isinstance(value, dict) and isinstance(out.get(key), dict):
+            out[key] = _merge(out[key], value)
+        else:
+            out[key] = copy.deepcopy(value)
+    return out
+
+
+def _parse_value(text: str) -> Any:
+    try:
+        return tomllib.loads(f"v = {text}")["v"]
+    except tomllib.TOMLDecodeError:
+        return text
+
+
+@dataclass
+class Built:
+    """A scenario turned into objects, ready to simulate."""
+
+    robot: Robot
+    curve: Curve
+    frame: Frame
+    loop: ClosedLoop
+    qdot0: np.ndarray
+    s0: float
+    a0: np.ndarray | None
+    settings: dict[str, Any]
+
+
+class Scenario:
+    """A validated scenario configuration (a dict of sections, see :data:`SCHEMA`)."""
+
+    def __init__(self, config: dict[str, Any], name: str = "scenario") -> None:
+        self.config = self._complete(config)
+        self.name = str(self.config.get("name", name))
+
+    @classmethod
+    def load(
+        cls, ref: str | Path = DEFAULT_SCENARIO, overrides: list[str] | None = None
+    ) -> Scenario:
+        """A shipped scenario by name, or a TOML file, with ``section.key=value`` overrides."""
+        cfg = _read(ref)
+        for item in overrides or []:
+            if "=" not in item:
+                raise InvalidParameterError(f"override {item!r} must look like section.key=value")
+            key, text = item.split("=", 1)
+            parts = key.strip().split(".")
+            if len(parts) != 2:
+                raise InvalidParameterError(
+                    f"override key {key!r} must be section.key with a section among {', '.join(SCHEMA)}"
+                )
+            cfg.setdefault(parts[0], {})[parts[1]] = _parse_value(text.strip())
+        return cls(cfg, Path(str(ref)).stem)
+
+    @staticmethod
+    def _complete(cfg: dict[str, Any]) -> dict[str, Any]:
+        out: dict[str, Any] = {}
+        for key, value in cfg.items():
+            if key in TOP_LEVEL:
+                out[key] = value
+            elif key not in SCHEMA:
+                raise UnknownNameError("scenario section", key, [*TOP_LEVEL, *SCHEMA])
+            elif not isinstance(value, dict):
+                raise InvalidParameterError(f"scenario section [{key}] must be a table")
+        for section, keys in SCHEMA.items():
+            given = cfg.get(section, {})
+            for key in given:
+                if key not in keys:
+                    raise UnknownNameError(f"key of [{section}]", key, list(keys))
+            out[section] = {**keys, **given}
+        return out
+
+    def __getitem__(self, section: str) -> dict[str, Any]:
+        return self.config[section]
+
+    # -- building ---------------------------------------------------------------------------
+
+    def make_robot(self) -> Robot:
+        c = self["robot"]
+        kwargs: dict[str, Any] = {}
+        if c["lock"] is not None:
+            kwargs["lock"] = list(c["lock"])
+        if c["q_lock"] is not None:
+            kwargs["q_lock"] = c["q_lock"]
+        return Robot.load(c["name"], c["frame"], **kwargs)
+
+    def make_curve(self) -> Curve:
+        c = self["path"]
+        kind = c["type"]
+
+        def need(key: str) -> Any:
+            if c[key] is None:
+                raise InvalidParameterError(f"a {kind} path needs [path] {key}")
+            return c[key]
+
+        if kind == "helix":
+            curve: Curve = Helix(c["a"], c["b"])
+        elif kind == "line":
+            length = c["length"]
+            if length is None:
+                curve = Line(need("origin"), need("direction"))
+            else:
+                curve = Line(need("origin"), need("direction"), s_min=0.0, s_max=float(length))
+        elif kind == "circle":
+            curve = Circle(
+                need("center"), need("radius"), c["normal"] or (0, 0, 1), c["start"] or (1, 0, 0)
+            )
+        elif kind == "waypoints":
+            curve = WaypointSpline(need("points"), int(c["degree"]))
+        else:
+            raise UnknownNameError("path type", kind, PATH_TYPES)
+        return Shifted(curve, c["offset"]) if c["offset"] is not None else curve
+
+    def build(self) -> Built:
+        """Objects for the run, after every check that can be made before integrating."""
+        robot = self.make_robot()
+        curve = self.make_curve()
+        ini, sim, ctl = self["initial"], self["simulation"], self["control"]
+        q0 = robot.check_q(ini["q"] if ini["q"] is not None else robot.neutral())
+        qdot0 = robot.check_v(
+            ini["qdot"] if ini["qdot"] is not None else np.zeros(robot.nv), "qdot0"
+        )
+        p0 = robot.position(q0)
+        if ini["s"] == "projection":
+            lo, hi = (float(x) for x in ini["window"])
+            lo, hi = max(lo, curve.s_min), min(hi, curve.s_max)
+            s0 = curve.project(p0, window=(lo, hi))
+        else:
+            s0 = float(ini["s"])
+        pace = ConstantPace(float(self["pace"]["sdot"]), s0)
+        duration = float(sim["duration"])
+        frame = self._make_frame(curve, s0, pace, duration)
+        kinematic = KinematicController(
+            robot,
+            frame,
+            pace,
+            formulation=ctl["formulation"],
+            Kk=ctl["Kk"],
+            q_rest=ctl["q_rest"] if ctl["q_rest"] is not None else (q0 if robot.nv > 3 else None),
+            k_null=ctl["k_null"],
+            mu0=ctl["mu0"],
+            lambda_max=ctl["lambda_max"],
+        )
+        a0 = None
+        if ctl["dynamic"] == "computed-torque":
+            dynamic: ComputedTorque | AdaptiveController = ComputedTorque(robot, ctl["Kd"])
+        elif ctl["dynamic"] == "adaptive":
+            unknown = UnknownParameters.select(robot, list(ctl["unknown"]))
+            dynamic = AdaptiveController(unknown, ctl["Kd"], ctl["Gamma"])
+            a0 = np.zeros(unknown.size) if ctl["a0"] is None else np.asarray(ctl["a0"], float)
+        else:
+            raise UnknownNameError("dynamic controller", ctl["dynamic"], DYNAMIC_CONTROLLERS)
+        self._check_start(
+            robot, kinematic, q0, s0, float(sim["margin_start"]), float(sim["mu_stop"])
+        )
+        self._check_reach(robot, curve, q0, pace, duration)
+        settings = {
+            k: sim[k]
+            for k in ("duration", "rtol", "atol", "method", "output_rate", "margin_stop", "mu_stop")
+        }
+        loop = ClosedLoop(kinematic, dynamic, q0)
+        return Built(robot, curve, frame, loop, qdot0, s0, a0, settings)
+
+    def _make_frame(self, curve: Curve, s0: float, pace: ConstantPace, duration: float) -> Frame:
+        f = self["frame"]
+        lo, hi = pace.span(duration)
+        margin = max(2.0, 0.5 * (hi - lo))
+        span = (max(curve.s_min, min(lo, s0) - margin), min(curve.s_max, max(hi, s0) + margin))
+        return make_frame(
+            f["variant"],
+            curve,
+            s0=s0,
+            span=span,
+            angle=float(f["angle"]),
+            n1_0=f["n1_0"],
+            theta0=float(f["theta0"]),
+        )
+
+    @staticmethod
+    def _check_start(
+        robot: Robot, kin: KinematicController, q0, s0: float, margin_start: float, mu_stop: float
+    ) -> None:
+        mu = robot.manipulability(q0)
+        if mu < mu_stop:
+            raise InvalidParameterError(
+                f"the arm starts at a kinematic singularity: manipulability {mu:.3g} < {mu_stop:g}"
+                f" at q0 = {np.round(q0, 6).tolist()}; start from another configuration"
+            )
+        state = PathState.relate(kin.frame(s0), robot.position(q0), kin.formulation)
+        if state.margin < margin_start:
+            hint = (
+                " The on-path formulation is singular on the path itself (δ = 0): use"
+                ' formulation = "off-path".'
+                if kin.formulation == "on-path"
+                else ""
+            )
+            raise InvalidParameterError(
+                f"the start is at the orthogonal singularity: margin {state.margin:.3g} <"
+                f" {margin_start:g} (<dT/ds, p - r> = {state.delta:.6g}).{hint}"
+            )
+
+    @staticmethod
+    def _check_reach(
+        robot: Robot,
+        curve: Curve,
+        q0,
+        pace: ConstantPace,
+        duration: float,
+        samples: int = 12,
+        tol: float = 1e-4,
+    ) -> None:
+        """Every sampled point r(s_d) of the run is reached by damped-least-squares IK."""
+        lo, hi = pace.span(duration)
+        lo, hi = max(lo, curve.s_min), min(hi, curve.s_max)
+        q = np.array(q0, dtype=float)
+        for s in np.linspace(lo, hi, samples):
+            target = curve(s)
+            for _ in range(200):
+                err = target - robot.position(q)
+                if np.linalg.norm(err) < tol:
+                    break
+                J = robot.jacobian(q)
+                step = J.T @ np.linalg.solve(J @ J.T + 1e-4 * np.eye(3), err)
+                q = robot.integrate(q, step)
+                bounded = np.isfinite(robot.lower_limits) & np.isfinite(robot.upper_limits)
+                if robot.nq == robot.nv:
+                    q = np.where(bounded, np.clip(q, robot.lower_limits, robot.upper_limits), q)
+            miss = float(np.linalg.norm(target - robot.position(q)))
+            if miss >= tol:
+                raise InvalidParameterError(
+                    f"the path leaves the reach of {robot.name}: r(s) = {np.round(target, 4).tolist()}"
+                    f" at s = {s:.4g} m stays {miss:.3g} m away within the joint limits; move the"
+                    " path ([path] offset) or shorten the run"
+                )
+
+    def run(self, progress: bool = False) -> Results:
+        """Build and simulate; the results' metadata holds the resolved scenario."""
+        built = self.build()
+        meta = {
+            "scenario": self.config,
+            "scenario_name": self.name,
+            "robot": built.robot.name,
+            "frame_variant": self["frame"]["variant"],
+            "urdf": str(built.robot.urdf) if built.robot.urdf else None,
+            "guidance_frame": built.robot.frame,
+        }
+        return simulate(
+            built.loop,
+            qdot0=built.qdot0,
+            s0=built.s0,
+            a0=built.a0,
+            progress=progress,
+            meta=meta,
+            **built.settings,
+        )
