@@ -1,8 +1,9 @@
-"""The ``pathctl`` command line."""
+"""The ``pathctl`` command line: run, plot, scenarios, frames."""
 
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -20,6 +21,49 @@ FRAME_LABELS = {
     "bishop-sf-init": "Bishop initialised as Serret–Frenet",
     "bishop-arbitrary": "Bishop initialised arbitrarily",
 }
+
+
+def _cmd_run(args: argparse.Namespace) -> int:
+    from pathctl.plots import plot_run
+    from pathctl.scenario import Scenario
+
+    scenario = Scenario.load(args.scenario, args.set)
+    out = Path(args.out) if args.out else Path("pathctl-out") / scenario.name
+    print(f"scenario {scenario.name}: {scenario.config.get('description', '').strip()}")
+    results = scenario.run(progress=not args.no_progress and sys.stderr.isatty())
+    path = results.save(out / "results.npz")
+    (out / "summary.json").write_text(json.dumps(results.summary(), indent=2))
+    print(results.format_summary())
+    print(f"results written to {path}")
+    if not args.no_plots:
+        files = plot_run(results, out)
+        print("plots written to " + ", ".join(str(f) for f in files))
+    if results.status != "completed":
+        print(f"pathctl: the run stopped early: {results.reason}", file=sys.stderr)
+        return 1
+    return 0
+
+
+def _cmd_plot(args: argparse.Namespace) -> int:
+    from pathctl.plots import plot_run
+    from pathctl.results import Results
+
+    results = Results.load(args.result)
+    out = Path(args.out) if args.out else Path(args.result).parent
+    print(results.format_summary())
+    files = plot_run(results, out)
+    print("plots written to " + ", ".join(str(f) for f in files))
+    return 0
+
+
+def _cmd_scenarios(args: argparse.Namespace) -> int:
+    from pathctl.scenario import SCENARIO_DIR, Scenario, scenario_names
+
+    for name in scenario_names():
+        desc = " ".join(str(Scenario.load(name).config.get("description", "")).split())
+        print(f"{name:<28s} {desc}")
+    print(f"\n(files in {SCENARIO_DIR}; copy one to start your own)")
+    return 0
 
 
 def frames_report(a: float, b: float, s_max: float, out: Path) -> dict[str, float]:
@@ -53,16 +97,62 @@ def build_parser() -> argparse.ArgumentParser:
         " orthogonal projection, cascaded and adaptive control.",
     )
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
-    for name, help_text in [
-        ("run", "run the main job (for now: the helix's frames and quaternion lengths)"),
-        ("frames", "the Serret–Frenet and Bishop frames along the helix, as PNG figures"),
-    ]:
-        p = sub.add_parser(name, help=help_text, description=help_text)
-        p.add_argument("--a", type=float, default=1.0, help="helix radius a in m (default 1)")
-        p.add_argument("--b", type=float, default=0.1, help="helix pitch b in m (default 0.1)")
-        p.add_argument("--s-max", type=float, default=30.0, help="arc length in m (default 30)")
-        p.add_argument("--out", default="pathctl-out", help="output folder (default pathctl-out)")
-        p.set_defaults(func=_cmd_frames)
+
+    run = sub.add_parser(
+        "run",
+        help="simulate a scenario; writes results.npz, summary.json and plots",
+        description="Simulate a scenario (a shipped name or a TOML file; default: the paper's"
+        " recommended case, RTR arm on the helix, Bishop frame, singularity moved off the path)."
+        " Prints a summary and writes results.npz, summary.json and PNG plots of e_ξ, u and the"
+        " singularity margin. Exit status 1 if the run stopped early (its record is kept).",
+    )
+    run.add_argument(
+        "scenario",
+        nargs="?",
+        default="default",
+        help="shipped scenario name (see `pathctl scenarios`) or path to a .toml file",
+    )
+    run.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="SECTION.KEY=VALUE",
+        help="override a scenario key, value in TOML syntax, e.g. --set"
+        " control.Kk=1.0 --set frame.variant='\"serret-frenet\"'; repeatable",
+    )
+    run.add_argument("--out", help="output folder (default: pathctl-out/<scenario>)")
+    run.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+    run.add_argument("--no-progress", action="store_true", help="no progress bar")
+    run.set_defaults(func=_cmd_run)
+
+    plot = sub.add_parser(
+        "plot",
+        help="redraw the plots of a results file",
+        description="Redraw the PNG plots (and print the summary) of a results"
+        " file written by `pathctl run`.",
+    )
+    plot.add_argument("result", help="results.npz written by `pathctl run`")
+    plot.add_argument("--out", help="output folder (default: the results file's folder)")
+    plot.set_defaults(func=_cmd_plot)
+
+    scen = sub.add_parser(
+        "scenarios",
+        help="list the shipped scenarios",
+        description="List the scenarios shipped with pathctl.",
+    )
+    scen.set_defaults(func=_cmd_scenarios)
+
+    frames = sub.add_parser(
+        "frames",
+        help="the Serret–Frenet and Bishop frames along the helix, as PNG figures",
+        description="Draw the four frame variants along the helix (Fig. 18), their quaternion"
+        " trajectories (Figs. 19-20) and print the trajectories' lengths (Section 5.4).",
+    )
+    frames.add_argument("--a", type=float, default=1.0, help="helix radius a in m (default 1)")
+    frames.add_argument("--b", type=float, default=0.1, help="helix pitch b in m (default 0.1)")
+    frames.add_argument("--s-max", type=float, default=30.0, help="arc length in m (default 30)")
+    frames.add_argument("--out", default="pathctl-out/frames", help="output folder")
+    frames.set_defaults(func=_cmd_frames)
     return parser
 
 

@@ -76,3 +76,115 @@ def plot_quaternions(frames: Mapping[str, Frame], s: np.ndarray, path: Path) -> 
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
+
+
+def _runs(runs) -> dict:
+    from pathctl.results import Results
+
+    return {"run": runs} if isinstance(runs, Results) else dict(runs)
+
+
+def _zoom_limits(t: np.ndarray, y: np.ndarray, t_from: float) -> tuple[float, float]:
+    tail = y[t >= t_from]
+    lo, hi = float(tail.min()), float(tail.max())
+    pad = 0.1 * (hi - lo) + 1e-12
+    return lo - pad, hi + pad
+
+
+def plot_errors(runs, path: Path, *, zoom_from: float | None = None) -> Path:
+    """Figs. 5-7 and 10: e_ξ1 = s - s_d, e_ξ2, e_ξ3 over time, with a zoomed view of the tail."""
+    runs = _runs(runs)
+    fig, axes = plt.subplots(3, 2, figsize=(12, 8), sharex="col")
+    names = ("e_ξ1 = s − s_d [m]", "e_ξ2 = d2 − d2d [m]", "e_ξ3 = d3 − d3d [m]")
+    for k, (label, res) in enumerate(runs.items()):
+        t, e = res["t"], res["e_xi"]
+        t0 = zoom_from if zoom_from is not None else t[-1] / 3
+        for i in range(3):
+            for ax in axes[i]:
+                ax.plot(t, e[:, i], color=f"C{k}", lw=1.2, label=f"{k + 1} – {label}")
+            if k == 0:
+                axes[i, 1].set_xlim(t0, t[-1])
+            lo, hi = _zoom_limits(t, e[:, i], t0)
+            cur = axes[i, 1].get_ylim() if k else (lo, hi)
+            axes[i, 1].set_ylim(min(cur[0], lo), max(cur[1], hi))
+    for i in range(3):
+        axes[i, 0].set_ylabel(names[i])
+        for ax in axes[i]:
+            ax.grid(alpha=0.3)
+    axes[0, 0].set_title("path following errors")
+    axes[0, 1].set_title("zoomed view")
+    axes[2, 0].set_xlabel("t [s]")
+    axes[2, 1].set_xlabel("t [s]")
+    axes[0, 0].legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def plot_controls(runs, path: Path) -> Path:
+    """Figs. 8, 14 and 16: control forces u_i over time, one panel per joint."""
+    runs = _runs(runs)
+    first = next(iter(runs.values()))
+    n = first["u"].shape[1]
+    joints = first.meta.get("joint_names") or [f"q{i + 1}" for i in range(n)]
+    fig, axes = plt.subplots(n, 1, figsize=(10, 2.1 * n + 0.6), sharex=True, squeeze=False)
+    for k, (label, res) in enumerate(runs.items()):
+        for i in range(n):
+            axes[i, 0].plot(
+                res["t"], res["u"][:, i], color=f"C{k}", lw=1.2, label=f"{k + 1} – {label}"
+            )
+    for i in range(n):
+        axes[i, 0].set_ylabel(f"u{i + 1} ({joints[i]})")
+        axes[i, 0].grid(alpha=0.3)
+    axes[0, 0].set_title("control torques [N·m] and forces [N]")
+    axes[0, 0].legend(fontsize=8)
+    axes[-1, 0].set_xlabel("t [s]")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def plot_singularity(runs, path: Path) -> Path:
+    """Figs. 9 and 12: <dT/ds, p − r>, the margin to the orthogonal singularity, and |d1|."""
+    runs = _runs(runs)
+    fig, axes = plt.subplots(3, 1, figsize=(10, 8), sharex=True)
+    on_path = any(res.meta.get("formulation") == "on-path" for res in runs.values())
+    for k, (label, res) in enumerate(runs.items()):
+        t = res["t"]
+        kw = dict(color=f"C{k}", lw=1.2, label=f"{k + 1} – {label}")
+        axes[0].plot(t, res["delta"], **kw)
+        if on_path:  # the margin |δ| goes to 0: a log scale shows how close
+            axes[1].semilogy(t, np.maximum(res["margin"], 1e-300), **kw)
+        else:
+            axes[1].plot(t, res["margin"], **kw)
+        axes[2].semilogy(t, np.maximum(np.abs(res["d"][:, 0]), 1e-300), **kw)
+    axes[0].set_ylabel("<dT/ds, p − r>")
+    axes[0].axhline(1.0, color="k", ls=":", lw=0.8)
+    axes[0].axhline(0.0, color="k", lw=0.5)
+    axes[1].set_ylabel("margin")
+    axes[1].set_title(
+        "distance to the orthogonal singularity: 1 − δ (off-path), |δ| (on-path)", fontsize=9
+    )
+    axes[2].set_ylabel("|d1| = |<T, p − r>| [m]")
+    axes[2].set_xlabel("t [s]")
+    for ax in axes:
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def plot_run(results, out: Path) -> list[Path]:
+    """The standard figures of one run, written into ``out``."""
+    out.mkdir(parents=True, exist_ok=True)
+    label = str(results.meta.get("scenario_name", "run"))
+    runs = {label: results}
+    return [
+        plot_errors(runs, out / "errors.png"),
+        plot_controls(runs, out / "controls.png"),
+        plot_singularity(runs, out / "singularity.png"),
+    ]

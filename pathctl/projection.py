@@ -166,6 +166,7 @@ class PathState:
                 beta_dot[2] - a3_dot * beta[0] - a3 * beta_dot[0],
             ]
         )
+        rho_dot = rho_dot if self.formulation == "on-path" else 0.0
         S_dot = sdot * (S @ f.W)
         v_dot = S_dot @ gamma + S @ gamma_dot + rho_dot * f.T + self.rho * S_dot[:, 0]
         return v, v_dot
