@@ -138,7 +138,9 @@ def build_parser() -> argparse.ArgumentParser:
     scen = sub.add_parser(
         "scenarios",
         help="list the shipped scenarios",
-        description="List the scenarios shipped with pathctl.",
+        description="List the scenarios shipped with pathctl (the paper's Section 5 cases, a"
+        " straight line, panda) with their descriptions. Run one with `pathctl run NAME`; copy"
+        " its TOML file (the folder is printed) to start your own.",
     )
     scen.set_defaults(func=_cmd_scenarios)
 
