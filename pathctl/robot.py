@@ -36,16 +36,11 @@ _LOCAL_WORLD_ALIGNED = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
 
 def robots_dir() -> Path:
-    """The folder of URDFs shipped with pathctl (installed as ``pathctl.robots``)."""
-    try:
-        from importlib.resources import files
-
-        path = Path(str(files("pathctl.robots")))
-        if path.is_dir():
-            return path
-    except (ModuleNotFoundError, TypeError):
-        pass
-    return Path(__file__).resolve().parent.parent / "robots"
+    """The folder of URDFs shipped with pathctl: ``pathctl/robots`` in an installed package (the
+    top-level ``robots/`` of the source tree is installed there), else that source folder."""
+    here = Path(__file__).resolve().parent
+    installed = here / "robots"
+    return installed if installed.is_dir() else here.parent / "robots"
 
 
 def shipped_robots() -> list[str]:
