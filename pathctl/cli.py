@@ -66,6 +66,23 @@ def _cmd_scenarios(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_reproduce(args: argparse.Namespace) -> int:
+    from pathctl.reproduce import reproduce
+
+    result = reproduce(
+        args.out, duration=args.duration, progress=not args.no_progress, map_size=args.map_size
+    )
+    n = result["numbers"]
+    failed = [r["feature"] for r in n["table1"] if not r["confirmed"]]
+    print(f"{len(n['runs'])} runs, {len(result['figures'])} figures in {n['wall_time']:.1f} s")
+    print(f"report: {result['report']}")
+    print(
+        "Table 1: "
+        + ("every row confirmed" if not failed else "not confirmed: " + ", ".join(failed))
+    )
+    return 0
+
+
 def frames_report(a: float, b: float, s_max: float, out: Path) -> dict[str, float]:
     """Frames of the helix (eq. 57) over s in [0, s_max]: figures and quaternion lengths."""
     from pathctl.plots import plot_frames_3d, plot_quaternions
@@ -143,6 +160,21 @@ def build_parser() -> argparse.ArgumentParser:
         " its TOML file (the folder is printed) to start your own.",
     )
     scen.set_defaults(func=_cmd_scenarios)
+
+    rep = sub.add_parser(
+        "reproduce",
+        help="regenerate the paper's Section 5 (Figs. 5-20, Table 1) with a report",
+        description="Run the paper's ten Section-5 scenarios, draw Figs. 5-20 as PNG files, check"
+        " Table 1 by running code, and write DIR/index.html pairing each figure with the paper's"
+        " claim and the numbers pathctl measured (also DIR/numbers.json and DIR/runs/*.npz).",
+    )
+    rep.add_argument("--out", default="pathctl-reproduce", help="output folder")
+    rep.add_argument("--duration", type=float, help="shorten every run to this many seconds")
+    rep.add_argument(
+        "--map-size", type=int, default=100, help="Fig. 13 grid: N x N configurations (default 100)"
+    )
+    rep.add_argument("--no-progress", action="store_true", help="no progress bar")
+    rep.set_defaults(func=_cmd_reproduce)
 
     frames = sub.add_parser(
         "frames",

@@ -135,6 +135,49 @@ class Curve(ABC):
         self.check_s([lo, hi])
         return self._global_projection(point, lo, hi, tol)
 
+    def project_many(
+        self,
+        points: ArrayLike,
+        window: tuple[float, float],
+        *,
+        samples: int = 2001,
+        tol: float = 1e-12,
+        chunk: int = 2048,
+    ) -> FloatArray:
+        """Orthogonal projections of many points (n, 3) at once, vectorized: shape (n,).
+
+        Each point starts from its nearest of ``samples`` points of the window and takes Newton
+        steps on eq. (17). Where no orthogonal projection is found inside the window (the nearest
+        point is an end), the entry is NaN.
+        """
+        pts = np.asarray(points, dtype=float)
+        if pts.ndim != 2 or pts.shape[1] != 3:
+            raise InvalidParameterError(f"points must have shape (n, 3), got {pts.shape}")
+        lo, hi = (float(x) for x in window)
+        self.check_s([lo, hi])
+        grid = np.linspace(lo, hi, samples)
+        rg = self(grid)
+        out = np.empty(len(pts))
+        for start in range(0, len(pts), chunk):
+            p = pts[start : start + chunk]
+            d2 = ((p[:, None, :] - rg[None, :, :]) ** 2).sum(axis=-1)
+            s = grid[np.argmin(d2, axis=1)]
+            for _ in range(50):
+                r, t, dt = self.jet(s, 2)
+                e = p - r
+                f = np.einsum("ij,ij->i", t, e)
+                df = np.einsum("ij,ij->i", dt, e) - 1.0
+                step = np.where(df < 0.0, f / np.where(df < 0.0, df, -1.0), 0.0)
+                s = np.clip(s - step, lo, hi)
+                if np.all(np.abs(f) <= tol * np.maximum(1.0, np.linalg.norm(e, axis=1))):
+                    break
+            r, t = self.jet(s, 1)
+            e = p - r
+            f = np.einsum("ij,ij->i", t, e)
+            ok = np.abs(f) <= 1e-9 * np.maximum(1.0, np.linalg.norm(e, axis=1))
+            out[start : start + chunk] = np.where(ok, s, np.nan)
+        return out
+
     def _residual_and_slope(self, p: FloatArray, s: float) -> tuple[float, float, float]:
         r, t, dt = self.jet(s, 2)
         e = p - r

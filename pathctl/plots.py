@@ -188,3 +188,72 @@ def plot_run(results, out: Path) -> list[Path]:
         plot_controls(runs, out / "controls.png"),
         plot_singularity(runs, out / "singularity.png"),
     ]
+
+
+def plot_signal(
+    runs,
+    path: Path,
+    values,
+    ylabel: str,
+    title: str,
+    *,
+    zoom_from: float | None = None,
+    hlines: tuple[float, ...] = (),
+) -> Path:
+    """One scalar signal per run over time (``values(results)`` gives it), with a zoomed view."""
+    runs = _runs(runs)
+    fig, axes = plt.subplots(1, 2, figsize=(12, 4))
+    for k, (label, res) in enumerate(runs.items()):
+        t, y = res["t"], np.asarray(values(res))
+        t0 = zoom_from if zoom_from is not None else t[-1] / 3
+        for ax in axes:
+            ax.plot(t, y, color=f"C{k}", lw=1.2, label=f"{k + 1} – {label}")
+        axes[1].set_xlim(t0, t[-1])
+        lo, hi = _zoom_limits(t, y, t0)
+        cur = axes[1].get_ylim() if k else (lo, hi)
+        axes[1].set_ylim(min(cur[0], lo), max(cur[1], hi))
+    for ax in axes:
+        for h in hlines:
+            ax.axhline(h, color="k", ls=":", lw=0.8)
+        ax.grid(alpha=0.3)
+        ax.set_xlabel("t [s]")
+    axes[0].set_ylabel(ylabel)
+    axes[0].set_title(title, fontsize=10)
+    axes[1].set_title("zoomed view", fontsize=10)
+    axes[0].legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def plot_delta_map(q2, q3, delta, path: Path, *, marks=None) -> Path:
+    """Fig. 13: <dT/ds, p − r> over a grid of initial configurations (q2, q3), q1 = 0."""
+    fig, ax = plt.subplots(figsize=(8, 6))
+    finite = delta[np.isfinite(delta)]
+    lim = float(np.nanpercentile(np.abs(finite), 99)) if finite.size else 1.0
+    mesh = ax.pcolormesh(q3, q2, delta, cmap="RdBu_r", vmin=-lim, vmax=lim, shading="auto")
+    fig.colorbar(mesh, ax=ax, label="<dT/ds, p − r> (δ)")
+    ax.contour(q3, q2, delta, levels=[0.0], colors="k", linewidths=1.0, linestyles="--")
+    ax.contour(q3, q2, delta, levels=[1.0], colors="k", linewidths=1.6)
+    for k, (label, (x, y)) in enumerate((marks or {}).items()):
+        ax.plot(x, y, "o", ms=7, mfc="gold", mec="k")
+        ax.annotate(
+            label,
+            (x, y),
+            xytext=(8, 10 - 24 * k),
+            textcoords="offset points",
+            fontsize=9,
+            bbox={"boxstyle": "round", "fc": "white", "alpha": 0.8},
+        )
+    ax.set_xlabel("q3 [rad]")
+    ax.set_ylabel("q2 [m]")
+    ax.set_title(
+        "δ at the start, q1 = 0 (dashed: δ = 0, singular on the path; solid: δ = 1,"
+        " singular\noff the path; the pattern repeats with the helix's pitch)",
+        fontsize=9,
+    )
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path

@@ -197,3 +197,23 @@ def test_bad_evaluation(helix):
         helix(np.array([0.0, np.inf]))
     with pytest.raises(InvalidParameterError, match="order"):
         helix.jet(0.0, 5)
+
+
+def test_project_many_agrees_with_the_scalar_projection(helix):
+    rng = np.random.default_rng(4)
+    pts = np.column_stack(
+        [rng.uniform(-1.5, 1.5, 300), rng.uniform(-1.5, 1.5, 300), rng.uniform(0.0, 0.6, 300)]
+    )
+    s = helix.project_many(pts, (0.0, 6.0))
+    for p, si in zip(pts[:40], s[:40], strict=True):
+        if np.isnan(si):
+            with pytest.raises(ProjectionError):
+                helix.project(p, window=(0.0, 6.0))
+            continue
+        assert abs(helix.orthogonality(p, si)) < 1e-9
+        # The nearest orthogonal projection in the window.
+        assert (
+            np.linalg.norm(p - helix(si))
+            <= np.linalg.norm(p - helix(helix.project(p, window=(0.0, 6.0)))) + 1e-9
+        )
+    assert np.mean(np.isfinite(s)) > 0.8
