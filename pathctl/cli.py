@@ -38,6 +38,11 @@ def _cmd_run(args: argparse.Namespace) -> int:
     if not args.no_plots:
         files = plot_run(results, out)
         print("plots written to " + ", ".join(str(f) for f in files))
+    if not args.no_html:
+        from pathctl.viewer import write_html
+
+        html = write_html(results, out / "animation.html")
+        print(f"3-D playback written to {html} (open it in a browser)")
     if results.status != "completed":
         print(f"pathctl: the run stopped early: {results.reason}", file=sys.stderr)
         return 1
@@ -53,6 +58,26 @@ def _cmd_plot(args: argparse.Namespace) -> int:
     print(results.format_summary())
     files = plot_run(results, out)
     print("plots written to " + ", ".join(str(f) for f in files))
+    return 0
+
+
+def _cmd_view(args: argparse.Namespace) -> int:
+    from pathctl.results import Results
+    from pathctl.viewer import serve, write_html
+
+    results = Results.load(args.result)
+    if args.html:
+        path = write_html(results, args.html, robot=args.robot, speed=args.speed, fps=args.fps)
+        print(f"3-D playback written to {path}")
+        return 0
+    serve(
+        results,
+        robot=args.robot,
+        speed=args.speed,
+        fps=args.fps,
+        open_browser=args.open,
+        duration=args.seconds,
+    )
     return 0
 
 
@@ -83,9 +108,20 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     return 0
 
 
-def frames_report(a: float, b: float, s_max: float, out: Path) -> dict[str, float]:
-    """Frames of the helix (eq. 57) over s in [0, s_max]: figures and quaternion lengths."""
+def frames_report(
+    a: float,
+    b: float,
+    s_max: float,
+    out: Path,
+    *,
+    html: bool = True,
+    view: bool = False,
+    seconds: float | None = None,
+) -> dict[str, float]:
+    """Frames of the helix (eq. 57) over s in [0, s_max]: figures, quaternion lengths, and a
+    meshcat scene of the triads (frames.html, or served live with ``view``)."""
     from pathctl.plots import plot_frames_3d, plot_quaternions
+    from pathctl.viewer import frames_scene, hold, meshcat_server
 
     helix = Helix(a, b)
     frames = {FRAME_LABELS[v]: make_frame(v, helix, span=(0.0, s_max)) for v in FRAME_VARIANTS}
@@ -99,11 +135,27 @@ def frames_report(a: float, b: float, s_max: float, out: Path) -> dict[str, floa
     for label, length in lengths.items():
         print(f"  {label:<38s} {length:.4f}")
     print(f"figures written to {out}/frames_3d.png and {out}/frames_quaternions.png")
+    if html or view:
+        with meshcat_server() as vis:
+            frames_scene(vis, frames, np.linspace(0.0, s_max, 1501))
+            if html:
+                (out / "frames.html").write_text(vis.static_html())
+                print(f"3-D frames written to {out}/frames.html")
+            if view:
+                hold(vis, "the four frames along the helix", duration=seconds)
     return lengths
 
 
 def _cmd_frames(args: argparse.Namespace) -> int:
-    frames_report(args.a, args.b, args.s_max, Path(args.out))
+    frames_report(
+        args.a,
+        args.b,
+        args.s_max,
+        Path(args.out),
+        html=not args.no_html,
+        view=args.view,
+        seconds=args.seconds,
+    )
     return 0
 
 
@@ -139,6 +191,11 @@ def build_parser() -> argparse.ArgumentParser:
     )
     run.add_argument("--out", help="output folder (default: pathctl-out/<scenario>)")
     run.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+    run.add_argument(
+        "--no-html",
+        action="store_true",
+        help="skip the 3-D playback (animation.html, a self-contained meshcat page)",
+    )
     run.add_argument("--no-progress", action="store_true", help="no progress bar")
     run.set_defaults(func=_cmd_run)
 
@@ -151,6 +208,28 @@ def build_parser() -> argparse.ArgumentParser:
     plot.add_argument("result", help="results.npz written by `pathctl run`")
     plot.add_argument("--out", help="output folder (default: the results file's folder)")
     plot.set_defaults(func=_cmd_plot)
+
+    view = sub.add_parser(
+        "view",
+        help="play a run back in a meshcat viewer (browser), or write it as one HTML file",
+        description="Play a results file back in 3-D: the robot from its URDF, the path, the local"
+        " frame at the virtual object (T red, first normal blue, second green), the guidance point,"
+        " its trace and the projection segment p -> r(s). Without --html, a meshcat server starts"
+        " on 127.0.0.1 (a free port), its URL is printed, and it runs until Ctrl-C; play, pause,"
+        " scrub and loop with the page's animation controls.",
+    )
+    view.add_argument("result", help="results.npz written by `pathctl run`")
+    view.add_argument(
+        "--html",
+        metavar="FILE",
+        help="write a self-contained HTML file (no server or network needed)",
+    )
+    view.add_argument("--robot", help="the robot the run is expected to be of (checked)")
+    view.add_argument("--speed", type=float, default=1.0, help="playback speed factor (default 1)")
+    view.add_argument("--fps", type=int, default=30, help="keyframes per second (default 30)")
+    view.add_argument("--open", action="store_true", help="also open the page in a web browser")
+    view.add_argument("--seconds", type=float, help="stop the server after this many seconds")
+    view.set_defaults(func=_cmd_view)
 
     scen = sub.add_parser(
         "scenarios",
@@ -180,12 +259,19 @@ def build_parser() -> argparse.ArgumentParser:
         "frames",
         help="the Serret–Frenet and Bishop frames along the helix, as PNG figures",
         description="Draw the four frame variants along the helix (Fig. 18), their quaternion"
-        " trajectories (Figs. 19-20) and print the trajectories' lengths (Section 5.4).",
+        " trajectories (Figs. 19-20), print the trajectories' lengths (Section 5.4), and write"
+        " frames.html: a meshcat scene with one copy of the path per frame, triads along it and"
+        " one triad travelling along s (no robot).",
     )
     frames.add_argument("--a", type=float, default=1.0, help="helix radius a in m (default 1)")
     frames.add_argument("--b", type=float, default=0.1, help="helix pitch b in m (default 0.1)")
     frames.add_argument("--s-max", type=float, default=30.0, help="arc length in m (default 30)")
     frames.add_argument("--out", default="pathctl-out/frames", help="output folder")
+    frames.add_argument("--no-html", action="store_true", help="skip frames.html (meshcat scene)")
+    frames.add_argument(
+        "--view", action="store_true", help="serve the 3-D frames on 127.0.0.1 until Ctrl-C"
+    )
+    frames.add_argument("--seconds", type=float, help="with --view: stop after this many seconds")
     frames.set_defaults(func=_cmd_frames)
     return parser
 

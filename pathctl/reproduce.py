@@ -667,6 +667,10 @@ def reproduce(
     runs = run_all(duration, progress)
     for key, res in runs.items():
         res.save(out / "runs" / f"{key.replace('/', '_')}.npz")
+        if html:
+            from pathctl.viewer import write_html
+
+            write_html(res, out / "runs" / f"{key.replace('/', '_')}.html")
     dmap = delta_map(map_size)
     figs = make_figures(runs, out, dmap)
     numbers = measure(runs, dmap)

@@ -90,8 +90,11 @@ class Robot:
         urdf: Path | None = None,
         package_dirs: Sequence[str] = (),
         visual_model: pin.GeometryModel | None = None,
+        lock: Sequence[str] = (),
+        q_lock: ArrayLike | None = None,
     ) -> None:
         self._check_model(model)
+        self._lock = (tuple(lock), None if q_lock is None else np.asarray(q_lock, dtype=float))
         self.model = model
         self.data = model.createData()
         self.name = name or model.name
@@ -141,7 +144,9 @@ class Robot:
         except (ValueError, RuntimeError) as exc:
             raise RobotModelError(f"{path} is not a valid URDF: {exc}") from exc
         model, _ = _locked(model, None, lock, q_lock)
-        return cls(model, frame, name=model.name, urdf=path, package_dirs=dirs)
+        return cls(
+            model, frame, name=model.name, urdf=path, package_dirs=dirs, lock=lock, q_lock=q_lock
+        )
 
     @classmethod
     def from_example_robot_data(
@@ -376,9 +381,16 @@ class Robot:
         if self._visual_model is None:
             if self.urdf is None:
                 raise RobotModelError(f"{self.name} was built without a URDF: no visual geometry")
-            _, self._visual_model = pin.buildModelsFromUrdf(
-                str(self.urdf), self.package_dirs, geometry_types=pin.GeometryType.VISUAL
-            )
+            try:
+                full, visual = pin.buildModelsFromUrdf(
+                    str(self.urdf), self.package_dirs, geometry_types=pin.GeometryType.VISUAL
+                )
+            except (ValueError, RuntimeError) as exc:
+                raise RobotModelError(
+                    f"the visual geometry of {self.urdf} does not load (meshes are looked up in"
+                    f" {self.package_dirs}): {exc}"
+                ) from exc
+            self._visual_model = _locked(full, visual, *self._lock)[1]
         return self._visual_model
 
     def __repr__(self) -> str:

@@ -1,0 +1,156 @@
+"""The meshcat playback: a self-contained HTML page rendered by a real headless Chromium, and the
+live viewer served on loopback and shut down."""
+
+from __future__ import annotations
+
+import os
+import re
+import shutil
+import signal
+import socket
+import subprocess
+import sys
+import tempfile
+import urllib.request
+from pathlib import Path
+
+import numpy as np
+import pytest
+from matplotlib.image import imread
+
+from pathctl.cli import main
+from pathctl.errors import InvalidParameterError
+from pathctl.results import Results
+from pathctl.scenario import Scenario
+from pathctl.viewer import write_html
+
+CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
+
+
+@pytest.fixture(scope="module")
+def rtr_run(tmp_path_factory) -> Path:
+    path = tmp_path_factory.mktemp("view") / "results.npz"
+    Scenario.load("default", ["simulation.duration=3.0"]).run().save(path)
+    return path
+
+
+@pytest.fixture(scope="module")
+def rtr_html(rtr_run) -> Path:
+    return write_html(Results.load(rtr_run), rtr_run.with_name("animation.html"))
+
+
+def screenshot(page: Path, out: Path, virtual_ms: int) -> np.ndarray:
+    """Render ``page`` in headless Chromium after ``virtual_ms`` of virtual time; the RGB array."""
+    if CHROMIUM is None:
+        if os.environ.get("CI"):
+            pytest.fail("CI must install Debian's chromium for the browser tests (.ci/run)")
+        pytest.skip("no chromium on this machine: `apt-get install chromium` to run browser tests")
+    with tempfile.TemporaryDirectory() as profile:
+        subprocess.run(
+            [
+                CHROMIUM,
+                "--headless",
+                "--no-sandbox",
+                "--disable-quic",
+                "--no-first-run",
+                "--disable-background-networking",
+                "--disable-component-update",
+                "--disable-sync",
+                f"--user-data-dir={profile}",
+                "--enable-unsafe-swiftshader",
+                "--use-angle=swiftshader",
+                "--window-size=800,600",
+                f"--virtual-time-budget={virtual_ms}",
+                f"--screenshot={out}",
+                page.resolve().as_uri(),
+            ],
+            check=True,
+            capture_output=True,
+            timeout=120,
+        )
+    return imread(out)[:, :, :3]
+
+
+def test_html_is_self_contained(rtr_html):
+    text = rtr_html.read_text()
+    assert rtr_html.stat().st_size > 500_000  # the three.js bundle is inlined
+    assert not re.search(r"<script[^>]*\bsrc\s*=", text, re.IGNORECASE)  # nothing fetched
+
+
+def test_browser_renders_the_animation(rtr_html, tmp_path):
+    early = screenshot(rtr_html, tmp_path / "early.png", 500)
+    late = screenshot(rtr_html, tmp_path / "late.png", 2500)
+    # The WebGL canvas shows a scene, not a blank page: many colours, not one.
+    for img in (early, late):
+        colours = np.unique((img.reshape(-1, 3) * 255).astype(int), axis=0)
+        assert len(colours) > 200
+        assert img.std() > 0.05
+    # The arm moves between the two instants.
+    changed = np.abs(early - late).max(axis=2) > 0.05
+    assert changed.mean() > 0.001
+
+
+def test_panda_meshes_display(tmp_path):
+    res = Scenario.load("panda-helix", ["simulation.duration=0.5"]).run()
+    page = write_html(res, tmp_path / "panda.html")
+    assert page.stat().st_size > 2_000_000  # panda's meshes are inlined
+    img = screenshot(page, tmp_path / "panda.png", 500)
+    assert len(np.unique((img.reshape(-1, 3) * 255).astype(int), axis=0)) > 200
+
+
+def test_wrong_robot_is_refused(rtr_run, capsys):
+    with pytest.raises(InvalidParameterError, match="computed with robot 'rtr'"):
+        write_html(Results.load(rtr_run), rtr_run.with_name("x.html"), robot="panda")
+    assert main(["view", str(rtr_run), "--robot", "panda", "--html", "x.html"]) == 2
+    assert "--robot rtr" in capsys.readouterr().err
+
+
+def _port_open(port: int) -> bool:
+    with socket.socket() as s:
+        s.settimeout(0.5)
+        return s.connect_ex(("127.0.0.1", port)) == 0
+
+
+def test_view_serves_on_loopback_and_stops(rtr_run):
+    # Hold meshcat's default port so that the viewer has to find another one.
+    blocker = socket.socket()
+    try:
+        blocker.bind(("127.0.0.1", 7000))
+        blocker.listen(1)
+        held = True
+    except OSError:
+        held = False  # already busy: the same case
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "pathctl", "view", str(rtr_run), "--seconds", "60"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        line = proc.stdout.readline()
+        assert "meshcat viewer at http://127.0.0.1:" in line, line + proc.stderr.read()
+        url = line.split()[3]
+        port = int(url.split(":")[2].split("/")[0])
+        assert port != 7000
+        with urllib.request.urlopen(url, timeout=10) as page:
+            assert page.status == 200 and b"MeshCat" in page.read()
+        proc.send_signal(signal.SIGINT)
+        assert proc.wait(timeout=20) == 0
+        assert not _port_open(port)  # the server went down with the command
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+        if held:
+            blocker.close()
+
+
+def test_run_writes_the_playback(tmp_path):
+    out = tmp_path / "run"
+    assert main(["run", "--set", "simulation.duration=1.0", "--no-plots", "--out", str(out)]) == 0
+    assert (out / "animation.html").stat().st_size > 500_000
+
+
+def test_frames_scene(tmp_path):
+    assert main(["frames", "--s-max", "6", "--out", str(tmp_path)]) == 0
+    img = screenshot(tmp_path / "frames.html", tmp_path / "frames.png", 1000)
+    assert img.std() > 0.05
