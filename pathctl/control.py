@@ -15,9 +15,11 @@ With λ = 0 the task-space closed loop is ė_ξ = -K_k e_ξ + P J ė_q (eq. 43 w
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
+import pinocchio as pin
 from numpy.typing import ArrayLike
 
 from pathctl.curves import FloatArray
@@ -50,6 +52,22 @@ def gain_matrix(value: ArrayLike, size: int, name: str) -> FloatArray:
             f" {eig.min():.3g}"
         )
     return K
+
+
+def _inverse3(A: FloatArray) -> tuple[float, FloatArray]:
+    """(det A, A⁻¹) of a 3 x 3 matrix by cofactors (A⁻¹ = NaN-free garbage if det = 0: check it)."""
+    (a, b, c), (d, e, f), (g, h, i) = A.tolist()
+    co0, co1, co2 = e * i - f * h, f * g - d * i, d * h - e * g
+    det = a * co0 + b * co1 + c * co2
+    r = 1.0 / det if det != 0.0 else 0.0
+    inv = np.array(
+        [
+            [co0 * r, (c * h - b * i) * r, (b * f - c * e) * r],
+            [co1 * r, (a * i - c * g) * r, (c * d - a * f) * r],
+            [co2 * r, (b * g - a * h) * r, (a * e - b * d) * r],
+        ]
+    )
+    return det, inv
 
 
 @dataclass(frozen=True)
@@ -93,32 +111,77 @@ class KinematicController:
         self.pace = pace
         self.formulation = check_formulation(formulation)
         self.Kk = gain_matrix(Kk, 3, "Kk")
+        self._K = self.Kk.tolist()
         self.q_rest = robot.check_q(q_rest) if q_rest is not None else None
         self.k_null = float(k_null)
         self.mu0 = float(mu0)
         self.lambda_max = float(lambda_max)
 
     def __call__(self, t: float, q: FloatArray, qdot: FloatArray, s: float) -> KinematicOutput:
-        robot = self.robot
-        p, J, Jdot = robot.kinematics(q, qdot)
+        """q̇_ref (eq. 41), its exact rate q̈_ref, and what was computed on the way.
+
+        The task-space part is :meth:`PathState.pdot_for` written out on floats (the projection's
+        tests check that form; the controller's tests check this one against finite differences).
+        """
+        p, J, Jdot = self.robot._kinematics(q, qdot)
         pdot = J @ qdot
         s_d, sdot_d, sddot_d = self.pace(t)
-        frame = self.frame(s)
-        xi_d = np.array([s_d, 0.0, 0.0])
-        xidot_d = np.array([sdot_d, 0.0, 0.0])
-        d = frame.S.T @ (p - frame.r)
-        e = np.array([s, d[1], d[2]]) - xi_d
-        beta = xidot_d - self.Kk @ e
+        f = self.frame.at(s)
+        S = f.S
+        d = S.T @ (p - f.r)
+        d1, d2, d3 = d.tolist()
+        sp0, sp1, sp2 = (S.T @ pdot).tolist()
+        c1, c2, w = f.c1, f.c2, f.w
+        on = self.formulation == "on-path"
         # On the path (eqs. 18-28) the virtual object's velocity is read as ṙ = T ṡ_d.
-        state = PathState(self.formulation, frame, d, sdot_d)
-        sdot, ddot = state.rates(pdot)
-        e_dot = np.array([sdot, ddot[1], ddot[2]]) - xidot_d
-        beta_dot = np.array([sddot_d, 0.0, 0.0]) - self.Kk @ e_dot
-        rho_dot = sddot_d if self.formulation == "on-path" else 0.0
-        v, v_dot = state.pdot_for(beta, beta_dot, pdot, rho_dot)
+        rho, rho_dot = (sdot_d, sddot_d) if on else (0.0, 0.0)
+        delta = c1 * d2 + c2 * d3
+        g = -delta if on else 1.0 - delta
+        a2, a3 = w * d3 - c1 * d1, -w * d2 - c2 * d1
+        # ξ̇ = P ṗ + R, i.e. ṡ = (<T, ṗ> - ρ)/g and ḋ = Sᵀṗ - ṡ (e1 + W d) (eq. 16).
+        sdot = (sp0 - rho) / g
+        dd0 = sp0 - sdot * (1.0 - delta)
+        dd1 = sp1 - sdot * (c1 * d1 - w * d3)
+        dd2 = sp2 - sdot * (c2 * d1 + w * d2)
+        (k00, k01, k02), (k10, k11, k12), (k20, k21, k22) = self._K
+        e0, e1, e2 = s - s_d, d2, d3
+        f0, f1, f2 = sdot - sdot_d, dd1, dd2  # ė
+        b0 = sdot_d - (k00 * e0 + k01 * e1 + k02 * e2)  # β = ξ̇_d - K e
+        b1 = -(k10 * e0 + k11 * e1 + k12 * e2)
+        b2 = -(k20 * e0 + k21 * e1 + k22 * e2)
+        bd0 = sddot_d - (k00 * f0 + k01 * f1 + k02 * f2)  # β̇ = ξ̈_d - K ė
+        bd1 = -(k10 * f0 + k11 * f1 + k12 * f2)
+        bd2 = -(k20 * f0 + k21 * f1 + k22 * f2)
+        # v = S γ + ρ T with γ = L⁻¹ β; v̇ = S (ṡ W γ + γ̇ + ρ ṡ (0, c1, c2)) + ρ̇ T.
+        g0, g1, g2 = g * b0, b1 - a2 * b0, b2 - a3 * b0
+        delta_dot = sdot * (f.dc1 * d2 + f.dc2 * d3) + c1 * dd1 + c2 * dd2
+        a2_dot = sdot * (f.dw * d3 - f.dc1 * d1) + w * dd2 - c1 * dd0
+        a3_dot = -sdot * (f.dw * d2 + f.dc2 * d1) - w * dd1 - c2 * dd0
+        gd0 = -delta_dot * b0 + g * bd0
+        gd1 = bd1 - a2_dot * b0 - a2 * bd0
+        gd2 = bd2 - a3_dot * b0 - a3 * bd0
+        v = S @ np.array([g0 + rho, g1, g2])
+        v_dot = S @ np.array(
+            [
+                sdot * (-c1 * g1 - c2 * g2) + gd0 + rho_dot,
+                sdot * (c1 * g0 - w * g2) + gd1 + rho * sdot * c1,
+                sdot * (c2 * g0 + w * g1) + gd2 + rho * sdot * c2,
+            ]
+        )
         qdot_ref, qddot_ref, mu, lam2 = self._joint_level(q, qdot, J, Jdot, v, v_dot)
+        state = PathState(self.formulation, f, d, rho)
+        xi_d = np.array([s_d, 0.0, 0.0])
         return KinematicOutput(
-            qdot_ref, qddot_ref, state, p, pdot, xi_d, e, sdot, mu, float(np.sqrt(lam2))
+            qdot_ref,
+            qddot_ref,
+            state,
+            p,
+            pdot,
+            xi_d,
+            np.array([e0, e1, e2]),
+            sdot,
+            mu,
+            math.sqrt(lam2),
         )
 
     def _joint_level(
@@ -131,9 +194,14 @@ class KinematicController:
         v_dot: FloatArray,
     ) -> tuple[FloatArray, FloatArray, float, float]:
         """q̇_ref = J⁺ v + (I - J⁺J) z and its time derivative (J⁺ damped near singularities)."""
+        n = J.shape[1]
+        if n == 3:
+            det, Jinv = _inverse3(J)
+            if det * det >= self.mu0**2:  # away from singularities: plain J⁻¹
+                qdot_ref = Jinv @ v
+                return qdot_ref, Jinv @ (v_dot - Jdot @ qdot_ref), abs(det), 0.0
         A0 = J @ J.T
         mu2 = max(float(np.linalg.det(A0)), 0.0)
-        n = J.shape[1]
         lam2, lam2_dot = 0.0, 0.0
         if mu2 < self.mu0**2:
             x = 1.0 - mu2 / self.mu0**2
@@ -142,10 +210,6 @@ class KinematicController:
                 2.0 * mu2 * float(np.trace(np.linalg.solve(A0, Jdot @ J.T))) if mu2 > 0 else 0.0
             )
             lam2_dot = -2.0 * self.lambda_max**2 * x * mu2_dot / self.mu0**2
-        if n == 3 and lam2 == 0.0:
-            qdot_ref = np.linalg.solve(J, v)
-            qddot_ref = np.linalg.solve(J, v_dot - Jdot @ qdot_ref)
-            return qdot_ref, qddot_ref, float(np.sqrt(mu2)), lam2
         A = A0 + lam2 * np.eye(3)
         A_dot = Jdot @ J.T + J @ Jdot.T + lam2_dot * np.eye(3)
         Jp = np.linalg.solve(A, J).T  # Jᵀ A⁻¹ (A symmetric)
@@ -179,10 +243,13 @@ class ComputedTorque:
         a_hat: FloatArray,
     ) -> tuple[FloatArray, FloatArray]:
         """(u, d â/dt); the latter is empty for this non-adaptive law."""
-        r = self.robot
+        m, d = self.robot.model, self.robot.data
+        e = qdot - qdot_ref
         # rnea gives M q̈_ref + C(q, q̇) q̇ + D; correct the velocity the Coriolis term multiplies.
-        u = r.inverse_dynamics(q, qdot, qddot_ref) + r.coriolis_matrix(q, qdot) @ (qdot_ref - qdot)
-        u -= self.Kd @ (qdot - qdot_ref)
+        u = (
+            pin.rnea(m, d, q, qdot, qddot_ref)
+            - (pin.computeCoriolisMatrix(m, d, q, qdot) + self.Kd) @ e
+        )
         return u, np.empty(0)
 
 

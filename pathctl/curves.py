@@ -92,6 +92,15 @@ class Curve(ABC):
         out = self._jet(arr.reshape(-1), order)
         return out.reshape((order + 1, *arr.shape, 3))
 
+    def jet_at(self, s: float, order: int = MAX_ORDER) -> FloatArray:
+        """``[r, r', ..., r^(order)]`` at one float s, shape (order + 1, 3): the inner loop's path."""
+        if not (self.s_min <= s <= self.s_max):  # also False for NaN
+            self.check_s(s)  # raises the detailed error
+        return self._jet_at(float(s), order)
+
+    def _jet_at(self, s: float, order: int) -> FloatArray:
+        return self._jet(np.array([s]), order)[:, 0, :]
+
     def __call__(self, s: ArrayLike, order: int = 0) -> FloatArray:
         """Return the ``order``-th derivative of r at s (``order = 0``: the position, m)."""
         return self.jet(s, order)[order]
@@ -142,7 +151,7 @@ class Curve(ABC):
         *,
         samples: int = 2001,
         tol: float = 1e-12,
-        chunk: int = 2048,
+        chunk: int = 4096,
     ) -> FloatArray:
         """Orthogonal projections of many points (n, 3) at once, vectorized: shape (n,).
 
@@ -157,11 +166,12 @@ class Curve(ABC):
         self.check_s([lo, hi])
         grid = np.linspace(lo, hi, samples)
         rg = self(grid)
+        rg2 = (rg**2).sum(axis=1)
         out = np.empty(len(pts))
         for start in range(0, len(pts), chunk):
             p = pts[start : start + chunk]
-            d2 = ((p[:, None, :] - rg[None, :, :]) ** 2).sum(axis=-1)
-            s = grid[np.argmin(d2, axis=1)]
+            # argmin over the grid of |p - r|² = |p|² - 2 p·r + |r|² (|p|² is the same per row).
+            s = grid[np.argmin(rg2[None, :] - 2.0 * (p @ rg.T), axis=1)]
             for _ in range(50):
                 r, t, dt = self.jet(s, 2)
                 e = p - r
@@ -293,6 +303,17 @@ class Helix(Curve):
             out[k, :, 1] = scale * y
             out[k, :, 2] = z
         return out
+
+    def _jet_at(self, s: float, order: int) -> FloatArray:
+        a, b, c = self.a, self.b, self.c
+        cs, sn = math.cos(s / c), math.sin(s / c)
+        planar = ((cs, sn), (-sn, cs), (-cs, -sn), (sn, -cs), (cs, sn))
+        rows = []
+        for k in range(order + 1):
+            x, y = planar[k]
+            scale = a / c**k
+            rows.append((scale * x, scale * y, b * s / c if k == 0 else (b / c if k == 1 else 0.0)))
+        return np.array(rows)
 
     def __repr__(self) -> str:
         return f"Helix(a={self.a:g}, b={self.b:g})"

@@ -23,11 +23,13 @@ frames are used:
 
 from __future__ import annotations
 
+import bisect
 import math
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.polynomial import chebyshev
 from numpy.typing import ArrayLike
 
 from pathctl.curves import Curve, FloatArray, as_vector3
@@ -41,6 +43,7 @@ from pathctl.errors import (
 
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(12)
 _AXES = np.eye(3)
+_CHEB_POINTS = 16
 
 
 @dataclass(frozen=True)
@@ -133,6 +136,11 @@ class Frame(ABC):
 
     __call__ = evaluate
 
+    def at(self, s: float) -> FrameSample:
+        """The frame at one float s: the same values as :meth:`evaluate`, computed on Python floats
+        for the simulation's inner loop."""
+        return self.evaluate(s)
+
     def check_s(self, s: ArrayLike) -> FloatArray:
         """s as an array, checked to be finite and inside the frame's domain."""
         return self.curve.check_s(s)
@@ -144,6 +152,22 @@ class Frame(ABC):
     @abstractmethod
     def _evaluate(self, s: FloatArray) -> tuple[FloatArray, ...]:
         """(r, S, c1, c2, w) at the checked 1-D array s."""
+
+
+def _dot(a: list[float], b: list[float]) -> float:
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+
+
+def _cross(a: list[float], b: list[float]) -> list[float]:
+    return [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+
+
+def _clenshaw(u: float, c: list[float]) -> float:
+    """Σ c_k T_k(u) by Clenshaw's recurrence."""
+    b1 = b2 = 0.0
+    for ck in reversed(c[1:]):
+        b1, b2 = 2.0 * u * b1 - b2 + ck, b1
+    return u * b1 - b2 + c[0]
 
 
 def _serret_frenet(
@@ -177,6 +201,20 @@ class SerretFrenet(Frame):
     def __init__(self, curve: Curve, *, kappa_tol: float = 1e-9) -> None:
         super().__init__(curve)
         self.kappa_tol = float(kappa_tol)
+
+    def at(self, s: float) -> FrameSample:
+        (r, t, dt, ddt, dddt) = self.curve.jet_at(s, 4).tolist()
+        kappa = math.sqrt(dt[0] ** 2 + dt[1] ** 2 + dt[2] ** 2)
+        if not kappa > self.kappa_tol:
+            raise ZeroCurvatureError(s, kappa, self.kappa_tol)
+        n = [x / kappa for x in dt]
+        b = _cross(t, n)
+        txdt = _cross(t, dt)
+        tau = _dot(txdt, ddt) / kappa**2
+        dkappa = _dot(ddt, n)
+        dtau = _dot(txdt, dddt) / kappa**2 - 2.0 * tau * dkappa / kappa
+        S = np.array([[t[0], n[0], b[0]], [t[1], n[1], b[1]], [t[2], n[2], b[2]]])
+        return FrameSample(s, np.array(r), S, kappa, 0.0, tau, dkappa, 0.0, dtau)
 
     def _evaluate(self, s: FloatArray) -> tuple[FloatArray, ...]:
         jet = self.curve.jet(s, 4)
@@ -387,6 +425,29 @@ class Bishop(Frame):
             phi[i] = self._angle_in(n1, x[i + 1], self._axis[i]) + integrals[i]
             n1 = self._normal_from(phi[i], x[i], self._axis[i])
         self._phi = phi
+        # φ on each interval as a Chebyshev series, interpolated at Chebyshev points where φ comes
+        # from the quadrature: evaluation then costs one series instead of a quadrature.
+        u = np.cos(np.pi * (np.arange(_CHEB_POINTS) + 0.5) / _CHEB_POINTS)
+        a, b = x[:-1, None], x[1:, None]
+        pts = 0.5 * (a + b) + 0.5 * (b - a) * u[None, :]
+        left = np.broadcast_to(a, pts.shape).reshape(-1)
+        ints = self._twist_integral(left, pts.reshape(-1), np.repeat(self._axis, _CHEB_POINTS))
+        values = phi[:, None] - ints.reshape(pts.shape)
+        self._cheb = chebyshev.chebfit(u, values.T, _CHEB_POINTS - 1)  # (points, intervals)
+        self._cheb_lists = self._cheb.T.tolist()
+        self._node_list = x.tolist()
+
+    def phi_by_quadrature(self, s: ArrayLike) -> FloatArray:
+        """φ(s) straight from the quadrature (the reference for the Chebyshev series)."""
+        s = np.atleast_1d(self.check_s(s)).astype(float)
+        x = self._nodes
+        i = np.clip(np.searchsorted(x, s, side="right") - 1, 0, len(x) - 2)
+        return self._phi[i] - self._twist_integral(x[i], s, self._axis[i])
+
+    def _phi_at(self, s: FloatArray, i: np.ndarray) -> FloatArray:
+        x = self._nodes
+        u = (2.0 * s - x[i] - x[i + 1]) / (x[i + 1] - x[i])
+        return chebyshev.chebval(u, self._cheb[:, i], tensor=False)
 
     # -- evaluation ------------------------------------------------------------------------------
 
@@ -401,11 +462,40 @@ class Bishop(Frame):
             )
         return arr
 
+    def at(self, s: float) -> FrameSample:
+        lo, hi = self.span
+        if not (lo <= s <= hi):
+            self.check_s(s)  # raises the detailed error
+        x = self._node_list
+        i = min(max(bisect.bisect_right(x, s) - 1, 0), len(x) - 2)
+        phi = _clenshaw((2.0 * s - x[i] - x[i + 1]) / (x[i + 1] - x[i]), self._cheb_lists[i])
+        (r, t, dt, ddt) = self.curve.jet_at(s, 3).tolist()
+        if self.reference == "serret-frenet":
+            kappa = math.sqrt(_dot(dt, dt))
+            if not kappa > self.kappa_tol:
+                raise ZeroCurvatureError(s, kappa, self.kappa_tol)
+            f1 = [v / kappa for v in dt]
+        else:
+            a = int(self._axis[i])
+            at = t[a]
+            m = [-at * t[0], -at * t[1], -at * t[2]]
+            m[a] += 1.0
+            norm = math.sqrt(_dot(m, m))
+            f1 = [v / norm for v in m]
+        f2 = _cross(t, f1)
+        cp, sp = math.cos(phi), math.sin(phi)
+        n1 = [cp * f1[k] + sp * f2[k] for k in range(3)]
+        n2 = [cp * f2[k] - sp * f1[k] for k in range(3)]
+        S = np.array([[t[0], n1[0], n2[0]], [t[1], n1[1], n2[1]], [t[2], n1[2], n2[2]]])
+        return FrameSample(
+            s, np.array(r), S, _dot(dt, n1), _dot(dt, n2), 0.0, _dot(ddt, n1), _dot(ddt, n2), 0.0
+        )
+
     def _evaluate(self, s: FloatArray) -> tuple[FloatArray, ...]:
         x = self._nodes
         i = np.clip(np.searchsorted(x, s, side="right") - 1, 0, len(x) - 2)
         axis = self._axis[i]
-        phi = self._phi[i] - self._twist_integral(x[i], s, axis)
+        phi = self._phi_at(s, i)
         jet = self.curve.jet(s, 3)
         f1, f2, _ = self._reference_frame(s, jet, axis)
         cp, sp = np.cos(phi)[:, None], np.sin(phi)[:, None]

@@ -128,8 +128,8 @@ def delta_map(n: int = 100) -> dict[str, np.ndarray]:
         np.linspace(-2.0, 2.0, n), np.linspace(-math.pi, math.pi, n), indexing="ij"
     )
     q = np.column_stack([np.zeros(q2.size), q2.ravel(), q3.ravel()])
-    p = np.array([robot.position(qi) for qi in q])
-    s = helix.project_many(p, (-30.0, 30.0), samples=1201)
+    p = robot.positions(q)
+    s = helix.project_many(p, (-30.0, 30.0), samples=301)
     ok = np.isfinite(s)
     delta = np.full(len(p), np.nan)
     r, _, dt = helix.jet(s[ok], 2)

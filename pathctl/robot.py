@@ -275,6 +275,18 @@ class Robot:
         pin.forwardKinematics(self.model, self.data, q)
         return np.array(pin.updateFramePlacement(self.model, self.data, self.frame_id).translation)
 
+    def positions(self, qs: ArrayLike) -> FloatArray:
+        """k(q) for many configurations at once, shape (m, nq) -> (m, 3)."""
+        qs = np.asarray(qs, dtype=float)
+        if qs.ndim != 2 or qs.shape[1] != self.nq or not np.all(np.isfinite(qs)):
+            raise InvalidParameterError(f"qs must be a finite array of shape (m, {self.nq})")
+        m, d, fid = self.model, self.data, self.frame_id
+        out = np.empty((len(qs), 3))
+        for i, q in enumerate(qs):
+            pin.forwardKinematics(m, d, q)
+            out[i] = pin.updateFramePlacement(m, d, fid).translation
+        return out
+
     def placement(self, q: ArrayLike) -> pin.SE3:
         """The guidance frame's pose in the world."""
         q = self.check_q(q)
@@ -299,7 +311,12 @@ class Robot:
     def kinematics(self, q: ArrayLike, v: ArrayLike) -> tuple[FloatArray, FloatArray, FloatArray]:
         """(p, J, J̇) in one pass: the guidance point (m), its 3 x nv Jacobian in world axes and the
         Jacobian's time derivative along q̇ = v (LOCAL_WORLD_ALIGNED, linear rows)."""
-        q, v = self.check_q(q), self.check_v(v)
+        return self._kinematics(self.check_q(q), self.check_v(v))
+
+    def _kinematics(
+        self, q: FloatArray, v: FloatArray
+    ) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """:meth:`kinematics` without the argument checks, for the inner loop."""
         m, d = self.model, self.data
         pin.computeJointJacobiansTimeVariation(m, d, q, v)  # also runs forward kinematics
         p = np.array(pin.updateFramePlacement(m, d, self.frame_id).translation)

@@ -19,6 +19,7 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
+import pinocchio as pin
 from numpy.typing import ArrayLike
 from scipy.integrate import DOP853, LSODA, RK45, Radau
 
@@ -47,8 +48,9 @@ class ClosedLoop:
         return self.kinematic.robot
 
     def unpack(self, x: FloatArray) -> tuple[FloatArray, FloatArray, float, FloatArray]:
-        nv = self.robot.nv
-        q = self.robot.integrate(self.q0, x[:nv])
+        robot = self.robot
+        nv = robot.nv
+        q = pin.integrate(robot.model, self.q0, x[:nv])
         return q, x[nv : 2 * nv], float(x[2 * nv]), x[2 * nv + 1 :]
 
     def pack(self, q: FloatArray, qdot: FloatArray, s: float, a_hat: FloatArray) -> FloatArray:
@@ -60,7 +62,7 @@ class ClosedLoop:
         q, qdot, s, a_hat = self.unpack(x)
         kin = self.kinematic(t, q, qdot, s)
         u, a_hat_dot = self.dynamic(q, qdot, kin.qdot_ref, kin.qddot_ref, a_hat)
-        qddot = self.robot.forward_dynamics(q, qdot, u)
+        qddot = pin.aba(self.robot.model, self.robot.data, q, qdot, u)
         xdot = np.concatenate([qdot, qddot, [kin.sdot], a_hat_dot])
         return xdot, kin, u
 
@@ -73,9 +75,10 @@ class ClosedLoop:
             raise SimulationStop(f"non-finite state derivative at t = {t:.6g} s (divergence)")
         return xdot
 
-    def record(self, t: float, x: FloatArray) -> dict[str, FloatArray]:
-        """All recorded signals at (t, x) (see :data:`pathctl.results.SIGNALS`)."""
-        _, kin, u = self.evaluate(t, x)
+    def record(self, t: float, x: FloatArray, evaluation=None) -> dict[str, FloatArray]:
+        """All recorded signals at (t, x) (see :data:`pathctl.results.SIGNALS`); ``evaluation`` is
+        :meth:`evaluate`'s result at (t, x) if already computed."""
+        _, kin, u = self.evaluate(t, x) if evaluation is None else evaluation
         q, qdot, s, a_hat = self.unpack(x)
         st = kin.state
         e_qdot = qdot - kin.qdot_ref
@@ -187,6 +190,88 @@ def simulate(
         method=method,
         rtol=rtol,
         atol=atol,
+        joint_names=robot.joint_names,
+        frame_axes=list(loop.kinematic.frame.axis_names),
+        formulation=loop.kinematic.formulation,
+    )
+    if isinstance(loop.dynamic, AdaptiveController):
+        info["a_true"] = loop.dynamic.unknown.a_true.tolist()
+        info["a_names"] = list(loop.dynamic.unknown.names)
+    return Results(stack_records(records), info)
+
+
+def simulate_sampled(
+    loop: ClosedLoop,
+    *,
+    rate: float = 1000.0,
+    substeps: int = 2,
+    qdot0: ArrayLike | None = None,
+    s0: float,
+    a0: ArrayLike | None = None,
+    duration: float,
+    output_rate: float = 100.0,
+    margin_stop: float = 1e-9,
+    mu_stop: float = 1e-6,
+    meta: dict | None = None,
+) -> Results:
+    """A digital controller at ``rate`` Hz with zero-order hold on u.
+
+    At each sample t_k the controller reads (q, q̇) and its own states (s, â), computes u_k and the
+    rates of s and â; u_k is held over [t_k, t_k+1) while the plant (q, q̇) is integrated by
+    ``substeps`` classical Runge–Kutta steps, and s, â advance by the held rates (forward Euler,
+    as a digital controller updates its states). Signals are recorded at ``output_rate`` Hz.
+    """
+    if not (rate > 0 and math.isfinite(rate)):
+        raise InvalidParameterError(f"rate must be a positive number of Hz, got {rate!r}")
+    if substeps < 1:
+        raise InvalidParameterError(f"substeps must be >= 1, got {substeps!r}")
+    robot = loop.robot
+    model, data = robot.model, robot.data
+    nv = robot.nv
+    qdot0 = np.zeros(nv) if qdot0 is None else robot.check_v(qdot0, "qdot0")
+    n_par = loop.dynamic.n_params
+    a0 = np.zeros(n_par) if a0 is None else np.asarray(a0, dtype=float).reshape(-1)
+    x = loop.pack(loop.q0, qdot0, float(s0), a0)
+    T = 1.0 / rate
+    h = T / substeps
+    n_samples = int(round(duration * rate))
+    every = max(1, int(round(rate / output_rate)))
+    records, status, reason = [], "completed", ""
+    wall = time.perf_counter()
+
+    def plant(y: FloatArray, u: FloatArray) -> FloatArray:
+        q = pin.integrate(model, loop.q0, y[:nv])
+        return np.concatenate([y[nv:], pin.aba(model, data, q, y[nv:], u)])
+
+    try:
+        for k in range(n_samples + 1):
+            t = k * T
+            evaluation = loop.evaluate(t, x)
+            xdot, _, u = evaluation
+            if not np.all(np.isfinite(xdot)):
+                raise SimulationStop(f"non-finite state derivative at t = {t:.6g} s (divergence)")
+            if k % every == 0 or k == n_samples:
+                rec = loop.record(t, x, evaluation)
+                records.append(rec)
+                _check_limits(rec, margin_stop, mu_stop)
+            if k == n_samples:
+                break
+            y = x[: 2 * nv].copy()
+            for _ in range(substeps):  # RK4 with u held
+                k1 = plant(y, u)
+                k2 = plant(y + 0.5 * h * k1, u)
+                k3 = plant(y + 0.5 * h * k2, u)
+                k4 = plant(y + h * k3, u)
+                y = y + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+            x = np.concatenate([y, x[2 * nv :] + T * xdot[2 * nv :]])
+    except (SimulationStop, PathctlError) as exc:
+        status, reason = "stopped", str(exc)
+    info = dict(meta or {})
+    info.update(
+        status=status,
+        reason=reason,
+        wall_time=time.perf_counter() - wall,
+        method=f"sampled {rate:g} Hz, ZOH, RK4 x {substeps}",
         joint_names=robot.joint_names,
         frame_axes=list(loop.kinematic.frame.axis_names),
         formulation=loop.kinematic.formulation,

@@ -128,3 +128,13 @@ def test_gains_must_be_positive_definite():
         gain_matrix([1.0, 0.0, 2.0], 3, "Kd")
     with pytest.raises(InvalidParameterError, match="3 entries"):
         gain_matrix([1.0, 2.0], 3, "Kk")
+
+
+def test_inverse3_against_numpy():
+    from pathctl.control import _inverse3
+
+    for _ in range(20):
+        A = RNG.normal(size=(3, 3))
+        det, inv = _inverse3(A)
+        assert det == pytest.approx(np.linalg.det(A), rel=1e-12)
+        np.testing.assert_allclose(inv @ A, np.eye(3), atol=1e-10)

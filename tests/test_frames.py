@@ -235,3 +235,50 @@ def test_invariant_derivatives_by_finite_differences(make):
     for name in ("c1", "c2", "w"):
         fd = (getattr(fp, name) - getattr(fm, name)) / (2 * h)
         np.testing.assert_allclose(getattr(f, "d" + name), fd, atol=1e-6, err_msg=name)
+
+
+@pytest.mark.parametrize("curve", [Helix(1.0, 0.1), inflected_curve(3)], ids=["helix", "cubic"])
+def test_chebyshev_phi_matches_the_quadrature(curve):
+    frame = Bishop(curve, span=(0.0, 10.0) if curve.s_max == math.inf else None)
+    lo, hi = frame.span
+    s = np.linspace(lo, hi, 3001)
+    np.testing.assert_allclose(
+        frame._phi_at(
+            s, np.clip(np.searchsorted(frame._nodes, s, "right") - 1, 0, len(frame._nodes) - 2)
+        ),
+        frame.phi_by_quadrature(s),
+        atol=1e-13,
+    )
+
+
+def spiral_spline() -> WaypointSpline:
+    t = np.linspace(0.0, 5.0, 15)
+    return WaypointSpline(np.column_stack([np.cos(t), np.sin(t), 0.3 * t**1.5]), 5)
+
+
+CASES = [(v, c) for v in FRAME_VARIANTS for c in ("helix", "spline")] + [("bishop", "inflection")]
+
+
+@pytest.mark.parametrize("variant, curve_name", CASES)
+def test_scalar_fast_path_equals_the_vectorized_one(variant, curve_name):
+    curve = {
+        "helix": lambda: Helix(1.0, 0.1),
+        "spline": spiral_spline,
+        "inflection": inflected_curve,
+    }[curve_name]()
+    span = (0.0, 12.0) if curve.s_max == math.inf else (0.0, curve.length)
+    if variant == "bishop":  # Serret–Frenet is undefined at the inflection: an explicit N1(s0)
+        frame = Bishop(curve, span=span)
+    else:
+        frame = make_frame(variant, curve, span=span, angle=0.4)
+    for s in np.linspace(span[0], span[1], 37):
+        a, b = frame.at(float(s)), frame(s)
+        np.testing.assert_allclose(a.S, b.S, atol=1e-14)
+        np.testing.assert_allclose(a.r, b.r, atol=1e-14)
+        for name in ("c1", "c2", "w", "dc1", "dc2", "dw"):
+            assert getattr(a, name) == pytest.approx(float(getattr(b, name)), abs=1e-12), name
+    with pytest.raises(DomainError):
+        frame.at(float("nan"))
+    if curve.s_max < math.inf or isinstance(frame, Bishop):
+        with pytest.raises(DomainError):
+            frame.at(span[1] + 1.0)

@@ -251,3 +251,8 @@ def test_bad_robot_input(tmp_path, rtr):
 def test_shipped_urdf_found_from_any_directory(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     assert Robot.load("rtr").frame == "tip"
+
+
+def test_positions_vectorized(arm):
+    qs = np.array([random_state(arm)[0] for _ in range(5)])
+    np.testing.assert_allclose(arm.positions(qs), [arm.position(q) for q in qs], atol=1e-15)

@@ -1,0 +1,33 @@
+"""The sampled (digital, zero-order hold) controller against the continuous one."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from pathctl.errors import InvalidParameterError
+from pathctl.scenario import Scenario
+from pathctl.simulate import simulate, simulate_sampled
+
+
+@pytest.fixture(scope="module")
+def built():
+    return Scenario.load("default", ["simulation.duration=5.0"]).build()
+
+
+def test_high_rate_sampling_matches_the_continuous_loop(built):
+    cont = simulate(built.loop, s0=built.s0, duration=5.0, rtol=1e-10, atol=1e-12)
+    errors = {}
+    for rate in (200.0, 1000.0):
+        samp = simulate_sampled(built.loop, rate=rate, s0=built.s0, duration=5.0)
+        assert samp.status == "completed"
+        np.testing.assert_allclose(samp["t"], cont["t"], atol=1e-12)
+        errors[rate] = np.abs(samp["e_xi"] - cont["e_xi"]).max()
+    # ZOH error is first order in the period: 5x the rate, about 5x smaller.
+    assert errors[1000.0] < 2e-4
+    assert 3.0 < errors[200.0] / errors[1000.0] < 8.0
+
+
+def test_sampled_arguments_are_checked(built):
+    with pytest.raises(InvalidParameterError, match="rate"):
+        simulate_sampled(built.loop, rate=0.0, s0=built.s0, duration=1.0)
