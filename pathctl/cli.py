@@ -108,6 +108,15 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_compare(args: argparse.Namespace) -> int:
+    from pathctl.compare import compare, markdown, write
+
+    rows = compare(args.duration)
+    print(markdown(rows))
+    print(f"table written to {write(rows, Path(args.out))}")
+    return 0
+
+
 def frames_report(
     a: float,
     b: float,
@@ -254,6 +263,17 @@ def build_parser() -> argparse.ArgumentParser:
     )
     rep.add_argument("--no-progress", action="store_true", help="no progress bar")
     rep.set_defaults(func=_cmd_reproduce)
+
+    cmp = sub.add_parser(
+        "compare",
+        help="tool held relative to the path frame: Serret–Frenet vs Bishop references (panda)",
+        description="Run panda's pose scenarios (helix, line-arc path) with Serret–Frenet and Bishop"
+        " references and tabulate the tool's total and peak rotation about the path tangent, the"
+        " joint effort and the tracking errors (compare.md, compare.json).",
+    )
+    cmp.add_argument("--out", default="pathctl-compare", help="output folder")
+    cmp.add_argument("--duration", type=float, help="shorten the runs to this many seconds")
+    cmp.set_defaults(func=_cmd_compare)
 
     frames = sub.add_parser(
         "frames",

@@ -54,6 +54,20 @@ def gain_matrix(value: ArrayLike, size: int, name: str) -> FloatArray:
     return K
 
 
+def _rotation(value: ArrayLike) -> FloatArray:
+    """A rotation matrix from a rotation vector (3,) in rad or a 3 x 3 rotation matrix."""
+    R = np.asarray(value, dtype=float)
+    if R.shape == (3,):
+        return np.array(pin.exp3(R))
+    if R.shape != (3, 3) or not np.all(np.isfinite(R)):
+        raise InvalidParameterError(
+            f"tool_rotation must be a rotation vector (3,) or a 3x3 matrix, got shape {R.shape}"
+        )
+    if np.abs(R.T @ R - np.eye(3)).max() > 1e-9 or np.linalg.det(R) < 0:
+        raise InvalidParameterError("tool_rotation is not a rotation matrix (RᵀR = I, det R = 1)")
+    return R
+
+
 def _inverse3(A: FloatArray) -> tuple[float, FloatArray]:
     """(det A, A⁻¹) of a 3 x 3 matrix by cofactors (A⁻¹ = NaN-free garbage if det = 0: check it)."""
     (a, b, c), (d, e, f), (g, h, i) = A.tolist()
@@ -84,6 +98,11 @@ class KinematicOutput:
     sdot: float
     manipulability: float
     damping: float
+    #: Pose task only: the orientation error e_o = log(R R_dᵀ) (rad, world axes), the tool's rotation
+    #: R and angular velocity ω (rad/s, world axes).
+    e_o: FloatArray | None = None
+    R_tool: FloatArray | None = None
+    omega: FloatArray | None = None
 
 
 class KinematicController:
@@ -105,6 +124,8 @@ class KinematicController:
         k_null: float = 1.0,
         mu0: float = 1e-3,
         lambda_max: float = 0.05,
+        tool_rotation: ArrayLike | None = None,
+        Ko: float = 1.0,
     ) -> None:
         self.robot = robot
         self.frame = frame
@@ -116,6 +137,15 @@ class KinematicController:
         self.k_null = float(k_null)
         self.mu0 = float(mu0)
         self.lambda_max = float(lambda_max)
+        self.R_rel = None if tool_rotation is None else _rotation(tool_rotation)
+        if self.R_rel is not None and robot.nv < 6:
+            raise InvalidParameterError(
+                f"a pose task (position and orientation, 6-D) needs at least 6 joints; {robot.name}"
+                f" has {robot.nv}: follow the path with the position task (no tool_rotation)"
+            )
+        if not (math.isfinite(Ko) and Ko > 0):
+            raise InvalidParameterError(f"Ko must be a positive scalar gain (1/s), got {Ko!r}")
+        self.Ko = float(Ko)
 
     def __call__(self, t: float, q: FloatArray, qdot: FloatArray, s: float) -> KinematicOutput:
         """q̇_ref (eq. 41), its exact rate q̈_ref, and what was computed on the way.
@@ -123,7 +153,12 @@ class KinematicController:
         The task-space part is :meth:`PathState.pdot_for` written out on floats (the projection's
         tests check that form; the controller's tests check this one against finite differences).
         """
-        p, J, Jdot = self.robot._kinematics(q, qdot)
+        pose = self.R_rel is not None
+        if pose:
+            p, R_tool, J6, J6dot = self.robot._kinematics6(q, qdot)
+            J, Jdot = J6[:3], J6dot[:3]
+        else:
+            p, J, Jdot = self.robot._kinematics(q, qdot)
         pdot = J @ qdot
         s_d, sdot_d, sddot_d = self.pace(t)
         f = self.frame.at(s)
@@ -168,9 +203,19 @@ class KinematicController:
                 sdot * (c2 * g0 + w * g1) + gd2 + rho * sdot * c2,
             ]
         )
-        qdot_ref, qddot_ref, mu, lam2 = self._joint_level(q, qdot, J, Jdot, v, v_dot)
         state = PathState(self.formulation, f, d, rho)
         xi_d = np.array([s_d, 0.0, 0.0])
+        e_xi = np.array([e0, e1, e2])
+        if not pose:
+            qdot_ref, qddot_ref, mu, lam2 = self._joint_level(q, qdot, J, Jdot, v, v_dot)
+            return KinematicOutput(
+                qdot_ref, qddot_ref, state, p, pdot, xi_d, e_xi, sdot, mu, math.sqrt(lam2)
+            )
+        omega = J6[3:] @ qdot
+        w_ref, w_ref_dot, e_o = self._orientation(f, R_tool, omega, sdot, b0, bd0)
+        qdot_ref, qddot_ref, mu, lam2 = self._joint_level(
+            q, qdot, J6, J6dot, np.concatenate([v, w_ref]), np.concatenate([v_dot, w_ref_dot])
+        )
         return KinematicOutput(
             qdot_ref,
             qddot_ref,
@@ -178,11 +223,34 @@ class KinematicController:
             p,
             pdot,
             xi_d,
-            np.array([e0, e1, e2]),
+            e_xi,
             sdot,
             mu,
             math.sqrt(lam2),
+            e_o,
+            R_tool,
+            omega,
         )
+
+    def _orientation(self, f, R_tool, omega, sdot, sdot_ref, sdot_ref_dot):
+        """ω_ref = E ω_d* - K_o e_o and its exact rate, with E = R R_dᵀ, R_d = S(s) R_rel and
+        ω_d* = ṡ_ref S (w, -c2, c1) the frame's angular velocity at the commanded rate ṡ_ref = β1.
+
+        e_o = log(E) obeys ė_o = J_l⁻¹(e_o)(ω - ṡ E S ω_loc); with ω = ω_ref and ṡ = β1 (the
+        kinematic level) this is ė_o = -K_o J_l⁻¹(e_o) e_o = -K_o e_o, since e_o is an eigenvector
+        of J_l⁻¹ with eigenvalue 1: the orientation error decays exactly like exp(-K_o t).
+        """
+        S = f.S
+        E = R_tool @ (S @ self.R_rel).T
+        e_o = pin.log3(E)
+        Sw = S @ np.array([f.w, -f.c2, f.c1])  # the frame's angular velocity per metre of s
+        omega_E = omega - sdot * (E @ Sw)  # Ė = [ω_E]x E
+        e_o_dot = pin.Jlog3(E) @ (E.T @ omega_E)
+        wd = E @ (sdot_ref * Sw)
+        # d/dt (S ω_loc) = ṡ S ω_loc' (the W ω_loc term is ω_loc x ω_loc = 0).
+        Sw_dot = sdot * (S @ np.array([f.dw, -f.dc2, f.dc1]))
+        wd_dot = np.cross(omega_E, wd) + E @ (sdot_ref_dot * Sw + sdot_ref * Sw_dot)
+        return wd - self.Ko * e_o, wd_dot - self.Ko * e_o_dot, e_o
 
     def _joint_level(
         self,
@@ -194,8 +262,8 @@ class KinematicController:
         v_dot: FloatArray,
     ) -> tuple[FloatArray, FloatArray, float, float]:
         """q̇_ref = J⁺ v + (I - J⁺J) z and its time derivative (J⁺ damped near singularities)."""
-        n = J.shape[1]
-        if n == 3:
+        m, n = J.shape
+        if m == n == 3:
             det, Jinv = _inverse3(J)
             if det * det >= self.mu0**2:  # away from singularities: plain J⁻¹
                 qdot_ref = Jinv @ v
@@ -210,13 +278,13 @@ class KinematicController:
                 2.0 * mu2 * float(np.trace(np.linalg.solve(A0, Jdot @ J.T))) if mu2 > 0 else 0.0
             )
             lam2_dot = -2.0 * self.lambda_max**2 * x * mu2_dot / self.mu0**2
-        A = A0 + lam2 * np.eye(3)
-        A_dot = Jdot @ J.T + J @ Jdot.T + lam2_dot * np.eye(3)
+        A = A0 + lam2 * np.eye(m)
+        A_dot = Jdot @ J.T + J @ Jdot.T + lam2_dot * np.eye(m)
         Jp = np.linalg.solve(A, J).T  # Jᵀ A⁻¹ (A symmetric)
         Jp_dot = np.linalg.solve(A, Jdot).T - Jp @ A_dot @ np.linalg.inv(A)
         qdot_ref = Jp @ v
         qddot_ref = Jp_dot @ v + Jp @ v_dot
-        if n > 3 and self.q_rest is not None:
+        if n > m and self.q_rest is not None:
             z = -self.k_null * self.robot.difference(self.q_rest, q)
             z_dot = -self.k_null * qdot
             N = np.eye(n) - Jp @ J

@@ -52,6 +52,12 @@ class Curve(ABC):
     smoothness: float = C_INFINITY
 
     @property
+    def piece_smoothness(self) -> float:
+        """Smoothness class between breakpoints (the same as :attr:`smoothness` unless the curve
+        is made of pieces, like a line-arc path: C1 overall, C∞ piecewise)."""
+        return self.smoothness
+
+    @property
     def bounded(self) -> bool:
         """True when both ends of the domain are finite."""
         return math.isfinite(self.s_min) and math.isfinite(self.s_max)
@@ -426,6 +432,10 @@ class Shifted(Curve):
     @property
     def breakpoints(self) -> FloatArray:
         return self.base.breakpoints
+
+    @property
+    def piece_smoothness(self) -> float:
+        return self.base.piece_smoothness
 
     def _jet(self, s: FloatArray, order: int) -> FloatArray:
         out = self.base._jet(s, order)

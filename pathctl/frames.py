@@ -113,7 +113,7 @@ class Frame(ABC):
             raise InvalidParameterError(
                 f"a frame needs a pathctl Curve, got {type(curve).__name__}"
             )
-        if curve.smoothness < self.min_smoothness:
+        if not self.accepts(curve):
             raise SmoothnessError(
                 f"the {self.name} frame needs a curve of class C{self.min_smoothness} or better"
                 f" (Table 1); {curve!r} is only C{curve.smoothness:g}."
@@ -124,6 +124,10 @@ class Frame(ABC):
                 )
             )
         self.curve = curve
+
+    def accepts(self, curve: Curve) -> bool:
+        """Whether the curve is smooth enough for this frame (Table 1)."""
+        return curve.smoothness >= self.min_smoothness
 
     def evaluate(self, s: ArrayLike) -> FrameSample:
         """The frame at s (scalar or 1-D array, metres)."""
@@ -278,6 +282,11 @@ class Bishop(Frame):
     min_smoothness = 2
     name = "Bishop"
     REFERENCES = ("transport", "serret-frenet")
+
+    def accepts(self, curve: Curve) -> bool:
+        """C2, or C1 made of C2 pieces (a line-arc path): parallel transport needs dT/ds only
+        piecewise, and the table's intervals end at the breakpoints. k1, k2 jump there."""
+        return curve.smoothness >= 2 or (curve.smoothness >= 1 and curve.piece_smoothness >= 2)
 
     def __init__(
         self,

@@ -38,7 +38,10 @@ SIGNALS: dict[str, tuple[str, str]] = {
     "S": ("-", "local frame [T M1 M2] at s (3 x 3)"),
     "manipulability": ("SI", "sqrt(det(J Jᵀ))"),
     "damping": ("SI", "damped least squares λ (0 away from singularities)"),
-    "V": ("SI", "Lyapunov function V2 (eq. 46) or V2a (eq. 54)"),
+    "V": ("SI", "Lyapunov function V2 (eq. 46) or V2a (eq. 54) (+ |e_o|²/2 for a pose task)"),
+    "e_o": ("rad", "pose task: orientation error log(R R_dᵀ), world axes"),
+    "R_tool": ("-", "pose task: the guidance frame's rotation (3 x 3)"),
+    "omega": ("rad/s", "pose task: the guidance frame's angular velocity, world axes"),
 }
 
 
@@ -99,6 +102,14 @@ class Results:
             "peak_abs_u": np.abs(self["u"]).max(axis=0).tolist(),
             "min_margin": float(self["margin"].min()),
             "peak_abs_d1": float(np.abs(self["d"][:, 0]).max()),
+            **(
+                {
+                    "final_orientation_error": float(np.linalg.norm(self["e_o"][-1])),
+                    "peak_orientation_error": float(np.linalg.norm(self["e_o"], axis=1).max()),
+                }
+                if "e_o" in self.arrays
+                else {}
+            ),
         }
 
     def format_summary(self) -> str:
@@ -115,6 +126,11 @@ class Results:
             f"smallest margin   {s['min_margin']:.4f} (distance to the orthogonal singularity)",
             f"peak |d1|         {s['peak_abs_d1']:.3e} m (orthogonality residual)",
         ]
+        if "final_orientation_error" in s:
+            lines.append(
+                f"|e_o| final/peak  {s['final_orientation_error']:.3e} /"
+                f" {s['peak_orientation_error']:.3e} rad (tool orientation error)"
+            )
         return "\n".join(lines)
 
 

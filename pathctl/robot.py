@@ -259,6 +259,11 @@ class Robot:
         """A velocity-like vector of size nv, or a clear error."""
         return _vector(v, self.nv, name)
 
+    def normalize(self, q: ArrayLike) -> FloatArray:
+        """q projected on the configuration manifold ((cos, sin) pairs of continuous joints made
+        unit); unchanged for revolute and prismatic joints."""
+        return np.array(pin.normalize(self.model, self.check_q(q)))
+
     def integrate(self, q: ArrayLike, v: ArrayLike, dt: float = 1.0) -> FloatArray:
         """q ⊕ v dt on the configuration manifold (exact for continuous joints)."""
         return np.array(pin.integrate(self.model, self.check_q(q), self.check_v(v) * dt))
@@ -323,6 +328,18 @@ class Robot:
         J = pin.getFrameJacobian(m, d, self.frame_id, _LOCAL_WORLD_ALIGNED)[:3]
         Jdot = pin.getFrameJacobianTimeVariation(m, d, self.frame_id, _LOCAL_WORLD_ALIGNED)[:3]
         return p, np.array(J), np.array(Jdot)
+
+    def _kinematics6(
+        self, q: FloatArray, v: FloatArray
+    ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+        """(p, R, J, J̇) of the guidance frame: position, rotation, and the 6 x nv Jacobian in world
+        axes at the frame's origin (linear rows, then angular) with its time derivative."""
+        m, d = self.model, self.data
+        pin.computeJointJacobiansTimeVariation(m, d, q, v)
+        M = pin.updateFramePlacement(m, d, self.frame_id)
+        J = pin.getFrameJacobian(m, d, self.frame_id, _LOCAL_WORLD_ALIGNED)
+        Jdot = pin.getFrameJacobianTimeVariation(m, d, self.frame_id, _LOCAL_WORLD_ALIGNED)
+        return np.array(M.translation), np.array(M.rotation), np.array(J), np.array(Jdot)
 
     def manipulability(self, q: ArrayLike) -> float:
         """Yoshikawa's measure sqrt(det(J Jᵀ)) of the position Jacobian (m^3 for 3 revolute axes)."""

@@ -31,6 +31,7 @@ from pathctl.errors import InvalidParameterError, PathctlError, UnknownNameError
 from pathctl.frames import Frame, make_frame
 from pathctl.pace import ConstantPace
 from pathctl.parameters import UnknownParameters
+from pathctl.polyline import BlendedPolyline
 from pathctl.projection import PathState
 from pathctl.results import Results
 from pathctl.robot import Robot
@@ -56,6 +57,7 @@ SCHEMA: dict[str, dict[str, Any]] = {
         "start": None,
         "points": None,
         "degree": 3,
+        "blend_radius": None,
         "offset": None,
     },
     "frame": {"variant": "bishop-sf-init", "angle": math.pi / 3, "n1_0": None, "theta0": 0.0},
@@ -71,6 +73,8 @@ SCHEMA: dict[str, dict[str, Any]] = {
         "k_null": 1.0,
         "mu0": 1e-3,
         "lambda_max": 0.05,
+        "tool_rotation": None,
+        "Ko": 1.0,
     },
     "pace": {"sdot": 0.2},
     "initial": {"q": None, "qdot": None, "s": "projection", "window": [0.0, 5.0]},
@@ -86,7 +90,7 @@ SCHEMA: dict[str, dict[str, Any]] = {
     },
 }
 TOP_LEVEL = ("name", "description", "extends")
-PATH_TYPES = ("helix", "line", "circle", "waypoints")
+PATH_TYPES = ("helix", "line", "circle", "waypoints", "polyline")
 DYNAMIC_CONTROLLERS = ("computed-torque", "adaptive")
 
 
@@ -229,6 +233,8 @@ class Scenario:
             )
         elif kind == "waypoints":
             curve = WaypointSpline(need("points"), int(c["degree"]))
+        elif kind == "polyline":
+            curve = BlendedPolyline(need("points"), need("blend_radius"))
         else:
             raise UnknownNameError("path type", kind, PATH_TYPES)
         return Shifted(curve, c["offset"]) if c["offset"] is not None else curve
@@ -238,7 +244,7 @@ class Scenario:
         robot = self.make_robot()
         curve = self.make_curve()
         ini, sim, ctl = self["initial"], self["simulation"], self["control"]
-        q0 = robot.check_q(ini["q"] if ini["q"] is not None else robot.neutral())
+        q0 = robot.normalize(ini["q"] if ini["q"] is not None else robot.neutral())
         qdot0 = robot.check_v(
             ini["qdot"] if ini["qdot"] is not None else np.zeros(robot.nv), "qdot0"
         )
@@ -252,6 +258,17 @@ class Scenario:
         pace = ConstantPace(float(self["pace"]["sdot"]), s0)
         duration = float(sim["duration"])
         frame = self._make_frame(curve, s0, pace, duration)
+        tool = ctl["tool_rotation"]
+        if isinstance(tool, str):
+            if tool != "initial":
+                raise InvalidParameterError(
+                    f'[control] tool_rotation must be "initial" (keep the tool\'s start orientation'
+                    f" relative to the path frame) or a rotation vector [rx, ry, rz] in rad, got {tool!r}"
+                )
+            if robot.nv < 6:
+                tool = [0.0, 0.0, 0.0]  # refused below with the pose task's own message
+            else:
+                tool = frame.at(s0).S.T @ robot.placement(q0).rotation
         kinematic = KinematicController(
             robot,
             frame,
@@ -262,6 +279,8 @@ class Scenario:
             k_null=ctl["k_null"],
             mu0=ctl["mu0"],
             lambda_max=ctl["lambda_max"],
+            tool_rotation=tool,
+            Ko=float(ctl["Ko"]),
         )
         a0 = None
         if ctl["dynamic"] == "computed-torque":

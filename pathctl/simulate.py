@@ -83,6 +83,10 @@ class ClosedLoop:
         st = kin.state
         e_qdot = qdot - kin.qdot_ref
         V = 0.5 * kin.e_xi @ kin.e_xi + 0.5 * e_qdot @ self.robot.mass_matrix(q) @ e_qdot
+        pose = {}
+        if kin.e_o is not None:
+            V += 0.5 * kin.e_o @ kin.e_o
+            pose = {"e_o": kin.e_o, "R_tool": kin.R_tool, "omega": kin.omega}
         if isinstance(self.dynamic, AdaptiveController):
             a_err = a_hat - self.dynamic.unknown.a_true
             V += 0.5 * a_err @ np.linalg.solve(self.dynamic.Gamma, a_err)
@@ -107,6 +111,7 @@ class ClosedLoop:
             "manipulability": kin.manipulability,
             "damping": kin.damping,
             "V": V,
+            **pose,
         }
 
 

@@ -152,6 +152,9 @@ def build_playback(
     add_path(vis["trace"], results["p"], colour=0xFF7F0E)
     size = float(np.linalg.norm(pts.max(axis=0) - pts.min(axis=0)))
     add_triad(vis["frame"], 0.12 * max(size, 0.3))
+    pose = "R_tool" in results.arrays
+    if pose:  # the tool frame beside the path frame: a smaller triad at the guidance point
+        add_triad(vis["tool"], 0.08 * max(size, 0.3))
     vis["point"].set_object(g.Sphere(0.012 * max(size, 0.3)), g.MeshLambertMaterial(color=0xFF7F0E))
     _arrow(vis["projection"]["segment"], 1.0, 0.004 * max(size, 0.3), 0x9467BD, 0)
     set_camera(vis, np.vstack([pts, results["p"]]))
@@ -171,6 +174,8 @@ def build_playback(
             frame["frame"].set_transform(_homogeneous(results["S"][i], results["r"][i]))
             p, r = results["p"][i], results["r"][i]
             frame["point"].set_transform(_homogeneous(np.eye(3), p))
+            if pose:
+                frame["tool"].set_transform(_homogeneous(results["R_tool"][i], p))
             gap = r - p
             length = float(np.linalg.norm(gap))
             R = _rotation_from_x(gap / length) if length > 1e-9 else np.eye(3)
