@@ -154,3 +154,10 @@ def test_frames_scene(tmp_path):
     assert main(["frames", "--s-max", "6", "--out", str(tmp_path)]) == 0
     img = screenshot(tmp_path / "frames.html", tmp_path / "frames.png", 1000)
     assert img.std() > 0.05
+
+
+def test_pose_run_draws_the_tool_frame(tmp_path):
+    res = Scenario.load("ur5-helix-pose", ["simulation.duration=0.5"]).run()
+    page = write_html(res, tmp_path / "pose.html")
+    text = page.read_text()
+    assert "/meshcat/tool" in text and "/meshcat/frame" in text
