@@ -18,6 +18,7 @@ import io
 import math
 import time
 from collections.abc import Iterator, Mapping
+from dataclasses import dataclass
 from pathlib import Path
 
 import meshcat
@@ -34,6 +35,14 @@ from pathctl.robot import Robot
 
 #: Colours of the triad, as in the paper's Fig. 18: T red, first normal blue, second normal green.
 TRIAD_COLOURS = (0xD62728, 0x1F77B4, 0x2CA02C)
+
+
+@dataclass(frozen=True)
+class Playback:
+    """What :func:`build_playback` put in the scene: the keyframe count and the animated nodes."""
+
+    frames: int
+    nodes: list[str]
 
 
 @contextlib.contextmanager
@@ -134,8 +143,8 @@ def build_playback(
     speed: float = 1.0,
     fps: int = 30,
     loop: bool = True,
-) -> int:
-    """Fill ``vis`` with the scene of a run and its animation; returns the number of keyframes."""
+) -> Playback:
+    """Fill ``vis`` with the scene of a run and its animation."""
     if not (math.isfinite(speed) and speed > 0):
         raise InvalidParameterError(f"speed must be a positive factor, got {speed!r}")
     from pinocchio.visualize import MeshcatVisualizer
@@ -182,7 +191,7 @@ def build_playback(
             frame["projection"].set_transform(_homogeneous(R, p))
             frame["projection"].set_property("scale", "vector3", [max(length, 1e-6), 1.0, 1.0])
     vis.set_animation(anim, play=True, repetitions=10_000 if loop else 1)
-    return len(times)
+    return Playback(len(times), sorted(path.lower() for path in anim.clips))
 
 
 def _scene_parts(results: Results, robot: str | None) -> tuple[Robot, Curve]:
@@ -222,8 +231,8 @@ def serve(
     """Serve the playback on 127.0.0.1 until Ctrl-C (or ``duration`` seconds); prints the URL."""
     model, curve = _scene_parts(results, robot)
     with meshcat_server() as vis:
-        frames = build_playback(vis, results, model, curve, speed=speed, fps=fps)
-        hold(vis, f"{frames} frames, {speed:g}x real time", open_browser, duration)
+        playback = build_playback(vis, results, model, curve, speed=speed, fps=fps)
+        hold(vis, f"{playback.frames} frames, {speed:g}x real time", open_browser, duration)
 
 
 def hold(

@@ -19,6 +19,7 @@ import pytest
 from matplotlib.image import imread
 
 from pathctl.cli import main
+from pathctl.curves import Helix
 from pathctl.errors import InvalidParameterError
 from pathctl.results import Results
 from pathctl.scenario import Scenario
@@ -119,7 +120,7 @@ def test_view_serves_on_loopback_and_stops(rtr_run):
         blocker.listen(1)
         held = True
     except OSError:
-        held = False  # already busy: the same case
+        held = False  # busy already (another server): the same case, but it may free up meanwhile
     proc = subprocess.Popen(
         [sys.executable, "-m", "pathctl", "view", str(rtr_run), "--seconds", "60"],
         stdout=subprocess.PIPE,
@@ -131,7 +132,8 @@ def test_view_serves_on_loopback_and_stops(rtr_run):
         assert "meshcat viewer at http://127.0.0.1:" in line, line + proc.stderr.read()
         url = line.split()[3]
         port = int(url.split(":")[2].split("/")[0])
-        assert port != 7000
+        if held:
+            assert port != 7000
         with urllib.request.urlopen(url, timeout=10) as page:
             assert page.status == 200 and b"MeshCat" in page.read()
         proc.send_signal(signal.SIGINT)
@@ -156,8 +158,16 @@ def test_frames_scene(tmp_path):
     assert img.std() > 0.05
 
 
-def test_pose_run_draws_the_tool_frame(tmp_path):
+def test_pose_run_draws_the_tool_frame():
+    from pathctl.viewer import build_playback, meshcat_server, robot_for
+
     res = Scenario.load("ur5-helix-pose", ["simulation.duration=0.5"]).run()
-    page = write_html(res, tmp_path / "pose.html")
-    text = page.read_text()
-    assert "/meshcat/tool" in text and "/meshcat/frame" in text
+    curve = Scenario(res.meta["scenario"]).make_curve()
+    with meshcat_server() as vis:
+        playback = build_playback(vis, res, robot_for(res), curve)
+    assert playback.frames == 16
+    assert {"/meshcat/tool", "/meshcat/frame", "/meshcat/point"} <= set(playback.nodes)
+    plain = Scenario.load("default", ["simulation.duration=0.5"]).run()
+    with meshcat_server() as vis:
+        nodes = build_playback(vis, plain, robot_for(plain), Helix()).nodes
+    assert "/meshcat/tool" not in nodes and "/meshcat/frame" in nodes
