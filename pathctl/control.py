@@ -126,6 +126,7 @@ class KinematicController:
         lambda_max: float = 0.05,
         tool_rotation: ArrayLike | None = None,
         Ko: float = 1.0,
+        ks: float = 1.0,
     ) -> None:
         self.robot = robot
         self.frame = frame
@@ -146,6 +147,9 @@ class KinematicController:
         if not (math.isfinite(Ko) and Ko > 0):
             raise InvalidParameterError(f"Ko must be a positive scalar gain (1/s), got {Ko!r}")
         self.Ko = float(Ko)
+        if not (math.isfinite(ks) and ks >= 0):
+            raise InvalidParameterError(f"ks must be a gain >= 0 (1/s), got {ks!r}")
+        self.ks = float(ks)
 
     def __call__(self, t: float, q: FloatArray, qdot: FloatArray, s: float) -> KinematicOutput:
         """q̇_ref (eq. 41), its exact rate q̈_ref, and what was computed on the way.
@@ -164,48 +168,15 @@ class KinematicController:
         f = self.frame.at(s)
         S = f.S
         d = S.T @ (p - f.r)
-        d1, d2, d3 = d.tolist()
-        sp0, sp1, sp2 = (S.T @ pdot).tolist()
-        c1, c2, w = f.c1, f.c2, f.w
-        on = self.formulation == "on-path"
-        # On the path (eqs. 18-28) the virtual object's velocity is read as ṙ = T ṡ_d.
-        rho, rho_dot = (sdot_d, sddot_d) if on else (0.0, 0.0)
-        delta = c1 * d2 + c2 * d3
-        g = -delta if on else 1.0 - delta
-        a2, a3 = w * d3 - c1 * d1, -w * d2 - c2 * d1
-        # ξ̇ = P ṗ + R, i.e. ṡ = (<T, ṗ> - ρ)/g and ḋ = Sᵀṗ - ṡ (e1 + W d) (eq. 16).
-        sdot = (sp0 - rho) / g
-        dd0 = sp0 - sdot * (1.0 - delta)
-        dd1 = sp1 - sdot * (c1 * d1 - w * d3)
-        dd2 = sp2 - sdot * (c2 * d1 + w * d2)
-        (k00, k01, k02), (k10, k11, k12), (k20, k21, k22) = self._K
-        e0, e1, e2 = s - s_d, d2, d3
-        f0, f1, f2 = sdot - sdot_d, dd1, dd2  # ė
-        b0 = sdot_d - (k00 * e0 + k01 * e1 + k02 * e2)  # β = ξ̇_d - K e
-        b1 = -(k10 * e0 + k11 * e1 + k12 * e2)
-        b2 = -(k20 * e0 + k21 * e1 + k22 * e2)
-        bd0 = sddot_d - (k00 * f0 + k01 * f1 + k02 * f2)  # β̇ = ξ̈_d - K ė
-        bd1 = -(k10 * f0 + k11 * f1 + k12 * f2)
-        bd2 = -(k20 * f0 + k21 * f1 + k22 * f2)
-        # v = S γ + ρ T with γ = L⁻¹ β; v̇ = S (ṡ W γ + γ̇ + ρ ṡ (0, c1, c2)) + ρ̇ T.
-        g0, g1, g2 = g * b0, b1 - a2 * b0, b2 - a3 * b0
-        delta_dot = sdot * (f.dc1 * d2 + f.dc2 * d3) + c1 * dd1 + c2 * dd2
-        a2_dot = sdot * (f.dw * d3 - f.dc1 * d1) + w * dd2 - c1 * dd0
-        a3_dot = -sdot * (f.dw * d2 + f.dc2 * d1) - w * dd1 - c2 * dd0
-        gd0 = -delta_dot * b0 + g * bd0
-        gd1 = bd1 - a2_dot * b0 - a2 * bd0
-        gd2 = bd2 - a3_dot * b0 - a3 * bd0
-        v = S @ np.array([g0 + rho, g1, g2])
-        v_dot = S @ np.array(
-            [
-                sdot * (-c1 * g1 - c2 * g2) + gd0 + rho_dot,
-                sdot * (c1 * g0 - w * g2) + gd1 + rho * sdot * c1,
-                sdot * (c2 * g0 + w * g1) + gd2 + rho * sdot * c2,
-            ]
-        )
+        sp = (S.T @ pdot).tolist()
+        if self.formulation == "non-orthogonal":
+            v, v_dot, sdot, b0, bd0 = self._non_orthogonal(s - s_d, sdot_d, sddot_d, f, d, sp)
+            rho = 0.0
+        else:
+            v, v_dot, sdot, b0, bd0, rho = self._orthogonal(s - s_d, sdot_d, sddot_d, f, d, sp)
         state = PathState(self.formulation, f, d, rho)
         xi_d = np.array([s_d, 0.0, 0.0])
-        e_xi = np.array([e0, e1, e2])
+        e_xi = np.array([s - s_d, d[1], d[2]])
         if not pose:
             qdot_ref, qddot_ref, mu, lam2 = self._joint_level(q, qdot, J, Jdot, v, v_dot)
             return KinematicOutput(
@@ -231,6 +202,85 @@ class KinematicController:
             R_tool,
             omega,
         )
+
+    def _orthogonal(self, e_s, sdot_d, sddot_d, f, d, sp):
+        """The task-space part of eq. (41) for the orthogonal formulations: (v, v̇, ṡ, β1, β̇1, ρ)."""
+        d1, d2, d3 = d.tolist()
+        sp0, sp1, sp2 = sp
+        S, c1, c2, w = f.S, f.c1, f.c2, f.w
+        on = self.formulation == "on-path"
+        # On the path (eqs. 18-28) the virtual object's velocity is read as ṙ = T ṡ_d.
+        rho, rho_dot = (sdot_d, sddot_d) if on else (0.0, 0.0)
+        delta = c1 * d2 + c2 * d3
+        g = -delta if on else 1.0 - delta
+        a2, a3 = w * d3 - c1 * d1, -w * d2 - c2 * d1
+        # ξ̇ = P ṗ + R, i.e. ṡ = (<T, ṗ> - ρ)/g and ḋ = Sᵀṗ - ṡ (e1 + W d) (eq. 16).
+        sdot = (sp0 - rho) / g
+        dd0 = sp0 - sdot * (1.0 - delta)
+        dd1 = sp1 - sdot * (c1 * d1 - w * d3)
+        dd2 = sp2 - sdot * (c2 * d1 + w * d2)
+        (k00, k01, k02), (k10, k11, k12), (k20, k21, k22) = self._K
+        e0, e1, e2 = e_s, d2, d3
+        f0, f1, f2 = sdot - sdot_d, dd1, dd2  # ė
+        b0 = sdot_d - (k00 * e0 + k01 * e1 + k02 * e2)  # β = ξ̇_d - K e
+        b1 = -(k10 * e0 + k11 * e1 + k12 * e2)
+        b2 = -(k20 * e0 + k21 * e1 + k22 * e2)
+        bd0 = sddot_d - (k00 * f0 + k01 * f1 + k02 * f2)  # β̇ = ξ̈_d - K ė
+        bd1 = -(k10 * f0 + k11 * f1 + k12 * f2)
+        bd2 = -(k20 * f0 + k21 * f1 + k22 * f2)
+        # v = S γ + ρ T with γ = L⁻¹ β; v̇ = S (ṡ W γ + γ̇ + ρ ṡ (0, c1, c2)) + ρ̇ T.
+        g0, g1, g2 = g * b0, b1 - a2 * b0, b2 - a3 * b0
+        delta_dot = sdot * (f.dc1 * d2 + f.dc2 * d3) + c1 * dd1 + c2 * dd2
+        a2_dot = sdot * (f.dw * d3 - f.dc1 * d1) + w * dd2 - c1 * dd0
+        a3_dot = -sdot * (f.dw * d2 + f.dc2 * d1) - w * dd1 - c2 * dd0
+        gd0 = -delta_dot * b0 + g * bd0
+        gd1 = bd1 - a2_dot * b0 - a2 * bd0
+        gd2 = bd2 - a3_dot * b0 - a3 * bd0
+        v = S @ np.array([g0 + rho, g1, g2])
+        v_dot = S @ np.array(
+            [
+                sdot * (-c1 * g1 - c2 * g2) + gd0 + rho_dot,
+                sdot * (c1 * g0 - w * g2) + gd1 + rho * sdot * c1,
+                sdot * (c2 * g0 + w * g1) + gd2 + rho * sdot * c2,
+            ]
+        )
+        return v, v_dot, sdot, b0, bd0, rho
+
+    def _non_orthogonal(self, e_s, sdot_d, sddot_d, f, d, sp):
+        """The non-orthogonal law: ṡ = σ = ṡ_d - k_e (s - s_d) + k_s d1 (k_e = K_k[0, 0]), and
+        ṗ_ref = S (-K_k d + σ (e1 + W d)), so that ḋ = -K_k d with all three components of d;
+        no division anywhere. Returns (v, v̇, ṡ, σ, σ̇)."""
+        d1, d2, d3 = d.tolist()
+        sp0, sp1, sp2 = sp
+        S, c1, c2, w = f.S, f.c1, f.c2, f.w
+        (k00, k01, k02), (k10, k11, k12), (k20, k21, k22) = self._K
+        sig = sdot_d - k00 * e_s + self.ks * d1
+        wd0, wd1, wd2 = -c1 * d2 - c2 * d3, c1 * d1 - w * d3, c2 * d1 + w * d2  # W d
+        dd0 = sp0 - sig * (1.0 + wd0)  # ḋ = Sᵀṗ - σ (e1 + W d)
+        dd1 = sp1 - sig * wd1
+        dd2 = sp2 - sig * wd2
+        sig_dot = sddot_d - k00 * (sig - sdot_d) + self.ks * dd0
+        y0 = -(k00 * d1 + k01 * d2 + k02 * d3) + sig * (1.0 + wd0)
+        y1 = -(k10 * d1 + k11 * d2 + k12 * d3) + sig * wd1
+        y2 = -(k20 * d1 + k21 * d2 + k22 * d3) + sig * wd2
+        dc1, dc2, dw = f.dc1, f.dc2, f.dw
+        # d/dt (W d) = σ W' d + W ḋ, W' the s-derivative of W.
+        wdd0 = sig * (-dc1 * d2 - dc2 * d3) - c1 * dd1 - c2 * dd2
+        wdd1 = sig * (dc1 * d1 - dw * d3) + c1 * dd0 - w * dd2
+        wdd2 = sig * (dc2 * d1 + dw * d2) + c2 * dd0 + w * dd1
+        yd0 = -(k00 * dd0 + k01 * dd1 + k02 * dd2) + sig_dot * (1.0 + wd0) + sig * wdd0
+        yd1 = -(k10 * dd0 + k11 * dd1 + k12 * dd2) + sig_dot * wd1 + sig * wdd1
+        yd2 = -(k20 * dd0 + k21 * dd1 + k22 * dd2) + sig_dot * wd2 + sig * wdd2
+        # v = S y, v̇ = σ S W y + S ẏ.
+        v = S @ np.array([y0, y1, y2])
+        v_dot = S @ np.array(
+            [
+                sig * (-c1 * y1 - c2 * y2) + yd0,
+                sig * (c1 * y0 - w * y2) + yd1,
+                sig * (c2 * y0 + w * y1) + yd2,
+            ]
+        )
+        return v, v_dot, sig, sig, sig_dot
 
     def _orientation(self, f, R_tool, omega, sdot, sdot_ref, sdot_ref_dot):
         """ω_ref = E ω_d* - K_o e_o and its exact rate, with E = R R_dᵀ, R_d = S(s) R_rel and

@@ -27,6 +27,7 @@ in the off-path formulation and keep ξ̇ = P ṗ + R exact in the on-path one.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -35,8 +36,9 @@ from pathctl.curves import FloatArray
 from pathctl.errors import UnknownNameError
 from pathctl.frames import FrameSample
 
-#: Formulations of the orthogonal projection: singularity moved off the path, or on it.
-FORMULATIONS = ("off-path", "on-path")
+#: Formulations: the orthogonal projection with its singularity moved off the path (default) or on
+#: it, and the non-orthogonal one, where s has its own law and d1 is controlled too (no singularity).
+FORMULATIONS = ("off-path", "on-path", "non-orthogonal")
 
 
 def check_formulation(name: str) -> str:
@@ -60,7 +62,7 @@ class PathState:
     rho: float = 0.0
 
     def __post_init__(self) -> None:
-        if self.formulation == "off-path":
+        if self.formulation != "on-path":
             object.__setattr__(self, "rho", 0.0)
 
     @classmethod
@@ -102,7 +104,10 @@ class PathState:
 
     @property
     def margin(self) -> float:
-        """Distance to the orthogonal singularity: 1 - δ (off-path, eq. 31) or |δ| (on-path)."""
+        """Distance to the orthogonal singularity: 1 - δ (off-path, eq. 31) or |δ| (on-path); NaN
+        for the non-orthogonal formulation, which has none."""
+        if self.formulation == "non-orthogonal":
+            return math.nan
         return self.g if self.formulation == "off-path" else abs(self.delta)
 
     @property

@@ -100,7 +100,9 @@ class Results:
             "peak_error": float(e.max()),
             "final_e_xi": self["e_xi"][-1].tolist(),
             "peak_abs_u": np.abs(self["u"]).max(axis=0).tolist(),
-            "min_margin": float(self["margin"].min()),
+            "min_margin": float(np.nanmin(self["margin"]))
+            if np.isfinite(self["margin"]).any()
+            else float("nan"),
             "peak_abs_d1": float(np.abs(self["d"][:, 0]).max()),
             **(
                 {
@@ -123,7 +125,11 @@ class Results:
             f"|e_xi| peak       {s['peak_error']:.3e} m",
             "peak |u|          "
             + ", ".join(f"{j}: {u:.2f}" for j, u in zip(joints, s["peak_abs_u"], strict=True)),
-            f"smallest margin   {s['min_margin']:.4f} (distance to the orthogonal singularity)",
+            (
+                f"smallest margin   {s['min_margin']:.4f} (distance to the orthogonal singularity)"
+                if np.isfinite(s["min_margin"])
+                else "smallest margin   none (the non-orthogonal formulation has no singularity)"
+            ),
             f"peak |d1|         {s['peak_abs_d1']:.3e} m (orthogonality residual)",
         ]
         if "final_orientation_error" in s:

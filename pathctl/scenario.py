@@ -36,7 +36,7 @@ from pathctl.projection import PathState
 from pathctl.results import Results
 from pathctl.robot import Robot
 from pathctl.simulate import ClosedLoop, simulate
-from pathctl.waypoints import WaypointSpline
+from pathctl.waypoints import BSplinePath, WaypointSpline
 
 SCENARIO_DIR = Path(__file__).resolve().parent / "scenarios"
 DEFAULT_SCENARIO = "default"
@@ -75,6 +75,7 @@ SCHEMA: dict[str, dict[str, Any]] = {
         "lambda_max": 0.05,
         "tool_rotation": None,
         "Ko": 1.0,
+        "ks": 1.0,
     },
     "pace": {"sdot": 0.2},
     "initial": {"q": None, "qdot": None, "s": "projection", "window": [0.0, 5.0]},
@@ -90,7 +91,7 @@ SCHEMA: dict[str, dict[str, Any]] = {
     },
 }
 TOP_LEVEL = ("name", "description", "extends")
-PATH_TYPES = ("helix", "line", "circle", "waypoints", "polyline")
+PATH_TYPES = ("helix", "line", "circle", "waypoints", "polyline", "bspline")
 DYNAMIC_CONTROLLERS = ("computed-torque", "adaptive")
 
 
@@ -235,6 +236,8 @@ class Scenario:
             curve = WaypointSpline(need("points"), int(c["degree"]))
         elif kind == "polyline":
             curve = BlendedPolyline(need("points"), need("blend_radius"))
+        elif kind == "bspline":
+            curve = BSplinePath(need("points"), int(c["degree"]))
         else:
             raise UnknownNameError("path type", kind, PATH_TYPES)
         return Shifted(curve, c["offset"]) if c["offset"] is not None else curve
@@ -249,10 +252,17 @@ class Scenario:
             ini["qdot"] if ini["qdot"] is not None else np.zeros(robot.nv), "qdot0"
         )
         p0 = robot.position(q0)
+        lo, hi = (float(x) for x in ini["window"])
+        lo, hi = max(lo, curve.s_min), min(hi, curve.s_max)
         if ini["s"] == "projection":
-            lo, hi = (float(x) for x in ini["window"])
-            lo, hi = max(lo, curve.s_min), min(hi, curve.s_max)
             s0 = curve.project(p0, window=(lo, hi))
+        elif ini["s"] == "nearest":  # the nearest point, orthogonal or an end of the window
+            grid = np.linspace(lo, hi, 20001)
+            s0 = float(grid[np.argmin(np.linalg.norm(curve(grid) - p0, axis=1))])
+        elif isinstance(ini["s"], str):
+            raise InvalidParameterError(
+                f'[initial] s must be a number (m), "projection" or "nearest", got {ini["s"]!r}'
+            )
         else:
             s0 = float(ini["s"])
         pace = ConstantPace(float(self["pace"]["sdot"]), s0)
@@ -281,6 +291,7 @@ class Scenario:
             lambda_max=ctl["lambda_max"],
             tool_rotation=tool,
             Ko=float(ctl["Ko"]),
+            ks=float(ctl["ks"]),
         )
         a0 = None
         if ctl["dynamic"] == "computed-torque":
@@ -328,7 +339,7 @@ class Scenario:
                 f" at q0 = {np.round(q0, 6).tolist()}; start from another configuration"
             )
         state = PathState.relate(kin.frame(s0), robot.position(q0), kin.formulation)
-        if state.margin < margin_start:
+        if kin.formulation != "non-orthogonal" and not state.margin >= margin_start:
             hint = (
                 " The on-path formulation is singular on the path itself (δ = 0): use"
                 ' formulation = "off-path".'

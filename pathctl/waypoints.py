@@ -10,9 +10,11 @@ A spline of degree k with simple knots is of class C^(k-1): cubic -> C2 (Bishop 
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numpy.typing import ArrayLike
-from scipy.interpolate import make_interp_spline
+from scipy.interpolate import BSpline, make_interp_spline
 
 from pathctl.curves import Curve, FloatArray
 from pathctl.errors import InvalidParameterError
@@ -21,49 +23,33 @@ _GL_X, _GL_W = np.polynomial.legendre.leggauss(12)
 _SUBDIVISIONS = 8  # sub-intervals per knot span for the arc-length table
 
 
-class WaypointSpline(Curve):
-    """Interpolating spline through ``waypoints`` (shape (n, 3), metres), with s in [0, length].
+class ArcLengthSpline(Curve):
+    """A scipy B-spline g(u) in R^3 re-parametrized by arc length, s in [0, length].
 
-    ``degree`` is 3 (class C2) or 5 (class C4); at least degree + 1 waypoints are needed and no two
-    consecutive waypoints may coincide.
+    Degree k with simple knots gives class C^(k-1), C∞ between the knots (the breakpoints).
     """
 
-    def __init__(self, waypoints: ArrayLike, degree: int = 3) -> None:
-        pts = np.asarray(waypoints, dtype=float)
-        if degree not in (3, 5):
-            raise InvalidParameterError(f"spline degree must be 3 or 5, got {degree!r}")
-        if pts.ndim != 2 or pts.shape[1] != 3:
-            raise InvalidParameterError(f"waypoints must have shape (n, 3), got {pts.shape}")
-        if not np.all(np.isfinite(pts)):
-            raise InvalidParameterError("waypoints must be finite numbers")
-        if len(pts) < degree + 1:
-            raise InvalidParameterError(
-                f"a degree-{degree} spline needs at least {degree + 1} waypoints, got {len(pts)}"
-            )
-        chords = np.linalg.norm(np.diff(pts, axis=0), axis=1)
-        scale = max(float(np.ptp(pts, axis=0).max()), 1e-300)
-        repeated = np.nonzero(chords <= 1e-12 * scale)[0]
-        if repeated.size:
-            i = int(repeated[0])
-            raise InvalidParameterError(
-                f"waypoints {i} and {i + 1} coincide ({pts[i].tolist()}); consecutive waypoints"
-                " must be distinct"
-            )
-        u = np.concatenate([[0.0], np.cumsum(chords)])
-        self.waypoints = pts
+    def __init__(self, g: BSpline, what: str = "spline") -> None:
+        degree = int(g.k)
         self.degree = degree
         self.smoothness = float(degree - 1)
-        self._g = make_interp_spline(u, pts, k=degree)
-        self._dg = [self._g.derivative(k) for k in range(1, min(degree, 4) + 1)]
-        knots = np.unique(self._g.t[degree : len(self._g.t) - degree])
+        self._g = g
+        self._dg = [g.derivative(k) for k in range(1, min(degree, 4) + 1)]
+        knots = np.unique(g.t[degree : len(g.t) - degree])
         self._u_nodes, self._s_nodes = self._arc_length_table(knots)
         self._u_knots = knots
         self.s_min, self.s_max = 0.0, float(self._s_nodes[-1])
-        speed_min = float(self._speed(np.linspace(knots[0], knots[-1], 20 * len(pts))).min())
-        if speed_min <= 1e-9 * (u[-1] / len(pts)):
+        samples = np.linspace(knots[0], knots[-1], 40 * len(knots))
+        speed = self._speed(samples)
+        if speed.min() <= 1e-9 * speed.max():
             raise InvalidParameterError(
-                "the spline through these waypoints has a cusp (|dg/du| ≈ 0); space them more evenly"
+                f"the {what} has a cusp (|dg/du| ≈ 0 at u = {samples[np.argmin(speed)]:.4g});"
+                " space its points more evenly"
             )
+
+    @property
+    def piece_smoothness(self) -> float:
+        return math.inf  # polynomial between the knots
 
     # -- arc length --------------------------------------------------------------------------
 
@@ -165,4 +151,63 @@ class WaypointSpline(Curve):
         return out
 
     def __repr__(self) -> str:
+        return f"{type(self).__name__}(degree={self.degree}, length={self.length:.4g} m)"
+
+
+class WaypointSpline(ArcLengthSpline):
+    """Interpolating spline through ``waypoints`` (shape (n, 3), metres), with s in [0, length].
+
+    ``degree`` is 3 (class C2) or 5 (class C4); at least degree + 1 waypoints are needed and no two
+    consecutive waypoints may coincide.
+    """
+
+    def __init__(self, waypoints: ArrayLike, degree: int = 3) -> None:
+        if degree not in (3, 5):
+            raise InvalidParameterError(f"spline degree must be 3 or 5, got {degree!r}")
+        pts = _points(waypoints, degree + 1, "waypoints", f"a degree-{degree} spline")
+        u = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(pts, axis=0), axis=1))])
+        self.waypoints = pts
+        super().__init__(make_interp_spline(u, pts, k=degree), "spline through these waypoints")
+
+    def __repr__(self) -> str:
         return f"WaypointSpline({len(self.waypoints)} waypoints, degree={self.degree})"
+
+
+class BSplinePath(ArcLengthSpline):
+    """A clamped B-spline of ``degree`` 2-5 on ``control_points`` (n, 3) (m), by arc length.
+
+    Uniform knots, clamped so that the path starts at the first control point and ends at the last.
+    Class C^(degree-1): degree 2 (C1) and 3 (C2) are accepted by Bishop only, 4 and 5 by both frames.
+    """
+
+    def __init__(self, control_points: ArrayLike, degree: int = 3) -> None:
+        if degree not in (2, 3, 4, 5):
+            raise InvalidParameterError(f"B-spline degree must be 2, 3, 4 or 5, got {degree!r}")
+        pts = _points(control_points, degree + 1, "control points", f"a degree-{degree} B-spline")
+        n = len(pts)
+        inner = np.linspace(0.0, 1.0, n - degree + 1)
+        knots = np.concatenate([np.zeros(degree), inner, np.ones(degree)])
+        self.control_points = pts
+        super().__init__(BSpline(knots, pts, degree), "B-spline")
+
+    def __repr__(self) -> str:
+        return f"BSplinePath({len(self.control_points)} control points, degree={self.degree})"
+
+
+def _points(value: ArrayLike, minimum: int, name: str, what: str) -> FloatArray:
+    pts = np.asarray(value, dtype=float)
+    if pts.ndim != 2 or pts.shape[1] != 3:
+        raise InvalidParameterError(f"{name} must have shape (n, 3), got {pts.shape}")
+    if not np.all(np.isfinite(pts)):
+        raise InvalidParameterError(f"{name} must be finite numbers")
+    if len(pts) < minimum:
+        raise InvalidParameterError(f"{what} needs at least {minimum} {name}, got {len(pts)}")
+    chords = np.linalg.norm(np.diff(pts, axis=0), axis=1)
+    scale = max(float(np.ptp(pts, axis=0).max()), 1e-300)
+    repeated = np.nonzero(chords <= 1e-12 * scale)[0]
+    if repeated.size:
+        i = int(repeated[0])
+        raise InvalidParameterError(
+            f"{name} {i} and {i + 1} coincide ({pts[i].tolist()}); consecutive {name} must be distinct"
+        )
+    return pts
