@@ -109,11 +109,23 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
 
 
 def _cmd_compare(args: argparse.Namespace) -> int:
-    from pathctl.compare import compare, markdown, write
+    from pathctl import compare as cmp
 
-    rows = compare(args.duration)
-    print(markdown(rows))
-    print(f"table written to {write(rows, Path(args.out))}")
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    tables = {
+        "pose": (cmp.compare, cmp.markdown),
+        "formulations": (cmp.formulation_table, cmp.formulation_markdown),
+        "degrees": (cmp.degree_table, cmp.degree_markdown),
+    }
+    for name in [args.only] if args.only else list(tables):
+        run, render = tables[name]
+        rows = run(args.duration)
+        text = render(rows)
+        print(f"\n{name}:\n{text}")
+        (out / f"{name}.md").write_text(text + "\n")
+        (out / f"{name}.json").write_text(json.dumps(rows, indent=2))
+    print(f"\ntables written to {out}/")
     return 0
 
 
@@ -266,13 +278,20 @@ def build_parser() -> argparse.ArgumentParser:
 
     cmp = sub.add_parser(
         "compare",
-        help="tool held relative to the path frame: Serret–Frenet vs Bishop references (panda)",
-        description="Run panda's pose scenarios (helix, line-arc path) with Serret–Frenet and Bishop"
-        " references and tabulate the tool's total and peak rotation about the path tangent, the"
-        " joint effort and the tracking errors (compare.md, compare.json).",
+        help="comparison tables: pose task SF vs Bishop, the three formulations, B-spline degrees",
+        description="Regenerate the comparison tables of the docs: (pose) panda holding its tool"
+        " relative to Serret–Frenet or Bishop references on a helix and a line-arc path; "
+        "(formulations) off-path, on-path and non-orthogonal from four starts, two beyond the"
+        " orthogonal formulations' reach; (degrees) the RTR arm on B-spline paths of degree 2-5."
+        " Each is printed and written as OUT/<table>.md and .json.",
     )
     cmp.add_argument("--out", default="pathctl-compare", help="output folder")
     cmp.add_argument("--duration", type=float, help="shorten the runs to this many seconds")
+    cmp.add_argument(
+        "--only",
+        choices=["pose", "formulations", "degrees"],
+        help="one table only (default: all three)",
+    )
     cmp.set_defaults(func=_cmd_compare)
 
     frames = sub.add_parser(

@@ -83,3 +83,111 @@ def write(rows: list[dict[str, Any]], out: Path) -> Path:
     path = out / "compare.md"
     path.write_text(markdown(rows) + "\n")
     return path
+
+
+#: Starts for the formulation comparison: (label, [initial] overrides).
+STARTS = [
+    ("q3 = 1.8 rad (default)", ["initial.q=[0.0, -0.8, 1.8]"]),
+    ("q3 = 1.2 rad", ["initial.q=[0.0, -0.8, 1.2]"]),
+    ("below the helix (no orthogonal projection)", ["initial.q=[0.0, -1.5, 1.8]"]),
+    # An orthogonal projection on the far side of the axis: κ d2 = 2.25, beyond the bound (36).
+    ("far side, κ d2 > 1", ["initial.q=[0.0, -0.6601, 1.8]", "initial.s=3.1573"]),
+]
+FORMULATION_NAMES = ("off-path", "on-path", "non-orthogonal")
+
+
+def formulation_table(duration: float | None = None) -> list[dict[str, Any]]:
+    """The three formulations from each of :data:`STARTS` (RTR, helix, Bishop)."""
+    rows = []
+    for label, start in STARTS:
+        for form in FORMULATION_NAMES:
+            over = [f'control.formulation="{form}"', *start]
+            if form == "non-orthogonal" and not any(o.startswith("initial.s=") for o in start):
+                over.append('initial.s="nearest"')
+            if duration is not None:
+                over.append(f"simulation.duration={duration}")
+            row: dict[str, Any] = {"start": label, "formulation": form}
+            try:
+                res = Scenario.load("default", over).run()
+            except PathctlError as exc:
+                row["refused"] = str(exc).split(":")[0] if "projection" in str(exc) else str(exc)
+            else:
+                d = np.linalg.norm(res["d"], axis=1)
+                e = np.linalg.norm(res["e_xi"], axis=1)
+                row.update(
+                    status=res.status,
+                    t_final=float(res["t"][-1]),
+                    final_distance=float(d[-1]),
+                    final_error=float(e[-1]),
+                    peak_u=np.abs(res["u"]).max(axis=0).tolist(),
+                    converged=bool(
+                        res.status == "completed" and d[-1] < 1e-3 * max(d[0], 1e-9) or d[-1] < 1e-6
+                    ),
+                )
+            rows.append(row)
+    return rows
+
+
+def formulation_markdown(rows: list[dict[str, Any]]) -> str:
+    lines = [
+        "| start | formulation | outcome | \\|p − r(s)\\| at the end [m] | \\|e_ξ\\| at the end [m] |"
+        " peak \\|u\\| (q1 N·m, q2 N, q3 N·m) |",
+        "| --- | --- | --- | --- | --- | --- |",
+    ]
+    for r in rows:
+        if "refused" in r:
+            lines.append(
+                f"| {r['start']} | {r['formulation']} | refused: {r['refused'][:90]} | | | |"
+            )
+            continue
+        outcome = (
+            "converges"
+            if r["converged"]
+            else (
+                f"stops at t = {r['t_final']:.2f} s"
+                if r["status"] != "completed"
+                else "does not converge"
+            )
+        )
+        lines.append(
+            f"| {r['start']} | {r['formulation']} | {outcome} | {r['final_distance']:.2e} |"
+            f" {r['final_error']:.2e} | {', '.join(f'{x:.1f}' for x in r['peak_u'])} |"
+        )
+    return "\n".join(lines)
+
+
+def degree_table(duration: float | None = None) -> list[dict[str, Any]]:
+    """RTR on a B-spline path of degree 2..5: peak |u| and peak |du/dt| once settled (t > 5 s)."""
+    rows = []
+    for degree in (2, 3, 4, 5):
+        over = [f"path.degree={degree}"]
+        if duration is not None:
+            over.append(f"simulation.duration={duration}")
+        res = Scenario.load("rtr-bspline", over).run()
+        t, u = res["t"], res["u"]
+        m = t > min(5.0, t[-1] / 2)
+        rate = np.abs(np.diff(u, axis=0) / np.diff(t)[:, None])[m[1:]].max(axis=0)
+        rows.append(
+            {
+                "degree": degree,
+                "class": f"C{degree - 1}",
+                "peak_u": np.abs(u[m]).max(0).tolist(),
+                "peak_du": rate.tolist(),
+                "final_error": float(np.linalg.norm(res["e_xi"][-1])),
+            }
+        )
+    return rows
+
+
+def degree_markdown(rows: list[dict[str, Any]]) -> str:
+    lines = [
+        "| degree | class | peak \\|u\\| after 5 s (q1, q2, q3) | peak \\|du/dt\\| after 5 s"
+        " | final \\|e_ξ\\| [m] |",
+        "| --- | --- | --- | --- | --- |",
+    ]
+    for r in rows:
+        lines.append(
+            f"| {r['degree']} | {r['class']} | {', '.join(f'{x:.2f}' for x in r['peak_u'])} |"
+            f" {', '.join(f'{x:.1f}' for x in r['peak_du'])} | {r['final_error']:.2e} |"
+        )
+    return "\n".join(lines)
