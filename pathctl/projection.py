@@ -33,7 +33,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from pathctl.curves import FloatArray
-from pathctl.errors import UnknownNameError
+from pathctl.errors import InvalidParameterError, UnknownNameError
 from pathctl.frames import FrameSample
 
 #: Formulations: the orthogonal projection with its singularity moved off the path (default) or on
@@ -137,6 +137,11 @@ class PathState:
 
         ṡ from the formulation's law; ḋ = Sᵀ ṗ - ṡ (e1 + W d) is eq. (16) with ṙ = T ṡ.
         """
+        if self.formulation == "non-orthogonal":
+            raise InvalidParameterError(
+                "in the non-orthogonal formulation ṡ has its own law (not a function of ṗ): see"
+                " KinematicController; PathState.rates serves the orthogonal formulations"
+            )
         f = self.frame
         sdot = (float(f.T @ pdot) - self.rho) / self.g
         ddot = f.S.T @ pdot - sdot * (np.array([1.0, 0.0, 0.0]) + f.W @ self.d)

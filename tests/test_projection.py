@@ -14,6 +14,7 @@ from pathctl.waypoints import WaypointSpline
 
 HELIX = Helix(1.0, 0.1)
 RNG = np.random.default_rng(11)
+ORTHOGONAL = [f for f in FORMULATIONS if f != "non-orthogonal"]  # PathState.rates is their law
 
 
 def spline():
@@ -34,7 +35,7 @@ def off_path_point(frame, s, d2, d3, d1=0.0):
     return f.r + d1 * f.T + d2 * f.M1 + d3 * f.M2
 
 
-@pytest.mark.parametrize("formulation", FORMULATIONS)
+@pytest.mark.parametrize("formulation", ORTHOGONAL)
 @pytest.mark.parametrize("name", list(FRAMES))
 def test_xi_rates_by_finite_differences(name, formulation):
     """ξ(s, p) = (s, <M1, p - r>, <M2, p - r>) moved along (ṡ, ṗ): its FD rate is P ṗ + R."""
@@ -113,7 +114,7 @@ def test_P_tends_to_S_transposed_on_the_path(name):
     np.testing.assert_allclose(state.P, f.S.T, atol=1e-14)
 
 
-@pytest.mark.parametrize("formulation", FORMULATIONS)
+@pytest.mark.parametrize("formulation", ORTHOGONAL)
 @pytest.mark.parametrize("name", list(FRAMES))
 def test_reference_velocity_and_its_exact_rate(name, formulation):
     """v = P⁻¹(β - R) and v̇ against a central difference along (ṡ, ṗ, β̇, ρ̇)."""
@@ -139,5 +140,5 @@ def test_reference_velocity_and_its_exact_rate(name, formulation):
 
 def test_formulation_names():
     assert check_formulation("off-path") == "off-path"
-    with pytest.raises(UnknownNameError, match="off-path, on-path"):
+    with pytest.raises(UnknownNameError, match="off-path, on-path, non-orthogonal"):
         check_formulation("moved-off")
