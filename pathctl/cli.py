@@ -117,6 +117,7 @@ def _cmd_compare(args: argparse.Namespace) -> int:
         "pose": (cmp.compare, cmp.markdown),
         "formulations": (cmp.formulation_table, cmp.formulation_markdown),
         "degrees": (cmp.degree_table, cmp.degree_markdown),
+        "paces": (cmp.pace_table, cmp.pace_markdown),
     }
     for name in [args.only] if args.only else list(tables):
         run, render = tables[name]
@@ -278,19 +279,21 @@ def build_parser() -> argparse.ArgumentParser:
 
     cmp = sub.add_parser(
         "compare",
-        help="comparison tables: pose task SF vs Bishop, the three formulations, B-spline degrees",
+        help="comparison tables: pose task SF vs Bishop, formulations, B-spline degrees, paces",
         description="Regenerate the comparison tables of the docs: (pose) panda holding its tool"
         " relative to Serret–Frenet or Bishop references on a helix and a line-arc path; "
         "(formulations) off-path, on-path and non-orthogonal from four starts, two beyond the"
-        " orthogonal formulations' reach; (degrees) the RTR arm on B-spline paths of degree 2-5."
+        " orthogonal formulations' reach; (degrees) the RTR arm on B-spline paths of degree 2-5;"
+        " (paces) constant, trapezoid and toppra paces for the RTR on the helix and panda on the"
+        " line-arc path."
         " Each is printed and written as OUT/<table>.md and .json.",
     )
     cmp.add_argument("--out", default="pathctl-compare", help="output folder")
     cmp.add_argument("--duration", type=float, help="shorten the runs to this many seconds")
     cmp.add_argument(
         "--only",
-        choices=["pose", "formulations", "degrees"],
-        help="one table only (default: all three)",
+        choices=["pose", "formulations", "degrees", "paces"],
+        help="one table only (default: all four)",
     )
     cmp.set_defaults(func=_cmd_compare)
 

@@ -191,3 +191,65 @@ def degree_markdown(rows: list[dict[str, Any]]) -> str:
             f" {', '.join(f'{x:.1f}' for x in r['peak_du'])} | {r['final_error']:.2e} |"
         )
     return "\n".join(lines)
+
+
+#: (path label, scenario, pace overrides) for the pace comparison.
+PACE_CASES = [
+    ("RTR, helix, 6 m", "default", ["pace.sdot=0.2"], 6.0),
+    ("RTR, helix, 6 m", "rtr-helix-trapezoid", [], None),
+    ("RTR, helix, 6 m", "rtr-helix-toppra", [], None),
+    (
+        "panda, line-arc, 0.6 m",
+        "panda-linearc-toppra",
+        ['pace.type="constant"', "pace.sdot=0.05", "simulation.duration=12.0"],
+        0.6,
+    ),
+    (
+        "panda, line-arc, 0.6 m",
+        "panda-linearc-toppra",
+        ['pace.type="trapezoid"', "pace.v_max=0.1", "pace.a_max=0.1", "simulation.duration=10.0"],
+        None,
+    ),
+    ("panda, line-arc, 0.6 m", "panda-linearc-toppra", [], None),
+]
+
+
+def pace_table(duration: float | None = None) -> list[dict[str, Any]]:
+    """Constant pace, trapezoid and toppra pace: maneuver time, peak |u| / limit, final error."""
+    rows = []
+    for label, scenario, over, length in PACE_CASES:
+        if duration is not None:
+            over = [*over, f"simulation.duration={duration}"]
+        sc = Scenario.load(scenario, over)
+        res = sc.run()
+        limits = sc.make_robot().effort_limits
+        pace = res.meta["pace"]
+        time_ = pace.get("maneuver_time", length / float(sc["pace"]["sdot"]) if length else None)
+        rows.append(
+            {
+                "path": label,
+                "pace": pace["type"],
+                "maneuver_time": time_,
+                "peak_u_ratio": float((np.abs(res["u"]) / limits).max()),
+                "peak_feedforward_ratio": pace.get("peak_feedforward_ratio"),
+                "final_error": float(np.linalg.norm(res["e_xi"][-1])),
+                "final_speed": float(np.abs(res["qdot"][-1]).max()),
+                "status": res.status,
+            }
+        )
+    return rows
+
+
+def pace_markdown(rows: list[dict[str, Any]]) -> str:
+    lines = [
+        "| path | pace | maneuver time [s] | peak \\|u\\| / limit | feed-forward / limit |"
+        " final \\|e_ξ\\| [m] | final max \\|q̇\\| |",
+        "| --- | --- | --- | --- | --- | --- | --- |",
+    ]
+    for r in rows:
+        ff = "" if r["peak_feedforward_ratio"] is None else f"{r['peak_feedforward_ratio']:.3f}"
+        lines.append(
+            f"| {r['path']} | {r['pace']} | {r['maneuver_time']:.2f} | {r['peak_u_ratio']:.3f} |"
+            f" {ff} | {r['final_error']:.2e} | {r['final_speed']:.1e} |"
+        )
+    return "\n".join(lines)

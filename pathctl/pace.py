@@ -1,9 +1,15 @@
-"""The pace of the virtual object along the path: s_d(t), ṡ_d(t), s̈_d(t) (m, m/s, m/s²)."""
+"""The pace of the virtual object along the path: s_d(t), ṡ_d(t), s̈_d(t) (m, m/s, m/s²).
+
+A pace is called at t and returns (s_d, ṡ_d, s̈_d); the kinematic controller uses all three, so ξ̇_d
+and ξ̈_d are exact. ``span(duration)`` gives the range of s_d (for the frame's table).
+"""
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+
+import numpy as np
 
 from pathctl.errors import InvalidParameterError
 
@@ -29,3 +35,119 @@ class ConstantPace:
         """The range of s_d over [0, duration]."""
         a, b = self.s0, self.s0 + self.sdot * duration
         return (min(a, b), max(a, b))
+
+
+@dataclass(frozen=True)
+class TrapezoidPace:
+    """Rest-to-rest motion from ``s_start`` to ``s_end`` (m) with a trapezoidal speed profile: peak
+    speed ``v_max`` (m/s) and acceleration ``a_max`` (m/s²); a triangle when the distance is too
+    short to reach v_max. With ``back``, it dwells ``dwell`` s at s_end and returns the same way;
+    afterwards it rests."""
+
+    s_start: float
+    s_end: float
+    v_max: float
+    a_max: float
+    dwell: float = 0.0
+    back: bool = False
+
+    def __post_init__(self) -> None:
+        for name in ("s_start", "s_end", "v_max", "a_max", "dwell"):
+            if not math.isfinite(getattr(self, name)):
+                raise InvalidParameterError(
+                    f"pace {name} must be finite, got {getattr(self, name)}"
+                )
+        if not (self.v_max > 0 and self.a_max > 0 and self.dwell >= 0):
+            raise InvalidParameterError(
+                f"a trapezoid needs v_max > 0 m/s, a_max > 0 m/s² and dwell >= 0 s, got"
+                f" {self.v_max}, {self.a_max}, {self.dwell}"
+            )
+
+    @property
+    def _shape(self) -> tuple[float, float, float]:
+        """(peak speed reached, acceleration time, cruise time) of one move."""
+        dist = abs(self.s_end - self.s_start)
+        v = min(self.v_max, math.sqrt(dist * self.a_max))
+        t_acc = v / self.a_max
+        return v, t_acc, (dist - v * t_acc) / v if v > 0 else 0.0
+
+    @property
+    def move_time(self) -> float:
+        """Duration of one move (s)."""
+        _, t_acc, t_cruise = self._shape
+        return 2 * t_acc + t_cruise
+
+    @property
+    def duration(self) -> float:
+        """Time until the profile is at rest for good (s)."""
+        return self.move_time * (2 if self.back else 1) + (self.dwell if self.back else 0.0)
+
+    def _move(self, t: float, a: float, b: float) -> tuple[float, float, float]:
+        v, t_acc, t_cruise = self._shape
+        sign = 1.0 if b >= a else -1.0
+        acc = self.a_max
+        if t <= 0:
+            return a, 0.0, 0.0
+        if t < t_acc:
+            return a + sign * 0.5 * acc * t * t, sign * acc * t, sign * acc
+        d_acc = 0.5 * acc * t_acc * t_acc
+        if t < t_acc + t_cruise:
+            return a + sign * (d_acc + v * (t - t_acc)), sign * v, 0.0
+        tau = t - t_acc - t_cruise
+        if tau < t_acc:
+            return (
+                a + sign * (d_acc + v * t_cruise + v * tau - 0.5 * acc * tau * tau),
+                sign * (v - acc * tau),
+                -sign * acc,
+            )
+        return b, 0.0, 0.0
+
+    def __call__(self, t: float) -> tuple[float, float, float]:
+        first = self.move_time
+        if not self.back or t <= first + self.dwell:
+            return self._move(t, self.s_start, self.s_end)
+        return self._move(t - first - self.dwell, self.s_end, self.s_start)
+
+    def span(self, duration: float) -> tuple[float, float]:
+        return (min(self.s_start, self.s_end), max(self.s_start, self.s_end))
+
+
+@dataclass(frozen=True)
+class TabulatedPace:
+    """ṡ_d given on a grid of s (rest to rest if it starts and ends at 0), with constant
+    acceleration between grid points — the profile time-optimal parametrization produces."""
+
+    s: tuple[float, ...]
+    sdot: tuple[float, ...]
+
+    def __post_init__(self) -> None:
+        s, v = np.asarray(self.s, dtype=float), np.asarray(self.sdot, dtype=float)
+        if s.ndim != 1 or s.shape != v.shape or len(s) < 2 or np.any(np.diff(s) <= 0):
+            raise InvalidParameterError("a tabulated pace needs increasing s and as many ṡ values")
+        if np.any(v < 0) or not np.all(np.isfinite(v)):
+            raise InvalidParameterError("a tabulated pace needs finite ṡ >= 0")
+        if np.any((v[:-1] + v[1:]) <= 0):
+            raise InvalidParameterError("ṡ may be zero at single grid points only (it never moves)")
+        dt = 2 * np.diff(s) / (v[:-1] + v[1:])
+        object.__setattr__(self, "_t", np.concatenate([[0.0], np.cumsum(dt)]))
+        object.__setattr__(self, "_acc", (v[1:] ** 2 - v[:-1] ** 2) / (2 * np.diff(s)))
+
+    @property
+    def duration(self) -> float:
+        return float(self._t[-1])
+
+    def __call__(self, t: float) -> tuple[float, float, float]:
+        if t >= self._t[-1]:
+            return float(self.s[-1]), float(self.sdot[-1]), 0.0
+        i = max(int(np.searchsorted(self._t, t, side="right")) - 1, 0)
+        tau = t - self._t[i]
+        acc = float(self._acc[i])
+        tau = float(tau)
+        return (
+            self.s[i] + self.sdot[i] * tau + 0.5 * acc * tau * tau,
+            self.sdot[i] + acc * tau,
+            acc,
+        )
+
+    def span(self, duration: float) -> tuple[float, float]:
+        return (self.s[0], self.s[-1])

@@ -29,7 +29,7 @@ from pathctl.control import AdaptiveController, ComputedTorque, KinematicControl
 from pathctl.curves import Circle, Curve, Helix, Line, Shifted
 from pathctl.errors import InvalidParameterError, PathctlError, UnknownNameError
 from pathctl.frames import Frame, make_frame
-from pathctl.pace import ConstantPace
+from pathctl.pace import ConstantPace, TrapezoidPace
 from pathctl.parameters import UnknownParameters
 from pathctl.polyline import BlendedPolyline
 from pathctl.projection import PathState
@@ -77,8 +77,17 @@ SCHEMA: dict[str, dict[str, Any]] = {
         "Ko": 1.0,
         "ks": 1.0,
     },
-    "pace": {"sdot": 0.2},
-    "initial": {"q": None, "qdot": None, "s": "projection", "window": [0.0, 5.0]},
+    "pace": {
+        "type": "constant",
+        "sdot": 0.2,
+        "length": None,
+        "v_max": None,
+        "a_max": None,
+        "dwell": 0.0,
+        "back": False,
+        "factor": 0.9,
+    },
+    "initial": {"q": None, "qdot": None, "s": "projection", "window": [0.0, 5.0], "place": False},
     "simulation": {
         "duration": 30.0,
         "rtol": 1e-9,
@@ -93,6 +102,7 @@ SCHEMA: dict[str, dict[str, Any]] = {
 TOP_LEVEL = ("name", "description", "extends")
 PATH_TYPES = ("helix", "line", "circle", "waypoints", "polyline", "bspline")
 DYNAMIC_CONTROLLERS = ("computed-torque", "adaptive")
+PACE_TYPES = ("constant", "trapezoid", "toppra")
 
 
 def scenario_names() -> list[str]:
@@ -152,6 +162,7 @@ class Built:
     s0: float
     a0: np.ndarray | None
     settings: dict[str, Any]
+    pace_report: dict[str, Any]
 
 
 class Scenario:
@@ -251,6 +262,12 @@ class Scenario:
         qdot0 = robot.check_v(
             ini["qdot"] if ini["qdot"] is not None else np.zeros(robot.nv), "qdot0"
         )
+        if ini["place"]:  # start on the path: inverse kinematics from q0 to r(s0), s0 a number
+            if isinstance(ini["s"], str):
+                raise InvalidParameterError("[initial] place = true needs a numeric [initial] s")
+            from pathctl.toppra_pace import path_ik
+
+            q0 = path_ik(robot, curve, np.array([float(ini["s"])]), q0)[0]
         p0 = robot.position(q0)
         lo, hi = (float(x) for x in ini["window"])
         lo, hi = max(lo, curve.s_min), min(hi, curve.s_max)
@@ -265,7 +282,7 @@ class Scenario:
             )
         else:
             s0 = float(ini["s"])
-        pace = ConstantPace(float(self["pace"]["sdot"]), s0)
+        pace, pace_report = self._make_pace(robot, curve, s0, q0)
         duration = float(sim["duration"])
         frame = self._make_frame(curve, s0, pace, duration)
         tool = ctl["tool_rotation"]
@@ -311,7 +328,35 @@ class Scenario:
             for k in ("duration", "rtol", "atol", "method", "output_rate", "margin_stop", "mu_stop")
         }
         loop = ClosedLoop(kinematic, dynamic, q0)
-        return Built(robot, curve, frame, loop, qdot0, s0, a0, settings)
+        return Built(robot, curve, frame, loop, qdot0, s0, a0, settings, pace_report)
+
+    def _make_pace(self, robot: Robot, curve: Curve, s0: float, q0) -> tuple[Any, dict[str, Any]]:
+        """The [pace] section: constant (the paper's), trapezoid (rest to rest over ``length`` m,
+        optionally dwelling and coming back) or toppra (time-optimal under the URDF limits)."""
+        c = self["pace"]
+        kind = c["type"]
+        if kind == "constant":
+            return ConstantPace(float(c["sdot"]), s0), {"type": kind}
+        if c["length"] is None or not float(c["length"]) > 0:
+            raise InvalidParameterError(f"a {kind} pace needs [pace] length > 0 (m beyond s(0))")
+        s_end = s0 + float(c["length"])
+        if s_end > curve.s_max:
+            raise InvalidParameterError(
+                f"[pace] length takes s to {s_end:.4g} m, past the path's end at {curve.s_max:.4g} m"
+            )
+        if kind == "trapezoid":
+            if c["v_max"] is None or c["a_max"] is None:
+                raise InvalidParameterError("a trapezoid pace needs [pace] v_max and a_max")
+            pace = TrapezoidPace(
+                s0, s_end, float(c["v_max"]), float(c["a_max"]), float(c["dwell"]), bool(c["back"])
+            )
+            return pace, {"type": kind, "maneuver_time": pace.duration}
+        if kind == "toppra":
+            from pathctl.toppra_pace import time_optimal_pace
+
+            pace, report = time_optimal_pace(robot, curve, s0, s_end, q0, factor=float(c["factor"]))
+            return pace, {"type": kind, **report}
+        raise UnknownNameError("pace type", kind, PACE_TYPES)
 
     def _make_frame(self, curve: Curve, s0: float, pace: ConstantPace, duration: float) -> Frame:
         f = self["frame"]
@@ -395,6 +440,7 @@ class Scenario:
             "frame_variant": self["frame"]["variant"],
             "urdf": str(built.robot.urdf) if built.robot.urdf else None,
             "guidance_frame": built.robot.frame,
+            "pace": built.pace_report,
         }
         return simulate(
             built.loop,
