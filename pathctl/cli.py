@@ -130,6 +130,27 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_sweep(args: argparse.Namespace) -> int:
+    from pathctl.sweep import parse_params, sweep
+
+    params = parse_params(args.param)
+    table = sweep(
+        args.scenario,
+        params,
+        args.out,
+        seeds=args.seeds,
+        fixed=args.set,
+        workers=args.workers,
+        scheduler=args.dask,
+        limit=args.limit,
+        progress=not args.no_progress,
+    )
+    ok = sum(row["success"] == "True" for row in table)
+    failed = sum(row["status"] == "failed" for row in table)
+    print(f"{len(table)} runs in {args.out}: {ok} succeeded, {failed} failed to run")
+    return 0
+
+
 def frames_report(
     a: float,
     b: float,
@@ -276,6 +297,38 @@ def build_parser() -> argparse.ArgumentParser:
     )
     rep.add_argument("--no-progress", action="store_true", help="no progress bar")
     rep.set_defaults(func=_cmd_reproduce)
+
+    swp = sub.add_parser(
+        "sweep",
+        help="run a grid of scenario variants in parallel into one CSV table (resumable)",
+        description="Run SCENARIO for every combination of --param values (x --seeds, set as"
+        " nonideal.seed) in parallel — a local process pool on all cores, or a Dask cluster with"
+        " --dask ADDRESS ('local' for a two-worker local cluster) — and append each run's row to"
+        " --out as it finishes. Started again on the same file, it skips the runs already there."
+        " A run that fails is recorded with its reason.",
+    )
+    swp.add_argument("scenario", help="shipped scenario name or .toml file")
+    swp.add_argument(
+        "--param",
+        action="append",
+        default=[],
+        metavar="SECTION.KEY=V1,V2,...",
+        help="a swept key and its values (TOML syntax; lists in brackets); repeatable",
+    )
+    swp.add_argument("--seeds", type=int, default=1, help="seeds per combination (default 1)")
+    swp.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="SECTION.KEY=VALUE",
+        help="a fixed override for every run; repeatable",
+    )
+    swp.add_argument("--out", default="pathctl-sweep.csv", help="the CSV table (appended to)")
+    swp.add_argument("--workers", type=int, help="local processes (default: all cores)")
+    swp.add_argument("--dask", metavar="ADDRESS", help="a Dask scheduler address, or 'local'")
+    swp.add_argument("--limit", type=int, help="run at most this many of the missing runs")
+    swp.add_argument("--no-progress", action="store_true", help="no progress bar")
+    swp.set_defaults(func=_cmd_sweep)
 
     cmp = sub.add_parser(
         "compare",

@@ -88,6 +88,19 @@ SCHEMA: dict[str, dict[str, Any]] = {
         "factor": 0.9,
     },
     "initial": {"q": None, "qdot": None, "s": "projection", "window": [0.0, 5.0], "place": False},
+    "nonideal": {
+        "enabled": False,
+        "rate": 1000.0,
+        "delay": 0,
+        "noise_q": 0.0,
+        "noise_qdot": 0.0,
+        "encoder": 0.0,
+        "torque_limit": None,
+        "mass_factor": 1.0,
+        "guard_margin": 0.0,
+        "guard_stop": 0.0,
+        "seed": 0,
+    },
     "simulation": {
         "duration": 30.0,
         "rtol": 1e-9,
@@ -314,7 +327,16 @@ class Scenario:
         if ctl["dynamic"] == "computed-torque":
             dynamic: ComputedTorque | AdaptiveController = ComputedTorque(robot, ctl["Kd"])
         elif ctl["dynamic"] == "adaptive":
-            unknown = UnknownParameters.select(robot, list(ctl["unknown"]))
+            if ctl["unknown"] == "scale":  # one unknown: the factor on every inertial parameter
+                unknown = UnknownParameters.linear(
+                    robot,
+                    robot.parameters[:, None],
+                    np.zeros_like(robot.parameters),
+                    [1.0],
+                    ["scale"],
+                )
+            else:
+                unknown = UnknownParameters.select(robot, list(ctl["unknown"]))
             dynamic = AdaptiveController(unknown, ctl["Kd"], ctl["Gamma"])
             a0 = np.zeros(unknown.size) if ctl["a0"] is None else np.asarray(ctl["a0"], float)
         else:
@@ -329,6 +351,42 @@ class Scenario:
         }
         loop = ClosedLoop(kinematic, dynamic, q0)
         return Built(robot, curve, frame, loop, qdot0, s0, a0, settings, pace_report)
+
+    def nonideal(self, robot: Robot):
+        """The [nonideal] section as a :class:`pathctl.sampled.NonIdeal`, or None when disabled.
+
+        ``torque_limit`` is a list (N·m or N per joint), ``"urdf"`` for the URDF's effort limits,
+        or a number: that fraction of the URDF's limits.
+        """
+        c = self["nonideal"]
+        if not c["enabled"]:
+            return None
+        from pathctl.sampled import NonIdeal
+
+        limit = c["torque_limit"]
+        if limit == "urdf":
+            limit = robot.effort_limits
+        elif isinstance(limit, (int, float)) and not isinstance(limit, bool):
+            limit = float(limit) * robot.effort_limits
+        elif isinstance(limit, str):
+            raise InvalidParameterError(
+                f'[nonideal] torque_limit must be a list, a number or "urdf", got {limit!r}'
+            )
+        keys = (
+            "rate",
+            "delay",
+            "noise_q",
+            "noise_qdot",
+            "encoder",
+            "mass_factor",
+            "guard_margin",
+            "guard_stop",
+            "seed",
+        )
+        return NonIdeal(
+            torque_limit=None if limit is None else tuple(float(x) for x in limit),
+            **{k: c[k] for k in keys},
+        )
 
     def _make_pace(self, robot: Robot, curve: Curve, s0: float, q0) -> tuple[Any, dict[str, Any]]:
         """The [pace] section: constant (the paper's), trapezoid (rest to rest over ``length`` m,
@@ -442,6 +500,16 @@ class Scenario:
             "guidance_frame": built.robot.frame,
             "pace": built.pace_report,
         }
+        nonideal = self.nonideal(built.robot)
+        if nonideal is not None:
+            from pathctl.sampled import simulate_sampled
+
+            kw = {
+                k: built.settings[k] for k in ("duration", "output_rate", "margin_stop", "mu_stop")
+            }
+            return simulate_sampled(
+                built.loop, nonideal, qdot0=built.qdot0, s0=built.s0, a0=built.a0, meta=meta, **kw
+            )
         return simulate(
             built.loop,
             qdot0=built.qdot0,

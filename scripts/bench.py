@@ -21,7 +21,8 @@ from pathctl.control import AdaptiveController
 from pathctl.parameters import UnknownParameters
 from pathctl.reproduce import delta_map
 from pathctl.scenario import Scenario
-from pathctl.simulate import simulate, simulate_sampled
+from pathctl.sampled import NonIdeal, simulate_sampled
+from pathctl.simulate import simulate
 
 LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
@@ -137,7 +138,7 @@ def main() -> None:
 
     built = Scenario.load("default").build()
     samp_time, samp = best_of(
-        lambda: simulate_sampled(built.loop, rate=1000.0, s0=built.s0, duration=30.0), 1
+        lambda: simulate_sampled(built.loop, NonIdeal(rate=1000.0), s0=built.s0, duration=30.0), 1
     )
     cont = simulate(built.loop, s0=built.s0, duration=30.0)
     gap = float(np.abs(samp["e_xi"] - cont["e_xi"]).max())

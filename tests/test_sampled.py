@@ -7,7 +7,8 @@ import pytest
 
 from pathctl.errors import InvalidParameterError
 from pathctl.scenario import Scenario
-from pathctl.simulate import simulate, simulate_sampled
+from pathctl.sampled import NonIdeal, simulate_sampled
+from pathctl.simulate import simulate
 
 
 @pytest.fixture(scope="module")
@@ -19,7 +20,7 @@ def test_high_rate_sampling_matches_the_continuous_loop(built):
     cont = simulate(built.loop, s0=built.s0, duration=5.0, rtol=1e-10, atol=1e-12)
     errors = {}
     for rate in (200.0, 1000.0):
-        samp = simulate_sampled(built.loop, rate=rate, s0=built.s0, duration=5.0)
+        samp = simulate_sampled(built.loop, NonIdeal(rate=rate), s0=built.s0, duration=5.0)
         assert samp.status == "completed"
         np.testing.assert_allclose(samp["t"], cont["t"], atol=1e-12)
         errors[rate] = np.abs(samp["e_xi"] - cont["e_xi"]).max()
@@ -30,4 +31,6 @@ def test_high_rate_sampling_matches_the_continuous_loop(built):
 
 def test_sampled_arguments_are_checked(built):
     with pytest.raises(InvalidParameterError, match="rate"):
-        simulate_sampled(built.loop, rate=0.0, s0=built.s0, duration=1.0)
+        NonIdeal(rate=0.0)
+    with pytest.raises(InvalidParameterError, match="delay"):
+        NonIdeal(delay=-1)

@@ -1,0 +1,130 @@
+"""Non-ideal runs (noise, quantisation, delay, saturation, model mismatch, singularity guard) and
+sweeps (local pool and Dask, resumable, failures recorded)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from pathctl.errors import InvalidParameterError
+from pathctl.sampled import NonIdeal, scaled_plant, simulate_sampled
+from pathctl.scenario import Scenario
+from pathctl.sweep import comparable, grid, parse_params, read_table, split_values, sweep
+
+SHORT = ["nonideal.enabled=true", "simulation.duration=2.0"]
+
+
+def run(*overrides: str):
+    return Scenario.load("default", [*SHORT, *overrides]).run()
+
+
+def test_saturation_respects_the_limits_exactly():
+    limit = [20.0, 395.0, 60.0]
+    r = run(f"nonideal.torque_limit={limit}")
+    u = np.abs(r["u"])
+    assert np.all(u <= np.array(limit))  # exactly: the applied torque is clipped
+    assert np.any(np.isclose(u, np.array(limit), rtol=0, atol=0))  # and the limits were reached
+
+
+def test_the_same_seed_reproduces_the_run_bit_for_bit():
+    over = ("nonideal.noise_q=1e-3", "nonideal.noise_qdot=1e-2", "nonideal.seed=7")
+    a, b = run(*over), run(*over)
+    for key in ("q", "qdot", "u", "e_xi"):
+        assert np.array_equal(a[key], b[key])
+    c = run("nonideal.noise_q=1e-3", "nonideal.noise_qdot=1e-2", "nonideal.seed=8")
+    assert not np.array_equal(a["u"], c["u"])
+
+
+def test_noise_quantisation_and_delay_degrade_gracefully():
+    ideal = run()
+    noisy = run("nonideal.noise_q=1e-4", "nonideal.encoder=1e-4", "nonideal.delay=2")
+    assert noisy.status == "completed"
+    gap = np.abs(noisy["e_xi"] - ideal["e_xi"]).max()
+    assert 0 < gap < 0.02
+
+
+def test_model_mismatch_and_the_adaptive_scale():
+    """The plant 20 % heavier: the computed-torque cascade keeps a large error; the adaptive law
+    with the scale of every inertial parameter unknown finds 1.2 and converges."""
+    plain = Scenario.load(
+        "default", ["nonideal.enabled=true", "nonideal.mass_factor=1.2", "simulation.duration=20.0"]
+    ).run()
+    adaptive = Scenario.load(
+        "default",
+        [
+            "nonideal.enabled=true",
+            "nonideal.mass_factor=1.2",
+            "simulation.duration=20.0",
+            'control.dynamic="adaptive"',
+            'control.unknown="scale"',
+            "control.a0=[1.0]",
+            "control.Gamma=1e-3",
+        ],
+    ).run()
+    assert np.linalg.norm(plain["e_xi"][-1]) > 0.1
+    assert np.linalg.norm(adaptive["e_xi"][-1]) < 1e-3
+    assert adaptive["a_hat"][-1, 0] == pytest.approx(1.2, abs=1e-3)
+
+
+def test_scaled_plant():
+    robot = Scenario.load("default").make_robot()
+    plant = scaled_plant(robot.model, 1.5)
+    pi = np.concatenate([plant.inertias[i].toDynamicParameters() for i in range(1, plant.njoints)])
+    np.testing.assert_allclose(pi, 1.5 * robot.parameters, atol=1e-12)
+
+
+def test_singularity_guard_slows_the_pace():
+    """On-path formulation near the path: the guard scales the pace down as |δ| falls."""
+    r = Scenario.load(
+        "paper-on-sf",
+        [
+            "nonideal.enabled=true",
+            "simulation.duration=6.0",
+            "nonideal.guard_margin=0.2",
+            "nonideal.guard_stop=0.01",
+        ],
+    ).run()
+    guard = r["guard"]
+    assert guard[0] == 1.0 and guard.min() < 0.5  # recorded: when and how much
+    assert np.all(np.diff(r["xi_d"][:, 0]) >= -1e-12)  # s_d only slows, never reverses
+    plain = Scenario.load("paper-on-sf", ["nonideal.enabled=true", "simulation.duration=6.0"]).run()
+    assert r["xi_d"][-1, 0] < plain["xi_d"][-1, 0]
+    with pytest.raises(InvalidParameterError, match="guard"):
+        NonIdeal(guard_margin=0.1, guard_stop=0.2)
+
+
+def test_param_parsing():
+    assert split_values("0,1e-3,[1.0, 2.0],'a,b'") == ["0", "1e-3", "[1.0, 2.0]", "'a,b'"]
+    assert parse_params(["a.b=1,2"]) == {"a.b": ["1", "2"]}
+    with pytest.raises(InvalidParameterError, match="section.key"):
+        parse_params(["nothing"])
+    runs = grid("default", {"a.b": ["1", "2"], "c.d": ["3"]}, seeds=3)
+    assert len(runs) == 6 and len({r["id"] for r in runs}) == 6
+
+
+PARAMS = {"nonideal.noise_q": ["0.0", "1e-3"], "control.Kk": ["0.5", "1.0"]}
+FIXED = [*SHORT[:1], "simulation.duration=1.0"]
+
+
+def test_interrupted_sweep_resumes_and_failures_are_recorded(tmp_path):
+    out = tmp_path / "sweep.csv"
+    first = sweep("default", PARAMS, out, fixed=FIXED, workers=2, limit=3)
+    assert len(first) == 3  # "interrupted" after three runs
+    full = sweep("default", PARAMS, out, fixed=FIXED, workers=2)
+    assert len(full) == 4 and {r["id"] for r in first} <= {r["id"] for r in full}
+    bad = sweep("default", {"control.Kk": ["-1.0"]}, tmp_path / "bad.csv", fixed=FIXED, workers=1)
+    assert bad[0]["status"] == "failed" and "positive definite" in bad[0]["reason"]
+
+
+def test_dask_local_cluster_gives_the_same_table(tmp_path):
+    pytest.importorskip("distributed")
+    local = sweep("default", PARAMS, tmp_path / "local.csv", fixed=FIXED, workers=2)
+    dask = sweep("default", PARAMS, tmp_path / "dask.csv", fixed=FIXED, scheduler="local")
+    assert comparable(local) == comparable(dask)
+    assert len(read_table(tmp_path / "dask.csv")) == 4
+
+
+def test_direct_sampled_call_validates():
+    b = Scenario.load("default").build()
+    with pytest.raises(InvalidParameterError, match="torque_limit"):
+        simulate_sampled(b.loop, NonIdeal(torque_limit=(1.0, 2.0)), s0=b.s0, duration=0.1)
