@@ -151,6 +151,22 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_study(args: argparse.Namespace) -> int:
+    from pathctl.study import markdown, study
+
+    summary = study(
+        args.out,
+        duration=args.duration,
+        seeds=args.seeds,
+        workers=args.workers,
+        scheduler=args.dask,
+        progress=not args.no_progress,
+    )
+    print(markdown(summary))
+    print(f"study written to {args.out}/ (study.csv, study.md, study.json, study.png)")
+    return 0
+
+
 def frames_report(
     a: float,
     b: float,
@@ -329,6 +345,21 @@ def build_parser() -> argparse.ArgumentParser:
     swp.add_argument("--limit", type=int, help="run at most this many of the missing runs")
     swp.add_argument("--no-progress", action="store_true", help="no progress bar")
     swp.set_defaults(func=_cmd_sweep)
+
+    std = sub.add_parser(
+        "study",
+        help="the robustness study: noise, control rate, torque limit, mass mismatch",
+        description="Sweep noise on q, control rate, torque limit and plant mass mismatch for the"
+        " computed-torque and adaptive controllers with Serret–Frenet and Bishop frames (RTR,"
+        " helix), and write study.csv (resumable), study.md, study.json and study.png.",
+    )
+    std.add_argument("--out", default="pathctl-study", help="output folder")
+    std.add_argument("--duration", type=float, default=30.0, help="seconds per run (default 30)")
+    std.add_argument("--seeds", type=int, default=2, help="seeds per setting (default 2)")
+    std.add_argument("--workers", type=int, help="local processes (default: all cores)")
+    std.add_argument("--dask", metavar="ADDRESS", help="a Dask scheduler address, or 'local'")
+    std.add_argument("--no-progress", action="store_true", help="no progress bar")
+    std.set_defaults(func=_cmd_study)
 
     cmp = sub.add_parser(
         "compare",

@@ -202,7 +202,8 @@ def sweep(
 
 
 def _on_dask(todo: list[dict[str, Any]], scheduler: str, write, bar) -> None:
-    from distributed import Client, LocalCluster, as_completed as dask_completed
+    from distributed import Client, LocalCluster
+    from distributed import as_completed as dask_completed
 
     cluster = (
         LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None)

@@ -20,8 +20,8 @@ import pinocchio as pin
 from pathctl.control import AdaptiveController
 from pathctl.parameters import UnknownParameters
 from pathctl.reproduce import delta_map
-from pathctl.scenario import Scenario
 from pathctl.sampled import NonIdeal, simulate_sampled
+from pathctl.scenario import Scenario
 from pathctl.simulate import simulate
 
 LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from pathctl.errors import InvalidParameterError
-from pathctl.scenario import Scenario
 from pathctl.sampled import NonIdeal, simulate_sampled
+from pathctl.scenario import Scenario
 from pathctl.simulate import simulate
 
 
