@@ -31,7 +31,7 @@ CONTROLLERS = {
     ],
 }
 FACTORS = {
-    "noise on q [rad | m]": ("nonideal.noise_q", ["0.0", "1e-4", "1e-3", "1e-2"]),
+    "noise on q (rad or m)": ("nonideal.noise_q", ["0.0", "1e-4", "1e-3", "1e-2"]),
     "control rate [Hz]": ("nonideal.rate", ["100.0", "250.0", "1000.0"]),
     "torque limit (q1, q2, q3)": (
         "nonideal.torque_limit",
@@ -94,17 +94,22 @@ def study(
 
 
 def markdown(summary: dict[str, Any]) -> str:
+    """One row per setting, one column per controller: median |e_ξ| at the end, success rate."""
+    labels = list(next(iter(summary.values())))
     lines = [
-        "| factor | value | controller | median \\|e_ξ\\| at the end [m] | peak \\|u\\| | success |",
-        "| --- | --- | --- | --- | --- | --- |",
+        "| factor | value | " + " | ".join(labels) + " | peak \\|u\\| (all) |",
+        "| --- | --- | " + " | ".join("---" for _ in labels) + " | --- |",
     ]
     for factor, by_ctrl in summary.items():
-        for label, cells in by_ctrl.items():
-            for c in cells:
-                lines.append(
-                    f"| {factor} | {c['value']} | {label} | {c['median_error']:.2e} |"
-                    f" {c['peak_u']:.1f} | {100 * c['success_rate']:.0f} % |"
+        for i, first in enumerate(by_ctrl[labels[0]]):
+            cells = [by_ctrl[label][i] for label in labels]
+            lines.append(
+                f"| {factor} | {first['value']} | "
+                + " | ".join(
+                    f"{c['median_error']:.1e} ({100 * c['success_rate']:.0f} %)" for c in cells
                 )
+                + f" | {max(c['peak_u'] for c in cells):.0f} |"
+            )
     return "\n".join(lines)
 
 
