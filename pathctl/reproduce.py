@@ -681,3 +681,15 @@ def reproduce(
     (out / "numbers.json").write_text(json.dumps(numbers, indent=2, default=float))
     report = write_report(out, numbers, figs, table, wall)
     return {"numbers": numbers, "figures": figs, "report": report}
+
+
+def group_main(group: str, doc: str | None = None) -> None:
+    """Command line of the figure scripts in scripts/: ``--out DIR``, ``--duration SECONDS``."""
+    import argparse
+
+    parser = argparse.ArgumentParser(description=(doc or group).splitlines()[0])
+    parser.add_argument("--out", default="pathctl-reproduce", help="output folder")
+    parser.add_argument("--duration", type=float, help="shorten the runs to this many seconds")
+    args = parser.parse_args()
+    for path in reproduce_group(group, args.out, duration=args.duration).values():
+        print(path)

@@ -341,6 +341,32 @@ class Robot:
         Jdot = pin.getFrameJacobianTimeVariation(m, d, self.frame_id, _LOCAL_WORLD_ALIGNED)
         return np.array(M.translation), np.array(M.rotation), np.array(J), np.array(Jdot)
 
+    def inverse_kinematics(
+        self,
+        target: ArrayLike,
+        q0: ArrayLike,
+        *,
+        tol: float = 1e-10,
+        damping: float = 1e-5,
+        iterations: int = 200,
+        within_limits: bool = False,
+    ) -> tuple[FloatArray, float]:
+        """(q, miss): damped least squares from q0 towards the guidance point at ``target`` (m);
+        ``miss`` is the remaining distance. ``within_limits`` clips q to the position limits."""
+        target = _vector(target, 3, "target")
+        q = self.check_q(q0).copy()
+        lo, hi = self.lower_limits, self.upper_limits
+        clip = within_limits and self.nq == self.nv
+        for _ in range(iterations):
+            err = target - self.position(q)
+            if np.linalg.norm(err) < tol:
+                break
+            J = self.jacobian(q)
+            q = self.integrate(q, J.T @ np.linalg.solve(J @ J.T + damping**2 * np.eye(3), err))
+            if clip:
+                q = np.where(np.isfinite(lo) & np.isfinite(hi), np.clip(q, lo, hi), q)
+        return q, float(np.linalg.norm(target - self.position(q)))
+
     def manipulability(self, q: ArrayLike) -> float:
         """Yoshikawa's measure sqrt(det(J Jᵀ)) of the position Jacobian (m^3 for 3 revolute axes)."""
         J = self.jacobian(q)

@@ -22,11 +22,10 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike
 
-from pathctl.control import AdaptiveController
 from pathctl.curves import FloatArray
 from pathctl.errors import InvalidParameterError, PathctlError
 from pathctl.results import Results, stack_records
-from pathctl.simulate import ClosedLoop, SimulationStop, _check_limits
+from pathctl.simulate import ClosedLoop, SimulationStop, _check_limits, run_info
 
 
 @dataclass(frozen=True)
@@ -186,18 +185,13 @@ def simulate_sampled(
     finally:
         if guard is not None:
             loop.kinematic.pace = guard.base
-    info = dict(meta or {})
-    info.update(
+    info = run_info(
+        loop,
+        meta,
         status=status,
         reason=reason,
         wall_time=time.perf_counter() - wall,
         method=f"sampled {cfg.rate:g} Hz, ZOH, RK4 x {cfg.substeps}",
         nonideal={k: getattr(cfg, k) for k in cfg.__dataclass_fields__},
-        joint_names=robot.joint_names,
-        frame_axes=list(loop.kinematic.frame.axis_names),
-        formulation=loop.kinematic.formulation,
     )
-    if isinstance(loop.dynamic, AdaptiveController):
-        info["a_true"] = loop.dynamic.unknown.a_true.tolist()
-        info["a_names"] = list(loop.dynamic.unknown.names)
     return Results(stack_records(records), info)

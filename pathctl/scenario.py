@@ -470,17 +470,7 @@ class Scenario:
         q = np.array(q0, dtype=float)
         for s in np.linspace(lo, hi, samples):
             target = curve(s)
-            for _ in range(200):
-                err = target - robot.position(q)
-                if np.linalg.norm(err) < tol:
-                    break
-                J = robot.jacobian(q)
-                step = J.T @ np.linalg.solve(J @ J.T + 1e-4 * np.eye(3), err)
-                q = robot.integrate(q, step)
-                bounded = np.isfinite(robot.lower_limits) & np.isfinite(robot.upper_limits)
-                if robot.nq == robot.nv:
-                    q = np.where(bounded, np.clip(q, robot.lower_limits, robot.upper_limits), q)
-            miss = float(np.linalg.norm(target - robot.position(q)))
+            q, miss = robot.inverse_kinematics(target, q, tol=tol, damping=1e-2, within_limits=True)
             if miss >= tol:
                 raise InvalidParameterError(
                     f"the path leaves the reach of {robot.name}: r(s) = {np.round(target, 4).tolist()}"

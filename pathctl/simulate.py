@@ -186,8 +186,9 @@ def simulate(
     finally:
         if bar is not None:
             bar.close()
-    info = dict(meta or {})
-    info.update(
+    info = run_info(
+        loop,
+        meta,
         status=status,
         reason=reason,
         wall_time=time.perf_counter() - wall,
@@ -195,14 +196,24 @@ def simulate(
         method=method,
         rtol=rtol,
         atol=atol,
-        joint_names=robot.joint_names,
+    )
+    return Results(stack_records(records), info)
+
+
+def run_info(loop: ClosedLoop, meta: dict | None, **fields) -> dict:
+    """A run's metadata: ``meta``, ``fields``, and what the loop knows (joints, frame, formulation,
+    the adaptive unknowns' names and true values)."""
+    info = dict(meta or {})
+    info.update(
+        fields,
+        joint_names=loop.robot.joint_names,
         frame_axes=list(loop.kinematic.frame.axis_names),
         formulation=loop.kinematic.formulation,
     )
     if isinstance(loop.dynamic, AdaptiveController):
         info["a_true"] = loop.dynamic.unknown.a_true.tolist()
         info["a_names"] = list(loop.dynamic.unknown.names)
-    return Results(stack_records(records), info)
+    return info
 
 
 def _check_limits(rec: dict, margin_stop: float, mu_stop: float) -> None:

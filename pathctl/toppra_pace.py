@@ -26,14 +26,8 @@ def path_ik(
     q = np.array(q_start, dtype=float)
     out = []
     for si in s:
-        target = curve(si)
-        for _ in range(100):
-            err = target - robot.position(q)
-            if np.linalg.norm(err) < tol:
-                break
-            J = robot.jacobian(q)
-            q = robot.integrate(q, J.T @ np.linalg.solve(J @ J.T + 1e-10 * np.eye(3), err))
-        if np.linalg.norm(target - robot.position(q)) > 1e-6:
+        q, miss = robot.inverse_kinematics(curve(si), q, tol=tol)
+        if miss > 1e-6:
             raise InvalidParameterError(
                 f"the path point at s = {si:.4g} m is out of reach for the"
                 " time-optimal pace's inverse kinematics"

@@ -3,13 +3,6 @@
 Usage: python scripts/fig18_20_frames.py [--out DIR] [--duration SECONDS]
 """
 
-import argparse
+from pathctl.reproduce import group_main
 
-from pathctl.reproduce import reproduce_group
-
-parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-parser.add_argument("--out", default="pathctl-reproduce", help="output folder")
-parser.add_argument("--duration", type=float, help="shorten the runs to this many seconds")
-args = parser.parse_args()
-for path in reproduce_group("frames", args.out, duration=args.duration).values():
-    print(path)
+group_main("frames", __doc__)

@@ -256,3 +256,10 @@ def test_shipped_urdf_found_from_any_directory(tmp_path, monkeypatch):
 def test_positions_vectorized(arm):
     qs = np.array([random_state(arm)[0] for _ in range(5)])
     np.testing.assert_allclose(arm.positions(qs), [arm.position(q) for q in qs], atol=1e-15)
+
+
+def test_inverse_kinematics(arm):
+    q_goal, _, _, _ = random_state(arm)
+    target = arm.position(q_goal)
+    q, miss = arm.inverse_kinematics(target, arm.integrate(q_goal, np.full(arm.nv, 0.05)))
+    assert miss < 1e-10 and np.linalg.norm(arm.position(q) - target) < 1e-10
