@@ -197,6 +197,7 @@ def degree_markdown(rows: list[dict[str, Any]]) -> str:
 PACE_CASES = [
     ("RTR, helix, 6 m", "default", ["pace.sdot=0.2"], 6.0),
     ("RTR, helix, 6 m", "rtr-helix-trapezoid", [], None),
+    ("RTR, helix, 6 m", "rtr-helix-scurve", [], None),
     ("RTR, helix, 6 m", "rtr-helix-toppra", [], None),
     (
         "panda, line-arc, 0.6 m",

@@ -151,3 +151,62 @@ class TabulatedPace:
 
     def span(self, duration: float) -> tuple[float, float]:
         return (self.s[0], self.s[-1])
+
+
+@dataclass(frozen=True)
+class SCurvePace:
+    """A jerk-limited (S-curve) version of ``base``: its position averaged over a sliding window of
+    T_j = a_max / jerk seconds, s_S(t) = (1/T_j) ∫_{t-T_j}^{t} s(τ) dτ.
+
+    Averaging keeps the distance, the peak speed and the peak acceleration of a trapezoid (when its
+    acceleration phases last at least T_j), turns its acceleration steps into ramps of slope
+    ±jerk (m/s³), and lengthens the motion by T_j. ṡ_S and s̈_S are exact differences of the base.
+    """
+
+    base: TrapezoidPace
+    jerk: float
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.jerk) and self.jerk > 0):
+            raise InvalidParameterError(f"jerk must be > 0 m/s³, got {self.jerk!r}")
+
+    @property
+    def window(self) -> float:
+        return self.base.a_max / self.jerk
+
+    @property
+    def duration(self) -> float:
+        return self.base.duration + self.window
+
+    def _switches(self) -> list[float]:
+        b = self.base
+        _, t_acc, t_cruise = b._shape
+        one = [0.0, t_acc, t_acc + t_cruise, 2 * t_acc + t_cruise]
+        if not b.back:
+            return one
+        start = b.move_time + b.dwell
+        return one + [start + x for x in one]
+
+    def __call__(self, t: float) -> tuple[float, float, float]:
+        T = self.window
+        a, b = t - T, t
+        cuts = [a] + [x for x in self._switches() if a < x < b] + [b]
+        gl_x, gl_w = np.polynomial.legendre.leggauss(3)  # exact: s is quadratic between switches
+        total = 0.0
+        for lo, hi in zip(cuts[:-1], cuts[1:], strict=True):
+            mid, half = 0.5 * (lo + hi), 0.5 * (hi - lo)
+            total += half * sum(
+                w * self._base_s(mid + half * x) for x, w in zip(gl_x, gl_w, strict=True)
+            )
+        s_now, v_now, _ = self._base(b)
+        s_then, v_then, _ = self._base(a)
+        return total / T, (s_now - s_then) / T, (v_now - v_then) / T
+
+    def _base(self, t: float) -> tuple[float, float, float]:
+        return self.base(t) if t > 0 else (self.base.s_start, 0.0, 0.0)
+
+    def _base_s(self, t: float) -> float:
+        return self._base(t)[0]
+
+    def span(self, duration: float) -> tuple[float, float]:
+        return self.base.span(duration)

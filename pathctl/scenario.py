@@ -29,7 +29,7 @@ from pathctl.control import AdaptiveController, ComputedTorque, KinematicControl
 from pathctl.curves import Circle, Curve, Helix, Line, Shifted
 from pathctl.errors import InvalidParameterError, PathctlError, UnknownNameError
 from pathctl.frames import Frame, make_frame
-from pathctl.pace import ConstantPace, TrapezoidPace
+from pathctl.pace import ConstantPace, SCurvePace, TrapezoidPace
 from pathctl.parameters import UnknownParameters
 from pathctl.polyline import BlendedPolyline
 from pathctl.projection import PathState
@@ -85,6 +85,7 @@ SCHEMA: dict[str, dict[str, Any]] = {
         "a_max": None,
         "dwell": 0.0,
         "back": False,
+        "jerk": None,
         "factor": 0.9,
     },
     "initial": {"q": None, "qdot": None, "s": "projection", "window": [0.0, 5.0], "place": False},
@@ -408,7 +409,10 @@ class Scenario:
             pace = TrapezoidPace(
                 s0, s_end, float(c["v_max"]), float(c["a_max"]), float(c["dwell"]), bool(c["back"])
             )
-            return pace, {"type": kind, "maneuver_time": pace.duration}
+            if c["jerk"] is not None:  # jerk-limited: the S-curve of the same trapezoid
+                pace = SCurvePace(pace, float(c["jerk"]))
+            label = kind if c["jerk"] is None else "s-curve"
+            return pace, {"type": label, "maneuver_time": pace.duration}
         if kind == "toppra":
             from pathctl.toppra_pace import time_optimal_pace
 

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from pathctl.errors import InvalidParameterError
-from pathctl.pace import ConstantPace, TabulatedPace, TrapezoidPace
+from pathctl.pace import ConstantPace, SCurvePace, TabulatedPace, TrapezoidPace
 from pathctl.scenario import Scenario
 
 PACES = [
@@ -15,6 +15,8 @@ PACES = [
     TrapezoidPace(0.1, 0.3, 0.4, 0.2),  # too short for v_max: a triangle
     TrapezoidPace(2.0, 0.5, 0.3, 0.5, dwell=1.5, back=True),
     TabulatedPace((0.0, 0.5, 1.0, 2.0), (0.0, 0.6, 0.6, 0.0)),
+    SCurvePace(TrapezoidPace(0.1, 3.0, 0.4, 0.2), jerk=0.4),
+    SCurvePace(TrapezoidPace(2.0, 0.5, 0.3, 0.5, dwell=1.5, back=True), jerk=2.0),
 ]
 
 
@@ -28,7 +30,7 @@ def test_profiles_are_consistent_by_finite_differences(pace):
         sp, vp, _ = pace(t + h)
         sm, vm, _ = pace(t - h)
         assert (sp - sm) / (2 * h) == pytest.approx(v, abs=1e-6)
-        if abs((vp - v) / h - (v - vm) / h) < 1e-6:  # s̈ is piecewise constant: skip its switches
+        if abs((vp - v) - (v - vm)) < 1e-9:  # skip the instants where s̈ jumps
             assert (vp - vm) / (2 * h) == pytest.approx(a, abs=1e-5)
             checked += 1
     assert checked > 350
@@ -45,6 +47,20 @@ def test_trapezoid_limits_and_rest(pace):
     assert values[0, 1] == 0.0
     lo, hi = pace.span(0.0)
     assert values[:, 0].min() >= lo - 1e-12 and values[:, 0].max() <= hi + 1e-12
+
+
+@pytest.mark.parametrize("pace", PACES[5:], ids=["s-curve", "s-curve-back"])
+def test_s_curve_limits_jerk_speed_and_acceleration(pace):
+    base = pace.base
+    t = np.linspace(0.0, pace.duration + 1.0, 20001)
+    values = np.array([pace(x) for x in t])
+    jerk = np.abs(np.diff(values[:, 2]) / np.diff(t))
+    assert jerk.max() <= pace.jerk * (1 + 1e-9)
+    assert np.abs(values[:, 1]).max() <= base.v_max + 1e-12
+    assert np.abs(values[:, 2]).max() <= base.a_max + 1e-12
+    end = base.s_start if base.back else base.s_end
+    assert values[-1, 0] == pytest.approx(end, abs=1e-12) and values[-1, 1] == pytest.approx(0.0)
+    assert pace.duration == pytest.approx(base.duration + base.a_max / pace.jerk)
 
 
 def test_bad_paces():
