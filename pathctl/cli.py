@@ -12,15 +12,8 @@ import numpy as np
 
 from pathctl.curves import Helix
 from pathctl.errors import PathctlError
-from pathctl.frames import FRAME_VARIANTS, make_frame
+from pathctl.frames import FRAME_LABELS, FRAME_VARIANTS, make_frame
 from pathctl.orientation import frame_quaternions, trajectory_length
-
-FRAME_LABELS = {
-    "serret-frenet": "Serret–Frenet",
-    "bishop-from-sf": "Bishop from Serret–Frenet",
-    "bishop-sf-init": "Bishop initialised as Serret–Frenet",
-    "bishop-arbitrary": "Bishop initialised arbitrarily",
-}
 
 
 def _cmd_run(args: argparse.Namespace) -> int:

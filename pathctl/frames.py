@@ -536,6 +536,14 @@ class Bishop(Frame):
 #: Frame variants by name, as the paper's Section 5 numbers them (curves 1-4).
 FRAME_VARIANTS = ("serret-frenet", "bishop-from-sf", "bishop-sf-init", "bishop-arbitrary")
 
+#: How the paper names each variant (legends of Figs. 5-20).
+FRAME_LABELS = {
+    "serret-frenet": "Serret–Frenet",
+    "bishop-from-sf": "Bishop based on Serret–Frenet",
+    "bishop-sf-init": "Bishop initialised as Serret–Frenet",
+    "bishop-arbitrary": "Bishop initialised arbitrarily",
+}
+
 
 def make_frame(
     variant: str,

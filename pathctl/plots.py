@@ -14,6 +14,15 @@ import numpy as np  # noqa: E402
 from pathctl.frames import Frame  # noqa: E402
 from pathctl.orientation import frame_quaternions  # noqa: E402
 
+
+def save(fig, path: Path) -> Path:
+    """Lay out, write as PNG and close ``fig``."""
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
 #: Colours of the frame axes, as in the paper's Fig. 18: T red, first normal blue, second green.
 AXIS_COLOURS = ("tab:red", "tab:blue", "tab:green")
 
@@ -43,10 +52,7 @@ def plot_frames_3d(
         ax.set_ylabel("y [m]")
         ax.set_zlabel("z [m]")
         ax.legend(loc="upper left", fontsize=8)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save(fig, path)
 
 
 def plot_quaternions(frames: Mapping[str, Frame], s: np.ndarray, path: Path) -> Path:
@@ -72,10 +78,7 @@ def plot_quaternions(frames: Mapping[str, Frame], s: np.ndarray, path: Path) -> 
         ax.grid(alpha=0.3)
         if j >= 2:
             ax.set_xlabel("s [m]")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save(fig, path)
 
 
 def _runs(runs) -> dict:
@@ -116,10 +119,7 @@ def plot_errors(runs, path: Path, *, zoom_from: float | None = None) -> Path:
     axes[2, 0].set_xlabel("t [s]")
     axes[2, 1].set_xlabel("t [s]")
     axes[0, 0].legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save(fig, path)
 
 
 def plot_controls(runs, path: Path) -> Path:
@@ -140,10 +140,7 @@ def plot_controls(runs, path: Path) -> Path:
     axes[0, 0].set_title("control torques [N·m] and forces [N]")
     axes[0, 0].legend(fontsize=8)
     axes[-1, 0].set_xlabel("t [s]")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save(fig, path)
 
 
 def plot_singularity(runs, path: Path) -> Path:
@@ -172,10 +169,7 @@ def plot_singularity(runs, path: Path) -> Path:
     for ax in axes:
         ax.grid(alpha=0.3)
     axes[0].legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save(fig, path)
 
 
 def plot_run(results, out: Path) -> list[Path]:
@@ -221,10 +215,7 @@ def plot_signal(
     axes[0].set_title(title, fontsize=10)
     axes[1].set_title("zoomed view", fontsize=10)
     axes[0].legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save(fig, path)
 
 
 def plot_delta_map(q2, q3, delta, path: Path, *, marks=None) -> Path:
@@ -253,7 +244,4 @@ def plot_delta_map(q2, q3, delta, path: Path, *, marks=None) -> Path:
         " singular\noff the path; the pattern repeats with the helix's pitch)",
         fontsize=9,
     )
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save(fig, path)

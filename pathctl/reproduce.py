@@ -20,7 +20,7 @@ import numpy as np
 
 from pathctl.curves import Helix, Line
 from pathctl.errors import PathctlError, SmoothnessError, ZeroCurvatureError
-from pathctl.frames import FRAME_VARIANTS, Bishop, SerretFrenet, make_frame
+from pathctl.frames import FRAME_LABELS, FRAME_VARIANTS, Bishop, SerretFrenet, make_frame
 from pathctl.orientation import frame_quaternions, trajectory_length
 from pathctl.projection import PathState
 from pathctl.results import Results
@@ -33,12 +33,6 @@ SHORT = {
     "bishop-from-sf": "bishop-from-sf",
     "bishop-sf-init": "bishop-sf-init",
     "bishop-arbitrary": "bishop-arbitrary",
-}
-LABELS = {
-    "serret-frenet": "Serret–Frenet",
-    "bishop-from-sf": "Bishop based on Serret–Frenet",
-    "bishop-sf-init": "Bishop initialised as Serret–Frenet",
-    "bishop-arbitrary": "Bishop initialised arbitrarily",
 }
 PAPER_QUATERNION_LENGTHS = {"serret-frenet": 14.9226, "bishop": 14.8539}
 
@@ -285,7 +279,7 @@ def _orth(S: np.ndarray) -> float:
 
 
 def _group(runs: dict[str, Results], kind: str) -> dict[str, Results]:
-    return {LABELS[v]: runs[f"{kind}/{v}"] for v in FRAME_VARIANTS if f"{kind}/{v}" in runs}
+    return {FRAME_LABELS[v]: runs[f"{kind}/{v}"] for v in FRAME_VARIANTS if f"{kind}/{v}" in runs}
 
 
 def on_path_figures(runs: dict[str, Results], out: Path) -> dict[str, Path]:
@@ -369,7 +363,7 @@ def frame_figures(out: Path) -> dict[str, Path]:
     from pathctl import plots
 
     helix = Helix(1.0, 0.1)
-    frames = {LABELS[v]: make_frame(v, helix, span=(0.0, 30.0)) for v in FRAME_VARIANTS}
+    frames = {FRAME_LABELS[v]: make_frame(v, helix, span=(0.0, 30.0)) for v in FRAME_VARIANTS}
     return {
         "fig18": plots.plot_frames_3d(frames, np.linspace(0, 30, 2001), out / "fig18_frames.png"),
         "fig19_20": plots.plot_quaternions(
@@ -601,7 +595,7 @@ def write_report(
             " quaternion path is shorter: 14.9226 against 14.8539.",
             "<table><tr><th>frame</th><th>pathctl</th><th>closed form</th><th>paper</th></tr>"
             + "".join(
-                f"<tr><td>{LABELS[v]}</td><td>{q[v]:.4f}</td><td>"
+                f"<tr><td>{FRAME_LABELS[v]}</td><td>{q[v]:.4f}</td><td>"
                 f"{(30 / (2 * math.hypot(1, 0.1)) if v == 'serret-frenet' else 30 / 1.01 / 2):.4f}</td>"
                 f"<td>{PAPER_QUATERNION_LENGTHS['serret-frenet' if v == 'serret-frenet' else 'bishop']}"
                 "</td></tr>"

@@ -75,6 +75,17 @@ class ClosedLoop:
             raise SimulationStop(f"non-finite state derivative at t = {t:.6g} s (divergence)")
         return xdot
 
+    def check_limits(self, t: float, x: FloatArray, margin_stop: float, mu_stop: float) -> None:
+        """Stop the run if the margin or the manipulability at (t, x) is under its threshold;
+        only the kinematic level is evaluated."""
+        q, qdot, s, _ = self.unpack(x)
+        kin = self.kinematic(t, q, qdot, s)
+        _check_limits(
+            {"t": t, "margin": kin.state.margin, "manipulability": kin.manipulability},
+            margin_stop,
+            mu_stop,
+        )
+
     def record(self, t: float, x: FloatArray, evaluation=None) -> dict[str, FloatArray]:
         """All recorded signals at (t, x) (see :data:`pathctl.results.SIGNALS`); ``evaluation`` is
         :meth:`evaluate`'s result at (t, x) if already computed."""
@@ -172,8 +183,7 @@ def simulate(
                 records.append(rec)
                 k += 1
                 _check_limits(rec, margin_stop, mu_stop)
-            end = loop.record(solver.t, solver.y)
-            _check_limits(end, margin_stop, mu_stop)
+            loop.check_limits(solver.t, solver.y, margin_stop, mu_stop)
             if bar is not None:
                 bar.update(solver.t - t_prev)
     except SimulationStop as exc:

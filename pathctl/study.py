@@ -114,7 +114,7 @@ def markdown(summary: dict[str, Any]) -> str:
 
 
 def plot(summary: dict[str, Any], path: Path) -> Path:
-    from pathctl.plots import plt
+    from pathctl.plots import plt, save
 
     fig, axes = plt.subplots(2, len(summary), figsize=(4.2 * len(summary), 7), squeeze=False)
     for j, (factor, by_ctrl) in enumerate(summary.items()):
@@ -133,7 +133,4 @@ def plot(summary: dict[str, Any], path: Path) -> Path:
     axes[0, 0].set_ylabel("median |e_ξ| at the end [m]")
     axes[1, 0].set_ylabel("success [%] (|e_ξ| < 1 mm)")
     axes[0, 0].legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save(fig, path)
