@@ -4,10 +4,10 @@ Data flows one way: curve -> frame -> projection -> controller -> simulation -> 
 plots/viewer. The most used names are importable from here.
 """
 
-from pathctl.curves import Circle, Curve, Helix, Line
-from pathctl.errors import PathctlError
+from pathctl.exceptions import PathctlError
 from pathctl.frames import FRAME_VARIANTS, Bishop, Frame, FrameSample, SerretFrenet, make_frame
-from pathctl.waypoints import WaypointSpline
+from pathctl.paths import Circle, Curve, Helix, Line
+from pathctl.paths.splines import WaypointSpline
 
 __version__ = "0.1.0"
 

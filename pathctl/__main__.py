@@ -1,5 +1,5 @@
 """``python -m pathctl`` runs the command line."""
 
-from pathctl.cli import main
+from pathctl.app.cli import main
 
 raise SystemExit(main())

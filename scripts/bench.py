@@ -17,12 +17,12 @@ import time
 import numpy as np
 import pinocchio as pin
 
+from pathctl.app.reproduce import delta_map
+from pathctl.app.scenario import Scenario
 from pathctl.control import AdaptiveController
-from pathctl.parameters import UnknownParameters
-from pathctl.reproduce import delta_map
-from pathctl.sampled import NonIdeal, simulate_sampled
-from pathctl.scenario import Scenario
-from pathctl.simulate import simulate
+from pathctl.robot.parameters import UnknownParameters
+from pathctl.sim.continuous import simulate
+from pathctl.sim.sampled import NonIdeal, simulate_sampled
 
 LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 

@@ -3,6 +3,6 @@
 Usage: python scripts/fig05_09_on_path.py [--out DIR] [--duration SECONDS]
 """
 
-from pathctl.reproduce import group_main
+from pathctl.app.reproduce import group_main
 
 group_main("on-path", __doc__)

@@ -3,6 +3,6 @@
 Usage: python scripts/fig10_14_off_path.py [--out DIR] [--duration SECONDS]
 """
 
-from pathctl.reproduce import group_main
+from pathctl.app.reproduce import group_main
 
 group_main("off-path", __doc__)

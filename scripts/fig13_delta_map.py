@@ -3,6 +3,6 @@
 Usage: python scripts/fig13_delta_map.py [--out DIR] [--duration SECONDS]
 """
 
-from pathctl.reproduce import group_main
+from pathctl.app.reproduce import group_main
 
 group_main("map", __doc__)

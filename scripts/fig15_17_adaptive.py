@@ -3,6 +3,6 @@
 Usage: python scripts/fig15_17_adaptive.py [--out DIR] [--duration SECONDS]
 """
 
-from pathctl.reproduce import group_main
+from pathctl.app.reproduce import group_main
 
 group_main("adaptive", __doc__)

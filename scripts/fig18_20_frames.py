@@ -3,6 +3,6 @@
 Usage: python scripts/fig18_20_frames.py [--out DIR] [--duration SECONDS]
 """
 
-from pathctl.reproduce import group_main
+from pathctl.app.reproduce import group_main
 
 group_main("frames", __doc__)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from pathctl.curves import Helix
+from pathctl.paths import Helix
 
 A, B = 1.0, 0.1
 

@@ -7,7 +7,7 @@ import json
 import numpy as np
 import pytest
 
-from pathctl.cli import build_parser, main
+from pathctl.app.cli import build_parser, main
 
 
 def test_run_writes_results_summary_and_plots(tmp_path, capsys):

@@ -10,9 +10,14 @@ import json
 import numpy as np
 import pytest
 
-from pathctl.errors import InvalidParameterError, PathctlError, UnknownNameError, ZeroCurvatureError
-from pathctl.results import Results
-from pathctl.scenario import Scenario, scenario_names
+from pathctl.app.scenario import Scenario, scenario_names
+from pathctl.exceptions import (
+    InvalidParameterError,
+    PathctlError,
+    UnknownNameError,
+    ZeroCurvatureError,
+)
+from pathctl.sim.results import Results
 
 
 @functools.cache

@@ -7,12 +7,12 @@ import numpy as np
 import pytest
 
 from pathctl.control import AdaptiveController, ComputedTorque, KinematicController, gain_matrix
-from pathctl.curves import Helix, Shifted
-from pathctl.errors import InvalidParameterError
+from pathctl.control.pace import ConstantPace
+from pathctl.exceptions import InvalidParameterError
 from pathctl.frames import make_frame
-from pathctl.pace import ConstantPace
-from pathctl.parameters import UnknownParameters
+from pathctl.paths import Helix, Shifted
 from pathctl.robot import Robot
+from pathctl.robot.parameters import UnknownParameters
 
 RNG = np.random.default_rng(5)
 RTR_Q0 = np.array([0.0, -0.8, 1.8])
@@ -131,7 +131,7 @@ def test_gains_must_be_positive_definite():
 
 
 def test_inverse3_against_numpy():
-    from pathctl.control import _inverse3
+    from pathctl.control.kinematic import _inverse3
 
     for _ in range(20):
         A = RNG.normal(size=(3, 3))

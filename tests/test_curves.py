@@ -10,9 +10,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.integrate import quad
 
-from pathctl.curves import Circle, Helix, Line
-from pathctl.errors import DomainError, InvalidParameterError, PathctlError, ProjectionError
-from pathctl.waypoints import WaypointSpline
+from pathctl.exceptions import DomainError, InvalidParameterError, PathctlError, ProjectionError
+from pathctl.paths import Circle, Helix, Line
+from pathctl.paths.splines import WaypointSpline
 
 from .conftest import helix_closed_form
 

@@ -8,8 +8,7 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from pathctl.curves import Helix, Line
-from pathctl.errors import (
+from pathctl.exceptions import (
     DomainError,
     InvalidParameterError,
     SmoothnessError,
@@ -17,7 +16,8 @@ from pathctl.errors import (
     ZeroCurvatureError,
 )
 from pathctl.frames import FRAME_VARIANTS, Bishop, SerretFrenet, make_frame
-from pathctl.waypoints import WaypointSpline
+from pathctl.paths import Helix, Line
+from pathctl.paths.splines import WaypointSpline
 
 from .conftest import helix_closed_form
 

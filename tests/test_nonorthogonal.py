@@ -6,11 +6,11 @@ import numpy as np
 import pytest
 from scipy.integrate import quad
 
-from pathctl.errors import InvalidParameterError, ProjectionError, SmoothnessError
+from pathctl.app.scenario import Scenario
+from pathctl.exceptions import InvalidParameterError, ProjectionError, SmoothnessError
 from pathctl.frames import Bishop, SerretFrenet
-from pathctl.scenario import Scenario
-from pathctl.simulate import simulate
-from pathctl.waypoints import BSplinePath
+from pathctl.paths.splines import BSplinePath
+from pathctl.sim.continuous import simulate
 
 RNG = np.random.default_rng(9)
 POINTS = Scenario.load("rtr-bspline")["path"]["points"]
@@ -59,7 +59,7 @@ def test_on_the_path_the_formulations_agree():
         ).build()
         robot = b.robot
         qdot0 = np.linalg.solve(robot.jacobian(q0), b.frame.at(0.0).T * 0.2)  # moving at the pace
-        runs[form] = simulate(b.loop, qdot0=qdot0, s0=0.0, duration=5.0)
+        runs[form] = simulate(b.follower, qdot0=qdot0, s0=0.0, duration=5.0)
     a, c = runs["off-path"], runs["non-orthogonal"]
     np.testing.assert_allclose(a["q"], c["q"], atol=1e-7)
     assert np.abs(a["e_xi"]).max() < 1e-7 and np.abs(c["d"]).max() < 1e-7
@@ -73,8 +73,8 @@ def test_on_the_path_the_formulations_agree():
 @pytest.mark.parametrize("variant", ["serret-frenet", "bishop-sf-init"])
 def test_qddot_ref_is_exact_non_orthogonal(variant):
     b = Scenario.load("rtr-helix-nonorthogonal", [f'frame.variant="{variant}"']).build()
-    kin = b.loop.kinematic
-    q = b.loop.q0 + RNG.uniform(-0.1, 0.1, 3)
+    kin = b.follower.kinematics
+    q = b.follower.q0 + RNG.uniform(-0.1, 0.1, 3)
     qdot = RNG.normal(scale=0.3, size=3)
     out = kin(0.4, q, qdot, b.s0 + 0.2)
     h = 1e-6
@@ -116,7 +116,7 @@ def test_bspline_bad_input():
 
 
 def test_higher_degree_smooths_the_forces():
-    from pathctl.compare import degree_table
+    from pathctl.app.compare import degree_table
 
     rows = {r["degree"]: r for r in degree_table(duration=10.0)}
     # A degree-2 path has curvature jumps: its torque rate is far above a quintic's.

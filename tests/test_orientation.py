@@ -9,7 +9,7 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from pathctl.frames import FRAME_VARIANTS, make_frame
-from pathctl.orientation import (
+from pathctl.frames.orientation import (
     frame_quaternions,
     make_continuous,
     quaternion_to_rotation,

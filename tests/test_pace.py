@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from pathctl.errors import InvalidParameterError
-from pathctl.pace import ConstantPace, SCurvePace, TabulatedPace, TrapezoidPace
-from pathctl.scenario import Scenario
+from pathctl.app.scenario import Scenario
+from pathctl.control.pace import ConstantPace, SCurvePace, TabulatedPace, TrapezoidPace
+from pathctl.exceptions import InvalidParameterError
 
 PACES = [
     ConstantPace(0.2, 0.3),

@@ -8,13 +8,13 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from pathctl.compare import tool_metrics
-from pathctl.curves import Shifted
-from pathctl.errors import InvalidParameterError, SmoothnessError
+from pathctl.app.compare import tool_metrics
+from pathctl.app.scenario import Scenario
+from pathctl.exceptions import InvalidParameterError, SmoothnessError
 from pathctl.frames import Bishop, SerretFrenet
-from pathctl.polyline import BlendedPolyline
-from pathctl.results import Results
-from pathctl.scenario import Scenario
+from pathctl.paths import Shifted
+from pathctl.paths.linearc import BlendedPolyline
+from pathctl.sim.results import Results
 
 RNG = np.random.default_rng(3)
 
@@ -37,8 +37,8 @@ def test_orientation_error_decays_at_ko():
 def test_qddot_ref_of_the_pose_task_is_exact():
     for name in ("panda-helix-pose",):
         b = Scenario.load(name).build()
-        kin, robot = b.loop.kinematic, b.robot
-        q = robot.integrate(b.loop.q0, RNG.uniform(-0.05, 0.05, robot.nv))
+        kin, robot = b.follower.kinematics, b.robot
+        q = robot.integrate(b.follower.q0, RNG.uniform(-0.05, 0.05, robot.nv))
         qdot = RNG.normal(scale=0.2, size=robot.nv)
         out = kin(0.3, q, qdot, b.s0)
         h = 1e-6

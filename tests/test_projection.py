@@ -6,11 +6,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from pathctl.curves import Helix
-from pathctl.errors import UnknownNameError
+from pathctl.control.path_state import FORMULATIONS, PathState, check_formulation
+from pathctl.exceptions import UnknownNameError
 from pathctl.frames import make_frame
-from pathctl.projection import FORMULATIONS, PathState, check_formulation
-from pathctl.waypoints import WaypointSpline
+from pathctl.paths import Helix
+from pathctl.paths.splines import WaypointSpline
 
 HELIX = Helix(1.0, 0.1)
 RNG = np.random.default_rng(11)

@@ -8,9 +8,9 @@ import json
 import numpy as np
 import pytest
 
-from pathctl.cli import main
-from pathctl.reproduce import _fmt, decay_rate, scenario_list
-from pathctl.results import Results
+from pathctl.app.cli import main
+from pathctl.app.reproduce import _fmt, decay_rate, scenario_list
+from pathctl.sim.results import Results
 
 EXPECTED = [
     "fig05-07_on_path_errors.png",

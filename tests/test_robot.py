@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from pathctl.errors import InvalidParameterError, RobotModelError, UnknownNameError
-from pathctl.parameters import UnknownParameters
+from pathctl.exceptions import InvalidParameterError, RobotModelError, UnknownNameError
 from pathctl.robot import Robot, shipped_urdf
+from pathctl.robot.parameters import UnknownParameters
 
 L2, L3, M2, M3, G = 1.5, 1.0, 20.0, 20.0, 9.81
 RNG = np.random.default_rng(7)

@@ -6,10 +6,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from pathctl.errors import InvalidParameterError
-from pathctl.sampled import NonIdeal, scaled_plant, simulate_sampled
-from pathctl.scenario import Scenario
-from pathctl.sweep import comparable, grid, parse_params, read_table, split_values, sweep
+from pathctl.app.scenario import Scenario
+from pathctl.app.sweep import comparable, grid, parse_params, read_table, split_values, sweep
+from pathctl.exceptions import InvalidParameterError
+from pathctl.sim import NonIdeal, scaled_model, simulate_sampled
 
 SHORT = ["nonideal.enabled=true", "simulation.duration=2.0"]
 
@@ -66,9 +66,9 @@ def test_model_mismatch_and_the_adaptive_scale():
     assert adaptive["a_hat"][-1, 0] == pytest.approx(1.2, abs=1e-3)
 
 
-def test_scaled_plant():
+def test_scaled_model():
     robot = Scenario.load("default").make_robot()
-    plant = scaled_plant(robot.model, 1.5)
+    plant = scaled_model(robot.model, 1.5)
     pi = np.concatenate([plant.inertias[i].toDynamicParameters() for i in range(1, plant.njoints)])
     np.testing.assert_allclose(pi, 1.5 * robot.parameters, atol=1e-12)
 
@@ -89,8 +89,9 @@ def test_singularity_guard_slows_the_pace():
     assert np.all(np.diff(r["xi_d"][:, 0]) >= -1e-12)  # s_d only slows, never reverses
     plain = Scenario.load("paper-on-sf", ["nonideal.enabled=true", "simulation.duration=6.0"]).run()
     assert r["xi_d"][-1, 0] < plain["xi_d"][-1, 0]
-    with pytest.raises(InvalidParameterError, match="guard"):
-        NonIdeal(guard_margin=0.1, guard_stop=0.2)
+    bad = ["nonideal.enabled=true", "nonideal.guard_margin=0.1", "nonideal.guard_stop=0.2"]
+    with pytest.raises(InvalidParameterError, match="guard"):  # the follower's guard is checked
+        Scenario.load("paper-on-sf", bad).build()
 
 
 def test_param_parsing():
@@ -127,4 +128,4 @@ def test_dask_local_cluster_gives_the_same_table(tmp_path):
 def test_direct_sampled_call_validates():
     b = Scenario.load("default").build()
     with pytest.raises(InvalidParameterError, match="torque_limit"):
-        simulate_sampled(b.loop, NonIdeal(torque_limit=(1.0, 2.0)), s0=b.s0, duration=0.1)
+        simulate_sampled(b.follower, NonIdeal(torque_limit=(1.0, 2.0)), s0=b.s0, duration=0.1)

@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from pathctl.errors import InvalidParameterError
-from pathctl.sampled import NonIdeal, simulate_sampled
-from pathctl.scenario import Scenario
-from pathctl.simulate import simulate
+from pathctl.app.scenario import Scenario
+from pathctl.exceptions import InvalidParameterError
+from pathctl.sim.continuous import simulate
+from pathctl.sim.sampled import NonIdeal, simulate_sampled
 
 
 @pytest.fixture(scope="module")
@@ -17,10 +17,10 @@ def built():
 
 
 def test_high_rate_sampling_matches_the_continuous_loop(built):
-    cont = simulate(built.loop, s0=built.s0, duration=5.0, rtol=1e-10, atol=1e-12)
+    cont = simulate(built.follower, s0=built.s0, duration=5.0, rtol=1e-10, atol=1e-12)
     errors = {}
     for rate in (200.0, 1000.0):
-        samp = simulate_sampled(built.loop, NonIdeal(rate=rate), s0=built.s0, duration=5.0)
+        samp = simulate_sampled(built.follower, NonIdeal(rate=rate), s0=built.s0, duration=5.0)
         assert samp.status == "completed"
         np.testing.assert_allclose(samp["t"], cont["t"], atol=1e-12)
         errors[rate] = np.abs(samp["e_xi"] - cont["e_xi"]).max()

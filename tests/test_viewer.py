@@ -18,12 +18,12 @@ import numpy as np
 import pytest
 from matplotlib.image import imread
 
-from pathctl.cli import main
-from pathctl.curves import Helix
-from pathctl.errors import InvalidParameterError
-from pathctl.results import Results
-from pathctl.scenario import Scenario
-from pathctl.viewer import write_html
+from pathctl.app.cli import main
+from pathctl.app.scenario import Scenario
+from pathctl.exceptions import InvalidParameterError
+from pathctl.paths import Helix
+from pathctl.sim.results import Results
+from pathctl.viz.viewer import write_html
 
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 
@@ -159,7 +159,7 @@ def test_frames_scene(tmp_path):
 
 
 def test_pose_run_draws_the_tool_frame():
-    from pathctl.viewer import build_playback, meshcat_server, robot_for
+    from pathctl.viz.viewer import build_playback, meshcat_server, robot_for
 
     res = Scenario.load("ur5-helix-pose", ["simulation.duration=0.5"]).run()
     curve = Scenario(res.meta["scenario"]).make_curve()

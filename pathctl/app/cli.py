@@ -1,0 +1,408 @@
+"""The ``pathctl`` command line: run, plot, scenarios, frames."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+from pathctl.exceptions import PathctlError
+from pathctl.frames import FRAME_LABELS, FRAME_VARIANTS, make_frame
+from pathctl.frames.orientation import frame_quaternions, trajectory_length
+from pathctl.paths import Helix
+
+
+def _cmd_run(args: argparse.Namespace) -> int:
+    from pathctl.app.scenario import Scenario
+    from pathctl.viz.plots import plot_run
+
+    scenario = Scenario.load(args.scenario, args.set)
+    out = Path(args.out) if args.out else Path("pathctl-out") / scenario.name
+    print(f"scenario {scenario.name}: {scenario.config.get('description', '').strip()}")
+    results = scenario.run(progress=not args.no_progress and sys.stderr.isatty())
+    path = results.save(out / "results.npz")
+    (out / "summary.json").write_text(json.dumps(results.summary(), indent=2))
+    print(results.format_summary())
+    print(f"results written to {path}")
+    if not args.no_plots:
+        files = plot_run(results, out)
+        print("plots written to " + ", ".join(str(f) for f in files))
+    if not args.no_html:
+        from pathctl.viz.viewer import write_html
+
+        html = write_html(results, out / "animation.html")
+        print(f"3-D playback written to {html} (open it in a browser)")
+    if results.status != "completed":
+        print(f"pathctl: the run stopped early: {results.reason}", file=sys.stderr)
+        return 1
+    return 0
+
+
+def _cmd_plot(args: argparse.Namespace) -> int:
+    from pathctl.sim.results import Results
+    from pathctl.viz.plots import plot_run
+
+    results = Results.load(args.result)
+    out = Path(args.out) if args.out else Path(args.result).parent
+    print(results.format_summary())
+    files = plot_run(results, out)
+    print("plots written to " + ", ".join(str(f) for f in files))
+    return 0
+
+
+def _cmd_view(args: argparse.Namespace) -> int:
+    from pathctl.sim.results import Results
+    from pathctl.viz.viewer import serve, write_html
+
+    results = Results.load(args.result)
+    if args.html:
+        path = write_html(results, args.html, robot=args.robot, speed=args.speed, fps=args.fps)
+        print(f"3-D playback written to {path}")
+        return 0
+    serve(
+        results,
+        robot=args.robot,
+        speed=args.speed,
+        fps=args.fps,
+        open_browser=args.open,
+        duration=args.seconds,
+    )
+    return 0
+
+
+def _cmd_scenarios(args: argparse.Namespace) -> int:
+    from pathctl.app.scenario import SCENARIO_DIR, Scenario, scenario_names
+
+    for name in scenario_names():
+        desc = " ".join(str(Scenario.load(name).config.get("description", "")).split())
+        print(f"{name:<28s} {desc}")
+    print(f"\n(files in {SCENARIO_DIR}; copy one to start your own)")
+    return 0
+
+
+def _cmd_reproduce(args: argparse.Namespace) -> int:
+    from pathctl.app.reproduce import reproduce
+
+    result = reproduce(
+        args.out, duration=args.duration, progress=not args.no_progress, map_size=args.map_size
+    )
+    n = result["numbers"]
+    failed = [r["feature"] for r in n["table1"] if not r["confirmed"]]
+    print(f"{len(n['runs'])} runs, {len(result['figures'])} figures in {n['wall_time']:.1f} s")
+    print(f"report: {result['report']}")
+    print(
+        "Table 1: "
+        + ("every row confirmed" if not failed else "not confirmed: " + ", ".join(failed))
+    )
+    return 0
+
+
+def _cmd_compare(args: argparse.Namespace) -> int:
+    from pathctl.app import compare as cmp
+
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    tables = {
+        "pose": (cmp.compare, cmp.markdown),
+        "formulations": (cmp.formulation_table, cmp.formulation_markdown),
+        "degrees": (cmp.degree_table, cmp.degree_markdown),
+        "paces": (cmp.pace_table, cmp.pace_markdown),
+    }
+    for name in [args.only] if args.only else list(tables):
+        run, render = tables[name]
+        rows = run(args.duration)
+        text = render(rows)
+        print(f"\n{name}:\n{text}")
+        (out / f"{name}.md").write_text(text + "\n")
+        (out / f"{name}.json").write_text(json.dumps(rows, indent=2))
+    print(f"\ntables written to {out}/")
+    return 0
+
+
+def _cmd_sweep(args: argparse.Namespace) -> int:
+    from pathctl.app.sweep import parse_params, sweep
+
+    params = parse_params(args.param)
+    table = sweep(
+        args.scenario,
+        params,
+        args.out,
+        seeds=args.seeds,
+        fixed=args.set,
+        workers=args.workers,
+        scheduler=args.dask,
+        limit=args.limit,
+        progress=not args.no_progress,
+    )
+    ok = sum(row["success"] == "True" for row in table)
+    failed = sum(row["status"] == "failed" for row in table)
+    print(f"{len(table)} runs in {args.out}: {ok} succeeded, {failed} failed to run")
+    return 0
+
+
+def _cmd_study(args: argparse.Namespace) -> int:
+    from pathctl.app.study import markdown, study
+
+    summary = study(
+        args.out,
+        duration=args.duration,
+        seeds=args.seeds,
+        workers=args.workers,
+        scheduler=args.dask,
+        progress=not args.no_progress,
+    )
+    print(markdown(summary))
+    print(f"study written to {args.out}/ (study.csv, study.md, study.json, study.png)")
+    return 0
+
+
+def frames_report(
+    a: float,
+    b: float,
+    s_max: float,
+    out: Path,
+    *,
+    html: bool = True,
+    view: bool = False,
+    seconds: float | None = None,
+) -> dict[str, float]:
+    """Frames of the helix (eq. 57) over s in [0, s_max]: figures, quaternion lengths, and a
+    meshcat scene of the triads (frames.html, or served live with ``view``)."""
+    from pathctl.viz.plots import plot_frames_3d, plot_quaternions
+    from pathctl.viz.viewer import frames_scene, hold, meshcat_server
+
+    helix = Helix(a, b)
+    frames = {FRAME_LABELS[v]: make_frame(v, helix, span=(0.0, s_max)) for v in FRAME_VARIANTS}
+    s = np.linspace(0.0, s_max, max(2, int(s_max * 1000) + 1))
+    lengths = {label: trajectory_length(frame_quaternions(f, s)) for label, f in frames.items()}
+    out.mkdir(parents=True, exist_ok=True)
+    plot_frames_3d(frames, np.linspace(0.0, s_max, 2001), out / "frames_3d.png")
+    plot_quaternions(frames, s, out / "frames_quaternions.png")
+    print(f"helix a = {a:g} m, b = {b:g} m, s in [0, {s_max:g}] m")
+    print("length of the frame's quaternion trajectory (Section 5.4):")
+    for label, length in lengths.items():
+        print(f"  {label:<38s} {length:.4f}")
+    print(f"figures written to {out}/frames_3d.png and {out}/frames_quaternions.png")
+    if html or view:
+        with meshcat_server() as vis:
+            frames_scene(vis, frames, np.linspace(0.0, s_max, 1501))
+            if html:
+                (out / "frames.html").write_text(vis.static_html())
+                print(f"3-D frames written to {out}/frames.html")
+            if view:
+                hold(vis, "the four frames along the helix", duration=seconds)
+    return lengths
+
+
+def _cmd_frames(args: argparse.Namespace) -> int:
+    frames_report(
+        args.a,
+        args.b,
+        args.s_max,
+        Path(args.out),
+        html=not args.no_html,
+        view=args.view,
+        seconds=args.seconds,
+    )
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="pathctl",
+        description="Path following for robot manipulators (Dyba & Mazur): curves, local frames,"
+        " orthogonal projection, cascaded and adaptive control.",
+    )
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    run = sub.add_parser(
+        "run",
+        help="simulate a scenario; writes results.npz, summary.json and plots",
+        description="Simulate a scenario (a shipped name or a TOML file; default: the paper's"
+        " recommended case, RTR arm on the helix, Bishop frame, singularity moved off the path)."
+        " Prints a summary and writes results.npz, summary.json and PNG plots of e_ξ, u and the"
+        " singularity margin. Exit status 1 if the run stopped early (its record is kept).",
+    )
+    run.add_argument(
+        "scenario",
+        nargs="?",
+        default="default",
+        help="shipped scenario name (see `pathctl scenarios`) or path to a .toml file",
+    )
+    run.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="SECTION.KEY=VALUE",
+        help="override a scenario key, value in TOML syntax, e.g. --set"
+        " control.Kk=1.0 --set frame.variant='\"serret-frenet\"'; repeatable",
+    )
+    run.add_argument("--out", help="output folder (default: pathctl-out/<scenario>)")
+    run.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+    run.add_argument(
+        "--no-html",
+        action="store_true",
+        help="skip the 3-D playback (animation.html, a self-contained meshcat page)",
+    )
+    run.add_argument("--no-progress", action="store_true", help="no progress bar")
+    run.set_defaults(func=_cmd_run)
+
+    plot = sub.add_parser(
+        "plot",
+        help="redraw the plots of a results file",
+        description="Redraw the PNG plots (and print the summary) of a results"
+        " file written by `pathctl run`.",
+    )
+    plot.add_argument("result", help="results.npz written by `pathctl run`")
+    plot.add_argument("--out", help="output folder (default: the results file's folder)")
+    plot.set_defaults(func=_cmd_plot)
+
+    view = sub.add_parser(
+        "view",
+        help="play a run back in a meshcat viewer (browser), or write it as one HTML file",
+        description="Play a results file back in 3-D: the robot from its URDF, the path, the local"
+        " frame at the virtual object (T red, first normal blue, second green), the guidance point,"
+        " its trace and the projection segment p -> r(s). Without --html, a meshcat server starts"
+        " on 127.0.0.1 (a free port), its URL is printed, and it runs until Ctrl-C; play, pause,"
+        " scrub and loop with the page's animation controls.",
+    )
+    view.add_argument("result", help="results.npz written by `pathctl run`")
+    view.add_argument(
+        "--html",
+        metavar="FILE",
+        help="write a self-contained HTML file (no server or network needed)",
+    )
+    view.add_argument("--robot", help="the robot the run is expected to be of (checked)")
+    view.add_argument("--speed", type=float, default=1.0, help="playback speed factor (default 1)")
+    view.add_argument("--fps", type=int, default=30, help="keyframes per second (default 30)")
+    view.add_argument("--open", action="store_true", help="also open the page in a web browser")
+    view.add_argument("--seconds", type=float, help="stop the server after this many seconds")
+    view.set_defaults(func=_cmd_view)
+
+    scen = sub.add_parser(
+        "scenarios",
+        help="list the shipped scenarios",
+        description="List the scenarios shipped with pathctl (the paper's Section 5 cases, a"
+        " straight line, panda) with their descriptions. Run one with `pathctl run NAME`; copy"
+        " its TOML file (the folder is printed) to start your own.",
+    )
+    scen.set_defaults(func=_cmd_scenarios)
+
+    rep = sub.add_parser(
+        "reproduce",
+        help="regenerate the paper's Section 5 (Figs. 5-20, Table 1) with a report",
+        description="Run the paper's ten Section-5 scenarios, draw Figs. 5-20 as PNG files, check"
+        " Table 1 by running code, and write DIR/index.html pairing each figure with the paper's"
+        " claim and the numbers pathctl measured (also DIR/numbers.json and DIR/runs/*.npz).",
+    )
+    rep.add_argument("--out", default="pathctl-reproduce", help="output folder")
+    rep.add_argument("--duration", type=float, help="shorten every run to this many seconds")
+    rep.add_argument(
+        "--map-size", type=int, default=100, help="Fig. 13 grid: N x N configurations (default 100)"
+    )
+    rep.add_argument("--no-progress", action="store_true", help="no progress bar")
+    rep.set_defaults(func=_cmd_reproduce)
+
+    swp = sub.add_parser(
+        "sweep",
+        help="run a grid of scenario variants in parallel into one CSV table (resumable)",
+        description="Run SCENARIO for every combination of --param values (x --seeds, set as"
+        " nonideal.seed) in parallel — a local process pool on all cores, or a Dask cluster with"
+        " --dask ADDRESS ('local' for a two-worker local cluster) — and append each run's row to"
+        " --out as it finishes. Started again on the same file, it skips the runs already there."
+        " A run that fails is recorded with its reason.",
+    )
+    swp.add_argument("scenario", help="shipped scenario name or .toml file")
+    swp.add_argument(
+        "--param",
+        action="append",
+        default=[],
+        metavar="SECTION.KEY=V1,V2,...",
+        help="a swept key and its values (TOML syntax; lists in brackets); repeatable",
+    )
+    swp.add_argument("--seeds", type=int, default=1, help="seeds per combination (default 1)")
+    swp.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="SECTION.KEY=VALUE",
+        help="a fixed override for every run; repeatable",
+    )
+    swp.add_argument("--out", default="pathctl-sweep.csv", help="the CSV table (appended to)")
+    swp.add_argument("--workers", type=int, help="local processes (default: all cores)")
+    swp.add_argument("--dask", metavar="ADDRESS", help="a Dask scheduler address, or 'local'")
+    swp.add_argument("--limit", type=int, help="run at most this many of the missing runs")
+    swp.add_argument("--no-progress", action="store_true", help="no progress bar")
+    swp.set_defaults(func=_cmd_sweep)
+
+    std = sub.add_parser(
+        "study",
+        help="the robustness study: noise, control rate, torque limit, mass mismatch",
+        description="Sweep noise on q, control rate, torque limit and plant mass mismatch for the"
+        " computed-torque and adaptive controllers with Serret–Frenet and Bishop frames (RTR,"
+        " helix), and write study.csv (resumable), study.md, study.json and study.png.",
+    )
+    std.add_argument("--out", default="pathctl-study", help="output folder")
+    std.add_argument("--duration", type=float, default=30.0, help="seconds per run (default 30)")
+    std.add_argument("--seeds", type=int, default=2, help="seeds per setting (default 2)")
+    std.add_argument("--workers", type=int, help="local processes (default: all cores)")
+    std.add_argument("--dask", metavar="ADDRESS", help="a Dask scheduler address, or 'local'")
+    std.add_argument("--no-progress", action="store_true", help="no progress bar")
+    std.set_defaults(func=_cmd_study)
+
+    cmp = sub.add_parser(
+        "compare",
+        help="comparison tables: pose task SF vs Bishop, formulations, B-spline degrees, paces",
+        description="Regenerate the comparison tables of the docs: (pose) panda holding its tool"
+        " relative to Serret–Frenet or Bishop references on a helix and a line-arc path; "
+        "(formulations) off-path, on-path and non-orthogonal from four starts, two beyond the"
+        " orthogonal formulations' reach; (degrees) the RTR arm on B-spline paths of degree 2-5;"
+        " (paces) constant, trapezoid and toppra paces for the RTR on the helix and panda on the"
+        " line-arc path."
+        " Each is printed and written as OUT/<table>.md and .json.",
+    )
+    cmp.add_argument("--out", default="pathctl-compare", help="output folder")
+    cmp.add_argument("--duration", type=float, help="shorten the runs to this many seconds")
+    cmp.add_argument(
+        "--only",
+        choices=["pose", "formulations", "degrees", "paces"],
+        help="one table only (default: all four)",
+    )
+    cmp.set_defaults(func=_cmd_compare)
+
+    frames = sub.add_parser(
+        "frames",
+        help="the Serret–Frenet and Bishop frames along the helix, as PNG figures",
+        description="Draw the four frame variants along the helix (Fig. 18), their quaternion"
+        " trajectories (Figs. 19-20), print the trajectories' lengths (Section 5.4), and write"
+        " frames.html: a meshcat scene with one copy of the path per frame, triads along it and"
+        " one triad travelling along s (no robot).",
+    )
+    frames.add_argument("--a", type=float, default=1.0, help="helix radius a in m (default 1)")
+    frames.add_argument("--b", type=float, default=0.1, help="helix pitch b in m (default 0.1)")
+    frames.add_argument("--s-max", type=float, default=30.0, help="arc length in m (default 30)")
+    frames.add_argument("--out", default="pathctl-out/frames", help="output folder")
+    frames.add_argument("--no-html", action="store_true", help="skip frames.html (meshcat scene)")
+    frames.add_argument(
+        "--view", action="store_true", help="serve the 3-D frames on 127.0.0.1 until Ctrl-C"
+    )
+    frames.add_argument("--seconds", type=float, help="with --view: stop after this many seconds")
+    frames.set_defaults(func=_cmd_frames)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return int(args.func(args))
+    except PathctlError as exc:
+        print(f"pathctl: error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

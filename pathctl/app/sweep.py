@@ -1,0 +1,231 @@
+"""Parameter sweeps: a grid of scenario overrides x seeds, run in parallel, streamed into one CSV.
+
+Each run is one scenario with ``section.key=value`` overrides; its row holds the overrides, the seed,
+the outcome (status, reason, success), the error at the end, the peak |u| per joint and the wall time.
+Rows are appended to the CSV as runs finish, so an interrupted sweep keeps them, and a sweep started
+again on the same file skips the runs already in it (matched by a run id hashed from the overrides).
+A run that fails is a row with status "failed" and its reason. Runs execute in a local process pool
+(all cores by default) or on a Dask distributed cluster (``scheduler``: an address, or "local" for a
+two-worker local cluster).
+"""
+
+from __future__ import annotations
+
+import csv
+import hashlib
+import itertools
+import json
+import os
+import time
+from collections.abc import Iterable
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from pathctl.exceptions import InvalidParameterError
+
+FIELDS = [
+    "id",
+    "scenario",
+    "overrides",
+    "seed",
+    "status",
+    "success",
+    "final_error",
+    "peak_abs_u",
+    "t_final",
+    "reason",
+    "wall_time",
+]
+
+
+def split_values(text: str) -> list[str]:
+    """``v1,v2,[a, b]`` -> ["v1", "v2", "[a, b]"]: commas inside brackets or quotes stay."""
+    out, depth, quote, cur = [], 0, "", ""
+    for ch in text:
+        if quote:
+            quote = "" if ch == quote else quote
+        elif ch in "\"'":
+            quote = ch
+        elif ch == "[":
+            depth += 1
+        elif ch == "]":
+            depth -= 1
+        elif ch == "," and depth == 0:
+            out.append(cur.strip())
+            cur = ""
+            continue
+        cur += ch
+    if cur.strip():
+        out.append(cur.strip())
+    return out
+
+
+def parse_params(items: Iterable[str]) -> dict[str, list[str]]:
+    """``["nonideal.noise_q=0,1e-3", ...]`` -> {"nonideal.noise_q": ["0", "1e-3"], ...}."""
+    params: dict[str, list[str]] = {}
+    for item in items:
+        if "=" not in item:
+            raise InvalidParameterError(f"--param {item!r} must look like section.key=v1,v2,...")
+        key, values = item.split("=", 1)
+        params[key.strip()] = split_values(values)
+        if not params[key.strip()]:
+            raise InvalidParameterError(f"--param {key} has no values")
+    return params
+
+
+def run_id(scenario: str, overrides: list[str]) -> str:
+    return hashlib.sha1(json.dumps([scenario, overrides]).encode()).hexdigest()[:12]
+
+
+def grid(
+    scenario: str, params: dict[str, list[str]], seeds: int = 1, fixed: list[str] | None = None
+) -> list[dict[str, Any]]:
+    """Every combination of the parameter values, times ``seeds`` (set as nonideal.seed)."""
+    if seeds < 1:
+        raise InvalidParameterError(f"seeds must be >= 1, got {seeds}")
+    keys = list(params)
+    runs = []
+    for combo in itertools.product(*(params[k] for k in keys)):
+        for seed in range(seeds):
+            overrides = [
+                *(fixed or []),
+                *(f"{k}={v}" for k, v in zip(keys, combo, strict=True)),
+                f"nonideal.seed={seed}",
+            ]
+            runs.append(
+                {
+                    "id": run_id(scenario, overrides),
+                    "scenario": scenario,
+                    "overrides": overrides,
+                    "seed": seed,
+                }
+            )
+    return runs
+
+
+def run_one(scenario: str, overrides: list[str], tol: float = 1e-3) -> dict[str, Any]:
+    """Run one scenario; never raises: a failure is a row with its reason."""
+    from pathctl.app.scenario import Scenario
+
+    row: dict[str, Any] = {
+        "id": run_id(scenario, overrides),
+        "scenario": scenario,
+        "overrides": json.dumps(overrides),
+    }
+    wall = time.perf_counter()
+    try:
+        res = Scenario.load(scenario, overrides).run()
+        error = float(np.linalg.norm(res["e_xi"][-1]))
+        row.update(
+            status=res.status,
+            reason=res.reason,
+            final_error=error,
+            success=bool(res.status == "completed" and error < tol),
+            peak_abs_u=json.dumps(np.round(np.abs(res["u"]).max(axis=0), 9).tolist()),
+            t_final=float(res["t"][-1]),
+        )
+    except Exception as exc:  # noqa: BLE001 - a sweep records every failure, whatever it is
+        row.update(
+            status="failed",
+            reason=f"{type(exc).__name__}: {exc}",
+            success=False,
+            final_error="",
+            peak_abs_u="",
+            t_final="",
+        )
+    row["wall_time"] = time.perf_counter() - wall
+    return row
+
+
+def read_table(path: Path) -> list[dict[str, str]]:
+    if not path.is_file():
+        return []
+    with path.open(newline="") as fh:
+        return list(csv.DictReader(fh))
+
+
+def sweep(
+    scenario: str,
+    params: dict[str, list[str]],
+    out: str | Path,
+    *,
+    seeds: int = 1,
+    fixed: list[str] | None = None,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    limit: int | None = None,
+    progress: bool = False,
+) -> list[dict[str, str]]:
+    """Run the grid's runs missing from ``out`` (at most ``limit`` of them); returns the table."""
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    runs = grid(scenario, params, seeds, fixed)
+    seen: set[str] = set()
+    for r in runs:
+        seed_key = json.dumps(r["overrides"])
+        if seed_key in seen:
+            raise InvalidParameterError(f"the grid repeats a run: {r['overrides']}")
+        seen.add(seed_key)
+    done = {row["id"] for row in read_table(out)}
+    todo = [r for r in runs if r["id"] not in done][: limit if limit is not None else None]
+    new_file = not out.is_file() or out.stat().st_size == 0
+    with out.open("a", newline="") as fh:
+        writer = csv.DictWriter(fh, fieldnames=FIELDS)
+        if new_file:
+            writer.writeheader()
+
+        def write(row: dict[str, Any], run: dict[str, Any]) -> None:
+            row["seed"] = run["seed"]
+            writer.writerow(row)
+            fh.flush()
+
+        bar = None
+        if progress and todo:
+            from tqdm import tqdm
+
+            bar = tqdm(total=len(todo), desc="sweep", unit="run")
+        if scheduler:
+            _on_dask(todo, scheduler, write, bar)
+        elif todo:
+            with ProcessPoolExecutor(max_workers=workers or os.cpu_count()) as pool:
+                futures = {pool.submit(run_one, r["scenario"], r["overrides"]): r for r in todo}
+                for fut in as_completed(futures):
+                    write(fut.result(), futures[fut])
+                    if bar is not None:
+                        bar.update()
+        if bar is not None:
+            bar.close()
+    return read_table(out)
+
+
+def _on_dask(todo: list[dict[str, Any]], scheduler: str, write, bar) -> None:
+    from distributed import Client, LocalCluster
+    from distributed import as_completed as dask_completed
+
+    cluster = (
+        LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None)
+        if scheduler == "local"
+        else None
+    )
+    client = Client(cluster if cluster is not None else scheduler)
+    try:
+        futures = {
+            client.submit(run_one, r["scenario"], r["overrides"], pure=False): r for r in todo
+        }
+        for fut in dask_completed(list(futures)):
+            write(fut.result(), futures[fut])
+            if bar is not None:
+                bar.update()
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+
+
+def comparable(table: list[dict[str, str]]) -> list[tuple]:
+    """The table without wall times, sorted by run id: what two executions must agree on."""
+    keys = [f for f in FIELDS if f != "wall_time"]
+    return sorted(tuple(row[k] for k in keys) for row in table)

@@ -1,0 +1,462 @@
+"""The whole cascade as one component with its own states: :class:`PathFollower`.
+
+A follower holds the kinematic controller (41), a dynamic controller (42) or (51)-(52), the pace,
+and the states that the cascade integrates itself: the virtual object's arc length s (m), the
+parameter estimates â (adaptive law) and the pace's clock. It is driven from outside, by whatever
+owns the plant: pathctl's simulators, another physics engine, or a real arm.
+
+- :meth:`PathFollower.reset` sets the start: q (and v), t, and s by the start rule (the orthogonal
+  projection of p(q) on the path, the nearest point, or a number); â = a0.
+- :meth:`PathFollower.step` takes the *measured* (t, q, v) of a sampled loop and returns a
+  :class:`Command`. Between two calls the states advance by the rates computed at the earlier call,
+  held over the interval (forward Euler, as a digital controller updates its states):
+  s_k = s_(k-1) + (t_k - t_(k-1)) ṡ_(k-1), and likewise â. The error of this rule against the
+  continuous loop is first order in the period.
+- :meth:`PathFollower.rates` is the same evaluation at a given (s, â) without touching the states:
+  the right-hand side for a continuous-time integrator, which integrates ṡ and d â/dt itself.
+
+Torque-controlled arms take ``Command.u`` (N·m or N); velocity-controlled arms (a joint-velocity
+interface, as UR's speed commands) take ``Command.qdot_ref``, the output of eq. (41), whose closed
+loop ė_ξ = -K_k e_ξ needs only that the arm's joint velocity follow it.
+
+A singularity guard (``guard_margin`` > ``guard_stop`` >= 0) slows the pace's clock by
+φ = smoothstep((margin - guard_stop) / (guard_margin - guard_stop)) ∈ [0, 1] as the margin to the
+orthogonal singularity shrinks; the virtual object slows down instead of ṡ blowing up (stepped
+loops only: φ is updated by :meth:`step`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from pathctl.control.dynamic import ComputedTorque, DynamicController
+from pathctl.control.kinematic import KinematicController, KinematicOutput
+from pathctl.control.pace import ConstantPace, Pace
+from pathctl.control.path_state import PathState
+from pathctl.exceptions import InvalidParameterError, PathctlError, UnknownNameError
+from pathctl.frames import Frame, make_frame
+from pathctl.paths import Curve, FloatArray
+from pathctl.robot import Robot
+
+if TYPE_CHECKING:  # the application layer sits above this one; imported only when used
+    from pathctl.app.scenario import Scenario
+
+#: Rules for the start s when :meth:`PathFollower.reset` is not given one.
+START_RULES = ("projection", "nearest")
+
+
+@dataclass(frozen=True)
+class Command:
+    """What the follower commands at one instant (SI units).
+
+    ``u`` (nv; N·m or N) for a torque-controlled arm; ``qdot_ref`` (nv; rad/s or m/s) and its exact
+    rate ``qddot_ref`` for a velocity-controlled one; ``s`` and ``sdot`` the virtual object's arc
+    length (m) and rate (m/s); ``e_xi`` = ξ - ξ_d (m); ``margin`` the distance to the orthogonal
+    singularity (1 - δ off-path, |δ| on-path, NaN for the non-orthogonal formulation); ``a_hat``
+    and ``a_hat_dot`` the estimates and their rate (adaptive law; empty otherwise); ``guard`` the
+    pace's scale φ; ``e_o`` the orientation error (rad, pose tasks; None otherwise);
+    ``kinematic`` everything the kinematic level computed (p, ṗ, d, the frame at s, μ, λ...).
+    """
+
+    t: float
+    u: FloatArray
+    qdot_ref: FloatArray
+    qddot_ref: FloatArray
+    s: float
+    sdot: float
+    e_xi: FloatArray
+    margin: float
+    a_hat: FloatArray
+    a_hat_dot: FloatArray
+    guard: float
+    e_o: FloatArray | None
+    kinematic: KinematicOutput
+
+
+def frame_span(curve: Curve, s0: float, pace: Pace, duration: float) -> tuple[float, float]:
+    """The s-range (m) a frame's table must cover for a run of ``duration`` s from s0: the pace's
+    span, widened by half its length (at least 2 m) for the virtual object's transient, within the
+    curve's domain."""
+    lo, hi = pace.span(duration)
+    margin = max(2.0, 0.5 * (hi - lo))
+    return (max(curve.s_min, min(lo, s0) - margin), min(curve.s_max, max(hi, s0) + margin))
+
+
+def start_arc_length(
+    curve: Curve, p: FloatArray, rule: str | float, window: tuple[float, float]
+) -> float:
+    """The start s (m) for the guidance point p by ``rule``: "projection" (the orthogonal projection
+    nearest the start of ``window``), "nearest" (the nearest point of the window, orthogonal or an
+    end of it), or a number."""
+    lo, hi = window
+    if rule == "projection":
+        return curve.project(p, window=(lo, hi))
+    if rule == "nearest":
+        grid = np.linspace(lo, hi, 20001)
+        return float(grid[np.argmin(np.linalg.norm(curve(grid) - p, axis=1))])
+    return float(rule)
+
+
+def _smoothstep(x: float) -> float:
+    x = min(max(x, 0.0), 1.0)
+    return x * x * (3.0 - 2.0 * x)
+
+
+class PathFollower:
+    """The cascade of Section 4 for ``robot`` on ``path``, as a component with its own states.
+
+    Args:
+        robot: the arm (its guidance frame is the point that follows the path).
+        path: the curve r(s), by arc length.
+        frame: a :class:`~pathctl.frames.Frame` on ``path``, or a variant name of
+            :data:`~pathctl.frames.FRAME_VARIANTS` (then built at each reset, initialised at the
+            start s, its table covering ``horizon`` seconds of the pace).
+        pace: s_d(t), a :class:`~pathctl.control.Pace` (default: 0.2 m/s, eq. 58); moved along the
+            path at each reset so that s_d(0) is the start s.
+        formulation: "off-path" (default), "on-path" or "non-orthogonal".
+        Kk: kinematic gain (1/s): scalar, diagonal or 3 x 3.
+        dynamic: the dynamic law; default :class:`ComputedTorque` with gain ``Kd``.
+        Kd: damping gain of the default law (N·m·s/rad, N·s/m): scalar, nv diagonal or nv x nv.
+        q0: the default start configuration (default: the robot's neutral one).
+        start: start rule for s: "projection" (the orthogonal projection of p(q) nearest the start
+            of ``window``), "nearest" (the nearest point of the window), or a number (m).
+        window: (s_lo, s_hi) in m where the start rule searches (default: the bounded domain, or
+            5 m from its start).
+        a0: initial estimates â(0) (default zeros).
+        horizon: seconds of pace that a frame built by name covers.
+        margin_start: the smallest margin to the orthogonal singularity accepted at reset.
+        mu_start: the smallest manipulability accepted at reset.
+        guard_margin, guard_stop: the singularity guard (see the module docstring); 0: none.
+        **kinematic_options: the rest of :class:`KinematicController`'s options (q_rest, k_null,
+            mu0, lambda_max, tool_rotation, Ko, ks).
+    """
+
+    def __init__(
+        self,
+        robot: Robot,
+        path: Curve,
+        frame: Frame | str = "bishop-sf-init",
+        *,
+        frame_options: dict | None = None,
+        pace: Pace | None = None,
+        formulation: str = "off-path",
+        Kk: ArrayLike = 0.5,
+        dynamic: DynamicController | None = None,
+        Kd: ArrayLike = 100.0,
+        q0: ArrayLike | None = None,
+        start: str | float = "projection",
+        window: tuple[float, float] | None = None,
+        a0: ArrayLike | None = None,
+        horizon: float = 60.0,
+        margin_start: float = 1e-3,
+        mu_start: float = 1e-6,
+        guard_margin: float = 0.0,
+        guard_stop: float = 0.0,
+        **kinematic_options,
+    ) -> None:
+        if not isinstance(path, Curve):
+            raise InvalidParameterError(f"path must be a pathctl Curve, got {type(path).__name__}")
+        pace = ConstantPace(0.2) if pace is None else pace
+        if not isinstance(pace, Pace):
+            raise InvalidParameterError(
+                f"pace must be a Pace (callable at t, with span and starting_at), got"
+                f" {type(pace).__name__}"
+            )
+        if isinstance(frame, Frame):
+            if frame.curve is not path:
+                raise InvalidParameterError("the frame must be built on the follower's path")
+            self._variant = None
+        else:
+            self._variant = frame
+            self._frame_options = dict(frame_options or {})
+            # a first frame now, so that a wrong name or option fails here and not at reset
+            s_hint = path.s_min if math.isfinite(path.s_min) else 0.0
+            frame = make_frame(
+                frame, path, span=frame_span(path, s_hint, pace, 1.0), **self._frame_options
+            )
+        self.robot = robot
+        self.path = path
+        self.pace = pace
+        self.kinematic = KinematicController(
+            robot, frame, formulation=formulation, Kk=Kk, **kinematic_options
+        )
+        self.dynamic = dynamic if dynamic is not None else ComputedTorque(robot, Kd)
+        if self.dynamic.robot is not robot:
+            raise InvalidParameterError("the dynamic controller must be built on the same Robot")
+        self._q0 = robot.normalize(robot.neutral() if q0 is None else q0)
+        if isinstance(start, str):
+            if start not in START_RULES:
+                raise UnknownNameError("start rule", start, [*START_RULES, "a number (m)"])
+        elif not math.isfinite(float(start)):
+            raise InvalidParameterError(f"start must be a finite arc length (m), got {start!r}")
+        self.start = start
+        self.window = self._window(path, window)
+        self.a0 = self._params(a0, "a0")
+        if not (math.isfinite(horizon) and horizon > 0):
+            raise InvalidParameterError(
+                f"horizon must be a positive number of seconds, got {horizon}"
+            )
+        self.horizon = float(horizon)
+        self.margin_start = float(margin_start)
+        self.mu_start = float(mu_start)
+        if guard_margin and not guard_margin > guard_stop >= 0:
+            raise InvalidParameterError("the guard needs guard_margin > guard_stop >= 0")
+        self.guard_margin, self.guard_stop = float(guard_margin), float(guard_stop)
+        self._ready = False
+
+    # -- construction from a scenario ------------------------------------------------------------
+
+    @classmethod
+    def from_scenario(cls, ref: str | Scenario = "default", overrides: list[str] | None = None):
+        """The follower a scenario describes: ``ref`` a shipped name, a TOML file or a
+        :class:`~pathctl.app.scenario.Scenario`; ``overrides`` as ``section.key=value`` strings.
+        It is reset at the scenario's start (q0, q̇0, s0, a0) and ready to step."""
+        from pathctl.app.scenario import Scenario  # the app layer, above this one
+
+        scenario = ref if isinstance(ref, Scenario) else Scenario.load(ref, overrides)
+        return scenario.build().follower
+
+    # -- readable state --------------------------------------------------------------------------
+
+    @property
+    def q0(self) -> FloatArray:
+        """The default start configuration (nq)."""
+        return self._q0.copy()
+
+    @property
+    def frame(self) -> Frame:
+        """The local frame along the path in use."""
+        return self.kinematic.frame
+
+    @property
+    def formulation(self) -> str:
+        return self.kinematic.formulation
+
+    @property
+    def n_params(self) -> int:
+        """Number of parameter estimates â (0 unless the dynamic law is adaptive)."""
+        return self.dynamic.n_params
+
+    @property
+    def s(self) -> float:
+        """The virtual object's arc length now (m)."""
+        self._require_reset()
+        return self._s
+
+    @property
+    def a_hat(self) -> FloatArray:
+        """The parameter estimates now."""
+        self._require_reset()
+        return self._a.copy()
+
+    @property
+    def t(self) -> float:
+        """The time of the last reset or step (s)."""
+        self._require_reset()
+        return self._t
+
+    @property
+    def s0(self) -> float:
+        """The start s of the last reset (m)."""
+        self._require_reset()
+        return self._s_start
+
+    # -- the loop --------------------------------------------------------------------------------
+
+    def reset(
+        self,
+        q: ArrayLike | None = None,
+        v: ArrayLike | None = None,
+        t: float = 0.0,
+        s: float | None = None,
+        a0: ArrayLike | None = None,
+    ) -> PathFollower:
+        """Start at configuration q (default :attr:`q0`), velocity v (default 0), time t (s).
+
+        s (m) defaults to the start rule; â to ``a0``. The pace is moved so that s_d(t) = s. A start
+        at a kinematic singularity or at the orthogonal singularity is refused.
+        """
+        robot = self.robot
+        q = self._q0 if q is None else self._check(q, robot.nq, "q")
+        v = np.zeros(robot.nv) if v is None else self._check(v, robot.nv, "v")
+        if not math.isfinite(t):
+            raise InvalidParameterError(f"t must be a finite time (s), got {t!r}")
+        p = robot.position(q)
+        if s is None:
+            s = self._start_s(p)
+        elif not math.isfinite(s):
+            raise InvalidParameterError(f"s must be a finite arc length (m), got {s!r}")
+        s = float(self.path.check_s(float(s)))
+        self._pace = self.pace.starting_at(s)
+        if self._variant is not None:
+            span = frame_span(self.path, s, self._pace, self.horizon)
+            self.kinematic.frame = make_frame(
+                self._variant, self.path, s0=s, span=span, **self._frame_options
+            )
+        self._check_start(q, p, s)
+        self._t = self._t0 = float(t)
+        self._s = self._s_start = s
+        self._a = self.a0.copy() if a0 is None else self._params(a0, "a0")
+        self._tau, self._phi = 0.0, 1.0
+        self._last: Command | None = None
+        self._ready = True
+        return self
+
+    def step(self, t: float, q: ArrayLike, v: ArrayLike) -> Command:
+        """The command for the measured joint state (q: nq, on the configuration manifold; v: nv)
+        at time t (s, never before the previous call's). s and â first advance from the previous
+        call's t by the rates computed there (held over the interval)."""
+        self._require_reset()
+        t = float(t)
+        dt = t - self._t
+        if not dt >= 0.0:
+            raise InvalidParameterError(
+                f"step at t = {t!r} s comes before the previous call's t = {self._t:.9g} s: time"
+                " must not go backwards (reset to start again)"
+            )
+        q = self._check(q, self.robot.nq, "q")
+        v = self._check(v, self.robot.nv, "v")
+        last = self._last
+        if last is not None and dt > 0.0:
+            self._s += dt * last.sdot
+            if last.a_hat_dot.size:
+                self._a = self._a + dt * last.a_hat_dot
+            self._tau += dt * self._phi
+        self._t = t
+        cmd = self._evaluate(t, q, v, self._s, self._a)
+        if self.guard_margin:
+            span = self.guard_margin - self.guard_stop
+            self._phi = _smoothstep((cmd.margin - self.guard_stop) / span)
+        self._last = cmd
+        return cmd
+
+    def rates(
+        self, t: float, q: ArrayLike, v: ArrayLike, s: float, a_hat: ArrayLike | None = None
+    ) -> Command:
+        """The command at (t, q, v) with the virtual object at s (m) and estimates â, leaving the
+        follower's states alone: ``sdot`` and ``a_hat_dot`` are the rates a continuous-time
+        integrator integrates. The pace's clock is the reset's (t counted from it)."""
+        self._require_reset()
+        q = self._check(q, self.robot.nq, "q")
+        v = self._check(v, self.robot.nv, "v")
+        a = self._a if a_hat is None else self._params(a_hat, "a_hat")
+        if not math.isfinite(s):
+            raise InvalidParameterError(f"s must be a finite arc length (m), got {s!r}")
+        return self._evaluate(float(t), q, v, float(s), a)
+
+    def kinematics(self, t: float, q: FloatArray, v: FloatArray, s: float) -> KinematicOutput:
+        """The kinematic level alone at (t, q, v, s): q̇_ref, q̈_ref, the path state, μ (cheaper
+        than :meth:`rates` when only the margins are needed)."""
+        self._require_reset()
+        return self.kinematic.evaluate(q, v, s, self._desired(t))
+
+    # -- internals -------------------------------------------------------------------------------
+
+    def _evaluate(self, t: float, q: FloatArray, v: FloatArray, s: float, a: FloatArray) -> Command:
+        kin = self.kinematic.evaluate(q, v, s, self._desired(t))
+        u, a_dot = self.dynamic(q, v, kin.qdot_ref, kin.qddot_ref, a)
+        if not (math.isfinite(kin.sdot) and np.isfinite(u).all() and np.isfinite(a_dot).all()):
+            raise PathctlError(
+                f"the cascade gave a non-finite command at t = {t:.6g} s (s = {s:.6g} m): the loop"
+                " diverged or met a singularity"
+            )
+        return Command(
+            t,
+            u,
+            kin.qdot_ref,
+            kin.qddot_ref,
+            s,
+            kin.sdot,
+            kin.e_xi,
+            kin.state.margin,
+            a,
+            a_dot,
+            self._phi,
+            kin.e_o,
+            kin,
+        )
+
+    def _desired(self, t: float) -> tuple[float, float, float]:
+        """(s_d, ṡ_d, s̈_d) at t: the pace at the time since reset, or on the guard's clock."""
+        if not self.guard_margin:
+            return self._pace(t - self._t0)
+        phi = self._phi
+        s_d, v_d, a_d = self._pace(self._tau)
+        return s_d, phi * v_d, phi * phi * a_d
+
+    def _require_reset(self) -> None:
+        if not self._ready:
+            raise PathctlError("the PathFollower has not been reset: call reset(q) before stepping")
+
+    @staticmethod
+    def _check(x: ArrayLike, size: int, name: str) -> FloatArray:
+        arr = np.asarray(x, dtype=float)
+        if arr.shape != (size,):
+            raise InvalidParameterError(f"{name} must have shape ({size},), got {arr.shape}")
+        if not math.isfinite(arr.sum()):
+            raise InvalidParameterError(f"{name} must be finite, got {arr.tolist()}")
+        return arr
+
+    def _params(self, a: ArrayLike | None, name: str) -> FloatArray:
+        n = self.dynamic.n_params
+        if a is None:
+            return np.zeros(n)
+        arr = np.asarray(a, dtype=float).reshape(-1)
+        if arr.shape != (n,) or not np.isfinite(arr).all():
+            raise InvalidParameterError(
+                f"{name} must hold {n} finite estimates (one per unknown parameter), got"
+                f" {np.asarray(a).tolist()}"
+            )
+        return arr
+
+    @staticmethod
+    def _window(path: Curve, window: tuple[float, float] | None) -> tuple[float, float]:
+        if window is None:
+            lo = path.s_min if math.isfinite(path.s_min) else 0.0
+            hi = path.s_max if math.isfinite(path.s_max) else lo + 5.0
+            return lo, hi
+        try:
+            lo, hi = (float(x) for x in window)
+        except (TypeError, ValueError):
+            raise InvalidParameterError(
+                f"window must be two arc lengths (s_lo, s_hi) in m, got {window!r}"
+            ) from None
+        lo, hi = max(lo, path.s_min), min(hi, path.s_max)
+        if not (math.isfinite(lo) and math.isfinite(hi) and hi > lo):
+            raise InvalidParameterError(
+                f"window must be a finite range s_lo < s_hi inside the path's domain"
+                f" [{path.s_min}, {path.s_max}], got {window!r}"
+            )
+        return lo, hi
+
+    def _start_s(self, p: FloatArray) -> float:
+        return start_arc_length(self.path, p, self.start, self.window)
+
+    def _check_start(self, q: FloatArray, p: FloatArray, s: float) -> None:
+        mu = self.robot.manipulability(q)
+        if mu < self.mu_start:
+            raise InvalidParameterError(
+                f"the arm starts at a kinematic singularity: manipulability {mu:.3g} <"
+                f" {self.mu_start:g} at q0 = {np.round(q, 6).tolist()}; start from another"
+                " configuration"
+            )
+        formulation = self.kinematic.formulation
+        if formulation == "non-orthogonal":
+            return
+        state = PathState.relate(self.frame(s), p, formulation)
+        if not state.margin >= self.margin_start:
+            hint = (
+                " The on-path formulation is singular on the path itself (δ = 0): use"
+                ' formulation = "off-path".'
+                if formulation == "on-path"
+                else ""
+            )
+            raise InvalidParameterError(
+                f"the start is at the orthogonal singularity: margin {state.margin:.3g} <"
+                f" {self.margin_start:g} (<dT/ds, p - r> = {state.delta:.6g}).{hint}"
+            )

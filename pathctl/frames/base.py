@@ -1,0 +1,137 @@
+"""The frame interface: :class:`FrameSample` (S = [T M1 M2] and invariants at s) and the
+:class:`Frame` base that Serret–Frenet and Bishop implement (``_evaluate``, and ``at`` for one float s).
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from pathctl.exceptions import (
+    InvalidParameterError,
+    SmoothnessError,
+)
+from pathctl.paths.base import Curve, FloatArray
+
+
+@dataclass(frozen=True)
+class FrameSample:
+    """A frame evaluated at s: scalar s gives r (3,), S (3, 3) and float invariants; arrays add a
+    leading axis.
+
+    ``S[..., :, 0]`` is T, ``S[..., :, 1]`` M1 (N or N1), ``S[..., :, 2]`` M2 (B or N2).
+    ``c1``, ``c2`` (1/m) are the components of dT/ds along M1, M2; ``w`` (1/m) the rotation rate
+    about T; ``dc1``, ``dc2``, ``dw`` (1/m²) their derivatives with respect to s (for the exact time
+    derivative of the kinematic controller). Serret–Frenet: (κ, 0, τ, κ', 0, τ'); Bishop:
+    (k1, k2, 0, k1', k2', 0).
+    """
+
+    s: FloatArray
+    r: FloatArray
+    S: FloatArray
+    c1: FloatArray
+    c2: FloatArray
+    w: FloatArray
+    dc1: FloatArray
+    dc2: FloatArray
+    dw: FloatArray
+
+    @property
+    def T(self) -> FloatArray:
+        """Unit tangent (eq. 1a)."""
+        return self.S[..., :, 0]
+
+    @property
+    def M1(self) -> FloatArray:
+        """First normal: N (Serret–Frenet) or N1 (Bishop)."""
+        return self.S[..., :, 1]
+
+    @property
+    def M2(self) -> FloatArray:
+        """Second normal: B (Serret–Frenet) or N2 (Bishop)."""
+        return self.S[..., :, 2]
+
+    @property
+    def dT(self) -> FloatArray:
+        """dT/ds = c1 M1 + c2 M2 (1/m)."""
+        c1, c2 = np.asarray(self.c1)[..., None], np.asarray(self.c2)[..., None]
+        return c1 * self.M1 + c2 * self.M2
+
+    @property
+    def W(self) -> FloatArray:
+        """Skew matrix of eq. (2) or (4) with dS/ds = S W (1/m)."""
+        c1, c2, w = np.asarray(self.c1), np.asarray(self.c2), np.asarray(self.w)
+        z = np.zeros_like(c1)
+        rows = [[z, -c1, -c2], [c1, z, -w], [c2, w, z]]
+        return np.moveaxis(np.array(rows, dtype=float), (0, 1), (-2, -1))
+
+
+class Frame(ABC):
+    """A local frame along ``curve``. Call it (or :meth:`evaluate`) at s to get a FrameSample."""
+
+    #: Names of the columns of S, and of the invariants (c1, c2).
+    axis_names: tuple[str, str, str]
+    invariant_names: tuple[str, str]
+    #: Smallest smoothness class of the curve that the frame accepts (Table 1).
+    min_smoothness: int
+    name: str
+
+    def __init__(self, curve: Curve) -> None:
+        if not isinstance(curve, Curve):
+            raise InvalidParameterError(
+                f"a frame needs a pathctl Curve, got {type(curve).__name__}"
+            )
+        if not self.accepts(curve):
+            raise SmoothnessError(
+                f"the {self.name} frame needs a curve of class C{self.min_smoothness} or better"
+                f" (Table 1); {curve!r} is only C{curve.smoothness:g}."
+                + (
+                    " Use the Bishop frame (C2), or a quintic spline."
+                    if self.min_smoothness > 2
+                    else ""
+                )
+            )
+        self.curve = curve
+
+    def accepts(self, curve: Curve) -> bool:
+        """Whether the curve is smooth enough for this frame (Table 1)."""
+        return curve.smoothness >= self.min_smoothness
+
+    def evaluate(self, s: ArrayLike) -> FrameSample:
+        """The frame at s (scalar or 1-D array, metres)."""
+        arr = self.check_s(s)
+        flat = arr.reshape(-1)
+        values = self._evaluate(flat)
+        if arr.ndim == 0:
+            return FrameSample(arr[()], *(v[0] for v in values))
+        return FrameSample(arr, *values)
+
+    __call__ = evaluate
+
+    def at(self, s: float) -> FrameSample:
+        """The frame at one float s: the same values as :meth:`evaluate`, computed on Python floats
+        for the simulation's inner loop."""
+        return self.evaluate(s)
+
+    def check_s(self, s: ArrayLike) -> FloatArray:
+        """s as an array, checked to be finite and inside the frame's domain."""
+        return self.curve.check_s(s)
+
+    def rotation(self, s: ArrayLike) -> FloatArray:
+        """S(s) of eq. (12) or (13): shape (3, 3), or (m, 3, 3) for an array of s."""
+        return self.evaluate(s).S
+
+    @abstractmethod
+    def _evaluate(self, s: FloatArray) -> tuple[FloatArray, ...]:
+        """(r, S, c1, c2, w) at the checked 1-D array s."""
+
+
+def _dot(a: list[float], b: list[float]) -> float:
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+
+
+def _cross(a: list[float], b: list[float]) -> list[float]:
+    return [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]

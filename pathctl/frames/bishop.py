@@ -1,0 +1,340 @@
+"""The rotation-minimising Bishop frame [T N1 N2] (eqs. 4-7) and its three initialisations.
+
+See :mod:`pathctl.frames` for how the transport is computed (a closed-form reference frame rotated
+about T by a quadrature of its twist rate).
+"""
+
+from __future__ import annotations
+
+import bisect
+import math
+
+import numpy as np
+from numpy.polynomial import chebyshev
+from numpy.typing import ArrayLike
+
+from pathctl.exceptions import (
+    DomainError,
+    InvalidParameterError,
+    SmoothnessError,
+    UnknownNameError,
+    ZeroCurvatureError,
+)
+from pathctl.frames.base import Frame, FrameSample, _cross, _dot
+from pathctl.frames.serret_frenet import SerretFrenet, _serret_frenet
+from pathctl.paths.base import Curve, FloatArray, as_vector3
+
+_GL_X, _GL_W = np.polynomial.legendre.leggauss(12)
+_AXES = np.eye(3)
+_CHEB_POINTS = 16
+
+
+def _clenshaw(u: float, c: list[float]) -> float:
+    """Σ c_k T_k(u) by Clenshaw's recurrence."""
+    b1 = b2 = 0.0
+    for ck in reversed(c[1:]):
+        b1, b2 = 2.0 * u * b1 - b2 + ck, b1
+    return u * b1 - b2 + c[0]
+
+
+def _axis_reference(
+    t: FloatArray, dt: FloatArray, axis: np.ndarray
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Frame [T F1 F2] from the coordinate axis a = e_axis projected on the normal plane.
+
+    Returns F1, F2 and the twist rate w_F = <dF1/ds, F2> (1/m).
+    """
+    a = _AXES[axis]
+    at = np.einsum("ij,ij->i", a, t)
+    m = a - at[:, None] * t
+    norm = np.linalg.norm(m, axis=-1)
+    f1 = m / norm[:, None]
+    f2 = np.cross(t, f1)
+    w = -at * np.einsum("ij,ij->i", dt, f2) / norm
+    return f1, f2, w
+
+
+def _start(curve: Curve, s0: float | None, span: tuple[float, float] | None) -> float:
+    """The initial arc length: s0, else the start of span, else the start of the domain."""
+    if s0 is not None:
+        return float(s0)
+    return float(span[0] if span is not None else curve.s_min)
+
+
+def _normal_binormal(curve: Curve, s: float, kappa_tol: float = 1e-9) -> tuple[FloatArray, ...]:
+    """Serret–Frenet N(s), B(s) from r' and r'' alone (eq. 1), or ZeroCurvatureError."""
+    _, t, dt = curve.jet(s, 2)
+    kappa = float(np.linalg.norm(dt))
+    if not kappa > kappa_tol:
+        raise ZeroCurvatureError(s, kappa, kappa_tol)
+    n = dt / kappa
+    return n, np.cross(t, n)
+
+
+class Bishop(Frame):
+    """The rotation-minimising Bishop frame [T N1 N2] with invariants k1, k2 (eqs. 4-5).
+
+    Parallel transport of ``n1_0`` (unit, orthogonal to T(s0)) from ``s0`` over ``span`` =
+    (s_lo, s_hi), which defaults to the curve's domain and is required for an unbounded curve.
+    The paper's three initialisations are the class methods :meth:`from_serret_frenet` (a),
+    :meth:`initialised_as_serret_frenet` (b), and this constructor or :meth:`with_angle` (c).
+
+    ``reference`` selects how the transport is computed (see the module docstring): "transport"
+    (any C2 curve) or "serret-frenet" (eqs. 6-7, κ ≠ 0 needed). ``node_spacing`` (m) is the
+    spacing of the quadrature table.
+    """
+
+    axis_names = ("T", "N1", "N2")
+    invariant_names = ("k1", "k2")
+    min_smoothness = 2
+    name = "Bishop"
+    REFERENCES = ("transport", "serret-frenet")
+
+    def accepts(self, curve: Curve) -> bool:
+        """C2, or C1 made of C2 pieces (a line-arc path): parallel transport needs dT/ds only
+        piecewise, and the table's intervals end at the breakpoints. k1, k2 jump there."""
+        return curve.smoothness >= 2 or (curve.smoothness >= 1 and curve.piece_smoothness >= 2)
+
+    def __init__(
+        self,
+        curve: Curve,
+        n1_0: ArrayLike | None = None,
+        *,
+        s0: float | None = None,
+        span: tuple[float, float] | None = None,
+        reference: str = "transport",
+        node_spacing: float = 0.25,
+        kappa_tol: float = 1e-9,
+    ) -> None:
+        if reference not in self.REFERENCES:
+            raise UnknownNameError("Bishop reference", reference, self.REFERENCES)
+        if reference == "serret-frenet" and curve.smoothness < 3:
+            raise SmoothnessError(
+                f"a Bishop frame derived from Serret–Frenet (eqs. 6-7) needs a C3 curve; {curve!r}"
+                f" is C{curve.smoothness:g}. Use reference='transport'."
+            )
+        super().__init__(curve)
+        self.reference = reference
+        self.kappa_tol = float(kappa_tol)
+        lo, hi = span if span is not None else (curve.s_min, curve.s_max)
+        if not (math.isfinite(lo) and math.isfinite(hi)):
+            raise InvalidParameterError(
+                f"{curve!r} is unbounded: give the Bishop frame a finite span=(s_lo, s_hi) in metres"
+            )
+        if not hi > lo:
+            raise InvalidParameterError(f"Bishop span needs s_lo < s_hi, got ({lo}, {hi})")
+        curve.check_s([lo, hi])
+        s0 = lo if s0 is None else float(s0)
+        if not lo <= s0 <= hi:
+            raise DomainError(f"s0 = {s0} m lies outside the Bishop span [{lo}, {hi}] m")
+        if not (math.isfinite(node_spacing) and node_spacing > 0):
+            raise InvalidParameterError(f"node_spacing must be > 0 m, got {node_spacing!r}")
+        self.span = (float(lo), float(hi))
+        self.s0 = s0
+        if n1_0 is None:
+            n1_0 = self._default_normal(s0)
+        self.n1_0 = self._check_initial_normal(n1_0, s0)
+        n = max(2, int(math.ceil((hi - lo) / node_spacing)) + 1)
+        inner = curve.breakpoints
+        inner = inner[(inner > lo) & (inner < hi)]
+        self._nodes = np.unique(np.concatenate([np.linspace(lo, hi, n), inner, [s0]]))
+        self._build_table()
+
+    # -- the paper's three initialisations ---------------------------------------------------
+
+    @classmethod
+    def from_serret_frenet(
+        cls, curve: Curve, theta0: float = 0.0, *, s0: float | None = None, **kwargs
+    ) -> Bishop:
+        """(a) Bishop from Serret–Frenet: N1 = cos θ N - sin θ B, θ = θ0 + ∫_{s0}^s τ (eqs. 6-7)."""
+        n, b = _normal_binormal(curve, _start(curve, s0, kwargs.get("span")))
+        n1 = math.cos(theta0) * n - math.sin(theta0) * b
+        return cls(curve, n1, s0=s0, reference="serret-frenet", **kwargs)
+
+    @classmethod
+    def initialised_as_serret_frenet(
+        cls, curve: Curve, *, s0: float | None = None, **kwargs
+    ) -> Bishop:
+        """(b) N1(s0) = N(s0), then parallel transport along the curve (eq. 4)."""
+        return cls.with_angle(curve, 0.0, s0=s0, **kwargs)
+
+    @classmethod
+    def with_angle(cls, curve: Curve, angle: float, *, s0: float | None = None, **kwargs) -> Bishop:
+        """(c) N1(s0) = cos(angle) N(s0) + sin(angle) B(s0) (rad), then parallel transport.
+
+        Needs κ(s0) ≠ 0; elsewhere give N1(s0) as a vector to the constructor.
+        """
+        n, b = _normal_binormal(curve, _start(curve, s0, kwargs.get("span")))
+        return cls(curve, math.cos(angle) * n + math.sin(angle) * b, s0=s0, **kwargs)
+
+    # -- construction --------------------------------------------------------------------------
+
+    def _default_normal(self, s0: float) -> FloatArray:
+        t = self.curve(s0, 1)
+        a = _AXES[int(np.argmin(np.abs(t)))]
+        m = a - (a @ t) * t
+        return m / np.linalg.norm(m)
+
+    def _check_initial_normal(self, n1_0: ArrayLike, s0: float) -> FloatArray:
+        n1 = as_vector3(n1_0, "n1_0")
+        t = self.curve(s0, 1)
+        if abs(np.linalg.norm(n1) - 1.0) > 1e-9:
+            raise InvalidParameterError(
+                f"n1_0 must be a unit vector, |n1_0| = {np.linalg.norm(n1):.12g}"
+            )
+        if abs(n1 @ t) > 1e-9:
+            raise InvalidParameterError(
+                f"n1_0 must be orthogonal to T(s0) = {t.round(12).tolist()}: <n1_0, T> = {n1 @ t:.3g}"
+            )
+        n1 = n1 - (n1 @ t) * t
+        return n1 / np.linalg.norm(n1)
+
+    def _reference_frame(
+        self, s: FloatArray, jet: FloatArray, axis: np.ndarray
+    ) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """Reference normals F1, F2 and twist rate w_F at s (jet of order 3 or 2)."""
+        if self.reference == "serret-frenet":
+            S, _, tau, _ = _serret_frenet(jet, s, self.kappa_tol)
+            return S[..., 1], S[..., 2], tau
+        return _axis_reference(jet[1], jet[2], axis)
+
+    @property
+    def _order(self) -> int:
+        return 3 if self.reference == "serret-frenet" else 2
+
+    def _twist_integral(self, a: FloatArray, b: FloatArray, axis: np.ndarray) -> FloatArray:
+        """∫_a^b w_F ds elementwise (12-point Gauss–Legendre; a, b in one table interval)."""
+        half = 0.5 * (b - a)
+        x = (0.5 * (a + b))[:, None] + half[:, None] * _GL_X[None, :]
+        flat = x.reshape(-1)
+        jet = self.curve.jet(flat, self._order)
+        _, _, w = self._reference_frame(flat, jet, np.repeat(axis, _GL_X.size))
+        return half * (w.reshape(x.shape) @ _GL_W)
+
+    def _angle_in(self, n1: FloatArray, s: float, axis: int) -> float:
+        jet = self.curve.jet(np.array([s]), self._order)
+        f1, f2, _ = self._reference_frame(np.array([s]), jet, np.array([axis]))
+        return math.atan2(float(n1 @ f2[0]), float(n1 @ f1[0]))
+
+    def _normal_from(self, phi: float, s: float, axis: int) -> FloatArray:
+        jet = self.curve.jet(np.array([s]), self._order)
+        f1, f2, _ = self._reference_frame(np.array([s]), jet, np.array([axis]))
+        return math.cos(phi) * f1[0] + math.sin(phi) * f2[0]
+
+    def _build_table(self) -> None:
+        x = self._nodes
+        k = len(x) - 1
+        mid = 0.5 * (x[:-1] + x[1:])
+        t = self.curve.jet(np.concatenate([x[:-1], mid, x[1:]]), 1)[1].reshape(3, k, 3)
+        # Per interval, the coordinate axis least aligned with T over the interval.
+        self._axis = np.argmin(np.abs(t).max(axis=0), axis=-1)
+        integrals = self._twist_integral(x[:-1], x[1:], self._axis)
+        phi = np.empty(k)
+        j = int(np.searchsorted(x, self.s0))  # x[j] == s0
+        if j < k:
+            phi[j] = self._angle_in(self.n1_0, x[j], self._axis[j])
+        for i in range(j, k - 1):  # forwards: carry N1 across node x[i+1]
+            n1 = self._normal_from(phi[i] - integrals[i], x[i + 1], self._axis[i])
+            phi[i + 1] = self._angle_in(n1, x[i + 1], self._axis[i + 1])
+        n1 = self.n1_0
+        for i in range(j - 1, -1, -1):  # backwards: phi(left) = phi(right) + integral
+            phi[i] = self._angle_in(n1, x[i + 1], self._axis[i]) + integrals[i]
+            n1 = self._normal_from(phi[i], x[i], self._axis[i])
+        self._phi = phi
+        # φ on each interval as a Chebyshev series, interpolated at Chebyshev points where φ comes
+        # from the quadrature: evaluation then costs one series instead of a quadrature.
+        u = np.cos(np.pi * (np.arange(_CHEB_POINTS) + 0.5) / _CHEB_POINTS)
+        a, b = x[:-1, None], x[1:, None]
+        pts = 0.5 * (a + b) + 0.5 * (b - a) * u[None, :]
+        left = np.broadcast_to(a, pts.shape).reshape(-1)
+        ints = self._twist_integral(left, pts.reshape(-1), np.repeat(self._axis, _CHEB_POINTS))
+        values = phi[:, None] - ints.reshape(pts.shape)
+        self._cheb = chebyshev.chebfit(u, values.T, _CHEB_POINTS - 1)  # (points, intervals)
+        self._cheb_lists = self._cheb.T.tolist()
+        self._node_list = x.tolist()
+
+    def phi_by_quadrature(self, s: ArrayLike) -> FloatArray:
+        """φ(s) straight from the quadrature (the reference for the Chebyshev series)."""
+        s = np.atleast_1d(self.check_s(s)).astype(float)
+        x = self._nodes
+        i = np.clip(np.searchsorted(x, s, side="right") - 1, 0, len(x) - 2)
+        return self._phi[i] - self._twist_integral(x[i], s, self._axis[i])
+
+    def _phi_at(self, s: FloatArray, i: np.ndarray) -> FloatArray:
+        x = self._nodes
+        u = (2.0 * s - x[i] - x[i + 1]) / (x[i + 1] - x[i])
+        return chebyshev.chebval(u, self._cheb[:, i], tensor=False)
+
+    # -- evaluation ------------------------------------------------------------------------------
+
+    def check_s(self, s: ArrayLike) -> FloatArray:
+        arr = self.curve.check_s(s)
+        lo, hi = self.span
+        if arr.size and (arr.min() < lo or arr.max() > hi):
+            bad = arr.min() if arr.min() < lo else arr.max()
+            raise DomainError(
+                f"s = {bad:.9g} m lies outside the span [{lo:.9g}, {hi:.9g}] m over which this"
+                " Bishop frame was built; build it with a wider span"
+            )
+        return arr
+
+    def at(self, s: float) -> FrameSample:
+        lo, hi = self.span
+        if not (lo <= s <= hi):
+            self.check_s(s)  # raises the detailed error
+        x = self._node_list
+        i = min(max(bisect.bisect_right(x, s) - 1, 0), len(x) - 2)
+        phi = _clenshaw((2.0 * s - x[i] - x[i + 1]) / (x[i + 1] - x[i]), self._cheb_lists[i])
+        (r, t, dt, ddt) = self.curve.jet_at(s, 3).tolist()
+        if self.reference == "serret-frenet":
+            kappa = math.sqrt(_dot(dt, dt))
+            if not kappa > self.kappa_tol:
+                raise ZeroCurvatureError(s, kappa, self.kappa_tol)
+            f1 = [v / kappa for v in dt]
+        else:
+            a = int(self._axis[i])
+            at = t[a]
+            m = [-at * t[0], -at * t[1], -at * t[2]]
+            m[a] += 1.0
+            norm = math.sqrt(_dot(m, m))
+            f1 = [v / norm for v in m]
+        f2 = _cross(t, f1)
+        cp, sp = math.cos(phi), math.sin(phi)
+        n1 = [cp * f1[k] + sp * f2[k] for k in range(3)]
+        n2 = [cp * f2[k] - sp * f1[k] for k in range(3)]
+        S = np.array([[t[0], n1[0], n2[0]], [t[1], n1[1], n2[1]], [t[2], n1[2], n2[2]]])
+        return FrameSample(
+            s, np.array(r), S, _dot(dt, n1), _dot(dt, n2), 0.0, _dot(ddt, n1), _dot(ddt, n2), 0.0
+        )
+
+    def _evaluate(self, s: FloatArray) -> tuple[FloatArray, ...]:
+        x = self._nodes
+        i = np.clip(np.searchsorted(x, s, side="right") - 1, 0, len(x) - 2)
+        axis = self._axis[i]
+        phi = self._phi_at(s, i)
+        jet = self.curve.jet(s, 3)
+        f1, f2, _ = self._reference_frame(s, jet, axis)
+        cp, sp = np.cos(phi)[:, None], np.sin(phi)[:, None]
+        n1 = cp * f1 + sp * f2
+        n2 = cp * f2 - sp * f1
+        t, dt = jet[1], jet[2]
+        k1 = np.einsum("ij,ij->i", dt, n1)
+        k2 = np.einsum("ij,ij->i", dt, n2)
+        # k1' = <r''', N1> + <r'', N1'> = <r''', N1>, since N1' = -k1 T is normal to r''.
+        dk1 = np.einsum("ij,ij->i", jet[3], n1)
+        dk2 = np.einsum("ij,ij->i", jet[3], n2)
+        S = np.stack([t, n1, n2], axis=-1)
+        zero = np.zeros_like(k1)
+        return jet[0], S, k1, k2, zero, dk1, dk2, zero
+
+    def theta(self, s: ArrayLike) -> FloatArray:
+        """Angle θ(s) of eqs. (6)-(7) from the Bishop normals to the Serret–Frenet ones (rad).
+
+        N = cos θ N1 + sin θ N2; defined where κ ≠ 0. Returned wrapped to (-π, π].
+        """
+        bishop = self.evaluate(s)
+        sf = SerretFrenet(self.curve, kappa_tol=self.kappa_tol).evaluate(s)
+        n = sf.M1
+        return np.arctan2(
+            np.einsum("...i,...i->...", n, bishop.M2), np.einsum("...i,...i->...", n, bishop.M1)
+        )

@@ -1,0 +1,491 @@
+"""A Pinocchio model of a fixed-base manipulator and its guidance point (eqs. 8-11).
+
+:class:`Robot` wraps a ``pinocchio.Model`` and one of its frames, the *guidance frame*, whose origin is
+the guidance point p. It gives, in SI units, p = k(q) (eq. 8), the 3 x nv position Jacobian in world
+axes (eq. 9; the linear part of the frame Jacobian in LOCAL_WORLD_ALIGNED), J̇q̇, the inertia matrix
+M(q), the Coriolis matrix C(q, q̇) with Ṁ = C + Cᵀ (eq. 49), the gravity vector D(q) of eq. (10), inverse
+and forward dynamics, joint limits, and the inertial parameters π with a Slotine–Li regressor for
+the adaptive law (eq. 11, see :mod:`pathctl.robot.parameters`).
+
+Configurations q have ``nq`` entries and velocities ``nv``; they differ for continuous joints (kinova),
+so configurations are moved with :meth:`integrate` (on the manifold), never as q + q̇ dt.
+"""
+
+from __future__ import annotations
+
+import math
+import xml.etree.ElementTree as ET
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+from numpy.typing import ArrayLike, NDArray
+
+from pathctl.exceptions import InvalidParameterError, RobotModelError, UnknownNameError
+
+FloatArray = NDArray[np.float64]
+
+#: Joints locked by default when an example-robot-data arm is loaded by name (gripper fingers).
+DEFAULT_LOCKED = {"panda": ("panda_finger_joint1", "panda_finger_joint2")}
+
+#: Guidance frames used by default where the model's last frame is not the tool.
+DEFAULT_FRAME = {"kinova": "j2s6s200_end_effector"}
+
+_LOCAL_WORLD_ALIGNED = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+
+
+def robots_dir() -> Path:
+    """The folder of URDFs shipped with pathctl: ``pathctl/robots`` in an installed package (the
+    top-level ``robots/`` of the source tree is installed there), else that source folder."""
+    package = Path(__file__).resolve().parent.parent
+    installed = package / "robots"
+    return installed if installed.is_dir() else package.parent / "robots"
+
+
+def shipped_robots() -> list[str]:
+    """Names of the robots shipped in ``robots/`` (each ``robots/NAME/NAME.urdf``)."""
+    return sorted(p.parent.name for p in robots_dir().glob("*/*.urdf") if p.stem == p.parent.name)
+
+
+def shipped_urdf(name: str) -> Path:
+    """Path of the shipped URDF ``robots/NAME/NAME.urdf``."""
+    path = robots_dir() / name / f"{name}.urdf"
+    if not path.is_file():
+        raise UnknownNameError("shipped robot", name, shipped_robots())
+    return path
+
+
+def example_robot_names() -> list[str]:
+    """Names that example-robot-data's loaders know."""
+    from example_robot_data.robots_loader import ROBOTS
+
+    return sorted(ROBOTS)
+
+
+def _vector(value: ArrayLike, size: int, name: str) -> FloatArray:
+    v = np.asarray(value, dtype=float)
+    if v.shape != (size,):
+        raise InvalidParameterError(f"{name} must have shape ({size},), got {v.shape}")
+    if not np.all(np.isfinite(v)):
+        raise InvalidParameterError(f"{name} must be finite, got {v}")
+    return v
+
+
+class Robot:
+    """A fixed-base manipulator and its guidance frame.
+
+    Build it with :meth:`from_urdf`, :meth:`from_example_robot_data` or :meth:`load`. ``frame`` names
+    the guidance frame (default: the model's last frame, which for the shipped URDFs and for
+    example-robot-data arms is the tool or tip). ``lock`` names joints to fix at ``q_lock`` (default
+    their neutral value), e.g. a gripper's fingers.
+    """
+
+    def __init__(
+        self,
+        model: pin.Model,
+        frame: str | None = None,
+        *,
+        name: str | None = None,
+        urdf: Path | None = None,
+        package_dirs: Sequence[str] = (),
+        visual_model: pin.GeometryModel | None = None,
+        lock: Sequence[str] = (),
+        q_lock: ArrayLike | None = None,
+    ) -> None:
+        self._check_model(model)
+        self._lock = (tuple(lock), None if q_lock is None else np.asarray(q_lock, dtype=float))
+        self.model = model
+        self.data = model.createData()
+        self.name = name or model.name
+        self.urdf = urdf
+        self.package_dirs = list(package_dirs)
+        self._visual_model = visual_model
+        names = self.frame_names
+        frame = frame if frame is not None else names[-1]
+        if not model.existFrame(frame):
+            raise UnknownNameError("frame", frame, names)
+        self.frame = frame
+        self.frame_id = model.getFrameId(frame)
+
+    # -- construction ---------------------------------------------------------------------------
+
+    @classmethod
+    def from_urdf(
+        cls,
+        path: str | Path,
+        frame: str | None = None,
+        *,
+        package_dirs: Sequence[str | Path] | None = None,
+        lock: Sequence[str] = (),
+        q_lock: ArrayLike | None = None,
+    ) -> Robot:
+        """Load a fixed-base arm from a URDF file.
+
+        ``package_dirs`` are searched for ``package://`` meshes; by default the URDF's folder and its
+        two parents, which covers the usual ``<pkg>/urdf/robot.urdf`` layout.
+        """
+        path = Path(path).expanduser()
+        if not path.is_file():
+            hint = f"; shipped robots: {', '.join(shipped_robots())}" if shipped_robots() else ""
+            raise RobotModelError(f"no URDF file at {path}{hint}")
+        if package_dirs is None:
+            package_dirs = [path.parent, *list(path.parents)[1:3]]
+        dirs = [str(Path(d)) for d in package_dirs]
+        mimic = _mimic_joints(path)
+        bad = sorted(set(mimic) - set(lock))
+        if bad:
+            raise RobotModelError(
+                f"{path.name} has mimic joints ({', '.join(bad)}), which pathctl does not model:"
+                " lock them (lock=[...]) or remove the <mimic> tags"
+            )
+        try:
+            model = pin.buildModelFromUrdf(str(path))
+        except (ValueError, RuntimeError) as exc:
+            raise RobotModelError(f"{path} is not a valid URDF: {exc}") from exc
+        model, _ = _locked(model, None, lock, q_lock)
+        return cls(
+            model, frame, name=model.name, urdf=path, package_dirs=dirs, lock=lock, q_lock=q_lock
+        )
+
+    @classmethod
+    def from_example_robot_data(
+        cls,
+        name: str,
+        frame: str | None = None,
+        *,
+        lock: Sequence[str] | None = None,
+        q_lock: ArrayLike | None = None,
+    ) -> Robot:
+        """Load an arm of example-robot-data by name (``panda``, ``ur5``, ``kinova``, ...).
+
+        ``lock`` defaults to :data:`DEFAULT_LOCKED` (panda's fingers).
+        """
+        import example_robot_data
+
+        names = example_robot_names()
+        if name not in names:
+            raise UnknownNameError("example-robot-data robot", name, names)
+        wrapper = example_robot_data.load(name)
+        lock = DEFAULT_LOCKED.get(name, ()) if lock is None else lock
+        model, visual = _locked(wrapper.model, wrapper.visual_model, lock, q_lock)
+        urdf = Path(wrapper.urdf) if getattr(wrapper, "urdf", None) else None
+        frame = DEFAULT_FRAME.get(name) if frame is None else frame
+        return cls(model, frame, name=name, urdf=urdf, visual_model=visual)
+
+    @classmethod
+    def load(cls, robot: str | Path, frame: str | None = None, **kwargs) -> Robot:
+        """A robot from a URDF path, a shipped name (``rtr``), or an example-robot-data name."""
+        text = str(robot)
+        if text in shipped_robots():
+            return cls.from_urdf(shipped_urdf(text), frame, **kwargs)
+        if text.endswith(".urdf") or Path(text).is_file():
+            return cls.from_urdf(text, frame, **kwargs)
+        if text in example_robot_names():
+            return cls.from_example_robot_data(text, frame, **kwargs)
+        raise UnknownNameError("robot", text, shipped_robots() + example_robot_names())
+
+    @staticmethod
+    def _check_model(model: pin.Model) -> None:
+        kinds = [j.shortname() for j in model.joints[1:]]
+        floating = [k for k in kinds if k in ("JointModelFreeFlyer", "JointModelPlanar")]
+        if floating:
+            raise RobotModelError(
+                f"{model.name} has a floating base ({floating[0]}); pathctl controls fixed-base arms"
+            )
+        multi = [model.names[i] for i in range(1, model.njoints) if model.joints[i].nv != 1]
+        if multi:
+            raise RobotModelError(
+                f"{model.name} has joints with more than one degree of freedom ({', '.join(multi)});"
+                " pathctl handles revolute, continuous and prismatic joints"
+            )
+        if model.nv < 3:
+            raise RobotModelError(
+                f"{model.name} has {model.nv} degrees of freedom; following a 3-D path needs at"
+                " least 3"
+            )
+
+    # -- sizes, names, limits -------------------------------------------------------------------
+
+    @property
+    def nq(self) -> int:
+        """Size of a configuration q."""
+        return self.model.nq
+
+    @property
+    def nv(self) -> int:
+        """Number of degrees of freedom (size of q̇, u)."""
+        return self.model.nv
+
+    @property
+    def frame_names(self) -> list[str]:
+        """All frame names of the model (valid guidance frames)."""
+        return [f.name for f in self.model.frames]
+
+    @property
+    def joint_names(self) -> list[str]:
+        """Joint names in order (without Pinocchio's 'universe')."""
+        return list(self.model.names)[1:]
+
+    @property
+    def lower_limits(self) -> FloatArray:
+        """Lower position limits (nq; rad or m)."""
+        return np.array(self.model.lowerPositionLimit)
+
+    @property
+    def upper_limits(self) -> FloatArray:
+        """Upper position limits (nq; rad or m)."""
+        return np.array(self.model.upperPositionLimit)
+
+    @property
+    def velocity_limits(self) -> FloatArray:
+        """Velocity limits (nv; rad/s or m/s)."""
+        return np.array(self.model.velocityLimit)
+
+    @property
+    def effort_limits(self) -> FloatArray:
+        """Effort limits (nv; N·m or N)."""
+        return np.array(self.model.effortLimit)
+
+    def neutral(self) -> FloatArray:
+        """The neutral configuration (zero angles; cos/sin = (1, 0) for continuous joints)."""
+        return np.array(pin.neutral(self.model))
+
+    def check_q(self, q: ArrayLike) -> FloatArray:
+        """q as a finite vector of size nq, or a clear error."""
+        return _vector(q, self.nq, "q")
+
+    def check_v(self, v: ArrayLike, name: str = "v") -> FloatArray:
+        """A velocity-like vector of size nv, or a clear error."""
+        return _vector(v, self.nv, name)
+
+    def normalize(self, q: ArrayLike) -> FloatArray:
+        """q projected on the configuration manifold ((cos, sin) pairs of continuous joints made
+        unit); unchanged for revolute and prismatic joints."""
+        return np.array(pin.normalize(self.model, self.check_q(q)))
+
+    def integrate(self, q: ArrayLike, v: ArrayLike, dt: float = 1.0) -> FloatArray:
+        """q ⊕ v dt on the configuration manifold (exact for continuous joints)."""
+        return np.array(pin.integrate(self.model, self.check_q(q), self.check_v(v) * dt))
+
+    def difference(self, q0: ArrayLike, q1: ArrayLike) -> FloatArray:
+        """The velocity v (nv) with q0 ⊕ v = q1."""
+        return np.array(pin.difference(self.model, self.check_q(q0), self.check_q(q1)))
+
+    # -- kinematics of the guidance point -------------------------------------------------------
+
+    def position(self, q: ArrayLike) -> FloatArray:
+        """p = k(q), the guidance point in world coordinates (m), eq. (8)."""
+        q = self.check_q(q)
+        pin.forwardKinematics(self.model, self.data, q)
+        return np.array(pin.updateFramePlacement(self.model, self.data, self.frame_id).translation)
+
+    def positions(self, qs: ArrayLike) -> FloatArray:
+        """k(q) for many configurations at once, shape (m, nq) -> (m, 3)."""
+        qs = np.asarray(qs, dtype=float)
+        if qs.ndim != 2 or qs.shape[1] != self.nq or not np.all(np.isfinite(qs)):
+            raise InvalidParameterError(f"qs must be a finite array of shape (m, {self.nq})")
+        m, d, fid = self.model, self.data, self.frame_id
+        out = np.empty((len(qs), 3))
+        for i, q in enumerate(qs):
+            pin.forwardKinematics(m, d, q)
+            out[i] = pin.updateFramePlacement(m, d, fid).translation
+        return out
+
+    def placement(self, q: ArrayLike) -> pin.SE3:
+        """The guidance frame's pose in the world."""
+        q = self.check_q(q)
+        pin.forwardKinematics(self.model, self.data, q)
+        return pin.updateFramePlacement(self.model, self.data, self.frame_id).copy()
+
+    def jacobian(self, q: ArrayLike) -> FloatArray:
+        """J(q) = ∂k/∂q in world axes, shape (3, nv), eq. (9)."""
+        q = self.check_q(q)
+        J = pin.computeFrameJacobian(self.model, self.data, q, self.frame_id, _LOCAL_WORLD_ALIGNED)
+        return np.array(J[:3])
+
+    def jacobian_dot_times_v(self, q: ArrayLike, v: ArrayLike) -> FloatArray:
+        """J̇(q, q̇) q̇ (m/s²): the guidance point's acceleration at zero joint acceleration."""
+        q, v = self.check_q(q), self.check_v(v)
+        pin.forwardKinematics(self.model, self.data, q, v, np.zeros(self.nv))
+        acc = pin.getFrameClassicalAcceleration(
+            self.model, self.data, self.frame_id, _LOCAL_WORLD_ALIGNED
+        )
+        return np.array(acc.linear)
+
+    def kinematics(self, q: ArrayLike, v: ArrayLike) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """(p, J, J̇) in one pass: the guidance point (m), its 3 x nv Jacobian in world axes and the
+        Jacobian's time derivative along q̇ = v (LOCAL_WORLD_ALIGNED, linear rows)."""
+        return self._kinematics(self.check_q(q), self.check_v(v))
+
+    def _kinematics(
+        self, q: FloatArray, v: FloatArray
+    ) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """:meth:`kinematics` without the argument checks, for the inner loop."""
+        m, d = self.model, self.data
+        pin.computeJointJacobiansTimeVariation(m, d, q, v)  # also runs forward kinematics
+        p = np.array(pin.updateFramePlacement(m, d, self.frame_id).translation)
+        J = pin.getFrameJacobian(m, d, self.frame_id, _LOCAL_WORLD_ALIGNED)[:3]
+        Jdot = pin.getFrameJacobianTimeVariation(m, d, self.frame_id, _LOCAL_WORLD_ALIGNED)[:3]
+        return p, np.array(J), np.array(Jdot)
+
+    def _kinematics6(
+        self, q: FloatArray, v: FloatArray
+    ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+        """(p, R, J, J̇) of the guidance frame: position, rotation, and the 6 x nv Jacobian in world
+        axes at the frame's origin (linear rows, then angular) with its time derivative."""
+        m, d = self.model, self.data
+        pin.computeJointJacobiansTimeVariation(m, d, q, v)
+        M = pin.updateFramePlacement(m, d, self.frame_id)
+        J = pin.getFrameJacobian(m, d, self.frame_id, _LOCAL_WORLD_ALIGNED)
+        Jdot = pin.getFrameJacobianTimeVariation(m, d, self.frame_id, _LOCAL_WORLD_ALIGNED)
+        return np.array(M.translation), np.array(M.rotation), np.array(J), np.array(Jdot)
+
+    def inverse_kinematics(
+        self,
+        target: ArrayLike,
+        q0: ArrayLike,
+        *,
+        tol: float = 1e-10,
+        damping: float = 1e-5,
+        iterations: int = 200,
+        within_limits: bool = False,
+    ) -> tuple[FloatArray, float]:
+        """(q, miss): damped least squares from q0 towards the guidance point at ``target`` (m);
+        ``miss`` is the remaining distance. ``within_limits`` clips q to the position limits."""
+        target = _vector(target, 3, "target")
+        q = self.check_q(q0).copy()
+        lo, hi = self.lower_limits, self.upper_limits
+        clip = within_limits and self.nq == self.nv
+        for _ in range(iterations):
+            err = target - self.position(q)
+            if np.linalg.norm(err) < tol:
+                break
+            J = self.jacobian(q)
+            q = self.integrate(q, J.T @ np.linalg.solve(J @ J.T + damping**2 * np.eye(3), err))
+            if clip:
+                q = np.where(np.isfinite(lo) & np.isfinite(hi), np.clip(q, lo, hi), q)
+        return q, float(np.linalg.norm(target - self.position(q)))
+
+    def manipulability(self, q: ArrayLike) -> float:
+        """Yoshikawa's measure sqrt(det(J Jᵀ)) of the position Jacobian (m^3 for 3 revolute axes)."""
+        J = self.jacobian(q)
+        return math.sqrt(max(float(np.linalg.det(J @ J.T)), 0.0))
+
+    # -- dynamics (eq. 10: M q̈ + C q̇ + D = u) ------------------------------------------------
+
+    def mass_matrix(self, q: ArrayLike) -> FloatArray:
+        """M(q), symmetric positive definite (nv x nv)."""
+        M = np.array(pin.crba(self.model, self.data, self.check_q(q)))
+        return np.triu(M) + np.triu(M, 1).T
+
+    def coriolis_matrix(self, q: ArrayLike, v: ArrayLike) -> FloatArray:
+        """C(q, q̇) from the Christoffel symbols, so that Ṁ = C + Cᵀ (eq. 49)."""
+        q, v = self.check_q(q), self.check_v(v)
+        return np.array(pin.computeCoriolisMatrix(self.model, self.data, q, v))
+
+    def gravity(self, q: ArrayLike) -> FloatArray:
+        """D(q), the generalized gravity forces of eq. (10) (N·m or N)."""
+        return np.array(pin.computeGeneralizedGravity(self.model, self.data, self.check_q(q)))
+
+    def inverse_dynamics(self, q: ArrayLike, v: ArrayLike, a: ArrayLike) -> FloatArray:
+        """u = M(q) q̈ + C(q, q̇) q̇ + D(q) (recursive Newton–Euler)."""
+        q, v, a = self.check_q(q), self.check_v(v), self.check_v(a, "a")
+        return np.array(pin.rnea(self.model, self.data, q, v, a))
+
+    def forward_dynamics(self, q: ArrayLike, v: ArrayLike, u: ArrayLike) -> FloatArray:
+        """q̈ = M⁻¹ (u - C q̇ - D) (articulated-body algorithm)."""
+        q, v, u = self.check_q(q), self.check_v(v), self.check_v(u, "u")
+        return np.array(pin.aba(self.model, self.data, q, v, u))
+
+    # -- inertial parameters (eq. 11) --------------------------------------------------------
+
+    @property
+    def parameters(self) -> FloatArray:
+        """π: per joint [m, mcx, mcy, mcz, Ixx, Ixy, Iyy, Ixz, Iyz, Izz] (kg, kg·m, kg·m²),
+        the inertia about the joint frame's origin; shape (10 nv_joints,)."""
+        return np.concatenate(
+            [
+                np.array(self.model.inertias[i].toDynamicParameters())
+                for i in range(1, self.model.njoints)
+            ]
+        )
+
+    @property
+    def parameter_names(self) -> list[str]:
+        """Names ``<joint>.<entry>`` of the entries of :attr:`parameters`."""
+        entries = ("m", "mcx", "mcy", "mcz", "Ixx", "Ixy", "Iyy", "Ixz", "Iyz", "Izz")
+        return [f"{j}.{e}" for j in self.joint_names for e in entries]
+
+    def regressor(self, q: ArrayLike, v: ArrayLike, v_r: ArrayLike, a_r: ArrayLike) -> FloatArray:
+        """Slotine–Li regressor Y(q̈_r, q̇_r, q̇, q) with Y π = M q̈_r + C(q, q̇) q̇_r + D (eq. 11).
+
+        Pinocchio's joint-torque regressor R(q, x, a) gives M a + C(q, x) x + D. C(q, x) x is
+        quadratic in x with coefficients symmetric in the two velocities (Christoffel), so
+        C(q, v) w = [c(v + w) - c(v - w)] / 4 with c(x) = C(q, x) x: three regressor calls.
+        """
+        q, v = self.check_q(q), self.check_v(v)
+        v_r, a_r = self.check_v(v_r, "v_r"), self.check_v(a_r, "a_r")
+        zero = np.zeros(self.nv)
+        m, d = self.model, self.data
+        Y = np.array(pin.computeJointTorqueRegressor(m, d, q, zero, a_r))
+        Y += 0.25 * np.array(pin.computeJointTorqueRegressor(m, d, q, v + v_r, zero))
+        Y -= 0.25 * np.array(pin.computeJointTorqueRegressor(m, d, q, v - v_r, zero))
+        return Y
+
+    # -- visuals (for the viewer) ---------------------------------------------------------------
+
+    @property
+    def visual_model(self) -> pin.GeometryModel:
+        """The URDF's visual geometry (meshes resolved through the package directories)."""
+        if self._visual_model is None:
+            if self.urdf is None:
+                raise RobotModelError(f"{self.name} was built without a URDF: no visual geometry")
+            try:
+                full, visual = pin.buildModelsFromUrdf(
+                    str(self.urdf), self.package_dirs, geometry_types=pin.GeometryType.VISUAL
+                )
+            except (ValueError, RuntimeError) as exc:
+                raise RobotModelError(
+                    f"the visual geometry of {self.urdf} does not load (meshes are looked up in"
+                    f" {self.package_dirs}): {exc}"
+                ) from exc
+            self._visual_model = _locked(full, visual, *self._lock)[1]
+        return self._visual_model
+
+    def __repr__(self) -> str:
+        return f"Robot({self.name!r}, frame={self.frame!r}, nq={self.nq}, nv={self.nv})"
+
+
+def _mimic_joints(path: Path) -> list[str]:
+    """Names of the joints of a URDF that carry a <mimic> tag."""
+    try:
+        root = ET.parse(path).getroot()
+    except ET.ParseError as exc:
+        raise RobotModelError(f"{path} is not well-formed XML: {exc}") from exc
+    if root.tag != "robot":
+        raise RobotModelError(
+            f"{path} is not a URDF: its root element is <{root.tag}>, not <robot>"
+        )
+    return [j.get("name", "?") for j in root.iter("joint") if j.find("mimic") is not None]
+
+
+def _locked(
+    model: pin.Model,
+    visual: pin.GeometryModel | None,
+    lock: Sequence[str],
+    q_lock: ArrayLike | None,
+) -> tuple[pin.Model, pin.GeometryModel | None]:
+    """The model with the joints ``lock`` fixed at ``q_lock`` (full nq; default neutral)."""
+    if not lock:
+        return model, visual
+    names = list(model.names)[1:]
+    unknown = [j for j in lock if j not in names]
+    if unknown:
+        raise UnknownNameError("joint", unknown[0], names)
+    q_ref = pin.neutral(model) if q_lock is None else _vector(q_lock, model.nq, "q_lock")
+    ids = [model.getJointId(j) for j in lock]
+    if visual is None:
+        return pin.buildReducedModel(model, ids, q_ref), None
+    reduced, geoms = pin.buildReducedModel(model, [visual], ids, q_ref)
+    return reduced, geoms[0]

@@ -1,0 +1,29 @@
+"""Plants that drive a :class:`~pathctl.control.PathFollower`, and the record of a run.
+
+- :mod:`~pathctl.sim.plant`: the :class:`Plant` protocol and :class:`PinocchioPlant` (eq. 10);
+- :mod:`~pathctl.sim.continuous`: :func:`simulate`, the continuous loop (adaptive step, the
+  follower's ``rates``);
+- :mod:`~pathctl.sim.sampled`: :func:`simulate_sampled`, the digital loop (the follower's ``step``;
+  zero-order hold, noise, delay, saturation, model mismatch);
+- :mod:`~pathctl.sim.run`: the stop, limit checks, record and metadata they share;
+- :mod:`~pathctl.sim.results`: :class:`Results`, a run's arrays and metadata (one ``.npz``).
+"""
+
+from pathctl.sim.continuous import METHODS, simulate
+from pathctl.sim.plant import PinocchioPlant, Plant, scaled_model
+from pathctl.sim.results import SIGNALS, Results
+from pathctl.sim.run import SimulationStop
+from pathctl.sim.sampled import NonIdeal, simulate_sampled
+
+__all__ = [
+    "METHODS",
+    "SIGNALS",
+    "NonIdeal",
+    "PinocchioPlant",
+    "Plant",
+    "Results",
+    "SimulationStop",
+    "scaled_model",
+    "simulate",
+    "simulate_sampled",
+]

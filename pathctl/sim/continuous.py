@@ -1,0 +1,182 @@
+"""Closed-loop simulation in continuous time: eq. (10), M q̈ + C q̇ + D = u, with the cascade of a
+:class:`~pathctl.control.PathFollower` evaluated at every right-hand side (its ``rates``).
+
+The state is x = (δq, q̇, s, â): δq (nv) is the displacement from the start configuration q0, so
+that q = q0 ⊕ δq is exact on the configuration manifold for revolute, continuous and prismatic
+joints (kinova's continuous joints included); s is the virtual object's arc length, whose rate is
+the formulation's law (eq. 30 or 18); â are the adaptive estimates (eq. 52). The plant's
+acceleration comes from Pinocchio's articulated-body algorithm (:class:`~pathctl.sim.PinocchioPlant`).
+
+Integration is adaptive (scipy's DOP853 by default, tolerances ``rtol``/``atol`` settable), step by
+step, so that a run that fails (a non-finite value, the singularity margin under its threshold, a
+kinematic singularity, s leaving the frame's span) stops cleanly and keeps everything recorded up to
+that instant. Signals are recorded at ``output_rate`` Hz from the integrator's dense output.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+import pinocchio as pin
+from numpy.typing import ArrayLike
+from scipy.integrate import DOP853, LSODA, RK45, Radau
+
+from pathctl.control import Command, PathFollower
+from pathctl.exceptions import PathctlError, UnknownNameError
+from pathctl.paths import FloatArray
+from pathctl.sim.plant import PinocchioPlant
+from pathctl.sim.results import Results, stack_records
+from pathctl.sim.run import (
+    SimulationStop,
+    check_duration,
+    check_limits,
+    record,
+    run_info,
+)
+
+METHODS = {"DOP853": DOP853, "RK45": RK45, "Radau": Radau, "LSODA": LSODA}
+
+
+class ContinuousLoop:
+    """The right-hand side ẋ = f(t, x) of a follower on a Pinocchio plant, x = (δq, q̇, s, â)."""
+
+    def __init__(self, follower: PathFollower, plant: PinocchioPlant) -> None:
+        self.follower = follower
+        self.plant = plant
+        self.robot = follower.robot
+        self.q0 = follower.robot.normalize(plant.state()[1])
+
+    def unpack(self, x: FloatArray) -> tuple[FloatArray, FloatArray, float, FloatArray]:
+        nv = self.robot.nv
+        return (
+            pin.integrate(self.robot.model, self.q0, x[:nv]),
+            x[nv : 2 * nv],
+            x[2 * nv],
+            x[2 * nv + 1 :],
+        )
+
+    def pack(self, q: FloatArray, v: FloatArray, s: float, a_hat: FloatArray) -> FloatArray:
+        return np.concatenate([self.robot.difference(self.q0, q), v, [s], a_hat])
+
+    def evaluate(self, t: float, x: FloatArray) -> tuple[FloatArray, Command]:
+        """(ẋ, the command) at (t, x)."""
+        q, v, s, a = self.unpack(x)
+        cmd = self.follower.rates(t, q, v, s, a)
+        qddot = self.plant.acceleration(q, v, cmd.u)
+        return np.concatenate([v, qddot, [cmd.sdot], cmd.a_hat_dot]), cmd
+
+    def rhs(self, t: float, x: FloatArray) -> FloatArray:
+        try:
+            xdot = self.evaluate(t, x)[0]
+        except PathctlError as exc:
+            raise SimulationStop(f"at t = {t:.6g} s: {exc}") from exc
+        if not np.all(np.isfinite(xdot)):
+            raise SimulationStop(f"non-finite state derivative at t = {t:.6g} s (divergence)")
+        return xdot
+
+    def record(self, t: float, x: FloatArray) -> dict:
+        q, v, _, _ = self.unpack(x)
+        return record(self.follower, q, v, self.evaluate(t, x)[1])
+
+    def check_limits(self, t: float, x: FloatArray, margin_stop: float, mu_stop: float) -> None:
+        """Stop if the margin or the manipulability at (t, x) is under its threshold; only the
+        kinematic level is evaluated."""
+        q, v, s, _ = self.unpack(x)
+        kin = self.follower.kinematics(t, q, v, s)
+        check_limits(t, kin.state.margin, kin.manipulability, margin_stop, mu_stop)
+
+
+def simulate(
+    follower: PathFollower,
+    *,
+    q0: ArrayLike | None = None,
+    qdot0: ArrayLike | None = None,
+    s0: float | None = None,
+    a0: ArrayLike | None = None,
+    duration: float,
+    rtol: float = 1e-9,
+    atol: float = 1e-11,
+    max_step: float = math.inf,
+    method: str = "DOP853",
+    output_rate: float = 100.0,
+    margin_stop: float = 1e-9,
+    mu_stop: float = 1e-6,
+    progress: bool = False,
+    meta: dict | None = None,
+) -> Results:
+    """Reset ``follower`` at (q0, q̇0, s0, â0) (each defaulting to the follower's own start) and
+    integrate it on a Pinocchio plant over ``duration`` seconds, recording at ``output_rate`` Hz.
+
+    The run stops early, keeping its record, when the singularity margin falls under
+    ``margin_stop``, the manipulability under ``mu_stop``, or the closed loop fails.
+    """
+    if method not in METHODS:
+        raise UnknownNameError("integration method", method, list(METHODS))
+    check_duration(duration, output_rate)
+    follower.reset(q0, qdot0, 0.0, s0, a0)
+    q_start = follower.q0 if q0 is None else q0
+    plant = PinocchioPlant(follower.robot)
+    plant.reset(q_start, np.zeros(follower.robot.nv) if qdot0 is None else qdot0)
+    loop = ContinuousLoop(follower, plant)
+    _, q, v = plant.state()
+    x0 = loop.pack(q, v, follower.s, follower.a_hat)
+    t_out = np.arange(0.0, duration, 1.0 / output_rate)
+    t_out = np.append(t_out, duration) if t_out[-1] < duration - 1e-12 else t_out
+    records = [loop.record(0.0, x0)]
+    k = 1
+    status, reason = "completed", ""
+    wall = time.perf_counter()
+    bar = _progress(duration, progress)
+    solver = METHODS[method](loop.rhs, 0.0, x0, duration, rtol=rtol, atol=atol, max_step=max_step)
+    try:
+        while solver.status == "running":
+            t_prev = solver.t
+            msg = solver.step()
+            if solver.status == "failed":
+                raise SimulationStop(f"the integrator failed at t = {solver.t:.6g} s: {msg}")
+            dense = solver.dense_output()
+            while k < len(t_out) and t_out[k] <= solver.t + 1e-12:
+                rec = loop.record(float(t_out[k]), dense(t_out[k]))
+                records.append(rec)
+                k += 1
+                check_limits(rec["t"], rec["margin"], rec["manipulability"], margin_stop, mu_stop)
+            loop.check_limits(solver.t, solver.y, margin_stop, mu_stop)
+            if bar is not None:
+                bar.update(solver.t - t_prev)
+    except SimulationStop as exc:
+        status, reason = "stopped", str(exc)
+        if records[-1]["t"] < solver.t and np.all(np.isfinite(solver.y)):
+            try:
+                records.append(loop.record(solver.t, solver.y))
+            except PathctlError:
+                pass
+    finally:
+        if bar is not None:
+            bar.close()
+    info = run_info(
+        follower,
+        meta,
+        status=status,
+        reason=reason,
+        wall_time=time.perf_counter() - wall,
+        rhs_evaluations=int(solver.nfev),
+        method=method,
+        rtol=rtol,
+        atol=atol,
+    )
+    return Results(stack_records(records), info)
+
+
+def _progress(duration: float, enabled: bool):
+    if not enabled:
+        return None
+    from tqdm import tqdm
+
+    return tqdm(
+        total=duration,
+        unit="s",
+        desc="simulating",
+        bar_format="{l_bar}{bar}| {n:.1f}/{total:.1f} s [{elapsed}<{remaining}]",
+    )

@@ -1,0 +1,147 @@
+"""A run's record: arrays over time plus metadata, saved as one ``.npz`` file.
+
+The file opens with plain numpy: ``np.load("run.npz")`` gives the arrays by name and
+``json.loads(str(f["meta"]))`` the metadata (scenario, robot, status, reason...).
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from pathctl.exceptions import PathctlError
+from pathctl.paths import FloatArray
+
+#: Recorded signals: name -> (unit, description).
+SIGNALS: dict[str, tuple[str, str]] = {
+    "t": ("s", "time"),
+    "q": ("rad | m", "joint configuration (nq)"),
+    "qdot": ("rad/s | m/s", "joint velocity (nv)"),
+    "s": ("m", "arc length of the virtual object"),
+    "sdot": ("m/s", "its rate"),
+    "xi": ("m", "ξ = (s, d2, d3), eq. (22)"),
+    "xi_d": ("m", "ξ_d = (s_d, 0, 0)"),
+    "e_xi": ("m", "e_ξ = ξ - ξ_d"),
+    "d": ("m", "d = Sᵀ(p - r), eq. (14); d[:, 0] is the orthogonality residual d1"),
+    "delta": ("-", "<dT/ds, p - r> (κ d2, or k1 d2 + k2 d3)"),
+    "margin": ("-", "distance to the orthogonal singularity (1 - δ off-path, |δ| on-path)"),
+    "u": ("N·m | N", "control forces (nv)"),
+    "qdot_ref": ("rad/s | m/s", "kinematic reference, eq. (41)"),
+    "a_hat": ("SI", "estimates of the unknown parameters (adaptive)"),
+    "p": ("m", "guidance point"),
+    "r": ("m", "point r(s) of the path"),
+    "S": ("-", "local frame [T M1 M2] at s (3 x 3)"),
+    "manipulability": ("SI", "sqrt(det(J Jᵀ))"),
+    "damping": ("SI", "damped least squares λ (0 away from singularities)"),
+    "V": ("SI", "Lyapunov function V2 (eq. 46) or V2a (eq. 54) (+ |e_o|²/2 for a pose task)"),
+    "e_o": ("rad", "pose task: orientation error log(R R_dᵀ), world axes"),
+    "R_tool": ("-", "pose task: the guidance frame's rotation (3 x 3)"),
+    "omega": ("rad/s", "pose task: the guidance frame's angular velocity, world axes"),
+}
+
+
+@dataclass
+class Results:
+    """Arrays over time (keys of :data:`SIGNALS`) and metadata (``meta``)."""
+
+    arrays: dict[str, FloatArray]
+    meta: dict[str, Any] = field(default_factory=dict)
+
+    def __getitem__(self, key: str) -> FloatArray:
+        try:
+            return self.arrays[key]
+        except KeyError:
+            raise PathctlError(
+                f"no signal {key!r} in the results; recorded: {', '.join(self.arrays)}"
+            ) from None
+
+    @property
+    def status(self) -> str:
+        """ "completed", or "stopped" with :attr:`reason`."""
+        return str(self.meta.get("status", "completed"))
+
+    @property
+    def reason(self) -> str:
+        return str(self.meta.get("reason", ""))
+
+    def save(self, path: str | Path) -> Path:
+        """Write one compressed ``.npz`` (arrays plus ``meta`` as a JSON string)."""
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        np.savez_compressed(path, **self.arrays, meta=np.array(json.dumps(self.meta, default=str)))
+        return path
+
+    @classmethod
+    def load(cls, path: str | Path) -> Results:
+        path = Path(path)
+        if not path.is_file():
+            raise PathctlError(f"no results file at {path}")
+        try:
+            with np.load(path, allow_pickle=False) as f:
+                arrays = {k: f[k] for k in f.files if k != "meta"}
+                meta = json.loads(str(f["meta"])) if "meta" in f.files else {}
+        except (ValueError, OSError) as exc:
+            raise PathctlError(f"{path} is not a pathctl results file: {exc}") from exc
+        return cls(arrays, meta)
+
+    def summary(self) -> dict[str, Any]:
+        """Final and peak |e_ξ|, peak |u| per joint, smallest margin, peak |d1| (SI units)."""
+        e = np.linalg.norm(self["e_xi"], axis=1)
+        return {
+            "status": self.status,
+            "reason": self.reason,
+            "t_final": float(self["t"][-1]),
+            "final_error": float(e[-1]),
+            "peak_error": float(e.max()),
+            "final_e_xi": self["e_xi"][-1].tolist(),
+            "peak_abs_u": np.abs(self["u"]).max(axis=0).tolist(),
+            "min_margin": float(np.nanmin(self["margin"]))
+            if np.isfinite(self["margin"]).any()
+            else float("nan"),
+            "peak_abs_d1": float(np.abs(self["d"][:, 0]).max()),
+            **(
+                {
+                    "final_orientation_error": float(np.linalg.norm(self["e_o"][-1])),
+                    "peak_orientation_error": float(np.linalg.norm(self["e_o"], axis=1).max()),
+                }
+                if "e_o" in self.arrays
+                else {}
+            ),
+        }
+
+    def format_summary(self) -> str:
+        s = self.summary()
+        joints = self.meta.get("joint_names") or [f"u{i + 1}" for i in range(len(s["peak_abs_u"]))]
+        lines = [
+            f"status            {s['status']}" + (f" ({s['reason']})" if s["reason"] else ""),
+            f"simulated time    {s['t_final']:.3f} s",
+            f"|e_xi| final      {s['final_error']:.3e} m   e_xi = "
+            + ", ".join(f"{x:+.3e}" for x in s["final_e_xi"]),
+            f"|e_xi| peak       {s['peak_error']:.3e} m",
+            "peak |u|          "
+            + ", ".join(f"{j}: {u:.2f}" for j, u in zip(joints, s["peak_abs_u"], strict=True)),
+            (
+                f"smallest margin   {s['min_margin']:.4f} (distance to the orthogonal singularity)"
+                if np.isfinite(s["min_margin"])
+                else "smallest margin   none (the non-orthogonal formulation has no singularity)"
+            ),
+            f"peak |d1|         {s['peak_abs_d1']:.3e} m (orthogonality residual)",
+        ]
+        if "final_orientation_error" in s:
+            lines.append(
+                f"|e_o| final/peak  {s['final_orientation_error']:.3e} /"
+                f" {s['peak_orientation_error']:.3e} rad (tool orientation error)"
+            )
+        return "\n".join(lines)
+
+
+def stack_records(records: list[Mapping[str, Any]]) -> dict[str, FloatArray]:
+    """Stack per-instant records (dicts of arrays) into arrays over time."""
+    if not records:
+        return {}
+    return {k: np.array([r[k] for r in records]) for k in records[0]}

@@ -1,0 +1,99 @@
+"""What every simulated run shares: the clean stop, the limit checks, the per-instant record and
+the run's metadata. The simulators (:mod:`~pathctl.sim.continuous`, :mod:`~pathctl.sim.sampled`)
+build on these and on :class:`~pathctl.control.PathFollower`, so no simulator repeats them."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from pathctl.control import Command, PathFollower
+from pathctl.exceptions import InvalidParameterError, PathctlError
+from pathctl.paths import FloatArray
+
+
+class SimulationStop(PathctlError):
+    """Raised inside a run to end it; the run keeps what it recorded."""
+
+
+def check_limits(
+    t: float, margin: float, manipulability: float, margin_stop: float, mu_stop: float
+):
+    """Stop the run (:class:`SimulationStop`) when the margin to the orthogonal singularity is under
+    ``margin_stop`` or the manipulability under ``mu_stop`` (a NaN margin, the non-orthogonal
+    formulation's, never stops it)."""
+    if margin < margin_stop:
+        raise SimulationStop(
+            f"at t = {t:.6g} s the margin to the orthogonal singularity, {margin:.3g},"
+            f" fell under margin_stop = {margin_stop:g}"
+        )
+    if manipulability < mu_stop:
+        raise SimulationStop(
+            f"at t = {t:.6g} s the arm reached a kinematic singularity (manipulability"
+            f" {manipulability:.3g} < mu_stop = {mu_stop:g})"
+        )
+
+
+def check_command(cmd: Command, margin_stop: float, mu_stop: float) -> None:
+    """:func:`check_limits` on a command."""
+    check_limits(cmd.t, cmd.margin, cmd.kinematic.manipulability, margin_stop, mu_stop)
+
+
+def record(follower: PathFollower, q: FloatArray, v: FloatArray, cmd: Command) -> dict[str, Any]:
+    """All recorded signals (:data:`pathctl.sim.results.SIGNALS`) at one instant, from the true
+    state (q, v) and the command computed there. V is eq. (46) or (54) (+ |e_o|²/2, pose task)."""
+    kin = cmd.kinematic
+    st = kin.state
+    e_qdot = v - cmd.qdot_ref
+    V = 0.5 * cmd.e_xi @ cmd.e_xi + 0.5 * e_qdot @ follower.robot.mass_matrix(q) @ e_qdot
+    V += follower.dynamic.lyapunov(cmd.a_hat)
+    pose = {}
+    if cmd.e_o is not None:
+        V += 0.5 * cmd.e_o @ cmd.e_o
+        pose = {"e_o": cmd.e_o, "R_tool": kin.R_tool, "omega": kin.omega}
+    return {
+        "t": cmd.t,
+        "q": q,
+        "qdot": v.copy(),
+        "s": cmd.s,
+        "sdot": cmd.sdot,
+        "xi": st.xi,
+        "xi_d": kin.xi_d,
+        "e_xi": cmd.e_xi,
+        "d": st.d,
+        "delta": st.delta,
+        "margin": cmd.margin,
+        "u": cmd.u,
+        "qdot_ref": cmd.qdot_ref,
+        "a_hat": cmd.a_hat.copy(),
+        "p": kin.p,
+        "r": st.frame.r,
+        "S": st.frame.S,
+        "manipulability": kin.manipulability,
+        "damping": kin.damping,
+        "V": V,
+        **pose,
+    }
+
+
+def run_info(follower: PathFollower, meta: dict | None, **fields) -> dict:
+    """A run's metadata: ``meta``, ``fields``, and what the follower knows (joints, frame axes,
+    formulation, the dynamic law's own entries such as the adaptive unknowns)."""
+    info = dict(meta or {})
+    info.update(
+        fields,
+        joint_names=follower.robot.joint_names,
+        frame_axes=list(follower.frame.axis_names),
+        formulation=follower.formulation,
+    )
+    info.update(follower.dynamic.metadata())
+    return info
+
+
+def check_duration(duration: float, output_rate: float) -> None:
+    """A run's length and recording rate must be positive and finite."""
+    if not (duration > 0 and duration < float("inf")):
+        raise InvalidParameterError(
+            f"duration must be a positive number of seconds, got {duration}"
+        )
+    if not (output_rate > 0 and output_rate < float("inf")):
+        raise InvalidParameterError(f"output_rate must be > 0 Hz, got {output_rate}")

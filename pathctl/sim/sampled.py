@@ -1,0 +1,148 @@
+"""A digital controller in a non-ideal world: sampling, delay, noise, quantisation, saturation and a
+plant that differs from the model.
+
+At each sample t_k the :class:`~pathctl.control.PathFollower` steps on *measured* joint positions and
+velocities (true values plus Gaussian noise, positions optionally quantised like an encoder); its
+states (s, â) advance by its own rule (the rates of the previous sample held over the period). The
+actuators apply u_(k − delay), saturated at the torque limits, held over the period (zero-order
+hold), to a :class:`~pathctl.sim.Plant`: by default a :class:`~pathctl.sim.PinocchioPlant` whose
+inertial parameters may be scaled by ``mass_factor`` against the controller's model, integrated by
+classical Runge–Kutta substeps. The follower's singularity guard, if set, is recorded as ``guard``.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from pathctl.control import PathFollower
+from pathctl.exceptions import InvalidParameterError, PathctlError
+from pathctl.paths import FloatArray
+from pathctl.sim.plant import PinocchioPlant, Plant
+from pathctl.sim.results import Results, stack_records
+from pathctl.sim.run import SimulationStop, check_command, check_duration, record, run_info
+
+
+@dataclass(frozen=True)
+class NonIdeal:
+    """The non-ideal effects of a sampled run (SI units; zeros mean ideal)."""
+
+    rate: float = 1000.0  # Hz
+    delay: int = 0  # whole samples between measurement and actuation
+    noise_q: float = 0.0  # std of the position noise (rad or m)
+    noise_qdot: float = 0.0  # std of the velocity noise (rad/s or m/s)
+    encoder: float = 0.0  # position quantum (rad or m); 0: none
+    torque_limit: tuple[float, ...] | None = None  # |u_i| <= limit_i (N·m or N)
+    mass_factor: float = 1.0  # the plant's inertial parameters = factor x the model's
+    seed: int = 0
+    substeps: int = 2  # RK4 steps of the default plant per sample
+
+    def __post_init__(self) -> None:
+        if not (self.rate > 0 and math.isfinite(self.rate)):
+            raise InvalidParameterError(f"rate must be a positive number of Hz, got {self.rate!r}")
+        if self.delay < 0 or int(self.delay) != self.delay:
+            raise InvalidParameterError(
+                f"delay must be a whole number of samples >= 0, got {self.delay!r}"
+            )
+        for name in ("noise_q", "noise_qdot", "encoder"):
+            if not getattr(self, name) >= 0:
+                raise InvalidParameterError(f"{name} must be >= 0, got {getattr(self, name)!r}")
+        if not self.mass_factor > 0:
+            raise InvalidParameterError(f"mass_factor must be > 0, got {self.mass_factor!r}")
+        if self.substeps < 1:
+            raise InvalidParameterError(f"substeps must be >= 1, got {self.substeps!r}")
+
+
+class Sensors:
+    """Measurement of the true joint state: Gaussian noise on q (on the manifold) and q̇, and an
+    encoder quantum on q (for arms whose nq = nv)."""
+
+    def __init__(self, follower: PathFollower, cfg: NonIdeal) -> None:
+        self.robot = follower.robot
+        self.cfg = cfg
+        self.rng = np.random.default_rng(cfg.seed)
+        self.quantise = cfg.encoder > 0 and self.robot.nq == self.robot.nv
+
+    def __call__(self, q: FloatArray, v: FloatArray) -> tuple[FloatArray, FloatArray]:
+        cfg, nv = self.cfg, self.robot.nv
+        if cfg.noise_q:
+            q = self.robot.integrate(q, self.rng.normal(0.0, cfg.noise_q, nv))
+        if self.quantise:
+            q = np.round(q / cfg.encoder) * cfg.encoder
+        if cfg.noise_qdot:
+            v = v + self.rng.normal(0.0, cfg.noise_qdot, nv)
+        return q, v
+
+
+def simulate_sampled(
+    follower: PathFollower,
+    nonideal: NonIdeal = NonIdeal(),
+    *,
+    plant: Plant | None = None,
+    q0: ArrayLike | None = None,
+    qdot0: ArrayLike | None = None,
+    s0: float | None = None,
+    a0: ArrayLike | None = None,
+    duration: float,
+    output_rate: float = 100.0,
+    margin_stop: float = 1e-9,
+    mu_stop: float = 1e-6,
+    meta: dict | None = None,
+) -> Results:
+    """A run of ``follower`` stepped at ``nonideal.rate`` Hz under ``nonideal``'s effects, on
+    ``plant`` (default: Pinocchio's, scaled by ``nonideal.mass_factor``)."""
+    cfg = nonideal
+    robot = follower.robot
+    nv = robot.nv
+    check_duration(duration, output_rate)
+    limit = None if cfg.torque_limit is None else np.asarray(cfg.torque_limit, dtype=float)
+    if limit is not None and (limit.shape != (nv,) or np.any(limit <= 0)):
+        raise InvalidParameterError(f"torque_limit must hold {nv} positive values, got {limit}")
+    if plant is None:
+        plant = PinocchioPlant(robot, mass_factor=cfg.mass_factor, substeps=cfg.substeps)
+    follower.reset(q0, qdot0, 0.0, s0, a0)
+    plant.reset(follower.q0 if q0 is None else q0, np.zeros(nv) if qdot0 is None else qdot0)
+    sensors = Sensors(follower, cfg)
+    T = 1.0 / cfg.rate
+    n_samples = int(round(duration * cfg.rate))
+    every = max(1, int(round(cfg.rate / output_rate)))
+    records, status, reason = [], "completed", ""
+    queue: list[FloatArray] = []
+    wall = time.perf_counter()
+    try:
+        for k in range(n_samples + 1):
+            t = k * T
+            _, q, v = plant.state()
+            cmd = follower.step(t, *sensors(q, v))
+            queue.append(cmd.u)
+            applied = queue.pop(0) if len(queue) > cfg.delay else queue[0]
+            if limit is not None:
+                applied = np.clip(applied, -limit, limit)
+            if k % every == 0 or k == n_samples:
+                # the true state's signals, with what was applied and the guard's scale
+                true = follower.rates(t, q, v, cmd.s, cmd.a_hat)
+                rec = record(follower, q, v, true)
+                rec["u"] = applied.copy()
+                rec["guard"] = cmd.guard
+                records.append(rec)
+                check_command(true, margin_stop, mu_stop)
+            if k == n_samples:
+                break
+            plant.apply(applied)
+            plant.advance(T)
+    except (SimulationStop, PathctlError) as exc:
+        status, reason = "stopped", str(exc)
+    info = run_info(
+        follower,
+        meta,
+        status=status,
+        reason=reason,
+        wall_time=time.perf_counter() - wall,
+        method=f"sampled {cfg.rate:g} Hz, ZOH, RK4 x {cfg.substeps}",
+        nonideal={k: getattr(cfg, k) for k in cfg.__dataclass_fields__},
+    )
+    return Results(stack_records(records), info)

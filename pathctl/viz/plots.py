@@ -1,0 +1,247 @@
+"""Matplotlib figures (written as PNG files, Agg backend: no display needed)."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from pathctl.frames import Frame  # noqa: E402
+from pathctl.frames.orientation import frame_quaternions  # noqa: E402
+
+
+def save(fig, path: Path) -> Path:
+    """Lay out, write as PNG and close ``fig``."""
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+#: Colours of the frame axes, as in the paper's Fig. 18: T red, first normal blue, second green.
+AXIS_COLOURS = ("tab:red", "tab:blue", "tab:green")
+
+
+def plot_frames_3d(
+    frames: Mapping[str, Frame], s: np.ndarray, path: Path, *, triads: int = 24, scale: float = 0.3
+) -> Path:
+    """Fig. 18: the curve with the frame's triads drawn at ``triads`` values of s, one panel each."""
+    n = len(frames)
+    fig = plt.figure(figsize=(4.2 * n, 4.6))
+    marks = np.linspace(s[0], s[-1], triads)
+    for k, (label, frame) in enumerate(frames.items()):
+        ax = fig.add_subplot(1, n, k + 1, projection="3d")
+        r = frame.curve(s)
+        ax.plot(*r.T, color="0.3", lw=1.0)
+        f = frame(marks)
+        for axis in range(3):
+            ax.quiver(
+                *f.r.T,
+                *(scale * f.S[:, :, axis]).T,
+                color=AXIS_COLOURS[axis],
+                lw=1.2,
+                label=frame.axis_names[axis],
+            )
+        ax.set_title(label, fontsize=10)
+        ax.set_xlabel("x [m]")
+        ax.set_ylabel("y [m]")
+        ax.set_zlabel("z [m]")
+        ax.legend(loc="upper left", fontsize=8)
+    return save(fig, path)
+
+
+def plot_quaternions(frames: Mapping[str, Frame], s: np.ndarray, path: Path) -> Path:
+    """Figs. 19-20: quaternion trajectories in the unit ball (real part dropped) and components."""
+    fig = plt.figure(figsize=(13, 5.5))
+    grid = fig.add_gridspec(2, 4)
+    ball = fig.add_subplot(grid[:, :2], projection="3d")
+    u, v = np.meshgrid(np.linspace(0, 2 * np.pi, 40), np.linspace(0, np.pi, 20))
+    ball.plot_wireframe(
+        np.cos(u) * np.sin(v), np.sin(u) * np.sin(v), np.cos(v), color="0.85", lw=0.4
+    )
+    comps = [fig.add_subplot(grid[j // 2, 2 + j % 2]) for j in range(4)]
+    for k, (label, frame) in enumerate(frames.items()):
+        q = frame_quaternions(frame, s)
+        ball.plot(*q[:, 1:].T, lw=1.5, color=f"C{k}", label=f"{k + 1} – {label}")
+        for j, ax in enumerate(comps):
+            ax.plot(s, q[:, j], color=f"C{k}", lw=1.0, ls=("-", "--", "-.", ":")[k % 4])
+    ball.set_title("quaternion vector part (x, y, z)")
+    ball.legend(fontsize=8, loc="upper left")
+    for j, ax in enumerate(comps):
+        ax.set_ylabel(f"q_{'wxyz'[j]}")
+        ax.set_ylim(-1.05, 1.05)
+        ax.grid(alpha=0.3)
+        if j >= 2:
+            ax.set_xlabel("s [m]")
+    return save(fig, path)
+
+
+def _runs(runs) -> dict:
+    from pathctl.sim.results import Results
+
+    return {"run": runs} if isinstance(runs, Results) else dict(runs)
+
+
+def _zoom_limits(t: np.ndarray, y: np.ndarray, t_from: float) -> tuple[float, float]:
+    tail = y[t >= t_from]
+    lo, hi = float(tail.min()), float(tail.max())
+    pad = 0.1 * (hi - lo) + 1e-12
+    return lo - pad, hi + pad
+
+
+def plot_errors(runs, path: Path, *, zoom_from: float | None = None) -> Path:
+    """Figs. 5-7 and 10: e_ξ1 = s - s_d, e_ξ2, e_ξ3 over time, with a zoomed view of the tail."""
+    runs = _runs(runs)
+    fig, axes = plt.subplots(3, 2, figsize=(12, 8), sharex="col")
+    names = ("e_ξ1 = s − s_d [m]", "e_ξ2 = d2 − d2d [m]", "e_ξ3 = d3 − d3d [m]")
+    for k, (label, res) in enumerate(runs.items()):
+        t, e = res["t"], res["e_xi"]
+        t0 = zoom_from if zoom_from is not None else t[-1] / 3
+        for i in range(3):
+            for ax in axes[i]:
+                ax.plot(t, e[:, i], color=f"C{k}", lw=1.2, label=f"{k + 1} – {label}")
+            if k == 0:
+                axes[i, 1].set_xlim(t0, t[-1])
+            lo, hi = _zoom_limits(t, e[:, i], t0)
+            cur = axes[i, 1].get_ylim() if k else (lo, hi)
+            axes[i, 1].set_ylim(min(cur[0], lo), max(cur[1], hi))
+    for i in range(3):
+        axes[i, 0].set_ylabel(names[i])
+        for ax in axes[i]:
+            ax.grid(alpha=0.3)
+    axes[0, 0].set_title("path following errors")
+    axes[0, 1].set_title("zoomed view")
+    axes[2, 0].set_xlabel("t [s]")
+    axes[2, 1].set_xlabel("t [s]")
+    axes[0, 0].legend(fontsize=8)
+    return save(fig, path)
+
+
+def plot_controls(runs, path: Path) -> Path:
+    """Figs. 8, 14 and 16: control forces u_i over time, one panel per joint."""
+    runs = _runs(runs)
+    first = next(iter(runs.values()))
+    n = first["u"].shape[1]
+    joints = first.meta.get("joint_names") or [f"q{i + 1}" for i in range(n)]
+    fig, axes = plt.subplots(n, 1, figsize=(10, 2.1 * n + 0.6), sharex=True, squeeze=False)
+    for k, (label, res) in enumerate(runs.items()):
+        for i in range(n):
+            axes[i, 0].plot(
+                res["t"], res["u"][:, i], color=f"C{k}", lw=1.2, label=f"{k + 1} – {label}"
+            )
+    for i in range(n):
+        axes[i, 0].set_ylabel(f"u{i + 1} ({joints[i]})")
+        axes[i, 0].grid(alpha=0.3)
+    axes[0, 0].set_title("control torques [N·m] and forces [N]")
+    axes[0, 0].legend(fontsize=8)
+    axes[-1, 0].set_xlabel("t [s]")
+    return save(fig, path)
+
+
+def plot_singularity(runs, path: Path) -> Path:
+    """Figs. 9 and 12: <dT/ds, p − r>, the margin to the orthogonal singularity, and |d1|."""
+    runs = _runs(runs)
+    fig, axes = plt.subplots(3, 1, figsize=(10, 8), sharex=True)
+    on_path = any(res.meta.get("formulation") == "on-path" for res in runs.values())
+    for k, (label, res) in enumerate(runs.items()):
+        t = res["t"]
+        kw = dict(color=f"C{k}", lw=1.2, label=f"{k + 1} – {label}")
+        axes[0].plot(t, res["delta"], **kw)
+        if on_path:  # the margin |δ| goes to 0: a log scale shows how close
+            axes[1].semilogy(t, np.maximum(res["margin"], 1e-300), **kw)
+        else:
+            axes[1].plot(t, res["margin"], **kw)
+        axes[2].semilogy(t, np.maximum(np.abs(res["d"][:, 0]), 1e-300), **kw)
+    axes[0].set_ylabel("<dT/ds, p − r>")
+    axes[0].axhline(1.0, color="k", ls=":", lw=0.8)
+    axes[0].axhline(0.0, color="k", lw=0.5)
+    axes[1].set_ylabel("margin")
+    axes[1].set_title(
+        "distance to the orthogonal singularity: 1 − δ (off-path), |δ| (on-path)", fontsize=9
+    )
+    axes[2].set_ylabel("|d1| = |<T, p − r>| [m]")
+    axes[2].set_xlabel("t [s]")
+    for ax in axes:
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=8)
+    return save(fig, path)
+
+
+def plot_run(results, out: Path) -> list[Path]:
+    """The standard figures of one run, written into ``out``."""
+    out.mkdir(parents=True, exist_ok=True)
+    label = str(results.meta.get("scenario_name", "run"))
+    runs = {label: results}
+    return [
+        plot_errors(runs, out / "errors.png"),
+        plot_controls(runs, out / "controls.png"),
+        plot_singularity(runs, out / "singularity.png"),
+    ]
+
+
+def plot_signal(
+    runs,
+    path: Path,
+    values,
+    ylabel: str,
+    title: str,
+    *,
+    zoom_from: float | None = None,
+    hlines: tuple[float, ...] = (),
+) -> Path:
+    """One scalar signal per run over time (``values(results)`` gives it), with a zoomed view."""
+    runs = _runs(runs)
+    fig, axes = plt.subplots(1, 2, figsize=(12, 4))
+    for k, (label, res) in enumerate(runs.items()):
+        t, y = res["t"], np.asarray(values(res))
+        t0 = zoom_from if zoom_from is not None else t[-1] / 3
+        for ax in axes:
+            ax.plot(t, y, color=f"C{k}", lw=1.2, label=f"{k + 1} – {label}")
+        axes[1].set_xlim(t0, t[-1])
+        lo, hi = _zoom_limits(t, y, t0)
+        cur = axes[1].get_ylim() if k else (lo, hi)
+        axes[1].set_ylim(min(cur[0], lo), max(cur[1], hi))
+    for ax in axes:
+        for h in hlines:
+            ax.axhline(h, color="k", ls=":", lw=0.8)
+        ax.grid(alpha=0.3)
+        ax.set_xlabel("t [s]")
+    axes[0].set_ylabel(ylabel)
+    axes[0].set_title(title, fontsize=10)
+    axes[1].set_title("zoomed view", fontsize=10)
+    axes[0].legend(fontsize=8)
+    return save(fig, path)
+
+
+def plot_delta_map(q2, q3, delta, path: Path, *, marks=None) -> Path:
+    """Fig. 13: <dT/ds, p − r> over a grid of initial configurations (q2, q3), q1 = 0."""
+    fig, ax = plt.subplots(figsize=(8, 6))
+    finite = delta[np.isfinite(delta)]
+    lim = float(np.nanpercentile(np.abs(finite), 99)) if finite.size else 1.0
+    mesh = ax.pcolormesh(q3, q2, delta, cmap="RdBu_r", vmin=-lim, vmax=lim, shading="auto")
+    fig.colorbar(mesh, ax=ax, label="<dT/ds, p − r> (δ)")
+    ax.contour(q3, q2, delta, levels=[0.0], colors="k", linewidths=1.0, linestyles="--")
+    ax.contour(q3, q2, delta, levels=[1.0], colors="k", linewidths=1.6)
+    for k, (label, (x, y)) in enumerate((marks or {}).items()):
+        ax.plot(x, y, "o", ms=7, mfc="gold", mec="k")
+        ax.annotate(
+            label,
+            (x, y),
+            xytext=(8, 10 - 24 * k),
+            textcoords="offset points",
+            fontsize=9,
+            bbox={"boxstyle": "round", "fc": "white", "alpha": 0.8},
+        )
+    ax.set_xlabel("q3 [rad]")
+    ax.set_ylabel("q2 [m]")
+    ax.set_title(
+        "δ at the start, q1 = 0 (dashed: δ = 0, singular on the path; solid: δ = 1,"
+        " singular\noff the path; the pattern repeats with the helix's pitch)",
+        fontsize=9,
+    )
+    return save(fig, path)

@@ -1,0 +1,290 @@
+"""Meshcat playback of a run: the robot, the path, the moving local frame, the guidance point.
+
+The scene holds the robot's URDF visuals (through Pinocchio's MeshcatVisualizer), the path as a 3-D
+line, the local frame at the virtual object as a triad (T red, first normal blue, second normal
+green, as in the paper's Fig. 18), the guidance point and its trace, and the projection segment
+from p to r(s). Its motion is one meshcat animation, so the page's own controls play, pause, scrub
+and loop it; keyframes are spaced so that playback runs at ``speed`` times real time.
+
+:func:`write_html` saves the scene as one self-contained HTML file (no server, no network needed to
+open it); :func:`serve` keeps a meshcat server on the loopback interface until interrupted. The
+meshcat server is a subprocess and is always shut down when the scene is no longer needed.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import math
+import time
+from collections.abc import Iterator, Mapping
+from dataclasses import dataclass
+from pathlib import Path
+
+import meshcat
+import meshcat.geometry as g
+import numpy as np
+import pinocchio as pin
+from meshcat.animation import Animation
+
+from pathctl.exceptions import InvalidParameterError, PathctlError
+from pathctl.frames import Frame
+from pathctl.paths import Curve, FloatArray
+from pathctl.robot import Robot
+from pathctl.sim.results import Results
+
+#: Colours of the triad, as in the paper's Fig. 18: T red, first normal blue, second normal green.
+TRIAD_COLOURS = (0xD62728, 0x1F77B4, 0x2CA02C)
+
+
+@dataclass(frozen=True)
+class Playback:
+    """What :func:`build_playback` put in the scene: the keyframe count and the animated nodes."""
+
+    frames: int
+    nodes: list[str]
+
+
+@contextlib.contextmanager
+def meshcat_server() -> Iterator[meshcat.Visualizer]:
+    """A meshcat Visualizer with its own server subprocess on 127.0.0.1; the server is killed on
+    exit, whatever happens (errors and Ctrl-C included). Busy ports are skipped by the server."""
+    with contextlib.redirect_stdout(io.StringIO()):
+        vis = meshcat.Visualizer()
+    try:
+        yield vis
+    finally:
+        proc = getattr(vis.window, "server_proc", None)
+        if proc is not None and proc.poll() is None:
+            proc.terminate()
+            try:
+                proc.wait(timeout=5)
+            except Exception:  # noqa: BLE001 - the server must not outlive us
+                proc.kill()
+                proc.wait(timeout=5)
+
+
+def _rotation_from_x(u: FloatArray) -> FloatArray:
+    """A rotation whose first column is the unit vector u."""
+    a = np.eye(3)[int(np.argmin(np.abs(u)))]
+    y = np.cross(u, a)
+    y /= np.linalg.norm(y)
+    return np.column_stack([u, y, np.cross(u, y)])
+
+
+def _homogeneous(R: FloatArray, p: FloatArray) -> FloatArray:
+    T = np.eye(4)
+    T[:3, :3] = R
+    T[:3, 3] = p
+    return T
+
+
+def _arrow(vis: meshcat.Visualizer, length: float, radius: float, colour: int, axis: int) -> None:
+    """A cylinder from the node's origin along its local ``axis`` (0 x, 1 y, 2 z)."""
+    vis.set_object(g.Cylinder(length, radius), g.MeshLambertMaterial(color=colour))
+    # meshcat cylinders lie along their local y axis, centred on the origin.
+    R = {0: [[0, -1, 0], [1, 0, 0], [0, 0, 1]], 1: np.eye(3), 2: [[1, 0, 0], [0, 0, -1], [0, 1, 0]]}
+    offset = np.zeros(3)
+    offset[axis] = length / 2
+    vis.set_transform(_homogeneous(np.array(R[axis], dtype=float), offset))
+
+
+def add_triad(vis: meshcat.Visualizer, length: float) -> None:
+    """Three arrows along the node's x (T), y (first normal) and z (second normal) axes."""
+    for axis, name in enumerate(("T", "M1", "M2")):
+        _arrow(vis[name], length, length / 25, TRIAD_COLOURS[axis], axis)
+
+
+def add_path(vis: meshcat.Visualizer, points: FloatArray, colour: int = 0x444444) -> None:
+    vis.set_object(g.Line(g.PointsGeometry(points.T), g.LineBasicMaterial(color=colour)))
+
+
+def _path_points(curve: Curve, lo: float, hi: float, n: int = 1500) -> FloatArray:
+    lo, hi = max(lo, curve.s_min), min(hi, curve.s_max)
+    return curve(np.linspace(lo, hi, n))
+
+
+def set_camera(vis: meshcat.Visualizer, points: FloatArray) -> None:
+    """Place the default camera, which looks at the world origin, so that ``points`` are in view."""
+    reach = float(np.abs(points).max())
+    d = max(reach, 0.4) * 1.25
+    # The camera's position is given in meshcat's y-up frame: (x, up, -y).
+    vis["/Cameras/default/rotated/<object>"].set_property("position", [d, 0.75 * d, d])
+
+
+def robot_for(results: Results, robot: str | None = None) -> Robot:
+    """The robot a results file was computed with (from its scenario), checked against ``robot``."""
+    from pathctl.app.scenario import Scenario
+
+    meta = results.meta
+    if "scenario" not in meta:
+        raise PathctlError("this results file has no scenario in its metadata: name the robot")
+    recorded = str(meta.get("robot"))
+    if robot is not None and robot != recorded and Path(robot).stem != recorded:
+        raise InvalidParameterError(
+            f"the results were computed with robot {recorded!r}, not {robot!r}; view them with"
+            f" --robot {recorded} (or without --robot)"
+        )
+    model = Scenario(meta["scenario"]).make_robot()
+    if results["q"].shape[1] != model.nq:
+        raise InvalidParameterError(
+            f"the results hold configurations of size {results['q'].shape[1]}, but {model.name}"
+            f" has nq = {model.nq}"
+        )
+    return model
+
+
+def build_playback(
+    vis: meshcat.Visualizer,
+    results: Results,
+    robot: Robot,
+    curve: Curve,
+    *,
+    speed: float = 1.0,
+    fps: int = 30,
+    loop: bool = True,
+) -> Playback:
+    """Fill ``vis`` with the scene of a run and its animation."""
+    if not (math.isfinite(speed) and speed > 0):
+        raise InvalidParameterError(f"speed must be a positive factor, got {speed!r}")
+    from pinocchio.visualize import MeshcatVisualizer
+    from pinocchio.visualize.meshcat_visualizer import applyScalingOnHomegeneousTransform
+
+    t, q = results["t"], results["q"]
+    visual = robot.visual_model
+    viz = MeshcatVisualizer(robot.model, pin.GeometryModel(), visual)
+    viz.initViewer(viewer=vis)
+    viz.loadViewerModel(rootNodeName="robot")
+    s = results["s"]
+    pts = _path_points(curve, float(s.min()) - 1.0, float(s.max()) + 1.0)
+    add_path(vis["path"], pts)
+    add_path(vis["trace"], results["p"], colour=0xFF7F0E)
+    size = float(np.linalg.norm(pts.max(axis=0) - pts.min(axis=0)))
+    add_triad(vis["frame"], 0.12 * max(size, 0.3))
+    pose = "R_tool" in results.arrays
+    if pose:  # the tool frame beside the path frame: a smaller triad at the guidance point
+        add_triad(vis["tool"], 0.08 * max(size, 0.3))
+    vis["point"].set_object(g.Sphere(0.012 * max(size, 0.3)), g.MeshLambertMaterial(color=0xFF7F0E))
+    _arrow(vis["projection"]["segment"], 1.0, 0.004 * max(size, 0.3), 0x9467BD, 0)
+    set_camera(vis, np.vstack([pts, results["p"]]))
+
+    data, vdata = robot.model.createData(), pin.GeometryData(visual)
+    names = [viz.getViewerNodeName(obj, pin.GeometryType.VISUAL) for obj in visual.geometryObjects]
+    times = np.arange(0.0, t[-1] + 1e-9, speed / fps)
+    anim = Animation(default_framerate=fps)
+    for k, tk in enumerate(times):
+        i = min(int(np.searchsorted(t, tk)), len(t) - 1)
+        with anim.at_frame(vis, k) as frame:
+            pin.forwardKinematics(robot.model, data, q[i])
+            pin.updateGeometryPlacements(robot.model, data, visual, vdata)
+            for obj, name in zip(visual.geometryObjects, names, strict=True):
+                M = vdata.oMg[visual.getGeometryId(obj.name)].homogeneous
+                frame[name].set_transform(applyScalingOnHomegeneousTransform(M, obj.meshScale))
+            frame["frame"].set_transform(_homogeneous(results["S"][i], results["r"][i]))
+            p, r = results["p"][i], results["r"][i]
+            frame["point"].set_transform(_homogeneous(np.eye(3), p))
+            if pose:
+                frame["tool"].set_transform(_homogeneous(results["R_tool"][i], p))
+            gap = r - p
+            length = float(np.linalg.norm(gap))
+            R = _rotation_from_x(gap / length) if length > 1e-9 else np.eye(3)
+            frame["projection"].set_transform(_homogeneous(R, p))
+            frame["projection"].set_property("scale", "vector3", [max(length, 1e-6), 1.0, 1.0])
+    vis.set_animation(anim, play=True, repetitions=10_000 if loop else 1)
+    return Playback(len(times), sorted(path.lower() for path in anim.clips))
+
+
+def _scene_parts(results: Results, robot: str | None) -> tuple[Robot, Curve]:
+    from pathctl.app.scenario import Scenario
+
+    model = robot_for(results, robot)
+    return model, Scenario(results.meta["scenario"]).make_curve()
+
+
+def write_html(
+    results: Results,
+    path: str | Path,
+    *,
+    robot: str | None = None,
+    speed: float = 1.0,
+    fps: int = 30,
+) -> Path:
+    """One self-contained HTML file with the scene and its animation (opens without a server)."""
+    model, curve = _scene_parts(results, robot)
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with meshcat_server() as vis:
+        build_playback(vis, results, model, curve, speed=speed, fps=fps)
+        path.write_text(vis.static_html())
+    return path
+
+
+def serve(
+    results: Results,
+    *,
+    robot: str | None = None,
+    speed: float = 1.0,
+    fps: int = 30,
+    open_browser: bool = False,
+    duration: float | None = None,
+) -> None:
+    """Serve the playback on 127.0.0.1 until Ctrl-C (or ``duration`` seconds); prints the URL."""
+    model, curve = _scene_parts(results, robot)
+    with meshcat_server() as vis:
+        playback = build_playback(vis, results, model, curve, speed=speed, fps=fps)
+        hold(vis, f"{playback.frames} frames, {speed:g}x real time", open_browser, duration)
+
+
+def hold(
+    vis: meshcat.Visualizer, what: str, open_browser: bool = False, duration: float | None = None
+) -> None:
+    """Print the viewer's URL and keep its server up until Ctrl-C (or ``duration`` seconds)."""
+    print(f"meshcat viewer at {vis.url()}  ({what}; Ctrl-C to stop)", flush=True)
+    if open_browser:
+        vis.open()
+    try:
+        end = math.inf if duration is None else time.monotonic() + duration
+        while time.monotonic() < end:
+            time.sleep(0.2)
+    except KeyboardInterrupt:
+        print("stopping the viewer", flush=True)
+
+
+def frames_scene(
+    vis: meshcat.Visualizer,
+    frames: Mapping[str, Frame],
+    s: FloatArray,
+    *,
+    spacing: float | None = None,
+    triads: int = 24,
+    fps: int = 30,
+    speed: float = 1.0,
+) -> None:
+    """A path and its frames, no robot: one copy of the curve per frame, side by side, with fixed
+    triads along it and one triad travelling along s (for Section 5.4's comparison)."""
+    curve = next(iter(frames.values())).curve
+    pts = curve(s)
+    size = float(np.linalg.norm(pts.max(axis=0) - pts.min(axis=0)))
+    spacing = 1.3 * size if spacing is None else spacing
+    marks = np.linspace(s[0], s[-1], triads)
+    anim = Animation(default_framerate=fps)
+    times = np.arange(0.0, (s[-1] - s[0]) / (0.2 * speed) + 1e-9, 1.0 / fps)
+    for k, (label, frame) in enumerate(frames.items()):
+        node = vis["frames"][label.replace(" ", "_").replace("/", "-")]
+        offset = np.array([0.0, k * spacing, 0.0])
+        node.set_transform(_homogeneous(np.eye(3), offset))
+        add_path(node["path"], pts)
+        f = frame(marks)
+        for j in range(triads):
+            add_triad(node["triads"][str(j)], 0.08 * size)
+            node["triads"][str(j)].set_transform(_homogeneous(f.S[j], f.r[j]))
+        add_triad(node["moving"], 0.14 * size)
+        for i, tk in enumerate(times):
+            sk = min(s[0] + 0.2 * speed * tk, s[-1])
+            fk = frame(sk)
+            with anim.at_frame(vis, i) as af:
+                af["frames"][label.replace(" ", "_").replace("/", "-")]["moving"].set_transform(
+                    _homogeneous(fk.S, fk.r)
+                )
+    set_camera(vis, np.vstack([pts, pts + [0.0, (len(frames) - 1) * spacing, 0.0]]))
+    vis.set_animation(anim, play=True, repetitions=10_000)
