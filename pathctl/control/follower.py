@@ -286,6 +286,13 @@ class PathFollower:
         v = np.zeros(robot.nv) if v is None else self._check(v, robot.nv, "v")
         if not math.isfinite(t):
             raise InvalidParameterError(f"t must be a finite time (s), got {t!r}")
+        mu = robot.manipulability(q)
+        if mu < self.mu_start:
+            raise InvalidParameterError(
+                f"the arm starts at a kinematic singularity: manipulability {mu:.3g} <"
+                f" {self.mu_start:g} at q0 = {np.round(q, 6).tolist()}; start from another"
+                " configuration"
+            )
         p = robot.position(q)
         if s is None:
             s = self._start_s(p)
@@ -298,7 +305,7 @@ class PathFollower:
             self.kinematic.frame = make_frame(
                 self._variant, self.path, s0=s, span=span, **self._frame_options
             )
-        self._check_start(q, p, s)
+        self._check_margin(p, s)
         self._t = self._t0 = float(t)
         self._s = self._s_start = s
         self._a = self.a0.copy() if a0 is None else self._params(a0, "a0")
@@ -437,14 +444,7 @@ class PathFollower:
     def _start_s(self, p: FloatArray) -> float:
         return start_arc_length(self.path, p, self.start, self.window)
 
-    def _check_start(self, q: FloatArray, p: FloatArray, s: float) -> None:
-        mu = self.robot.manipulability(q)
-        if mu < self.mu_start:
-            raise InvalidParameterError(
-                f"the arm starts at a kinematic singularity: manipulability {mu:.3g} <"
-                f" {self.mu_start:g} at q0 = {np.round(q, 6).tolist()}; start from another"
-                " configuration"
-            )
+    def _check_margin(self, p: FloatArray, s: float) -> None:
         formulation = self.kinematic.formulation
         if formulation == "non-orthogonal":
             return

@@ -18,8 +18,7 @@ from pathctl.exceptions import (
 from pathctl.frames import FRAME_VARIANTS, Bishop, SerretFrenet, make_frame
 from pathctl.paths import Helix, Line
 from pathctl.paths.splines import WaypointSpline
-
-from .conftest import helix_closed_form
+from tests.conftest import helix_closed_form
 
 S = np.linspace(0.0, 30.0, 3001)
 SPAN = (0.0, 30.0)

@@ -13,8 +13,7 @@ from scipy.integrate import quad
 from pathctl.exceptions import DomainError, InvalidParameterError, PathctlError, ProjectionError
 from pathctl.paths import Circle, Helix, Line
 from pathctl.paths.splines import WaypointSpline
-
-from .conftest import helix_closed_form
+from tests.conftest import helix_closed_form
 
 
 def central_difference(f, s, h):

@@ -1,0 +1,58 @@
+"""Every script in examples/ runs as a user would run it, and reaches what its docstring says."""
+
+from __future__ import annotations
+
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
+
+
+def run(name: str, *args: str) -> str:
+    out = subprocess.run(
+        [sys.executable, str(EXAMPLES / name), *args],
+        capture_output=True,
+        text=True,
+        timeout=600,
+        check=False,
+    )
+    assert out.returncode == 0, out.stderr
+    return out.stdout
+
+
+def errors(text: str) -> list[float]:
+    return [float(x) for x in re.findall(r"\|e_xi(?:\(\d+ s\))?\| = ([0-9.e+-]+) m", text)]
+
+
+def test_every_example_is_tested():
+    tested = {"own_loop.py", "velocity_loop.py", "adaptive_mismatch.py"}
+    assert {p.name for p in EXAMPLES.glob("*.py")} == tested
+
+
+def test_own_loop_reaches_the_path_at_1khz():
+    """The issue's bar: a user loop steps the RTR default scenario on an independent plant at
+    1 kHz and brings |e_ξ| below 1e-4 m in 30 s."""
+    (err,) = errors(run("own_loop.py"))
+    assert err < 1e-4
+
+
+@pytest.mark.parametrize("noise", ["1e-4"])
+def test_own_loop_with_noise_and_saturation_stays_near(noise):
+    (err,) = errors(run("own_loop.py", "--noise", noise, "--duration", "10"))
+    assert err < 0.05
+
+
+def test_velocity_loop_converges():
+    (err,) = errors(run("velocity_loop.py"))
+    assert err < 1e-4
+
+
+def test_adaptive_law_beats_computed_torque_on_a_heavier_plant():
+    text = run("adaptive_mismatch.py")
+    plain, adaptive = errors(text)
+    assert plain > 0.1 and adaptive < 1e-3
+    assert float(re.search(r"a_hat = ([0-9.]+)", text).group(1)) == pytest.approx(1.2, abs=1e-3)
