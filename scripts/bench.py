@@ -21,8 +21,8 @@ from pathctl.app.reproduce import delta_map
 from pathctl.app.scenario import Scenario
 from pathctl.control import AdaptiveController
 from pathctl.robot.parameters import UnknownParameters
-from pathctl.sim.continuous import simulate
-from pathctl.sim.sampled import NonIdeal, simulate_sampled
+from pathctl.sim import NonIdeal, PinocchioPlant, simulate_sampled
+from pathctl.sim.continuous import ContinuousLoop, simulate
 
 LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
@@ -50,10 +50,14 @@ def best_of(f, repeats: int = 3) -> tuple[float, object]:
 
 def control_step_rows(name: str, n: int) -> list[dict]:
     built = Scenario.load(name).build()
-    loop, robot = built.loop, built.robot
+    follower, robot = built.follower, built.robot
     m, d, fid = robot.model, robot.data, robot.frame_id
-    q, qd = loop.q0, np.full(robot.nv, 0.05)
-    kin, dyn = loop.kinematic, loop.dynamic
+    q, qd = follower.q0, np.full(robot.nv, 0.05)
+    dyn = follower.dynamic
+
+    def kin(t, q, qd, s):
+        return follower.kinematics(t, q, qd, s)
+
     out = kin(0.1, q, qd, built.s0)
     zero = np.zeros(0)
     unknown = UnknownParameters.select(robot, [f"{robot.joint_names[-1]}.mcx"])
@@ -85,8 +89,16 @@ def control_step_rows(name: str, n: int) -> list[dict]:
         o = kin(0.1, q, qd, built.s0)
         return adaptive(q, qd, o.qdot_ref, o.qddot_ref, a_hat)
 
+    loop = ContinuousLoop(follower, PinocchioPlant(robot))
     x = loop.pack(q, qd, built.s0, zero)
+    clock = iter(np.arange(0.0, 1e9, 1e-3))
+    follower.reset(q, qd)
     rows = [
+        {
+            "item": f"{name}: PathFollower.step (checks + eq. 41 + law + state update)",
+            "us": per_call(lambda: follower.step(next(clock), q, qd), n),
+            "floor_us": floor_kin + floor_dyn,
+        },
         {
             "item": f"{robot.name}: control step (projection + eq. 41 + eq. 42)",
             "us": per_call(step, n),
@@ -113,7 +125,11 @@ def main() -> None:
     parser.add_argument("--quick", action="store_true", help="fewer repetitions")
     args = parser.parse_args()
     n = 300 if args.quick else 2000
-    rows = control_step_rows("default", n) + control_step_rows("panda-helix", n)
+    rows = [
+        *control_step_rows("default", n),
+        *control_step_rows("panda-helix", n),
+        *control_step_rows("panda-helix-pose", n)[:1],
+    ]
 
     ref = Scenario.load("default", ["simulation.rtol=1e-12", "simulation.atol=1e-14"]).run()
     wall, res = best_of(lambda: Scenario.load("default").run(), 1 if args.quick else 3)
@@ -138,9 +154,9 @@ def main() -> None:
 
     built = Scenario.load("default").build()
     samp_time, samp = best_of(
-        lambda: simulate_sampled(built.loop, NonIdeal(rate=1000.0), s0=built.s0, duration=30.0), 1
+        lambda: simulate_sampled(built.follower, NonIdeal(rate=1000.0), duration=30.0), 1
     )
-    cont = simulate(built.loop, s0=built.s0, duration=30.0)
+    cont = simulate(built.follower, duration=30.0)
     gap = float(np.abs(samp["e_xi"] - cont["e_xi"]).max())
     rows.append(
         {

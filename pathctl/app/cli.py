@@ -85,8 +85,15 @@ def _cmd_scenarios(args: argparse.Namespace) -> int:
 
 
 def _cmd_reproduce(args: argparse.Namespace) -> int:
-    from pathctl.app.reproduce import reproduce
+    from pathctl.app.reproduce import reproduce, reproduce_group
 
+    if args.group:
+        figures = reproduce_group(
+            args.group, args.out, duration=args.duration, progress=not args.no_progress
+        )
+        for path in figures.values():
+            print(path)
+        return 0
     result = reproduce(
         args.out, duration=args.duration, progress=not args.no_progress, map_size=args.map_size
     )
@@ -303,6 +310,11 @@ def build_parser() -> argparse.ArgumentParser:
     rep.add_argument("--duration", type=float, help="shorten every run to this many seconds")
     rep.add_argument(
         "--map-size", type=int, default=100, help="Fig. 13 grid: N x N configurations (default 100)"
+    )
+    rep.add_argument(
+        "--group",
+        choices=["on-path", "off-path", "adaptive", "map", "frames"],
+        help="draw one figure group only (5-9, 10-12 and 14, 15-17, 13, 18-20), no report",
     )
     rep.add_argument("--no-progress", action="store_true", help="no progress bar")
     rep.set_defaults(func=_cmd_reproduce)

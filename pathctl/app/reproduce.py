@@ -20,7 +20,12 @@ import numpy as np
 
 from pathctl.app.scenario import Scenario
 from pathctl.control.path_state import PathState
-from pathctl.exceptions import PathctlError, SmoothnessError, ZeroCurvatureError
+from pathctl.exceptions import (
+    PathctlError,
+    SmoothnessError,
+    UnknownNameError,
+    ZeroCurvatureError,
+)
 from pathctl.frames import FRAME_LABELS, FRAME_VARIANTS, Bishop, SerretFrenet, make_frame
 from pathctl.frames.orientation import frame_quaternions, trajectory_length
 from pathctl.paths import Helix, Line
@@ -378,6 +383,8 @@ GROUPS = {
     "off-path": (("off/",), off_path_figures),
     "adaptive": (("off/serret-frenet", "off/bishop-sf-init", "adaptive/"), adaptive_figures),
 }
+#: Figure groups of ``pathctl reproduce --group``: Figs. 5-9, 10-12 and 14, 15-17, 13, 18-20.
+FIGURE_GROUPS = (*GROUPS, "map", "frames")
 
 
 def reproduce_group(
@@ -391,9 +398,7 @@ def reproduce_group(
     if group == "frames":
         return frame_figures(out)
     if group not in GROUPS:
-        from pathctl.exceptions import UnknownNameError
-
-        raise UnknownNameError("figure group", group, [*GROUPS, "map", "frames"])
+        raise UnknownNameError("figure group", group, FIGURE_GROUPS)
     prefixes, draw = GROUPS[group]
     keys = [k for k in scenario_list() if k.startswith(prefixes)]
     return draw(run_all(duration, progress, keys), out)
@@ -675,15 +680,3 @@ def reproduce(
     (out / "numbers.json").write_text(json.dumps(numbers, indent=2, default=float))
     report = write_report(out, numbers, figs, table, wall)
     return {"numbers": numbers, "figures": figs, "report": report}
-
-
-def group_main(group: str, doc: str | None = None) -> None:
-    """Command line of the figure scripts in scripts/: ``--out DIR``, ``--duration SECONDS``."""
-    import argparse
-
-    parser = argparse.ArgumentParser(description=(doc or group).splitlines()[0])
-    parser.add_argument("--out", default="pathctl-reproduce", help="output folder")
-    parser.add_argument("--duration", type=float, help="shorten the runs to this many seconds")
-    args = parser.parse_args()
-    for path in reproduce_group(group, args.out, duration=args.duration).values():
-        print(path)

@@ -75,3 +75,15 @@ def test_table1_every_row_confirmed(reproduced):
     assert all(r["confirmed"] for r in rows), [r for r in rows if not r["confirmed"]]
     page = (reproduced / "index.html").read_text()
     assert page.count('class="ok">confirmed') == 7
+
+
+def test_one_figure_group_from_the_command_line(tmp_path, capsys):
+    """`pathctl reproduce --group` replaces the former figure scripts: the group's files only."""
+    out = tmp_path / "frames"
+    assert main(["reproduce", "--group", "frames", "--out", str(out), "--no-progress"]) == 0
+    written = sorted(p.name for p in out.iterdir())
+    assert written == ["fig18_frames.png", "fig19-20_quaternions.png"]
+    assert str(out / "fig18_frames.png") in capsys.readouterr().out
+    with pytest.raises(SystemExit) as exc:
+        main(["reproduce", "--group", "nope"])
+    assert exc.value.code == 2
