@@ -56,3 +56,13 @@ def test_adaptive_law_beats_computed_torque_on_a_heavier_plant():
     plain, adaptive = errors(text)
     assert plain > 0.1 and adaptive < 1e-3
     assert float(re.search(r"a_hat = ([0-9.]+)", text).group(1)) == pytest.approx(1.2, abs=1e-3)
+
+
+def test_the_readme_loop_runs_as_printed(capsys):
+    """The README's "Use the controller in your own loop" code, executed verbatim."""
+    readme = (EXAMPLES.parent / "README.md").read_text()
+    section = readme[readme.index("## Use the controller in your own loop") :]
+    code = re.search(r"```python\n(.*?)```", section, re.S).group(1)
+    assert len(code.splitlines()) <= 20
+    exec(compile(code, "README.md", "exec"), {})
+    assert float(capsys.readouterr().out) < 1e-4
