@@ -9,6 +9,7 @@ bare Pinocchio calls that the step makes, timed alone on the same inputs.
 from __future__ import annotations
 
 import argparse
+import itertools
 import json
 import os
 import platform
@@ -91,7 +92,7 @@ def control_step_rows(name: str, n: int) -> list[dict]:
 
     loop = ContinuousLoop(follower, PinocchioPlant(robot))
     x = loop.pack(q, qd, built.s0, zero)
-    clock = iter(np.arange(0.0, 1e9, 1e-3))
+    clock = itertools.count(0.0, 1e-3)
     follower.reset(q, qd)
     rows = [
         {

@@ -367,7 +367,7 @@ class PathFollower:
     def _evaluate(self, t: float, q: FloatArray, v: FloatArray, s: float, a: FloatArray) -> Command:
         kin = self.kinematic.evaluate(q, v, s, self._desired(t))
         u, a_dot = self.dynamic(q, v, kin.qdot_ref, kin.qddot_ref, a)
-        if not (math.isfinite(kin.sdot) and np.isfinite(u).all() and np.isfinite(a_dot).all()):
+        if not math.isfinite(kin.sdot + u.sum() + (a_dot.sum() if a_dot.size else 0.0)):
             raise PathctlError(
                 f"the cascade gave a non-finite command at t = {t:.6g} s (s = {s:.6g} m): the loop"
                 " diverged or met a singularity"
