@@ -27,7 +27,7 @@ else:  # pragma: no cover
 from pathctl.app import kinds  # noqa: F401  (registers the shipped kinds)
 from pathctl.app.registry import DYNAMICS, FRAMES, PACES, PATHS, REGISTRIES, Key
 from pathctl.control import PathFollower, frame_span
-from pathctl.control.follower import start_arc_length
+from pathctl.control.follower import search_window, start_arc_length
 from pathctl.exceptions import InvalidParameterError, PathctlError, UnknownNameError
 from pathctl.frames import Frame
 from pathctl.paths import Curve, Shifted
@@ -266,7 +266,7 @@ class Scenario:
             from pathctl.control.toppra_pace import path_ik
 
             q0 = path_ik(robot, curve, np.array([float(ini["s"])]), q0)[0]
-        window = PathFollower._window(curve, ini["window"])
+        window = search_window(curve, ini["window"])
         if isinstance(ini["s"], str) and ini["s"] not in ("projection", "nearest"):
             raise InvalidParameterError(
                 f'[initial] s must be a number (m), "projection" or "nearest", got {ini["s"]!r}'

@@ -102,6 +102,28 @@ def start_arc_length(
     return float(rule)
 
 
+def search_window(path: Curve, window: tuple[float, float] | None) -> tuple[float, float]:
+    """The finite s-range (m) where a start rule searches: ``window`` clipped to the path's domain,
+    or by default the bounded domain (5 m from its start if unbounded)."""
+    if window is None:
+        lo = path.s_min if math.isfinite(path.s_min) else 0.0
+        hi = path.s_max if math.isfinite(path.s_max) else lo + 5.0
+        return lo, hi
+    try:
+        lo, hi = (float(x) for x in window)
+    except (TypeError, ValueError):
+        raise InvalidParameterError(
+            f"window must be two arc lengths (s_lo, s_hi) in m, got {window!r}"
+        ) from None
+    lo, hi = max(lo, path.s_min), min(hi, path.s_max)
+    if not (math.isfinite(lo) and math.isfinite(hi) and hi > lo):
+        raise InvalidParameterError(
+            f"window must be a finite range s_lo < s_hi inside the path's domain"
+            f" [{path.s_min}, {path.s_max}], got {window!r}"
+        )
+    return lo, hi
+
+
 def _smoothstep(x: float) -> float:
     x = min(max(x, 0.0), 1.0)
     return x * x * (3.0 - 2.0 * x)
@@ -195,7 +217,7 @@ class PathFollower:
         elif not math.isfinite(float(start)):
             raise InvalidParameterError(f"start must be a finite arc length (m), got {start!r}")
         self.start = start
-        self.window = self._window(path, window)
+        self.window = search_window(path, window)
         self.a0 = self._params(a0, "a0")
         if not (math.isfinite(horizon) and horizon > 0):
             raise InvalidParameterError(
@@ -261,6 +283,12 @@ class PathFollower:
         return self._t
 
     @property
+    def reset_state(self) -> tuple[FloatArray, FloatArray]:
+        """(q, v) of the last reset: where a plant driven by this follower starts."""
+        self._require_reset()
+        return self._q_start.copy(), self._v_start.copy()
+
+    @property
     def s0(self) -> float:
         """The start s of the last reset (m)."""
         self._require_reset()
@@ -306,6 +334,7 @@ class PathFollower:
                 self._variant, self.path, s0=s, span=span, **self._frame_options
             )
         self._check_margin(p, s)
+        self._q_start, self._v_start = q.copy(), v.copy()
         self._t = self._t0 = float(t)
         self._s = self._s_start = s
         self._a = self.a0.copy() if a0 is None else self._params(a0, "a0")
@@ -420,26 +449,6 @@ class PathFollower:
                 f" {np.asarray(a).tolist()}"
             )
         return arr
-
-    @staticmethod
-    def _window(path: Curve, window: tuple[float, float] | None) -> tuple[float, float]:
-        if window is None:
-            lo = path.s_min if math.isfinite(path.s_min) else 0.0
-            hi = path.s_max if math.isfinite(path.s_max) else lo + 5.0
-            return lo, hi
-        try:
-            lo, hi = (float(x) for x in window)
-        except (TypeError, ValueError):
-            raise InvalidParameterError(
-                f"window must be two arc lengths (s_lo, s_hi) in m, got {window!r}"
-            ) from None
-        lo, hi = max(lo, path.s_min), min(hi, path.s_max)
-        if not (math.isfinite(lo) and math.isfinite(hi) and hi > lo):
-            raise InvalidParameterError(
-                f"window must be a finite range s_lo < s_hi inside the path's domain"
-                f" [{path.s_min}, {path.s_max}], got {window!r}"
-            )
-        return lo, hi
 
     def _start_s(self, p: FloatArray) -> float:
         return start_arc_length(self.path, p, self.start, self.window)

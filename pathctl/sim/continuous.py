@@ -116,9 +116,8 @@ def simulate(
         raise UnknownNameError("integration method", method, list(METHODS))
     check_duration(duration, output_rate)
     follower.reset(q0, qdot0, 0.0, s0, a0)
-    q_start = follower.q0 if q0 is None else q0
     plant = PinocchioPlant(follower.robot)
-    plant.reset(q_start, np.zeros(follower.robot.nv) if qdot0 is None else qdot0)
+    plant.reset(*follower.reset_state)
     loop = ContinuousLoop(follower, plant)
     _, q, v = plant.state()
     x0 = loop.pack(q, v, follower.s, follower.a_hat)

@@ -105,7 +105,7 @@ def simulate_sampled(
     if plant is None:
         plant = PinocchioPlant(robot, mass_factor=cfg.mass_factor, substeps=cfg.substeps)
     follower.reset(q0, qdot0, 0.0, s0, a0)
-    plant.reset(follower.q0 if q0 is None else q0, np.zeros(nv) if qdot0 is None else qdot0)
+    plant.reset(*follower.reset_state)
     sensors = Sensors(follower, cfg)
     T = 1.0 / cfg.rate
     n_samples = int(round(duration * cfg.rate))
