@@ -12,6 +12,7 @@ path over the run.
 from __future__ import annotations
 
 import copy
+import math
 import sys
 from dataclasses import dataclass
 from pathlib import Path
@@ -108,6 +109,7 @@ SECTIONS: dict[str, tuple[Key, ...]] = {
         Key("margin_stop", 1e-9, "-", "stop when the margin falls under this"),
         Key("mu_stop", 1e-6, "SI", "stop when the manipulability falls under this"),
         Key("margin_start", 1e-3, "-", "refuse a start whose margin is under this"),
+        Key("check_reach", True, "-", "refuse a path that leaves the arm's reach (before running)"),
     ),
 }
 #: Section -> its fixed keys by name.
@@ -315,7 +317,8 @@ class Scenario:
             ks=float(ctl["ks"]),
         )
         follower.reset(q0, qdot0)  # refuses a start at a kinematic or orthogonal singularity
-        self._check_reach(robot, curve, q0, pace, duration)
+        if sim["check_reach"]:
+            self._check_reach(robot, curve, q0, pace, duration)
         settings = {
             k: sim[k]
             for k in ("duration", "rtol", "atol", "method", "output_rate", "margin_stop", "mu_stop")
@@ -349,28 +352,26 @@ class Scenario:
         )
 
     @staticmethod
-    def _check_reach(
-        robot: Robot,
-        curve: Curve,
-        q0,
-        pace,
-        duration: float,
-        samples: int = 12,
-        tol: float = 1e-4,
-    ) -> None:
-        """Every sampled point r(s_d) of the run is reached by damped-least-squares IK."""
+    def _check_reach(robot: Robot, curve: Curve, q0, pace, duration: float) -> None:
+        """Every point r(s_d) of the run, sampled every 2 cm or closer, is within the reach of the
+        guidance point inside the joint limits (:func:`pathctl.robot.reach.reach`: IK continued
+        along the path plus random restarts); otherwise refuse with the true gap."""
+        from pathctl.robot.reach import reach
+
         lo, hi = pace.span(duration)
         lo, hi = max(lo, curve.s_min), min(hi, curve.s_max)
-        q = np.array(q0, dtype=float)
-        for s in np.linspace(lo, hi, samples):
-            target = curve(s)
-            q, miss = robot.inverse_kinematics(target, q, tol=tol, damping=1e-2, within_limits=True)
-            if miss >= tol:
-                raise InvalidParameterError(
-                    f"the path leaves the reach of {robot.name}: r(s) = {np.round(target, 4).tolist()}"
-                    f" at s = {s:.4g} m stays {miss:.3g} m away within the joint limits; move the"
-                    " path ([path] offset) or shorten the run"
-                )
+        samples = int(np.clip(math.ceil((hi - lo) / 0.02) + 1, 24, 400))
+        s = np.linspace(lo, hi, samples)
+        found = reach(robot, curve(s), q0, tol=1e-6, first_gap=True)
+        i = len(found.gaps) - 1
+        if found.gaps[i] >= 1e-6:
+            raise InvalidParameterError(
+                f"the path leaves the reach of {robot.name}: r(s) = "
+                f"{np.round(found.points[i], 4).tolist()} at s = {s[i]:.4g} m is {found.gaps[i]:.3g} m"
+                " from the nearest point the guidance point reaches within the joint limits; move"
+                " the path ([path] offset), shorten the run, or skip this check with"
+                " [simulation] check_reach = false"
+            )
 
     def run(self, progress: bool = False) -> Results:
         """Build and simulate; the results' metadata holds the resolved scenario."""

@@ -1,0 +1,150 @@
+"""Can the guidance point reach these points within the joint limits? The true gap, not a guess.
+
+For each target point x the gap is min ‖k(q) - x‖ (m) over the configurations q inside the URDF's
+position limits (eq. 8's k). It is found by a bounded least-squares solve (scipy's trust-region
+reflective method on the residual k(q) - x with the Jacobian of eq. 9), first seeded from the
+previous point's solution — the branch the arm is on while it follows the path — and, where that
+leaves a gap, from random configurations drawn uniformly inside the limits. The smallest residual
+found is the reported gap. A point is reachable when its gap is under a tolerance.
+
+Configurations are parametrised by the tangent vector x with q = neutral ⊕ x: every joint pathctl
+accepts has one degree of freedom (revolute, prismatic, continuous), whose group is ℝ or SO(2),
+so d q / d x is the identity and the bounds on x are the joint limits (none for continuous joints).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+from numpy.typing import ArrayLike
+from scipy.optimize import least_squares
+
+from pathctl.exceptions import InvalidParameterError
+from pathctl.robot.robot import FloatArray, Robot
+
+
+@dataclass(frozen=True)
+class Reach:
+    """The result of :func:`reach`: per target point the gap (m) and the best configuration."""
+
+    points: FloatArray  # (m, 3) targets, m
+    gaps: FloatArray  # (m,) smallest distance found within the limits, m
+    q: FloatArray  # (m, nq) the configurations that achieve those gaps
+
+    @property
+    def worst(self) -> int:
+        """Index of the point with the largest gap."""
+        return int(np.argmax(self.gaps))
+
+
+def tangent_bounds(robot: Robot) -> tuple[FloatArray, FloatArray]:
+    """Bounds (nv) on the tangent coordinates x, q = neutral ⊕ x: the position limits of revolute
+    and prismatic joints, ±inf for continuous joints and for joints without a limit interval."""
+    model = robot.model
+    lo, hi = np.full(robot.nv, -np.inf), np.full(robot.nv, np.inf)
+    for j in range(1, model.njoints):
+        joint = model.joints[j]
+        if joint.nq != 1:  # continuous: (cos, sin), unbounded angle
+            continue
+        a = model.lowerPositionLimit[joint.idx_q]
+        b = model.upperPositionLimit[joint.idx_q]
+        if np.isfinite(a) and np.isfinite(b) and a < b:
+            lo[joint.idx_v], hi[joint.idx_v] = a, b
+    return lo, hi
+
+
+class _Solver:
+    def __init__(self, robot: Robot) -> None:
+        self.robot = robot
+        self.neutral = robot.neutral()
+        self.lo, self.hi = tangent_bounds(robot)
+        span = np.where(np.isfinite(self.hi - self.lo), self.hi - self.lo, 2 * math.pi)
+        self.inset = np.minimum(1e-9 * np.maximum(span, 1.0), span / 4)
+
+    def q_of(self, x: FloatArray) -> FloatArray:
+        return np.array(pin.integrate(self.robot.model, self.neutral, x))
+
+    def x_of(self, q: FloatArray) -> FloatArray:
+        return np.array(pin.difference(self.robot.model, self.neutral, q))
+
+    def feasible(self, x: FloatArray) -> FloatArray:
+        """x moved strictly inside the bounds (the trust-region reflective method needs it)."""
+        return np.clip(x, self.lo + self.inset, self.hi - self.inset)
+
+    def solve(self, target: FloatArray, x0: FloatArray, tol: float) -> tuple[FloatArray, float]:
+        robot = self.robot
+
+        def residual(x: FloatArray) -> FloatArray:
+            return robot.position(self.q_of(x)) - target
+
+        def jacobian(x: FloatArray) -> FloatArray:
+            return robot.jacobian(self.q_of(x))
+
+        x = self.feasible(x0)
+        for _ in range(12):  # Gauss-Newton from the seed: enough where the seed is close
+            err = residual(x)
+            if np.linalg.norm(err) < tol:
+                return x, float(np.linalg.norm(err))
+            J = jacobian(x)
+            x = x - J.T @ np.linalg.solve(J @ J.T + 1e-12 * np.eye(3), err)
+            if np.any(x < self.lo) or np.any(x > self.hi) or not np.all(np.isfinite(x)):
+                break
+        sol = least_squares(
+            residual,
+            self.feasible(x0),
+            jac=jacobian,
+            bounds=(self.lo, self.hi),
+            method="trf",
+            xtol=1e-12,
+            ftol=1e-14,
+            gtol=1e-12,
+            max_nfev=200,
+        )
+        return sol.x, float(np.linalg.norm(sol.fun))
+
+    def random(self, rng: np.random.Generator) -> FloatArray:
+        lo = np.where(np.isfinite(self.lo), self.lo, -math.pi)
+        hi = np.where(np.isfinite(self.hi), self.hi, math.pi)
+        return rng.uniform(lo, hi)
+
+
+def reach(
+    robot: Robot,
+    points: ArrayLike,
+    q_seed: ArrayLike,
+    *,
+    restarts: int = 16,
+    tol: float = 1e-6,
+    seed: int = 0,
+    first_gap: bool = False,
+) -> Reach:
+    """The gap (m) between each of ``points`` (m, 3) and the guidance point's reach within the
+    joint limits, by bounded least squares continued along the points from ``q_seed`` (nq), plus
+    up to ``restarts`` random starts inside the limits wherever the gap stays over ``tol`` (m).
+    With ``first_gap`` the search ends at the first point left with a gap (the arrays stop
+    there), which is all a yes/no check needs."""
+    pts = np.asarray(points, dtype=float)
+    if pts.ndim != 2 or pts.shape[1] != 3 or not np.all(np.isfinite(pts)):
+        raise InvalidParameterError(f"points must be a finite (m, 3) array, got shape {pts.shape}")
+    if restarts < 0:
+        raise InvalidParameterError(f"restarts must be >= 0, got {restarts}")
+    solver = _Solver(robot)
+    rng = np.random.default_rng(seed)
+    x = solver.x_of(robot.normalize(q_seed))
+    gaps, qs = np.empty(len(pts)), np.empty((len(pts), robot.nq))
+    for i, target in enumerate(pts):
+        best_x, best = solver.solve(target, x, tol)
+        for _ in range(restarts):
+            if best < tol:
+                break
+            xr, gap = solver.solve(target, solver.random(rng), tol)
+            if gap < best:
+                best_x, best = xr, gap
+        x = best_x
+        gaps[i], qs[i] = best, solver.q_of(best_x)
+        if first_gap and best >= tol:
+            return Reach(pts[: i + 1], gaps[: i + 1], qs[: i + 1])
+    return Reach(pts, gaps, qs)
