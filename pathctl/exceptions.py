@@ -32,7 +32,7 @@ class ZeroCurvatureError(PathctlError, ValueError):
         self.kappa = float(kappa)
         super().__init__(
             f"Serret–Frenet frame undefined at s = {self.s:.9g} m: curvature κ = {self.kappa:.3g} 1/m"
-            f" is below the threshold {tol:.3g} 1/m (eq. 1b divides by κ). Use the Bishop frame,"
+            f" is below the threshold {tol:.3g} 1/m (eq. 1b divides by κ). Use a Bishop frame,"
             " which is defined where κ = 0."
         )
 
@@ -48,7 +48,7 @@ class UnknownNameError(PathctlError, KeyError):
         self.kind = kind
         self.name = name
         self.valid = list(valid)
-        super().__init__(f"unknown {kind} {name!r}; valid {kind}s: {', '.join(map(str, valid))}")
+        super().__init__(f"unknown {kind} {name!r}; valid: {', '.join(map(str, valid))}")
 
     def __str__(self) -> str:  # KeyError would otherwise print the repr of the message
         return str(self.args[0])

@@ -16,8 +16,9 @@ from pathctl.control import (
     SCurvePace,
     TrapezoidPace,
 )
-from pathctl.exceptions import InvalidParameterError
+from pathctl.exceptions import InvalidParameterError, ZeroCurvatureError
 from pathctl.frames import Bishop, SerretFrenet
+from pathctl.frames.bishop import default_normal
 from pathctl.paths import BlendedPolyline, BSplinePath, Circle, Helix, Line, WaypointSpline
 from pathctl.robot import UnknownParameters
 
@@ -94,9 +95,44 @@ def _bspline(c: dict[str, Any]) -> BSplinePath:
 # -- frames --------------------------------------------------------------------------------------
 
 
+def _straight_start(
+    variant: str, curve, s0: float, exc: ZeroCurvatureError
+) -> InvalidParameterError:
+    """The refusal of a frame that needs N(s0) where κ(s0) = 0, with the way out spelt out."""
+    t = curve(s0, 1)
+    n1 = default_normal(curve, s0)
+    return InvalidParameterError(
+        f"[frame] variant = {variant!r} needs the normal N(s0), undefined at s0 = {s0:.4g} m where"
+        f" the curvature is {exc.kappa:.2g} 1/m (a straight piece); use variant ="
+        f' "bishop-arbitrary" with n1_0 = {np.round(n1, 4).tolist()} (any unit vector orthogonal'
+        f" to T(s0) = {np.round(t, 4).tolist()})"
+    )
+
+
+def _needs_normal(variant: str):
+    """Wrap a frame builder that reads N(s0): a zero curvature there becomes the message above."""
+
+    def wrap(build):
+        def guarded(c, curve, s0, span):
+            try:
+                return build(c, curve, s0, span)
+            except ZeroCurvatureError as exc:
+                if abs(exc.s - s0) > 1e-9 and variant == "serret-frenet":
+                    raise
+                raise _straight_start(variant, curve, s0, exc) from exc
+
+        guarded.__doc__ = build.__doc__
+        return guarded
+
+    return wrap
+
+
 @FRAMES.register("serret-frenet", "Serret–Frenet [T N B] (eqs. 1-3; C3 and κ ≠ 0)")
+@_needs_normal("serret-frenet")
 def _sf(c, curve, s0, span):
-    return SerretFrenet(curve)
+    frame = SerretFrenet(curve)
+    frame.at(s0)  # refuse a start where κ = 0 now, with the way out, not mid-run
+    return frame
 
 
 @FRAMES.register(
@@ -104,11 +140,13 @@ def _sf(c, curve, s0, span):
     "Bishop from Serret–Frenet by eq. (7) (variant a)",
     Key("theta0", 0.0, "rad", "θ(s0), the angle between N and N1 at the start"),
 )
+@_needs_normal("bishop-from-sf")
 def _bishop_from_sf(c, curve, s0, span):
     return Bishop.from_serret_frenet(curve, float(c["theta0"]), s0=s0, span=span)
 
 
 @FRAMES.register("bishop-sf-init", "Bishop with N1(s0) = N(s0) (variant b)")
+@_needs_normal("bishop-sf-init")
 def _bishop_sf_init(c, curve, s0, span):
     return Bishop.initialised_as_serret_frenet(curve, s0=s0, span=span)
 
@@ -119,6 +157,7 @@ def _bishop_sf_init(c, curve, s0, span):
     Key("angle", math.pi / 3, "rad", "N1(s0) = N(s0) rotated by this angle about T"),
     Key("n1_0", None, "-", "N1(s0) itself, orthogonal to T(s0) (instead of angle)"),
 )
+@_needs_normal("bishop-arbitrary")
 def _bishop_arbitrary(c, curve, s0, span):
     if c["n1_0"] is not None:
         return Bishop(curve, c["n1_0"], s0=s0, span=span)

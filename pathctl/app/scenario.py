@@ -46,6 +46,12 @@ SECTIONS: dict[str, tuple[Key, ...]] = {
         Key("frame", None, "-", "the guidance frame (default: the model's last frame)"),
         Key("lock", None, "-", "joints locked at q_lock (removed from the model)"),
         Key("q_lock", None, "rad | m", "the locked joints' positions"),
+        Key(
+            "package_dirs",
+            None,
+            "-",
+            "folders searched for package:// meshes (before the defaults)",
+        ),
     ),
     "path": (
         Key("type", "helix", "-", "the path's kind"),
@@ -122,18 +128,50 @@ def scenario_names() -> list[str]:
     return sorted(p.stem for p in SCENARIO_DIR.glob("*.toml"))
 
 
+def _is_file_ref(value: Any, suffixes: tuple[str, ...]) -> bool:
+    """A string naming a file (by its suffix or a folder separator), not a registered name."""
+    return isinstance(value, str) and (value.endswith(suffixes) or "/" in value or "\\" in value)
+
+
+def _resolve(value: str, folder: Path) -> str:
+    path = Path(value).expanduser()
+    return str(path if path.is_absolute() else (folder / path).resolve())
+
+
+def resolve_files(cfg: dict[str, Any], folder: Path) -> dict[str, Any]:
+    """The file references of a scenario read from ``folder`` made absolute, relative to that
+    folder (not to the working directory): ``extends``, ``[robot] name`` when it is a URDF path,
+    ``[robot] package_dirs``, and ``[path] points`` given as a data file."""
+    if _is_file_ref(cfg.get("extends"), (".toml",)):
+        cfg["extends"] = _resolve(cfg["extends"], folder)
+    robot = cfg.get("robot")
+    if isinstance(robot, dict):
+        if _is_file_ref(robot.get("name"), (".urdf", ".xml")):
+            robot["name"] = _resolve(robot["name"], folder)
+        dirs = robot.get("package_dirs")
+        if isinstance(dirs, list):
+            robot["package_dirs"] = [_resolve(d, folder) if isinstance(d, str) else d for d in dirs]
+    path = cfg.get("path")
+    if isinstance(path, dict) and isinstance(path.get("points"), str):
+        path["points"] = _resolve(path["points"], folder)
+    return cfg
+
+
 def _read(ref: str | Path, seen: tuple[str, ...] = ()) -> dict[str, Any]:
-    path = Path(ref)
+    path = Path(ref).expanduser()
     if not path.suffix == ".toml" or not path.is_file():
         if str(ref) not in scenario_names():
             if path.suffix == ".toml":
-                raise PathctlError(f"no scenario file at {path}")
+                raise PathctlError(f"no scenario file at {path.resolve()}")
             raise UnknownNameError("scenario", str(ref), scenario_names())
         path = SCENARIO_DIR / f"{ref}.toml"
     try:
         cfg = tomllib.loads(path.read_text())
     except tomllib.TOMLDecodeError as exc:
         raise PathctlError(f"{path} is not valid TOML: {exc}") from exc
+    except (OSError, UnicodeDecodeError) as exc:
+        raise PathctlError(f"cannot read the scenario {path}: {exc}") from exc
+    cfg = resolve_files(cfg, path.resolve().parent)
     parent = cfg.pop("extends", None)
     if parent is None:
         return cfg
@@ -245,6 +283,13 @@ class Scenario:
             kwargs["lock"] = list(c["lock"])
         if c["q_lock"] is not None:
             kwargs["q_lock"] = c["q_lock"]
+        if c["package_dirs"] is not None:
+            if Robot.is_example_robot_data(c["name"]):
+                raise InvalidParameterError(
+                    "[robot] package_dirs applies to a URDF path; example-robot-data robots by"
+                    " name find their meshes themselves"
+                )
+            kwargs["package_dirs"] = list(c["package_dirs"])
         return Robot.load(c["name"], c["frame"], **kwargs)
 
     def make_curve(self) -> Curve:
@@ -381,7 +426,8 @@ class Scenario:
             "scenario_name": self.name,
             "robot": built.robot.name,
             "frame_variant": self["frame"]["variant"],
-            "urdf": str(built.robot.urdf) if built.robot.urdf else None,
+            "urdf": str(Path(built.robot.urdf).resolve()) if built.robot.urdf else None,
+            "urdf_sha256": built.robot.urdf_sha256,
             "guidance_frame": built.robot.frame,
             "pace": built.pace_report,
         }

@@ -307,13 +307,21 @@ class PathFollower:
         """Start at configuration q (default :attr:`q0`), velocity v (default 0), time t (s).
 
         s (m) defaults to the start rule; â to ``a0``. The pace is moved so that s_d(t) = s. A start
-        at a kinematic singularity or at the orthogonal singularity is refused.
+        outside the joint limits, at a kinematic singularity or at the orthogonal singularity is
+        refused.
         """
         robot = self.robot
         q = self._q0 if q is None else self._check(q, robot.nq, "q")
         v = np.zeros(robot.nv) if v is None else self._check(v, robot.nv, "v")
         if not math.isfinite(t):
             raise InvalidParameterError(f"t must be a finite time (s), got {t!r}")
+        outside = robot.limit_violations(q)
+        if outside:
+            raise InvalidParameterError(
+                "the arm starts outside its joint limits: "
+                + ", ".join(f"{name} = {v:.4g} (limit {lim:.4g})" for name, v, lim in outside)
+                + "; start from a configuration inside them ([initial] q)"
+            )
         mu = robot.manipulability(q)
         if mu < self.mu_start:
             raise InvalidParameterError(

@@ -23,6 +23,7 @@ import pinocchio as pin
 from numpy.typing import ArrayLike
 
 from pathctl.control.gains import gain_matrix
+from pathctl.control.joint_limits import LimitBarrier
 from pathctl.control.pace import Pace
 from pathctl.control.path_state import PathState, check_formulation
 from pathctl.exceptions import InvalidParameterError
@@ -88,7 +89,9 @@ class KinematicController:
     ``pace`` (optional) gives (s_d, ṡ_d, s̈_d) at t for :meth:`__call__`; :meth:`evaluate` takes
     those values directly (the :class:`~pathctl.control.PathFollower` owns the pace's clock).
     ``Kk``: scalar, diagonal or 3x3 gain (1/s). ``q_rest``/``k_null`` (1/s): the rest posture kept
-    in the null space of redundant arms. ``mu0``/``lambda_max``: the damped least squares switch.
+    in the null space of redundant arms; ``k_limits`` (rad²/s or m²/s) weighs the joint-limit
+    barrier of :mod:`pathctl.control.joint_limits` there (0: off). ``mu0``/``lambda_max``: the
+    damped least squares switch.
     """
 
     def __init__(
@@ -101,6 +104,7 @@ class KinematicController:
         Kk: ArrayLike = 0.5,
         q_rest: ArrayLike | None = None,
         k_null: float = 1.0,
+        k_limits: float = 0.0,
         mu0: float = 1e-3,
         lambda_max: float = 0.05,
         tool_rotation: ArrayLike | None = None,
@@ -115,6 +119,11 @@ class KinematicController:
         self._K = self.Kk.tolist()
         self.q_rest = robot.check_q(q_rest) if q_rest is not None else None
         self.k_null = float(k_null)
+        if not (math.isfinite(k_limits) and k_limits >= 0):
+            raise InvalidParameterError(f"k_limits must be a gain >= 0, got {k_limits!r}")
+        self.k_limits = float(k_limits)
+        self._barrier = LimitBarrier(*robot.position_bounds()) if self.k_limits > 0 else None
+        self._neutral = robot.neutral()
         self.mu0 = float(mu0)
         self.lambda_max = float(lambda_max)
         self.R_rel = None if tool_rotation is None else _rotation(tool_rotation)
@@ -330,9 +339,15 @@ class KinematicController:
         Jp_dot = np.linalg.solve(A, Jdot).T - Jp @ A_dot @ np.linalg.inv(A)
         qdot_ref = Jp @ v
         qddot_ref = Jp_dot @ v + Jp @ v_dot
-        if n > m and self.q_rest is not None:
-            z = -self.k_null * self.robot.difference(self.q_rest, q)
-            z_dot = -self.k_null * qdot
+        if n > m and (self.q_rest is not None or self._barrier is not None):
+            z, z_dot = np.zeros(n), np.zeros(n)
+            if self.q_rest is not None:
+                z = -self.k_null * self.robot.difference(self.q_rest, q)
+                z_dot = -self.k_null * qdot
+            if self._barrier is not None:
+                grad, curv = self._barrier.gradient(self.robot.difference(self._neutral, q))
+                z = z - self.k_limits * grad
+                z_dot = z_dot - self.k_limits * curv * qdot
             N = np.eye(n) - Jp @ J
             qdot_ref = qdot_ref + N @ z
             qddot_ref = qddot_ref - (Jp_dot @ J + Jp @ Jdot) @ z + N @ z_dot

@@ -71,6 +71,15 @@ def _normal_binormal(curve: Curve, s: float, kappa_tol: float = 1e-9) -> tuple[F
     return n, np.cross(t, n)
 
 
+def default_normal(curve: Curve, s: float) -> FloatArray:
+    """A unit vector orthogonal to T(s): the world axis least aligned with T, made orthogonal to
+    it (the N1(s0) a Bishop frame takes when none is given; defined where κ = 0 too)."""
+    t = curve(s, 1)
+    a = _AXES[int(np.argmin(np.abs(t)))]
+    m = a - (a @ t) * t
+    return m / np.linalg.norm(m)
+
+
 class Bishop(Frame):
     """The rotation-minimising Bishop frame [T N1 N2] with invariants k1, k2 (eqs. 4-5).
 
@@ -170,10 +179,7 @@ class Bishop(Frame):
     # -- construction --------------------------------------------------------------------------
 
     def _default_normal(self, s0: float) -> FloatArray:
-        t = self.curve(s0, 1)
-        a = _AXES[int(np.argmin(np.abs(t)))]
-        m = a - (a @ t) * t
-        return m / np.linalg.norm(m)
+        return default_normal(self.curve, s0)
 
     def _check_initial_normal(self, n1_0: ArrayLike, s0: float) -> FloatArray:
         n1 = as_vector3(n1_0, "n1_0")

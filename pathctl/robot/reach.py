@@ -41,19 +41,8 @@ class Reach:
 
 
 def tangent_bounds(robot: Robot) -> tuple[FloatArray, FloatArray]:
-    """Bounds (nv) on the tangent coordinates x, q = neutral ⊕ x: the position limits of revolute
-    and prismatic joints, ±inf for continuous joints and for joints without a limit interval."""
-    model = robot.model
-    lo, hi = np.full(robot.nv, -np.inf), np.full(robot.nv, np.inf)
-    for j in range(1, model.njoints):
-        joint = model.joints[j]
-        if joint.nq != 1:  # continuous: (cos, sin), unbounded angle
-            continue
-        a = model.lowerPositionLimit[joint.idx_q]
-        b = model.upperPositionLimit[joint.idx_q]
-        if np.isfinite(a) and np.isfinite(b) and a < b:
-            lo[joint.idx_v], hi[joint.idx_v] = a, b
-    return lo, hi
+    """Bounds (nv) on the tangent coordinates x, q = neutral ⊕ x (:meth:`Robot.position_bounds`)."""
+    return robot.position_bounds()
 
 
 class _Solver:

@@ -13,7 +13,9 @@ so configurations are moved with :meth:`integrate` (on the manifold), never as q
 
 from __future__ import annotations
 
+import hashlib
 import math
+import os
 import xml.etree.ElementTree as ET
 from collections.abc import Sequence
 from pathlib import Path
@@ -56,10 +58,39 @@ def shipped_urdf(name: str) -> Path:
     return path
 
 
-def example_robot_names() -> list[str]:
-    """Names that example-robot-data's loaders know."""
+def default_package_dirs(urdf: Path) -> list[Path]:
+    """Where ``package://NAME/...`` meshes are looked for by default: the URDF's folder and its two
+    parents (the usual ``NAME/urdf/robot.urdf`` layout), example-robot-data's ``share`` folder
+    (its URDFs name ``package://example-robot-data/...``), and each entry of ``ROS_PACKAGE_PATH``
+    with its parent (an entry may be a package or a folder of packages)."""
+    urdf = Path(urdf).resolve()
+    dirs = [urdf.parent, *list(urdf.parents)[1:3]]
+    try:
+        import example_robot_data
+
+        # .../cmeel.prefix/lib/pythonX.Y/site-packages/example_robot_data/__init__.py
+        share = Path(example_robot_data.__file__).resolve().parents[4] / "share"
+        if share.is_dir():
+            dirs.append(share)
+    except ImportError:  # pragma: no cover - a dependency, present in every install
+        pass
+    for entry in os.environ.get("ROS_PACKAGE_PATH", "").split(os.pathsep):
+        if entry:
+            dirs += [Path(entry), Path(entry).parent]
+    unique: list[Path] = []
+    for d in dirs:
+        if d not in unique:
+            unique.append(d)
+    return unique
+
+
+def example_robot_names(fixed_base: bool = False) -> list[str]:
+    """Names that example-robot-data's loaders know; with ``fixed_base`` only those its loaders
+    do not mount on a free-flyer joint (the candidates for pathctl, which refuses floating bases)."""
     from example_robot_data.robots_loader import ROBOTS
 
+    if fixed_base:
+        return sorted(n for n, loader in ROBOTS.items() if not getattr(loader, "free_flyer", False))
     return sorted(ROBOTS)
 
 
@@ -103,10 +134,10 @@ class Robot:
         self._visual_model = visual_model
         names = self.frame_names
         frame = frame if frame is not None else names[-1]
-        if not model.existFrame(frame):
-            raise UnknownNameError("frame", frame, names)
+        if not isinstance(frame, str) or not model.existFrame(frame):
+            raise UnknownNameError("frame", str(frame), names)
         self.frame = frame
-        self.frame_id = model.getFrameId(frame)
+        self.frame_id = _frame_id(model, frame)
 
     # -- construction ---------------------------------------------------------------------------
 
@@ -122,16 +153,20 @@ class Robot:
     ) -> Robot:
         """Load a fixed-base arm from a URDF file.
 
-        ``package_dirs`` are searched for ``package://`` meshes; by default the URDF's folder and its
-        two parents, which covers the usual ``<pkg>/urdf/robot.urdf`` layout.
+        ``package_dirs`` are searched for ``package://`` meshes before the defaults of
+        :func:`default_package_dirs` (the URDF's folder and two parents, example-robot-data's share
+        folder, ``ROS_PACKAGE_PATH``).
         """
         path = Path(path).expanduser()
         if not path.is_file():
             hint = f"; shipped robots: {', '.join(shipped_robots())}" if shipped_robots() else ""
             raise RobotModelError(f"no URDF file at {path}{hint}")
-        if package_dirs is None:
-            package_dirs = [path.parent, *list(path.parents)[1:3]]
-        dirs = [str(Path(d)) for d in package_dirs]
+        path = path.resolve()
+        given = [Path(d).expanduser().resolve() for d in package_dirs or ()]
+        missing = [str(d) for d in given if not d.is_dir()]
+        if missing:
+            raise RobotModelError(f"package_dirs: no folder at {', '.join(missing)}")
+        dirs = [str(d) for d in given + [d for d in default_package_dirs(path) if d not in given]]
         mimic = _mimic_joints(path)
         bad = sorted(set(mimic) - set(lock))
         if bad:
@@ -163,9 +198,10 @@ class Robot:
         """
         import example_robot_data
 
-        names = example_robot_names()
-        if name not in names:
-            raise UnknownNameError("example-robot-data robot", name, names)
+        if name not in example_robot_names():
+            raise UnknownNameError(
+                "example-robot-data robot (fixed base)", name, example_robot_names(fixed_base=True)
+            )
         wrapper = example_robot_data.load(name)
         lock = DEFAULT_LOCKED.get(name, ()) if lock is None else lock
         model, visual = _locked(wrapper.model, wrapper.visual_model, lock, q_lock)
@@ -183,7 +219,21 @@ class Robot:
             return cls.from_urdf(text, frame, **kwargs)
         if text in example_robot_names():
             return cls.from_example_robot_data(text, frame, **kwargs)
-        raise UnknownNameError("robot", text, shipped_robots() + example_robot_names())
+        raise UnknownNameError(
+            "robot (a URDF path, a shipped robot or a fixed-base example-robot-data name)",
+            text,
+            shipped_robots() + example_robot_names(fixed_base=True),
+        )
+
+    @staticmethod
+    def is_example_robot_data(name: str | Path) -> bool:
+        """True when ``name`` is loaded from example-robot-data by :meth:`load` (not a file)."""
+        text = str(name)
+        return (
+            text not in shipped_robots()
+            and not (text.endswith(".urdf") or Path(text).is_file())
+            and text in example_robot_names()
+        )
 
     @staticmethod
     def _check_model(model: pin.Model) -> None:
@@ -236,6 +286,36 @@ class Robot:
     def upper_limits(self) -> FloatArray:
         """Upper position limits (nq; rad or m)."""
         return np.array(self.model.upperPositionLimit)
+
+    def position_bounds(self) -> tuple[FloatArray, FloatArray]:
+        """Position limits per degree of freedom (nv; rad or m): those of revolute and prismatic
+        joints, ±inf for continuous joints and for joints without a limit interval. For joints of
+        one degree of freedom, q_i = neutral_i ⊕ x_i is x_i itself, so these bound q too."""
+        model = self.model
+        lo, hi = np.full(self.nv, -np.inf), np.full(self.nv, np.inf)
+        for j in range(1, model.njoints):
+            joint = model.joints[j]
+            if joint.nq != 1:  # continuous: (cos, sin), an unbounded angle
+                continue
+            a = model.lowerPositionLimit[joint.idx_q]
+            b = model.upperPositionLimit[joint.idx_q]
+            if np.isfinite(a) and np.isfinite(b) and a < b:
+                lo[joint.idx_v], hi[joint.idx_v] = a, b
+        return lo, hi
+
+    def limit_violations(self, q: ArrayLike, tol: float = 1e-9) -> list[tuple[str, float, float]]:
+        """Joints of configuration q outside their position limits: (name, value, the limit)."""
+        q = self.check_q(q)
+        lo, hi = self.position_bounds()
+        out = []
+        for j in range(1, self.model.njoints):
+            joint = self.model.joints[j]
+            if joint.nq != 1:
+                continue
+            v, a, b = q[joint.idx_q], lo[joint.idx_v], hi[joint.idx_v]
+            if v < a - tol or v > b + tol:
+                out.append((self.model.names[j], float(v), float(a if v < a else b)))
+        return out
 
     @property
     def velocity_limits(self) -> FloatArray:
@@ -453,8 +533,26 @@ class Robot:
             self._visual_model = _locked(full, visual, *self._lock)[1]
         return self._visual_model
 
+    @property
+    def urdf_sha256(self) -> str | None:
+        """SHA-256 of the URDF file's bytes (None without a file): which model a result was of."""
+        if self.urdf is None or not Path(self.urdf).is_file():
+            return None
+        return hashlib.sha256(Path(self.urdf).read_bytes()).hexdigest()
+
     def __repr__(self) -> str:
         return f"Robot({self.name!r}, frame={self.frame!r}, nq={self.nq}, nv={self.nv})"
+
+
+def _frame_id(model: pin.Model, name: str) -> int:
+    """The id of the frame ``name``. A URDF may give a link and a (fixed) joint the same name, and
+    both frames sit at the same placement (the joint's child link starts there); the link's
+    frame is taken then."""
+    ids = [i for i, f in enumerate(model.frames) if f.name == name]
+    if len(ids) > 1:
+        bodies = [i for i in ids if model.frames[i].type == pin.FrameType.BODY]
+        return bodies[0] if bodies else ids[-1]
+    return ids[0]
 
 
 def _mimic_joints(path: Path) -> list[str]:

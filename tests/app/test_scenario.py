@@ -14,7 +14,7 @@ from pathctl.paths import Line
 
 
 def test_a_helix_refuses_a_circle_key():
-    with pytest.raises(UnknownNameError, match=r"radius.*valid .*: type, offset, a, b"):
+    with pytest.raises(UnknownNameError, match=r"radius.*; valid: type, offset, a, b"):
         Scenario.load("default", ["path.radius=0.5"])
 
 

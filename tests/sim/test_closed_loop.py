@@ -15,7 +15,6 @@ from pathctl.exceptions import (
     InvalidParameterError,
     PathctlError,
     UnknownNameError,
-    ZeroCurvatureError,
 )
 from pathctl.sim.results import Results
 
@@ -113,8 +112,14 @@ def test_straight_line_bishop_follows_serret_frenet_refuses():
     e = np.linalg.norm(r["e_xi"], axis=1)
     assert e[-1] < 0.01 * e.max()
     assert fitted_rate(r["t"], r["e_xi"], 6.0, 12.0) == pytest.approx(0.5, rel=0.02)
-    with pytest.raises(ZeroCurvatureError, match="κ = 0"):
-        Scenario.load("rtr-line-bishop", ['frame.variant="serret-frenet"']).build()
+    # Frames that need N(s0) name the way out on a line: bishop-arbitrary with an n1_0 that works.
+    for variant in ("serret-frenet", "bishop-sf-init", "bishop-from-sf"):
+        with pytest.raises(
+            InvalidParameterError, match=r'"bishop-arbitrary" with n1_0 = \[1\.0, 0'
+        ):
+            Scenario.load("rtr-line-bishop", [f'frame.variant="{variant}"']).build()
+    fixed = run("rtr-line-bishop", 'frame.variant="bishop-arbitrary"', "frame.n1_0=[1.0, 0, 0]")
+    assert fixed.status == "completed"
 
 
 def test_panda_follows_a_small_helix():

@@ -1,0 +1,57 @@
+"""A joint-limit barrier for the null space of redundant arms.
+
+The cost, per joint with position limits [lo, hi] (rad or m), w = hi - lo,
+
+    H_i(q_i) = w² / (4 (hi - q_i)(q_i - lo)),
+
+is 1 at mid-range and grows without bound at either limit. With a = hi - q_i, b = q_i - lo its
+gradient and curvature are
+
+    ∂H_i/∂q_i  = w² (b - a) / (4 a² b²),
+    ∂²H_i/∂q_i² = w² (a b + (a - b)²) / (2 a³ b³).
+
+The kinematic controller (:class:`~pathctl.control.KinematicController`) adds z = -k_limits ∇H to its
+null-space velocity (I - J⁺J) z, next to the posture term -k_null (q ⊖ q_rest), so that the arm's
+redundancy moves joints away from their limits without disturbing the guidance point; ż needs the
+curvature: ż = -k_limits ∇²H q̇. Joints without limits (continuous) contribute nothing. Beyond a
+limit (which a barrier should prevent) q is held just inside it, at a distance 10⁻³ w, so the term
+stays finite and pushes back.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from pathctl.paths import FloatArray
+
+
+class LimitBarrier:
+    """∇H and the diagonal of ∇²H (nv) for the bounds ``lo``, ``hi`` (nv; ±inf: no limit)."""
+
+    def __init__(self, lo: FloatArray, hi: FloatArray) -> None:
+        lo, hi = np.asarray(lo, dtype=float), np.asarray(hi, dtype=float)
+        self.limited = np.isfinite(lo) & np.isfinite(hi) & (hi > lo)
+        self.lo, self.hi = lo[self.limited], hi[self.limited]
+        self.w = self.hi - self.lo
+        self.n = lo.size
+
+    def cost(self, x: FloatArray) -> float:
+        """H (dimensionless) at the tangent coordinates x (nv)."""
+        q = self._inside(x)
+        return float(np.sum(self.w**2 / (4 * (self.hi - q) * (q - self.lo))))
+
+    def _inside(self, x: FloatArray) -> FloatArray:
+        eps = 1e-3 * self.w
+        return np.clip(np.asarray(x, dtype=float)[self.limited], self.lo + eps, self.hi - eps)
+
+    def gradient(self, x: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """(∇H, diag ∇²H) at x, each nv (zero on joints without limits)."""
+        grad, curv = np.zeros(self.n), np.zeros(self.n)
+        if not self.limited.any():
+            return grad, curv
+        q = self._inside(x)
+        a, b = self.hi - q, q - self.lo
+        w2 = self.w**2
+        grad[self.limited] = w2 * (b - a) / (4 * a**2 * b**2)
+        curv[self.limited] = w2 * (a * b + (a - b) ** 2) / (2 * a**3 * b**3)
+        return grad, curv
