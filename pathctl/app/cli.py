@@ -23,7 +23,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     scenario = Scenario.load(args.scenario, args.set)
     out = Path(args.out) if args.out else Path("pathctl-out") / scenario.name
     print(f"scenario {scenario.name}: {scenario.config.get('description', '').strip()}")
-    results = scenario.run(progress=not args.no_progress and sys.stderr.isatty())
+    results = scenario.run(progress=not args.no_progress)
     path = results.save(out / "results.npz")
     (out / "summary.json").write_text(json.dumps(results.summary(), indent=2))
     print(results.format_summary())
@@ -60,12 +60,15 @@ def _cmd_view(args: argparse.Namespace) -> int:
 
     results = Results.load(args.result)
     if args.html:
-        path = write_html(results, args.html, robot=args.robot, speed=args.speed, fps=args.fps)
+        path = write_html(
+            results, args.html, robot=args.robot, frame=args.frame, speed=args.speed, fps=args.fps
+        )
         print(f"3-D playback written to {path}")
         return 0
     serve(
         results,
         robot=args.robot,
+        frame=args.frame,
         speed=args.speed,
         fps=args.fps,
         open_browser=args.open,
@@ -131,9 +134,11 @@ def _cmd_compare(args: argparse.Namespace) -> int:
 
 
 def _cmd_sweep(args: argparse.Namespace) -> int:
-    from pathctl.app.sweep import parse_params, sweep
+    from pathctl.app.sweep import SUCCESS_RULE, parse_params, sweep
 
     params = parse_params(args.param)
+    if args.out is None:
+        args.out = str(Path("pathctl-out") / "sweep" / f"{Path(args.scenario).stem}.csv")
     table = sweep(
         args.scenario,
         params,
@@ -145,9 +150,13 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         limit=args.limit,
         progress=not args.no_progress,
     )
-    ok = sum(row["success"] == "True" for row in table)
-    failed = sum(row["status"] == "failed" for row in table)
-    print(f"{len(table)} runs in {args.out}: {ok} succeeded, {failed} failed to run")
+    done = [row for row in table if row["status"] != "failed"]
+    ok = sum(row["success"] == "True" for row in done)
+    failed = len(table) - len(done)
+    print(
+        f"{len(table)} runs in {args.out}: {len(done)} ran ({ok} met the success criterion:"
+        f" {SUCCESS_RULE}), {failed} failed to run"
+    )
     return 0
 
 
@@ -283,7 +292,15 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="FILE",
         help="write a self-contained HTML file (no server or network needed)",
     )
-    view.add_argument("--robot", help="the robot the run is expected to be of (checked)")
+    view.add_argument(
+        "--robot",
+        metavar="NAME_OR_URDF",
+        help="the run's robot: checked against a scenario run's, required for a run made from"
+        " Python (a URDF path, a shipped or an example-robot-data name)",
+    )
+    view.add_argument(
+        "--frame", help="with --robot: its guidance frame (default: the one recorded, or the last)"
+    )
     view.add_argument("--speed", type=float, default=1.0, help="playback speed factor (default 1)")
     view.add_argument("--fps", type=int, default=30, help="keyframes per second (default 30)")
     view.add_argument("--open", action="store_true", help="also open the page in a web browser")
@@ -306,7 +323,11 @@ def build_parser() -> argparse.ArgumentParser:
         " Table 1 by running code, and write DIR/index.html pairing each figure with the paper's"
         " claim and the numbers pathctl measured (also DIR/numbers.json and DIR/runs/*.npz).",
     )
-    rep.add_argument("--out", default="pathctl-reproduce", help="output folder")
+    rep.add_argument(
+        "--out",
+        default="pathctl-out/reproduce",
+        help="output folder (default pathctl-out/reproduce)",
+    )
     rep.add_argument("--duration", type=float, help="shorten every run to this many seconds")
     rep.add_argument(
         "--map-size", type=int, default=100, help="Fig. 13 grid: N x N configurations (default 100)"
@@ -344,7 +365,10 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="SECTION.KEY=VALUE",
         help="a fixed override for every run; repeatable",
     )
-    swp.add_argument("--out", default="pathctl-sweep.csv", help="the CSV table (appended to)")
+    swp.add_argument(
+        "--out",
+        help="the CSV table, appended to (default pathctl-out/sweep/<scenario>.csv)",
+    )
     swp.add_argument("--workers", type=int, help="local processes (default: all cores)")
     swp.add_argument("--dask", metavar="ADDRESS", help="a Dask scheduler address, or 'local'")
     swp.add_argument("--limit", type=int, help="run at most this many of the missing runs")
@@ -358,7 +382,9 @@ def build_parser() -> argparse.ArgumentParser:
         " computed-torque and adaptive controllers with Serret–Frenet and Bishop frames (RTR,"
         " helix), and write study.csv (resumable), study.md, study.json and study.png.",
     )
-    std.add_argument("--out", default="pathctl-study", help="output folder")
+    std.add_argument(
+        "--out", default="pathctl-out/study", help="output folder (default pathctl-out/study)"
+    )
     std.add_argument("--duration", type=float, default=30.0, help="seconds per run (default 30)")
     std.add_argument("--seeds", type=int, default=2, help="seeds per setting (default 2)")
     std.add_argument("--workers", type=int, help="local processes (default: all cores)")
@@ -377,7 +403,9 @@ def build_parser() -> argparse.ArgumentParser:
         " line-arc path."
         " Each is printed and written as OUT/<table>.md and .json.",
     )
-    cmp.add_argument("--out", default="pathctl-compare", help="output folder")
+    cmp.add_argument(
+        "--out", default="pathctl-out/compare", help="output folder (default pathctl-out/compare)"
+    )
     cmp.add_argument("--duration", type=float, help="shorten the runs to this many seconds")
     cmp.add_argument(
         "--only",

@@ -5,6 +5,7 @@ effort, tracking errors. ``pathctl compare`` regenerates the table."""
 from __future__ import annotations
 
 import json
+import re
 from pathlib import Path
 from typing import Any
 
@@ -66,7 +67,7 @@ def markdown(rows: list[dict[str, Any]]) -> str:
     lines = [head, "| --- | --- | --- | --- | --- | --- | --- |"]
     for r in rows:
         if "refused" in r:
-            why = r["refused"].split(";")[0].split(" (Table")[0]
+            why = cell_reason(r["refused"]).split(" (Table")[0]
             lines.append(f"| {r['path']} | {r['frame']} | refused: {why} | | | | |")
         else:
             lines.append(
@@ -110,7 +111,7 @@ def formulation_table(duration: float | None = None) -> list[dict[str, Any]]:
             try:
                 res = Scenario.load("default", over).run()
             except PathctlError as exc:
-                row["refused"] = str(exc).split(":")[0] if "projection" in str(exc) else str(exc)
+                row["refused"] = str(exc)
             else:
                 d = np.linalg.norm(res["d"], axis=1)
                 e = np.linalg.norm(res["e_xi"], axis=1)
@@ -128,6 +129,12 @@ def formulation_table(duration: float | None = None) -> list[dict[str, Any]]:
     return rows
 
 
+def cell_reason(message: str) -> str:
+    """A refusal for a table cell: its first sentence or clause, whole, with pipes escaped."""
+    first = re.split(r"(?<=[a-z)\]])(?:\. |; )", message.strip(), maxsplit=1)[0].rstrip(".")
+    return first.replace("|", "\\|")
+
+
 def formulation_markdown(rows: list[dict[str, Any]]) -> str:
     lines = [
         "| start | formulation | outcome | \\|p − r(s)\\| at the end [m] | \\|e_ξ\\| at the end [m] |"
@@ -137,7 +144,7 @@ def formulation_markdown(rows: list[dict[str, Any]]) -> str:
     for r in rows:
         if "refused" in r:
             lines.append(
-                f"| {r['start']} | {r['formulation']} | refused: {r['refused'][:90]} | | | |"
+                f"| {r['start']} | {r['formulation']} | refused: {cell_reason(r['refused'])} | | | |"
             )
             continue
         outcome = (

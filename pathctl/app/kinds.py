@@ -16,9 +16,10 @@ from pathctl.control import (
     SCurvePace,
     TrapezoidPace,
 )
+from pathctl.control.gains import auto_damping
 from pathctl.exceptions import InvalidParameterError, ZeroCurvatureError
 from pathctl.frames import Bishop, SerretFrenet
-from pathctl.frames.bishop import default_normal
+from pathctl.frames.variants import straight_start_error
 from pathctl.paths import BlendedPolyline, BSplinePath, Circle, Helix, Line, WaypointSpline
 from pathctl.robot import UnknownParameters
 
@@ -95,22 +96,9 @@ def _bspline(c: dict[str, Any]) -> BSplinePath:
 # -- frames --------------------------------------------------------------------------------------
 
 
-def _straight_start(
-    variant: str, curve, s0: float, exc: ZeroCurvatureError
-) -> InvalidParameterError:
-    """The refusal of a frame that needs N(s0) where κ(s0) = 0, with the way out spelt out."""
-    t = curve(s0, 1)
-    n1 = default_normal(curve, s0)
-    return InvalidParameterError(
-        f"[frame] variant = {variant!r} needs the normal N(s0), undefined at s0 = {s0:.4g} m where"
-        f" the curvature is {exc.kappa:.2g} 1/m (a straight piece); use variant ="
-        f' "bishop-arbitrary" with n1_0 = {np.round(n1, 4).tolist()} (any unit vector orthogonal'
-        f" to T(s0) = {np.round(t, 4).tolist()})"
-    )
-
-
 def _needs_normal(variant: str):
-    """Wrap a frame builder that reads N(s0): a zero curvature there becomes the message above."""
+    """Wrap a frame builder that reads N(s0): a zero curvature there is refused with the way out
+    (:func:`pathctl.frames.variants.straight_start_error`)."""
 
     def wrap(build):
         def guarded(c, curve, s0, span):
@@ -119,7 +107,7 @@ def _needs_normal(variant: str):
             except ZeroCurvatureError as exc:
                 if abs(exc.s - s0) > 1e-9 and variant == "serret-frenet":
                     raise
-                raise _straight_start(variant, curve, s0, exc) from exc
+                raise straight_start_error(variant, curve, s0, exc.kappa) from exc
 
         guarded.__doc__ = build.__doc__
         return guarded
@@ -222,28 +210,54 @@ def _toppra(c, robot, curve, s0, q0):
 
 # -- dynamic controllers -------------------------------------------------------------------------
 
-KD = Key("Kd", 100.0, "N·m·s/rad | N·s/m", "damping gain: scalar, per joint, or matrix")
+KD = Key(
+    "Kd",
+    "auto",
+    "N·m·s/rad | N·s/m",
+    'damping gain: scalar, per joint, matrix, or "auto" (K_d,i = bandwidth x M_ii(q0))',
+)
+BANDWIDTH = Key("bandwidth", 20.0, "1/s", 'the rate ω_d of Kd = "auto"')
 
 
-@DYNAMICS.register("computed-torque", "eq. (42)", KD)
-def _computed_torque(c, robot):
-    return ComputedTorque(robot, c["Kd"]), None
+def _damping(c: dict[str, Any], robot, q0) -> Any:
+    if isinstance(c["Kd"], str):
+        if c["Kd"] != "auto":
+            raise InvalidParameterError(
+                f'[control] Kd must be a number, a list per joint, a matrix or "auto", got {c["Kd"]!r}'
+            )
+        return auto_damping(robot, q0, float(c["bandwidth"]))
+    return c["Kd"]
+
+
+@DYNAMICS.register("computed-torque", "eq. (42)", KD, BANDWIDTH)
+def _computed_torque(c, robot, q0):
+    return ComputedTorque(robot, _damping(c, robot, q0)), None
 
 
 @DYNAMICS.register(
     "adaptive",
     "eqs. (51)-(52)",
     KD,
+    BANDWIDTH,
     Key("Gamma", 50.0, "SI", "adaptation gain: scalar, per unknown, or matrix"),
-    Key("unknown", ["q3.mcx"], "-", 'unknown parameters by name (joint.param), or "scale"'),
+    Key(
+        "unknown",
+        "scale",
+        "-",
+        'unknown parameters by name (joint.param, e.g. "q3.mcx"), or "scale": one factor on all',
+    ),
     Key("a0", None, "SI", "initial estimates (default zeros)"),
 )
-def _adaptive(c, robot):
+def _adaptive(c, robot, q0):
     if c["unknown"] == "scale":  # one unknown: the factor on every inertial parameter
         unknown = UnknownParameters.linear(
             robot, robot.parameters[:, None], np.zeros_like(robot.parameters), [1.0], ["scale"]
         )
+    elif isinstance(c["unknown"], str):
+        raise InvalidParameterError(
+            f'[control] unknown must be a list of parameter names or "scale", got {c["unknown"]!r}'
+        )
     else:
         unknown = UnknownParameters.select(robot, list(c["unknown"]))
     a0 = np.zeros(unknown.size) if c["a0"] is None else np.asarray(c["a0"], float)
-    return AdaptiveController(unknown, c["Kd"], c["Gamma"]), a0
+    return AdaptiveController(unknown, _damping(c, robot, q0), c["Gamma"]), a0

@@ -131,7 +131,7 @@ PATHS = Registry("path type", "path", "type")
 FRAMES = Registry("frame", "frame", "variant")
 #: ``[pace] type``: s_d(t). Builders take (section, robot, curve, s0, q0) -> (pace, report).
 PACES = Registry("pace type", "pace", "type")
-#: ``[control] dynamic``: the dynamic law. Builders take (section, robot) -> (law, a0 or None).
+#: ``[control] dynamic``: the dynamic law. Builders take (section, robot, q0) -> (law, a0 or None).
 DYNAMICS = Registry("dynamic controller", "control", "dynamic")
 
 REGISTRIES = {r.section: r for r in (PATHS, FRAMES, PACES, DYNAMICS)}

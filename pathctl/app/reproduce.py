@@ -653,7 +653,7 @@ Serret–Frenet, 3 Bishop initialised as Serret–Frenet, 4 Bishop initialised a
 
 
 def reproduce(
-    out: str | Path = "pathctl-reproduce",
+    out: str | Path = "pathctl-out/reproduce",
     *,
     duration: float | None = None,
     progress: bool = True,

@@ -28,7 +28,7 @@ else:  # pragma: no cover
 from pathctl.app import kinds  # noqa: F401  (registers the shipped kinds)
 from pathctl.app.registry import DYNAMICS, FRAMES, PACES, PATHS, REGISTRIES, Key
 from pathctl.control import PathFollower, frame_span
-from pathctl.control.follower import search_window, start_arc_length
+from pathctl.control.follower import check_start_limits, search_window, start_arc_length
 from pathctl.exceptions import InvalidParameterError, PathctlError, UnknownNameError
 from pathctl.frames import Frame
 from pathctl.paths import Curve, Shifted
@@ -63,7 +63,10 @@ SECTIONS: dict[str, tuple[Key, ...]] = {
         Key("Kk", 0.5, "1/s", "kinematic gain of eq. (41): scalar, diagonal or 3 x 3"),
         Key("dynamic", "computed-torque", "-", "the dynamic law"),
         Key("q_rest", None, "rad | m", "rest posture kept in the null space (default q(0))"),
-        Key("k_null", 1.0, "1/s", "null-space gain"),
+        Key("k_null", 1.0, "1/s", "null-space gain of the rest posture"),
+        Key(
+            "k_limits", 0.0, "rad²/s | m²/s", "null-space gain of the joint-limit barrier (0: off)"
+        ),
         Key("mu0", 1e-3, "SI", "manipulability below which J⁺ is damped"),
         Key("lambda_max", 0.05, "SI", "the largest damping λ"),
         Key(
@@ -102,6 +105,7 @@ SECTIONS: dict[str, tuple[Key, ...]] = {
             'saturation: per joint, a fraction of the URDF\'s, or "urdf"',
         ),
         Key("mass_factor", 1.0, "-", "the plant's inertial parameters = factor x the model's"),
+        Key("substeps", 2, "-", "RK4 steps of the plant per control period"),
         Key("guard_margin", 0.0, "-", "slow the pace below this margin (0: no guard)"),
         Key("guard_stop", 0.0, "-", "margin at which the pace stops"),
         Key("seed", 0, "-", "random seed of the noise"),
@@ -116,6 +120,12 @@ SECTIONS: dict[str, tuple[Key, ...]] = {
         Key("mu_stop", 1e-6, "SI", "stop when the manipulability falls under this"),
         Key("margin_start", 1e-3, "-", "refuse a start whose margin is under this"),
         Key("check_reach", True, "-", "refuse a path that leaves the arm's reach (before running)"),
+        Key(
+            "joint_limits",
+            "flag",
+            "-",
+            '"flag": report joints that leave their limits in the summary; "stop": end the run there',
+        ),
     ),
 }
 #: Section -> its fixed keys by name.
@@ -313,6 +323,7 @@ class Scenario:
             from pathctl.control.toppra_pace import path_ik
 
             q0 = path_ik(robot, curve, np.array([float(ini["s"])]), q0)[0]
+        check_start_limits(robot, q0)
         window = search_window(curve, ini["window"])
         if isinstance(ini["s"], str) and ini["s"] not in ("projection", "nearest"):
             raise InvalidParameterError(
@@ -335,7 +346,7 @@ class Scenario:
                 tool = [0.0, 0.0, 0.0]  # refused below with the pose task's own message
             else:
                 tool = frame.at(s0).S.T @ robot.placement(q0).rotation
-        dynamic, a0 = DYNAMICS[ctl["dynamic"]].build(ctl, robot)
+        dynamic, a0 = DYNAMICS[ctl["dynamic"]].build(ctl, robot, q0)
         guard = self["nonideal"] if self["nonideal"]["enabled"] else {}
         follower = PathFollower(
             robot,
@@ -355,6 +366,7 @@ class Scenario:
             guard_stop=float(guard.get("guard_stop", 0.0)),
             q_rest=ctl["q_rest"] if ctl["q_rest"] is not None else (q0 if robot.nv > 3 else None),
             k_null=ctl["k_null"],
+            k_limits=float(ctl["k_limits"]),
             mu0=ctl["mu0"],
             lambda_max=ctl["lambda_max"],
             tool_rotation=tool,
@@ -362,11 +374,21 @@ class Scenario:
             ks=float(ctl["ks"]),
         )
         follower.reset(q0, qdot0)  # refuses a start at a kinematic or orthogonal singularity
+        follower.check_run(duration)  # refuses a pace that leaves an open path
         if sim["check_reach"]:
             self._check_reach(robot, curve, q0, pace, duration)
         settings = {
             k: sim[k]
-            for k in ("duration", "rtol", "atol", "method", "output_rate", "margin_stop", "mu_stop")
+            for k in (
+                "duration",
+                "rtol",
+                "atol",
+                "method",
+                "output_rate",
+                "margin_stop",
+                "mu_stop",
+                "joint_limits",
+            )
         }
         return Built(robot, curve, frame, follower, qdot0, s0, a0, settings, pace_report)
 
@@ -390,7 +412,16 @@ class Scenario:
             raise InvalidParameterError(
                 f'[nonideal] torque_limit must be a list, a number or "urdf", got {limit!r}'
             )
-        keys = ("rate", "delay", "noise_q", "noise_qdot", "encoder", "mass_factor", "seed")
+        keys = (
+            "rate",
+            "delay",
+            "noise_q",
+            "noise_qdot",
+            "encoder",
+            "mass_factor",
+            "substeps",
+            "seed",
+        )
         return NonIdeal(
             torque_limit=None if limit is None else tuple(float(x) for x in limit),
             **{k: c[k] for k in keys},
@@ -424,11 +455,7 @@ class Scenario:
         meta = {
             "scenario": self.config,
             "scenario_name": self.name,
-            "robot": built.robot.name,
             "frame_variant": self["frame"]["variant"],
-            "urdf": str(Path(built.robot.urdf).resolve()) if built.robot.urdf else None,
-            "urdf_sha256": built.robot.urdf_sha256,
-            "guidance_frame": built.robot.frame,
             "pace": built.pace_report,
         }
         nonideal = self.nonideal(built.robot)
@@ -437,7 +464,8 @@ class Scenario:
             from pathctl.sim import simulate_sampled
 
             kw = {
-                k: built.settings[k] for k in ("duration", "output_rate", "margin_stop", "mu_stop")
+                k: built.settings[k]
+                for k in ("duration", "output_rate", "margin_stop", "mu_stop", "joint_limits")
             }
             return simulate_sampled(built.follower, nonideal, **start, **kw)
         return simulate(built.follower, progress=progress, **start, **built.settings)

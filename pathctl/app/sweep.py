@@ -106,7 +106,13 @@ def grid(
     return runs
 
 
-def run_one(scenario: str, overrides: list[str], tol: float = 1e-3) -> dict[str, Any]:
+#: Success tolerance on the final |e_ξ| (m).
+SUCCESS_TOL = 1e-3
+#: What a row's ``success`` means, as the summary prints it.
+SUCCESS_RULE = f"completed with final |e_xi| < {SUCCESS_TOL:g} m"
+
+
+def run_one(scenario: str, overrides: list[str], tol: float = SUCCESS_TOL) -> dict[str, Any]:
     """Run one scenario; never raises: a failure is a row with its reason."""
     from pathctl.app.scenario import Scenario
 

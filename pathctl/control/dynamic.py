@@ -44,6 +44,12 @@ class DynamicController(ABC):
     ) -> tuple[FloatArray, FloatArray]:
         """(u, d â/dt): joint forces (N·m or N, nv) and the estimates' rate (n_params)."""
 
+    @property
+    def damping(self) -> FloatArray | None:
+        """The velocity-error gain K_d (nv x nv) where the law has one: what sets the fastest rate
+        of the closed velocity loop (:func:`pathctl.control.gains.velocity_loop_rate`)."""
+        return getattr(self, "Kd", None)
+
     def lyapunov(self, a_hat: FloatArray) -> float:
         """The parameter term of the Lyapunov function (eq. 54: ½ ãᵀ Γ⁻¹ ã); 0 if not adaptive."""
         return 0.0

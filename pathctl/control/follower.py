@@ -36,9 +36,14 @@ from numpy.typing import ArrayLike
 
 from pathctl.control.dynamic import ComputedTorque, DynamicController
 from pathctl.control.kinematic import KinematicController, KinematicOutput
-from pathctl.control.pace import ConstantPace, Pace
+from pathctl.control.pace import ConstantPace, Pace, time_off_path
 from pathctl.control.path_state import PathState
-from pathctl.exceptions import InvalidParameterError, PathctlError, UnknownNameError
+from pathctl.exceptions import (
+    InvalidParameterError,
+    PathctlError,
+    ProjectionError,
+    UnknownNameError,
+)
 from pathctl.frames import Frame, make_frame
 from pathctl.paths import Curve, FloatArray
 from pathctl.robot import Robot
@@ -87,6 +92,17 @@ def frame_span(curve: Curve, s0: float, pace: Pace, duration: float) -> tuple[fl
     return (max(curve.s_min, min(lo, s0) - margin), min(curve.s_max, max(hi, s0) + margin))
 
 
+def check_start_limits(robot: Robot, q: FloatArray) -> None:
+    """Refuse a start configuration outside the joint limits, naming the joints."""
+    outside = robot.limit_violations(q)
+    if outside:
+        raise InvalidParameterError(
+            "the arm starts outside its joint limits: "
+            + ", ".join(f"{name} = {v:.4g} (limit {lim:.4g})" for name, v, lim in outside)
+            + "; start from a configuration inside them ([initial] q)"
+        )
+
+
 def start_arc_length(
     curve: Curve, p: FloatArray, rule: str | float, window: tuple[float, float]
 ) -> float:
@@ -95,7 +111,14 @@ def start_arc_length(
     end of it), or a number."""
     lo, hi = window
     if rule == "projection":
-        return curve.project(p, window=(lo, hi))
+        try:
+            return curve.project(p, window=(lo, hi))
+        except ProjectionError as exc:
+            raise ProjectionError(
+                f"{exc}; widen the window ([initial] window), or start from the nearest point"
+                ' ([initial] s = "nearest") with formulation = "non-orthogonal", which needs no'
+                " orthogonal projection"
+            ) from exc
     if rule == "nearest":
         grid = np.linspace(lo, hi, 20001)
         return float(grid[np.argmin(np.linalg.norm(curve(grid) - p, axis=1))])
@@ -315,13 +338,7 @@ class PathFollower:
         v = np.zeros(robot.nv) if v is None else self._check(v, robot.nv, "v")
         if not math.isfinite(t):
             raise InvalidParameterError(f"t must be a finite time (s), got {t!r}")
-        outside = robot.limit_violations(q)
-        if outside:
-            raise InvalidParameterError(
-                "the arm starts outside its joint limits: "
-                + ", ".join(f"{name} = {v:.4g} (limit {lim:.4g})" for name, v, lim in outside)
-                + "; start from a configuration inside them ([initial] q)"
-            )
+        check_start_limits(robot, q)
         mu = robot.manipulability(q)
         if mu < self.mu_start:
             raise InvalidParameterError(
@@ -458,6 +475,23 @@ class PathFollower:
             )
         return arr
 
+    def check_run(self, duration: float) -> None:
+        """Refuse a run of ``duration`` s (from the last reset) whose pace takes s_d off an open
+        path, saying when and what to do instead; call after :meth:`reset`."""
+        self._require_reset()
+        path = self.path
+        t_off = time_off_path(self._pace, path.s_min, path.s_max, duration)
+        if t_off is None:
+            return
+        end = "end" if self._pace(t_off)[0] > path.s_max else "start"
+        bound = path.s_max if end == "end" else path.s_min
+        raise InvalidParameterError(
+            f"the pace takes s_d past the path's {end} (s = {bound:.4g} m) at t = {t_off:.4g} s of"
+            f' the {duration:g} s run; use a pace that stops there ([pace] type = "trapezoid" or'
+            f' "toppra" with length <= {abs(bound - self._s_start):.4g} m), or a duration of at'
+            f" most {t_off:.4g} s"
+        )
+
     def _start_s(self, p: FloatArray) -> float:
         return start_arc_length(self.path, p, self.start, self.window)
 
@@ -468,10 +502,11 @@ class PathFollower:
         state = PathState.relate(self.frame(s), p, formulation)
         if not state.margin >= self.margin_start:
             hint = (
-                " The on-path formulation is singular on the path itself (δ = 0): use"
-                ' formulation = "off-path".'
+                " The on-path formulation is singular on the path itself (δ = 0): use formulation"
+                ' = "off-path", or "non-orthogonal", which has no orthogonal singularity.'
                 if formulation == "on-path"
-                else ""
+                else ' Start elsewhere, or use formulation = "non-orthogonal", which drops the'
+                " orthogonality constraint and with it this singularity."
             )
             raise InvalidParameterError(
                 f"the start is at the orthogonal singularity: margin {state.margin:.3g} <"

@@ -30,3 +30,28 @@ def gain_matrix(value: ArrayLike, size: int, name: str) -> FloatArray:
             f" {eig.min():.3g}"
         )
     return K
+
+
+def auto_damping(robot, q0: ArrayLike, bandwidth: float) -> FloatArray:
+    """Per-joint damping K_d,i = ω_d M_ii(q0) (N·m·s/rad or N·s/m) for the bandwidth ω_d (1/s).
+
+    The velocity error of eq. (42)'s closed loop obeys M ė = -(C + K_d) e; a K_d proportional to
+    M's diagonal gives every joint about the same rate ω_d, where one scalar K_d gives the light
+    distal joints rates K_d / M_ii orders of magnitude faster than the rest (a stiff system).
+    """
+    if not (np.isfinite(bandwidth) and bandwidth > 0):
+        raise InvalidParameterError(
+            f"[control] bandwidth must be a positive rate (1/s), got {bandwidth!r}"
+        )
+    return float(bandwidth) * np.diag(robot.mass_matrix(q0)).copy()
+
+
+def velocity_loop_rate(robot, q0: ArrayLike, Kd: FloatArray) -> float:
+    """The fastest rate (1/s) of the velocity loop M ė = -K_d e at q0: the largest eigenvalue of
+    M⁻¹ K_d (generalised eigenproblem K_d x = λ M x). What stiffens an explicit integrator, and what
+    times the control period decides whether the digital controller is stable (λ T < 2)."""
+    M = robot.mass_matrix(q0)
+    K = 0.5 * (Kd + Kd.T)
+    L = np.linalg.cholesky(M)
+    Li = np.linalg.inv(L)
+    return float(np.linalg.eigvalsh(Li @ K @ Li.T).max())

@@ -246,3 +246,24 @@ class SCurvePace:
     def starting_at(self, s0: float) -> SCurvePace:
         base = self.base.starting_at(s0)
         return self if base is self.base else replace(self, base=base)
+
+
+def time_off_path(pace: Pace, s_min: float, s_max: float, duration: float) -> float | None:
+    """The first time (s) in [0, duration] at which s_d leaves the path's domain [s_min, s_max]
+    (m), or None if it stays on it. Found on a grid of 2001 instants, then by bisection."""
+    lo, hi = pace.span(duration)
+    if lo >= s_min and hi <= s_max:
+        return None
+    grid = np.linspace(0.0, duration, 2001)
+    off = [not s_min <= pace(float(t))[0] <= s_max for t in grid]
+    k = off.index(True) if True in off else len(grid) - 1
+    if k == 0:
+        return 0.0
+    a, b = float(grid[k - 1]), float(grid[k])
+    for _ in range(60):
+        m = 0.5 * (a + b)
+        if s_min <= pace(m)[0] <= s_max:
+            a = m
+        else:
+            b = m
+    return b

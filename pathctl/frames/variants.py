@@ -4,13 +4,12 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 from numpy.typing import ArrayLike
 
-from pathctl.exceptions import (
-    UnknownNameError,
-)
+from pathctl.exceptions import InvalidParameterError, UnknownNameError, ZeroCurvatureError
 from pathctl.frames.base import Frame
-from pathctl.frames.bishop import Bishop
+from pathctl.frames.bishop import Bishop, default_normal
 from pathctl.frames.serret_frenet import SerretFrenet
 from pathctl.paths.base import Curve
 
@@ -40,10 +39,38 @@ def make_frame(
 
     "serret-frenet" (1); "bishop-from-sf" (2, eq. 7 with θ(s0) = theta0); "bishop-sf-init" (3,
     N1(s0) = N(s0) and transport); "bishop-arbitrary" (4, N1(s0) = ``n1_0`` if given, else N(s0)
-    rotated by ``angle`` rad about T).
+    rotated by ``angle`` rad about T). A variant that needs N(s0) where κ(s0) = 0 (a straight
+    start) is refused with the way out (:func:`straight_start_error`).
     """
+    try:
+        return _make(variant, curve, s0, span, angle, n1_0, theta0)
+    except ZeroCurvatureError as exc:
+        start = curve.s_min if s0 is None else s0
+        if variant == "serret-frenet" and abs(exc.s - start) > 1e-9:
+            raise  # SF defined at the start, undefined further on: its own message says where
+        raise straight_start_error(variant, curve, start, exc.kappa) from exc
+
+
+def straight_start_error(
+    variant: str, curve: Curve, s0: float, kappa: float
+) -> InvalidParameterError:
+    """The refusal of a frame that needs the normal N(s0) where the curvature vanishes, naming a
+    Bishop frame that works there: variant "bishop-arbitrary" with an explicit N1(s0)."""
+    t = curve(s0, 1)
+    n1 = default_normal(curve, s0)
+    return InvalidParameterError(
+        f"[frame] variant = {variant!r} needs the normal N(s0), undefined at s0 = {s0:.4g} m where"
+        f" the curvature is {kappa:.2g} 1/m (a straight piece); use variant ="
+        f' "bishop-arbitrary" with n1_0 = {np.round(n1, 4).tolist()} (any unit vector orthogonal'
+        f" to T(s0) = {np.round(t, 4).tolist()})"
+    )
+
+
+def _make(variant, curve, s0, span, angle, n1_0, theta0) -> Frame:
     if variant == "serret-frenet":
-        return SerretFrenet(curve)
+        frame = SerretFrenet(curve)
+        frame.at(curve.s_min if s0 is None else s0)  # refuse a straight start now, not mid-run
+        return frame
     if variant == "bishop-from-sf":
         return Bishop.from_serret_frenet(curve, theta0, s0=s0, span=span)
     if variant == "bishop-sf-init":

@@ -303,18 +303,32 @@ class Robot:
                 lo[joint.idx_v], hi[joint.idx_v] = a, b
         return lo, hi
 
-    def limit_violations(self, q: ArrayLike, tol: float = 1e-9) -> list[tuple[str, float, float]]:
-        """Joints of configuration q outside their position limits: (name, value, the limit)."""
-        q = self.check_q(q)
+    @property
+    def joint_units(self) -> list[str]:
+        """Per degree of freedom, the unit of its position: "m" for prismatic joints, else "rad"."""
+        units = []
+        for j in range(1, self.model.njoints):
+            kind = self.model.joints[j].shortname()
+            units.append("m" if "Prismatic" in kind or kind.startswith("JointModelP") else "rad")
+        return units
+
+    def position_limit_table(self) -> list[tuple[str, int, float, float]]:
+        """(joint name, index in q, lower, upper) for every joint with position limits."""
         lo, hi = self.position_bounds()
         out = []
         for j in range(1, self.model.njoints):
             joint = self.model.joints[j]
-            if joint.nq != 1:
-                continue
-            v, a, b = q[joint.idx_q], lo[joint.idx_v], hi[joint.idx_v]
-            if v < a - tol or v > b + tol:
-                out.append((self.model.names[j], float(v), float(a if v < a else b)))
+            if joint.nq == 1 and np.isfinite(lo[joint.idx_v]):
+                out.append((self.model.names[j], joint.idx_q, lo[joint.idx_v], hi[joint.idx_v]))
+        return out
+
+    def limit_violations(self, q: ArrayLike, tol: float = 1e-9) -> list[tuple[str, float, float]]:
+        """Joints of configuration q outside their position limits: (name, value, the limit)."""
+        q = self.check_q(q)
+        out = []
+        for name, i, a, b in self.position_limit_table():
+            if q[i] < a - tol or q[i] > b + tol:
+                out.append((name, float(q[i]), float(a if q[i] < a else b)))
         return out
 
     @property

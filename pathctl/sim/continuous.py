@@ -16,6 +16,7 @@ that instant. Signals are recorded at ``output_rate`` Hz from the integrator's d
 from __future__ import annotations
 
 import math
+import sys
 import time
 
 import numpy as np
@@ -31,6 +32,8 @@ from pathctl.sim.results import Results, stack_records
 from pathctl.sim.run import (
     SimulationStop,
     check_duration,
+    check_joint_limit_mode,
+    check_joint_limits,
     check_limits,
     record,
     run_info,
@@ -105,17 +108,27 @@ def simulate(
     mu_stop: float = 1e-6,
     progress: bool = False,
     meta: dict | None = None,
+    stiff_rate: float | None = 5_000.0,
+    joint_limits: str = "flag",
 ) -> Results:
     """Reset ``follower`` at (q0, q̇0, s0, â0) (each defaulting to the follower's own start) and
     integrate it on a Pinocchio plant over ``duration`` seconds, recording at ``output_rate`` Hz.
 
     The run stops early, keeping its record, when the singularity margin falls under
-    ``margin_stop``, the manipulability under ``mu_stop``, or the closed loop fails.
+    ``margin_stop``, the manipulability under ``mu_stop``, or the closed loop fails; with
+    ``joint_limits = "stop"`` also when q leaves the joint limits (else they are flagged).
+
+    Stiffness guard: when an explicit method (DOP853, RK45) spends more than ``stiff_rate``
+    right-hand sides per simulated second over a stretch of 0.1 s, the run goes on with LSODA
+    (which switches to an implicit BDF method when the system is stiff) from that instant; the
+    switch is in the metadata (``method_switch``) and the summary. ``None`` turns the guard off.
     """
     if method not in METHODS:
         raise UnknownNameError("integration method", method, list(METHODS))
+    check_joint_limit_mode(joint_limits)
     check_duration(duration, output_rate)
     follower.reset(q0, qdot0, 0.0, s0, a0)
+    follower.check_run(duration)
     plant = PinocchioPlant(follower.robot)
     plant.reset(*follower.reset_state)
     loop = ContinuousLoop(follower, plant)
@@ -129,9 +142,16 @@ def simulate(
     wall = time.perf_counter()
     bar = _progress(duration, progress)
     solver = METHODS[method](loop.rhs, 0.0, x0, duration, rtol=rtol, atol=atol, max_step=max_step)
+    guard = _StiffnessGuard(stiff_rate if method in ("DOP853", "RK45") else None)
+    nfev = 0
     try:
         while solver.status == "running":
             t_prev = solver.t
+            if guard.is_stiff(solver.t, nfev + solver.nfev):
+                nfev += solver.nfev
+                solver = LSODA(
+                    loop.rhs, solver.t, solver.y, duration, rtol=rtol, atol=atol, max_step=max_step
+                )
             msg = solver.step()
             if solver.status == "failed":
                 raise SimulationStop(f"the integrator failed at t = {solver.t:.6g} s: {msg}")
@@ -141,6 +161,7 @@ def simulate(
                 records.append(rec)
                 k += 1
                 check_limits(rec["t"], rec["margin"], rec["manipulability"], margin_stop, mu_stop)
+                check_joint_limits(follower, rec["t"], rec["q"], joint_limits)
             loop.check_limits(solver.t, solver.y, margin_stop, mu_stop)
             if bar is not None:
                 bar.update(solver.t - t_prev)
@@ -160,17 +181,71 @@ def simulate(
         status=status,
         reason=reason,
         wall_time=time.perf_counter() - wall,
-        rhs_evaluations=int(solver.nfev),
-        method=method,
+        rhs_evaluations=int(nfev + solver.nfev),
+        method=method if guard.switched is None else f"{method} -> LSODA",
+        **({} if guard.switched is None else {"method_switch": guard.switched}),
         rtol=rtol,
         atol=atol,
     )
     return Results(stack_records(records), info)
 
 
+class _StiffnessGuard:
+    """Watches the integrator's work per simulated second over stretches of ``window`` s."""
+
+    def __init__(self, rate: float | None, window: float = 0.1) -> None:
+        self.rate, self.window = rate, window
+        self.t0, self.n0 = 0.0, 0
+        self.switched: dict | None = None
+
+    def is_stiff(self, t: float, nfev: int) -> bool:
+        if self.rate is None or self.switched is not None or t - self.t0 < self.window:
+            return False
+        rate = (nfev - self.n0) / (t - self.t0)
+        self.t0, self.n0 = t, nfev
+        if rate <= self.rate:
+            return False
+        self.switched = {
+            "t": float(t),
+            "to": "LSODA",
+            "rhs_per_second": float(rate),
+            "why": f"{rate:.3g} right-hand sides per simulated second (> {self.rate:g}): stiff",
+        }
+        return True
+
+
+class ProgressLines:
+    """Progress as plain lines on stderr every ``every`` wall seconds, for logs and CI (where a
+    bar, which redraws one line, is not readable): simulated time, share done, wall time."""
+
+    def __init__(self, duration: float, every: float = 10.0, stream=None) -> None:
+        self.duration, self.every = duration, every
+        self.stream = sys.stderr if stream is None else stream
+        self.t = 0.0
+        self.start = self.last = time.monotonic()
+
+    def update(self, dt: float) -> None:
+        self.t += dt
+        now = time.monotonic()
+        if now - self.last >= self.every:
+            self.last = now
+            print(
+                f"simulating: t = {self.t:.3g} of {self.duration:.3g} s"
+                f" ({100 * self.t / self.duration:.0f}%), {now - self.start:.0f} s wall",
+                file=self.stream,
+                flush=True,
+            )
+
+    def close(self) -> None:
+        pass
+
+
 def _progress(duration: float, enabled: bool):
+    """A tqdm bar on a terminal, :class:`ProgressLines` elsewhere, or nothing."""
     if not enabled:
         return None
+    if not sys.stderr.isatty():
+        return ProgressLines(duration)
     from tqdm import tqdm
 
     return tqdm(

@@ -89,8 +89,28 @@ class Results:
             raise PathctlError(f"{path} is not a pathctl results file: {exc}") from exc
         return cls(arrays, meta)
 
+    def joint_limit_violations(self) -> dict[str, dict[str, float]]:
+        """Joints whose recorded position left its limits: joint -> the limit (rad or m), the
+        farthest value reached, by how much, and the first time (s) it was outside."""
+        q, t = self["q"], self["t"]
+        out = {}
+        for name, i, lo, hi in self.meta.get("position_limits", []):
+            below, above = q[:, i] < lo - 1e-6, q[:, i] > hi + 1e-6
+            if not (below.any() or above.any()):
+                continue
+            excess = np.maximum(lo - q[:, i], q[:, i] - hi)
+            k = int(np.argmax(excess))
+            out[name] = {
+                "limit": float(lo if q[k, i] < lo else hi),
+                "worst": float(q[k, i]),
+                "excess": float(excess[k]),
+                "first_t": float(t[int(np.argmax(below | above))]),
+            }
+        return out
+
     def summary(self) -> dict[str, Any]:
-        """Final and peak |e_ξ|, peak |u| per joint, smallest margin, peak |d1| (SI units)."""
+        """Final and peak |e_ξ|, peak |u| per joint, smallest margin, peak |d1| (SI units), the
+        joint-limit violations and the integrator (with its stiffness switch, if any)."""
         e = np.linalg.norm(self["e_xi"], axis=1)
         return {
             "status": self.status,
@@ -104,6 +124,9 @@ class Results:
             if np.isfinite(self["margin"]).any()
             else float("nan"),
             "peak_abs_d1": float(np.abs(self["d"][:, 0]).max()),
+            "joint_limit_violations": self.joint_limit_violations(),
+            "method": self.meta.get("method"),
+            "method_switch": self.meta.get("method_switch"),
             **(
                 {
                     "final_orientation_error": float(np.linalg.norm(self["e_o"][-1])),
@@ -117,14 +140,19 @@ class Results:
     def format_summary(self) -> str:
         s = self.summary()
         joints = self.meta.get("joint_names") or [f"u{i + 1}" for i in range(len(s["peak_abs_u"]))]
+        units = self.meta.get("joint_units") or ["rad"] * len(joints)
+        force = ["N" if unit == "m" else "N·m" for unit in units]
         lines = [
             f"status            {s['status']}" + (f" ({s['reason']})" if s["reason"] else ""),
             f"simulated time    {s['t_final']:.3f} s",
             f"|e_xi| final      {s['final_error']:.3e} m   e_xi = "
-            + ", ".join(f"{x:+.3e}" for x in s["final_e_xi"]),
+            + ", ".join(f"{x:+.3e}" for x in s["final_e_xi"])
+            + " m",
             f"|e_xi| peak       {s['peak_error']:.3e} m",
             "peak |u|          "
-            + ", ".join(f"{j}: {u:.2f}" for j, u in zip(joints, s["peak_abs_u"], strict=True)),
+            + ", ".join(
+                f"{j}: {u:.3g} {f}" for j, u, f in zip(joints, s["peak_abs_u"], force, strict=True)
+            ),
             (
                 f"smallest margin   {s['min_margin']:.4f} (distance to the orthogonal singularity)"
                 if np.isfinite(s["min_margin"])
@@ -136,6 +164,27 @@ class Results:
             lines.append(
                 f"|e_o| final/peak  {s['final_orientation_error']:.3e} /"
                 f" {s['peak_orientation_error']:.3e} rad (tool orientation error)"
+            )
+        unit_of = dict(zip(joints, units, strict=False))
+        violations = s["joint_limit_violations"]
+        if violations:
+            lines.append(
+                "joint limits      EXCEEDED: "
+                + "; ".join(
+                    f"{j} reached {v['worst']:.4g} {unit_of.get(j, '')} (limit {v['limit']:.4g},"
+                    f" from t = {v['first_t']:.3g} s)"
+                    for j, v in violations.items()
+                )
+                + ". The controllers do not enforce limits: the path or the posture asks for"
+                " these; move the path, change q(0)/q_rest, or (redundant arm) set k_limits"
+            )
+        elif self.meta.get("position_limits"):
+            lines.append("joint limits      respected throughout")
+        switch = s.get("method_switch")
+        if switch:
+            lines.append(
+                f"integrator        {s['method']}: switched at t = {switch['t']:.3g} s, {switch['why']}"
+                ' (a scalar Kd on an arm with light distal links does this; try Kd = "auto")'
             )
         return "\n".join(lines)
 

@@ -4,6 +4,7 @@ build on these and on :class:`~pathctl.control.PathFollower`, so no simulator re
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Any
 
 from pathctl.control import Command, PathFollower
@@ -30,6 +31,34 @@ def check_limits(
         raise SimulationStop(
             f"at t = {t:.6g} s the arm reached a kinematic singularity (manipulability"
             f" {manipulability:.3g} < mu_stop = {mu_stop:g})"
+        )
+
+
+#: What a run does when a recorded configuration leaves the joint limits.
+JOINT_LIMIT_MODES = ("flag", "stop")
+
+
+def check_joint_limit_mode(mode: str) -> str:
+    if mode not in JOINT_LIMIT_MODES:
+        raise InvalidParameterError(
+            f"joint_limits must be one of {', '.join(JOINT_LIMIT_MODES)} (flag the violations in the"
+            f" summary, or stop the run at the first), got {mode!r}"
+        )
+    return mode
+
+
+def check_joint_limits(follower: PathFollower, t: float, q: FloatArray, mode: str) -> None:
+    """With ``mode = "stop"``, stop the run when q is outside the joint limits (the controllers do
+    not enforce them); with "flag" the violations are found afterwards in the summary."""
+    if mode != "stop":
+        return
+    outside = follower.robot.limit_violations(q, tol=1e-6)
+    if outside:
+        name, value, limit = outside[0]
+        raise SimulationStop(
+            f"at t = {t:.6g} s joint {name} reached {value:.4g}, beyond its limit {limit:.4g}"
+            ' (joint_limits = "stop"); the path or the posture asks for it: move the path,'
+            " change q(0) or q_rest, or for a redundant arm raise [control] k_limits"
         )
 
 
@@ -79,9 +108,16 @@ def run_info(follower: PathFollower, meta: dict | None, **fields) -> dict:
     """A run's metadata: ``meta``, ``fields``, and what the follower knows (joints, frame axes,
     formulation, the dynamic law's own entries such as the adaptive unknowns)."""
     info = dict(meta or {})
+    robot = follower.robot
+    info.setdefault("robot", robot.name)
+    info.setdefault("guidance_frame", robot.frame)
+    info.setdefault("urdf", str(Path(robot.urdf).resolve()) if robot.urdf else None)
+    info.setdefault("urdf_sha256", robot.urdf_sha256)
     info.update(
         fields,
-        joint_names=follower.robot.joint_names,
+        joint_names=robot.joint_names,
+        joint_units=robot.joint_units,
+        position_limits=[[n, i, lo, hi] for n, i, lo, hi in robot.position_limit_table()],
         frame_axes=list(follower.frame.axis_names),
         formulation=follower.formulation,
     )

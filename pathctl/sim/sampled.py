@@ -20,11 +20,20 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from pathctl.control import PathFollower
+from pathctl.control.gains import velocity_loop_rate
 from pathctl.exceptions import InvalidParameterError, PathctlError
 from pathctl.paths import FloatArray
 from pathctl.sim.plant import PinocchioPlant, Plant
 from pathctl.sim.results import Results, stack_records
-from pathctl.sim.run import SimulationStop, check_command, check_duration, record, run_info
+from pathctl.sim.run import (
+    SimulationStop,
+    check_command,
+    check_duration,
+    check_joint_limit_mode,
+    check_joint_limits,
+    record,
+    run_info,
+)
 
 
 @dataclass(frozen=True)
@@ -78,6 +87,24 @@ class Sensors:
         return q, v
 
 
+def check_sampling(follower: PathFollower, rate: float) -> None:
+    """Refuse a control rate too slow for the dynamic law's damping: the sampled velocity loop
+    e_{k+1} = (I - T M⁻¹ K_d) e_k diverges when λ T > 2, λ the largest eigenvalue of M⁻¹ K_d at
+    the start (:func:`~pathctl.control.gains.velocity_loop_rate`), T = 1 / rate."""
+    Kd = follower.dynamic.damping
+    if Kd is None:
+        return
+    lam = velocity_loop_rate(follower.robot, follower.reset_state[0], Kd)
+    T = 1.0 / rate
+    if lam * T >= 2.0:
+        raise InvalidParameterError(
+            f"the digital controller is unstable at {rate:g} Hz: Kd gives the velocity loop a rate"
+            f" λ = {lam:.4g} 1/s (largest eigenvalue of M⁻¹ Kd at q0), and λ T = {lam * T:.3g} >= 2"
+            f' for T = {T:.3g} s; lower Kd (Kd = "auto" with bandwidth < {2 / T:.4g} 1/s sets'
+            f" K_d,i = bandwidth x M_ii) or raise [nonideal] rate above {lam / 2:.4g} Hz"
+        )
+
+
 def simulate_sampled(
     follower: PathFollower,
     nonideal: NonIdeal = NonIdeal(),
@@ -92,9 +119,12 @@ def simulate_sampled(
     margin_stop: float = 1e-9,
     mu_stop: float = 1e-6,
     meta: dict | None = None,
+    joint_limits: str = "flag",
 ) -> Results:
     """A run of ``follower`` stepped at ``nonideal.rate`` Hz under ``nonideal``'s effects, on
-    ``plant`` (default: Pinocchio's, scaled by ``nonideal.mass_factor``)."""
+    ``plant`` (default: Pinocchio's, scaled by ``nonideal.mass_factor``). ``joint_limits``: "flag"
+    the joints that leave their limits (in the summary) or "stop" the run there."""
+    check_joint_limit_mode(joint_limits)
     cfg = nonideal
     robot = follower.robot
     nv = robot.nv
@@ -105,6 +135,8 @@ def simulate_sampled(
     if plant is None:
         plant = PinocchioPlant(robot, mass_factor=cfg.mass_factor, substeps=cfg.substeps)
     follower.reset(q0, qdot0, 0.0, s0, a0)
+    follower.check_run(duration)
+    check_sampling(follower, cfg.rate)
     plant.reset(*follower.reset_state)
     sensors = Sensors(follower, cfg)
     T = 1.0 / cfg.rate
@@ -130,6 +162,7 @@ def simulate_sampled(
                 rec["guard"] = cmd.guard
                 records.append(rec)
                 check_command(true, margin_stop, mu_stop)
+                check_joint_limits(follower, t, q, joint_limits)
             if k == n_samples:
                 break
             plant.apply(applied)

@@ -112,20 +112,30 @@ def set_camera(vis: meshcat.Visualizer, points: FloatArray) -> None:
     vis["/Cameras/default/rotated/<object>"].set_property("position", [d, 0.75 * d, d])
 
 
-def robot_for(results: Results, robot: str | None = None) -> Robot:
-    """The robot a results file was computed with (from its scenario), checked against ``robot``."""
+def robot_for(results: Results, robot: str | None = None, frame: str | None = None) -> Robot:
+    """The robot a results file was computed with: from its scenario (checked against ``robot``
+    when given), or, for results without one (a run made from Python), ``robot`` itself: a URDF
+    path, a shipped name or an example-robot-data name, with its guidance ``frame``."""
     from pathctl.app.scenario import Scenario
 
     meta = results.meta
-    if "scenario" not in meta:
-        raise PathctlError("this results file has no scenario in its metadata: name the robot")
-    recorded = str(meta.get("robot"))
-    if robot is not None and robot != recorded and Path(robot).stem != recorded:
-        raise InvalidParameterError(
-            f"the results were computed with robot {recorded!r}, not {robot!r}; view them with"
-            f" --robot {recorded} (or without --robot)"
+    if "scenario" in meta and robot is None:
+        model = Scenario(meta["scenario"]).make_robot()
+    elif "scenario" in meta:
+        recorded = str(meta.get("robot"))
+        if robot != recorded and Path(robot).stem != recorded and robot != meta.get("urdf"):
+            raise InvalidParameterError(
+                f"the results were computed with robot {recorded!r}, not {robot!r}; view them with"
+                f" --robot {recorded} (or without --robot)"
+            )
+        model = Scenario(meta["scenario"]).make_robot()
+    elif robot is None:
+        raise PathctlError(
+            "this results file has no scenario in its metadata (a run made from Python): name its"
+            " robot with --robot NAME_OR_URDF (and --frame F for its guidance frame)"
         )
-    model = Scenario(meta["scenario"]).make_robot()
+    else:
+        model = Robot.load(robot, frame or meta.get("guidance_frame"))
     if results["q"].shape[1] != model.nq:
         raise InvalidParameterError(
             f"the results hold configurations of size {results['q'].shape[1]}, but {model.name}"
@@ -138,13 +148,14 @@ def build_playback(
     vis: meshcat.Visualizer,
     results: Results,
     robot: Robot,
-    curve: Curve,
+    curve: Curve | None,
     *,
     speed: float = 1.0,
     fps: int = 30,
     loop: bool = True,
 ) -> Playback:
-    """Fill ``vis`` with the scene of a run and its animation."""
+    """Fill ``vis`` with the scene of a run and its animation. The path is drawn from ``curve``
+    (1 m beyond the arc lengths visited), or, without one, as the recorded points r(s(t))."""
     if not (math.isfinite(speed) and speed > 0):
         raise InvalidParameterError(f"speed must be a positive factor, got {speed!r}")
     from pinocchio.visualize import MeshcatVisualizer
@@ -156,7 +167,10 @@ def build_playback(
     viz.initViewer(viewer=vis)
     viz.loadViewerModel(rootNodeName="robot")
     s = results["s"]
-    pts = _path_points(curve, float(s.min()) - 1.0, float(s.max()) + 1.0)
+    if curve is not None:
+        pts = _path_points(curve, float(s.min()) - 1.0, float(s.max()) + 1.0)
+    else:
+        pts = results["r"]
     add_path(vis["path"], pts)
     add_path(vis["trace"], results["p"], colour=0xFF7F0E)
     size = float(np.linalg.norm(pts.max(axis=0) - pts.min(axis=0)))
@@ -194,11 +208,14 @@ def build_playback(
     return Playback(len(times), sorted(path.lower() for path in anim.clips))
 
 
-def _scene_parts(results: Results, robot: str | None) -> tuple[Robot, Curve]:
+def _scene_parts(
+    results: Results, robot: str | None, frame: str | None = None
+) -> tuple[Robot, Curve | None]:
     from pathctl.app.scenario import Scenario
 
-    model = robot_for(results, robot)
-    return model, Scenario(results.meta["scenario"]).make_curve()
+    model = robot_for(results, robot, frame)
+    curve = Scenario(results.meta["scenario"]).make_curve() if "scenario" in results.meta else None
+    return model, curve
 
 
 def write_html(
@@ -206,11 +223,12 @@ def write_html(
     path: str | Path,
     *,
     robot: str | None = None,
+    frame: str | None = None,
     speed: float = 1.0,
     fps: int = 30,
 ) -> Path:
     """One self-contained HTML file with the scene and its animation (opens without a server)."""
-    model, curve = _scene_parts(results, robot)
+    model, curve = _scene_parts(results, robot, frame)
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     with meshcat_server() as vis:
@@ -223,13 +241,14 @@ def serve(
     results: Results,
     *,
     robot: str | None = None,
+    frame: str | None = None,
     speed: float = 1.0,
     fps: int = 30,
     open_browser: bool = False,
     duration: float | None = None,
 ) -> None:
     """Serve the playback on 127.0.0.1 until Ctrl-C (or ``duration`` seconds); prints the URL."""
-    model, curve = _scene_parts(results, robot)
+    model, curve = _scene_parts(results, robot, frame)
     with meshcat_server() as vis:
         playback = build_playback(vis, results, model, curve, speed=speed, fps=fps)
         hold(vis, f"{playback.frames} frames, {speed:g}x real time", open_browser, duration)
