@@ -195,7 +195,8 @@ def _read(ref: str | Path, seen: tuple[str, ...] = ()) -> dict[str, Any]:
 
 def _merge(base: dict[str, Any], over: dict[str, Any]) -> dict[str, Any]:
     """``over`` on top of ``base``, section by section. Where ``over`` selects another kind
-    (``[path] type``, say), the base's keys of its own kind are dropped, not carried over."""
+    (``[path] type``, say), the base's keys that the new kind does not declare are dropped, not
+    carried over (a circle's radius does not reach a helix; Kd stays from one law to the next)."""
     out = copy.deepcopy(base)
     for key, value in over.items():
         if isinstance(value, dict) and isinstance(out.get(key), dict):
@@ -204,7 +205,10 @@ def _merge(base: dict[str, Any], over: dict[str, Any]) -> dict[str, Any]:
             if registry is not None and registry.selector in value:
                 default = SCHEMA[key][registry.selector].default
                 if value[registry.selector] != section.get(registry.selector, default):
-                    section = {k: v for k, v in section.items() if k in SCHEMA[key]}
+                    kept = set(SCHEMA[key])
+                    if value[registry.selector] in registry:  # keys both kinds declare stay
+                        kept |= set(registry[value[registry.selector]].key_names)
+                    section = {k: v for k, v in section.items() if k in kept}
             out[key] = _merge(section, value)
         else:
             out[key] = copy.deepcopy(value)

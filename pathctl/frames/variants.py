@@ -45,7 +45,7 @@ def make_frame(
     try:
         return _make(variant, curve, s0, span, angle, n1_0, theta0)
     except ZeroCurvatureError as exc:
-        start = curve.s_min if s0 is None else s0
+        start = _start_of(curve, s0, span)
         if variant == "serret-frenet" and abs(exc.s - start) > 1e-9:
             raise  # SF defined at the start, undefined further on: its own message says where
         raise straight_start_error(variant, curve, start, exc.kappa) from exc
@@ -66,10 +66,18 @@ def straight_start_error(
     )
 
 
+def _start_of(curve: Curve, s0: float | None, span: tuple[float, float] | None) -> float:
+    if s0 is not None:
+        return float(s0)
+    if span is not None:
+        return float(span[0])
+    return curve.s_min if math.isfinite(curve.s_min) else 0.0
+
+
 def _make(variant, curve, s0, span, angle, n1_0, theta0) -> Frame:
     if variant == "serret-frenet":
         frame = SerretFrenet(curve)
-        frame.at(curve.s_min if s0 is None else s0)  # refuse a straight start now, not mid-run
+        frame.at(_start_of(curve, s0, span))  # refuse a straight start now, not mid-run
         return frame
     if variant == "bishop-from-sf":
         return Bishop.from_serret_frenet(curve, theta0, s0=s0, span=span)

@@ -92,9 +92,12 @@ class Results:
     def joint_limit_violations(self) -> dict[str, dict[str, float]]:
         """Joints whose recorded position left its limits: joint -> the limit (rad or m), the
         farthest value reached, by how much, and the first time (s) it was outside."""
+        limits = self.meta.get("position_limits", [])
+        if not limits or "q" not in self.arrays:
+            return {}
         q, t = self["q"], self["t"]
         out = {}
-        for name, i, lo, hi in self.meta.get("position_limits", []):
+        for name, i, lo, hi in limits:
             below, above = q[:, i] < lo - 1e-6, q[:, i] > hi + 1e-6
             if not (below.any() or above.any()):
                 continue

@@ -134,8 +134,10 @@ def plot_controls(runs, path: Path) -> Path:
             axes[i, 0].plot(
                 res["t"], res["u"][:, i], color=f"C{k}", lw=1.2, label=f"{k + 1} – {label}"
             )
+    units = first.meta.get("joint_units") or ["rad"] * n
     for i in range(n):
-        axes[i, 0].set_ylabel(f"u{i + 1} ({joints[i]})")
+        force = "N" if units[i] == "m" else "N·m"
+        axes[i, 0].set_ylabel(f"u{i + 1} ({joints[i]}) [{force}]", fontsize=8)
         axes[i, 0].grid(alpha=0.3)
     axes[0, 0].set_title("control torques [N·m] and forces [N]")
     axes[0, 0].legend(fontsize=8)
@@ -157,10 +159,10 @@ def plot_singularity(runs, path: Path) -> Path:
         else:
             axes[1].plot(t, res["margin"], **kw)
         axes[2].semilogy(t, np.maximum(np.abs(res["d"][:, 0]), 1e-300), **kw)
-    axes[0].set_ylabel("<dT/ds, p − r>")
+    axes[0].set_ylabel("<dT/ds, p − r> [-]")
     axes[0].axhline(1.0, color="k", ls=":", lw=0.8)
     axes[0].axhline(0.0, color="k", lw=0.5)
-    axes[1].set_ylabel("margin")
+    axes[1].set_ylabel("margin [-]")
     axes[1].set_title(
         "distance to the orthogonal singularity: 1 − δ (off-path), |δ| (on-path)", fontsize=9
     )
@@ -172,15 +174,90 @@ def plot_singularity(runs, path: Path) -> Path:
     return save(fig, path)
 
 
+def plot_convergence(runs, path: Path) -> Path:
+    """|e_ξ| (m) on a log scale over time: an exponential convergence is a straight line, its
+    slope the rate (eq. 41 with Kk = k I: e^(-k t)), and the floor shows the integrator's."""
+    runs = _runs(runs)
+    fig, ax = plt.subplots(figsize=(10, 4.2))
+    for k, (label, res) in enumerate(runs.items()):
+        e = np.linalg.norm(res["e_xi"], axis=1)
+        ax.semilogy(res["t"], np.maximum(e, 1e-300), color=f"C{k}", lw=1.2, label=f"{label}")
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("|e_ξ| [m]")
+    ax.set_title("path following error, log scale (exponential convergence: a straight line)")
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize=8)
+    return save(fig, path)
+
+
+def plot_joints(results, path: Path) -> Path:
+    """q_i(t) per joint against its position limits (dashed), in rad or m."""
+    q, t = results["q"], results["t"]
+    joints = results.meta.get("joint_names") or [f"q{i + 1}" for i in range(q.shape[1])]
+    units = results.meta.get("joint_units") or ["rad"] * len(joints)
+    limits = {name: (i, lo, hi) for name, i, lo, hi in results.meta.get("position_limits", [])}
+    n = len(joints)
+    fig, axes = plt.subplots(n, 1, figsize=(10, 1.9 * n + 0.6), sharex=True, squeeze=False)
+    for j, name in enumerate(joints):
+        ax = axes[j, 0]
+        i, lo, hi = limits.get(name, (j if q.shape[1] == n else None, None, None))
+        if i is None:  # a continuous joint of a model with nq != nv: (cos, sin) are not plotted
+            ax.text(0.5, 0.5, "continuous joint (no limits)", ha="center", transform=ax.transAxes)
+        else:
+            ax.plot(t, q[:, i], color="C0", lw=1.2)
+            if lo is not None:
+                for bound in (lo, hi):
+                    ax.axhline(bound, color="tab:red", ls="--", lw=0.9)
+                outside = (q[:, i] < lo) | (q[:, i] > hi)
+                if outside.any():
+                    ax.plot(t[outside], q[outside, i], ".", color="tab:red", ms=3)
+        ax.set_ylabel(f"{name} [{units[j]}]", fontsize=8)
+        ax.grid(alpha=0.3)
+    axes[0, 0].set_title("joint positions and their limits (dashed; red dots: outside)")
+    axes[-1, 0].set_xlabel("t [s]")
+    return save(fig, path)
+
+
+def plot_path(results, path: Path) -> Path:
+    """The guidance point p(t) against the path points r(s(t)) it follows: a 3-D view and a top
+    view (x, y), in m."""
+    p, r = results["p"], results["r"]
+    fig = plt.figure(figsize=(12, 5.2))
+    ax3 = fig.add_subplot(1, 2, 1, projection="3d")
+    ax3.plot(*r.T, color="0.3", lw=1.4, label="path r(s)")
+    ax3.plot(*p.T, color="tab:orange", lw=1.0, label="guidance point p")
+    ax3.plot(*p[0], "o", color="tab:orange", ms=5)
+    ax3.set_xlabel("x [m]")
+    ax3.set_ylabel("y [m]")
+    ax3.set_zlabel("z [m]")
+    ax3.set_title("3-D view")
+    ax3.legend(fontsize=8, loc="upper left")
+    top = fig.add_subplot(1, 2, 2)
+    top.plot(r[:, 0], r[:, 1], color="0.3", lw=1.4, label="path r(s)")
+    top.plot(p[:, 0], p[:, 1], color="tab:orange", lw=1.0, label="guidance point p")
+    top.plot(p[0, 0], p[0, 1], "o", color="tab:orange", ms=5, label="p(0)")
+    top.set_aspect("equal", adjustable="datalim")
+    top.set_xlabel("x [m]")
+    top.set_ylabel("y [m]")
+    top.set_title("top view")
+    top.grid(alpha=0.3)
+    top.legend(fontsize=8)
+    return save(fig, path)
+
+
 def plot_run(results, out: Path) -> list[Path]:
-    """The standard figures of one run, written into ``out``."""
+    """The standard figures of one run, written into ``out``: the errors (linear and log), the
+    controls, the singularity margin, the joints against their limits, and the path views."""
     out.mkdir(parents=True, exist_ok=True)
     label = str(results.meta.get("scenario_name", "run"))
     runs = {label: results}
     return [
         plot_errors(runs, out / "errors.png"),
+        plot_convergence(runs, out / "convergence.png"),
         plot_controls(runs, out / "controls.png"),
         plot_singularity(runs, out / "singularity.png"),
+        plot_joints(results, out / "joints.png"),
+        plot_path(results, out / "path.png"),
     ]
 
 

@@ -3,22 +3,27 @@
      the shoulder when stretched. Used by the tests as a robot that no scenario ships. -->
 <robot name="arm4">
   <link name="base">
+    <visual><origin xyz="0 0 0.15"/><geometry><cylinder radius="0.06" length="0.3"/></geometry></visual>
     <inertial><mass value="5.0"/><origin xyz="0 0 0.15"/>
       <inertia ixx="0.05" iyy="0.05" izz="0.02" ixy="0" ixz="0" iyz="0"/></inertial>
   </link>
   <link name="turret">
+    <visual><origin xyz="0 0 0.05"/><geometry><cylinder radius="0.05" length="0.1"/></geometry></visual>
     <inertial><mass value="2.0"/><origin xyz="0 0 0.05"/>
       <inertia ixx="0.005" iyy="0.005" izz="0.004" ixy="0" ixz="0" iyz="0"/></inertial>
   </link>
   <link name="upper_arm">
+    <visual><origin xyz="0 0 0.2"/><geometry><cylinder radius="0.03" length="0.4"/></geometry></visual>
     <inertial><mass value="1.5"/><origin xyz="0 0 0.2"/>
       <inertia ixx="0.02" iyy="0.02" izz="0.001" ixy="0" ixz="0" iyz="0"/></inertial>
   </link>
   <link name="forearm">
+    <visual><origin xyz="0 0 0.175"/><geometry><cylinder radius="0.025" length="0.35"/></geometry></visual>
     <inertial><mass value="1.0"/><origin xyz="0 0 0.175"/>
       <inertia ixx="0.01" iyy="0.01" izz="0.0005" ixy="0" ixz="0" iyz="0"/></inertial>
   </link>
   <link name="hand">
+    <visual><origin xyz="0 0 0.075"/><geometry><cylinder radius="0.02" length="0.15"/></geometry></visual>
     <inertial><mass value="0.5"/><origin xyz="0 0 0.075"/>
       <inertia ixx="0.001" iyy="0.001" izz="0.0002" ixy="0" ixz="0" iyz="0"/></inertial>
   </link>
