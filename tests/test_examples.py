@@ -66,3 +66,48 @@ def test_the_readme_loop_runs_as_printed(capsys):
     assert len(code.splitlines()) <= 20
     exec(compile(code, "README.md", "exec"), {})
     assert float(capsys.readouterr().out) < 1e-4
+
+
+def _readme_section(title: str) -> str:
+    readme = (EXAMPLES.parent / "README.md").read_text()
+    start = readme.index(f"## {title}")
+    end = readme.index("\n## ", start + 3)
+    return readme[start:end]
+
+
+def test_bring_your_own_robot_tutorial_as_printed(tmp_path):
+    """The README's tutorial followed verbatim in an empty folder: its URDF and scenario saved
+    where it says, its commands run with the installed CLI; the run converges, stays inside the
+    joint limits, and the replay is written."""
+    section = _readme_section("Bring your own robot")
+    urdf = re.search(r"```xml\n(.*?)```", section, re.S).group(1)
+    toml = re.search(r"```toml\n(.*?)```", section, re.S).group(1)
+    commands = re.search(r"```bash\n(.*?)```", section, re.S).group(1).strip().splitlines()
+    # the tutorial's URDF is the one the tests use as a robot no scenario ships
+    assert urdf == (EXAMPLES.parent / "tests" / "data" / "arm4.urdf").read_text()
+    (tmp_path / "my-arm").mkdir()
+    (tmp_path / "my-arm" / "arm4.urdf").write_text(urdf)
+    (tmp_path / "my-arm" / "circle.toml").write_text(toml)
+    cli = Path(sys.executable).parent / "pathctl"
+    outputs = []
+    for line in commands:
+        args = line.split()
+        assert args[0] == "pathctl"
+        done = subprocess.run(
+            [str(cli), *args[1:]], cwd=tmp_path, capture_output=True, text=True, timeout=600
+        )
+        assert done.returncode == 0, done.stderr
+        outputs.append(done.stdout)
+    final = float(re.search(r"\|e_xi\| final\s+([0-9.e+-]+) m", outputs[0]).group(1))
+    assert final < 1e-6
+    assert "joint limits      respected throughout" in outputs[0]
+    out = tmp_path / "my-arm" / "out"
+    for name in ("results.npz", "convergence.png", "joints.png", "path.png", "animation.html"):
+        assert (out / name).stat().st_size > 0
+    assert (out / "replay.html").stat().st_size > 10_000
+    # the results name the URDF by absolute path and hash: viewable from any folder
+    from pathctl.sim.results import Results
+
+    meta = Results.load(out / "results.npz").meta
+    assert meta["urdf"] == str((tmp_path / "my-arm" / "arm4.urdf").resolve())
+    assert len(meta["urdf_sha256"]) == 64

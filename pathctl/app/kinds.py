@@ -4,6 +4,7 @@ path types, frame variants, paces and dynamic controllers."""
 from __future__ import annotations
 
 import math
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -25,7 +26,35 @@ from pathctl.robot import UnknownParameters
 
 # -- paths ---------------------------------------------------------------------------------------
 
-POINTS = Key("points", REQUIRED, "m", "waypoints [[x, y, z], ...]")
+POINTS = Key(
+    "points", REQUIRED, "m", "waypoints [[x, y, z], ...], or a file: .csv / .txt (3 columns), .npy"
+)
+
+
+def _points(value: Any) -> Any:
+    """Waypoints given inline, or the name of a data file (resolved against the scenario's folder
+    when read from one): text with three columns separated by commas or blanks, or a .npy array."""
+    if not isinstance(value, str):
+        return value
+    path = Path(value)
+    if not path.is_file():
+        raise InvalidParameterError(f"[path] points: no data file at {path}")
+    try:
+        if path.suffix == ".npy":
+            pts = np.load(path, allow_pickle=False)
+        else:
+            text = path.read_text()
+            delimiter = "," if "," in text else None
+            pts = np.loadtxt(path, delimiter=delimiter, comments="#", ndmin=2)
+    except (OSError, ValueError) as exc:
+        raise InvalidParameterError(
+            f"[path] points: {path} is not a table of numbers: {exc}"
+        ) from exc
+    if pts.ndim != 2 or pts.shape[1] != 3:
+        raise InvalidParameterError(
+            f"[path] points: {path} must hold one point (x, y, z) per row, got shape {pts.shape}"
+        )
+    return pts
 
 
 @PATHS.register(
@@ -70,7 +99,7 @@ def _circle(c: dict[str, Any]) -> Circle:
     Key("degree", 3, "-", "3 or 5"),
 )
 def _waypoints(c: dict[str, Any]) -> WaypointSpline:
-    return WaypointSpline(c["points"], int(c["degree"]))
+    return WaypointSpline(_points(c["points"]), int(c["degree"]))
 
 
 @PATHS.register(
@@ -80,17 +109,17 @@ def _waypoints(c: dict[str, Any]) -> WaypointSpline:
     Key("blend_radius", REQUIRED, "m", "radius of the corner arcs"),
 )
 def _polyline(c: dict[str, Any]) -> BlendedPolyline:
-    return BlendedPolyline(c["points"], c["blend_radius"])
+    return BlendedPolyline(_points(c["points"]), c["blend_radius"])
 
 
 @PATHS.register(
     "bspline",
     "a clamped uniform B-spline on control points, by arc length (C^(degree-1))",
-    Key("points", REQUIRED, "m", "control points [[x, y, z], ...]"),
+    Key("points", REQUIRED, "m", "control points [[x, y, z], ...], or a data file like waypoints"),
     Key("degree", 3, "-", "2 to 5"),
 )
 def _bspline(c: dict[str, Any]) -> BSplinePath:
-    return BSplinePath(c["points"], int(c["degree"]))
+    return BSplinePath(_points(c["points"]), int(c["degree"]))
 
 
 # -- frames --------------------------------------------------------------------------------------
