@@ -168,6 +168,31 @@ def main() -> None:
         }
     )
 
+    # Issue 15's bar: panda with one scalar Kd = 20 (a stiff closed loop: rates up to ~3000 1/s on
+    # the wrist) over 20 s must finish in <= 30 s wall; the stiffness guard moves it to LSODA.
+    stiff_time, stiff = best_of(lambda: Scenario.load("panda-helix", ["control.Kd=20.0"]).run(), 1)
+    switch = stiff.meta.get("method_switch") or {}
+    rows.append(
+        {
+            "item": "panda, scalar Kd = 20, 20 s (target <= 30 s wall)",
+            "s": stiff_time,
+            "realtime_x": 20.0 / stiff_time,
+            "detail": f"{stiff.meta['method']}"
+            + (f" at t = {switch['t']:.2f} s" if switch else "")
+            + f", {stiff.meta['rhs_evaluations']} RHS,"
+            f" |e(20)| = {np.linalg.norm(stiff['e_xi'][-1]):.2e} m",
+        }
+    )
+    auto_time, auto = best_of(lambda: Scenario.load("panda-helix", ['control.Kd="auto"']).run(), 1)
+    rows.append(
+        {
+            "item": 'panda, Kd = "auto" (20/s x M_ii), 20 s',
+            "s": auto_time,
+            "realtime_x": 20.0 / auto_time,
+            "detail": f"{auto.meta['method']}, {auto.meta['rhs_evaluations']} RHS",
+        }
+    )
+
     machine = (
         f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
         f"Python {platform.python_version()}, Pinocchio {pin.__version__}"

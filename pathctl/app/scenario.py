@@ -114,7 +114,12 @@ SECTIONS: dict[str, tuple[Key, ...]] = {
         Key("duration", 30.0, "s", "simulated time"),
         Key("rtol", 1e-9, "-", "relative tolerance of the integrator"),
         Key("atol", 1e-11, "SI", "absolute tolerance of the integrator"),
-        Key("method", "DOP853", "-", "DOP853, RK45, Radau or LSODA"),
+        Key(
+            "method",
+            "DOP853",
+            "-",
+            "DOP853, RK45, Radau or LSODA (an explicit one moves to LSODA when the loop is stiff)",
+        ),
         Key("output_rate", 100.0, "Hz", "recording rate"),
         Key("margin_stop", 1e-9, "-", "stop when the margin falls under this"),
         Key("mu_stop", 1e-6, "SI", "stop when the manipulability falls under this"),
