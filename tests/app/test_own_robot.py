@@ -374,3 +374,16 @@ def test_plots_of_a_run(tmp_path):
     files = {p.name for p in plot_run(res, tmp_path)}
     assert {"convergence.png", "joints.png", "path.png", "errors.png"} <= files
     assert all((tmp_path / f).stat().st_size > 5_000 for f in files)
+
+
+def test_readme_refusal_cells_are_whole_and_current():
+    """The README's formulation table holds each refusal as compare prints it now: the first
+    sentence, whole (no reason cut mid-word)."""
+    from pathctl.app.compare import formulation_markdown, formulation_table
+
+    readme = (Path(__file__).resolve().parents[2] / "README.md").read_text()
+    rows = [line for line in formulation_markdown(formulation_table(None)).splitlines()]
+    refused = [line for line in rows if "refused:" in line]
+    assert len(refused) == 3
+    for line in refused:
+        assert line in readme
