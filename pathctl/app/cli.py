@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
+import signal
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -11,6 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from pathctl.exceptions import PathctlError
+from pathctl.files import OutputSet, write_text_atomic
 from pathctl.frames import FRAME_LABELS, FRAME_VARIANTS, make_frame
 from pathctl.frames.orientation import frame_quaternions, trajectory_length
 from pathctl.paths import Helix
@@ -23,23 +26,46 @@ def _cmd_run(args: argparse.Namespace) -> int:
     scenario = Scenario.load(args.scenario, args.set)
     out = Path(args.out) if args.out else Path("pathctl-out") / scenario.name
     print(f"scenario {scenario.name}: {scenario.config.get('description', '').strip()}")
-    results = scenario.run(progress=not args.no_progress)
-    path = results.save(out / "results.npz")
-    (out / "summary.json").write_text(json.dumps(results.summary(), indent=2))
-    print(results.format_summary())
-    print(f"results written to {path}")
-    if not args.no_plots:
-        files = plot_run(results, out)
-        print("plots written to " + ", ".join(str(f) for f in files))
-    if not args.no_html:
-        from pathctl.viz.viewer import write_html
+    # The run's files are staged and moved into `out` together once all are written: a run that
+    # fails or is interrupted leaves the previous run's files as they were.
+    with OutputSet(out) as files:
+        results = scenario.run(progress=not args.no_progress)
+        if results.status == "interrupted":
+            partial = results.save(out / "interrupted-results.npz")
+            print(
+                f"pathctl: {results.reason}; what was computed is in {partial}, the folder's"
+                " previous results are untouched",
+                file=sys.stderr,
+            )
+            raise _Interrupted(results.meta.get("signal", 2))
+        results.save(files.path("results.npz"))
+        write_text_atomic(files.path("summary.json"), json.dumps(results.summary(), indent=2))
+        print(results.format_summary())
+        if not args.no_plots:
+            plot_run(results, files.staging)
+        if not args.no_html:
+            from pathctl.viz.viewer import write_html
 
-        html = write_html(results, out / "animation.html")
-        print(f"3-D playback written to {html} (open it in a browser)")
+            write_html(results, files.path("animation.html"))
+        staged = sorted(p.name for p in files.staging.iterdir())
+    print(f"results written to {out / 'results.npz'}")
+    plots = [n for n in staged if n.endswith(".png")]
+    if plots:
+        print("plots written to " + ", ".join(str(out / n) for n in plots))
+    if "animation.html" in staged:
+        print(f"3-D playback written to {out / 'animation.html'} (open it in a browser)")
     if results.status != "completed":
         print(f"pathctl: the run stopped early: {results.reason}", file=sys.stderr)
         return 1
     return 0
+
+
+class _Interrupted(Exception):
+    """A run ended by Ctrl-C or a termination signal (its number)."""
+
+    def __init__(self, signum: int) -> None:
+        super().__init__(signum)
+        self.signum = int(signum)
 
 
 def _cmd_plot(args: argparse.Namespace) -> int:
@@ -189,6 +215,7 @@ def frames_report(
     """Frames of the helix (eq. 57) over s in [0, s_max]: figures, quaternion lengths, and a
     meshcat scene of the triads (frames.html, or served live with ``view``)."""
     from pathctl.viz.plots import plot_frames_3d, plot_quaternions
+    from pathctl.viz.static import recording_visualizer, static_html
     from pathctl.viz.viewer import frames_scene, hold, meshcat_server
 
     helix = Helix(a, b)
@@ -203,14 +230,15 @@ def frames_report(
     for label, length in lengths.items():
         print(f"  {label:<38s} {length:.4f}")
     print(f"figures written to {out}/frames_3d.png and {out}/frames_quaternions.png")
-    if html or view:
+    if html:
+        vis = recording_visualizer()
+        frames_scene(vis, frames, np.linspace(0.0, s_max, 1501))
+        write_text_atomic(out / "frames.html", static_html(vis))
+        print(f"3-D frames written to {out}/frames.html")
+    if view:
         with meshcat_server() as vis:
             frames_scene(vis, frames, np.linspace(0.0, s_max, 1501))
-            if html:
-                (out / "frames.html").write_text(vis.static_html())
-                print(f"3-D frames written to {out}/frames.html")
-            if view:
-                hold(vis, "the four frames along the helix", duration=seconds)
+            hold(vis, "the four frames along the helix", duration=seconds)
     return lengths
 
 
@@ -435,13 +463,40 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _on_signal(signum, frame) -> None:
+    """SIGTERM / SIGHUP end pathctl like Ctrl-C: through the same clean-up (a run keeps what it
+    computed, a viewer's server is stopped, a sweep cancels its queue)."""
+    global _SIGNAL
+    _SIGNAL = signum
+    raise KeyboardInterrupt
+
+
+_SIGNAL = signal.SIGINT
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
+    handlers = {}
+    for sig in (signal.SIGTERM, signal.SIGHUP):
+        with contextlib.suppress(ValueError, OSError):  # not the main thread: leave them
+            handlers[sig] = signal.signal(sig, _on_signal)
     try:
         return int(args.func(args))
     except PathctlError as exc:
         print(f"pathctl: error: {exc}", file=sys.stderr)
         return 2
+    except _Interrupted as exc:
+        return 128 + exc.signum
+    except KeyboardInterrupt:
+        print(f"pathctl: interrupted ({signal.Signals(_SIGNAL).name})", file=sys.stderr)
+        return 128 + int(_SIGNAL)
+    except OSError as exc:  # a full disk, a folder that vanished...
+        where = f" ({exc.filename})" if exc.filename else ""
+        print(f"pathctl: error: {exc.strerror or exc}{where}", file=sys.stderr)
+        return 2
+    finally:
+        for sig, handler in handlers.items():
+            signal.signal(sig, handler)
 
 
 if __name__ == "__main__":

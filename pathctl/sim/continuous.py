@@ -165,6 +165,8 @@ def simulate(
             loop.check_limits(solver.t, solver.y, margin_stop, mu_stop)
             if bar is not None:
                 bar.update(solver.t - t_prev)
+    except KeyboardInterrupt:
+        status, reason = "interrupted", f"interrupted at t = {solver.t:.6g} s"
     except SimulationStop as exc:
         status, reason = "stopped", str(exc)
         if records[-1]["t"] < solver.t and np.all(np.isfinite(solver.y)):

@@ -7,6 +7,8 @@ The file opens with plain numpy: ``np.load("run.npz")`` gives the arrays by name
 from __future__ import annotations
 
 import json
+import zipfile
+import zlib
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -15,6 +17,7 @@ from typing import Any
 import numpy as np
 
 from pathctl.exceptions import PathctlError
+from pathctl.files import atomic_path
 from pathctl.paths import FloatArray
 
 #: Recorded signals: name -> (unit, description).
@@ -70,24 +73,48 @@ class Results:
         return str(self.meta.get("reason", ""))
 
     def save(self, path: str | Path) -> Path:
-        """Write one compressed ``.npz`` (arrays plus ``meta`` as a JSON string)."""
+        """Write one compressed ``.npz`` (arrays plus ``meta`` as a JSON string), atomically: a
+        temporary file beside ``path``, flushed, then renamed (:func:`pathctl.files.atomic_path`)."""
         path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        np.savez_compressed(path, **self.arrays, meta=np.array(json.dumps(self.meta, default=str)))
+        meta = np.array(json.dumps(self.meta, default=str))
+        with atomic_path(path, suffix=".npz") as tmp:
+            np.savez_compressed(tmp, **self.arrays, meta=meta)
         return path
 
     @classmethod
     def load(cls, path: str | Path) -> Results:
+        """Read a results file; a missing, damaged or foreign file is a :class:`PathctlError`."""
         path = Path(path)
         if not path.is_file():
             raise PathctlError(f"no results file at {path}")
         try:
             with np.load(path, allow_pickle=False) as f:
+                if not hasattr(f, "files"):
+                    raise ValueError("a single array, not an archive of signals")
                 arrays = {k: f[k] for k in f.files if k != "meta"}
                 meta = json.loads(str(f["meta"])) if "meta" in f.files else {}
-        except (ValueError, OSError) as exc:
-            raise PathctlError(f"{path} is not a pathctl results file: {exc}") from exc
-        return cls(arrays, meta)
+        except (ValueError, OSError, EOFError, KeyError, zipfile.BadZipFile, zlib.error) as exc:
+            why = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+            if "pickle" in why:
+                why = "not an .npz archive"
+            raise PathctlError(f"{path} is not a readable pathctl results file ({why})") from exc
+        if not isinstance(meta, dict):
+            raise PathctlError(f"{path} is not a pathctl results file (its meta is not a table)")
+        results = cls(arrays, meta)
+        results.check(path)
+        return results
+
+    def check(self, source: str | Path = "the results") -> None:
+        """Refuse results a plot or a replay cannot use: no time axis, empty or ragged arrays."""
+        t = self.arrays.get("t")
+        if t is None or t.ndim != 1 or t.size == 0 or not np.all(np.isfinite(t)):
+            raise PathctlError(f"{source} has no usable time axis t (an empty or damaged run)")
+        ragged = [k for k, v in self.arrays.items() if v.ndim == 0 or len(v) != len(t)]
+        if ragged:
+            raise PathctlError(
+                f"{source} is inconsistent: {', '.join(ragged)} do not have one row per instant of t"
+                f" ({len(t)})"
+            )
 
     def joint_limit_violations(self) -> dict[str, dict[str, float]]:
         """Joints whose recorded position left its limits: joint -> the limit (rad or m), the

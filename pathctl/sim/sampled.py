@@ -167,6 +167,11 @@ def simulate_sampled(
                 break
             plant.apply(applied)
             plant.advance(T)
+    except KeyboardInterrupt:
+        status, reason = (
+            "interrupted",
+            f"interrupted at t = {records[-1]['t'] if records else 0:.6g} s",
+        )
     except (SimulationStop, PathctlError) as exc:
         status, reason = "stopped", str(exc)
     info = run_info(

@@ -11,16 +11,20 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from pathctl.files import atomic_path  # noqa: E402
 from pathctl.frames import Frame  # noqa: E402
 from pathctl.frames.orientation import frame_quaternions  # noqa: E402
 
 
 def save(fig, path: Path) -> Path:
-    """Lay out, write as PNG and close ``fig``."""
+    """Lay out, write as PNG (atomically: :func:`pathctl.files.atomic_path`) and close ``fig``."""
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    try:
+        with atomic_path(path, suffix=".png") as tmp:
+            fig.savefig(tmp, dpi=110, format="png")
+    finally:
+        plt.close(fig)
+    return Path(path)
 
 
 #: Colours of the frame axes, as in the paper's Fig. 18: T red, first normal blue, second green.

@@ -8,7 +8,9 @@ and loop it; keyframes are spaced so that playback runs at ``speed`` times real 
 
 :func:`write_html` saves the scene as one self-contained HTML file (no server, no network needed to
 open it); :func:`serve` keeps a meshcat server on the loopback interface until interrupted. The
-meshcat server is a subprocess and is always shut down when the scene is no longer needed.
+meshcat server is a subprocess bound to 127.0.0.1 (:mod:`pathctl.viz.meshcat_server`) and is always
+shut down when the scene is no longer needed; the HTML file needs no server at all
+(:mod:`pathctl.viz.static`).
 """
 
 from __future__ import annotations
@@ -28,10 +30,13 @@ import pinocchio as pin
 from meshcat.animation import Animation
 
 from pathctl.exceptions import InvalidParameterError, PathctlError
+from pathctl.files import write_text_atomic
 from pathctl.frames import Frame
 from pathctl.paths import Curve, FloatArray
 from pathctl.robot import Robot
 from pathctl.sim.results import Results
+from pathctl.viz.meshcat_server import start as start_server
+from pathctl.viz.static import recording_visualizer, static_html
 
 #: Colours of the triad, as in the paper's Fig. 18: T red, first normal blue, second normal green.
 TRIAD_COLOURS = (0xD62728, 0x1F77B4, 0x2CA02C)
@@ -47,21 +52,16 @@ class Playback:
 
 @contextlib.contextmanager
 def meshcat_server() -> Iterator[meshcat.Visualizer]:
-    """A meshcat Visualizer with its own server subprocess on 127.0.0.1; the server is killed on
-    exit, whatever happens (errors and Ctrl-C included). Busy ports are skipped by the server."""
-    with contextlib.redirect_stdout(io.StringIO()):
-        vis = meshcat.Visualizer()
+    """A meshcat Visualizer connected to its own server (:mod:`pathctl.viz.meshcat_server`): both
+    its sockets on 127.0.0.1, in its own process group, killed on exit whatever happens (errors,
+    Ctrl-C, SIGTERM / SIGHUP through the CLI's handlers) and, on Linux, when pathctl dies."""
+    server = start_server()
     try:
+        with contextlib.redirect_stdout(io.StringIO()):
+            vis = meshcat.Visualizer(zmq_url=server.zmq_url)
         yield vis
     finally:
-        proc = getattr(vis.window, "server_proc", None)
-        if proc is not None and proc.poll() is None:
-            proc.terminate()
-            try:
-                proc.wait(timeout=5)
-            except Exception:  # noqa: BLE001 - the server must not outlive us
-                proc.kill()
-                proc.wait(timeout=5)
+        server.stop()
 
 
 def _rotation_from_x(u: FloatArray) -> FloatArray:
@@ -231,9 +231,9 @@ def write_html(
     model, curve = _scene_parts(results, robot, frame)
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    with meshcat_server() as vis:
-        build_playback(vis, results, model, curve, speed=speed, fps=fps)
-        path.write_text(vis.static_html())
+    vis = recording_visualizer()
+    build_playback(vis, results, model, curve, speed=speed, fps=fps)
+    write_text_atomic(path, static_html(vis))
     return path
 
 

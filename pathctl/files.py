@@ -1,0 +1,141 @@
+"""Files that are whole or absent: atomic writes, a run's output set, writable-folder checks.
+
+Every file pathctl writes goes through :func:`atomic_path`: the content is written to a temporary
+name in the target's own folder, flushed to disk (fsync), then renamed over the target (rename is
+atomic within a file system). A crash, a kill -9, a full disk or Ctrl-C at any moment leaves either
+the previous file or the new one, never a torn one; the temporary file is removed on failure.
+
+:class:`OutputSet` extends this to the files of one run (results, summary, plots, page): they are
+all written into a staging folder beside the output folder and moved into place only once every one
+of them is complete, so a run that fails halfway leaves the previous run's files untouched.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import shutil
+import tempfile
+from collections.abc import Iterator
+from pathlib import Path
+
+from pathctl.exceptions import PathctlError
+
+
+def _fsync_folder(folder: Path) -> None:
+    with contextlib.suppress(OSError):
+        fd = os.open(folder, os.O_RDONLY)
+        try:
+            os.fsync(fd)
+        finally:
+            os.close(fd)
+
+
+@contextlib.contextmanager
+def atomic_path(path: str | Path, suffix: str | None = None) -> Iterator[Path]:
+    """A temporary path beside ``path`` to write to; renamed to ``path`` when the block ends
+    without error (after fsync), deleted otherwise. ``suffix`` keeps an extension that a writer
+    needs (numpy's savez appends .npz to names without it)."""
+    path = Path(path)
+    ensure_folder(path.parent)
+    fd, tmp = tempfile.mkstemp(
+        prefix=f".{path.name}.",
+        suffix=suffix if suffix is not None else path.suffix + ".tmp",
+        dir=path.parent,
+    )
+    os.close(fd)
+    tmp_path = Path(tmp)
+    try:
+        yield tmp_path
+        with open(tmp_path, "rb+") as fh:
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp_path, path)
+        _fsync_folder(path.parent)
+    finally:
+        with contextlib.suppress(FileNotFoundError):
+            tmp_path.unlink()
+
+
+def write_bytes_atomic(path: str | Path, data: bytes) -> Path:
+    with atomic_path(path) as tmp:
+        tmp.write_bytes(data)
+    return Path(path)
+
+
+def write_text_atomic(path: str | Path, text: str) -> Path:
+    return write_bytes_atomic(path, text.encode("utf-8"))
+
+
+def ensure_folder(folder: str | Path) -> Path:
+    """``folder``, created if missing, or a clear error when it cannot be (a file in the way, no
+    permission)."""
+    folder = Path(folder)
+    if folder.exists() and not folder.is_dir():
+        raise PathctlError(f"cannot write into {folder}: it is a file, not a folder")
+    for parent in folder.parents:
+        if parent.exists() and not parent.is_dir():
+            raise PathctlError(f"cannot write into {folder}: {parent} is a file, not a folder")
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise PathctlError(f"cannot create the folder {folder}: {exc.strerror or exc}") from exc
+    return folder
+
+
+def check_writable(folder: str | Path) -> Path:
+    """Refuse early (before a long simulation) an output folder that cannot be written."""
+    folder = ensure_folder(folder)
+    try:
+        fd, probe = tempfile.mkstemp(prefix=".pathctl-probe.", dir=folder)
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as exc:
+        raise PathctlError(f"cannot write into {folder}: {exc.strerror or exc}") from exc
+    return folder
+
+
+def check_output_file(path: str | Path) -> Path:
+    """An output file's path whose folder is writable and which is not a folder itself."""
+    path = Path(path)
+    if path.is_dir():
+        raise PathctlError(f"{path} is a folder; give a file name")
+    check_writable(path.parent)
+    return path
+
+
+class OutputSet:
+    """The files of one run, written into a staging folder and moved into ``folder`` together.
+
+    Use as a context manager; write each file under :attr:`staging` (with the atomic helpers or
+    directly). On a clean exit every staged file replaces its namesake in ``folder``; on an error
+    the staging folder is removed and ``folder`` keeps what it had.
+    """
+
+    def __init__(self, folder: str | Path) -> None:
+        self.folder = check_writable(folder)
+        self.staging = Path(
+            tempfile.mkdtemp(prefix=f".{self.folder.name}.staging.", dir=self.folder)
+        )
+
+    def __enter__(self) -> OutputSet:
+        return self
+
+    def __exit__(self, kind, value, tb) -> None:
+        try:
+            if kind is None:
+                self.commit()
+        finally:
+            shutil.rmtree(self.staging, ignore_errors=True)
+
+    def path(self, name: str) -> Path:
+        """Where to write ``name`` now; it lands at ``folder / name`` on commit."""
+        return self.staging / name
+
+    def final(self, name: str) -> Path:
+        return self.folder / name
+
+    def commit(self) -> None:
+        for staged in sorted(self.staging.iterdir()):
+            os.replace(staged, self.folder / staged.name)
+        _fsync_folder(self.folder)
