@@ -11,20 +11,23 @@ two-worker local cluster).
 
 from __future__ import annotations
 
-import csv
+import contextlib
 import hashlib
 import itertools
 import json
 import os
+import sys
 import time
 from collections.abc import Iterable
 from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from pathctl.exceptions import InvalidParameterError
+from pathctl.app.table import Table
+from pathctl.exceptions import InvalidParameterError, PathctlError
 
 FIELDS = [
     "id",
@@ -147,10 +150,19 @@ def run_one(scenario: str, overrides: list[str], tol: float = SUCCESS_TOL) -> di
 
 
 def read_table(path: Path) -> list[dict[str, str]]:
-    if not path.is_file():
-        return []
-    with path.open(newline="") as fh:
-        return list(csv.DictReader(fh))
+    """The whole rows of a sweep table (a torn last line or a repeated header left out)."""
+    return Table(path, FIELDS).read()
+
+
+def _worker_init() -> None:
+    """Pool workers end with the sweep: a parent-death signal (Linux), and Ctrl-C is the
+    parent's to handle (the worker ignores SIGINT; the parent cancels and terminates)."""
+    import signal
+
+    from pathctl.viz.meshcat_server import _die_with_parent
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    _die_with_parent()
 
 
 def sweep(
@@ -165,9 +177,18 @@ def sweep(
     limit: int | None = None,
     progress: bool = False,
 ) -> list[dict[str, str]]:
-    """Run the grid's runs missing from ``out`` (at most ``limit`` of them); returns the table."""
-    out = Path(out)
-    out.parent.mkdir(parents=True, exist_ok=True)
+    """Run the grid's runs missing from ``out`` (at most ``limit`` of them); returns the table.
+
+    The table is locked for the sweep (:class:`pathctl.app.table.Table`); rows are written whole
+    as runs finish. Ctrl-C (or SIGTERM through the CLI) cancels the queued runs at once and keeps
+    the finished rows. A worker process that dies (killed, out of memory, a crash in native code)
+    breaks the pool: the runs it left unfinished are run again one by one, each in a fresh worker,
+    and the one that kills its worker again becomes a "failed" row with that reason.
+    """
+    if workers is not None and workers < 1:
+        raise InvalidParameterError(f"workers must be >= 1, got {workers}")
+    if limit is not None and limit < 0:
+        raise InvalidParameterError(f"limit must be >= 0, got {limit}")
     runs = grid(scenario, params, seeds, fixed)
     seen: set[str] = set()
     for r in runs:
@@ -175,39 +196,79 @@ def sweep(
         if seed_key in seen:
             raise InvalidParameterError(f"the grid repeats a run: {r['overrides']}")
         seen.add(seed_key)
-    done = {row["id"] for row in read_table(out)}
-    todo = [r for r in runs if r["id"] not in done][: limit if limit is not None else None]
-    new_file = not out.is_file() or out.stat().st_size == 0
-    with out.open("a", newline="") as fh:
-        writer = csv.DictWriter(fh, fieldnames=FIELDS)
-        if new_file:
-            writer.writeheader()
+    table = Table(out, FIELDS)
+    bar = None
+    with table:
+        for note in table.repairs:
+            print(f"pathctl: {table.path}: {note}", file=sys.stderr)
+        done = {row["id"] for row in table.read()}
+        todo = [r for r in runs if r["id"] not in done][: limit if limit is not None else None]
 
         def write(row: dict[str, Any], run: dict[str, Any]) -> None:
             row["seed"] = run["seed"]
-            writer.writerow(row)
-            fh.flush()
+            table.append(row)
+            if bar is not None:
+                bar.update()
 
-        bar = None
         if progress and todo:
             from tqdm import tqdm
 
             bar = tqdm(total=len(todo), desc="sweep", unit="run")
-        if scheduler:
-            _on_dask(todo, scheduler, write, bar)
-        elif todo:
-            with ProcessPoolExecutor(max_workers=workers or os.cpu_count()) as pool:
-                futures = {pool.submit(run_one, r["scenario"], r["overrides"]): r for r in todo}
-                for fut in as_completed(futures):
-                    write(fut.result(), futures[fut])
-                    if bar is not None:
-                        bar.update()
-        if bar is not None:
-            bar.close()
-    return read_table(out)
+        try:
+            if scheduler:
+                _on_dask(todo, scheduler, write)
+            elif todo:
+                broken = _on_pool(todo, workers or os.cpu_count() or 1, write)
+                for run in broken:  # one at a time: find the run that kills its worker
+                    if _on_pool([run], 1, write):
+                        write(_crashed_row(run), run)
+        finally:
+            if bar is not None:
+                bar.close()
+    return read_table(Path(out))
 
 
-def _on_dask(todo: list[dict[str, Any]], scheduler: str, write, bar) -> None:
+def _crashed_row(run: dict[str, Any]) -> dict[str, Any]:
+    return {
+        "id": run["id"],
+        "scenario": run["scenario"],
+        "overrides": json.dumps(run["overrides"]),
+        "status": "failed",
+        "reason": "its worker process died while running it (killed, out of memory, or a crash)",
+        "success": False,
+        "final_error": "",
+        "peak_abs_u": "",
+        "t_final": "",
+        "wall_time": "",
+    }
+
+
+def _on_pool(todo: list[dict[str, Any]], workers: int, write) -> list[dict[str, Any]]:
+    """Run ``todo`` on a process pool, writing each row as it comes; returns the runs left
+    unfinished by a broken pool (a worker died)."""
+    pool = ProcessPoolExecutor(max_workers=min(workers, len(todo)), initializer=_worker_init)
+    futures = {pool.submit(run_one, r["scenario"], r["overrides"]): r for r in todo}
+    broken: list[dict[str, Any]] = []
+    try:
+        for fut in as_completed(futures):
+            try:
+                row = fut.result()
+            except BrokenProcessPool:
+                broken.append(futures[fut])
+                continue
+            write(row, futures[fut])
+    except BaseException:
+        # Ctrl-C / SIGTERM: drop the queue now, end the workers, keep the rows written so far.
+        pool.shutdown(wait=False, cancel_futures=True)
+        for proc in list((getattr(pool, "_processes", None) or {}).values()):
+            with contextlib.suppress(Exception):
+                proc.terminate()
+        raise
+    pool.shutdown(wait=True)
+    return broken
+
+
+def _on_dask(todo: list[dict[str, Any]], scheduler: str, write) -> None:
     from distributed import Client, LocalCluster
     from distributed import as_completed as dask_completed
 
@@ -216,15 +277,25 @@ def _on_dask(todo: list[dict[str, Any]], scheduler: str, write, bar) -> None:
         if scheduler == "local"
         else None
     )
-    client = Client(cluster if cluster is not None else scheduler)
+    try:
+        client = Client(cluster if cluster is not None else scheduler, timeout=10)
+    except (OSError, TimeoutError, ValueError) as exc:
+        if cluster is not None:
+            cluster.close()
+        raise PathctlError(
+            f"cannot reach the Dask scheduler at {scheduler!r} ({type(exc).__name__}: {exc}); give"
+            " a reachable address such as tcp://127.0.0.1:8786, or 'local'"
+        ) from exc
     try:
         futures = {
             client.submit(run_one, r["scenario"], r["overrides"], pure=False): r for r in todo
         }
-        for fut in dask_completed(list(futures)):
-            write(fut.result(), futures[fut])
-            if bar is not None:
-                bar.update()
+        try:
+            for fut in dask_completed(list(futures)):
+                write(fut.result(), futures[fut])
+        except BaseException:
+            client.cancel(list(futures))
+            raise
     finally:
         client.close()
         if cluster is not None:
