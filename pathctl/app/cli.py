@@ -13,10 +13,38 @@ from pathlib import Path
 import numpy as np
 
 from pathctl.exceptions import PathctlError
-from pathctl.files import OutputSet, write_text_atomic
+from pathctl.files import OutputSet, check_output_file, check_writable, write_text_atomic
 from pathctl.frames import FRAME_LABELS, FRAME_VARIANTS, make_frame
 from pathctl.frames.orientation import frame_quaternions, trajectory_length
 from pathctl.paths import Helix
+
+
+def _number(kind: type, lo: float, what: str, strict: bool = True):
+    """An argparse type: a finite number of ``kind`` above ``lo`` (or at least, if not strict)."""
+
+    def parse(text: str):
+        try:
+            value = kind(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not {what}") from None
+        if (
+            not (value > lo if strict else value >= lo)
+            or value != value
+            or value
+            in (
+                float("inf"),
+                float("-inf"),
+            )
+        ):
+            raise argparse.ArgumentTypeError(f"{text!r} is not {what}")
+        return value
+
+    return parse
+
+
+POSITIVE_INT = _number(int, 0, "a whole number >= 1")
+POSITIVE_FLOAT = _number(float, 0.0, "a positive number")
+COUNT = _number(int, 0, "a whole number >= 0", strict=False)
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
@@ -37,7 +65,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
                 " previous results are untouched",
                 file=sys.stderr,
             )
-            raise _Interrupted(results.meta.get("signal", 2))
+            raise _Interrupted(int(_SIGNAL))
         results.save(files.path("results.npz"))
         write_text_atomic(files.path("summary.json"), json.dumps(results.summary(), indent=2))
         print(results.format_summary())
@@ -73,7 +101,7 @@ def _cmd_plot(args: argparse.Namespace) -> int:
     from pathctl.viz.plots import plot_run
 
     results = Results.load(args.result)
-    out = Path(args.out) if args.out else Path(args.result).parent
+    out = check_writable(Path(args.out) if args.out else Path(args.result).parent)
     print(results.format_summary())
     files = plot_run(results, out)
     print("plots written to " + ", ".join(str(f) for f in files))
@@ -86,6 +114,7 @@ def _cmd_view(args: argparse.Namespace) -> int:
 
     results = Results.load(args.result)
     if args.html:
+        check_output_file(args.html)
         path = write_html(
             results, args.html, robot=args.robot, frame=args.frame, speed=args.speed, fps=args.fps
         )
@@ -329,10 +358,16 @@ def build_parser() -> argparse.ArgumentParser:
     view.add_argument(
         "--frame", help="with --robot: its guidance frame (default: the one recorded, or the last)"
     )
-    view.add_argument("--speed", type=float, default=1.0, help="playback speed factor (default 1)")
-    view.add_argument("--fps", type=int, default=30, help="keyframes per second (default 30)")
+    view.add_argument(
+        "--speed", type=POSITIVE_FLOAT, default=1.0, help="playback speed factor (default 1)"
+    )
+    view.add_argument(
+        "--fps", type=POSITIVE_INT, default=30, help="keyframes per second (default 30)"
+    )
     view.add_argument("--open", action="store_true", help="also open the page in a web browser")
-    view.add_argument("--seconds", type=float, help="stop the server after this many seconds")
+    view.add_argument(
+        "--seconds", type=POSITIVE_FLOAT, help="stop the server after this many seconds"
+    )
     view.set_defaults(func=_cmd_view)
 
     scen = sub.add_parser(
@@ -356,9 +391,14 @@ def build_parser() -> argparse.ArgumentParser:
         default="pathctl-out/reproduce",
         help="output folder (default pathctl-out/reproduce)",
     )
-    rep.add_argument("--duration", type=float, help="shorten every run to this many seconds")
     rep.add_argument(
-        "--map-size", type=int, default=100, help="Fig. 13 grid: N x N configurations (default 100)"
+        "--duration", type=POSITIVE_FLOAT, help="shorten every run to this many seconds"
+    )
+    rep.add_argument(
+        "--map-size",
+        type=_number(int, 1, "a whole number >= 2"),
+        default=100,
+        help="Fig. 13 grid: N x N configurations (default 100)",
     )
     rep.add_argument(
         "--group",
@@ -385,7 +425,9 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="SECTION.KEY=V1,V2,...",
         help="a swept key and its values (TOML syntax; lists in brackets); repeatable",
     )
-    swp.add_argument("--seeds", type=int, default=1, help="seeds per combination (default 1)")
+    swp.add_argument(
+        "--seeds", type=POSITIVE_INT, default=1, help="seeds per combination (default 1)"
+    )
     swp.add_argument(
         "--set",
         action="append",
@@ -397,9 +439,9 @@ def build_parser() -> argparse.ArgumentParser:
         "--out",
         help="the CSV table, appended to (default pathctl-out/sweep/<scenario>.csv)",
     )
-    swp.add_argument("--workers", type=int, help="local processes (default: all cores)")
+    swp.add_argument("--workers", type=POSITIVE_INT, help="local processes (default: all cores)")
     swp.add_argument("--dask", metavar="ADDRESS", help="a Dask scheduler address, or 'local'")
-    swp.add_argument("--limit", type=int, help="run at most this many of the missing runs")
+    swp.add_argument("--limit", type=COUNT, help="run at most this many of the missing runs")
     swp.add_argument("--no-progress", action="store_true", help="no progress bar")
     swp.set_defaults(func=_cmd_sweep)
 
@@ -413,9 +455,11 @@ def build_parser() -> argparse.ArgumentParser:
     std.add_argument(
         "--out", default="pathctl-out/study", help="output folder (default pathctl-out/study)"
     )
-    std.add_argument("--duration", type=float, default=30.0, help="seconds per run (default 30)")
-    std.add_argument("--seeds", type=int, default=2, help="seeds per setting (default 2)")
-    std.add_argument("--workers", type=int, help="local processes (default: all cores)")
+    std.add_argument(
+        "--duration", type=POSITIVE_FLOAT, default=30.0, help="seconds per run (default 30)"
+    )
+    std.add_argument("--seeds", type=POSITIVE_INT, default=2, help="seeds per setting (default 2)")
+    std.add_argument("--workers", type=POSITIVE_INT, help="local processes (default: all cores)")
     std.add_argument("--dask", metavar="ADDRESS", help="a Dask scheduler address, or 'local'")
     std.add_argument("--no-progress", action="store_true", help="no progress bar")
     std.set_defaults(func=_cmd_study)
@@ -434,7 +478,9 @@ def build_parser() -> argparse.ArgumentParser:
     cmp.add_argument(
         "--out", default="pathctl-out/compare", help="output folder (default pathctl-out/compare)"
     )
-    cmp.add_argument("--duration", type=float, help="shorten the runs to this many seconds")
+    cmp.add_argument(
+        "--duration", type=POSITIVE_FLOAT, help="shorten the runs to this many seconds"
+    )
     cmp.add_argument(
         "--only",
         choices=["pose", "formulations", "degrees", "paces"],
@@ -450,15 +496,26 @@ def build_parser() -> argparse.ArgumentParser:
         " frames.html: a meshcat scene with one copy of the path per frame, triads along it and"
         " one triad travelling along s (no robot).",
     )
-    frames.add_argument("--a", type=float, default=1.0, help="helix radius a in m (default 1)")
-    frames.add_argument("--b", type=float, default=0.1, help="helix pitch b in m (default 0.1)")
-    frames.add_argument("--s-max", type=float, default=30.0, help="arc length in m (default 30)")
+    frames.add_argument(
+        "--a", type=POSITIVE_FLOAT, default=1.0, help="helix radius a in m (default 1)"
+    )
+    frames.add_argument(
+        "--b",
+        type=_number(float, -1e300, "a finite number"),
+        default=0.1,
+        help="helix pitch b in m (default 0.1)",
+    )
+    frames.add_argument(
+        "--s-max", type=POSITIVE_FLOAT, default=30.0, help="arc length in m (default 30)"
+    )
     frames.add_argument("--out", default="pathctl-out/frames", help="output folder")
     frames.add_argument("--no-html", action="store_true", help="skip frames.html (meshcat scene)")
     frames.add_argument(
         "--view", action="store_true", help="serve the 3-D frames on 127.0.0.1 until Ctrl-C"
     )
-    frames.add_argument("--seconds", type=float, help="with --view: stop after this many seconds")
+    frames.add_argument(
+        "--seconds", type=POSITIVE_FLOAT, help="with --view: stop after this many seconds"
+    )
     frames.set_defaults(func=_cmd_frames)
     return parser
 

@@ -10,6 +10,19 @@ from typing import Any
 import numpy as np
 
 from pathctl.app.registry import DYNAMICS, FRAMES, PACES, PATHS, REQUIRED, Key
+from pathctl.app.types import (
+    FINITE,
+    NONNEGATIVE,
+    POSITIVE,
+    Choice,
+    Flag,
+    Gain,
+    Number,
+    Points,
+    Texts,
+    Vector,
+    either,
+)
 from pathctl.control import (
     AdaptiveController,
     ComputedTorque,
@@ -27,7 +40,11 @@ from pathctl.robot import UnknownParameters
 # -- paths ---------------------------------------------------------------------------------------
 
 POINTS = Key(
-    "points", REQUIRED, "m", "waypoints [[x, y, z], ...], or a file: .csv / .txt (3 columns), .npy"
+    "points",
+    REQUIRED,
+    "m",
+    "waypoints [[x, y, z], ...], or a file: .csv / .txt (3 columns), .npy",
+    check=Points(),
 )
 
 
@@ -60,8 +77,8 @@ def _points(value: Any) -> Any:
 @PATHS.register(
     "helix",
     "the helix of eq. (57) about the z axis, unbounded",
-    Key("a", 1.0, "m", "radius"),
-    Key("b", 0.1, "m", "rise per radian (2π b per turn)"),
+    Key("a", 1.0, "m", "radius", check=POSITIVE),
+    Key("b", 0.1, "m", "rise per radian (2π b per turn)", check=FINITE),
 )
 def _helix(c: dict[str, Any]) -> Helix:
     return Helix(c["a"], c["b"])
@@ -70,9 +87,9 @@ def _helix(c: dict[str, Any]) -> Helix:
 @PATHS.register(
     "line",
     "a straight line, unbounded or of a given length",
-    Key("origin", REQUIRED, "m", "the point at s = 0"),
-    Key("direction", REQUIRED, "-", "its direction (normalised)"),
-    Key("length", None, "m", "length from the origin (unbounded if not given)"),
+    Key("origin", REQUIRED, "m", "the point at s = 0", check=Vector(3)),
+    Key("direction", REQUIRED, "-", "its direction (normalised)", check=Vector(3)),
+    Key("length", None, "m", "length from the origin (unbounded if not given)", check=POSITIVE),
 )
 def _line(c: dict[str, Any]) -> Line:
     if c["length"] is None:
@@ -83,10 +100,10 @@ def _line(c: dict[str, Any]) -> Line:
 @PATHS.register(
     "circle",
     "a circle, s from its start point",
-    Key("center", REQUIRED, "m", "its centre"),
-    Key("radius", REQUIRED, "m", "its radius"),
-    Key("normal", None, "-", "the plane's normal (default z)"),
-    Key("start", None, "-", "direction from the centre to r(0) (default x)"),
+    Key("center", REQUIRED, "m", "its centre", check=Vector(3)),
+    Key("radius", REQUIRED, "m", "its radius", check=POSITIVE),
+    Key("normal", None, "-", "the plane's normal (default z)", check=Vector(3)),
+    Key("start", None, "-", "direction from the centre to r(0) (default x)", check=Vector(3)),
 )
 def _circle(c: dict[str, Any]) -> Circle:
     return Circle(c["center"], c["radius"], c["normal"] or (0, 0, 1), c["start"] or (1, 0, 0))
@@ -96,7 +113,7 @@ def _circle(c: dict[str, Any]) -> Circle:
     "waypoints",
     "an interpolating spline through waypoints, by arc length (degree 3: C2, 5: C4)",
     POINTS,
-    Key("degree", 3, "-", "3 or 5"),
+    Key("degree", 3, "-", "3 or 5", check=Choice((3, 5))),
 )
 def _waypoints(c: dict[str, Any]) -> WaypointSpline:
     return WaypointSpline(_points(c["points"]), int(c["degree"]))
@@ -106,7 +123,7 @@ def _waypoints(c: dict[str, Any]) -> WaypointSpline:
     "polyline",
     "line segments through waypoints, corners rounded by tangent arcs (C1)",
     POINTS,
-    Key("blend_radius", REQUIRED, "m", "radius of the corner arcs"),
+    Key("blend_radius", REQUIRED, "m", "radius of the corner arcs", check=POSITIVE),
 )
 def _polyline(c: dict[str, Any]) -> BlendedPolyline:
     return BlendedPolyline(_points(c["points"]), c["blend_radius"])
@@ -115,8 +132,14 @@ def _polyline(c: dict[str, Any]) -> BlendedPolyline:
 @PATHS.register(
     "bspline",
     "a clamped uniform B-spline on control points, by arc length (C^(degree-1))",
-    Key("points", REQUIRED, "m", "control points [[x, y, z], ...], or a data file like waypoints"),
-    Key("degree", 3, "-", "2 to 5"),
+    Key(
+        "points",
+        REQUIRED,
+        "m",
+        "control points [[x, y, z], ...], or a data file like waypoints",
+        check=Points(),
+    ),
+    Key("degree", 3, "-", "2 to 5", check=Number(2, 5, integer=True)),
 )
 def _bspline(c: dict[str, Any]) -> BSplinePath:
     return BSplinePath(_points(c["points"]), int(c["degree"]))
@@ -155,7 +178,7 @@ def _sf(c, curve, s0, span):
 @FRAMES.register(
     "bishop-from-sf",
     "Bishop from Serret–Frenet by eq. (7) (variant a)",
-    Key("theta0", 0.0, "rad", "θ(s0), the angle between N and N1 at the start"),
+    Key("theta0", 0.0, "rad", "θ(s0), the angle between N and N1 at the start", check=FINITE),
 )
 @_needs_normal("bishop-from-sf")
 def _bishop_from_sf(c, curve, s0, span):
@@ -171,8 +194,10 @@ def _bishop_sf_init(c, curve, s0, span):
 @FRAMES.register(
     "bishop-arbitrary",
     "Bishop with an arbitrary N1(s0) (variant c)",
-    Key("angle", math.pi / 3, "rad", "N1(s0) = N(s0) rotated by this angle about T"),
-    Key("n1_0", None, "-", "N1(s0) itself, orthogonal to T(s0) (instead of angle)"),
+    Key("angle", math.pi / 3, "rad", "N1(s0) = N(s0) rotated by this angle about T", check=FINITE),
+    Key(
+        "n1_0", None, "-", "N1(s0) itself, orthogonal to T(s0) (instead of angle)", check=Vector(3)
+    ),
 )
 @_needs_normal("bishop-arbitrary")
 def _bishop_arbitrary(c, curve, s0, span):
@@ -183,7 +208,7 @@ def _bishop_arbitrary(c, curve, s0, span):
 
 # -- paces ---------------------------------------------------------------------------------------
 
-LENGTH = Key("length", REQUIRED, "m", "distance travelled from s(0)")
+LENGTH = Key("length", REQUIRED, "m", "distance travelled from s(0)", check=POSITIVE)
 
 
 def _end(c: dict[str, Any], kind: str, curve, s0: float) -> float:
@@ -197,7 +222,9 @@ def _end(c: dict[str, Any], kind: str, curve, s0: float) -> float:
     return s_end
 
 
-@PACES.register("constant", "s_d = s(0) + ṡ_d t (eq. 58)", Key("sdot", 0.2, "m/s", "the pace ṡ_d"))
+@PACES.register(
+    "constant", "s_d = s(0) + ṡ_d t (eq. 58)", Key("sdot", 0.2, "m/s", "the pace ṡ_d", check=FINITE)
+)
 def _constant(c, robot, curve, s0, q0):
     return ConstantPace(float(c["sdot"]), s0), {"type": "constant"}
 
@@ -206,11 +233,11 @@ def _constant(c, robot, curve, s0, q0):
     "trapezoid",
     "rest to rest with a trapezoidal speed profile (jerk-limited S-curve with jerk)",
     LENGTH,
-    Key("v_max", REQUIRED, "m/s", "peak speed"),
-    Key("a_max", REQUIRED, "m/s²", "acceleration"),
-    Key("dwell", 0.0, "s", "rest at the far end before coming back (with back)"),
-    Key("back", False, "-", "come back to s(0) after the dwell"),
-    Key("jerk", None, "m/s³", "limit the jerk: the S-curve of the same trapezoid"),
+    Key("v_max", REQUIRED, "m/s", "peak speed", check=POSITIVE),
+    Key("a_max", REQUIRED, "m/s²", "acceleration", check=POSITIVE),
+    Key("dwell", 0.0, "s", "rest at the far end before coming back (with back)", check=NONNEGATIVE),
+    Key("back", False, "-", "come back to s(0) after the dwell", check=Flag()),
+    Key("jerk", None, "m/s³", "limit the jerk: the S-curve of the same trapezoid", check=POSITIVE),
 )
 def _trapezoid(c, robot, curve, s0, q0):
     s_end = _end(c, "trapezoid", curve, s0)
@@ -227,7 +254,7 @@ def _trapezoid(c, robot, curve, s0, q0):
     "toppra",
     "time-optimal under the URDF's velocity and effort limits (toppra)",
     LENGTH,
-    Key("factor", 0.9, "-", "fraction of the limits used"),
+    Key("factor", 0.9, "-", "fraction of the limits used", check=Number(0, 1, open_lo=True)),
 )
 def _toppra(c, robot, curve, s0, q0):
     from pathctl.control.toppra_pace import time_optimal_pace
@@ -244,8 +271,9 @@ KD = Key(
     "auto",
     "N·m·s/rad | N·s/m",
     'damping gain: scalar, per joint, matrix, or "auto" (K_d,i = bandwidth x M_ii(q0))',
+    check=either(Gain(), Choice(("auto",))),
 )
-BANDWIDTH = Key("bandwidth", 20.0, "1/s", 'the rate ω_d of Kd = "auto"')
+BANDWIDTH = Key("bandwidth", 20.0, "1/s", 'the rate ω_d of Kd = "auto"', check=POSITIVE)
 
 
 def _damping(c: dict[str, Any], robot, q0) -> Any:
@@ -268,14 +296,15 @@ def _computed_torque(c, robot, q0):
     "eqs. (51)-(52)",
     KD,
     BANDWIDTH,
-    Key("Gamma", 50.0, "SI", "adaptation gain: scalar, per unknown, or matrix"),
+    Key("Gamma", 50.0, "SI", "adaptation gain: scalar, per unknown, or matrix", check=Gain()),
     Key(
         "unknown",
         "scale",
         "-",
         'unknown parameters by name (joint.param, e.g. "q3.mcx"), or "scale": one factor on all',
+        check=either(Texts(), Choice(("scale",))),
     ),
-    Key("a0", None, "SI", "initial estimates (default zeros)"),
+    Key("a0", None, "SI", "initial estimates (default zeros)", check=Vector()),
 )
 def _adaptive(c, robot, q0):
     if c["unknown"] == "scale":  # one unknown: the factor on every inertial parameter

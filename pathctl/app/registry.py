@@ -23,6 +23,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
+from pathctl.app.types import check_key
 from pathctl.exceptions import InvalidParameterError, UnknownNameError
 
 
@@ -37,12 +38,14 @@ REQUIRED: Any = _Required()
 
 @dataclass(frozen=True)
 class Key:
-    """One scenario key: its name, default (:data:`REQUIRED` or None for optional), unit, meaning."""
+    """One scenario key: its name, default (:data:`REQUIRED` or None for optional), unit, meaning,
+    and the check of its type and range (:mod:`pathctl.app.types`), made before anything is built."""
 
     name: str
     default: Any
     unit: str
     doc: str
+    check: Any = None
 
 
 @dataclass(frozen=True)
@@ -111,6 +114,10 @@ class Registry:
         out = {k: v.default for k, v in common.items()}
         out.update(own)
         out.update({k: v for k, v in given.items() if k in common or k in own})
+        keys = {**common, **{k.name: k for k in kind.keys}}
+        for name, value in out.items():
+            if value is not REQUIRED:
+                check_key(f"[{self.section}] {name}", value, keys[name].check)
         missing = [k for k, v in out.items() if v is REQUIRED]
         if missing:
             raise InvalidParameterError(

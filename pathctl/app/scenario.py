@@ -27,6 +27,20 @@ else:  # pragma: no cover
 
 from pathctl.app import kinds  # noqa: F401  (registers the shipped kinds)
 from pathctl.app.registry import DYNAMICS, FRAMES, PACES, PATHS, REGISTRIES, Key
+from pathctl.app.types import (
+    FINITE,
+    NONNEGATIVE,
+    POSITIVE,
+    Choice,
+    Flag,
+    Gain,
+    Number,
+    Text,
+    Texts,
+    Vector,
+    check_key,
+    either,
+)
 from pathctl.control import PathFollower, frame_span
 from pathctl.control.follower import check_start_limits, search_window, start_arc_length
 from pathctl.exceptions import InvalidParameterError, PathctlError, UnknownNameError
@@ -42,49 +56,103 @@ DEFAULT_SCENARIO = "default"
 #: [pace], [control]) add the keys of the kind they select (:mod:`pathctl.app.registry`).
 SECTIONS: dict[str, tuple[Key, ...]] = {
     "robot": (
-        Key("name", "rtr", "-", "a shipped robot, an example-robot-data name, or a URDF path"),
-        Key("frame", None, "-", "the guidance frame (default: the model's last frame)"),
-        Key("lock", None, "-", "joints locked at q_lock (removed from the model)"),
-        Key("q_lock", None, "rad | m", "the locked joints' positions"),
+        Key(
+            "name",
+            "rtr",
+            "-",
+            "a shipped robot, an example-robot-data name, or a URDF path",
+            check=Text(),
+        ),
+        Key(
+            "frame", None, "-", "the guidance frame (default: the model's last frame)", check=Text()
+        ),
+        Key("lock", None, "-", "joints locked at q_lock (removed from the model)", check=Texts()),
+        Key("q_lock", None, "rad | m", "the locked joints' positions", check=Vector()),
         Key(
             "package_dirs",
             None,
             "-",
             "folders searched for package:// meshes (before the defaults)",
+            check=Texts(),
         ),
     ),
     "path": (
-        Key("type", "helix", "-", "the path's kind"),
-        Key("offset", None, "m", "translate the path by this vector"),
+        Key("type", "helix", "-", "the path's kind", check=Text()),
+        Key("offset", None, "m", "translate the path by this vector", check=Vector(3)),
     ),
-    "frame": (Key("variant", "bishop-sf-init", "-", "the local frame along the path"),),
+    "frame": (
+        Key("variant", "bishop-sf-init", "-", "the local frame along the path", check=Text()),
+    ),
     "control": (
-        Key("formulation", "off-path", "-", '"off-path", "on-path" or "non-orthogonal"'),
-        Key("Kk", 0.5, "1/s", "kinematic gain of eq. (41): scalar, diagonal or 3 x 3"),
-        Key("dynamic", "computed-torque", "-", "the dynamic law"),
-        Key("q_rest", None, "rad | m", "rest posture kept in the null space (default q(0))"),
-        Key("k_null", 1.0, "1/s", "null-space gain of the rest posture"),
         Key(
-            "k_limits", 0.0, "rad²/s | m²/s", "null-space gain of the joint-limit barrier (0: off)"
+            "formulation",
+            "off-path",
+            "-",
+            '"off-path", "on-path" or "non-orthogonal"',
+            check=Choice(("off-path", "on-path", "non-orthogonal")),
         ),
-        Key("mu0", 1e-3, "SI", "manipulability below which J⁺ is damped"),
-        Key("lambda_max", 0.05, "SI", "the largest damping λ"),
+        Key(
+            "Kk", 0.5, "1/s", "kinematic gain of eq. (41): scalar, diagonal or 3 x 3", check=Gain()
+        ),
+        Key("dynamic", "computed-torque", "-", "the dynamic law", check=Text()),
+        Key(
+            "q_rest",
+            None,
+            "rad | m",
+            "rest posture kept in the null space (default q(0))",
+            check=Vector(),
+        ),
+        Key("k_null", 1.0, "1/s", "null-space gain of the rest posture", check=NONNEGATIVE),
+        Key(
+            "k_limits",
+            0.0,
+            "rad²/s | m²/s",
+            "null-space gain of the joint-limit barrier (0: off)",
+            check=NONNEGATIVE,
+        ),
+        Key("mu0", 1e-3, "SI", "manipulability below which J⁺ is damped", check=POSITIVE),
+        Key("lambda_max", 0.05, "SI", "the largest damping λ", check=NONNEGATIVE),
         Key(
             "tool_rotation",
             None,
             "rad",
             'pose task: tool rotation relative to the frame, or "initial"',
+            check=either(Vector(3), Choice(("initial",))),
         ),
-        Key("Ko", 1.0, "1/s", "pose task: orientation gain"),
-        Key("ks", 1.0, "1/s", "non-orthogonal formulation: gain of d1 in the law for ṡ"),
+        Key("Ko", 1.0, "1/s", "pose task: orientation gain", check=POSITIVE),
+        Key(
+            "ks",
+            1.0,
+            "1/s",
+            "non-orthogonal formulation: gain of d1 in the law for ṡ",
+            check=NONNEGATIVE,
+        ),
     ),
-    "pace": (Key("type", "constant", "-", "the pace profile s_d(t)"),),
+    "pace": (Key("type", "constant", "-", "the pace profile s_d(t)", check=Text()),),
     "initial": (
-        Key("q", None, "rad | m", "q(0) (default: the neutral configuration)"),
-        Key("qdot", None, "rad/s | m/s", "q̇(0) (default zeros)"),
-        Key("s", "projection", "m", 's(0): "projection", "nearest" or a number'),
-        Key("window", [0.0, 5.0], "m", "where the start rule searches s(0)"),
-        Key("place", False, "-", "start on the path: q(0) by inverse kinematics to r(s(0))"),
+        Key("q", None, "rad | m", "q(0) (default: the neutral configuration)", check=Vector()),
+        Key("qdot", None, "rad/s | m/s", "q̇(0) (default zeros)", check=Vector()),
+        Key(
+            "s",
+            "projection",
+            "m",
+            's(0): "projection", "nearest" or a number',
+            check=either(FINITE, Choice(("projection", "nearest"))),
+        ),
+        Key(
+            "window",
+            [0.0, 5.0],
+            "m",
+            "where the start rule searches s(0)",
+            check=Vector(2, increasing=True),
+        ),
+        Key(
+            "place",
+            False,
+            "-",
+            "start on the path: q(0) by inverse kinematics to r(s(0))",
+            check=Flag(),
+        ),
     ),
     "nonideal": (
         Key(
@@ -92,44 +160,103 @@ SECTIONS: dict[str, tuple[Key, ...]] = {
             False,
             "-",
             "run the digital controller (sampled) instead of the continuous one",
+            check=Flag(),
         ),
-        Key("rate", 1000.0, "Hz", "control rate"),
-        Key("delay", 0, "samples", "delay between measurement and actuation"),
-        Key("noise_q", 0.0, "rad | m", "std of the position noise"),
-        Key("noise_qdot", 0.0, "rad/s | m/s", "std of the velocity noise"),
-        Key("encoder", 0.0, "rad | m", "position quantum (0: none)"),
+        Key("rate", 1000.0, "Hz", "control rate", check=POSITIVE),
+        Key(
+            "delay",
+            0,
+            "samples",
+            "delay between measurement and actuation",
+            check=Number(0, integer=True),
+        ),
+        Key("noise_q", 0.0, "rad | m", "std of the position noise", check=NONNEGATIVE),
+        Key("noise_qdot", 0.0, "rad/s | m/s", "std of the velocity noise", check=NONNEGATIVE),
+        Key("encoder", 0.0, "rad | m", "position quantum (0: none)", check=NONNEGATIVE),
         Key(
             "torque_limit",
             None,
             "N·m | N",
             'saturation: per joint, a fraction of the URDF\'s, or "urdf"',
+            check=either(POSITIVE, Vector(), Choice(("urdf",))),
         ),
-        Key("mass_factor", 1.0, "-", "the plant's inertial parameters = factor x the model's"),
-        Key("substeps", 2, "-", "RK4 steps of the plant per control period"),
-        Key("guard_margin", 0.0, "-", "slow the pace below this margin (0: no guard)"),
-        Key("guard_stop", 0.0, "-", "margin at which the pace stops"),
-        Key("seed", 0, "-", "random seed of the noise"),
+        Key(
+            "mass_factor",
+            1.0,
+            "-",
+            "the plant's inertial parameters = factor x the model's",
+            check=POSITIVE,
+        ),
+        Key(
+            "substeps",
+            2,
+            "-",
+            "RK4 steps of the plant per control period",
+            check=Number(1, integer=True),
+        ),
+        Key(
+            "guard_margin",
+            0.0,
+            "-",
+            "slow the pace below this margin (0: no guard)",
+            check=NONNEGATIVE,
+        ),
+        Key("guard_stop", 0.0, "-", "margin at which the pace stops", check=NONNEGATIVE),
+        Key("seed", 0, "-", "random seed of the noise", check=Number(0, integer=True)),
     ),
     "simulation": (
-        Key("duration", 30.0, "s", "simulated time"),
-        Key("rtol", 1e-9, "-", "relative tolerance of the integrator"),
-        Key("atol", 1e-11, "SI", "absolute tolerance of the integrator"),
+        Key("duration", 30.0, "s", "simulated time", check=POSITIVE),
+        Key(
+            "rtol",
+            1e-9,
+            "-",
+            "relative tolerance of the integrator",
+            check=Number(0, 1, open_lo=True, open_hi=True),
+        ),
+        Key("atol", 1e-11, "SI", "absolute tolerance of the integrator", check=POSITIVE),
         Key(
             "method",
             "DOP853",
             "-",
             "DOP853, RK45, Radau or LSODA (an explicit one moves to LSODA when the loop is stiff)",
+            check=Choice(("DOP853", "RK45", "Radau", "LSODA")),
         ),
-        Key("output_rate", 100.0, "Hz", "recording rate"),
-        Key("margin_stop", 1e-9, "-", "stop when the margin falls under this"),
-        Key("mu_stop", 1e-6, "SI", "stop when the manipulability falls under this"),
-        Key("margin_start", 1e-3, "-", "refuse a start whose margin is under this"),
-        Key("check_reach", True, "-", "refuse a path that leaves the arm's reach (before running)"),
+        Key("output_rate", 100.0, "Hz", "recording rate", check=POSITIVE),
+        Key("margin_stop", 1e-9, "-", "stop when the margin falls under this", check=NONNEGATIVE),
+        Key(
+            "mu_stop",
+            1e-6,
+            "SI",
+            "stop when the manipulability falls under this",
+            check=NONNEGATIVE,
+        ),
+        Key(
+            "margin_start",
+            1e-3,
+            "-",
+            "refuse a start whose margin is under this",
+            check=NONNEGATIVE,
+        ),
+        Key(
+            "check_reach",
+            True,
+            "-",
+            "refuse a path that leaves the arm's reach (before running)",
+            check=Flag(),
+        ),
+        Key(
+            "max_wall",
+            None,
+            "s",
+            "stop the run after this much wall time (default: no limit)",
+            check=POSITIVE,
+        ),
         Key(
             "joint_limits",
             "flag",
             "-",
             '"flag": report joints that leave their limits in the summary; "stop": end the run there',
+            check=Choice(("flag", "stop")),
         ),
     ),
 }
@@ -273,6 +400,7 @@ class Scenario:
         out: dict[str, Any] = {}
         for key, value in cfg.items():
             if key in TOP_LEVEL:
+                check_key(key, value, Text())
                 out[key] = value
             elif key not in SCHEMA:
                 raise UnknownNameError("scenario section", key, [*TOP_LEVEL, *SCHEMA])
@@ -288,6 +416,8 @@ class Scenario:
                 if key not in keys:
                     raise UnknownNameError(f"key of [{section}]", key, list(keys))
             out[section] = {**{k: v.default for k, v in keys.items()}, **given}
+            for key, value in given.items():
+                check_key(f"[{section}] {key}", value, keys[key].check)
         return out
 
     def __getitem__(self, section: str) -> dict[str, Any]:
@@ -397,6 +527,7 @@ class Scenario:
                 "margin_stop",
                 "mu_stop",
                 "joint_limits",
+                "max_wall",
             )
         }
         return Built(robot, curve, frame, follower, qdot0, s0, a0, settings, pace_report)
@@ -474,7 +605,14 @@ class Scenario:
 
             kw = {
                 k: built.settings[k]
-                for k in ("duration", "output_rate", "margin_stop", "mu_stop", "joint_limits")
+                for k in (
+                    "duration",
+                    "output_rate",
+                    "margin_stop",
+                    "mu_stop",
+                    "joint_limits",
+                    "max_wall",
+                )
             }
             return simulate_sampled(built.follower, nonideal, **start, **kw)
         return simulate(built.follower, progress=progress, **start, **built.settings)

@@ -71,6 +71,10 @@ def _normal_binormal(curve: Curve, s: float, kappa_tol: float = 1e-9) -> tuple[F
     return n, np.cross(t, n)
 
 
+#: The most nodes a Bishop table may hold: 100 km of path at the default 0.25-m spacing.
+MAX_NODES = 400_000
+
+
 def default_normal(curve: Curve, s: float) -> FloatArray:
     """A unit vector orthogonal to T(s): the world axis least aligned with T, made orthogonal to
     it (the N1(s0) a Bishop frame takes when none is given; defined where κ = 0 too)."""
@@ -144,6 +148,12 @@ class Bishop(Frame):
             n1_0 = self._default_normal(s0)
         self.n1_0 = self._check_initial_normal(n1_0, s0)
         n = max(2, int(math.ceil((hi - lo) / node_spacing)) + 1)
+        if n > MAX_NODES:
+            raise InvalidParameterError(
+                f"the Bishop frame's table would need {n:.3g} nodes to span {hi - lo:.4g} m of the"
+                f" path (one per {node_spacing:g} m, at most {MAX_NODES:.0e}): is the pace (ṡ_d x"
+                " duration) meant to cover that much? Shorten the run or slow the pace"
+            )
         inner = curve.breakpoints
         inner = inner[(inner > lo) & (inner < hi)]
         self._nodes = np.unique(np.concatenate([np.linspace(lo, hi, n), inner, [s0]]))

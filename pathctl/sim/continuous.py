@@ -25,10 +25,10 @@ from numpy.typing import ArrayLike
 from scipy.integrate import DOP853, LSODA, RK45, Radau
 
 from pathctl.control import Command, PathFollower
-from pathctl.exceptions import PathctlError, UnknownNameError
+from pathctl.exceptions import InvalidParameterError, PathctlError, UnknownNameError
 from pathctl.paths import FloatArray
 from pathctl.sim.plant import PinocchioPlant
-from pathctl.sim.results import Results, stack_records
+from pathctl.sim.results import Recorder, Results
 from pathctl.sim.run import (
     SimulationStop,
     check_duration,
@@ -110,6 +110,9 @@ def simulate(
     meta: dict | None = None,
     stiff_rate: float | None = 5_000.0,
     joint_limits: str = "flag",
+    max_wall: float | None = None,
+    max_rate: float = 500_000.0,
+    max_records: int = 200_000,
 ) -> Results:
     """Reset ``follower`` at (q0, q̇0, s0, â0) (each defaulting to the follower's own start) and
     integrate it on a Pinocchio plant over ``duration`` seconds, recording at ``output_rate`` Hz.
@@ -122,6 +125,11 @@ def simulate(
     right-hand sides per simulated second over a stretch of 0.1 s, the run goes on with LSODA
     (which switches to an implicit BDF method when the system is stiff) from that instant; the
     switch is in the metadata (``method_switch``) and the summary. ``None`` turns the guard off.
+
+    Bounded work: the run stops (keeping its record) when LSODA too needs more than ``max_rate``
+    right-hand sides per simulated second — a gain far too high, or a diverging loop — or when it has
+    taken ``max_wall`` seconds of wall time. The record holds at most ``max_records`` instants
+    (:class:`~pathctl.sim.results.Recorder` halves the recording rate when it would hold more).
     """
     if method not in METHODS:
         raise UnknownNameError("integration method", method, list(METHODS))
@@ -136,17 +144,27 @@ def simulate(
     x0 = loop.pack(q, v, follower.s, follower.a_hat)
     t_out = np.arange(0.0, duration, 1.0 / output_rate)
     t_out = np.append(t_out, duration) if t_out[-1] < duration - 1e-12 else t_out
-    records = [loop.record(0.0, x0)]
+    records = Recorder(max_records)
+    records.append(loop.record(0.0, x0))
     k = 1
     status, reason = "completed", ""
     wall = time.perf_counter()
     bar = _progress(duration, progress)
     solver = METHODS[method](loop.rhs, 0.0, x0, duration, rtol=rtol, atol=atol, max_step=max_step)
-    guard = _StiffnessGuard(stiff_rate if method in ("DOP853", "RK45") else None)
+    guard = _StiffnessGuard(stiff_rate if method in ("DOP853", "RK45") else None, max_rate)
+    if max_wall is not None and not (max_wall > 0):
+        raise InvalidParameterError(
+            f"max_wall must be a positive number of seconds, got {max_wall}"
+        )
     nfev = 0
     try:
         while solver.status == "running":
             t_prev = solver.t
+            if max_wall is not None and time.perf_counter() - wall > max_wall:
+                raise SimulationStop(
+                    f"at t = {solver.t:.6g} s the run reached max_wall = {max_wall:g} s of wall time"
+                    f" ({nfev + solver.nfev} right-hand sides); {guard.hint}"
+                )
             if guard.is_stiff(solver.t, nfev + solver.nfev):
                 nfev += solver.nfev
                 solver = LSODA(
@@ -158,7 +176,7 @@ def simulate(
             dense = solver.dense_output()
             while k < len(t_out) and t_out[k] <= solver.t + 1e-12:
                 rec = loop.record(float(t_out[k]), dense(t_out[k]))
-                records.append(rec)
+                records.append(rec, force=k == len(t_out) - 1)
                 k += 1
                 check_limits(rec["t"], rec["margin"], rec["manipulability"], margin_stop, mu_stop)
                 check_joint_limits(follower, rec["t"], rec["q"], joint_limits)
@@ -169,9 +187,9 @@ def simulate(
         status, reason = "interrupted", f"interrupted at t = {solver.t:.6g} s"
     except SimulationStop as exc:
         status, reason = "stopped", str(exc)
-        if records[-1]["t"] < solver.t and np.all(np.isfinite(solver.y)):
+        if records.last["t"] < solver.t and np.all(np.isfinite(solver.y)):
             try:
-                records.append(loop.record(solver.t, solver.y))
+                records.append(loop.record(solver.t, solver.y), force=True)
             except PathctlError:
                 pass
     finally:
@@ -189,31 +207,49 @@ def simulate(
         rtol=rtol,
         atol=atol,
     )
-    return Results(stack_records(records), info)
+    if records.decimation > 1:
+        info["recording_decimated"] = records.decimation
+    return Results(records.stacked(), info)
 
 
 class _StiffnessGuard:
-    """Watches the integrator's work per simulated second over stretches of ``window`` s."""
+    """Watches the integrator's work per simulated second, over stretches of ``window`` s or of
+    ``count`` right-hand sides, whichever comes first (a loop stiff enough to take 10⁻⁹ s steps is
+    noticed after ``count`` evaluations, not after 0.1 s)."""
 
-    def __init__(self, rate: float | None, window: float = 0.1) -> None:
-        self.rate, self.window = rate, window
+    hint = (
+        "a gain far too high (Kk, Kd, Gamma) or a diverging loop is the likely cause: lower the"
+        ' gains (Kd = "auto" suits the arm\'s inertia) or shorten the run'
+    )
+
+    def __init__(
+        self, rate: float | None, max_rate: float, window: float = 0.1, count: int = 2000
+    ) -> None:
+        self.rate, self.max_rate, self.window, self.count = rate, max_rate, window, count
         self.t0, self.n0 = 0.0, 0
         self.switched: dict | None = None
 
     def is_stiff(self, t: float, nfev: int) -> bool:
-        if self.rate is None or self.switched is not None or t - self.t0 < self.window:
+        """True once, when an explicit method should hand over to LSODA; raises
+        :class:`SimulationStop` when even LSODA works beyond ``max_rate``."""
+        if t - self.t0 < self.window and nfev - self.n0 < self.count:
             return False
-        rate = (nfev - self.n0) / (t - self.t0)
+        rate = (nfev - self.n0) / max(t - self.t0, 1e-300)
         self.t0, self.n0 = t, nfev
-        if rate <= self.rate:
-            return False
-        self.switched = {
-            "t": float(t),
-            "to": "LSODA",
-            "rhs_per_second": float(rate),
-            "why": f"{rate:.3g} right-hand sides per simulated second (> {self.rate:g}): stiff",
-        }
-        return True
+        if self.rate is not None and self.switched is None and rate > self.rate:
+            self.switched = {
+                "t": float(t),
+                "to": "LSODA",
+                "rhs_per_second": float(rate),
+                "why": f"{rate:.3g} right-hand sides per simulated second (> {self.rate:g}): stiff",
+            }
+            return True
+        if (self.switched is not None or self.rate is None) and rate > self.max_rate:
+            raise SimulationStop(
+                f"at t = {t:.6g} s the integrator needs {rate:.3g} right-hand sides per simulated"
+                f" second (cap {self.max_rate:g}); {self.hint}"
+            )
+        return False
 
 
 class ProgressLines:

@@ -24,7 +24,7 @@ from pathctl.control.gains import velocity_loop_rate
 from pathctl.exceptions import InvalidParameterError, PathctlError
 from pathctl.paths import FloatArray
 from pathctl.sim.plant import PinocchioPlant, Plant
-from pathctl.sim.results import Results, stack_records
+from pathctl.sim.results import Recorder, Results
 from pathctl.sim.run import (
     SimulationStop,
     check_command,
@@ -91,11 +91,18 @@ def check_sampling(follower: PathFollower, rate: float) -> None:
     """Refuse a control rate too slow for the dynamic law's damping: the sampled velocity loop
     e_{k+1} = (I - T M⁻¹ K_d) e_k diverges when λ T > 2, λ the largest eigenvalue of M⁻¹ K_d at
     the start (:func:`~pathctl.control.gains.velocity_loop_rate`), T = 1 / rate."""
+    T = 1.0 / rate
+    kk = float(np.abs(np.linalg.eigvals(follower.kinematic.Kk)).max())
+    if kk * T >= 2.0:
+        raise InvalidParameterError(
+            f"the digital controller is unstable at {rate:g} Hz: the kinematic gain Kk = {kk:.4g} 1/s"
+            f" times the period T = {T:.3g} s is {kk * T:.3g} >= 2 (the sampled error e_(k+1) ="
+            f" (1 - Kk T) e_k diverges); lower Kk under {2 / T:.4g} 1/s or raise [nonideal] rate"
+        )
     Kd = follower.dynamic.damping
     if Kd is None:
         return
     lam = velocity_loop_rate(follower.robot, follower.reset_state[0], Kd)
-    T = 1.0 / rate
     if lam * T >= 2.0:
         raise InvalidParameterError(
             f"the digital controller is unstable at {rate:g} Hz: Kd gives the velocity loop a rate"
@@ -120,6 +127,8 @@ def simulate_sampled(
     mu_stop: float = 1e-6,
     meta: dict | None = None,
     joint_limits: str = "flag",
+    max_wall: float | None = None,
+    max_records: int = 200_000,
 ) -> Results:
     """A run of ``follower`` stepped at ``nonideal.rate`` Hz under ``nonideal``'s effects, on
     ``plant`` (default: Pinocchio's, scaled by ``nonideal.mass_factor``). ``joint_limits``: "flag"
@@ -142,7 +151,7 @@ def simulate_sampled(
     T = 1.0 / cfg.rate
     n_samples = int(round(duration * cfg.rate))
     every = max(1, int(round(cfg.rate / output_rate)))
-    records, status, reason = [], "completed", ""
+    records, status, reason = Recorder(max_records), "completed", ""
     queue: list[FloatArray] = []
     wall = time.perf_counter()
     try:
@@ -160,17 +169,19 @@ def simulate_sampled(
                 rec = record(follower, q, v, true)
                 rec["u"] = applied.copy()
                 rec["guard"] = cmd.guard
-                records.append(rec)
+                records.append(rec, force=k == n_samples)
                 check_command(true, margin_stop, mu_stop)
                 check_joint_limits(follower, t, q, joint_limits)
             if k == n_samples:
                 break
+            if max_wall is not None and time.perf_counter() - wall > max_wall:
+                raise SimulationStop(f"at t = {t:.6g} s the run reached max_wall = {max_wall:g} s")
             plant.apply(applied)
             plant.advance(T)
     except KeyboardInterrupt:
         status, reason = (
             "interrupted",
-            f"interrupted at t = {records[-1]['t'] if records else 0:.6g} s",
+            f"interrupted at t = {records.last['t'] if len(records) else 0:.6g} s",
         )
     except (SimulationStop, PathctlError) as exc:
         status, reason = "stopped", str(exc)
@@ -183,4 +194,6 @@ def simulate_sampled(
         method=f"sampled {cfg.rate:g} Hz, ZOH, RK4 x {cfg.substeps}",
         nonideal={k: getattr(cfg, k) for k in cfg.__dataclass_fields__},
     )
-    return Results(stack_records(records), info)
+    if records.decimation > 1:
+        info["recording_decimated"] = records.decimation
+    return Results(records.stacked(), info)

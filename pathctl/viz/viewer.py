@@ -42,6 +42,10 @@ from pathctl.viz.static import recording_visualizer, static_html
 TRIAD_COLOURS = (0xD62728, 0x1F77B4, 0x2CA02C)
 
 
+#: The most keyframes a playback may hold (a 30 fps hour).
+MAX_KEYFRAMES = 108_000
+
+
 @dataclass(frozen=True)
 class Playback:
     """What :func:`build_playback` put in the scene: the keyframe count and the animated nodes."""
@@ -184,6 +188,14 @@ def build_playback(
 
     data, vdata = robot.model.createData(), pin.GeometryData(visual)
     names = [viz.getViewerNodeName(obj, pin.GeometryType.VISUAL) for obj in visual.geometryObjects]
+    if not (isinstance(fps, int) and fps > 0):
+        raise InvalidParameterError(f"fps must be a positive whole number, got {fps!r}")
+    frames = float(t[-1]) * fps / speed + 1
+    if frames > MAX_KEYFRAMES:
+        raise InvalidParameterError(
+            f"a {t[-1]:g} s run at speed {speed:g} and {fps} fps needs {frames:.3g} keyframes (at most"
+            f" {MAX_KEYFRAMES:,}); raise the speed or lower the fps"
+        )
     times = np.arange(0.0, t[-1] + 1e-9, speed / fps)
     anim = Animation(default_framerate=fps)
     for k, tk in enumerate(times):

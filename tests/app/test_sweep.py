@@ -38,7 +38,7 @@ def test_interrupted_sweep_resumes_and_failures_are_recorded(tmp_path):
     full = sweep("default", PARAMS, out, fixed=FIXED, workers=2)
     assert len(full) == 4 and {r["id"] for r in first} <= {r["id"] for r in full}
     bad = sweep("default", {"control.Kk": ["-1.0"]}, tmp_path / "bad.csv", fixed=FIXED, workers=1)
-    assert bad[0]["status"] == "failed" and "positive definite" in bad[0]["reason"]
+    assert bad[0]["status"] == "failed" and "Kk = -1.0 is not a positive" in bad[0]["reason"]
 
 
 def test_dask_local_cluster_gives_the_same_table(tmp_path):

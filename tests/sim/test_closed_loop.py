@@ -140,9 +140,9 @@ def test_every_shipped_scenario_builds():
     "overrides, error, match",
     [
         (['frame.variant="frenet"'], UnknownNameError, "bishop-sf-init"),
-        (['control.formulation="moved"'], UnknownNameError, "off-path, on-path"),
+        (['control.formulation="moved"'], InvalidParameterError, "'off-path', 'on-path'"),
         (['control.dynamic="pid"'], UnknownNameError, "computed-torque, adaptive"),
-        (["control.Kk=-0.5"], InvalidParameterError, "positive definite"),
+        (["control.Kk=-0.5"], InvalidParameterError, r"Kk = -0.5 is not a positive"),
         (["control.Kd=[100.0, 0.0, 100.0]"], InvalidParameterError, "positive definite"),
         (
             ["initial.q=[0.0, -0.8, 0.0]", "initial.s=0.0"],
