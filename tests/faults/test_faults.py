@@ -365,3 +365,68 @@ def test_a_dead_worker_becomes_a_failed_row_and_the_sweep_goes_on(tmp_path, monk
     dead = by_kk["control.Kk=0.4"]
     assert dead["status"] == "failed" and "worker process died" in dead["reason"]
     assert all(by_kk[f"control.Kk={k}"]["status"] == "completed" for k in ("0.3", "0.5", "0.6"))
+
+
+# -- 5. bounded work -----------------------------------------------------------------------------
+
+
+def test_the_record_is_bounded_by_decimation():
+    from pathctl.sim.results import Recorder
+
+    rec = Recorder(max_rows=100, chunk=16)
+    for i in range(1000):
+        rec.append({"t": float(i), "q": np.full(3, i)}, force=i == 999)
+    t = rec.stacked()["t"]
+    assert len(t) <= 100 and rec.decimation == 16
+    assert t[0] == 0.0 and t[-1] == 999.0 and np.all(np.diff(t) > 0)
+    assert np.allclose(rec.stacked()["q"][:, 0], t)
+
+
+def test_absurd_gains_end_quickly_with_a_message(tmp_path):
+    from pathctl.app.scenario import Scenario
+
+    for over in (["control.Kk=1e9"], ["control.Kd=1e9"]):
+        start = time.monotonic()
+        res = Scenario.load("default", [*over, "simulation.duration=0.5"]).run()
+        assert time.monotonic() - start < 60
+        assert res.meta["method"] == "DOP853 -> LSODA" and res.status in ("completed", "stopped")
+    with pytest.raises(PathctlError, match="Kk = 2500 1/s times the period"):
+        Scenario.load(
+            "default", ["nonideal.enabled=true", "control.Kk=2500.0", "simulation.duration=0.1"]
+        ).run()
+    with pytest.raises(PathctlError, match="Bishop frame's table would need"):
+        Scenario.load("default", ["pace.sdot=1e9"]).build()
+    res = Scenario.load(
+        "default", ["simulation.max_wall=0.5", "simulation.rtol=1e-13", "simulation.atol=1e-15"]
+    ).run()
+    assert res.status == "stopped" and "max_wall = 0.5 s" in res.reason
+
+
+def test_cli_options_and_addresses_are_checked(short_run, tmp_path):
+    for args, what in (
+        (["view", str(short_run), "--speed", "1e-6", "--html", "x.html"], "keyframes"),
+        (["view", str(short_run), "--fps", "0"], "--fps"),
+        (["view", str(short_run), "--fps", "-5"], "--fps"),
+        (["sweep", "default", "--workers", "-1"], "--workers"),
+        (["sweep", "default", "--out", str(tmp_path)], "is a folder"),
+        (["frames", "--s-max", "inf"], "--s-max"),
+        (
+            [
+                "sweep",
+                "default",
+                "--param",
+                "control.Kk=0.5",
+                "--dask",
+                "tcp://127.0.0.1:1",
+                "--no-progress",
+                "--out",
+                "d.csv",
+            ],
+            "cannot reach the Dask scheduler",
+        ),
+    ):
+        done = subprocess.run(
+            [CLI, *args], capture_output=True, text=True, cwd=tmp_path, timeout=120
+        )
+        assert done.returncode == 2 and what in done.stderr, (args, done.stderr)
+        assert "Traceback" not in done.stderr
