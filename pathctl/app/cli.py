@@ -182,8 +182,8 @@ def _cmd_compare(args: argparse.Namespace) -> int:
         rows = run(args.duration)
         text = render(rows)
         print(f"\n{name}:\n{text}")
-        (out / f"{name}.md").write_text(text + "\n")
-        (out / f"{name}.json").write_text(json.dumps(rows, indent=2))
+        write_text_atomic(out / f"{name}.md", text + "\n")
+        write_text_atomic(out / f"{name}.json", json.dumps(rows, indent=2))
     print(f"\ntables written to {out}/")
     return 0
 

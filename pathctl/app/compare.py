@@ -13,6 +13,7 @@ import numpy as np
 
 from pathctl.app.scenario import Scenario
 from pathctl.exceptions import PathctlError
+from pathctl.files import write_text_atomic
 from pathctl.sim.results import Results
 
 #: (path label, frame variant, scenario).
@@ -80,9 +81,9 @@ def markdown(rows: list[dict[str, Any]]) -> str:
 
 def write(rows: list[dict[str, Any]], out: Path) -> Path:
     out.mkdir(parents=True, exist_ok=True)
-    (out / "compare.json").write_text(json.dumps(rows, indent=2))
+    write_text_atomic(out / "compare.json", json.dumps(rows, indent=2))
     path = out / "compare.md"
-    path.write_text(markdown(rows) + "\n")
+    write_text_atomic(path, markdown(rows) + "\n")
     return path
 
 

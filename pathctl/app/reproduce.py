@@ -26,6 +26,7 @@ from pathctl.exceptions import (
     UnknownNameError,
     ZeroCurvatureError,
 )
+from pathctl.files import write_text_atomic
 from pathctl.frames import FRAME_LABELS, FRAME_VARIANTS, Bishop, SerretFrenet, make_frame
 from pathctl.frames.orientation import frame_quaternions, trajectory_length
 from pathctl.paths import Helix, Line
@@ -648,7 +649,7 @@ Serret–Frenet, 3 Bishop initialised as Serret–Frenet, 4 Bishop initialised a
 <section><h2>Where pathctl differs from the paper, and why</h2>{differences}</section>
 </body></html>"""
     path = out / "index.html"
-    path.write_text(doc)
+    write_text_atomic(path, doc)
     return path
 
 
@@ -677,6 +678,6 @@ def reproduce(
     numbers["table1"] = table
     wall = time.perf_counter() - wall
     numbers["wall_time"] = wall
-    (out / "numbers.json").write_text(json.dumps(numbers, indent=2, default=float))
+    write_text_atomic(out / "numbers.json", json.dumps(numbers, indent=2, default=float))
     report = write_report(out, numbers, figs, table, wall)
     return {"numbers": numbers, "figures": figs, "report": report}

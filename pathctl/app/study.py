@@ -11,6 +11,7 @@ from typing import Any
 import numpy as np
 
 from pathctl.app.sweep import sweep
+from pathctl.files import write_text_atomic
 
 CONTROLLERS = {
     "computed torque, SF": ['frame.variant="serret-frenet"'],
@@ -87,8 +88,8 @@ def study(
                         / max(len(rows), 1),
                     }
                 )
-    (out / "study.json").write_text(json.dumps(summary, indent=2))
-    (out / "study.md").write_text(markdown(summary) + "\n")
+    write_text_atomic(out / "study.json", json.dumps(summary, indent=2))
+    write_text_atomic(out / "study.md", markdown(summary) + "\n")
     plot(summary, out / "study.png")
     return summary
 
