@@ -66,15 +66,21 @@ def _cmd_run(args: argparse.Namespace) -> int:
                 file=sys.stderr,
             )
             raise _Interrupted(int(_SIGNAL))
-        results.save(files.path("results.npz"))
-        write_text_atomic(files.path("summary.json"), json.dumps(results.summary(), indent=2))
         print(results.format_summary())
-        if not args.no_plots:
-            plot_run(results, files.staging)
-        if not args.no_html:
-            from pathctl.viz.viewer import write_html
+        try:
+            results.save(files.path("results.npz"))
+            write_text_atomic(files.path("summary.json"), json.dumps(results.summary(), indent=2))
+            if not args.no_plots:
+                plot_run(results, files.staging)
+            if not args.no_html:
+                from pathctl.viz.viewer import write_html
 
-            write_html(results, files.path("animation.html"))
+                write_html(results, files.path("animation.html"))
+        except OSError as exc:
+            raise PathctlError(
+                f"cannot write the run's files into {out}: {exc.strerror or exc}; the folder's"
+                " previous results are untouched"
+            ) from exc
         staged = sorted(p.name for p in files.staging.iterdir())
     print(f"results written to {out / 'results.npz'}")
     plots = [n for n in staged if n.endswith(".png")]

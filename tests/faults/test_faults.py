@@ -430,3 +430,28 @@ def test_cli_options_and_addresses_are_checked(short_run, tmp_path):
         )
         assert done.returncode == 2 and what in done.stderr, (args, done.stderr)
         assert "Traceback" not in done.stderr
+
+
+def test_a_full_disk_leaves_the_previous_run_whole(tmp_path):
+    """A real full disk: a 1.2 MB tmpfs (needs root, as CI runs); a small run fits, a 30-s run with
+    its page does not: it is refused with a message and the small run's files stay as they were."""
+    disk = tmp_path / "disk"
+    disk.mkdir()
+    mounted = subprocess.run(
+        ["mount", "-t", "tmpfs", "-o", "size=1200k", "tmpfs", str(disk)], capture_output=True
+    )
+    if mounted.returncode != 0:
+        pytest.skip("cannot mount a tmpfs here (needs root)")
+    try:
+        out = disk / "out"
+        small = [CLI, "run", "--set", "simulation.duration=1.0", "--out", str(out), "--no-html"]
+        assert subprocess.run(small, capture_output=True, timeout=300).returncode == 0
+        before = {p.name: _digest(p) for p in out.iterdir()}
+        done = subprocess.run(
+            [CLI, "run", "--out", str(out)], capture_output=True, text=True, timeout=300
+        )
+        assert done.returncode == 2 and "No space left on device" in done.stderr
+        assert "previous results are untouched" in done.stderr
+        assert {p.name: _digest(p) for p in out.iterdir()} == before
+    finally:
+        subprocess.run(["umount", str(disk)], capture_output=True)
