@@ -126,10 +126,12 @@ def simulate(
     (which switches to an implicit BDF method when the system is stiff) from that instant; the
     switch is in the metadata (``method_switch``) and the summary. ``None`` turns the guard off.
 
-    Bounded work: the run stops (keeping its record) when LSODA too needs more than ``max_rate``
-    right-hand sides per simulated second — a gain far too high, or a diverging loop — or when it has
-    taken ``max_wall`` seconds of wall time. The record holds at most ``max_records`` instants
-    (:class:`~pathctl.sim.results.Recorder` halves the recording rate when it would hold more).
+    Bounded work: when LSODA, too, uses more than ``max_rate`` right-hand sides per simulated second
+    (past a floor of 20,000), the run goes on with Radau (fully implicit); when Radau does too, the
+    run stops, keeping its record, with a message that names the likely cause (a gain far too high,
+    or a diverging loop). It also stops after ``max_wall`` seconds of wall time. The record holds at
+    most ``max_records`` instants (:class:`~pathctl.sim.results.Recorder` halves the recording rate
+    when it would hold more).
     """
     if method not in METHODS:
         raise UnknownNameError("integration method", method, list(METHODS))
@@ -165,6 +167,16 @@ def simulate(
                     f"at t = {solver.t:.6g} s the run reached max_wall = {max_wall:g} s of wall time"
                     f" ({nfev + solver.nfev} right-hand sides); {guard.hint}"
                 )
+            over_budget = guard.over_budget(solver.t, nfev + solver.nfev)
+            if over_budget and guard.switched is not None and not guard.escalated:
+                # LSODA can linger in its non-stiff mode on an extreme transient: go fully implicit
+                guard.escalate(solver.t, nfev + solver.nfev)
+                nfev += solver.nfev
+                solver = Radau(
+                    loop.rhs, solver.t, solver.y, duration, rtol=rtol, atol=atol, max_step=max_step
+                )
+            elif over_budget:
+                guard.stop(solver.t, nfev + solver.nfev)
             if guard.is_stiff(solver.t, nfev + solver.nfev):
                 nfev += solver.nfev
                 solver = LSODA(
@@ -202,7 +214,9 @@ def simulate(
         reason=reason,
         wall_time=time.perf_counter() - wall,
         rhs_evaluations=int(nfev + solver.nfev),
-        method=method if guard.switched is None else f"{method} -> LSODA",
+        method=method
+        if guard.switched is None
+        else f"{method} -> LSODA" + (" -> Radau" if guard.escalated else ""),
         **({} if guard.switched is None else {"method_switch": guard.switched}),
         rtol=rtol,
         atol=atol,
@@ -227,11 +241,12 @@ class _StiffnessGuard:
     ) -> None:
         self.rate, self.max_rate, self.window, self.count = rate, max_rate, window, count
         self.t0, self.n0 = 0.0, 0
+        self.budget_t0, self.budget_n0 = 0.0, 0
+        self.escalated = False
         self.switched: dict | None = None
 
     def is_stiff(self, t: float, nfev: int) -> bool:
-        """True once, when an explicit method should hand over to LSODA; raises
-        :class:`SimulationStop` when even LSODA works beyond ``max_rate``."""
+        """True once, when an explicit method should hand over to LSODA."""
         if t - self.t0 < self.window and nfev - self.n0 < self.count:
             return False
         rate = (nfev - self.n0) / max(t - self.t0, 1e-300)
@@ -244,12 +259,27 @@ class _StiffnessGuard:
                 "why": f"{rate:.3g} right-hand sides per simulated second (> {self.rate:g}): stiff",
             }
             return True
-        if (self.switched is not None or self.rate is None) and rate > self.max_rate:
-            raise SimulationStop(
-                f"at t = {t:.6g} s the integrator needs {rate:.3g} right-hand sides per simulated"
-                f" second (cap {self.max_rate:g}); {self.hint}"
-            )
         return False
+
+    def over_budget(self, t: float, nfev: int, floor: int = 20_000) -> bool:
+        """Whether the work since the last escalation exceeds ``max_rate`` right-hand sides per
+        simulated second (past ``floor``): the total is then bounded by about
+        2 floor + max_rate x t."""
+        n, t0 = nfev - self.budget_n0, self.budget_t0
+        return n > floor and n > self.max_rate * (t - t0)
+
+    def escalate(self, t: float, nfev: int) -> None:
+        """Record the hand-over from LSODA to Radau and start a fresh budget."""
+        self.escalated = True
+        self.switched["then"] = {"t": float(t), "to": "Radau"}
+        self.budget_t0, self.budget_n0 = t, nfev
+
+    def stop(self, t: float, nfev: int) -> None:
+        raise SimulationStop(
+            f"at t = {t:.6g} s the integrator had used {nfev} right-hand sides,"
+            f" {nfev / max(t, 1e-300):.3g} per simulated second (cap {self.max_rate:g});"
+            f" {self.hint}"
+        )
 
 
 class ProgressLines:

@@ -385,11 +385,23 @@ def test_the_record_is_bounded_by_decimation():
 def test_absurd_gains_end_quickly_with_a_message(tmp_path):
     from pathctl.app.scenario import Scenario
 
-    for over in (["control.Kk=1e9"], ["control.Kd=1e9"]):
+    for over, method in (
+        (["control.Kk=1e9", "simulation.duration=0.5"], "DOP853 -> LSODA"),
+        (["control.Kd=1e9", "simulation.duration=0.5"], "DOP853 -> LSODA"),
+        (["control.Kk=1e9", "simulation.duration=0.001"], "DOP853 -> LSODA -> Radau"),
+    ):
         start = time.monotonic()
-        res = Scenario.load("default", [*over, "simulation.duration=0.5"]).run()
+        res = Scenario.load("default", over).run()
         assert time.monotonic() - start < 60
-        assert res.meta["method"] == "DOP853 -> LSODA" and res.status in ("completed", "stopped")
+        assert res.meta["method"] == method and res.status == "completed"
+    from pathctl.sim.continuous import _StiffnessGuard
+    from pathctl.sim.run import SimulationStop
+
+    guard = _StiffnessGuard(None, max_rate=1000.0)  # an implicit method the user chose
+    assert not guard.over_budget(5.0, 19_000) and not guard.over_budget(30.0, 25_000)
+    assert guard.over_budget(10.0, 25_000)  # 2500 per simulated second, past the floor
+    with pytest.raises(SimulationStop, match="cap 1000.*gain far too high"):
+        guard.stop(10.0, 25_000)
     with pytest.raises(PathctlError, match="Kk = 2500 1/s times the period"):
         Scenario.load(
             "default", ["nonideal.enabled=true", "control.Kk=2500.0", "simulation.duration=0.1"]
