@@ -34,7 +34,15 @@ from pathctl.paths import (
     WaypointSpline,
 )
 from pathctl.robot import Robot, UnknownParameters
-from pathctl.sim import NonIdeal, PinocchioPlant, Plant, Results, simulate, simulate_sampled
+from pathctl.sim import (
+    MujocoPlant,
+    NonIdeal,
+    PinocchioPlant,
+    Plant,
+    Results,
+    simulate,
+    simulate_sampled,
+)
 
 __version__ = "0.1.0"
 
@@ -59,6 +67,7 @@ __all__ = [
     "Pace",
     "PathFollower",
     "PathctlError",
+    "MujocoPlant",
     "PinocchioPlant",
     "Plant",
     "Results",

@@ -182,8 +182,9 @@ def _cmd_compare(args: argparse.Namespace) -> int:
         "formulations": (cmp.formulation_table, cmp.formulation_markdown),
         "degrees": (cmp.degree_table, cmp.degree_markdown),
         "paces": (cmp.pace_table, cmp.pace_markdown),
+        "plants": (cmp.plant_table, cmp.plant_markdown),
     }
-    for name in [args.only] if args.only else list(tables):
+    for name in [args.only] if args.only else [t for t in tables if t != "plants"]:
         run, render = tables[name]
         rows = run(args.duration)
         text = render(rows)
@@ -478,8 +479,8 @@ def build_parser() -> argparse.ArgumentParser:
         "(formulations) off-path, on-path and non-orthogonal from four starts, two beyond the"
         " orthogonal formulations' reach; (degrees) the RTR arm on B-spline paths of degree 2-5;"
         " (paces) constant, trapezoid and toppra paces for the RTR on the helix and panda on the"
-        " line-arc path."
-        " Each is printed and written as OUT/<table>.md and .json.",
+        " line-arc path; (plants, only with --only plants) every shipped scenario on Pinocchio's"
+        " plant and on MuJoCo's. Each is printed and written as OUT/<table>.md and .json.",
     )
     cmp.add_argument(
         "--out", default="pathctl-out/compare", help="output folder (default pathctl-out/compare)"
@@ -489,8 +490,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
     cmp.add_argument(
         "--only",
-        choices=["pose", "formulations", "degrees", "paces"],
-        help="one table only (default: all four)",
+        choices=["pose", "formulations", "degrees", "paces", "plants"],
+        help="one table only (default: the first four; plants, every shipped scenario on"
+        " Pinocchio and on MuJoCo, takes a few minutes and runs only when named)",
     )
     cmp.set_defaults(func=_cmd_compare)
 

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import json
 import re
+import time
 from pathlib import Path
 from typing import Any
 
@@ -260,5 +261,59 @@ def pace_markdown(rows: list[dict[str, Any]]) -> str:
         lines.append(
             f"| {r['path']} | {r['pace']} | {r['maneuver_time']:.2f} | {r['peak_u_ratio']:.3f} |"
             f" {ff} | {r['final_error']:.2e} | {r['final_speed']:.1e} |"
+        )
+    return "\n".join(lines)
+
+
+#: The engines of the plants table: the shipped run, and the same scenario on MuJoCo.
+ENGINES = ("pinocchio", "mujoco")
+
+
+def plant_table(duration: float | None = None, names: list[str] | None = None) -> list[dict]:
+    """Every shipped scenario (or ``names``) on Pinocchio's plant as shipped and on MuJoCo's
+    (stepped at the [nonideal] rate, the URDF's joint damping): final |e_ξ|, peak |u|, wall time."""
+    from pathctl.app.scenario import scenario_names
+
+    rows = []
+    for name in names or scenario_names():
+        for engine in ENGINES:
+            over = [f'plant.engine="{engine}"']
+            if duration is not None:
+                over.append(f"simulation.duration={duration}")
+            row: dict[str, Any] = {"scenario": name, "engine": engine}
+            wall = time.perf_counter()
+            try:
+                res = Scenario.load(name, over).run()
+            except PathctlError as exc:
+                row["refused"] = str(exc)
+                rows.append(row)
+                continue
+            row.update(
+                status=res.status,
+                t_final=float(res["t"][-1]),
+                final_error=float(np.linalg.norm(res["e_xi"][-1])),
+                peak_u=float(np.abs(res["u"]).max()),
+                wall_time=time.perf_counter() - wall,
+                method=str(res.meta.get("method", "")),
+            )
+            rows.append(row)
+    return rows
+
+
+def plant_markdown(rows: list[dict[str, Any]]) -> str:
+    lines = [
+        "| scenario | engine | outcome | final \\|e_ξ\\| [m] | peak \\|u\\| [N·m or N] | wall [s] |",
+        "| --- | --- | --- | --- | --- | --- |",
+    ]
+    for r in rows:
+        if "refused" in r:
+            lines.append(
+                f"| {r['scenario']} | {r['engine']} | refused: {cell_reason(r['refused'])} | | | |"
+            )
+            continue
+        outcome = "completed" if r["status"] == "completed" else f"stops at {r['t_final']:.2f} s"
+        lines.append(
+            f"| {r['scenario']} | {r['engine']} | {outcome} | {r['final_error']:.2e} |"
+            f" {r['peak_u']:.1f} | {r['wall_time']:.1f} |"
         )
     return "\n".join(lines)

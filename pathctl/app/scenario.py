@@ -204,6 +204,50 @@ SECTIONS: dict[str, tuple[Key, ...]] = {
         Key("guard_stop", 0.0, "-", "margin at which the pace stops", check=NONNEGATIVE),
         Key("seed", 0, "-", "random seed of the noise", check=Number(0, integer=True)),
     ),
+    "plant": (
+        Key(
+            "engine",
+            "pinocchio",
+            "-",
+            '"pinocchio" (the controller\'s own model) or "mujoco" (an independent engine)',
+            check=Choice(("pinocchio", "mujoco")),
+        ),
+        Key(
+            "timestep",
+            1e-3,
+            "s",
+            "MuJoCo's timestep (a divisor of the control period)",
+            check=POSITIVE,
+        ),
+        Key(
+            "integrator",
+            "RK4",
+            "-",
+            'MuJoCo\'s integrator: "RK4", "implicitfast" or "Euler"',
+            check=Choice(("RK4", "implicitfast", "Euler")),
+        ),
+        Key(
+            "damping",
+            None,
+            "N·m·s/rad | N·s/m",
+            "MuJoCo joint damping: one value or one per joint (default: the URDF's <dynamics>)",
+            check=either(NONNEGATIVE, Vector()),
+        ),
+        Key(
+            "frictionloss",
+            None,
+            "N·m | N",
+            "MuJoCo joint friction loss: one value or one per joint (default: the URDF's)",
+            check=either(NONNEGATIVE, Vector()),
+        ),
+        Key(
+            "armature",
+            None,
+            "kg·m² | kg",
+            "MuJoCo joint armature: one value or one per joint (default: the URDF's, 0)",
+            check=either(NONNEGATIVE, Vector()),
+        ),
+    ),
     "simulation": (
         Key("duration", 30.0, "s", "simulated time", check=POSITIVE),
         Key(
@@ -589,6 +633,35 @@ class Scenario:
                 " [simulation] check_reach = false"
             )
 
+    def make_plant(self, robot: Robot, mass_factor: float = 1.0):
+        """The [plant] section's MuJoCo plant (:class:`pathctl.sim.mujoco_plant.MujocoPlant`)."""
+        from pathctl.sim.mujoco_plant import MujocoPlant
+
+        c = self["plant"]
+        return MujocoPlant(
+            robot,
+            timestep=float(c["timestep"]),
+            integrator=c["integrator"],
+            damping=c["damping"],
+            frictionloss=c["frictionloss"],
+            armature=c["armature"],
+            mass_factor=mass_factor,
+        )
+
+    def _run_on_mujoco(self, built: Built, nonideal, start: dict) -> Results:
+        """The follower stepped at the [nonideal] rate on MuJoCo; [nonideal]'s effects apply when
+        it is enabled, its mass_factor scales MuJoCo's bodies."""
+        from pathctl.sim import NonIdeal, simulate_sampled
+
+        if nonideal is None:
+            nonideal = NonIdeal(rate=float(self["nonideal"]["rate"]))
+        plant = self.make_plant(built.robot, nonideal.mass_factor)
+        start["meta"]["plant"] = plant.report
+        keys = ("duration", "output_rate", "margin_stop", "mu_stop", "joint_limits", "max_wall")
+        return simulate_sampled(
+            built.follower, nonideal, plant=plant, **start, **{k: built.settings[k] for k in keys}
+        )
+
     def run(self, progress: bool = False) -> Results:
         """Build and simulate; the results' metadata holds the resolved scenario."""
         built = self.build()
@@ -600,6 +673,8 @@ class Scenario:
         }
         nonideal = self.nonideal(built.robot)
         start = {"qdot0": built.qdot0, "s0": built.s0, "a0": built.a0, "meta": meta}
+        if self["plant"]["engine"] == "mujoco":
+            return self._run_on_mujoco(built, nonideal, start)
         if nonideal is not None:
             from pathctl.sim import simulate_sampled
 

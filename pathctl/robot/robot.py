@@ -178,10 +178,13 @@ class Robot:
             model = pin.buildModelFromUrdf(str(path))
         except (ValueError, RuntimeError) as exc:
             raise RobotModelError(f"{path} is not a valid URDF: {exc}") from exc
+        values = _lock_values(model, lock, q_lock)
         model, _ = _locked(model, None, lock, q_lock)
-        return cls(
+        robot = cls(
             model, frame, name=model.name, urdf=path, package_dirs=dirs, lock=lock, q_lock=q_lock
         )
+        robot._lock_values = values
+        return robot
 
     @classmethod
     def from_example_robot_data(
@@ -204,10 +207,13 @@ class Robot:
             )
         wrapper = example_robot_data.load(name)
         lock = DEFAULT_LOCKED.get(name, ()) if lock is None else lock
+        values = _lock_values(wrapper.model, lock, q_lock)
         model, visual = _locked(wrapper.model, wrapper.visual_model, lock, q_lock)
-        urdf = Path(wrapper.urdf) if getattr(wrapper, "urdf", None) else None
+        urdf = Path(wrapper.urdf).resolve() if getattr(wrapper, "urdf", None) else None
         frame = DEFAULT_FRAME.get(name) if frame is None else frame
-        return cls(model, frame, name=name, urdf=urdf, visual_model=visual)
+        robot = cls(model, frame, name=name, urdf=urdf, visual_model=visual)
+        robot._lock_values = values
+        return robot
 
     @classmethod
     def load(cls, robot: str | Path, frame: str | None = None, **kwargs) -> Robot:
@@ -548,6 +554,12 @@ class Robot:
         return self._visual_model
 
     @property
+    def locked_joints(self) -> tuple[list[str], list[float]]:
+        """The joints removed from the model at load time and the positions they are fixed at."""
+        values = getattr(self, "_lock_values", [])
+        return [name for name, _ in values], [v for _, v in values]
+
+    @property
     def urdf_sha256(self) -> str | None:
         """SHA-256 of the URDF file's bytes (None without a file): which model a result was of."""
         if self.urdf is None or not Path(self.urdf).is_file():
@@ -580,6 +592,26 @@ def _mimic_joints(path: Path) -> list[str]:
             f"{path} is not a URDF: its root element is <{root.tag}>, not <robot>"
         )
     return [j.get("name", "?") for j in root.iter("joint") if j.find("mimic") is not None]
+
+
+def _lock_values(
+    model: pin.Model, lock: Sequence[str], q_lock: ArrayLike | None
+) -> list[tuple[str, float]]:
+    """(name, position) of each locked joint, from the full model's q_lock (default neutral)."""
+    if not lock:
+        return []
+    names = list(model.names)[1:]
+    unknown = [j for j in lock if j not in names]
+    if unknown:
+        raise UnknownNameError("joint", unknown[0], names)
+    q_ref = pin.neutral(model) if q_lock is None else _vector(q_lock, model.nq, "q_lock")
+    out = []
+    for name in lock:
+        joint = model.joints[model.getJointId(name)]
+        if joint.nq != 1:
+            raise RobotModelError(f"locking the continuous joint {name} is not supported")
+        out.append((name, float(q_ref[joint.idx_q])))
+    return out
 
 
 def _locked(

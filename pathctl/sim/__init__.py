@@ -1,6 +1,7 @@
 """Plants that drive a :class:`~pathctl.control.PathFollower`, and the record of a run.
 
 - :mod:`~pathctl.sim.plant`: the :class:`Plant` protocol and :class:`PinocchioPlant` (eq. 10);
+- :mod:`~pathctl.sim.mujoco_plant`: :class:`MujocoPlant`, the same URDF on MuJoCo (a second engine);
 - :mod:`~pathctl.sim.continuous`: :func:`simulate`, the continuous loop (adaptive step, the
   follower's ``rates``);
 - :mod:`~pathctl.sim.sampled`: :func:`simulate_sampled`, the digital loop (the follower's ``step``;
@@ -10,6 +11,7 @@
 """
 
 from pathctl.sim.continuous import METHODS, simulate
+from pathctl.sim.mujoco_plant import MujocoPlant
 from pathctl.sim.plant import PinocchioPlant, Plant, scaled_model
 from pathctl.sim.results import SIGNALS, Results
 from pathctl.sim.run import SimulationStop
@@ -17,6 +19,7 @@ from pathctl.sim.sampled import NonIdeal, simulate_sampled
 
 __all__ = [
     "METHODS",
+    "MujocoPlant",
     "SIGNALS",
     "NonIdeal",
     "PinocchioPlant",

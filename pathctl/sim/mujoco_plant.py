@@ -1,0 +1,304 @@
+"""A second physics engine: the arm of a :class:`~pathctl.robot.Robot` simulated by MuJoCo.
+
+The controller's model is Pinocchio's; this plant is MuJoCo's own reading of the same URDF, so a
+run on it checks the cascade against an engine that is not its model (independent dynamics code,
+its own integrators, joint damping, friction loss and armature). It implements the
+:class:`~pathctl.sim.Plant` protocol and is driven by :func:`~pathctl.sim.simulate_sampled` at the
+controller's rate, u applied as generalised forces (``qfrc_applied``) held over each period.
+
+The URDF is turned into an ``mujoco.MjSpec`` with these rules:
+
+- geometry is dropped (``<visual>`` and ``<collision>``): the plant needs inertias and joints only,
+  and MuJoCo can neither open ``package://`` meshes nor read every mesh format; without geoms there
+  are no contacts either (pathctl's arms move in free space). Playback draws the robot from
+  Pinocchio's visual model, as for any run;
+- joints are matched by name, never by order; joints the robot locked (panda's fingers) become fixed
+  joints, their child moved to the locked position; continuous joints are MuJoCo hinges whose angle
+  maps to Pinocchio's (cos, sin);
+- bodies whose mass or inertia is below MuJoCo's minimum (the RTR's point masses) get ``min_inertia``
+  (kg·m²) / ``min_mass`` (kg); which ones, is in :attr:`MujocoPlant.report` and the run's metadata;
+- joint damping (N·m·s/rad), friction loss (N·m) and armature (kg·m²) come from the URDF's
+  ``<dynamics>`` (as MuJoCo reads it) unless given per joint or as one value for all.
+"""
+
+from __future__ import annotations
+
+import math
+import xml.etree.ElementTree as ET
+from collections.abc import Sequence
+from typing import Any
+
+import mujoco
+import numpy as np
+import pinocchio as pin
+from numpy.typing import ArrayLike
+
+from pathctl.exceptions import InvalidParameterError, RobotModelError, UnknownNameError
+from pathctl.paths import FloatArray
+from pathctl.robot import Robot
+
+#: MuJoCo's integrators by the names a scenario uses.
+INTEGRATORS = {
+    "RK4": mujoco.mjtIntegrator.mjINT_RK4,
+    "implicitfast": mujoco.mjtIntegrator.mjINT_IMPLICITFAST,
+    "Euler": mujoco.mjtIntegrator.mjINT_EULER,
+}
+
+
+def _origin(joint: ET.Element) -> pin.SE3:
+    origin = joint.find("origin")
+    xyz = (
+        [0.0, 0.0, 0.0]
+        if origin is None
+        else [float(x) for x in origin.get("xyz", "0 0 0").split()]
+    )
+    rpy = (
+        [0.0, 0.0, 0.0]
+        if origin is None
+        else [float(x) for x in origin.get("rpy", "0 0 0").split()]
+    )
+    return pin.SE3(pin.rpy.rpyToMatrix(*rpy), np.array(xyz))
+
+
+def _lock(joint: ET.Element, value: float) -> None:
+    """Make ``joint`` fixed at ``value`` (rad or m): its origin composed with the joint's motion."""
+    kind = joint.get("type")
+    axis_el = joint.find("axis")
+    axis = np.array(
+        [1.0, 0.0, 0.0] if axis_el is None else [float(x) for x in axis_el.get("xyz").split()]
+    )
+    axis = axis / np.linalg.norm(axis)
+    motion = pin.SE3.Identity()
+    if kind == "prismatic":
+        motion = pin.SE3(np.eye(3), axis * value)
+    elif kind in ("revolute", "continuous"):
+        motion = pin.SE3(pin.exp3(axis * value), np.zeros(3))
+    placed = _origin(joint) * motion
+    origin = joint.find("origin")
+    if origin is None:
+        origin = ET.SubElement(joint, "origin")
+    origin.set("xyz", " ".join(f"{x:.17g}" for x in placed.translation))
+    origin.set("rpy", " ".join(f"{x:.17g}" for x in pin.rpy.matrixToRpy(placed.rotation)))
+    joint.set("type", "fixed")
+    for tag in ("axis", "limit", "dynamics", "mimic", "safety_controller", "calibration"):
+        for el in joint.findall(tag):
+            joint.remove(el)
+
+
+def mujoco_urdf(robot: Robot) -> str:
+    """The robot's URDF as MuJoCo will read it: no geometry, locked joints fixed at their value."""
+    if robot.urdf is None:
+        raise RobotModelError(f"{robot.name} was built without a URDF: MuJoCo needs one")
+    root = ET.parse(robot.urdf).getroot()
+    for link in root.iter("link"):
+        for tag in ("visual", "collision"):
+            for el in link.findall(tag):
+                link.remove(el)
+    for el in root.findall("gazebo") + root.findall("transmission"):
+        root.remove(el)
+    names, q_lock = robot.locked_joints
+    by_name = {j.get("name"): j for j in root.iter("joint")}
+    for name, value in zip(names, q_lock, strict=True):
+        _lock(by_name[name], value)
+    return ET.tostring(root, encoding="unicode")
+
+
+def _per_joint(value: Any, names: list[str], what: str) -> list[float] | None:
+    if value is None:
+        return None
+    arr = (
+        np.broadcast_to(np.asarray(value, dtype=float), (len(names),))
+        if np.ndim(value) == 0
+        else np.asarray(value, dtype=float)
+    )
+    if arr.shape != (len(names),) or not np.all(np.isfinite(arr)) or np.any(arr < 0):
+        raise InvalidParameterError(
+            f"[plant] {what} must be one number >= 0 or {len(names)} of them (one per joint:"
+            f" {', '.join(names)}), got {value!r}"
+        )
+    return arr.tolist()
+
+
+class MujocoPlant:
+    """The arm on MuJoCo (see the module docstring); a :class:`~pathctl.sim.Plant`."""
+
+    def __init__(
+        self,
+        robot: Robot,
+        *,
+        timestep: float = 1e-4,
+        integrator: str = "RK4",
+        damping: ArrayLike | None = None,
+        frictionloss: ArrayLike | None = None,
+        armature: ArrayLike | None = None,
+        mass_factor: float = 1.0,
+        min_mass: float = 1e-6,
+        min_inertia: float = 1e-9,
+    ) -> None:
+        if integrator not in INTEGRATORS:
+            raise UnknownNameError("MuJoCo integrator", integrator, list(INTEGRATORS))
+        if not (math.isfinite(timestep) and timestep > 0):
+            raise InvalidParameterError(f"[plant] timestep must be > 0 s, got {timestep!r}")
+        if not (math.isfinite(mass_factor) and mass_factor > 0):
+            raise InvalidParameterError(f"mass_factor must be > 0, got {mass_factor!r}")
+        self.robot = robot
+        spec = mujoco.MjSpec.from_string(mujoco_urdf(robot))
+        spec.option.timestep = float(timestep)
+        spec.option.integrator = INTEGRATORS[integrator]
+        spec.option.gravity = np.array(robot.model.gravity.linear)
+        spec.option.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONTACT
+        self.report = self._bound_inertia(spec, min_mass, min_inertia)
+        if mass_factor != 1.0:
+            for body in spec.bodies[1:]:
+                body.mass *= mass_factor
+                body.inertia = np.asarray(body.inertia) * mass_factor
+        names = robot.joint_names
+        joints = {j.name: j for j in spec.joints}
+        missing = [n for n in names if n not in joints]
+        if missing:
+            raise RobotModelError(f"MuJoCo's model of {robot.name} has no joint {missing[0]!r}")
+        extra = sorted(set(joints) - set(names))
+        if extra:
+            raise RobotModelError(
+                f"MuJoCo's model of {robot.name} has joints pathctl does not drive: {', '.join(extra)}"
+            )
+        for key, value in (
+            ("damping", damping),
+            ("frictionloss", frictionloss),
+            ("armature", armature),
+        ):
+            values = _per_joint(value, names, key)
+            if values is not None:
+                for name, v in zip(names, values, strict=True):
+                    current = getattr(joints[name], key)
+                    if np.ndim(current):  # MuJoCo 4: damping holds polynomial coefficients
+                        coeffs = np.zeros_like(np.asarray(current, dtype=float))
+                        coeffs[0] = v
+                        setattr(joints[name], key, coeffs)
+                    else:
+                        setattr(joints[name], key, v)
+        try:
+            self.model = spec.compile()
+        except ValueError as exc:
+            raise RobotModelError(f"MuJoCo cannot compile {robot.name}'s URDF: {exc}") from exc
+        self.data = mujoco.MjData(self.model)
+        self._map = []  # (pin idx_q, pin nq, pin idx_v, mj qposadr, mj dofadr) per joint, by name
+        for j, name in enumerate(names, start=1):
+            pj = robot.model.joints[j]
+            mj = self.model.joint(name)
+            self._map.append((pj.idx_q, pj.nq, pj.idx_v, int(mj.qposadr[0]), int(mj.dofadr[0])))
+        self.report.update(
+            inertia_raised=self._raised(),
+            engine="mujoco",
+            mujoco_version=mujoco.__version__,
+            timestep=float(timestep),
+            integrator=integrator,
+            damping=[float(np.ravel(self.model.dof_damping[m[4]])[0]) for m in self._map],
+            frictionloss=[float(self.model.dof_frictionloss[m[4]]) for m in self._map],
+            armature=[float(self.model.dof_armature[m[4]]) for m in self._map],
+        )
+        self._t = 0.0
+
+    @staticmethod
+    def _bound_inertia(spec: mujoco.MjSpec, min_mass: float, min_inertia: float) -> dict:
+        """Have MuJoCo's compiler raise masses and principal inertias under the bounds (the
+        bodies it raised are read back after compiling, :meth:`_raised`)."""
+        spec.compiler.boundmass = float(min_mass)
+        spec.compiler.boundinertia = float(min_inertia)
+        return {"min_mass": min_mass, "min_inertia": min_inertia}
+
+    def _raised(self) -> dict[str, dict[str, Any]]:
+        """Moving bodies whose compiled mass or a principal inertia sits at the bound."""
+        m, out = self.model, {}
+        lo_m, lo_i = self.report["min_mass"], self.report["min_inertia"]
+        for b in range(1, m.nbody):
+            mass, inertia = float(m.body_mass[b]), m.body_inertia[b]
+            if abs(mass - lo_m) <= 1e-12 * lo_m or np.any(np.abs(inertia - lo_i) <= 1e-12 * lo_i):
+                out[m.body(b).name] = {"mass": mass, "inertia": inertia.tolist()}
+        return out
+
+    # -- conversions -----------------------------------------------------------------------------
+
+    def qpos(self, q: FloatArray) -> FloatArray:
+        """Pinocchio's q (nq) as MuJoCo's qpos."""
+        out = np.zeros(self.model.nq)
+        for iq, nq, _, adr, _ in self._map:
+            out[adr] = q[iq] if nq == 1 else math.atan2(q[iq + 1], q[iq])
+        return out
+
+    def q(self) -> FloatArray:
+        """MuJoCo's qpos as Pinocchio's q."""
+        q = np.zeros(self.robot.nq)
+        for iq, nq, _, adr, _ in self._map:
+            angle = self.data.qpos[adr]
+            if nq == 1:
+                q[iq] = angle
+            else:
+                q[iq], q[iq + 1] = math.cos(angle), math.sin(angle)
+        return q
+
+    def _to_mj_v(self, v: FloatArray) -> FloatArray:
+        out = np.zeros(self.model.nv)
+        for _, _, iv, _, dof in self._map:
+            out[dof] = v[iv]
+        return out
+
+    def _from_mj_v(self, mv: FloatArray) -> FloatArray:
+        v = np.zeros(self.robot.nv)
+        for _, _, iv, _, dof in self._map:
+            v[iv] = mv[dof]
+        return v
+
+    # -- the Plant protocol ------------------------------------------------------------------------
+
+    def reset(self, q: ArrayLike, v: ArrayLike, t: float = 0.0) -> None:
+        mujoco.mj_resetData(self.model, self.data)
+        self.data.qpos[:] = self.qpos(self.robot.check_q(q))
+        self.data.qvel[:] = self._to_mj_v(self.robot.check_v(v))
+        self.data.time = float(t)
+        self._t = float(t)
+        mujoco.mj_forward(self.model, self.data)
+
+    def state(self) -> tuple[float, FloatArray, FloatArray]:
+        return self._t, self.q(), self._from_mj_v(self.data.qvel)
+
+    def apply(self, u: ArrayLike) -> None:
+        self.data.qfrc_applied[:] = self._to_mj_v(np.asarray(u, dtype=float))
+
+    def advance(self, dt: float) -> None:
+        steps = dt / self.model.opt.timestep
+        n = int(round(steps))
+        if n < 1 or abs(steps - n) > 1e-6 * max(1.0, steps):
+            raise InvalidParameterError(
+                f"the control period {dt:g} s must be a whole number of MuJoCo timesteps"
+                f" ({self.model.opt.timestep:g} s)"
+            )
+        for _ in range(n):
+            mujoco.mj_step(self.model, self.data)
+        self._t += dt
+
+    # -- dynamics, for the equivalence checks -------------------------------------------------------
+
+    def mass_matrix(self, q: ArrayLike) -> FloatArray:
+        """MuJoCo's joint-space inertia M(q) (``mj_fullM``), in Pinocchio's joint order."""
+        self.reset(q, np.zeros(self.robot.nv))
+        full = np.zeros((self.model.nv, self.model.nv))
+        try:
+            mujoco.mj_fullM(self.model, self.data, full)  # MuJoCo 4: (model, data, dst)
+        except TypeError:
+            mujoco.mj_fullM(self.model, full, self.data.qM)  # MuJoCo 3: (model, dst, qM)
+        order = [dof for *_, dof in self._map]
+        return full[np.ix_(order, order)]
+
+    def bias(self, q: ArrayLike, v: ArrayLike) -> FloatArray:
+        """MuJoCo's ``qfrc_bias`` = C(q, v) v + D(q) (no damping, no friction loss)."""
+        self.reset(q, v)
+        return self._from_mj_v(self.data.qfrc_bias)
+
+
+def plant_report(plant: Any) -> dict:
+    """What a plant says about itself for a run's metadata (empty for Pinocchio's)."""
+    return dict(getattr(plant, "report", {}) or {})
+
+
+__all__: Sequence[str] = ("INTEGRATORS", "MujocoPlant", "mujoco_urdf", "plant_report")

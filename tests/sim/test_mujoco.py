@@ -1,0 +1,116 @@
+"""MuJoCo as a second engine: the same inertia and bias forces as Pinocchio's model, the same q(t)
+under the same controller, and the URDF rules (joints by name, locked and continuous joints, point
+masses raised to MuJoCo's minimum)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from pathctl import MujocoPlant, NonIdeal, PinocchioPlant, Robot, simulate_sampled
+from pathctl.app.scenario import Scenario
+from pathctl.exceptions import InvalidParameterError, UnknownNameError
+from tests.conftest import ARM4
+
+#: Agreement of M(q) and the bias forces C(q, v) v + D(q), relative to their largest entry. Measured:
+#: 8e-8 (RTR) to 8e-7 (kinova); MuJoCo diagonalises each body's inertia on compiling.
+REL_DYNAMICS = 2e-6
+
+
+def _random_states(robot: Robot, n: int, seed: int):
+    rng = np.random.default_rng(seed)
+    lo = np.maximum(robot.lower_limits, -3.0)
+    hi = np.minimum(robot.upper_limits, 3.0)
+    for _ in range(n):
+        q = robot.normalize(pin.randomConfiguration(robot.model, lo, hi))
+        yield q, rng.normal(size=robot.nv)
+
+
+@pytest.mark.parametrize("name", ["rtr", "panda", "ur5", "kinova"])
+def test_inertia_and_bias_forces_match_pinocchio(name):
+    robot = Robot.load(name)
+    plant = MujocoPlant(robot, damping=0.0, frictionloss=0.0)
+    for q, v in _random_states(robot, 15, seed=len(name)):
+        M = robot.mass_matrix(q)
+        assert np.abs(plant.mass_matrix(q) - M).max() <= REL_DYNAMICS * np.abs(M).max()
+        bias = pin.rnea(robot.model, robot.data, q, v, np.zeros(robot.nv))
+        assert np.abs(plant.bias(q, v) - bias).max() <= REL_DYNAMICS * np.abs(bias).max()
+
+
+@pytest.mark.parametrize(("name", "tol"), [("default", 1e-6), ("panda-helix", 1e-5)])
+def test_same_controller_same_motion_on_both_engines(name, tol):
+    """2 s at 1 kHz, damping and friction zero, MuJoCo RK4 at 0.1 ms against Pinocchio's plant with
+    10 RK4 substeps: max |q_mujoco - q_pinocchio| measured 1.0e-7 (RTR), 1.7e-6 rad (panda)."""
+    built = Scenario.load(name).build()
+    runs = [
+        simulate_sampled(built.follower, NonIdeal(rate=1000.0), plant=plant, duration=2.0)
+        for plant in (
+            PinocchioPlant(built.robot, substeps=10),
+            MujocoPlant(built.robot, timestep=1e-4, damping=0.0, frictionloss=0.0),
+        )
+    ]
+    assert all(r.status == "completed" for r in runs)
+    assert np.abs(runs[0]["q"] - runs[1]["q"]).max() < tol
+    assert np.abs(runs[0]["q"][-1] - runs[0]["q"][0]).max() > 100 * tol  # the arm did move
+
+
+def test_joints_are_matched_by_name_not_order(tmp_path):
+    text = ARM4.read_text()
+    joints = text[text.index("  <joint") : text.index("</robot>")]
+    blocks = ["  <joint" + b for b in joints.split("  <joint")[1:]]
+    shuffled = text.replace(joints, "".join(reversed(blocks)))
+    (tmp_path / "arm4r.urdf").write_text(shuffled)
+    robot = Robot.from_urdf(tmp_path / "arm4r.urdf", "tip")
+    plant = MujocoPlant(robot)
+    q = np.array([0.3, 0.5, -0.7, 1.1])
+    M = robot.mass_matrix(q)
+    assert np.abs(plant.mass_matrix(q) - M).max() <= REL_DYNAMICS * np.abs(M).max()
+    plant.reset(q, [0.1, 0.2, 0.3, 0.4])
+    _, q_back, v_back = plant.state()
+    assert np.allclose(q_back, q) and np.allclose(v_back, [0.1, 0.2, 0.3, 0.4])
+
+
+def test_locked_fingers_continuous_joints_and_point_masses():
+    panda = Robot.from_example_robot_data("panda", q_lock=np.r_[np.zeros(7), 0.03, 0.03])
+    plant = MujocoPlant(panda, damping=0.0)
+    q = np.array([0.1, -0.5, 0.2, -2.0, 0.3, 1.5, 0.4])
+    M = panda.mass_matrix(q)  # fingers open 3 cm: moved in both models
+    assert np.abs(plant.mass_matrix(q) - M).max() <= REL_DYNAMICS * np.abs(M).max()
+    assert MujocoPlant(panda).report["damping"] == [0.003] * 7  # the URDF's <dynamics>
+    kinova = Robot.load("kinova")
+    plant = MujocoPlant(kinova)
+    q = kinova.integrate(kinova.neutral(), np.array([2.5, 3.0, 2.0, -2.8, 1.0, 3.1]))
+    plant.reset(q, np.zeros(6))
+    assert np.allclose(plant.state()[1], q, atol=1e-12)  # (cos, sin) <-> angle
+    rtr = MujocoPlant(Robot.load("rtr"))
+    assert {"link1", "link2"} <= set(rtr.report["inertia_raised"])  # point masses, reported
+    assert rtr.report["min_inertia"] == 1e-9
+
+
+def test_bad_plant_settings_are_refused():
+    robot = Robot.load("rtr")
+    with pytest.raises(UnknownNameError, match="RK4, implicitfast, Euler"):
+        MujocoPlant(robot, integrator="RK5")
+    with pytest.raises(InvalidParameterError, match="one per joint: q1, q2, q3"):
+        MujocoPlant(robot, damping=[1.0, 2.0])
+    plant = MujocoPlant(robot, timestep=1e-3)
+    plant.reset(robot.neutral(), np.zeros(3))
+    with pytest.raises(InvalidParameterError, match="whole number of MuJoCo timesteps"):
+        plant.advance(1.5e-3)
+
+
+def test_scenarios_converge_on_mujoco_and_play_back(tmp_path):
+    from pathctl.viz.viewer import write_html
+
+    rtr = Scenario.load("default", ['plant.engine="mujoco"']).run()
+    assert rtr.status == "completed" and np.linalg.norm(rtr["e_xi"][-1]) < 1e-6
+    assert rtr.meta["plant"]["engine"] == "mujoco"
+    pose_mj = Scenario.load(
+        "panda-helix-pose", ['plant.engine="mujoco"', "plant.damping=0.0"]
+    ).run()
+    pose_pin = Scenario.load("panda-helix-pose", ["nonideal.enabled=true"]).run()
+    e_mj, e_pin = (np.linalg.norm(r["e_xi"][-1]) for r in (pose_mj, pose_pin))
+    assert e_mj == pytest.approx(e_pin, rel=0.05)  # the same controller, the same plant physics
+    assert np.linalg.norm(pose_mj["e_xi"][0]) > 20 * e_mj
+    assert write_html(rtr, tmp_path / "mj.html").stat().st_size > 10_000
