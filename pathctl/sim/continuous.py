@@ -122,9 +122,10 @@ def simulate(
     ``joint_limits = "stop"`` also when q leaves the joint limits (else they are flagged).
 
     Stiffness guard: when an explicit method (DOP853, RK45) spends more than ``stiff_rate``
-    right-hand sides per simulated second over a stretch of 0.1 s, the run goes on with LSODA
-    (which switches to an implicit BDF method when the system is stiff) from that instant; the
-    switch is in the metadata (``method_switch``) and the summary. ``None`` turns the guard off.
+    right-hand sides per simulated second over three stretches of 0.1 s in a row, the run goes on
+    with LSODA (which switches to an implicit BDF method when the system is stiff) from that
+    instant; the switch is in the metadata (``method_switch``) and the summary. ``None`` turns the
+    guard off.
 
     Bounded work: when LSODA, too, uses more than ``max_rate`` right-hand sides per simulated second
     (past a floor of 20,000), the run goes on with Radau (fully implicit); when Radau does too, the
@@ -243,6 +244,7 @@ class _StiffnessGuard:
         self.t0, self.n0 = 0.0, 0
         self.budget_t0, self.budget_n0 = 0.0, 0
         self.escalated = False
+        self.over, self.sustain = 0, 3
         self.switched: dict | None = None
 
     def is_stiff(self, t: float, nfev: int) -> bool:
@@ -251,7 +253,10 @@ class _StiffnessGuard:
             return False
         rate = (nfev - self.n0) / max(t - self.t0, 1e-300)
         self.t0, self.n0 = t, nfev
-        if self.rate is not None and self.switched is None and rate > self.rate:
+        # Sustained, not a spike: a path's corner (a jump in curvature) also shortens the steps
+        # for a moment, and LSODA is no help there.
+        self.over = self.over + 1 if self.rate is not None and rate > self.rate else 0
+        if self.switched is None and self.over >= self.sustain:
             self.switched = {
                 "t": float(t),
                 "to": "LSODA",

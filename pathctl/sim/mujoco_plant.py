@@ -198,6 +198,8 @@ class MujocoPlant:
             armature=[float(self.model.dof_armature[m[4]]) for m in self._map],
         )
         self._t = 0.0
+        #: How the plant integrates, for a run's metadata.
+        self.description = f"MuJoCo {mujoco.__version__}, {integrator} at {timestep:g} s"
 
     @staticmethod
     def _bound_inertia(spec: mujoco.MjSpec, min_mass: float, min_inertia: float) -> dict:

@@ -68,6 +68,8 @@ class PinocchioPlant:
             raise InvalidParameterError(f"substeps must be a whole number >= 1, got {substeps!r}")
         self.robot = robot
         self.model = robot.model if mass_factor == 1.0 else scaled_model(robot.model, mass_factor)
+        #: How the plant integrates, for a run's metadata.
+        self.description = f"Pinocchio ABA, RK4 x {int(substeps)}"
         self.data = self.model.createData()
         self.nq, self.nv = robot.nq, robot.nv
         self.substeps = int(substeps)

@@ -191,7 +191,7 @@ def simulate_sampled(
         status=status,
         reason=reason,
         wall_time=time.perf_counter() - wall,
-        method=f"sampled {cfg.rate:g} Hz, ZOH, RK4 x {cfg.substeps}",
+        method=f"sampled {cfg.rate:g} Hz, ZOH, {getattr(plant, 'description', type(plant).__name__)}",
         nonideal={k: getattr(cfg, k) for k in cfg.__dataclass_fields__},
     )
     if records.decimation > 1:

@@ -167,13 +167,13 @@ def test_auto_damping_is_bandwidth_times_the_inertia_diagonal():
 
 
 def test_stiff_run_switches_to_an_implicit_method_and_agrees():
-    over = ["control.Kd=20.0", "simulation.duration=0.6"]
+    over = ["control.Kd=20.0", "simulation.duration=1.5"]
     guarded = Scenario.load("panda-helix", over).run()
     assert guarded.meta["method"] == "DOP853 -> LSODA"
     assert guarded.meta["method_switch"]["rhs_per_second"] > 5000
     assert "switched at t = " in guarded.format_summary()
     built = Scenario.load("panda-helix", over).build()
-    plain = simulate(built.follower, duration=0.6, stiff_rate=None)
+    plain = simulate(built.follower, duration=1.5, stiff_rate=None)
     assert plain.meta["rhs_evaluations"] > 2 * guarded.meta["rhs_evaluations"]
     assert np.allclose(guarded["q"][-1], plain["q"][-1], atol=1e-6)
 

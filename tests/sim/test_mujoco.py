@@ -114,3 +114,19 @@ def test_scenarios_converge_on_mujoco_and_play_back(tmp_path):
     assert e_mj == pytest.approx(e_pin, rel=0.05)  # the same controller, the same plant physics
     assert np.linalg.norm(pose_mj["e_xi"][0]) > 20 * e_mj
     assert write_html(rtr, tmp_path / "mj.html").stat().st_size > 10_000
+
+
+def test_compare_plants_table():
+    from pathctl.app.compare import plant_markdown, plant_table
+
+    rows = plant_table(duration=0.5, names=["default", "rtr-line-bishop"])
+    assert [(r["scenario"], r["engine"]) for r in rows] == [
+        ("default", "pinocchio"),
+        ("default", "mujoco"),
+        ("rtr-line-bishop", "pinocchio"),
+        ("rtr-line-bishop", "mujoco"),
+    ]
+    assert all(r["status"] == "completed" for r in rows)
+    assert rows[1]["method"].startswith("sampled 1000 Hz, ZOH, MuJoCo")
+    text = plant_markdown(rows)
+    assert text.count("\n") == 5 and "| default | mujoco | completed |" in text
