@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import re
 import subprocess
 import sys
@@ -58,28 +59,23 @@ def test_adaptive_law_beats_computed_torque_on_a_heavier_plant():
     assert float(re.search(r"a_hat = ([0-9.]+)", text).group(1)) == pytest.approx(1.2, abs=1e-3)
 
 
-def test_the_readme_loop_runs_as_printed(capsys):
-    """The README's "Use the controller in your own loop" code, executed verbatim."""
-    readme = (EXAMPLES.parent / "README.md").read_text()
-    section = readme[readme.index("## Use the controller in your own loop") :]
+DOCS = EXAMPLES.parent / "docs"
+
+
+def test_the_own_loop_tutorial_runs_as_printed(capsys):
+    """The tutorial "The controller in your own loop" code, executed verbatim."""
+    section = (DOCS / "tutorials" / "own-loop.md").read_text()
     code = re.search(r"```python\n(.*?)```", section, re.S).group(1)
     assert len(code.splitlines()) <= 20
-    exec(compile(code, "README.md", "exec"), {})
+    exec(compile(code, "own-loop.md", "exec"), {})
     assert float(capsys.readouterr().out) < 1e-4
 
 
-def _readme_section(title: str) -> str:
-    readme = (EXAMPLES.parent / "README.md").read_text()
-    start = readme.index(f"## {title}")
-    end = readme.index("\n## ", start + 3)
-    return readme[start:end]
-
-
 def test_bring_your_own_robot_tutorial_as_printed(tmp_path):
-    """The README's tutorial followed verbatim in an empty folder: its URDF and scenario saved
-    where it says, its commands run with the installed CLI; the run converges, stays inside the
-    joint limits, and the replay is written."""
-    section = _readme_section("Bring your own robot")
+    """The tutorial "Bring your own robot" followed verbatim in an empty folder: its URDF and
+    scenario saved where it says, its commands run with the installed CLI; the run converges, stays
+    inside the joint limits, and the replay is written."""
+    section = (DOCS / "tutorials" / "own-robot.md").read_text()
     urdf = re.search(r"```xml\n(.*?)```", section, re.S).group(1)
     toml = re.search(r"```toml\n(.*?)```", section, re.S).group(1)
     commands = re.search(r"```bash\n(.*?)```", section, re.S).group(1).strip().splitlines()
@@ -111,3 +107,37 @@ def test_bring_your_own_robot_tutorial_as_printed(tmp_path):
     meta = Results.load(out / "results.npz").meta
     assert meta["urdf"] == str((tmp_path / "my-arm" / "arm4.urdf").resolve())
     assert len(meta["urdf_sha256"]) == 64
+
+
+@pytest.mark.parametrize("page", ["sweeps.md", "mujoco.md"])
+def test_tutorial_code_runs_as_printed(page, tmp_path):
+    """Every shell line and Python block of the tutorial, in order, in an empty folder."""
+    text = (DOCS / "tutorials" / page).read_text()
+    blocks = re.findall(r"```(bash|python)\n(.*?)```", text, re.S)
+    assert blocks
+    for kind, code in blocks:
+        if kind == "bash":
+            for line in code.strip().splitlines():
+                done = subprocess.run(
+                    line,
+                    shell=True,
+                    cwd=tmp_path,
+                    capture_output=True,
+                    text=True,
+                    timeout=600,
+                    env={
+                        **os.environ,
+                        "PATH": f"{Path(sys.executable).parent}:{os.environ['PATH']}",
+                    },
+                )
+                assert done.returncode == 0, (line, done.stderr)
+        else:
+            done = subprocess.run(
+                [sys.executable, "-c", code],
+                cwd=tmp_path,
+                capture_output=True,
+                text=True,
+                timeout=600,
+            )
+            assert done.returncode == 0, done.stderr
+            assert done.stdout.strip()

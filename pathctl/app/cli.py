@@ -141,6 +141,12 @@ def _cmd_view(args: argparse.Namespace) -> int:
 def _cmd_scenarios(args: argparse.Namespace) -> int:
     from pathctl.app.scenario import SCENARIO_DIR, Scenario, scenario_names
 
+    if args.keys:
+        from pathctl.app.reference import scenario_reference
+
+        print(scenario_reference())
+        return 0
+
     for name in scenario_names():
         desc = " ".join(str(Scenario.load(name).config.get("description", "")).split())
         print(f"{name:<28s} {desc}")
@@ -383,6 +389,11 @@ def build_parser() -> argparse.ArgumentParser:
         description="List the scenarios shipped with pathctl (the paper's Section 5 cases, a"
         " straight line, panda) with their descriptions. Run one with `pathctl run NAME`; copy"
         " its TOML file (the folder is printed) to start your own.",
+    )
+    scen.add_argument(
+        "--keys",
+        action="store_true",
+        help="print every section and key a scenario accepts (default, unit, accepted values)",
     )
     scen.set_defaults(func=_cmd_scenarios)
 

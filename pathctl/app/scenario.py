@@ -656,7 +656,6 @@ class Scenario:
         if nonideal is None:
             nonideal = NonIdeal(rate=float(self["nonideal"]["rate"]))
         plant = self.make_plant(built.robot, nonideal.mass_factor)
-        start["meta"]["plant"] = plant.report
         keys = ("duration", "output_rate", "margin_stop", "mu_stop", "joint_limits", "max_wall")
         return simulate_sampled(
             built.follower, nonideal, plant=plant, **start, **{k: built.settings[k] for k in keys}

@@ -193,6 +193,7 @@ def simulate_sampled(
         wall_time=time.perf_counter() - wall,
         method=f"sampled {cfg.rate:g} Hz, ZOH, {getattr(plant, 'description', type(plant).__name__)}",
         nonideal={k: getattr(cfg, k) for k in cfg.__dataclass_fields__},
+        **({"plant": dict(plant.report)} if getattr(plant, "report", None) else {}),
     )
     if records.decimation > 1:
         info["recording_decimated"] = records.decimation

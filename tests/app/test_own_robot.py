@@ -377,11 +377,11 @@ def test_plots_of_a_run(tmp_path):
 
 
 def test_readme_refusal_cells_are_whole_and_current():
-    """The README's formulation table holds each refusal as compare prints it now: the first
+    """The docs' formulation table holds each refusal as compare prints it now: the first
     sentence, whole (no reason cut mid-word)."""
     from pathctl.app.compare import formulation_markdown, formulation_table
 
-    readme = (Path(__file__).resolve().parents[2] / "README.md").read_text()
+    readme = (Path(__file__).resolve().parents[2] / "docs/concepts/formulations.md").read_text()
     rows = [line for line in formulation_markdown(formulation_table(None)).splitlines()]
     refused = [line for line in rows if "refused:" in line]
     assert len(refused) == 3
