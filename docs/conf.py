@@ -39,6 +39,18 @@ _generated.mkdir(exist_ok=True)
 (_generated / "cli.md").write_text(cli_reference() + "\n")
 
 
+def _figures() -> None:
+    """The paper's figures the concept pages show, drawn by ``pathctl reproduce`` (about 6 s)."""
+    from pathctl.app.reproduce import reproduce_group
+
+    out = _generated / "figures"
+    for group in ("frames", "off-path"):
+        reproduce_group(group, out, progress=False)
+
+
+_figures()
+
+
 def _escape_bars(app, what, name, obj, options, lines) -> None:
     """Docstrings write |x| for norms and absolute values; reST would read a substitution."""
     for i, line in enumerate(lines):
