@@ -246,7 +246,7 @@ class Recorder:
             return
         if not self.arrays:
             for key, value in record.items():
-                v = np.asarray(value)
+                v = np.asarray(value, dtype=float)  # every signal is real: no int columns
                 self.arrays[key] = np.empty((min(self.chunk, self.max_rows), *v.shape), v.dtype)
         if self.n == self.max_rows:
             for key in self.arrays:  # halve: keep rows 0, 2, 4, ...

@@ -375,10 +375,10 @@ def test_the_record_is_bounded_by_decimation():
 
     rec = Recorder(max_rows=100, chunk=16)
     for i in range(1000):
-        rec.append({"t": float(i), "q": np.full(3, i)}, force=i == 999)
+        rec.append({"t": i, "q": np.full(3, i)}, force=i == 999)  # ints kept as floats
     t = rec.stacked()["t"]
     assert len(t) <= 100 and rec.decimation == 16
-    assert t[0] == 0.0 and t[-1] == 999.0 and np.all(np.diff(t) > 0)
+    assert t.dtype == np.float64 and t[0] == 0.0 and t[-1] == 999.0 and np.all(np.diff(t) > 0)
     assert np.allclose(rec.stacked()["q"][:, 0], t)
 
 
