@@ -222,9 +222,7 @@ def simulate(
         rtol=rtol,
         atol=atol,
     )
-    if records.decimation > 1:
-        info["recording_decimated"] = records.decimation
-    return Results(records.stacked(), info)
+    return records.results(info)
 
 
 class _StiffnessGuard:

@@ -274,6 +274,12 @@ class Recorder:
     def stacked(self) -> dict[str, FloatArray]:
         return {k: v[: self.n].copy() for k, v in self.arrays.items()}
 
+    def results(self, meta: dict[str, Any]) -> Results:
+        """The run's :class:`Results`; ``meta`` gains ``recording_decimated`` if it applied."""
+        if self.decimation > 1:
+            meta = {**meta, "recording_decimated": self.decimation}
+        return Results(self.stacked(), meta)
+
 
 def stack_records(records: list[Mapping[str, Any]]) -> dict[str, FloatArray]:
     """Stack per-instant records (dicts of arrays) into arrays over time."""

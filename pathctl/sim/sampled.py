@@ -195,6 +195,4 @@ def simulate_sampled(
         nonideal={k: getattr(cfg, k) for k in cfg.__dataclass_fields__},
         **({"plant": dict(plant.report)} if getattr(plant, "report", None) else {}),
     )
-    if records.decimation > 1:
-        info["recording_decimated"] = records.decimation
-    return Results(records.stacked(), info)
+    return records.results(info)
