@@ -40,16 +40,11 @@ class Reach:
         return int(np.argmax(self.gaps))
 
 
-def tangent_bounds(robot: Robot) -> tuple[FloatArray, FloatArray]:
-    """Bounds (nv) on the tangent coordinates x, q = neutral ⊕ x (:meth:`Robot.position_bounds`)."""
-    return robot.position_bounds()
-
-
 class _Solver:
     def __init__(self, robot: Robot) -> None:
         self.robot = robot
         self.neutral = robot.neutral()
-        self.lo, self.hi = tangent_bounds(robot)
+        self.lo, self.hi = robot.position_bounds()
         span = np.where(np.isfinite(self.hi - self.lo), self.hi - self.lo, 2 * math.pi)
         self.inset = np.minimum(1e-9 * np.maximum(span, 1.0), span / 4)
 

@@ -25,7 +25,6 @@ from __future__ import annotations
 
 import math
 import xml.etree.ElementTree as ET
-from collections.abc import Sequence
 from typing import Any
 
 import mujoco
@@ -296,11 +295,3 @@ class MujocoPlant:
         """MuJoCo's ``qfrc_bias`` = C(q, v) v + D(q) (no damping, no friction loss)."""
         self.reset(q, v)
         return self._from_mj_v(self.data.qfrc_bias)
-
-
-def plant_report(plant: Any) -> dict:
-    """What a plant says about itself for a run's metadata (empty for Pinocchio's)."""
-    return dict(getattr(plant, "report", {}) or {})
-
-
-__all__: Sequence[str] = ("INTEGRATORS", "MujocoPlant", "mujoco_urdf", "plant_report")

@@ -9,7 +9,7 @@ from scipy.optimize import differential_evolution
 from pathctl.app.scenario import Scenario
 from pathctl.exceptions import InvalidParameterError
 from pathctl.paths import Circle
-from pathctl.robot.reach import reach, tangent_bounds
+from pathctl.robot.reach import reach
 from tests.conftest import ARM4
 
 SHOULDER = np.array([0.0, 0.0, 0.4])  # arm4: the pitch axes meet the yaw axis here
@@ -22,7 +22,7 @@ def _circle_points(radius: float, n: int = 60) -> np.ndarray:
 
 
 def _global_gap(robot, target) -> float:
-    lo, hi = tangent_bounds(robot)
+    lo, hi = robot.position_bounds()
     result = differential_evolution(
         lambda q: np.linalg.norm(robot.position(q) - target),
         list(zip(lo, hi, strict=True)),
