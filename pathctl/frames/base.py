@@ -111,9 +111,49 @@ class Frame(ABC):
 
     __call__ = evaluate
 
+    #: Cell length (m) of the table behind :meth:`at`; ``None`` evaluates exactly at every call.
+    table_cell: float | None = 0.25
+    _table = None
+
+    @property
+    def table_breaks(self) -> FloatArray:
+        """Arc lengths (m) where the frame's own construction has seams that its table must not
+        straddle (a Bishop frame's quadrature nodes); none by default."""
+        return np.empty(0)
+
+    @property
+    def domain(self) -> tuple[float, float]:
+        """The s-range (m) where the frame is defined: the curve's domain (a Bishop frame: its
+        span)."""
+        return self.curve.s_min, self.curve.s_max
+
     def at(self, s: float) -> FrameSample:
-        """The frame at one float s: the same values as :meth:`evaluate`, computed on Python floats
-        for the simulation's inner loop."""
+        """The frame at one float s, for the simulation's inner loop: the values of
+        :meth:`evaluate` to within 2e-14 (relative to each component's size, at least 1), read
+        from Chebyshev tables built on first use (:class:`~pathctl.frames.table.FrameTable`), so
+        that a step costs the same on any path."""
+        lo, hi = self.domain
+        if not (lo <= s <= hi):  # also True for NaN
+            self.check_s(s)  # raises the detailed error
+        table = self._table
+        if table is None:
+            if self.table_cell is None:
+                return self._at(float(s))
+            from pathctl.frames.table import FrameTable  # imports this module
+
+            table = self._table = FrameTable(self, self.table_cell)
+        return table.at(float(s))
+
+    def at_exact(self, s: float) -> FrameSample:
+        """The frame at one float s computed from the curve's derivatives (no table)."""
+        lo, hi = self.domain
+        if not (lo <= s <= hi):
+            self.check_s(s)
+        return self._at(float(s))
+
+    def _at(self, s: float) -> FrameSample:
+        """The exact frame at one float s already inside the domain (subclasses override this
+        with a float-only version)."""
         return self.evaluate(s)
 
     def check_s(self, s: ArrayLike) -> FloatArray:

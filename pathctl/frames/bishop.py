@@ -294,10 +294,16 @@ class Bishop(Frame):
             )
         return arr
 
-    def at(self, s: float) -> FrameSample:
-        lo, hi = self.span
-        if not (lo <= s <= hi):
-            self.check_s(s)  # raises the detailed error
+    @property
+    def domain(self) -> tuple[float, float]:
+        return self.span
+
+    @property
+    def table_breaks(self) -> FloatArray:
+        """The quadrature nodes: φ is one Chebyshev series per interval between them."""
+        return self._nodes
+
+    def _at(self, s: float) -> FrameSample:
         x = self._node_list
         i = min(max(bisect.bisect_right(x, s) - 1, 0), len(x) - 2)
         phi = _clenshaw((2.0 * s - x[i] - x[i + 1]) / (x[i + 1] - x[i]), self._cheb_lists[i])

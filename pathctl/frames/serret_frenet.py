@@ -45,7 +45,7 @@ class SerretFrenet(Frame):
         super().__init__(curve)
         self.kappa_tol = float(kappa_tol)
 
-    def at(self, s: float) -> FrameSample:
+    def _at(self, s: float) -> FrameSample:
         (r, t, dt, ddt, dddt) = self.curve.jet_at(s, 4).tolist()
         kappa = math.sqrt(dt[0] ** 2 + dt[1] ** 2 + dt[2] ** 2)
         if not kappa > self.kappa_tol:

@@ -1,0 +1,151 @@
+"""A frame tabulated by Chebyshev series: what :meth:`Frame.at` evaluates in the inner loop.
+
+Everything a :class:`~pathctl.frames.FrameSample` holds depends on s alone, so it can be computed once
+per stretch of path and reused at every right-hand side. :class:`FrameTable` cuts the frame's domain
+into cells of ``cell`` metres (split again at the curve's breakpoints, where derivatives jump) and, the
+first time a cell is visited, interpolates the 18 numbers of the sample (r: 3, S: 9, c1, c2, w, dc1,
+dc2, dw) at ``POINTS`` Chebyshev points of the first kind by the frame's exact vectorized evaluation.
+Each interpolant is checked against the exact frame at as many points in between; a piece that misses
+``tol`` (relative to each component's size, at least 1) is halved, up to ``MAX_DEPTH`` times, and a
+piece that still misses, or where the exact frame raises (Serret–Frenet where κ = 0), is evaluated
+exactly at every call. One evaluation then costs the same on any path: one Chebyshev basis and an
+18-column product, whether the curve is a helix or a spline re-parametrized by arc length.
+"""
+
+from __future__ import annotations
+
+import bisect
+import math
+from typing import TYPE_CHECKING
+
+import numpy as np
+from numpy.polynomial import chebyshev
+
+from pathctl.exceptions import PathctlError
+from pathctl.frames.base import FrameSample
+from pathctl.paths.base import FloatArray
+
+if TYPE_CHECKING:
+    from pathctl.frames.base import Frame
+
+#: Chebyshev points per piece (degree POINTS - 1).
+POINTS = 16
+#: How many times a piece may be halved to meet the tolerance.
+MAX_DEPTH = 10
+#: The most cells kept; the table starts afresh past it (a very long run on an unbounded path).
+MAX_CELLS = 8192
+
+_NODES = np.cos(np.pi * (np.arange(POINTS) + 0.5) / POINTS)  # in (-1, 1), descending
+_CHECK = np.cos(np.pi * np.arange(1, POINTS) / POINTS)  # between the nodes
+_FIT = np.linalg.inv(chebyshev.chebvander(_NODES, POINTS - 1))  # values -> coefficients
+_CHECK_BASIS = chebyshev.chebvander(_CHECK, POINTS - 1)
+_DEGREES = np.arange(POINTS, dtype=float)
+
+
+def sample_columns(values: tuple[FloatArray, ...]) -> FloatArray:
+    """The 18 columns (r, S row by row, c1, c2, w, dc1, dc2, dw) of an array evaluation."""
+    r, S, *inv = values
+    return np.column_stack([r, S.reshape(len(r), 9), *inv])
+
+
+class FrameTable:
+    """Chebyshev interpolants of ``frame`` on cells of ``cell`` m, built on first use.
+
+    ``at(s)`` gives the frame at one float s inside ``frame.domain`` (checked by the caller).
+    """
+
+    def __init__(self, frame: Frame, cell: float = 0.25, tol: float = 2e-14) -> None:
+        self.frame = frame
+        self.cell = float(cell)
+        self.tol = float(tol)
+        lo, hi = frame.domain
+        self.lo, self.hi = lo, hi
+        breaks = np.concatenate([frame.curve.breakpoints, frame.table_breaks]).astype(float)
+        self._breaks = np.unique(breaks[(breaks > lo) & (breaks < hi)]).tolist()
+        self.bounded = math.isfinite(lo) and math.isfinite(hi)
+        if self.bounded:  # cells between fixed edges: a grid of `cell` m and every break
+            n = max(1, math.ceil((hi - lo) / self.cell))
+            grid = np.linspace(lo, hi, n + 1)
+            self._edges = np.unique(np.concatenate([grid, self._breaks])).tolist()
+        self.origin = lo if math.isfinite(lo) else 0.0
+        self._cells: dict[int, tuple[list[float], list]] = {}
+        #: Pieces built and pieces left to exact evaluation (for tests and benchmarks).
+        self.pieces = 0
+        self.exact_pieces = 0
+
+    def at(self, s: float) -> FrameSample:
+        if self.bounded:
+            k = min(bisect.bisect_right(self._edges, s) - 1, len(self._edges) - 2)
+        else:
+            k = math.floor((s - self.origin) / self.cell)
+        cell = self._cells.get(k)
+        if cell is None:
+            cell = self._build(k)
+        lefts, pieces = cell
+        piece = pieces[0] if len(pieces) == 1 else pieces[max(bisect.bisect_right(lefts, s) - 1, 0)]
+        if piece is None:
+            return self.frame._at(s)
+        a, width, coef = piece
+        u = (2.0 * (s - a) - width) / width
+        basis = np.cos(_DEGREES * math.acos(min(max(u, -1.0), 1.0)))
+        v = basis @ coef
+        c1, c2, w, dc1, dc2, dw = v[12:].tolist()
+        return FrameSample(s, v[:3], v[3:12].reshape(3, 3), c1, c2, w, dc1, dc2, dw)
+
+    # -- construction --------------------------------------------------------------------------
+
+    def _cell_bounds(self, k: int) -> tuple[float, float]:
+        if self.bounded:
+            return self._edges[k], self._edges[k + 1]
+        a = self.origin + k * self.cell
+        return max(a, self.lo), min(a + self.cell, self.hi)
+
+    def _build(self, k: int) -> tuple[list[float], list]:
+        a, b = self._cell_bounds(k)
+        if not b > a:  # s at the upper end of the domain, on a cell boundary
+            a, b = self._cell_bounds(k - 1)
+        edges = [a] + [x for x in self._breaks if a < x < b] + [b]
+        lefts: list[float] = []
+        pieces: list = []
+        for x0, x1 in zip(edges[:-1], edges[1:], strict=True):
+            for left, piece in self._fit(x0, x1, 0):
+                lefts.append(left)
+                pieces.append(piece)
+        if len(self._cells) >= MAX_CELLS:
+            self._cells.clear()
+        self._cells[k] = cell = (lefts, pieces)
+        return cell
+
+    def _fit(self, a: float, b: float, depth: int) -> list[tuple[float, tuple | None]]:
+        """[(left end, piece)] covering [a, b]: (a, width, coefficients) or None (exact)."""
+        half, mid = 0.5 * (b - a), 0.5 * (a + b)
+        if b - a < 1e-9 * self.cell:  # a sliver between a cell edge and a breakpoint
+            self.exact_pieces += 1
+            return [(a, None)]
+        try:
+            values = sample_columns(
+                self.frame._evaluate(mid + half * np.concatenate([_NODES, _CHECK]))
+            )
+        except PathctlError:
+            values = None
+        if values is not None and np.all(np.isfinite(values)):
+            coef = _FIT @ values[:POINTS]
+            err = np.abs(_CHECK_BASIS @ coef - values[POINTS:]).max(axis=0)
+            if np.all(err <= self.tol * _scales(values)):
+                self.pieces += 1
+                return [(a, (a, b - a, np.ascontiguousarray(coef)))]
+            if depth < MAX_DEPTH:
+                return self._fit(a, mid, depth + 1) + self._fit(mid, b, depth + 1)
+        self.exact_pieces += 1
+        return [(a, None)]
+
+
+def _scales(values: FloatArray) -> FloatArray:
+    """The size each column's error is measured against: |r| (at least 1 m) for r, 1 for S, the
+    largest of c1, c2, w (at least 1/m) for them, and that squared for their s-derivatives (whose
+    rounding noise scales like the third derivative of r)."""
+    mag = np.abs(values).max(axis=0)
+    r = max(1.0, mag[:3].max())
+    c = max(1.0, mag[12:15].max())
+    dc = max(c * c, mag[15:].max())
+    return np.repeat([r, 1.0, c, dc], [3, 9, 3, 3])
