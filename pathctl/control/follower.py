@@ -28,8 +28,7 @@ loops only: φ is updated by :meth:`step`).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -55,8 +54,7 @@ if TYPE_CHECKING:  # the application layer sits above this one; imported only wh
 START_RULES = ("projection", "nearest")
 
 
-@dataclass(frozen=True)
-class Command:
+class Command(NamedTuple):
     """What the follower commands at one instant (SI units).
 
     ``u`` (nv; N·m or N) for a torque-controlled arm; ``qdot_ref`` (nv; rad/s or m/s) and its exact
@@ -421,7 +419,7 @@ class PathFollower:
     def _evaluate(self, t: float, q: FloatArray, v: FloatArray, s: float, a: FloatArray) -> Command:
         kin = self.kinematic.evaluate(q, v, s, self._desired(t))
         u, a_dot = self.dynamic(q, v, kin.qdot_ref, kin.qddot_ref, a)
-        if not math.isfinite(kin.sdot + u.sum() + (a_dot.sum() if a_dot.size else 0.0)):
+        if not math.isfinite(kin.sdot + sum(u.tolist()) + sum(a_dot.tolist())):
             raise PathctlError(
                 f"the cascade gave a non-finite command at t = {t:.6g} s (s = {s:.6g} m): the loop"
                 " diverged or met a singularity"
@@ -434,7 +432,7 @@ class PathFollower:
             s,
             kin.sdot,
             kin.e_xi,
-            kin.state.margin,
+            kin.margin,
             a,
             a_dot,
             self._phi,
@@ -459,7 +457,7 @@ class PathFollower:
         arr = np.asarray(x, dtype=float)
         if arr.shape != (size,):
             raise InvalidParameterError(f"{name} must have shape ({size},), got {arr.shape}")
-        if not math.isfinite(arr.sum()):
+        if not math.isfinite(sum(arr.tolist())):
             raise InvalidParameterError(f"{name} must be finite, got {arr.tolist()}")
         return arr
 

@@ -16,18 +16,19 @@ With λ = 0 the task-space closed loop is ė_ξ = -K_k e_ξ + P J ė_q (eq. 43 w
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike
+from scipy.linalg.lapack import dpotrf as _potrf
+from scipy.linalg.lapack import dpotrs as _potrs
 
 from pathctl.control.gains import gain_matrix
 from pathctl.control.joint_limits import LimitBarrier
 from pathctl.control.pace import Pace
 from pathctl.control.path_state import PathState, check_formulation
 from pathctl.exceptions import InvalidParameterError
-from pathctl.frames import Frame
+from pathctl.frames import Frame, FrameSample
 from pathctl.paths import FloatArray
 from pathctl.robot import Robot
 
@@ -46,41 +47,107 @@ def _rotation(value: ArrayLike) -> FloatArray:
     return R
 
 
-def _inverse3(A: FloatArray) -> tuple[float, FloatArray]:
-    """(det A, A⁻¹) of a 3 x 3 matrix by cofactors (A⁻¹ = NaN-free garbage if det = 0: check it)."""
+def _inverse3(A: FloatArray) -> tuple[float, list[list[float]]]:
+    """(det A, A⁻¹ as nested lists) of a 3 x 3 matrix by cofactors (zeros if det = 0: check it)."""
     (a, b, c), (d, e, f), (g, h, i) = A.tolist()
     co0, co1, co2 = e * i - f * h, f * g - d * i, d * h - e * g
     det = a * co0 + b * co1 + c * co2
     r = 1.0 / det if det != 0.0 else 0.0
-    inv = np.array(
-        [
-            [co0 * r, (c * h - b * i) * r, (b * f - c * e) * r],
-            [co1 * r, (a * i - c * g) * r, (c * d - a * f) * r],
-            [co2 * r, (b * g - a * h) * r, (a * e - b * d) * r],
-        ]
-    )
+    inv = [
+        [co0 * r, (c * h - b * i) * r, (b * f - c * e) * r],
+        [co1 * r, (a * i - c * g) * r, (c * d - a * f) * r],
+        [co2 * r, (b * g - a * h) * r, (a * e - b * d) * r],
+    ]
     return det, inv
 
 
-@dataclass(frozen=True)
 class KinematicOutput:
-    """What the kinematic level computed at one instant (SI units)."""
+    """What the kinematic level computed at one instant (SI units).
 
-    qdot_ref: FloatArray
-    qddot_ref: FloatArray
-    state: PathState
-    p: FloatArray
-    pdot: FloatArray
-    xi_d: FloatArray
-    e_xi: FloatArray
-    sdot: float
-    manipulability: float
-    damping: float
-    #: Pose task only: the orientation error e_o = log(R R_dᵀ) (rad, world axes), the tool's rotation
-    #: R and angular velocity ω (rad/s, world axes).
-    e_o: FloatArray | None = None
-    R_tool: FloatArray | None = None
-    omega: FloatArray | None = None
+    ``qdot_ref``, ``qddot_ref`` (nv); ``p``, ``pdot`` the guidance point (m, m/s); ``sdot`` (m/s);
+    ``manipulability`` μ and ``damping`` λ; the pose task's ``e_o`` = log(R R_dᵀ) (rad, world
+    axes), tool rotation ``R_tool`` and angular velocity ``omega`` (rad/s), None otherwise. The
+    path state (:class:`~pathctl.control.PathState`: the frame at s, d, the margin), ξ_d and e_ξ
+    are assembled from the numbers the controller computed when first read.
+    """
+
+    __slots__ = (
+        "qdot_ref",
+        "qddot_ref",
+        "p",
+        "_pdot",
+        "sdot",
+        "manipulability",
+        "damping",
+        "e_o",
+        "R_tool",
+        "omega",
+        "_s",
+        "_s_d",
+        "_d",
+        "_frame",
+        "_rho",
+        "_formulation",
+        "_state",
+    )
+
+    def __init__(
+        self,
+        qdot_ref: FloatArray,
+        qddot_ref: FloatArray,
+        p: FloatArray,
+        pdot: FloatArray,
+        sdot: float,
+        manipulability: float,
+        damping: float,
+        s: float,
+        s_d: float,
+        d: tuple[float, float, float],
+        frame: list[float],
+        rho: float,
+        formulation: str,
+        e_o: FloatArray | None = None,
+        R_tool: FloatArray | None = None,
+        omega: FloatArray | None = None,
+    ) -> None:
+        self.qdot_ref, self.qddot_ref, self.p, self._pdot = qdot_ref, qddot_ref, p, pdot
+        self.sdot, self.manipulability, self.damping = sdot, manipulability, damping
+        self._s, self._s_d, self._d, self._frame = s, s_d, d, frame
+        self._rho, self._formulation = rho, formulation
+        self.e_o, self.R_tool, self.omega = e_o, R_tool, omega
+        self._state = None
+
+    @property
+    def pdot(self) -> FloatArray:
+        """The guidance point's velocity J q̇ (m/s)."""
+        return np.array(self._pdot)
+
+    @property
+    def state(self) -> PathState:
+        """The guidance point relative to the path (eq. 14) at the virtual object's s."""
+        if self._state is None:
+            frame = FrameSample.from_values(self._s, self._frame)
+            self._state = PathState(self._formulation, frame, np.array(self._d), self._rho)
+        return self._state
+
+    @property
+    def xi_d(self) -> FloatArray:
+        """ξ_d = (s_d, 0, 0) (m)."""
+        return np.array([self._s_d, 0.0, 0.0])
+
+    @property
+    def e_xi(self) -> FloatArray:
+        """e_ξ = ξ - ξ_d = (s - s_d, d2, d3) (m)."""
+        return np.array([self._s - self._s_d, self._d[1], self._d[2]])
+
+    @property
+    def margin(self) -> float:
+        """The distance to the orthogonal singularity (:attr:`PathState.margin`), from floats."""
+        if self._formulation == "non-orthogonal":
+            return math.nan
+        c1, c2 = self._frame[12], self._frame[13]
+        delta = c1 * self._d[1] + c2 * self._d[2]
+        return 1.0 - delta if self._formulation == "off-path" else abs(delta)
 
 
 class KinematicController:
@@ -127,6 +194,7 @@ class KinematicController:
         self.mu0 = float(mu0)
         self.lambda_max = float(lambda_max)
         self.R_rel = None if tool_rotation is None else _rotation(tool_rotation)
+        self._R_rel_T = None if self.R_rel is None else self.R_rel.T.copy()
         if self.R_rel is not None and robot.nv < 6:
             raise InvalidParameterError(
                 f"a pose task (position and orientation, 6-D) needs at least 6 joints; {robot.name}"
@@ -159,8 +227,9 @@ class KinematicController:
         state (q, q̇), the virtual object's arc length s (m) and the desired motion
         ``desired`` = (s_d, ṡ_d, s̈_d) (m, m/s, m/s²).
 
-        The task-space part is :meth:`PathState.pdot_for` written out on floats (the projection's
-        tests check that form; the controller's tests check this one against finite differences).
+        The task-space part is :meth:`PathState.pdot_for` written out on Python floats, the frame
+        read as 18 floats (:meth:`~pathctl.frames.Frame.values_at`): the projection's tests check
+        that form; the controller's tests check this one against finite differences.
         """
         pose = self.R_rel is not None
         if pose:
@@ -168,51 +237,75 @@ class KinematicController:
             J, Jdot = J6[:3], J6dot[:3]
         else:
             p, J, Jdot = self.robot._kinematics(q, qdot)
-        pdot = J @ qdot
+        pdot = (J @ qdot).tolist()
         s_d, sdot_d, sddot_d = desired
-        f = self.frame.at(s)
-        S = f.S
-        d = S.T @ (p - f.r)
-        sp = (S.T @ pdot).tolist()
+        fv = self.frame.values_at(s)
+        r0, r1, r2, S00, S01, S02, S10, S11, S12, S20, S21, S22 = fv[:12]
+        px, py, pz = p.tolist()
+        ex, ey, ez = px - r0, py - r1, pz - r2
+        d = (
+            S00 * ex + S10 * ey + S20 * ez,  # d = Sᵀ (p - r), eq. (14)
+            S01 * ex + S11 * ey + S21 * ez,
+            S02 * ex + S12 * ey + S22 * ez,
+        )
+        vx, vy, vz = pdot
+        sp = (
+            S00 * vx + S10 * vy + S20 * vz,
+            S01 * vx + S11 * vy + S21 * vz,
+            S02 * vx + S12 * vy + S22 * vz,
+        )
         if self.formulation == "non-orthogonal":
-            v, v_dot, sdot, b0, bd0 = self._non_orthogonal(s - s_d, sdot_d, sddot_d, f, d, sp)
+            y, yd, sdot, b0, bd0 = self._non_orthogonal(s - s_d, sdot_d, sddot_d, fv, d, sp)
             rho = 0.0
         else:
-            v, v_dot, sdot, b0, bd0, rho = self._orthogonal(s - s_d, sdot_d, sddot_d, f, d, sp)
-        state = PathState(self.formulation, f, d, rho)
-        xi_d = np.array([s_d, 0.0, 0.0])
-        e_xi = np.array([s - s_d, d[1], d[2]])
-        if not pose:
+            y, yd, sdot, b0, bd0, rho = self._orthogonal(s - s_d, sdot_d, sddot_d, fv, d, sp)
+        y0, y1, y2 = y
+        z0, z1, z2 = yd
+        v = [  # S y and S ẏ: world axes
+            S00 * y0 + S01 * y1 + S02 * y2,
+            S10 * y0 + S11 * y1 + S12 * y2,
+            S20 * y0 + S21 * y1 + S22 * y2,
+        ]
+        v_dot = [
+            S00 * z0 + S01 * z1 + S02 * z2,
+            S10 * z0 + S11 * z1 + S12 * z2,
+            S20 * z0 + S21 * z1 + S22 * z2,
+        ]
+        e_o = omega = None
+        if pose:
+            omega = J6[3:] @ qdot
+            w_ref, w_ref_dot, e_o = self._orientation(fv, R_tool, omega, sdot, b0, bd0)
+            v += w_ref
+            v_dot += w_ref_dot
+            qdot_ref, qddot_ref, mu, lam2 = self._joint_level(q, qdot, J6, J6dot, v, v_dot)
+        else:
+            R_tool = None
             qdot_ref, qddot_ref, mu, lam2 = self._joint_level(q, qdot, J, Jdot, v, v_dot)
-            return KinematicOutput(
-                qdot_ref, qddot_ref, state, p, pdot, xi_d, e_xi, sdot, mu, math.sqrt(lam2)
-            )
-        omega = J6[3:] @ qdot
-        w_ref, w_ref_dot, e_o = self._orientation(f, R_tool, omega, sdot, b0, bd0)
-        qdot_ref, qddot_ref, mu, lam2 = self._joint_level(
-            q, qdot, J6, J6dot, np.concatenate([v, w_ref]), np.concatenate([v_dot, w_ref_dot])
-        )
         return KinematicOutput(
             qdot_ref,
             qddot_ref,
-            state,
             p,
             pdot,
-            xi_d,
-            e_xi,
             sdot,
             mu,
             math.sqrt(lam2),
+            s,
+            s_d,
+            d,
+            fv,
+            rho,
+            self.formulation,
             e_o,
             R_tool,
             omega,
         )
 
-    def _orthogonal(self, e_s, sdot_d, sddot_d, f, d, sp):
-        """The task-space part of eq. (41) for the orthogonal formulations: (v, v̇, ṡ, β1, β̇1, ρ)."""
-        d1, d2, d3 = d.tolist()
+    def _orthogonal(self, e_s, sdot_d, sddot_d, fv, d, sp):
+        """The task-space part of eq. (41) for the orthogonal formulations, in frame coordinates:
+        (y, ẏ, ṡ, β1, β̇1, ρ) with v = S y, v̇ = S ẏ."""
+        d1, d2, d3 = d
         sp0, sp1, sp2 = sp
-        S, c1, c2, w = f.S, f.c1, f.c2, f.w
+        c1, c2, w, dc1, dc2, dw = fv[12:]
         on = self.formulation == "on-path"
         # On the path (eqs. 18-28) the virtual object's velocity is read as ṙ = T ṡ_d.
         rho, rho_dot = (sdot_d, sddot_d) if on else (0.0, 0.0)
@@ -235,29 +328,27 @@ class KinematicController:
         bd2 = -(k20 * f0 + k21 * f1 + k22 * f2)
         # v = S γ + ρ T with γ = L⁻¹ β; v̇ = S (ṡ W γ + γ̇ + ρ ṡ (0, c1, c2)) + ρ̇ T.
         g0, g1, g2 = g * b0, b1 - a2 * b0, b2 - a3 * b0
-        delta_dot = sdot * (f.dc1 * d2 + f.dc2 * d3) + c1 * dd1 + c2 * dd2
-        a2_dot = sdot * (f.dw * d3 - f.dc1 * d1) + w * dd2 - c1 * dd0
-        a3_dot = -sdot * (f.dw * d2 + f.dc2 * d1) - w * dd1 - c2 * dd0
+        delta_dot = sdot * (dc1 * d2 + dc2 * d3) + c1 * dd1 + c2 * dd2
+        a2_dot = sdot * (dw * d3 - dc1 * d1) + w * dd2 - c1 * dd0
+        a3_dot = -sdot * (dw * d2 + dc2 * d1) - w * dd1 - c2 * dd0
         gd0 = -delta_dot * b0 + g * bd0
         gd1 = bd1 - a2_dot * b0 - a2 * bd0
         gd2 = bd2 - a3_dot * b0 - a3 * bd0
-        v = S @ np.array([g0 + rho, g1, g2])
-        v_dot = S @ np.array(
-            [
-                sdot * (-c1 * g1 - c2 * g2) + gd0 + rho_dot,
-                sdot * (c1 * g0 - w * g2) + gd1 + rho * sdot * c1,
-                sdot * (c2 * g0 + w * g1) + gd2 + rho * sdot * c2,
-            ]
+        y = (g0 + rho, g1, g2)
+        yd = (
+            sdot * (-c1 * g1 - c2 * g2) + gd0 + rho_dot,
+            sdot * (c1 * g0 - w * g2) + gd1 + rho * sdot * c1,
+            sdot * (c2 * g0 + w * g1) + gd2 + rho * sdot * c2,
         )
-        return v, v_dot, sdot, b0, bd0, rho
+        return y, yd, sdot, b0, bd0, rho
 
-    def _non_orthogonal(self, e_s, sdot_d, sddot_d, f, d, sp):
+    def _non_orthogonal(self, e_s, sdot_d, sddot_d, fv, d, sp):
         """The non-orthogonal law: ṡ = σ = ṡ_d - k_e (s - s_d) + k_s d1 (k_e = K_k[0, 0]), and
         ṗ_ref = S (-K_k d + σ (e1 + W d)), so that ḋ = -K_k d with all three components of d;
-        no division anywhere. Returns (v, v̇, ṡ, σ, σ̇)."""
-        d1, d2, d3 = d.tolist()
+        no division anywhere. Returns (y, ẏ, ṡ, σ, σ̇) with v = S y, v̇ = S ẏ."""
+        d1, d2, d3 = d
         sp0, sp1, sp2 = sp
-        S, c1, c2, w = f.S, f.c1, f.c2, f.w
+        c1, c2, w, dc1, dc2, dw = fv[12:]
         (k00, k01, k02), (k10, k11, k12), (k20, k21, k22) = self._K
         sig = sdot_d - k00 * e_s + self.ks * d1
         wd0, wd1, wd2 = -c1 * d2 - c2 * d3, c1 * d1 - w * d3, c2 * d1 + w * d2  # W d
@@ -268,7 +359,6 @@ class KinematicController:
         y0 = -(k00 * d1 + k01 * d2 + k02 * d3) + sig * (1.0 + wd0)
         y1 = -(k10 * d1 + k11 * d2 + k12 * d3) + sig * wd1
         y2 = -(k20 * d1 + k21 * d2 + k22 * d3) + sig * wd2
-        dc1, dc2, dw = f.dc1, f.dc2, f.dw
         # d/dt (W d) = σ W' d + W ḋ, W' the s-derivative of W.
         wdd0 = sig * (-dc1 * d2 - dc2 * d3) - c1 * dd1 - c2 * dd2
         wdd1 = sig * (dc1 * d1 - dw * d3) + c1 * dd0 - w * dd2
@@ -277,35 +367,69 @@ class KinematicController:
         yd1 = -(k10 * dd0 + k11 * dd1 + k12 * dd2) + sig_dot * wd1 + sig * wdd1
         yd2 = -(k20 * dd0 + k21 * dd1 + k22 * dd2) + sig_dot * wd2 + sig * wdd2
         # v = S y, v̇ = σ S W y + S ẏ.
-        v = S @ np.array([y0, y1, y2])
-        v_dot = S @ np.array(
-            [
-                sig * (-c1 * y1 - c2 * y2) + yd0,
-                sig * (c1 * y0 - w * y2) + yd1,
-                sig * (c2 * y0 + w * y1) + yd2,
-            ]
+        yd = (
+            sig * (-c1 * y1 - c2 * y2) + yd0,
+            sig * (c1 * y0 - w * y2) + yd1,
+            sig * (c2 * y0 + w * y1) + yd2,
         )
-        return v, v_dot, sig, sig, sig_dot
+        return (y0, y1, y2), yd, sig, sig, sig_dot
 
-    def _orientation(self, f, R_tool, omega, sdot, sdot_ref, sdot_ref_dot):
+    def _orientation(self, fv, R_tool, omega, sdot, sdot_ref, sdot_ref_dot):
         """ω_ref = E ω_d* - K_o e_o and its exact rate, with E = R R_dᵀ, R_d = S(s) R_rel and
-        ω_d* = ṡ_ref S (w, -c2, c1) the frame's angular velocity at the commanded rate ṡ_ref = β1.
+        ω_d* = ṡ_ref S (w, -c2, c1) the frame's angular velocity at the commanded rate ṡ_ref = β1
+        (``fv``: the frame's 18 numbers).
 
         e_o = log(E) obeys ė_o = J_l⁻¹(e_o)(ω - ṡ E S ω_loc); with ω = ω_ref and ṡ = β1 (the
         kinematic level) this is ė_o = -K_o J_l⁻¹(e_o) e_o = -K_o e_o, since e_o is an eigenvector
         of J_l⁻¹ with eigenvalue 1: the orientation error decays exactly like exp(-K_o t).
         """
-        S = f.S
-        E = R_tool @ (S @ self.R_rel).T
+        S = np.array(fv[3:12]).reshape(3, 3)
+        c1, c2, w, dc1, dc2, dw = fv[12:]
+        E = (R_tool @ self._R_rel_T) @ S.T
         e_o = pin.log3(E)
-        Sw = S @ np.array([f.w, -f.c2, f.c1])  # the frame's angular velocity per metre of s
-        omega_E = omega - sdot * (E @ Sw)  # Ė = [ω_E]x E
-        e_o_dot = pin.Jlog3(E) @ (E.T @ omega_E)
-        wd = E @ (sdot_ref * Sw)
-        # d/dt (S ω_loc) = ṡ S ω_loc' (the W ω_loc term is ω_loc x ω_loc = 0).
-        Sw_dot = sdot * (S @ np.array([f.dw, -f.dc2, f.dc1]))
-        wd_dot = np.cross(omega_E, wd) + E @ (sdot_ref_dot * Sw + sdot_ref * Sw_dot)
-        return wd - self.Ko * e_o, wd_dot - self.Ko * e_o_dot, e_o
+        (l00, l01, l02), (l10, l11, l12), (l20, l21, l22) = pin.Jlog3(E).tolist()
+        (e00, e01, e02), (e10, e11, e12), (e20, e21, e22) = El = E.tolist()
+        s00, s01, s02, s10, s11, s12, s20, s21, s22 = fv[3:12]
+        # S ω_loc, ω_loc = (w, -c2, c1): the frame's angular velocity per metre of s; and its
+        # s-derivative S ω_loc' (the W ω_loc term is ω_loc x ω_loc = 0).
+        sw = (
+            s00 * w - s01 * c2 + s02 * c1,
+            s10 * w - s11 * c2 + s12 * c1,
+            s20 * w - s21 * c2 + s22 * c1,
+        )
+        swd = (
+            s00 * dw - s01 * dc2 + s02 * dc1,
+            s10 * dw - s11 * dc2 + s12 * dc1,
+            s20 * dw - s21 * dc2 + s22 * dc1,
+        )
+        esw = [r[0] * sw[0] + r[1] * sw[1] + r[2] * sw[2] for r in El]  # E S ω_loc
+        o0, o1, o2 = omega.tolist()
+        a0, a1, a2 = o0 - sdot * esw[0], o1 - sdot * esw[1], o2 - sdot * esw[2]  # ω_E: Ė = [ω_E]x E
+        t0 = e00 * a0 + e10 * a1 + e20 * a2  # Eᵀ ω_E
+        t1 = e01 * a0 + e11 * a1 + e21 * a2
+        t2 = e02 * a0 + e12 * a1 + e22 * a2
+        eod = (  # ė_o = J_l⁻¹ Eᵀ ω_E
+            l00 * t0 + l01 * t1 + l02 * t2,
+            l10 * t0 + l11 * t1 + l12 * t2,
+            l20 * t0 + l21 * t1 + l22 * t2,
+        )
+        b0, b1, b2 = (
+            sdot_ref * esw[0],
+            sdot_ref * esw[1],
+            sdot_ref * esw[2],
+        )  # ω_d* = E ṡ_ref S ω_loc
+        k1, k2 = sdot_ref_dot, sdot_ref * sdot
+        m0, m1, m2 = k1 * sw[0] + k2 * swd[0], k1 * sw[1] + k2 * swd[1], k1 * sw[2] + k2 * swd[2]
+        ko = self.Ko
+        x0, x1, x2 = e_o.tolist()
+        w_ref = [b0 - ko * x0, b1 - ko * x1, b2 - ko * x2]
+        # d/dt ω_d* = ω_E x ω_d* + E (s̈_ref S ω_loc + ṡ_ref ṡ S ω_loc')
+        w_ref_dot = [
+            a1 * b2 - a2 * b1 + e00 * m0 + e01 * m1 + e02 * m2 - ko * eod[0],
+            a2 * b0 - a0 * b2 + e10 * m0 + e11 * m1 + e12 * m2 - ko * eod[1],
+            a0 * b1 - a1 * b0 + e20 * m0 + e21 * m1 + e22 * m2 - ko * eod[2],
+        ]
+        return w_ref, w_ref_dot, e_o
 
     def _joint_level(
         self,
@@ -313,42 +437,72 @@ class KinematicController:
         qdot: FloatArray,
         J: FloatArray,
         Jdot: FloatArray,
-        v: FloatArray,
-        v_dot: FloatArray,
+        v: list[float],
+        v_dot: list[float],
     ) -> tuple[FloatArray, FloatArray, float, float]:
         """q̇_ref = J⁺ v + (I - J⁺J) z and its time derivative (J⁺ damped near singularities)."""
         m, n = J.shape
         if m == n == 3:
             det, Jinv = _inverse3(J)
-            if det * det >= self.mu0**2:  # away from singularities: plain J⁻¹
-                qdot_ref = Jinv @ v
-                return qdot_ref, Jinv @ (v_dot - Jdot @ qdot_ref), abs(det), 0.0
+            if det * det >= self.mu0**2:  # away from singularities: plain J⁻¹, on floats
+                (i00, i01, i02), (i10, i11, i12), (i20, i21, i22) = Jinv
+                v0, v1, v2 = v
+                x0 = i00 * v0 + i01 * v1 + i02 * v2
+                x1 = i10 * v0 + i11 * v1 + i12 * v2
+                x2 = i20 * v0 + i21 * v1 + i22 * v2
+                (j00, j01, j02), (j10, j11, j12), (j20, j21, j22) = Jdot.tolist()
+                a0 = v_dot[0] - (j00 * x0 + j01 * x1 + j02 * x2)  # v̇ - J̇ q̇_ref
+                a1 = v_dot[1] - (j10 * x0 + j11 * x1 + j12 * x2)
+                a2 = v_dot[2] - (j20 * x0 + j21 * x1 + j22 * x2)
+                qddot_ref = [
+                    i00 * a0 + i01 * a1 + i02 * a2,
+                    i10 * a0 + i11 * a1 + i12 * a2,
+                    i20 * a0 + i21 * a1 + i22 * a2,
+                ]
+                return np.array([x0, x1, x2]), np.array(qddot_ref), abs(det), 0.0
+        v, v_dot = np.array(v), np.array(v_dot)
         A0 = J @ J.T
+        chol, info = _potrf(A0)
+        if info == 0:
+            mu2 = float(chol.diagonal().prod()) ** 2  # det A0 from its Cholesky factor
+            if mu2 >= self.mu0**2:  # undamped: J⁺ = Jᵀ A0⁻¹ by two Cholesky solves
+                X = _potrs(chol, J)[0]  # A0⁻¹ J = (J⁺)ᵀ
+                JdJt = Jdot @ J.T
+                Y = _potrs(chol, Jdot - (JdJt + JdJt.T) @ X)[0]  # (d/dt J⁺)ᵀ
+                return self._null_space(q, qdot, J, Jdot, X.T, Y.T, v, v_dot, mu2, 0.0)
         mu2 = max(float(np.linalg.det(A0)), 0.0)
         lam2, lam2_dot = 0.0, 0.0
+        JdJt = Jdot @ J.T
         if mu2 < self.mu0**2:
             x = 1.0 - mu2 / self.mu0**2
             lam2 = self.lambda_max**2 * x**2
-            mu2_dot = (
-                2.0 * mu2 * float(np.trace(np.linalg.solve(A0, Jdot @ J.T))) if mu2 > 0 else 0.0
-            )
+            mu2_dot = 2.0 * mu2 * float(np.trace(np.linalg.solve(A0, JdJt))) if mu2 > 0 else 0.0
             lam2_dot = -2.0 * self.lambda_max**2 * x * mu2_dot / self.mu0**2
         A = A0 + lam2 * np.eye(m)
-        A_dot = Jdot @ J.T + J @ Jdot.T + lam2_dot * np.eye(m)
-        Jp = np.linalg.solve(A, J).T  # Jᵀ A⁻¹ (A symmetric)
-        Jp_dot = np.linalg.solve(A, Jdot).T - Jp @ A_dot @ np.linalg.inv(A)
-        qdot_ref = Jp @ v
-        qddot_ref = Jp_dot @ v + Jp @ v_dot
-        if n > m and (self.q_rest is not None or self._barrier is not None):
+        A_dot = JdJt + JdJt.T + lam2_dot * np.eye(m)
+        Ainv = np.linalg.inv(A)
+        Jp = J.T @ Ainv  # A symmetric
+        Jp_dot = (Jdot.T - Jp @ A_dot) @ Ainv
+        return self._null_space(q, qdot, J, Jdot, Jp, Jp_dot, v, v_dot, mu2, lam2)
+
+    def _null_space(self, q, qdot, J, Jdot, Jp, Jp_dot, v, v_dot, mu2, lam2):
+        """q̇_ref = J⁺ v + (I - J⁺J) z and its rate, given J⁺ and its time derivative.
+
+        With the null-space motion z (rest posture, limit barrier): q̇_ref = J⁺ (v - J z) + z and
+        q̈_ref = d/dt(J⁺) (v - J z) + J⁺ (v̇ - J̇ z - J ż) + ż.
+        """
+        n = J.shape[1]
+        if n > J.shape[0] and (self.q_rest is not None or self._barrier is not None):
             z, z_dot = np.zeros(n), np.zeros(n)
             if self.q_rest is not None:
-                z = -self.k_null * self.robot.difference(self.q_rest, q)
+                z = -self.k_null * pin.difference(self.robot.model, self.q_rest, q)
                 z_dot = -self.k_null * qdot
             if self._barrier is not None:
-                grad, curv = self._barrier.gradient(self.robot.difference(self._neutral, q))
+                x = pin.difference(self.robot.model, self._neutral, q)
+                grad, curv = self._barrier.gradient(x)
                 z = z - self.k_limits * grad
                 z_dot = z_dot - self.k_limits * curv * qdot
-            N = np.eye(n) - Jp @ J
-            qdot_ref = qdot_ref + N @ z
-            qddot_ref = qddot_ref - (Jp_dot @ J + Jp @ Jdot) @ z + N @ z_dot
-        return qdot_ref, qddot_ref, float(np.sqrt(mu2)), lam2
+            w = v - J @ z
+            w_dot = v_dot - Jdot @ z - J @ z_dot
+            return Jp @ w + z, Jp_dot @ w + Jp @ w_dot + z_dot, math.sqrt(mu2), lam2
+        return Jp @ v, Jp_dot @ v + Jp @ v_dot, math.sqrt(mu2), lam2

@@ -5,7 +5,7 @@
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -17,8 +17,7 @@ from pathctl.exceptions import (
 from pathctl.paths.base import Curve, FloatArray
 
 
-@dataclass(frozen=True)
-class FrameSample:
+class FrameSample(NamedTuple):
     """A frame evaluated at s: scalar s gives r (3,), S (3, 3) and float invariants; arrays add a
     leading axis.
 
@@ -38,6 +37,20 @@ class FrameSample:
     dc1: FloatArray
     dc2: FloatArray
     dw: FloatArray
+
+    @classmethod
+    def from_values(cls, s: float, v: list[float]) -> FrameSample:
+        """The sample at one s from its 18 numbers (r, S row by row, c1, c2, w, dc1, dc2, dw)."""
+        S = np.array(v[3:12]).reshape(3, 3)
+        return cls(s, np.array(v[:3]), S, v[12], v[13], v[14], v[15], v[16], v[17])
+
+    def values(self) -> list[float]:
+        """The 18 numbers of a sample at one s, the inverse of :meth:`from_values`."""
+        return [
+            *np.asarray(self.r, dtype=float).tolist(),
+            *np.asarray(self.S, dtype=float).reshape(9).tolist(),
+            *(float(x) for x in (self.c1, self.c2, self.w, self.dc1, self.dc2, self.dw)),
+        ]
 
     @property
     def T(self) -> FloatArray:
@@ -135,14 +148,24 @@ class Frame(ABC):
         lo, hi = self.domain
         if not (lo <= s <= hi):  # also True for NaN
             self.check_s(s)  # raises the detailed error
+        if self._table is None and self.table_cell is None:
+            return self._at(float(s))
+        return FrameSample.from_values(float(s), self.values_at(s))
+
+    def values_at(self, s: float) -> list[float]:
+        """:meth:`at` as 18 Python floats: r (m), S row by row, c1, c2, w (1/m), dc1, dc2, dw
+        (1/m²): what the controller's float arithmetic reads."""
+        lo, hi = self.domain
+        if not (lo <= s <= hi):
+            self.check_s(s)
         table = self._table
         if table is None:
             if self.table_cell is None:
-                return self._at(float(s))
-            from pathctl.frames.table import FrameTable  # imports this module
+                return self._at(float(s)).values()
+            from pathctl.frames.table import FrameTable
 
             table = self._table = FrameTable(self, self.table_cell)
-        return table.at(float(s))
+        return table.values(float(s))
 
     def at_exact(self, s: float) -> FrameSample:
         """The frame at one float s computed from the curve's derivatives (no table)."""

@@ -42,8 +42,23 @@ _CHECK_BASIS = chebyshev.chebvander(_CHECK, POINTS - 1)
 _DEGREES = np.arange(POINTS, dtype=float)
 
 
+#: The 18 numbers of a frame sample, in the order of :meth:`FrameTable.values`.
+COLUMNS = (
+    "r0",
+    "r1",
+    "r2",
+    *(f"S{i}{j}" for i in range(3) for j in range(3)),
+    "c1",
+    "c2",
+    "w",
+    "dc1",
+    "dc2",
+    "dw",
+)
+
+
 def sample_columns(values: tuple[FloatArray, ...]) -> FloatArray:
-    """The 18 columns (r, S row by row, c1, c2, w, dc1, dc2, dw) of an array evaluation."""
+    """The 18 columns of :data:`COLUMNS` from an array evaluation (r, S, c1, c2, w, dc1, dc2, dw)."""
     r, S, *inv = values
     return np.column_stack([r, S.reshape(len(r), 9), *inv])
 
@@ -73,7 +88,8 @@ class FrameTable:
         self.pieces = 0
         self.exact_pieces = 0
 
-    def at(self, s: float) -> FrameSample:
+    def values(self, s: float) -> list[float]:
+        """The 18 numbers of the frame at s (:data:`COLUMNS` order) as Python floats."""
         if self.bounded:
             k = min(bisect.bisect_right(self._edges, s) - 1, len(self._edges) - 2)
         else:
@@ -84,13 +100,14 @@ class FrameTable:
         lefts, pieces = cell
         piece = pieces[0] if len(pieces) == 1 else pieces[max(bisect.bisect_right(lefts, s) - 1, 0)]
         if piece is None:
-            return self.frame._at(s)
+            return self.frame._at(s).values()
         a, width, coef = piece
         u = (2.0 * (s - a) - width) / width
-        basis = np.cos(_DEGREES * math.acos(min(max(u, -1.0), 1.0)))
-        v = basis @ coef
-        c1, c2, w, dc1, dc2, dw = v[12:].tolist()
-        return FrameSample(s, v[:3], v[3:12].reshape(3, 3), c1, c2, w, dc1, dc2, dw)
+        return (np.cos(_DEGREES * math.acos(min(max(u, -1.0), 1.0))) @ coef).tolist()
+
+    def at(self, s: float) -> FrameSample:
+        """The frame at s as a :class:`~pathctl.frames.FrameSample`."""
+        return FrameSample.from_values(s, self.values(s))
 
     # -- construction --------------------------------------------------------------------------
 

@@ -5,7 +5,6 @@ and misuse is a clear PathctlError."""
 
 from __future__ import annotations
 
-import dataclasses
 import math
 
 import numpy as np
@@ -63,7 +62,7 @@ def test_rates_matches_step_and_leaves_the_state_alone():
     later = f.step(0.01, q, v)  # forward Euler on the held rates
     assert later.s == pytest.approx(s + 0.01 * first.sdot, abs=1e-15)
     np.testing.assert_allclose(later.a_hat, a + 0.01 * first.a_hat_dot, atol=1e-15)
-    with pytest.raises(dataclasses.FrozenInstanceError):
+    with pytest.raises(AttributeError):  # a command is immutable
         later.u = np.zeros(3)
 
 
