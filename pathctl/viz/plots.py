@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from pathlib import Path
 
@@ -10,15 +11,52 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+from matplotlib.ticker import FuncFormatter, NullFormatter  # noqa: E402
 
 from pathctl.files import atomic_path  # noqa: E402
 from pathctl.frames import Frame  # noqa: E402
 from pathctl.frames.orientation import frame_quaternions  # noqa: E402
 
+#: Margins (inches) of :func:`save`'s fixed layout: left, right, bottom, top, and the gaps between
+#: panels (inches); room for tick labels, axis labels and titles at the sizes these figures use.
+MARGINS = {"left": 0.95, "right": 0.2, "bottom": 0.55, "top": 0.35, "wgap": 0.75, "hgap": 0.45}
+
+
+def _log_label(y: float, _pos=None) -> str:
+    """A log axis' tick label as plain text (1e-06): no mathtext to typeset at every draw."""
+    if not (y > 0 and math.isfinite(y)):
+        return ""
+    e = math.log10(y)
+    return f"1e{round(e):d}" if abs(e - round(e)) < 1e-9 else ""
+
+
+def _layout(fig) -> None:
+    """A fixed layout in inches (:data:`MARGINS`) instead of tight_layout, which renders the whole
+    figure once more to measure it; log axes get plain tick labels."""
+    w, h = fig.get_size_inches()
+    grids = {ax.get_subplotspec().get_gridspec() for ax in fig.axes if ax.get_subplotspec()}
+    rows = max((g.nrows for g in grids), default=1)
+    cols = max((g.ncols for g in grids), default=1)
+    m = MARGINS
+    top = m["top"] + (0.2 if fig._suptitle is not None else 0.0)
+    fig.subplots_adjust(
+        left=m["left"] / w,
+        right=1.0 - m["right"] / w,
+        bottom=m["bottom"] / h,
+        top=1.0 - top / h,
+        wspace=m["wgap"] * cols / max(w - m["left"] - m["right"] - m["wgap"] * (cols - 1), 1e-3),
+        hspace=m["hgap"] * rows / max(h - m["bottom"] - top - m["hgap"] * (rows - 1), 1e-3),
+    )
+    for ax in fig.axes:
+        if getattr(ax, "get_yscale", None) and ax.get_yscale() == "log":
+            ax.yaxis.set_major_formatter(FuncFormatter(_log_label))
+            ax.yaxis.set_minor_formatter(NullFormatter())
+
 
 def save(fig, path: Path) -> Path:
-    """Lay out, write as PNG (atomically: :func:`pathctl.files.atomic_path`) and close ``fig``."""
-    fig.tight_layout()
+    """Lay out (:func:`_layout`), write as PNG (atomically: :func:`pathctl.files.atomic_path`) and
+    close ``fig``."""
+    _layout(fig)
     try:
         with atomic_path(path, suffix=".png") as tmp:
             fig.savefig(tmp, dpi=110, format="png")

@@ -20,18 +20,19 @@ import io
 import math
 import time
 from collections.abc import Iterator, Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import meshcat
 import meshcat.geometry as g
 import numpy as np
 import pinocchio as pin
-from meshcat.animation import Animation
+from meshcat.animation import Animation, AnimationClip, AnimationTrack
 
 from pathctl.exceptions import InvalidParameterError, PathctlError
 from pathctl.files import write_text_atomic
 from pathctl.frames import Frame
+from pathctl.frames.orientation import rotation_to_quaternion
 from pathctl.paths import Curve, FloatArray
 from pathctl.robot import Robot
 from pathctl.sim.results import Results
@@ -52,6 +53,8 @@ class Playback:
 
     frames: int
     nodes: list[str]
+    #: The meshcat animation itself (its clips by node path, each with its tracks).
+    animation: Animation | None = field(default=None, repr=False, compare=False)
 
 
 @contextlib.contextmanager
@@ -68,12 +71,33 @@ def meshcat_server() -> Iterator[meshcat.Visualizer]:
         server.stop()
 
 
-def _rotation_from_x(u: FloatArray) -> FloatArray:
-    """A rotation whose first column is the unit vector u."""
-    a = np.eye(3)[int(np.argmin(np.abs(u)))]
+def _rotations_from_x(u: FloatArray) -> FloatArray:
+    """Rotations (m, 3, 3) whose first columns are the unit vectors u (m, 3)."""
+    a = np.eye(3)[np.argmin(np.abs(u), axis=1)]
     y = np.cross(u, a)
-    y /= np.linalg.norm(y)
-    return np.column_stack([u, y, np.cross(u, y)])
+    y /= np.linalg.norm(y, axis=1)[:, None]
+    return np.stack([u, y, np.cross(u, y)], axis=-1)
+
+
+def _animate(
+    anim: Animation,
+    node: meshcat.Visualizer,
+    R: FloatArray,
+    p: FloatArray,
+    *,
+    scale: FloatArray | None = None,
+) -> None:
+    """The clip of ``node`` over keyframes 0, 1, ...: rotations R (k, 3, 3) and positions p (k, 3)
+    in world axes (m), and optionally a scale (k, 3), written as meshcat's position, quaternion
+    (x, y, z, w) and scale tracks in one pass (what ``set_transform`` per keyframe would write)."""
+    frames = list(range(len(p)))
+    quat = rotation_to_quaternion(R)[:, [1, 2, 3, 0]]
+    clip = AnimationClip(fps=anim.default_framerate)
+    clip.tracks["position"] = AnimationTrack("position", "vector3", frames, p.tolist())
+    clip.tracks["quaternion"] = AnimationTrack("quaternion", "quaternion", frames, quat.tolist())
+    if scale is not None:
+        clip.tracks["scale"] = AnimationTrack("scale", "vector3", list(frames), scale.tolist())
+    anim.clips[node.path] = clip
 
 
 def _homogeneous(R: FloatArray, p: FloatArray) -> FloatArray:
@@ -163,7 +187,6 @@ def build_playback(
     if not (math.isfinite(speed) and speed > 0):
         raise InvalidParameterError(f"speed must be a positive factor, got {speed!r}")
     from pinocchio.visualize import MeshcatVisualizer
-    from pinocchio.visualize.meshcat_visualizer import applyScalingOnHomegeneousTransform
 
     t, q = results["t"], results["q"]
     visual = robot.visual_model
@@ -197,27 +220,34 @@ def build_playback(
             f" {MAX_KEYFRAMES:,}); raise the speed or lower the fps"
         )
     times = np.arange(0.0, t[-1] + 1e-9, speed / fps)
+    idx = np.minimum(np.searchsorted(t, times), len(t) - 1)
+    # Placements of every visual at every keyframe: (rotation, position) arrays per node.
+    gids = [visual.getGeometryId(obj.name) for obj in visual.geometryObjects]
+    rot = np.empty((len(gids), len(times), 3, 3))
+    pos = np.empty((len(gids), len(times), 3))
+    for k, i in enumerate(idx):
+        pin.forwardKinematics(robot.model, data, q[i])
+        pin.updateGeometryPlacements(robot.model, data, visual, vdata)
+        for j, gid in enumerate(gids):
+            M = vdata.oMg[gid]
+            rot[j, k], pos[j, k] = M.rotation, M.translation
     anim = Animation(default_framerate=fps)
-    for k, tk in enumerate(times):
-        i = min(int(np.searchsorted(t, tk)), len(t) - 1)
-        with anim.at_frame(vis, k) as frame:
-            pin.forwardKinematics(robot.model, data, q[i])
-            pin.updateGeometryPlacements(robot.model, data, visual, vdata)
-            for obj, name in zip(visual.geometryObjects, names, strict=True):
-                M = vdata.oMg[visual.getGeometryId(obj.name)].homogeneous
-                frame[name].set_transform(applyScalingOnHomegeneousTransform(M, obj.meshScale))
-            frame["frame"].set_transform(_homogeneous(results["S"][i], results["r"][i]))
-            p, r = results["p"][i], results["r"][i]
-            frame["point"].set_transform(_homogeneous(np.eye(3), p))
-            if pose:
-                frame["tool"].set_transform(_homogeneous(results["R_tool"][i], p))
-            gap = r - p
-            length = float(np.linalg.norm(gap))
-            R = _rotation_from_x(gap / length) if length > 1e-9 else np.eye(3)
-            frame["projection"].set_transform(_homogeneous(R, p))
-            frame["projection"].set_property("scale", "vector3", [max(length, 1e-6), 1.0, 1.0])
+    for j, name in enumerate(names):
+        _animate(anim, vis[name], rot[j], pos[j])
+    p, r = results["p"][idx], results["r"][idx]
+    _animate(anim, vis["frame"], results["S"][idx], r)
+    _animate(anim, vis["point"], np.broadcast_to(np.eye(3), (len(idx), 3, 3)), p)
+    if pose:
+        _animate(anim, vis["tool"], results["R_tool"][idx], p)
+    gap = r - p
+    length = np.linalg.norm(gap, axis=1)
+    far = length > 1e-9
+    R = np.broadcast_to(np.eye(3), (len(idx), 3, 3)).copy()
+    R[far] = _rotations_from_x(gap[far] / length[far, None])
+    scale = np.column_stack([np.maximum(length, 1e-6), np.ones((len(idx), 2))])
+    _animate(anim, vis["projection"], R, p, scale=scale)
     vis.set_animation(anim, play=True, repetitions=10_000 if loop else 1)
-    return Playback(len(times), sorted(path.lower() for path in anim.clips))
+    return Playback(len(times), sorted(path.lower() for path in anim.clips), anim)
 
 
 def _scene_parts(

@@ -171,3 +171,80 @@ def test_pose_run_draws_the_tool_frame():
     with meshcat_server() as vis:
         nodes = build_playback(vis, plain, robot_for(plain), Helix()).nodes
     assert "/meshcat/tool" not in nodes and "/meshcat/frame" in nodes
+
+
+def test_keyframes_match_meshcat_per_frame_transforms(rtr_run):
+    """The tracks written in bulk (quaternions by Shepperd's method) equal what meshcat's own
+    ``set_transform`` per keyframe writes (its quaternion_from_matrix), up to the quaternion's sign."""
+    import meshcat.transformations as tf
+    import pinocchio as pin
+    from meshcat.animation import Animation
+
+    from pathctl.viz.static import recording_visualizer
+    from pathctl.viz.viewer import _scene_parts, build_playback
+
+    results = Results.load(rtr_run)
+    robot, curve = _scene_parts(results, None)
+    vis = recording_visualizer()
+    playback = build_playback(vis, results, robot, curve, fps=10)
+    anim = Animation(default_framerate=10)
+    visual, data = robot.visual_model, robot.model.createData()
+    vdata = pin.GeometryData(visual)
+    t = results["t"]
+    times = np.arange(0.0, t[-1] + 1e-9, 0.1)
+    for k, tk in enumerate(times):
+        i = min(int(np.searchsorted(t, tk)), len(t) - 1)
+        pin.forwardKinematics(robot.model, data, results["q"][i])
+        pin.updateGeometryPlacements(robot.model, data, visual, vdata)
+        with anim.at_frame(vis, k) as frame:
+            for obj in visual.geometryObjects:
+                name = f"robot/visuals/{obj.name}"
+                frame[name].set_transform(vdata.oMg[visual.getGeometryId(obj.name)].homogeneous)
+            T = np.eye(4)
+            T[:3, :3], T[:3, 3] = results["S"][i], results["r"][i]
+            frame["frame"].set_transform(T)
+    ours = {path.lower(): clip for path, clip in playback.animation.clips.items()}
+    assert len(times) == playback.frames
+    for path, clip in anim.clips.items():
+        mine = ours[path.lower()]
+        for prop in ("position", "quaternion"):
+            a = np.array(clip.tracks[prop].values)
+            b = np.array(mine.tracks[prop].values)
+            assert clip.tracks[prop].frames == mine.tracks[prop].frames
+            if prop == "quaternion":
+                b *= np.sign(np.sum(a * b, axis=1))[:, None]
+                assert np.allclose(np.linalg.norm(a, axis=1), 1.0)
+            np.testing.assert_allclose(b, a, atol=1e-12, err_msg=f"{path.lower()} {prop}")
+    assert tf.quaternion_from_matrix(np.eye(4))[0] == 1.0  # (w, x, y, z) in meshcat's convention
+
+
+def test_commands_are_packed_as_meshcat_packs_them(rtr_run):
+    """msgpack's C packer (pathctl) and meshcat's umsgpack give the same bytes for every command
+    of a scene: meshes, typed arrays (extensions), properties and the animation."""
+    import umsgpack
+
+    from pathctl.viz.static import pack, recording_visualizer
+    from pathctl.viz.viewer import _scene_parts, build_playback
+
+    results = Results.load(rtr_run)
+    robot, curve = _scene_parts(results, None)
+    vis = recording_visualizer()
+    sent = []
+    window_send = vis.window.send
+    vis.window.send = lambda command: (sent.append(command.lower()), window_send(command))
+    build_playback(vis, results, robot, curve)
+    assert len(sent) == len(vis.window.commands) > 10
+    assert any(isinstance(v, umsgpack.Ext) for c in sent for v in _leaves(c))  # typed arrays
+    for lowered, ours in zip(sent, vis.window.commands, strict=True):
+        assert ours == pack(lowered) == umsgpack.packb(lowered)
+
+
+def _leaves(obj):
+    if isinstance(obj, dict):
+        for v in obj.values():
+            yield from _leaves(v)
+    elif isinstance(obj, (list, tuple)):
+        for v in obj:
+            yield from _leaves(v)
+    else:
+        yield obj
