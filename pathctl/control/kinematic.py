@@ -141,12 +141,36 @@ class KinematicOutput:
         return np.array([self._s - self._s_d, self._d[1], self._d[2]])
 
     @property
+    def xi(self) -> FloatArray:
+        """ξ = (s, d2, d3) (m, eq. 22)."""
+        return np.array([self._s, self._d[1], self._d[2]])
+
+    @property
+    def d(self) -> FloatArray:
+        """d = Sᵀ (p - r) (m, eq. 14)."""
+        return np.array(self._d)
+
+    @property
+    def delta(self) -> float:
+        """<dT/ds, p - r> = c1 d2 + c2 d3 (:attr:`PathState.delta`)."""
+        return self._frame[12] * self._d[1] + self._frame[13] * self._d[2]
+
+    @property
+    def r(self) -> FloatArray:
+        """The path point r(s) (m)."""
+        return np.array(self._frame[:3])
+
+    @property
+    def S(self) -> FloatArray:
+        """The frame S(s) = [T M1 M2] at the virtual object's s."""
+        return np.array(self._frame[3:12]).reshape(3, 3)
+
+    @property
     def margin(self) -> float:
         """The distance to the orthogonal singularity (:attr:`PathState.margin`), from floats."""
         if self._formulation == "non-orthogonal":
             return math.nan
-        c1, c2 = self._frame[12], self._frame[13]
-        delta = c1 * self._d[1] + c2 * self._d[2]
+        delta = self.delta
         return 1.0 - delta if self._formulation == "off-path" else abs(delta)
 
 

@@ -80,8 +80,8 @@ class ContinuousLoop:
         return xdot
 
     def record(self, t: float, x: FloatArray) -> dict:
-        q, v, _, _ = self.unpack(x)
-        return record(self.follower, q, v, self.evaluate(t, x)[1])
+        q, v, s, a = self.unpack(x)
+        return record(self.follower, q, v, self.follower.rates(t, q, v, s, a))
 
     def check_limits(self, t: float, x: FloatArray, margin_stop: float, mu_stop: float) -> None:
         """Stop if the margin or the manipulability at (t, x) is under its threshold; only the
@@ -186,9 +186,12 @@ def simulate(
             msg = solver.step()
             if solver.status == "failed":
                 raise SimulationStop(f"the integrator failed at t = {solver.t:.6g} s: {msg}")
-            dense = solver.dense_output()
-            while k < len(t_out) and t_out[k] <= solver.t + 1e-12:
-                rec = loop.record(float(t_out[k]), dense(t_out[k]))
+            first = j = k
+            while j < len(t_out) and t_out[j] <= solver.t + 1e-12:
+                j += 1
+            states = solver.dense_output()(t_out[first:j]) if j > first else None  # one call
+            while k < j:
+                rec = loop.record(float(t_out[k]), states[:, k - first])
                 records.append(rec, force=k == len(t_out) - 1)
                 k += 1
                 check_limits(rec["t"], rec["margin"], rec["manipulability"], margin_stop, mu_stop)

@@ -7,6 +7,8 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
+import pinocchio as pin
+
 from pathctl.control import Command, PathFollower
 from pathctl.exceptions import InvalidParameterError, PathctlError
 from pathctl.paths import FloatArray
@@ -69,15 +71,18 @@ def check_command(cmd: Command, margin_stop: float, mu_stop: float) -> None:
 
 def record(follower: PathFollower, q: FloatArray, v: FloatArray, cmd: Command) -> dict[str, Any]:
     """All recorded signals (:data:`pathctl.sim.results.SIGNALS`) at one instant, from the true
-    state (q, v) and the command computed there. V is eq. (46) or (54) (+ |e_o|²/2, pose task)."""
+    state (q, v) and the command computed there. V is eq. (46) or (54) (+ |e_o|²/2, pose task);
+    its velocity term ½ ė_qᵀ M ė_q is the kinetic energy at the velocity error ė_q (Pinocchio)."""
     kin = cmd.kinematic
-    st = kin.state
     e_qdot = v - cmd.qdot_ref
-    V = 0.5 * cmd.e_xi @ cmd.e_xi + 0.5 * e_qdot @ follower.robot.mass_matrix(q) @ e_qdot
+    robot = follower.robot
+    V = 0.5 * float(cmd.e_xi @ cmd.e_xi) + pin.computeKineticEnergy(
+        robot.model, robot.data, q, e_qdot
+    )
     V += follower.dynamic.lyapunov(cmd.a_hat)
     pose = {}
     if cmd.e_o is not None:
-        V += 0.5 * cmd.e_o @ cmd.e_o
+        V += 0.5 * float(cmd.e_o @ cmd.e_o)
         pose = {"e_o": cmd.e_o, "R_tool": kin.R_tool, "omega": kin.omega}
     return {
         "t": cmd.t,
@@ -85,18 +90,18 @@ def record(follower: PathFollower, q: FloatArray, v: FloatArray, cmd: Command) -
         "qdot": v.copy(),
         "s": cmd.s,
         "sdot": cmd.sdot,
-        "xi": st.xi,
+        "xi": kin.xi,
         "xi_d": kin.xi_d,
         "e_xi": cmd.e_xi,
-        "d": st.d,
-        "delta": st.delta,
+        "d": kin.d,
+        "delta": kin.delta,
         "margin": cmd.margin,
         "u": cmd.u,
         "qdot_ref": cmd.qdot_ref,
         "a_hat": cmd.a_hat.copy(),
         "p": kin.p,
-        "r": st.frame.r,
-        "S": st.frame.S,
+        "r": kin.r,
+        "S": kin.S,
         "manipulability": kin.manipulability,
         "damping": kin.damping,
         "V": V,

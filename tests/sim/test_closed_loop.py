@@ -175,3 +175,21 @@ def test_bad_scenarios_fail_before_simulating(overrides, error, match):
 def test_unknown_scenario_lists_the_shipped_ones():
     with pytest.raises(UnknownNameError, match="default"):
         Scenario.load("defualt")
+
+
+@pytest.mark.parametrize("name", ["default", "paper-adaptive-bishop", "panda-linearc-pose"])
+def test_recorded_lyapunov_function_equals_its_definition(name):
+    """V as recorded (the velocity term from Pinocchio's kinetic energy) against eq. (46) / (54)
+    written out with M(q) from the composite rigid-body algorithm (+ |e_o|²/2 for a pose task)."""
+    r = run(name, "simulation.duration=2.0")
+    robot = Scenario.load(name).build().robot
+    a_true = np.array(r.meta.get("a_true", []))
+    for i in range(0, len(r["t"]), 37):
+        e_q = r["qdot"][i] - r["qdot_ref"][i]
+        V = 0.5 * r["e_xi"][i] @ r["e_xi"][i] + 0.5 * e_q @ robot.mass_matrix(r["q"][i]) @ e_q
+        if a_true.size:  # Γ = 50 I in these scenarios: ½ ãᵀ Γ⁻¹ ã
+            a_err = r["a_hat"][i] - a_true
+            V += 0.5 * a_err @ a_err / 50.0
+        if "e_o" in r.arrays:
+            V += 0.5 * r["e_o"][i] @ r["e_o"][i]
+        assert r["V"][i] == pytest.approx(V, rel=1e-12, abs=1e-15)
