@@ -35,7 +35,6 @@ from pathctl.paths import (
 )
 from pathctl.robot import Robot, UnknownParameters
 from pathctl.sim import (
-    MujocoPlant,
     NonIdeal,
     PinocchioPlant,
     Plant,
@@ -45,6 +44,16 @@ from pathctl.sim import (
 )
 
 __version__ = "0.1.0"
+
+
+def __getattr__(name: str):
+    """:class:`MujocoPlant` on first use: MuJoCo's import is left to the runs that need it."""
+    if name == "MujocoPlant":
+        from pathctl.sim.mujoco_plant import MujocoPlant
+
+        return MujocoPlant
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
 
 __all__ = [
     "FRAME_VARIANTS",

@@ -1,9 +1,11 @@
-"""pathctl's speed: the control step against its Pinocchio floor, the closed loop, whole runs.
+"""pathctl's speed against its floors: the control step, frame evaluation, whole runs, `pathctl run`.
 
-Usage: python scripts/bench.py [--json FILE] [--quick]
+Usage: python scripts/bench.py [--quick] [--json FILE] [--write]
 
-Each per-call figure is the best of 5 batches (µs per call). The "floor" of a step is the sum of the
-bare Pinocchio calls that the step makes, timed alone on the same inputs.
+Each per-call figure is the best of 15 batches (µs per call). The Pinocchio floor of a step is the
+same Pinocchio calls the step makes (kinematics with J and J̇, RNEA, the Coriolis matrix; ABA too
+for a right-hand side), timed alone on the same inputs. ``--write`` puts the tables into
+docs/benchmarks.md and README.md (between their ``bench:`` markers).
 """
 
 from __future__ import annotations
@@ -13,26 +15,38 @@ import itertools
 import json
 import os
 import platform
+import re
+import shutil
+import subprocess
+import sys
+import tempfile
 import time
+from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 
-from pathctl.app.reproduce import delta_map
 from pathctl.app.scenario import Scenario
-from pathctl.control import AdaptiveController
-from pathctl.robot.parameters import UnknownParameters
-from pathctl.sim import NonIdeal, PinocchioPlant, simulate_sampled
+from pathctl.frames import Bishop
+from pathctl.paths import BlendedPolyline, BSplinePath, Helix, WaypointSpline
 from pathctl.sim.continuous import ContinuousLoop, simulate
+from pathctl.sim.plant import PinocchioPlant
 
+ROOT = Path(__file__).resolve().parent.parent
 LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
+#: |e_ξ(30 s)| of the default scenario on main before the speed work (commit 8ff0b6c), in m.
+E_XI_30_BEFORE = np.array([-7.325089246279504e-08, -9.02823584045143e-08, 7.04947974023024e-08])
 
-def per_call(f, n: int) -> float:
-    """Best of 5 batches of n calls, in µs per call."""
+#: The RTR arm's B-spline scenario's control points, used as waypoints of a quintic spline.
+WAYPOINT_OVERRIDES = ['path.type="waypoints"', "path.degree=5"]
+
+
+def per_call(f, n: int, batches: int = 15) -> float:
+    """Best of ``batches`` batches of n calls, in µs per call."""
     f()
     best = float("inf")
-    for _ in range(5):
+    for _ in range(batches):
         t = time.perf_counter()
         for _ in range(n):
             f()
@@ -49,112 +63,175 @@ def best_of(f, repeats: int = 3) -> tuple[float, object]:
     return best, out
 
 
-def control_step_rows(name: str, n: int) -> list[dict]:
-    built = Scenario.load(name).build()
-    follower, robot = built.follower, built.robot
+def pinocchio_floor(robot, q, v, n: int, aba: bool = False) -> float:
+    """The Pinocchio calls of one step (or one right-hand side with ``aba``), alone (µs)."""
     m, d, fid = robot.model, robot.data, robot.frame_id
-    q, qd = follower.q0, np.full(robot.nv, 0.05)
-    dyn = follower.dynamic
 
-    def kin(t, q, qd, s):
-        return follower.kinematics(t, q, qd, s)
+    def calls():
+        pin.computeJointJacobiansTimeVariation(m, d, q, v)
+        pin.updateFramePlacement(m, d, fid)
+        pin.getFrameJacobian(m, d, fid, LWA)
+        pin.getFrameJacobianTimeVariation(m, d, fid, LWA)
+        pin.rnea(m, d, q, v, v)
+        pin.computeCoriolisMatrix(m, d, q, v)
+        if aba:
+            pin.aba(m, d, q, v, v)
 
-    out = kin(0.1, q, qd, built.s0)
-    zero = np.zeros(0)
-    unknown = UnknownParameters.select(robot, [f"{robot.joint_names[-1]}.mcx"])
-    adaptive = AdaptiveController(unknown)
-    a_hat = unknown.a_true * 0.5
+    return per_call(calls, n)
 
-    floor_kin = per_call(
-        lambda: (
-            pin.computeJointJacobiansTimeVariation(m, d, q, qd),
-            pin.updateFramePlacement(m, d, fid),
-            pin.getFrameJacobian(m, d, fid, LWA),
-            pin.getFrameJacobianTimeVariation(m, d, fid, LWA),
-        ),
-        n,
-    )
-    floor_dyn = per_call(
-        lambda: (pin.rnea(m, d, q, qd, qd), pin.computeCoriolisMatrix(m, d, q, qd)), n
-    )
-    floor_reg = per_call(
-        lambda: [pin.computeJointTorqueRegressor(m, d, q, qd, qd) for _ in range(3)], n
-    )
-    floor_aba = per_call(lambda: pin.aba(m, d, q, qd, qd), n)
 
-    def step():
-        o = kin(0.1, q, qd, built.s0)
-        return dyn(q, qd, o.qdot_ref, o.qddot_ref, zero)
+# -- target 1: the control step --------------------------------------------------------------------
 
-    def step_adaptive():
-        o = kin(0.1, q, qd, built.s0)
-        return adaptive(q, qd, o.qdot_ref, o.qddot_ref, a_hat)
 
-    loop = ContinuousLoop(follower, PinocchioPlant(robot))
-    x = loop.pack(q, qd, built.s0, zero)
-    clock = itertools.count(0.0, 1e-3)
-    follower.reset(q, qd)
-    rows = [
-        {
-            "item": f"{name}: PathFollower.step (checks + eq. 41 + law + state update)",
-            "us": per_call(lambda: follower.step(next(clock), q, qd), n),
-            "floor_us": floor_kin + floor_dyn,
-        },
-        {
-            "item": f"{robot.name}: control step (projection + eq. 41 + eq. 42)",
-            "us": per_call(step, n),
-            "floor_us": floor_kin + floor_dyn,
-        },
-        {
-            "item": f"{robot.name}: control step, adaptive (eq. 41 + eqs. 51-52)",
-            "us": per_call(step_adaptive, n),
-            "floor_us": floor_kin + floor_reg,
-        },
-        {
-            "item": f"{robot.name}: closed-loop right-hand side (step + ABA)",
-            "us": per_call(lambda: loop.rhs(0.1, x), n),
-            "floor_us": floor_kin + floor_dyn + floor_aba,
-        },
+def step_rows(n: int) -> list[dict]:
+    cases = [
+        ("RTR, helix (default)", "default", []),
+        ("RTR, quintic waypoint spline", "rtr-bspline", WAYPOINT_OVERRIDES),
+        ("panda, pose task, line-arc path", "panda-linearc-pose", []),
+        ("panda, helix (redundant, null space)", "panda-helix", []),
+        ("RTR, adaptive law (51)-(52)", "paper-adaptive-bishop", []),
     ]
-    del out
+    rows = []
+    for label, name, overrides in cases:
+        built = Scenario.load(name, overrides).build()
+        follower, robot = built.follower, built.robot
+        q, v = follower.q0, np.full(robot.nv, 0.05)
+        follower.reset(q, v)
+        clock = itertools.count(0.0, 1e-9)  # s barely moves: every call at the same place
+        step = per_call(lambda f=follower, c=clock, q=q, v=v: f.step(next(c), q, v), n)
+        loop = ContinuousLoop(follower, PinocchioPlant(robot))
+        x = loop.pack(q, v, follower.s, follower.a_hat)
+        rhs = per_call(lambda lp=loop, x=x: lp.rhs(0.1, x), n)
+        rows.append(
+            {
+                "item": label,
+                "step_us": step,
+                "floor_us": pinocchio_floor(robot, q, v, n),
+                "rhs_us": rhs,
+                "rhs_floor_us": pinocchio_floor(robot, q, v, n, aba=True),
+            }
+        )
     return rows
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--json", help="also write the table to this JSON file")
-    parser.add_argument("--quick", action="store_true", help="fewer repetitions")
-    args = parser.parse_args()
-    n = 300 if args.quick else 2000
-    rows = [
-        *control_step_rows("default", n),
-        *control_step_rows("panda-helix", n),
-        *control_step_rows("panda-helix-pose", n)[:1],
-    ]
+# -- target 2: frame evaluation --------------------------------------------------------------------
 
+
+def frame_rows(n: int) -> list[dict]:
+    pts = Scenario.load("rtr-bspline").raw["path"]["points"]
+    corners = Scenario.load("panda-linearc").raw["path"]["points"]
+    cases = [
+        ("helix (eq. 57)", Helix(1.0, 0.1), (0.0, 12.0)),
+        ("quintic waypoint spline", WaypointSpline(pts, 5), None),
+        ("cubic waypoint spline", WaypointSpline(pts, 3), None),
+        ("cubic B-spline", BSplinePath(pts, 3), None),
+        ("line-arc path", BlendedPolyline(corners, 0.05), None),
+    ]
+    rows = []
+    for label, curve, span in cases:
+        span = span or (curve.s_min, curve.s_max)
+        frame = Bishop(
+            curve, span=span
+        )  # N1(s0): the default normal (the line-arc starts straight)
+        grid = np.linspace(span[0], span[1], 997).tolist()
+        t = time.perf_counter()
+        for s in grid:  # the first visit builds the table
+            frame.at(s)
+        build = time.perf_counter() - t
+        it = itertools.cycle(grid)
+        rows.append(
+            {
+                "item": label,
+                "at_us": per_call(lambda f=frame, it=it: f.at(next(it)), n),
+                "exact_us": per_call(lambda f=frame, it=it: f.at_exact(next(it)), max(n // 10, 50)),
+                "build_ms": build * 1e3,
+                "pieces": frame._table.pieces,
+                "exact_pieces": frame._table.exact_pieces,
+            }
+        )
+    helix = rows[0]["at_us"]
+    for r in rows:
+        r["ratio"] = r["at_us"] / helix
+    return rows
+
+
+# -- target 3: whole runs --------------------------------------------------------------------------
+
+
+def run_rows(quick: bool) -> list[dict]:
+    rows = []
     ref = Scenario.load("default", ["simulation.rtol=1e-12", "simulation.atol=1e-14"]).run()
-    wall, res = best_of(lambda: Scenario.load("default").run(), 1 if args.quick else 3)
-    dev = float(np.linalg.norm(res["e_xi"][-1] - ref["e_xi"][-1]))
+    cases = [
+        ("default, 30 s, 100 Hz record", "default", []),
+        ("default, 30 s, 1 Hz record", "default", ["simulation.output_rate=1.0"]),
+        ("quintic waypoint spline, 20 s", "rtr-bspline", WAYPOINT_OVERRIDES),
+        ("panda pose, line-arc, 8 s", "panda-linearc-pose", []),
+    ]
+    for label, name, overrides in cases:
+        wall, res = best_of(
+            lambda n=name, o=overrides: Scenario.load(n, o).run(), 1 if quick else 3
+        )
+        built = Scenario.load(name, overrides).build()
+        follower, robot = built.follower, built.robot
+        q, v = follower.q0, np.full(robot.nv, 0.05)
+        follower.reset(q, v)
+        loop = ContinuousLoop(follower, PinocchioPlant(robot))
+        x = loop.pack(q, v, follower.s, follower.a_hat)
+        rhs = per_call(lambda lp=loop, x=x: lp.rhs(0.1, x), 300)
+        floor = pinocchio_floor(robot, q, v, 300, aba=True)
+        nfev = int(res.meta["rhs_evaluations"])
+        row = {
+            "item": label,
+            "wall_s": wall,
+            "rhs": nfev,
+            "records": len(res["t"]),
+            "method": res.meta["method"],
+            "vs_rhs": wall / (nfev * rhs * 1e-6),
+            "vs_floor": wall / (nfev * floor * 1e-6),
+        }
+        if name == "default":
+            row["dev_before"] = float(np.abs(res["e_xi"][-1] - E_XI_30_BEFORE).max())
+            row["dev_ref"] = float(np.abs(res["e_xi"][-1] - ref["e_xi"][-1]).max())
+        rows.append(row)
+    return rows
+
+
+def other_rows(quick: bool) -> list[dict]:
+    """Earlier issues' bars: the stiff panda (issue 15: <= 30 s wall), the Fig. 13 map, the
+    sampled controller."""
+    from pathctl.app.reproduce import delta_map
+    from pathctl.sim import NonIdeal, simulate_sampled
+
+    rows = []
+    wall, res = best_of(lambda: Scenario.load("panda-helix", ["control.Kd=20.0"]).run(), 1)
+    switch = res.meta.get("method_switch") or {}
     rows.append(
         {
-            "item": "paper's 30-s scenario, end to end (rtol 1e-9, 100 Hz record)",
-            "s": wall,
-            "realtime_x": 30.0 / wall,
-            "detail": f"|e(30) - e_ref(30)| = {dev:.1e} m, {res.meta['rhs_evaluations']} RHS",
+            "item": "panda, scalar Kd = 20, 20 s (stiff; bar: <= 30 s wall)",
+            "wall_s": wall,
+            "detail": f"{res.meta['method']}"
+            + (f" at t = {switch['t']:.2f} s" if switch else "")
+            + f", {res.meta['rhs_evaluations']} RHS",
         }
     )
-
-    map_time, dm = best_of(lambda: delta_map(100), 3)
+    wall, res = best_of(lambda: Scenario.load("panda-helix", ['control.Kd="auto"']).run(), 1)
     rows.append(
         {
-            "item": "Fig. 13 map, 10,000 configurations",
-            "s": map_time,
+            "item": 'panda, Kd = "auto", 20 s',
+            "wall_s": wall,
+            "detail": f"{res.meta['method']}, {res.meta['rhs_evaluations']} RHS",
+        }
+    )
+    wall, dm = best_of(lambda: delta_map(100), 3)
+    rows.append(
+        {
+            "item": "Fig. 13 map, 10,000 start configurations",
+            "wall_s": wall,
             "detail": f"{int(np.isfinite(dm['delta']).sum())} projections",
         }
     )
-
     built = Scenario.load("default").build()
-    samp_time, samp = best_of(
+    wall, samp = best_of(
         lambda: simulate_sampled(built.follower, NonIdeal(rate=1000.0), duration=30.0), 1
     )
     cont = simulate(built.follower, duration=30.0)
@@ -162,55 +239,171 @@ def main() -> None:
     rows.append(
         {
             "item": "sampled controller, 1 kHz ZOH, 30 s (RK4 x 2 per period)",
-            "s": samp_time,
-            "realtime_x": 30.0 / samp_time,
-            "detail": f"max |e - e_continuous| = {gap:.1e} m",
+            "wall_s": wall,
+            "detail": f"{30 / wall:.0f}x real time, max |e − e_continuous| = {gap:.1e} m",
         }
+    )
+    return rows
+
+
+# -- target 4: pathctl run, end to end --------------------------------------------------------------
+
+
+def cli_rows(repeats: int) -> list[dict]:
+    exe = shutil.which("pathctl") or ""
+    cmd = [exe] if exe else [sys.executable, "-c", "from pathctl.app.cli import main; main()"]
+    rows = []
+    for label, extra in (
+        ("pathctl run (plots, animation.html)", []),
+        ("--no-plots --no-html", ["--no-plots", "--no-html"]),
+    ):
+        best = float("inf")
+        for _ in range(repeats):
+            with tempfile.TemporaryDirectory() as tmp:
+                t = time.perf_counter()
+                subprocess.run(
+                    [*cmd, "run", "--out", tmp, "--no-progress", *extra],
+                    check=True,
+                    capture_output=True,
+                    cwd=tmp,
+                )
+                best = min(best, time.perf_counter() - t)
+        rows.append({"item": label, "wall_s": best})
+    t = time.perf_counter()
+    subprocess.run([sys.executable, "-c", "import pathctl.app.cli"], check=True)
+    rows.append({"item": "python -c 'import pathctl.app.cli'", "wall_s": time.perf_counter() - t})
+    return rows
+
+
+# -- tables ------------------------------------------------------------------------------------------
+
+
+def markdown(machine: str, steps, frames, runs, cli, others) -> tuple[str, str]:
+    """(the full tables for docs/benchmarks.md, the short one for the README)."""
+    out = [f"Measured on {machine} with `python scripts/bench.py`.", ""]
+    out += [
+        "**Control step** (`PathFollower.step`: input checks, frame at s, eq. 41, the dynamic law, the",
+        "command) and the closed-loop right-hand side (the step at given states + ABA), against the",
+        "same Pinocchio calls alone:",
+        "",
+        "| case | step | Pinocchio floor | ratio | right-hand side | its floor | ratio |",
+        "| --- | --- | --- | --- | --- | --- | --- |",
+    ]
+    for r in steps:
+        out.append(
+            f"| {r['item']} | {r['step_us']:.1f} µs | {r['floor_us']:.1f} µs |"
+            f" {r['step_us'] / r['floor_us']:.1f}x | {r['rhs_us']:.1f} µs |"
+            f" {r['rhs_floor_us']:.1f} µs | {r['rhs_us'] / r['rhs_floor_us']:.1f}x |"
+        )
+    out += [
+        "",
+        "**Frame evaluation** (`Frame.at`, Bishop frame, 997 values of s across the span; the table is",
+        "built on the first visit of each piece), against the helix's and against evaluating the",
+        "curve's derivatives at every call (`Frame.at_exact`, the route before the tables):",
+        "",
+        "| path | Frame.at | vs helix | exact route | table build (997 s) | pieces (exact) |",
+        "| --- | --- | --- | --- | --- | --- |",
+    ]
+    for r in frames:
+        out.append(
+            f"| {r['item']} | {r['at_us']:.1f} µs | {r['ratio']:.2f}x | {r['exact_us']:.1f} µs |"
+            f" {r['build_ms']:.1f} ms | {r['pieces']} ({r['exact_pieces']}) |"
+        )
+    out += [
+        "",
+        "**Whole runs** (wall time of `Scenario.run`, against its right-hand-side count times one",
+        "right-hand side as measured, and times its Pinocchio floor):",
+        "",
+        "| run | wall | RHS | records | integrator | vs RHS x t_RHS | vs RHS x floor | notes |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- |",
+    ]
+    for r in runs:
+        notes = ""
+        if "dev_before" in r:
+            notes = (
+                f"\\|e_ξ(30) − before\\| = {r['dev_before']:.1e} m,"
+                f" vs rtol 1e-12: {r['dev_ref']:.1e} m"
+            )
+        out.append(
+            f"| {r['item']} | {r['wall_s']:.3f} s | {r['rhs']} | {r['records']} | {r['method']} |"
+            f" {r['vs_rhs']:.1f}x | {r['vs_floor']:.1f}x | {notes} |"
+        )
+    out += ["", "**`pathctl run`**, a fresh process each time (best of 3):", ""]
+    out += ["| command | wall |", "| --- | --- |"]
+    out += [f"| {r['item']} | {r['wall_s']:.2f} s |" for r in cli]
+    out += ["", "**Other runs:**", "", "| run | wall | notes |", "| --- | --- | --- |"]
+    out += [f"| {r['item']} | {r['wall_s']:.3f} s | {r['detail']} |" for r in others]
+    full = "\n".join(out)
+    s, p, c = steps[0], steps[2], cli[0]
+    worst = max(r["ratio"] for r in frames[1:])
+    lines = [
+        (f"measured on {machine.split(',')[0]}, 2 cores", ""),
+        ("control step, RTR on the helix", _step(s)),
+        ("control step, panda pose task on a line-arc path", _step(p)),
+        (
+            "frame at s, on splines and line-arc paths",
+            f"at most {worst:.2f}x the helix's ({frames[0]['at_us']:.1f} µs)",
+        ),
+        ("the paper's 30-s scenario", f"{runs[0]['wall_s']:.2f} s"),
+        ("`pathctl run`, end to end with plots and animation.html", f"{c['wall_s']:.1f} s"),
+    ]
+    short = "\n".join(
+        [f"| {lines[0][0]} | |", "| --- | --- |", *(f"| {a} | {b} |" for a, b in lines[1:])]
+    )
+    return full, short
+
+
+def _step(r: dict) -> str:
+    return f"{r['step_us']:.0f} µs ({r['step_us'] / r['floor_us']:.1f}x its Pinocchio floor)"
+
+
+def replace_between(path: Path, text: str) -> None:
+    content = path.read_text(encoding="utf-8")
+    pattern = re.compile(r"(<!-- bench:start -->\n).*?(<!-- bench:end -->)", re.S)
+    if not pattern.search(content):
+        raise SystemExit(f"{path} has no <!-- bench:start --> ... <!-- bench:end --> markers")
+    path.write_text(
+        pattern.sub(lambda m: m.group(1) + text + "\n" + m.group(2), content), encoding="utf-8"
     )
 
-    # Issue 15's bar: panda with one scalar Kd = 20 (a stiff closed loop: rates up to ~3000 1/s on
-    # the wrist) over 20 s must finish in <= 30 s wall; the stiffness guard moves it to LSODA.
-    stiff_time, stiff = best_of(lambda: Scenario.load("panda-helix", ["control.Kd=20.0"]).run(), 1)
-    switch = stiff.meta.get("method_switch") or {}
-    rows.append(
-        {
-            "item": "panda, scalar Kd = 20, 20 s (target <= 30 s wall)",
-            "s": stiff_time,
-            "realtime_x": 20.0 / stiff_time,
-            "detail": f"{stiff.meta['method']}"
-            + (f" at t = {switch['t']:.2f} s" if switch else "")
-            + f", {stiff.meta['rhs_evaluations']} RHS,"
-            f" |e(20)| = {np.linalg.norm(stiff['e_xi'][-1]):.2e} m",
-        }
-    )
-    auto_time, auto = best_of(lambda: Scenario.load("panda-helix", ['control.Kd="auto"']).run(), 1)
-    rows.append(
-        {
-            "item": 'panda, Kd = "auto" (20/s x M_ii), 20 s',
-            "s": auto_time,
-            "realtime_x": 20.0 / auto_time,
-            "detail": f"{auto.meta['method']}, {auto.meta['rhs_evaluations']} RHS",
-        }
-    )
 
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--json", help="also write the rows to this JSON file")
+    parser.add_argument("--quick", action="store_true", help="fewer repetitions")
+    parser.add_argument(
+        "--write", action="store_true", help="update docs/benchmarks.md and README.md"
+    )
+    args = parser.parse_args()
+    n = 300 if args.quick else 2000
     machine = (
         f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
         f"Python {platform.python_version()}, Pinocchio {pin.__version__}"
     )
-    print(f"machine: {machine}\n")
-    print(f"{'item':<66s} {'time':>12s} {'floor':>10s} {'ratio':>7s}  detail")
-    for r in rows:
-        if "us" in r:
-            r["ratio"] = r["us"] / r["floor_us"]
-            print(
-                f"{r['item']:<66s} {r['us']:>9.1f} µs {r['floor_us']:>7.1f} µs {r['ratio']:>6.1f}x"
-            )
-        else:
-            extra = f"{r['realtime_x']:.0f}x real time, " if "realtime_x" in r else ""
-            print(f"{r['item']:<66s} {r['s']:>10.3f} s {'':>10s} {'':>7s}  {extra}{r['detail']}")
+    steps = step_rows(n)
+    frames = frame_rows(n)
+    runs = run_rows(args.quick)
+    cli = cli_rows(1 if args.quick else 3)
+    others = other_rows(args.quick)
+    full, short = markdown(machine, steps, frames, runs, cli, others)
+    print(full)
     if args.json:
         with open(args.json, "w") as fh:
-            json.dump({"machine": machine, "rows": rows}, fh, indent=2)
+            json.dump(
+                {
+                    "machine": machine,
+                    "steps": steps,
+                    "frames": frames,
+                    "runs": runs,
+                    "cli": cli,
+                    "others": others,
+                },
+                fh,
+                indent=2,
+            )
+    if args.write:
+        replace_between(ROOT / "docs" / "benchmarks.md", full)
+        replace_between(ROOT / "README.md", short)
 
 
 if __name__ == "__main__":

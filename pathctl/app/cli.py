@@ -47,16 +47,35 @@ POSITIVE_FLOAT = _number(float, 0.0, "a positive number")
 COUNT = _number(int, 0, "a whole number >= 0", strict=False)
 
 
+def _import_plots() -> None:
+    import pathctl.viz.plots  # noqa: F401  (matplotlib: half a second, done while the run runs)
+
+
+def _plot_job(folder: Path):
+    def job(results_file: str) -> None:
+        from pathctl.sim.results import Results
+        from pathctl.viz.plots import plot_run
+
+        plot_run(Results.load(results_file), folder)
+
+    return job
+
+
 def _cmd_run(args: argparse.Namespace) -> int:
+    from pathctl.app.background import Background
     from pathctl.app.scenario import Scenario
-    from pathctl.viz.plots import plot_run
 
     scenario = Scenario.load(args.scenario, args.set)
     out = Path(args.out) if args.out else Path("pathctl-out") / scenario.name
     print(f"scenario {scenario.name}: {scenario.config.get('description', '').strip()}")
     # The run's files are staged and moved into `out` together once all are written: a run that
     # fails or is interrupted leaves the previous run's files as they were.
-    with OutputSet(out) as files:
+    with OutputSet(out) as files, contextlib.ExitStack() as stack:
+        # The plots are drawn by a forked child that imports matplotlib during the run and draws
+        # while this process writes animation.html (the files are the same if it cannot).
+        plots = None
+        if not args.no_plots:
+            plots = stack.enter_context(Background(_import_plots, _plot_job(files.staging)))
         results = scenario.run(progress=not args.no_progress)
         if results.status == "interrupted":
             partial = results.save(out / "interrupted-results.npz")
@@ -68,14 +87,16 @@ def _cmd_run(args: argparse.Namespace) -> int:
             raise _Interrupted(int(_SIGNAL))
         print(results.format_summary())
         try:
-            results.save(files.path("results.npz"))
+            saved = results.save(files.path("results.npz"))
             write_text_atomic(files.path("summary.json"), json.dumps(results.summary(), indent=2))
-            if not args.no_plots:
-                plot_run(results, files.staging)
+            if plots is not None:
+                plots.submit(str(saved))
             if not args.no_html:
                 from pathctl.viz.viewer import write_html
 
                 write_html(results, files.path("animation.html"))
+            if plots is not None:
+                plots.join()
         except OSError as exc:
             raise PathctlError(
                 f"cannot write the run's files into {out}: {exc.strerror or exc}; the folder's"

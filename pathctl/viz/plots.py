@@ -48,6 +48,9 @@ def _layout(fig) -> None:
         hspace=m["hgap"] * rows / max(h - m["bottom"] - top - m["hgap"] * (rows - 1), 1e-3),
     )
     for ax in fig.axes:
+        if ax.get_title():  # a title at a set height is not moved at draw time (which measures
+            # the whole axes once more to clear its tick labels)
+            ax.set_title(ax.get_title(), y=1.0, fontsize=ax.title.get_fontsize())
         if getattr(ax, "get_yscale", None) and ax.get_yscale() == "log":
             ax.yaxis.set_major_formatter(FuncFormatter(_log_label))
             ax.yaxis.set_minor_formatter(NullFormatter())
@@ -59,7 +62,8 @@ def save(fig, path: Path) -> Path:
     _layout(fig)
     try:
         with atomic_path(path, suffix=".png") as tmp:
-            fig.savefig(tmp, dpi=110, format="png")
+            # zlib level 1: a quarter of the encoding time of the default 6, files ~20% larger
+            fig.savefig(tmp, dpi=110, format="png", pil_kwargs={"compress_level": 1})
     finally:
         plt.close(fig)
     return Path(path)

@@ -408,10 +408,10 @@ def test_absurd_gains_end_quickly_with_a_message(tmp_path):
         ).run()
     with pytest.raises(PathctlError, match="Bishop frame's table would need"):
         Scenario.load("default", ["pace.sdot=1e9"]).build()
-    res = Scenario.load(
-        "default", ["simulation.max_wall=0.5", "simulation.rtol=1e-13", "simulation.atol=1e-15"]
+    res = Scenario.load(  # a 30-s run at rtol 1e-13 takes ~0.4 s: 20x the wall budget
+        "default", ["simulation.max_wall=0.02", "simulation.rtol=1e-13", "simulation.atol=1e-15"]
     ).run()
-    assert res.status == "stopped" and "max_wall = 0.5 s" in res.reason
+    assert res.status == "stopped" and "max_wall = 0.02 s" in res.reason
 
 
 def test_cli_options_and_addresses_are_checked(short_run, tmp_path):

@@ -1,0 +1,125 @@
+"""The forked plot worker of ``pathctl run`` (:mod:`pathctl.app.background`): the same files
+whether the child or the parent draws them, a failed or killed child covered by the parent, and
+nothing left running whatever ends pathctl."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from matplotlib.image import imread
+
+from pathctl.app.background import Background
+from pathctl.sim.results import Results
+from pathctl.viz.plots import plot_run
+from tests.faults.procs import alive, children
+
+CLI = str(Path(sys.executable).parent / "pathctl")
+
+
+def _wait_for(predicate, timeout: float = 30.0) -> bool:
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        if predicate():
+            return True
+        time.sleep(0.05)
+    return False
+
+
+def _write(path: Path):
+    def job(text: str) -> None:
+        path.write_text(f"{text} from {os.getpid()}")
+
+    return job
+
+
+def test_the_child_does_the_job_and_exits(tmp_path):
+    out = tmp_path / "job.txt"
+    with Background(lambda: None, _write(out)) as bg:
+        child = bg.pid
+        assert child is not None and alive(child)
+        bg.submit("hello")
+        bg.join()
+    assert bg.ran_in_child and out.read_text() == f"hello from {child}"
+    assert not alive(child) and not children(os.getpid())
+
+
+def test_a_killed_or_failing_child_is_covered_by_the_parent(tmp_path):
+    out = tmp_path / "job.txt"
+    with Background(lambda: time.sleep(30), _write(out)) as bg:
+        os.kill(bg.pid, signal.SIGKILL)
+        bg.submit("again")  # the pipe's reader is gone: no error here
+        bg.join()
+    assert bg.ran_in_child is False and out.read_text() == f"again from {os.getpid()}"
+
+    def broken(text: str) -> None:
+        raise ValueError(f"cannot plot {text} in {os.getpid()}")
+
+    with Background(lambda: None, broken) as bg:
+        bg.submit("x")
+        with pytest.raises(ValueError, match=f"cannot plot x in {os.getpid()}"):
+            bg.join()  # the parent's own run of the job raises the error
+
+
+def test_close_kills_a_child_whose_job_was_abandoned(tmp_path):
+    with Background(lambda: time.sleep(60), _write(tmp_path / "never.txt")) as bg:
+        child = bg.pid
+    assert not alive(child) and not (tmp_path / "never.txt").exists()
+
+
+def test_the_child_dies_with_its_parent_on_sigkill(tmp_path):
+    script = textwrap.dedent(
+        """
+        import sys, time
+        from pathctl.app.background import Background
+        bg = Background(lambda: time.sleep(120), lambda text: None)
+        print(bg.pid, flush=True)
+        time.sleep(120)
+        """
+    )
+    proc = subprocess.Popen([sys.executable, "-c", script], stdout=subprocess.PIPE, text=True)
+    child = int(proc.stdout.readline())
+    assert alive(child)
+    proc.kill()
+    proc.wait()
+    assert _wait_for(lambda: not alive(child)), "the plot worker outlived pathctl"
+
+
+def test_pathctl_run_draws_the_same_plots_in_the_child(tmp_path):
+    out = tmp_path / "run"
+    done = subprocess.run(
+        [CLI, "run", "--set", "simulation.duration=2.0", "--out", str(out), "--no-html"],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert done.returncode == 0, done.stderr
+    here = tmp_path / "here"
+    written = plot_run(Results.load(out / "results.npz"), here)
+    assert len(written) == 6
+    for png in written:
+        np.testing.assert_array_equal(imread(out / png.name), imread(png), err_msg=png.name)
+
+
+def test_an_interrupted_run_leaves_no_plot_worker(tmp_path):
+    proc = subprocess.Popen(
+        [CLI, "run", "--set", "simulation.duration=3000", "--set", "pace.sdot=0.001"]
+        + ["--set", "simulation.rtol=1e-13", "--out", str(tmp_path / "out"), "--no-html"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    assert _wait_for(lambda: len(children(proc.pid)) >= 1, 60)
+    workers = children(proc.pid)
+    time.sleep(1.0)
+    proc.send_signal(signal.SIGTERM)
+    proc.wait(timeout=60)
+    assert proc.returncode == 128 + signal.SIGTERM, proc.stderr.read()
+    assert _wait_for(lambda: not any(alive(p) for p in workers), 15), "orphaned plot worker"
