@@ -19,6 +19,10 @@ frames are used:
 - ``"transport"``: F1 is a fixed coordinate axis a projected on the normal plane, chosen per
   interval as the axis least aligned with T, with w_F = -(a·T)(dT/ds·F2)/|a - (a·T)T|. It needs only
   T and dT/ds, so it works on C2 curves, lines and inflection points.
+
+:meth:`Frame.at`, the one-s evaluation of the simulation's inner loop, reads every frame from
+Chebyshev tables built on first use (:mod:`pathctl.frames.table`), so that its cost does not depend
+on the curve; :meth:`Frame.evaluate` on arrays, and :meth:`Frame.at_exact`, compute it directly.
 """
 
 from pathctl.frames.base import Frame, FrameSample

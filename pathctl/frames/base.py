@@ -4,6 +4,7 @@
 
 from __future__ import annotations
 
+import math
 from abc import ABC, abstractmethod
 from typing import NamedTuple
 
@@ -126,6 +127,9 @@ class Frame(ABC):
 
     #: Cell length (m) of the table behind :meth:`at`; ``None`` evaluates exactly at every call.
     table_cell: float | None = 0.25
+    #: Where the table's c1 falls to this or below, :meth:`at` evaluates exactly (a frame that is
+    #: undefined somewhere raises there, as :meth:`at_exact` does); -inf: never.
+    table_c1_floor: float = -math.inf
     _table = None
 
     @property

@@ -44,6 +44,8 @@ class SerretFrenet(Frame):
     def __init__(self, curve: Curve, *, kappa_tol: float = 1e-9) -> None:
         super().__init__(curve)
         self.kappa_tol = float(kappa_tol)
+        # κ near the tolerance: the exact route decides (and raises where κ <= kappa_tol).
+        self.table_c1_floor = 2.0 * self.kappa_tol
 
     def _at(self, s: float) -> FrameSample:
         (r, t, dt, ddt, dddt) = self.curve.jet_at(s, 4).tolist()

@@ -83,6 +83,9 @@ class FrameTable:
             grid = np.linspace(lo, hi, n + 1)
             self._edges = np.unique(np.concatenate([grid, self._breaks])).tolist()
         self.origin = lo if math.isfinite(lo) else 0.0
+        #: Where the interpolated c1 is at most this, the exact frame is asked instead (Serret–
+        #: Frenet: c1 = κ, and the frame is undefined where κ <= its tolerance).
+        self.c1_floor = frame.table_c1_floor
         self._cells: dict[int, tuple[list[float], list]] = {}
         #: Pieces built and pieces left to exact evaluation (for tests and benchmarks).
         self.pieces = 0
@@ -103,7 +106,10 @@ class FrameTable:
             return self.frame._at(s).values()
         a, width, coef = piece
         u = (2.0 * (s - a) - width) / width
-        return (np.cos(_DEGREES * math.acos(min(max(u, -1.0), 1.0))) @ coef).tolist()
+        values = (np.cos(_DEGREES * math.acos(min(max(u, -1.0), 1.0))) @ coef).tolist()
+        if values[12] <= self.c1_floor:  # where the frame may be undefined: ask it
+            return self.frame._at(s).values()
+        return values
 
     def at(self, s: float) -> FrameSample:
         """The frame at s as a :class:`~pathctl.frames.FrameSample`."""

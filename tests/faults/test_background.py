@@ -42,13 +42,14 @@ def _write(path: Path):
 
 def test_the_child_does_the_job_and_exits(tmp_path):
     out = tmp_path / "job.txt"
+    before = set(children(os.getpid()))  # what other tests may have running
     with Background(lambda: None, _write(out)) as bg:
         child = bg.pid
-        assert child is not None and alive(child)
+        assert child is not None and alive(child) and child in children(os.getpid())
         bg.submit("hello")
         bg.join()
     assert bg.ran_in_child and out.read_text() == f"hello from {child}"
-    assert not alive(child) and not children(os.getpid())
+    assert not alive(child) and set(children(os.getpid())) <= before
 
 
 def test_a_killed_or_failing_child_is_covered_by_the_parent(tmp_path):
