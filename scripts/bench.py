@@ -118,8 +118,8 @@ def step_rows(n: int) -> list[dict]:
 
 
 def frame_rows(n: int) -> list[dict]:
-    pts = Scenario.load("rtr-bspline").raw["path"]["points"]
-    corners = Scenario.load("panda-linearc").raw["path"]["points"]
+    pts = Scenario.load("rtr-bspline").config["path"]["points"]
+    corners = Scenario.load("panda-linearc").config["path"]["points"]
     cases = [
         ("helix (eq. 57)", Helix(1.0, 0.1), (0.0, 12.0)),
         ("quintic waypoint spline", WaypointSpline(pts, 5), None),

@@ -146,7 +146,8 @@ class Frame(ABC):
 
     def at(self, s: float) -> FrameSample:
         """The frame at one float s, for the simulation's inner loop: the values of
-        :meth:`evaluate` to within 2e-14 (relative to each component's size, at least 1), read
+        :meth:`evaluate` to within 2e-14 of each component's size (at least 1; up to 1e-12 where the
+        exact route's own rounding noise is larger), read
         from Chebyshev tables built on first use (:class:`~pathctl.frames.table.FrameTable`), so
         that a step costs the same on any path."""
         lo, hi = self.domain

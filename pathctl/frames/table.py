@@ -2,14 +2,16 @@
 
 Everything a :class:`~pathctl.frames.FrameSample` holds depends on s alone, so it can be computed once
 per stretch of path and reused at every right-hand side. :class:`FrameTable` cuts the frame's domain
-into cells of ``cell`` metres (split again at the curve's breakpoints, where derivatives jump) and, the
-first time a cell is visited, interpolates the 18 numbers of the sample (r: 3, S: 9, c1, c2, w, dc1,
-dc2, dw) at ``POINTS`` Chebyshev points of the first kind by the frame's exact vectorized evaluation.
-Each interpolant is checked against the exact frame at as many points in between; a piece that misses
-``tol`` (relative to each component's size, at least 1) is halved, up to ``MAX_DEPTH`` times, and a
-piece that still misses, or where the exact frame raises (Serret–Frenet where κ = 0), is evaluated
-exactly at every call. One evaluation then costs the same on any path: one Chebyshev basis and an
-18-column product, whether the curve is a helix or a spline re-parametrized by arc length.
+into cells of ``cell`` metres (split again at the curve's breakpoints, where derivatives jump, and at
+the frame's own seams, :attr:`Frame.table_breaks`) and, the first time a cell is visited, interpolates
+the 18 numbers of the sample (r: 3, S: 9, c1, c2, w, dc1, dc2, dw) at ``POINTS`` Chebyshev points of
+the first kind from the frame's exact vectorized evaluation. Each interpolant is checked against the
+exact frame at the points in between; a piece that misses ``tol`` (relative to each component's
+size, at least 1) is halved, up to ``MAX_DEPTH`` times, unless halving no longer helps and the miss
+is the exact route's own rounding noise (:data:`NOISE_SLACK`); a piece that still misses, or where
+the exact frame raises (Serret–Frenet where κ = 0), is evaluated exactly at every call. One
+evaluation then costs the same on any path: one Chebyshev basis and an 18-column product, whether
+the curve is a helix or a spline re-parametrized by arc length.
 """
 
 from __future__ import annotations
@@ -139,8 +141,15 @@ class FrameTable:
         self._cells[k] = cell = (lefts, pieces)
         return cell
 
-    def _fit(self, a: float, b: float, depth: int) -> list[tuple[float, tuple | None]]:
-        """[(left end, piece)] covering [a, b]: (a, width, coefficients) or None (exact)."""
+    def _fit(
+        self, a: float, b: float, depth: int, parent: float = math.inf
+    ) -> list[tuple[float, tuple | None]]:
+        """[(left end, piece)] covering [a, b]: (a, width, coefficients) or None (exact).
+
+        ``parent`` is the excess (error over tolerance) of the piece this one halves: when halving
+        no longer shrinks the excess fourfold, what is left is the exact evaluation's own rounding
+        noise, and the piece is kept if that is within :data:`NOISE_SLACK` of the tolerance.
+        """
         half, mid = 0.5 * (b - a), 0.5 * (a + b)
         if b - a < 1e-9 * self.cell:  # a sliver between a cell edge and a breakpoint
             self.exact_pieces += 1
@@ -154,21 +163,33 @@ class FrameTable:
         if values is not None and np.all(np.isfinite(values)):
             coef = _FIT @ values[:POINTS]
             err = np.abs(_CHECK_BASIS @ coef - values[POINTS:]).max(axis=0)
-            if np.all(err <= self.tol * _scales(values)):
+            excess = float((err / (self.tol * _scales(values))).max())
+            if excess <= 1.0 or (excess > parent / 4.0 and excess <= NOISE_SLACK):
                 self.pieces += 1
                 return [(a, (a, b - a, np.ascontiguousarray(coef)))]
             if depth < MAX_DEPTH:
-                return self._fit(a, mid, depth + 1) + self._fit(mid, b, depth + 1)
+                return self._fit(a, mid, depth + 1, excess) + self._fit(mid, b, depth + 1, excess)
         self.exact_pieces += 1
         return [(a, None)]
 
 
+#: How far over the tolerance a piece may stay when halving no longer helps: the rounding noise of
+#: the exact evaluation itself (the torsion goes like 1/κ² where κ is small; the s-derivatives of
+#: the invariants come from the third and fourth derivatives of r).
+NOISE_SLACK = 50.0
+
+#: The s-derivatives of the invariants are held to this multiple of ``tol``: they come from the
+#: curve's third derivative, whose rounding noise alone reaches a few 1e-14 of their size on a spline
+#: by arc length (and they enter only q̈_ref).
+DERIVATIVE_SLACK = 5.0
+
+
 def _scales(values: FloatArray) -> FloatArray:
     """The size each column's error is measured against: |r| (at least 1 m) for r, 1 for S, the
-    largest of c1, c2, w (at least 1/m) for them, and that squared for their s-derivatives (whose
-    rounding noise scales like the third derivative of r)."""
+    largest of c1, c2, w (at least 1/m) for them, and for their s-derivatives the larger of their
+    own size and that squared, times :data:`DERIVATIVE_SLACK`."""
     mag = np.abs(values).max(axis=0)
     r = max(1.0, mag[:3].max())
     c = max(1.0, mag[12:15].max())
-    dc = max(c * c, mag[15:].max())
+    dc = DERIVATIVE_SLACK * max(c * c, mag[15:].max())
     return np.repeat([r, 1.0, c, dc], [3, 9, 3, 3])

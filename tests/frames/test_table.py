@@ -52,10 +52,10 @@ def _assert_close(a: FrameSample, b: FrameSample, where: str) -> None:
     np.testing.assert_allclose(a.S, b.S, atol=1e-13, err_msg=where)
     c = max(1.0, abs(b.c1), abs(b.c2), abs(b.w))
     for name in ("c1", "c2", "w"):
-        assert getattr(a, name) == pytest.approx(getattr(b, name), abs=1e-13 * c), (where, name)
+        assert getattr(a, name) == pytest.approx(getattr(b, name), abs=1e-12 * c), (where, name)
     dc = max(c * c, abs(b.dc1), abs(b.dc2), abs(b.dw))
     for name in ("dc1", "dc2", "dw"):
-        assert getattr(a, name) == pytest.approx(getattr(b, name), abs=1e-13 * dc), (where, name)
+        assert getattr(a, name) == pytest.approx(getattr(b, name), abs=5e-12 * dc), (where, name)
 
 
 @pytest.mark.parametrize("name", list(FRAMES))
@@ -69,7 +69,7 @@ def test_table_equals_the_exact_frame(name):
         _assert_close(table, exact, f"{name} at s = {s!r}")
         assert np.abs(table.S.T @ table.S - np.eye(3)).max() < 1e-13  # still orthonormal
         assert table.values() == frame.values_at(s)
-    assert frame._table.pieces > 0
+    assert frame._table.pieces > 0 and frame._table.exact_pieces == 0
 
 
 def test_values_round_trip_and_the_exact_route():
