@@ -63,8 +63,9 @@ def best_of(f, repeats: int = 3) -> tuple[float, object]:
     return best, out
 
 
-def pinocchio_floor(robot, q, v, n: int, aba: bool = False) -> float:
-    """The Pinocchio calls of one step (or one right-hand side with ``aba``), alone (µs)."""
+def pinocchio_floor(robot, q, v, n: int, aba: bool = False, adaptive: bool = False) -> float:
+    """The Pinocchio calls of one step (or one right-hand side with ``aba``), alone (µs): the
+    kinematics, then RNEA and the Coriolis matrix (eq. 42) or three torque regressors (eq. 51)."""
     m, d, fid = robot.model, robot.data, robot.frame_id
 
     def calls():
@@ -72,8 +73,12 @@ def pinocchio_floor(robot, q, v, n: int, aba: bool = False) -> float:
         pin.updateFramePlacement(m, d, fid)
         pin.getFrameJacobian(m, d, fid, LWA)
         pin.getFrameJacobianTimeVariation(m, d, fid, LWA)
-        pin.rnea(m, d, q, v, v)
-        pin.computeCoriolisMatrix(m, d, q, v)
+        if adaptive:
+            for _ in range(3):
+                pin.computeJointTorqueRegressor(m, d, q, v, v)
+        else:
+            pin.rnea(m, d, q, v, v)
+            pin.computeCoriolisMatrix(m, d, q, v)
         if aba:
             pin.aba(m, d, q, v, v)
 
@@ -102,13 +107,14 @@ def step_rows(n: int) -> list[dict]:
         loop = ContinuousLoop(follower, PinocchioPlant(robot))
         x = loop.pack(q, v, follower.s, follower.a_hat)
         rhs = per_call(lambda lp=loop, x=x: lp.rhs(0.1, x), n)
+        adaptive = follower.n_params > 0
         rows.append(
             {
                 "item": label,
                 "step_us": step,
-                "floor_us": pinocchio_floor(robot, q, v, n),
+                "floor_us": pinocchio_floor(robot, q, v, n, adaptive=adaptive),
                 "rhs_us": rhs,
-                "rhs_floor_us": pinocchio_floor(robot, q, v, n, aba=True),
+                "rhs_floor_us": pinocchio_floor(robot, q, v, n, aba=True, adaptive=adaptive),
             }
         )
     return rows
@@ -178,16 +184,19 @@ def run_rows(quick: bool) -> list[dict]:
         loop = ContinuousLoop(follower, PinocchioPlant(robot))
         x = loop.pack(q, v, follower.s, follower.a_hat)
         rhs = per_call(lambda lp=loop, x=x: lp.rhs(0.1, x), 300)
-        floor = pinocchio_floor(robot, q, v, 300, aba=True)
+        floor = pinocchio_floor(robot, q, v, 300, aba=True, adaptive=follower.n_params > 0)
         nfev = int(res.meta["rhs_evaluations"])
+        loop_wall = float(res.meta["wall_time"])  # the integration alone, without the setup
         row = {
             "item": label,
             "wall_s": wall,
+            "loop_s": loop_wall,
             "rhs": nfev,
+            "rhs_us": rhs,
             "records": len(res["t"]),
             "method": res.meta["method"],
-            "vs_rhs": wall / (nfev * rhs * 1e-6),
-            "vs_floor": wall / (nfev * floor * 1e-6),
+            "vs_rhs": loop_wall / (nfev * rhs * 1e-6),
+            "vs_floor": loop_wall / (nfev * floor * 1e-6),
         }
         if name == "default":
             row["dev_before"] = float(np.abs(res["e_xi"][-1] - E_XI_30_BEFORE).max())
@@ -311,11 +320,14 @@ def markdown(machine: str, steps, frames, runs, cli, others) -> tuple[str, str]:
         )
     out += [
         "",
-        "**Whole runs** (wall time of `Scenario.run`, against its right-hand-side count times one",
-        "right-hand side as measured, and times its Pinocchio floor):",
+        "**Whole runs**: the wall time of `Scenario.run` (setup included: parsing, the reach check,",
+        "the start projection) and of its integration loop alone (recording included), the latter",
+        "against the right-hand-side count times one right-hand side as measured (t_RHS) and times",
+        "its Pinocchio floor:",
         "",
-        "| run | wall | RHS | records | integrator | vs RHS x t_RHS | vs RHS x floor | notes |",
-        "| --- | --- | --- | --- | --- | --- | --- | --- |",
+        "| run | wall | integration | RHS | t_RHS | records | integrator | vs RHS x t_RHS |"
+        " vs RHS x floor | notes |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
     for r in runs:
         notes = ""
@@ -325,7 +337,8 @@ def markdown(machine: str, steps, frames, runs, cli, others) -> tuple[str, str]:
                 f" vs rtol 1e-12: {r['dev_ref']:.1e} m"
             )
         out.append(
-            f"| {r['item']} | {r['wall_s']:.3f} s | {r['rhs']} | {r['records']} | {r['method']} |"
+            f"| {r['item']} | {r['wall_s']:.3f} s | {r['loop_s']:.3f} s | {r['rhs']} |"
+            f" {r['rhs_us']:.0f} µs | {r['records']} | {r['method']} |"
             f" {r['vs_rhs']:.1f}x | {r['vs_floor']:.1f}x | {notes} |"
         )
     out += ["", "**`pathctl run`**, a fresh process each time (best of 3):", ""]

@@ -526,6 +526,10 @@ class Robot:
         """
         q, v = self.check_q(q), self.check_v(v)
         v_r, a_r = self.check_v(v_r, "v_r"), self.check_v(a_r, "a_r")
+        return self._regressor(q, v, v_r, a_r)
+
+    def _regressor(self, q: FloatArray, v: FloatArray, v_r: FloatArray, a_r: FloatArray):
+        """:meth:`regressor` without the argument checks, for the inner loop."""
         zero = np.zeros(self.nv)
         m, d = self.model, self.data
         Y = np.array(pin.computeJointTorqueRegressor(m, d, q, zero, a_r))
