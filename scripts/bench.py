@@ -55,11 +55,14 @@ def per_call(f, n: int, batches: int = 15) -> float:
 
 
 def best_of(f, repeats: int = 3) -> tuple[float, object]:
+    """(the shortest wall time of ``repeats`` calls, that call's result)."""
     best, out = float("inf"), None
     for _ in range(repeats):
         t = time.perf_counter()
-        out = f()
-        best = min(best, time.perf_counter() - t)
+        result = f()
+        wall = time.perf_counter() - t
+        if wall < best:
+            best, out = wall, result
     return best, out
 
 
@@ -145,10 +148,11 @@ def frame_rows(n: int) -> list[dict]:
             frame.at(s)
         build = time.perf_counter() - t
         it = itertools.cycle(grid)
+        at = min(per_call(lambda f=frame, it=it: f.at(next(it)), n, batches=5) for _ in range(3))
         rows.append(
             {
                 "item": label,
-                "at_us": per_call(lambda f=frame, it=it: f.at(next(it)), n),
+                "at_us": at,
                 "exact_us": per_call(lambda f=frame, it=it: f.at_exact(next(it)), max(n // 10, 50)),
                 "build_ms": build * 1e3,
                 "pieces": frame._table.pieces,
@@ -249,7 +253,7 @@ def other_rows(quick: bool) -> list[dict]:
         {
             "item": "sampled controller, 1 kHz ZOH, 30 s (RK4 x 2 per period)",
             "wall_s": wall,
-            "detail": f"{30 / wall:.0f}x real time, max |e − e_continuous| = {gap:.1e} m",
+            "detail": f"{30 / wall:.0f}x real time, max \\|e − e_continuous\\| = {gap:.1e} m",
         }
     )
     return rows
@@ -341,7 +345,7 @@ def markdown(machine: str, steps, frames, runs, cli, others) -> tuple[str, str]:
             f" {r['rhs_us']:.0f} µs | {r['records']} | {r['method']} |"
             f" {r['vs_rhs']:.1f}x | {r['vs_floor']:.1f}x | {notes} |"
         )
-    out += ["", "**`pathctl run`**, a fresh process each time (best of 3):", ""]
+    out += ["", "**`pathctl run`**, a fresh process each time (best of 5):", ""]
     out += ["| command | wall |", "| --- | --- |"]
     out += [f"| {r['item']} | {r['wall_s']:.2f} s |" for r in cli]
     out += ["", "**Other runs:**", "", "| run | wall | notes |", "| --- | --- | --- |"]
@@ -396,7 +400,7 @@ def main() -> None:
     steps = step_rows(n)
     frames = frame_rows(n)
     runs = run_rows(args.quick)
-    cli = cli_rows(1 if args.quick else 3)
+    cli = cli_rows(1 if args.quick else 5)
     others = other_rows(args.quick)
     full, short = markdown(machine, steps, frames, runs, cli, others)
     print(full)
