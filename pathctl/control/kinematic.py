@@ -26,7 +26,7 @@ from scipy.linalg.lapack import dpotrs as _potrs
 from pathctl.control.gains import gain_matrix
 from pathctl.control.joint_limits import LimitBarrier
 from pathctl.control.pace import Pace
-from pathctl.control.path_state import PathState, check_formulation
+from pathctl.control.path_state import PathState, check_formulation, singularity_margin
 from pathctl.exceptions import InvalidParameterError
 from pathctl.frames import Frame, FrameSample
 from pathctl.paths import FloatArray
@@ -168,10 +168,7 @@ class KinematicOutput:
     @property
     def margin(self) -> float:
         """The distance to the orthogonal singularity (:attr:`PathState.margin`), from floats."""
-        if self._formulation == "non-orthogonal":
-            return math.nan
-        delta = self.delta
-        return 1.0 - delta if self._formulation == "off-path" else abs(delta)
+        return singularity_margin(self._formulation, self.delta)
 
 
 class KinematicController:

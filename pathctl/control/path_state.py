@@ -41,6 +41,14 @@ from pathctl.paths import FloatArray
 FORMULATIONS = ("off-path", "on-path", "non-orthogonal")
 
 
+def singularity_margin(formulation: str, delta: float) -> float:
+    """The distance to the orthogonal singularity for δ = <dT/ds, p - r>: 1 - δ off the path
+    (eq. 31), |δ| on it, NaN for the non-orthogonal formulation, which has none."""
+    if formulation == "non-orthogonal":
+        return math.nan
+    return 1.0 - delta if formulation == "off-path" else abs(delta)
+
+
 def check_formulation(name: str) -> str:
     """``name`` if it is one of :data:`FORMULATIONS`, else an error listing them."""
     if name not in FORMULATIONS:
@@ -106,9 +114,7 @@ class PathState:
     def margin(self) -> float:
         """Distance to the orthogonal singularity: 1 - δ (off-path, eq. 31) or |δ| (on-path); NaN
         for the non-orthogonal formulation, which has none."""
-        if self.formulation == "non-orthogonal":
-            return math.nan
-        return self.g if self.formulation == "off-path" else abs(self.delta)
+        return singularity_margin(self.formulation, self.delta)
 
     @property
     def alpha(self) -> tuple[float, float]:

@@ -125,3 +125,35 @@ def test_the_table_is_bounded(monkeypatch):
         frame.at(float(s))
         assert len(frame._table._cells) <= 8
     _assert_close(frame.at(0.05), frame.at_exact(0.05), "after the table started afresh")
+
+
+class _Hoop:
+    """What a user might write: a curve of their own (a circle of radius 0.4 m in the x-z plane,
+    by arc length), implementing only Curve._jet."""
+
+    @staticmethod
+    def make():
+        from pathctl.paths import Curve
+
+        class Hoop(Curve):
+            s_min, s_max = 0.0, 2.0
+
+            def _jet(self, s, order):
+                R = 0.4
+                out = np.zeros((order + 1, s.size, 3))
+                for k in range(order + 1):
+                    phase = s / R + k * np.pi / 2
+                    out[k, :, 0] = R ** (1 - k) * np.cos(phase)
+                    out[k, :, 2] = R ** (1 - k) * np.sin(phase)
+                return out
+
+        return Hoop()
+
+
+def test_a_users_own_curve_gets_the_table_too():
+    curve = _Hoop.make()
+    for frame in (SerretFrenet(curve), Bishop(curve, [0.0, 1.0, 0.0])):
+        for s in np.linspace(0.0, 2.0, 83):
+            _assert_close(frame.at(float(s)), frame.at_exact(float(s)), f"{frame.name} at {s}")
+        assert frame.at(1.0).c1 == pytest.approx(2.5, abs=1e-12)  # κ = 1/R
+        assert frame._table.exact_pieces == 0
