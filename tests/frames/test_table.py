@@ -155,5 +155,6 @@ def test_a_users_own_curve_gets_the_table_too():
     for frame in (SerretFrenet(curve), Bishop(curve, [0.0, 1.0, 0.0])):
         for s in np.linspace(0.0, 2.0, 83):
             _assert_close(frame.at(float(s)), frame.at_exact(float(s)), f"{frame.name} at {s}")
-        assert frame.at(1.0).c1 == pytest.approx(2.5, abs=1e-12)  # κ = 1/R
+        f = frame.at(1.0)
+        assert math.hypot(f.c1, f.c2) == pytest.approx(2.5, abs=1e-12)  # κ = 1/R
         assert frame._table.exact_pieces == 0
