@@ -5,9 +5,10 @@ second core while the parent integrates, waits for the results file, draws the p
 parent writes animation.html, and exits. The parent never depends on it:
 
 - :meth:`Background.submit` hands the child the job's argument (one line on a pipe);
-- :meth:`Background.join` waits for it and, if the child failed, was killed or could not be forked
-  at all (a platform without ``fork``), runs the job in the parent instead, so the files are the same
-  either way and a failure in the child surfaces as the parent's own error;
+- :meth:`Background.join` waits for it and, if the child failed, was killed, did not finish in time,
+  or was never forked (a platform without ``fork``, or a process with other threads, which a fork
+  could leave holding a lock), runs the job in the parent instead, so the files are the same either
+  way and a failure in the child surfaces as the parent's own error;
 - :meth:`Background.close` (also on ``with`` exit) kills a child still running. On Linux the child
   is also killed by the kernel when the parent dies, whatever signal ends it (PR_SET_PDEATHSIG).
 """
@@ -19,6 +20,8 @@ import ctypes
 import os
 import signal
 import sys
+import threading
+import time
 from collections.abc import Callable
 
 _PR_SET_PDEATHSIG = 1
@@ -42,8 +45,8 @@ class Background:
         self._pipe: int | None = None
         self._argument: str | None = None
         self.ran_in_child: bool | None = None
-        if not hasattr(os, "fork"):
-            return
+        if not hasattr(os, "fork") or threading.active_count() > 1:
+            return  # no fork, or threads that a fork could leave holding a lock: run in join()
         read, write = os.pipe()
         sys.stdout.flush()
         sys.stderr.flush()
@@ -90,15 +93,23 @@ class Background:
             os.close(self._pipe)
             self._pipe = None
 
-    def join(self) -> None:
-        """Wait for the submitted job; run it here if the child did not finish it."""
+    def join(self, timeout: float = 300.0) -> None:
+        """Wait for the submitted job (at most ``timeout`` s, then the child is killed); run it
+        here if the child did not finish it."""
         if self._argument is None:
             raise RuntimeError("join() before submit()")
         self.ran_in_child = False
         if self.pid is not None:
-            _, status = os.waitpid(self.pid, 0)
-            self.pid = None
-            self.ran_in_child = os.waitstatus_to_exitcode(status) == 0
+            end = time.monotonic() + timeout
+            pid, status = os.waitpid(self.pid, os.WNOHANG)
+            while pid == 0 and time.monotonic() < end:
+                time.sleep(0.005)
+                pid, status = os.waitpid(self.pid, os.WNOHANG)
+            if pid == 0:  # stuck: give up on it
+                self.close()
+            else:
+                self.pid = None
+                self.ran_in_child = os.waitstatus_to_exitcode(status) == 0
         if not self.ran_in_child:
             self.job(self._argument)
 

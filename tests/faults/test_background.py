@@ -13,7 +13,6 @@ import time
 from pathlib import Path
 
 import numpy as np
-import pytest
 from matplotlib.image import imread
 
 from pathctl.app.background import Background
@@ -40,39 +39,104 @@ def _write(path: Path):
     return job
 
 
+def _fresh(body: str, tmp_path: Path) -> None:
+    """Run ``body`` (asserts included) in a fresh interpreter: the process under test must have no
+    other threads (pytest's may, from earlier tests: Background then rightly refuses to fork)."""
+    prelude = textwrap.dedent(
+        """
+        import os, signal, sys, time
+        from pathlib import Path
+        from pathctl.app.background import Background
+        from tests.faults.procs import alive, children
+        tmp = Path(sys.argv[1])
+        def write(path):
+            def job(text):
+                path.write_text(f"{text} from {os.getpid()}")
+            return job
+        """
+    )
+    done = subprocess.run(
+        [sys.executable, "-c", prelude + textwrap.dedent(body), str(tmp_path)],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        cwd=Path(__file__).resolve().parents[2],
+    )
+    assert done.returncode == 0, done.stderr
+
+
 def test_the_child_does_the_job_and_exits(tmp_path):
-    out = tmp_path / "job.txt"
-    before = set(children(os.getpid()))  # what other tests may have running
-    with Background(lambda: None, _write(out)) as bg:
-        child = bg.pid
-        assert child is not None and alive(child) and child in children(os.getpid())
-        bg.submit("hello")
-        bg.join()
-    assert bg.ran_in_child and out.read_text() == f"hello from {child}"
-    assert not alive(child) and set(children(os.getpid())) <= before
+    _fresh(
+        """
+        out = tmp / "job.txt"
+        with Background(lambda: None, write(out)) as bg:
+            child = bg.pid
+            assert child is not None and alive(child) and children(os.getpid()) == [child]
+            bg.submit("hello")
+            bg.join()
+        assert bg.ran_in_child and out.read_text() == f"hello from {child}"
+        assert not alive(child) and not children(os.getpid())
+        """,
+        tmp_path,
+    )
 
 
 def test_a_killed_or_failing_child_is_covered_by_the_parent(tmp_path):
-    out = tmp_path / "job.txt"
-    with Background(lambda: time.sleep(30), _write(out)) as bg:
-        os.kill(bg.pid, signal.SIGKILL)
-        bg.submit("again")  # the pipe's reader is gone: no error here
-        bg.join()
-    assert bg.ran_in_child is False and out.read_text() == f"again from {os.getpid()}"
+    _fresh(
+        """
+        out = tmp / "job.txt"
+        with Background(lambda: time.sleep(30), write(out)) as bg:
+            os.kill(bg.pid, signal.SIGKILL)
+            bg.submit("again")  # the pipe's reader is gone: no error here
+            bg.join()
+        assert bg.ran_in_child is False and out.read_text() == f"again from {os.getpid()}"
 
-    def broken(text: str) -> None:
-        raise ValueError(f"cannot plot {text} in {os.getpid()}")
+        def broken(text):
+            raise ValueError(f"cannot plot {text} in {os.getpid()}")
 
-    with Background(lambda: None, broken) as bg:
-        bg.submit("x")
-        with pytest.raises(ValueError, match=f"cannot plot x in {os.getpid()}"):
-            bg.join()  # the parent's own run of the job raises the error
+        with Background(lambda: None, broken) as bg:
+            assert bg.pid is not None
+            bg.submit("x")
+            try:
+                bg.join()  # the parent's own run of the job raises the error
+            except ValueError as exc:
+                assert str(exc) == f"cannot plot x in {os.getpid()}"
+            else:
+                raise AssertionError("no error")
+        """,
+        tmp_path,
+    )
 
 
 def test_close_kills_a_child_whose_job_was_abandoned(tmp_path):
-    with Background(lambda: time.sleep(60), _write(tmp_path / "never.txt")) as bg:
-        child = bg.pid
-    assert not alive(child) and not (tmp_path / "never.txt").exists()
+    _fresh(
+        """
+        with Background(lambda: time.sleep(60), write(tmp / "never.txt")) as bg:
+            child = bg.pid
+            assert child is not None
+        assert not alive(child) and not (tmp / "never.txt").exists()
+        """,
+        tmp_path,
+    )
+
+
+def test_a_stuck_child_is_killed_and_covered(tmp_path):
+    _fresh(
+        """
+        out = tmp / "job.txt"
+        job = write(out)
+        with Background(lambda: None, lambda text: (time.sleep(60), job(text))) as bg:
+            child = bg.pid
+            assert child is not None
+            bg.submit("late")
+            bg.job = job  # the parent's own run is the quick one
+            start = time.monotonic()
+            bg.join(timeout=1.0)
+        assert time.monotonic() - start < 10 and not alive(child)
+        assert bg.ran_in_child is False and out.read_text() == f"late from {os.getpid()}"
+        """,
+        tmp_path,
+    )
 
 
 def test_the_child_dies_with_its_parent_on_sigkill(tmp_path):
@@ -124,3 +188,21 @@ def test_an_interrupted_run_leaves_no_plot_worker(tmp_path):
     proc.wait(timeout=60)
     assert proc.returncode == 128 + signal.SIGTERM, proc.stderr.read()
     assert _wait_for(lambda: not any(alive(p) for p in workers), 15), "orphaned plot worker"
+
+
+def test_no_fork_beside_other_threads(tmp_path):
+    import threading
+
+    stop = threading.Event()
+    thread = threading.Thread(target=stop.wait)
+    thread.start()
+    try:
+        with Background(lambda: None, _write(tmp_path / "job.txt")) as bg:
+            assert bg.pid is None
+            bg.submit("here")
+            bg.join()
+    finally:
+        stop.set()
+        thread.join()
+    assert bg.ran_in_child is False
+    assert (tmp_path / "job.txt").read_text() == f"here from {os.getpid()}"
