@@ -10,8 +10,9 @@ where ``dT/ds = c1 M1 + c2 M2`` and w is the frame's rotation rate about T. Serr
 
 The Bishop frame is computed as a *reference frame* F = [T F1 F2] known in closed form, rotated about
 T by an angle φ(s) with φ' = -w_F (w_F the twist rate of F), so that the result has no twist. φ is
-integrated by Gauss–Legendre quadrature on a table of nodes; between nodes the same quadrature runs
-from the nearest node, so any s costs one small quadrature, forwards or backwards alike. Two reference
+integrated by Gauss–Legendre quadrature on a table of nodes (refined where φ's Chebyshev series on
+an interval does not converge); between nodes the same quadrature runs from the nearest node, so any
+s costs one small quadrature, forwards or backwards alike. Two reference
 frames are used:
 
 - ``"serret-frenet"``: F is the Serret–Frenet frame and w_F = τ, which is eqs. (6)-(7) with

@@ -27,6 +27,11 @@ from pathctl.paths.base import Curve, FloatArray, as_vector3
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(12)
 _AXES = np.eye(3)
 _CHEB_POINTS = 16
+_CHEB_U = np.cos(np.pi * (np.arange(_CHEB_POINTS) + 0.5) / _CHEB_POINTS)
+#: What φ's series must resolve per interval (rad, relative to the twist over it where larger).
+_PHI_TOL = 1e-14
+#: How many times the node table may be refined.
+_MAX_REFINE = 8
 
 
 def _clenshaw(u: float, c: list[float]) -> float:
@@ -237,14 +242,47 @@ class Bishop(Frame):
         f1, f2, _ = self._reference_frame(np.array([s]), jet, np.array([axis]))
         return math.cos(phi) * f1[0] + math.sin(phi) * f2[0]
 
+    def _axes(self, a: FloatArray, b: FloatArray) -> np.ndarray:
+        """Per interval [a, b], the coordinate axis least aligned with T over it (T at a, the
+        middle and b)."""
+        k = len(a)
+        t = self.curve.jet(np.concatenate([a, 0.5 * (a + b), b]), 1)[1].reshape(3, k, 3)
+        return np.argmin(np.abs(t).max(axis=0), axis=-1)
+
+    def _intervals(self, a: FloatArray, b: FloatArray):
+        """(axis, ∫_a^b w_F, ∫_a^x w_F at the Chebyshev points x of [a, b]) per interval."""
+        axis = self._axes(a, b)
+        pts = 0.5 * (a + b)[:, None] + 0.5 * (b - a)[:, None] * _CHEB_U[None, :]
+        left = np.broadcast_to(a[:, None], pts.shape).reshape(-1)
+        rel = self._twist_integral(left, pts.reshape(-1), np.repeat(axis, _CHEB_POINTS))
+        return axis, self._twist_integral(a, b, axis), rel.reshape(pts.shape)
+
     def _build_table(self) -> None:
+        """φ at the nodes and as a Chebyshev series on each interval between them.
+
+        An interval whose series does not converge (its last two coefficients above 1e-14 rad: a
+        tight arc, a spline's sharp turn) is halved, up to :data:`_MAX_REFINE` times within
+        :data:`MAX_NODES`; only the new halves are integrated again.
+        """
         x = self._nodes
+        axis, integrals, rel = self._intervals(x[:-1], x[1:])
+        for _ in range(_MAX_REFINE):
+            tail = np.abs(chebyshev.chebfit(_CHEB_U, rel.T, _CHEB_POINTS - 1)[-2:]).max(axis=0)
+            bad = tail > _PHI_TOL * np.maximum(1.0, np.abs(rel).max(axis=1))
+            if not bad.any() or len(x) + int(bad.sum()) > MAX_NODES:
+                break
+            a, b = x[:-1][bad], x[1:][bad]
+            m = 0.5 * (a + b)
+            halves = self._intervals(np.concatenate([a, m]), np.concatenate([m, b]))
+            split = np.nonzero(bad)[0]  # interval i becomes its halves at i + 0.25 and i + 0.5
+            order = np.argsort(np.concatenate([np.nonzero(~bad)[0], split + 0.25, split + 0.5]))
+            axis, integrals, rel = (
+                np.concatenate([old[~bad], new])[order]
+                for old, new in zip((axis, integrals, rel), halves, strict=True)
+            )
+            x = np.sort(np.concatenate([x, m]))
+        self._nodes, self._axis = x, axis
         k = len(x) - 1
-        mid = 0.5 * (x[:-1] + x[1:])
-        t = self.curve.jet(np.concatenate([x[:-1], mid, x[1:]]), 1)[1].reshape(3, k, 3)
-        # Per interval, the coordinate axis least aligned with T over the interval.
-        self._axis = np.argmin(np.abs(t).max(axis=0), axis=-1)
-        integrals = self._twist_integral(x[:-1], x[1:], self._axis)
         phi = np.empty(k)
         j = int(np.searchsorted(x, self.s0))  # x[j] == s0
         if j < k:
@@ -259,13 +297,8 @@ class Bishop(Frame):
         self._phi = phi
         # φ on each interval as a Chebyshev series, interpolated at Chebyshev points where φ comes
         # from the quadrature: evaluation then costs one series instead of a quadrature.
-        u = np.cos(np.pi * (np.arange(_CHEB_POINTS) + 0.5) / _CHEB_POINTS)
-        a, b = x[:-1, None], x[1:, None]
-        pts = 0.5 * (a + b) + 0.5 * (b - a) * u[None, :]
-        left = np.broadcast_to(a, pts.shape).reshape(-1)
-        ints = self._twist_integral(left, pts.reshape(-1), np.repeat(self._axis, _CHEB_POINTS))
-        values = phi[:, None] - ints.reshape(pts.shape)
-        self._cheb = chebyshev.chebfit(u, values.T, _CHEB_POINTS - 1)  # (points, intervals)
+        values = phi[:, None] - rel
+        self._cheb = chebyshev.chebfit(_CHEB_U, values.T, _CHEB_POINTS - 1)  # (points, intervals)
         self._cheb_lists = self._cheb.T.tolist()
         self._node_list = x.tolist()
 

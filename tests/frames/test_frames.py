@@ -135,6 +135,57 @@ def test_bishop_transport_against_ode_integration():
     assert np.abs(sol.y.T - frame(s_eval).M1).max() < 1e-9
 
 
+WAYPOINTS = [
+    [1.35, 0.0, 0.0],
+    [0.921, 0.503, 0.21],
+    [0.729, 1.136, 0.227],
+    [0.074, 1.047, 0.035],
+    [-0.562, 1.228, -0.189],
+    [-0.841, 0.628, -0.24],
+    [-1.336, 0.191, -0.07],
+    [-0.983, -0.368, 0.164],
+    [-0.882, -1.022, 0.247],
+]
+
+
+@pytest.mark.parametrize(
+    "name, tol",
+    [("quintic spline through waypoints", 1e-11), ("line-arc, 2-cm corners", 1e-11)],
+)
+def test_bishop_transport_against_ode_where_the_path_turns_sharply(name, tol):
+    """What users bring: a quintic spline through 9 waypoints (its first span turns sharply) and
+    a line-arc path with tight corners. The node table is refined where φ's series does not
+    converge (before: 6e-5 on the spline, 1e-9 on the line-arc)."""
+    from pathctl.paths import BlendedPolyline
+
+    if name.startswith("quintic"):
+        curve = WaypointSpline(WAYPOINTS, 5)
+        frame = Bishop(curve)
+    else:
+        corners = [[0.3, -0.2, 0.4], [0.3, 0.1, 0.4], [0.45, 0.1, 0.55], [0.55, 0.25, 0.55]]
+        curve = BlendedPolyline(corners, 0.02)
+        frame = Bishop(curve, [0.0, 0.0, 1.0])
+
+    def rhs(s, n1):
+        _, t, dt = curve.jet(s, 2)
+        return -(dt @ n1) * t
+
+    s_eval = np.linspace(0.0, curve.length, 201)
+    sol = solve_ivp(
+        rhs,
+        (0.0, curve.length),
+        frame.n1_0,
+        method="DOP853",
+        rtol=1e-13,
+        atol=1e-15,
+        t_eval=s_eval,
+        max_step=0.002,
+    )
+    assert sol.success
+    assert np.abs(sol.y.T - frame(s_eval).M1).max() < tol
+    assert len(frame._nodes) < 200  # refined where needed, not everywhere
+
+
 def test_bishop_on_inflection_is_continuous_where_serret_frenet_flips():
     curve = inflected_curve(5)
     s = np.linspace(0.0, curve.length, 4001)
