@@ -29,6 +29,20 @@ def helix_closed_form(s: np.ndarray, a: float = A, b: float = B) -> dict[str, np
 
 
 DATA = Path(__file__).resolve().parent / "data"
+
+#: Nine points winding around the RTR arm (the rtr-bspline scenario's control points, m): what a
+#: user's waypoint path looks like, its first span turning sharply.
+WAYPOINTS = [
+    [1.35, 0.0, 0.0],
+    [0.921, 0.503, 0.21],
+    [0.729, 1.136, 0.227],
+    [0.074, 1.047, 0.035],
+    [-0.562, 1.228, -0.189],
+    [-0.841, 0.628, -0.24],
+    [-1.336, 0.191, -0.07],
+    [-0.983, -0.368, 0.164],
+    [-0.882, -1.022, 0.247],
+]
 #: A hand-written four-joint arm (yaw + three pitch joints, 0.9 m from the shoulder at z = 0.4 m).
 ARM4 = DATA / "arm4.urdf"
 

@@ -18,7 +18,7 @@ from pathctl.exceptions import (
 from pathctl.frames import FRAME_VARIANTS, Bishop, SerretFrenet, make_frame
 from pathctl.paths import Helix, Line
 from pathctl.paths.splines import WaypointSpline
-from tests.conftest import helix_closed_form
+from tests.conftest import WAYPOINTS, helix_closed_form
 
 S = np.linspace(0.0, 30.0, 3001)
 SPAN = (0.0, 30.0)
@@ -133,19 +133,6 @@ def test_bishop_transport_against_ode_integration():
     )
     assert sol.success
     assert np.abs(sol.y.T - frame(s_eval).M1).max() < 1e-9
-
-
-WAYPOINTS = [
-    [1.35, 0.0, 0.0],
-    [0.921, 0.503, 0.21],
-    [0.729, 1.136, 0.227],
-    [0.074, 1.047, 0.035],
-    [-0.562, 1.228, -0.189],
-    [-0.841, 0.628, -0.24],
-    [-1.336, 0.191, -0.07],
-    [-0.983, -0.368, 0.164],
-    [-0.882, -1.022, 0.247],
-]
 
 
 @pytest.mark.parametrize(

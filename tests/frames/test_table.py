@@ -13,27 +13,17 @@ from pathctl.exceptions import ZeroCurvatureError
 from pathctl.frames import Bishop, FrameSample, SerretFrenet, make_frame
 from pathctl.frames import table as table_module
 from pathctl.paths import BlendedPolyline, BSplinePath, Circle, Helix, Shifted, WaypointSpline
+from tests.conftest import WAYPOINTS
 
-POINTS = [
-    [1.35, 0.0, 0.0],
-    [0.921, 0.503, 0.21],
-    [0.729, 1.136, 0.227],
-    [0.074, 1.047, 0.035],
-    [-0.562, 1.228, -0.189],
-    [-0.841, 0.628, -0.24],
-    [-1.336, 0.191, -0.07],
-    [-0.983, -0.368, 0.164],
-    [-0.882, -1.022, 0.247],
-]
 CORNERS = [[0.3, -0.2, 0.4], [0.3, 0.1, 0.4], [0.45, 0.1, 0.55], [0.55, 0.25, 0.55]]
 
 FRAMES = {
     "sf-helix (unbounded)": lambda: SerretFrenet(Helix(1.0, 0.1)),
     "bishop-helix": lambda: make_frame("bishop-sf-init", Helix(1.0, 0.1), span=(0.0, 12.0)),
-    "sf-quintic-spline": lambda: SerretFrenet(WaypointSpline(POINTS, 5)),
-    "bishop-cubic-spline": lambda: Bishop(WaypointSpline(POINTS, 3)),
-    "bishop-bspline-2": lambda: Bishop(BSplinePath(POINTS, 2)),
-    "bishop-from-sf-bspline-5": lambda: make_frame("bishop-from-sf", BSplinePath(POINTS, 5)),
+    "sf-quintic-spline": lambda: SerretFrenet(WaypointSpline(WAYPOINTS, 5)),
+    "bishop-cubic-spline": lambda: Bishop(WaypointSpline(WAYPOINTS, 3)),
+    "bishop-bspline-2": lambda: Bishop(BSplinePath(WAYPOINTS, 2)),
+    "bishop-from-sf-bspline-5": lambda: make_frame("bishop-from-sf", BSplinePath(WAYPOINTS, 5)),
     "bishop-line-arc": lambda: Bishop(BlendedPolyline(CORNERS, 0.05), [0.0, 0.0, 1.0]),
     "bishop-shifted-line-arc": lambda: Bishop(
         Shifted(BlendedPolyline(CORNERS, 0.02), [0.1, 0.0, -0.2]), [0.0, 0.0, 1.0]
