@@ -15,6 +15,7 @@ from pathctl.exceptions import (
     InvalidParameterError,
     SmoothnessError,
 )
+from pathctl.frames.table import FrameTable
 from pathctl.paths.base import Curve, FloatArray
 
 
@@ -146,38 +147,34 @@ class Frame(ABC):
 
     def at(self, s: float) -> FrameSample:
         """The frame at one float s, for the simulation's inner loop: the values of
-        :meth:`evaluate` to within 2e-14 of each component's size (at least 1; up to 1e-12 where the
-        exact route's own rounding noise is larger), read
-        from Chebyshev tables built on first use (:class:`~pathctl.frames.table.FrameTable`), so
-        that a step costs the same on any path."""
-        lo, hi = self.domain
-        if not (lo <= s <= hi):  # also True for NaN
-            self.check_s(s)  # raises the detailed error
-        if self._table is None and self.table_cell is None:
-            return self._at(float(s))
+        :meth:`evaluate` to within 2e-14 of each component's size (at least 1; up to 1e-12 where
+        the exact route's own rounding noise is larger), read from Chebyshev tables built on first
+        use (:class:`~pathctl.frames.table.FrameTable`), so that a step costs the same on any
+        path."""
+        if self.table_cell is None:
+            return self.at_exact(s)
         return FrameSample.from_values(float(s), self.values_at(s))
 
     def values_at(self, s: float) -> list[float]:
         """:meth:`at` as 18 Python floats: r (m), S row by row, c1, c2, w (1/m), dc1, dc2, dw
         (1/m²): what the controller's float arithmetic reads."""
-        lo, hi = self.domain
-        if not (lo <= s <= hi):
-            self.check_s(s)
-        table = self._table
-        if table is None:
-            if self.table_cell is None:
-                return self._at(float(s)).values()
-            from pathctl.frames.table import FrameTable
-
-            table = self._table = FrameTable(self, self.table_cell)
-        return table.values(float(s))
+        if self.table_cell is None:
+            return self.at_exact(s).values()
+        s = self._inside(s)
+        if self._table is None:
+            self._table = FrameTable(self, self.table_cell)
+        return self._table.values(s)
 
     def at_exact(self, s: float) -> FrameSample:
         """The frame at one float s computed from the curve's derivatives (no table)."""
+        return self._at(self._inside(s))
+
+    def _inside(self, s: float) -> float:
+        """s as a float, or the detailed error if it is outside the domain (or NaN)."""
         lo, hi = self.domain
-        if not (lo <= s <= hi):
+        if not (lo <= s <= hi):  # also True for NaN
             self.check_s(s)
-        return self._at(float(s))
+        return float(s)
 
     def _at(self, s: float) -> FrameSample:
         """The exact frame at one float s already inside the domain (subclasses override this

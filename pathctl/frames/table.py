@@ -24,7 +24,6 @@ import numpy as np
 from numpy.polynomial import chebyshev
 
 from pathctl.exceptions import PathctlError
-from pathctl.frames.base import FrameSample
 from pathctl.paths.base import FloatArray
 
 if TYPE_CHECKING:
@@ -112,10 +111,6 @@ class FrameTable:
         if values[12] <= self.c1_floor:  # where the frame may be undefined: ask it
             return self.frame._at(s).values()
         return values
-
-    def at(self, s: float) -> FrameSample:
-        """The frame at s as a :class:`~pathctl.frames.FrameSample`."""
-        return FrameSample.from_values(s, self.values(s))
 
     # -- construction --------------------------------------------------------------------------
 

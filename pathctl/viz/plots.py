@@ -38,7 +38,7 @@ def _layout(fig) -> None:
     rows = max((g.nrows for g in grids), default=1)
     cols = max((g.ncols for g in grids), default=1)
     m = MARGINS
-    top = m["top"] + (0.2 if fig._suptitle is not None else 0.0)
+    top = m["top"]
     fig.subplots_adjust(
         left=m["left"] / w,
         right=1.0 - m["right"] / w,
@@ -51,7 +51,7 @@ def _layout(fig) -> None:
         if ax.get_title():  # a title at a set height is not moved at draw time (which measures
             # the whole axes once more to clear its tick labels)
             ax.set_title(ax.get_title(), y=1.0, fontsize=ax.title.get_fontsize())
-        if getattr(ax, "get_yscale", None) and ax.get_yscale() == "log":
+        if ax.get_yscale() == "log":
             ax.yaxis.set_major_formatter(FuncFormatter(_log_label))
             ax.yaxis.set_minor_formatter(NullFormatter())
 
