@@ -15,6 +15,9 @@ The URDF is turned into an ``mujoco.MjSpec`` with these rules:
 - joints are matched by name, never by order; joints the robot locked (panda's fingers) become fixed
   joints, their child moved to the locked position; continuous joints are MuJoCo hinges whose angle
   maps to Pinocchio's (cos, sin);
+- links without mass fixed to their parent (frames such as panda's ``hand_tcp``) are removed, their
+  children re-attached with the origins composed: MuJoCo would give each ``min_mass`` before fusing
+  it into the parent;
 - bodies whose mass or inertia is below MuJoCo's minimum (the RTR's point masses) get ``min_inertia``
   (kg·m²) / ``min_mass`` (kg); which ones, is in :attr:`MujocoPlant.report` and the run's metadata;
 - joint damping (N·m·s/rad), friction loss (N·m) and armature (kg·m²) come from the URDF's
@@ -72,16 +75,51 @@ def _lock(joint: ET.Element, value: float) -> None:
         motion = pin.SE3(np.eye(3), axis * value)
     elif kind in ("revolute", "continuous"):
         motion = pin.SE3(pin.exp3(axis * value), np.zeros(3))
-    placed = _origin(joint) * motion
-    origin = joint.find("origin")
-    if origin is None:
-        origin = ET.SubElement(joint, "origin")
-    origin.set("xyz", " ".join(f"{x:.17g}" for x in placed.translation))
-    origin.set("rpy", " ".join(f"{x:.17g}" for x in pin.rpy.matrixToRpy(placed.rotation)))
+    _set_origin(joint, _origin(joint) * motion)
     joint.set("type", "fixed")
     for tag in ("axis", "limit", "dynamics", "mimic", "safety_controller", "calibration"):
         for el in joint.findall(tag):
             joint.remove(el)
+
+
+def _set_origin(joint: ET.Element, placement: pin.SE3) -> None:
+    origin = joint.find("origin")
+    if origin is None:
+        origin = ET.SubElement(joint, "origin")
+    origin.set("xyz", " ".join(f"{x:.17g}" for x in placement.translation))
+    origin.set("rpy", " ".join(f"{x:.17g}" for x in pin.rpy.matrixToRpy(placement.rotation)))
+
+
+def _massless(link: ET.Element) -> bool:
+    mass = link.find("inertial/mass")
+    return mass is None or float(mass.get("value", "0")) == 0.0
+
+
+def _drop_frames(root: ET.Element) -> None:
+    """Remove the links that are mere frames: no mass, fixed to their parent (panda's ``link8`` and
+    ``hand_tcp``). MuJoCo's compiler would raise each to ``boundmass`` before fusing it into its
+    parent, a false 1e-6 kg per frame; their children are re-attached to the parent, origins composed
+    (exact: a fixed joint is a constant placement)."""
+    links = {link.get("name"): link for link in root.findall("link")}
+    while True:
+        joints = root.findall("joint")
+        frame = next(
+            (
+                j
+                for j in joints
+                if j.get("type") == "fixed" and _massless(links[j.find("child").get("link")])
+            ),
+            None,
+        )
+        if frame is None:
+            return
+        name, parent = frame.find("child").get("link"), frame.find("parent").get("link")
+        for joint in joints:
+            if joint.find("parent").get("link") == name:
+                joint.find("parent").set("link", parent)
+                _set_origin(joint, _origin(frame) * _origin(joint))
+        root.remove(frame)
+        root.remove(links.pop(name))
 
 
 def mujoco_urdf(robot: Robot) -> str:
@@ -99,6 +137,7 @@ def mujoco_urdf(robot: Robot) -> str:
     by_name = {j.get("name"): j for j in root.iter("joint")}
     for name, value in zip(names, q_lock, strict=True):
         _lock(by_name[name], value)
+    _drop_frames(root)
     return ET.tostring(root, encoding="unicode")
 
 

@@ -13,17 +13,24 @@ from pathctl.app.scenario import Scenario
 from pathctl.exceptions import InvalidParameterError, UnknownNameError
 from tests.conftest import ARM4
 
-#: Agreement of M(q) and the bias forces C(q, v) v + D(q), relative to their largest entry. Measured:
-#: 8e-8 (RTR) to 8e-7 (kinova); MuJoCo diagonalises each body's inertia on compiling.
-REL_DYNAMICS = 2e-6
+#: Agreement of M(q) and the bias forces C(q, v) v + D(q), relative to their largest entry: both
+#: engines compute the same rigid bodies, so only rounding separates them (measured 5e-15 over 2000
+#: random states of panda, ur5 and kinova). A body MuJoCo raised to ``min_inertia`` (the RTR's point
+#: masses) adds at most 3 ``min_inertia`` to any entry of M.
+REL_DYNAMICS = 1e-13
 
 
 def _random_states(robot: Robot, n: int, seed: int):
+    """Configurations within the limits (|q| <= 3 rad) and normal velocities, from numpy's seeded
+    generator (Pinocchio's ``randomConfiguration`` draws from a process-wide one)."""
     rng = np.random.default_rng(seed)
     lo = np.maximum(robot.lower_limits, -3.0)
     hi = np.minimum(robot.upper_limits, 3.0)
     for _ in range(n):
-        q = robot.normalize(pin.randomConfiguration(robot.model, lo, hi))
+        if robot.nq == robot.nv:
+            q = rng.uniform(lo, hi)
+        else:  # continuous joints as (cos, sin)
+            q = robot.integrate(robot.neutral(), rng.uniform(-3.0, 3.0, robot.nv))
         yield q, rng.normal(size=robot.nv)
 
 
@@ -31,17 +38,54 @@ def _random_states(robot: Robot, n: int, seed: int):
 def test_inertia_and_bias_forces_match_pinocchio(name):
     robot = Robot.load(name)
     plant = MujocoPlant(robot, damping=0.0, frictionloss=0.0)
-    for q, v in _random_states(robot, 15, seed=len(name)):
+    raised = 3 * plant.report["min_inertia"] * len(plant.report["inertia_raised"])
+    for q, v in _random_states(robot, 50, seed=len(name)):
+        M = robot.mass_matrix(q)
+        assert np.abs(plant.mass_matrix(q) - M).max() <= REL_DYNAMICS * np.abs(M).max() + raised
+        bias = pin.rnea(robot.model, robot.data, q, v, np.zeros(robot.nv))
+        assert np.abs(plant.bias(q, v) - bias).max() <= REL_DYNAMICS * np.abs(bias).max()
+
+
+def test_massless_frames_add_no_mass():
+    """panda's link8 and hand_tcp have no mass: MuJoCo's compiler would raise each to min_mass before
+    fusing it into link7 (a false 2e-6 kg there); pathctl removes such frames first."""
+    robot = Robot.load("panda")
+    plant = MujocoPlant(robot)
+    link7 = robot.model.getJointId("panda_joint7")
+    assert plant.model.body("panda_link7").mass[0] == pytest.approx(
+        robot.model.inertias[link7].mass, rel=1e-15
+    )
+    assert plant.model.nbody == robot.model.njoints  # world (link0 fused in), link1..link7
+
+
+def test_massless_frame_between_moving_joints(tmp_path):
+    """A hand-written arm whose elbow hangs from a massless, tilted flange link: removing the frame
+    re-attaches the elbow to the upper arm with the two origins composed (rotation included)."""
+    text = ARM4.read_text().replace(
+        '<parent link="upper_arm"/><child link="forearm"/><origin xyz="0 0 0.4"/>',
+        '<parent link="flange"/><child link="forearm"/><origin xyz="0.01 0 0.2" rpy="0 0.2 0.1"/>',
+    )
+    flange = (
+        '  <link name="flange"/>\n'
+        '  <joint name="flange_joint" type="fixed"><parent link="upper_arm"/>'
+        '<child link="flange"/><origin xyz="0 0.02 0.2" rpy="0.3 -0.4 0.5"/></joint>\n'
+    )
+    (tmp_path / "arm4f.urdf").write_text(text.replace("</robot>", flange + "</robot>"))
+    robot = Robot.from_urdf(tmp_path / "arm4f.urdf", "tip")
+    plant = MujocoPlant(robot, damping=0.0, frictionloss=0.0)
+    assert "flange" not in [plant.model.body(b).name for b in range(plant.model.nbody)]
+    for q, v in _random_states(robot, 20, seed=4):
         M = robot.mass_matrix(q)
         assert np.abs(plant.mass_matrix(q) - M).max() <= REL_DYNAMICS * np.abs(M).max()
         bias = pin.rnea(robot.model, robot.data, q, v, np.zeros(robot.nv))
         assert np.abs(plant.bias(q, v) - bias).max() <= REL_DYNAMICS * np.abs(bias).max()
 
 
-@pytest.mark.parametrize(("name", "tol"), [("default", 1e-6), ("panda-helix", 1e-5)])
+@pytest.mark.parametrize(("name", "tol"), [("default", 1e-10), ("panda-helix", 1e-12)])
 def test_same_controller_same_motion_on_both_engines(name, tol):
     """2 s at 1 kHz, damping and friction zero, MuJoCo RK4 at 0.1 ms against Pinocchio's plant with
-    10 RK4 substeps: max |q_mujoco - q_pinocchio| measured 1.0e-7 (RTR), 1.7e-6 rad (panda)."""
+    10 RK4 substeps (the same steps): max |q_mujoco - q_pinocchio| measured 3.5e-12 (RTR, whose point
+    masses MuJoCo gives 1e-9 kg·m²), 1.6e-14 rad (panda)."""
     built = Scenario.load(name).build()
     runs = [
         simulate_sampled(built.follower, NonIdeal(rate=1000.0), plant=plant, duration=2.0)
