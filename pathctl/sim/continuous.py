@@ -160,6 +160,7 @@ def simulate(
             f"max_wall must be a positive number of seconds, got {max_wall}"
         )
     nfev = 0
+    seams = _Seams(follower.path.breakpoints, 2 * follower.robot.nv, reach=atol)
     try:
         while solver.status == "running":
             t_prev = solver.t
@@ -183,7 +184,9 @@ def simulate(
                 solver = LSODA(
                     loop.rhs, solver.t, solver.y, duration, rtol=rtol, atol=atol, max_step=max_step
                 )
+            seams.aim(solver, duration)
             msg = solver.step()
+            restart = seams.release(solver, duration)
             if solver.status == "failed":
                 raise SimulationStop(f"the integrator failed at t = {solver.t:.6g} s: {msg}")
             first = j = k
@@ -197,6 +200,11 @@ def simulate(
                 check_limits(rec["t"], rec["margin"], rec["manipulability"], margin_stop, mu_stop)
                 check_joint_limits(follower, rec["t"], rec["q"], joint_limits)
             loop.check_limits(solver.t, solver.y, margin_stop, mu_stop)
+            if restart is not None:  # on the far side of a breakpoint: the method starts afresh
+                nfev += solver.nfev
+                solver = type(solver)(
+                    loop.rhs, solver.t, restart, duration, rtol=rtol, atol=atol, max_step=max_step
+                )
             if bar is not None:
                 bar.update(solver.t - t_prev)
     except KeyboardInterrupt:
@@ -224,8 +232,79 @@ def simulate(
         **({} if guard.switched is None else {"method_switch": guard.switched}),
         rtol=rtol,
         atol=atol,
+        breakpoints_met=seams.crossed,
     )
     return records.results(info)
+
+
+class _Seams:
+    """Steps that meet the path's breakpoints (a line-arc path's joins, a spline's knots) instead of
+    straddling them.
+
+    At a breakpoint the right-hand side jumps (line-arc: the curvature) or loses smoothness (a cubic
+    spline's torsion), and an explicit method that steps across has its steps rejected and shrunk
+    until straddling costs less than its tolerance: on a line-arc run that was a fifth of all
+    right-hand sides. Instead, before each step, the instant s reaches the next breakpoint ahead is
+    predicted from ṡ and s̈ (s̈ from the last two steps), and a step that would pass it is clipped
+    (the solver's ``t_bound``) to end a little short of it (``short`` of the distance, so that no
+    stage crosses); once s is within ``reach`` (m, the integrator's ``atol``) of it, s is set on its
+    far side (a change under the tolerance) and the integrator starts afresh there, its first
+    derivative taken beyond the jump.
+    """
+
+    def __init__(
+        self, breakpoints: FloatArray, index: int, reach: float, short: float = 1e-3
+    ) -> None:
+        self.breaks = np.sort(np.asarray(breakpoints, dtype=float))
+        self.index = index
+        self.reach = reach
+        self.short = short
+        self._last: tuple[float, float] | None = None  # (t, ṡ) at the start of the last step
+        self._aimed: tuple[float, float] | None = None  # (breakpoint, ṡ) of a clipped step
+        #: Breakpoints met by a restart (the run's ``breakpoints_met``).
+        self.crossed = 0
+
+    def aim(self, solver, duration: float) -> None:
+        """Clip the coming step when it would pass the next breakpoint ahead."""
+        self._aimed = None
+        f, h = getattr(solver, "f", None), getattr(solver, "h_abs", None)
+        if not self.breaks.size or f is None or h is None:  # LSODA keeps neither
+            return
+        t, s, sdot = solver.t, float(solver.y[self.index]), float(f[self.index])
+        last, self._last = self._last, (t, sdot)
+        if sdot == 0.0:
+            return
+        ahead = self.breaks[self.breaks > s] if sdot > 0 else self.breaks[self.breaks < s][::-1]
+        if not ahead.size:
+            return
+        b = float(ahead[0])
+        sddot = (sdot - last[1]) / (t - last[0]) if last is not None and t > last[0] else 0.0
+        d = (b - s) * (1.0 - self.short)  # solve s + ṡ τ + ½ s̈ τ² = s + d for the first root
+        disc = sdot * sdot + 2.0 * sddot * d
+        tau = 2.0 * d / (sdot + math.copysign(math.sqrt(disc), sdot)) if disc > 0 else d / sdot
+        if 0.0 < tau < h and t + tau < duration:
+            solver.t_bound = t + tau
+            self._aimed = b, sdot
+
+    def release(self, solver, duration: float) -> FloatArray | None:
+        """After the step: the solver's end restored; the state to restart from when the step
+        ended within ``reach`` of the breakpoint it aimed at (s moved past it), else None."""
+        if solver.t_bound == duration:
+            return None
+        reached = solver.status == "finished"
+        solver.t_bound = duration
+        if reached:
+            solver.status = "running"
+        if not reached or self._aimed is None:
+            return None
+        b, sdot = self._aimed
+        if abs(float(solver.y[self.index]) - b) > self.reach:
+            return None
+        y = np.array(solver.y)
+        y[self.index] = np.nextafter(b, math.copysign(math.inf, sdot))
+        self.crossed += 1
+        self._last = None
+        return y
 
 
 class _StiffnessGuard:

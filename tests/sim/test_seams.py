@@ -1,0 +1,61 @@
+"""Steps that meet a path's breakpoints instead of straddling them (``sim.continuous._Seams``): a
+hand-written arm on a polyline with rounded corners, whose curvature jumps at each of the joins."""
+
+from __future__ import annotations
+
+import shutil
+
+import numpy as np
+
+from pathctl.app.scenario import Scenario
+from tests.conftest import ARM4
+
+CORNERS = """
+[robot]
+name = "arm4.urdf"
+frame = "tip"
+
+[path]
+type = "polyline"
+points = [[0.25, -0.15, 0.75], [0.35, 0.0, 0.75], [0.35, 0.1, 0.65], [0.25, 0.2, 0.65]]
+blend_radius = 0.04
+
+[frame]
+variant = "bishop-arbitrary"
+n1_0 = [1.0, 0.0, 0.0]
+
+[control]
+Kk = 1.0
+
+[pace]
+sdot = 0.06
+
+[initial]
+q = [0.0, 0.5, 1.0, 0.5]
+window = [0.0, 0.3]
+
+[simulation]
+duration = 4.0
+"""
+
+
+def test_a_run_meets_every_join_it_passes_and_keeps_its_accuracy(tmp_path):
+    shutil.copy(ARM4, tmp_path / "arm4.urdf")
+    (tmp_path / "corners.toml").write_text(CORNERS)
+    run = Scenario.load(str(tmp_path / "corners.toml")).run()
+    tight = Scenario.load(
+        str(tmp_path / "corners.toml"), ["simulation.rtol=1e-12", "simulation.atol=1e-14"]
+    ).run()
+    assert run.status == tight.status == "completed"
+    breaks = Scenario.load(str(tmp_path / "corners.toml")).make_curve().breakpoints
+    s = run["s"]
+    passed = int(np.sum((breaks > s[0]) & (breaks < s[-1])))
+    assert passed == 2  # (s first moves back a little: the arm starts 0.33 m off the path)
+    assert run.meta["breakpoints_met"] == passed == tight.meta["breakpoints_met"]
+    # the restart moves s by at most atol: the run stays as close to the tight one as rtol allows
+    assert np.abs(run["q"] - tight["q"]).max() < 1e-8
+    assert np.abs(run["e_xi"] - tight["e_xi"]).max() < 1e-9
+
+
+def test_a_smooth_path_has_no_seams():
+    assert Scenario.load("default").run().meta["breakpoints_met"] == 0
