@@ -8,6 +8,7 @@ import shutil
 import numpy as np
 
 from pathctl.app.scenario import Scenario
+from pathctl.sim import continuous
 from tests.conftest import ARM4
 
 CORNERS = """
@@ -39,22 +40,25 @@ duration = 4.0
 """
 
 
-def test_a_run_meets_every_join_it_passes_and_keeps_its_accuracy(tmp_path):
+def test_a_run_meets_every_join_it_passes_and_keeps_its_accuracy(tmp_path, monkeypatch):
     shutil.copy(ARM4, tmp_path / "arm4.urdf")
     (tmp_path / "corners.toml").write_text(CORNERS)
-    run = Scenario.load(str(tmp_path / "corners.toml")).run()
-    tight = Scenario.load(
-        str(tmp_path / "corners.toml"), ["simulation.rtol=1e-12", "simulation.atol=1e-14"]
-    ).run()
-    assert run.status == tight.status == "completed"
-    breaks = Scenario.load(str(tmp_path / "corners.toml")).make_curve().breakpoints
+    scenario = str(tmp_path / "corners.toml")
+    run = Scenario.load(scenario).run()
+    breaks = Scenario.load(scenario).make_curve().breakpoints
     s = run["s"]
     passed = int(np.sum((breaks > s[0]) & (breaks < s[-1])))
     assert passed == 2  # (s first moves back a little: the arm starts 0.33 m off the path)
-    assert run.meta["breakpoints_met"] == passed == tight.meta["breakpoints_met"]
-    # the restart moves s by at most atol: the run stays as close to the tight one as rtol allows
-    assert np.abs(run["q"] - tight["q"]).max() < 1e-8
-    assert np.abs(run["e_xi"] - tight["e_xi"]).max() < 1e-9
+    assert run.status == "completed" and run.meta["breakpoints_met"] == passed
+    # the reference: tight tolerances, and steps that straddle the joins as they come
+    monkeypatch.setattr(continuous._Seams, "aim", lambda self, solver, duration: None)
+    tight = Scenario.load(scenario, ["simulation.rtol=1e-12", "simulation.atol=1e-14"]).run()
+    assert tight.meta["breakpoints_met"] == 0
+    # measured: s and e_xi within 4e-12, q within 5e-11 rad (a restart moves s by < atol)
+    assert np.abs(run["s"] - tight["s"]).max() < 1e-10
+    assert np.abs(run["e_xi"] - tight["e_xi"]).max() < 1e-10
+    assert np.abs(run["q"] - tight["q"]).max() < 1e-9
+    assert run.meta["rhs_evaluations"] < tight.meta["rhs_evaluations"]
 
 
 def test_a_smooth_path_has_no_seams():
