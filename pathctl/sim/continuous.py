@@ -10,7 +10,8 @@ acceleration comes from Pinocchio's articulated-body algorithm (:class:`~pathctl
 Integration is adaptive (scipy's DOP853 by default, tolerances ``rtol``/``atol`` settable), step by
 step, so that a run that fails (a non-finite value, the singularity margin under its threshold, a
 kinematic singularity, s leaving the frame's span) stops cleanly and keeps everything recorded up to
-that instant. Signals are recorded at ``output_rate`` Hz from the integrator's dense output.
+that instant. Signals are recorded at ``output_rate`` Hz from the integrator's dense output. Steps
+end on the path's breakpoints rather than straddle them (:class:`_Seams`).
 """
 
 from __future__ import annotations
