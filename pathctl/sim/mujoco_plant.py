@@ -15,9 +15,9 @@ The URDF is turned into an ``mujoco.MjSpec`` with these rules:
 - joints are matched by name, never by order; joints the robot locked (panda's fingers) become fixed
   joints, their child moved to the locked position; continuous joints are MuJoCo hinges whose angle
   maps to Pinocchio's (cos, sin);
-- links without mass fixed to their parent (frames such as panda's ``hand_tcp``) are removed, their
-  children re-attached with the origins composed: MuJoCo would give each ``min_mass`` before fusing
-  it into the parent;
+- links fixed to their parent (panda's ``hand_tcp``, a locked finger) are merged into it, inertias
+  added and children re-attached, as in Pinocchio's model: MuJoCo would raise each to ``min_mass``
+  and ``min_inertia`` before fusing it;
 - bodies whose mass or inertia is below MuJoCo's minimum (the RTR's point masses) get ``min_inertia``
   (kg·m²) / ``min_mass`` (kg); which ones, is in :attr:`MujocoPlant.report` and the run's metadata;
 - joint damping (N·m·s/rad), friction loss (N·m) and armature (kg·m²) come from the URDF's
@@ -90,36 +90,60 @@ def _set_origin(joint: ET.Element, placement: pin.SE3) -> None:
     origin.set("rpy", " ".join(f"{x:.17g}" for x in pin.rpy.matrixToRpy(placement.rotation)))
 
 
-def _massless(link: ET.Element) -> bool:
-    mass = link.find("inertial/mass")
-    return mass is None or float(mass.get("value", "0")) == 0.0
+_TENSOR = (("ixx", 0, 0), ("ixy", 0, 1), ("ixz", 0, 2), ("iyy", 1, 1), ("iyz", 1, 2), ("izz", 2, 2))
 
 
-def _drop_frames(root: ET.Element) -> None:
-    """Remove the links that are mere frames: no mass, fixed to their parent (panda's ``link8`` and
-    ``hand_tcp``). MuJoCo's compiler would raise each to ``boundmass`` before fusing it into its
-    parent, a false 1e-6 kg per frame; their children are re-attached to the parent, origins composed
-    (exact: a fixed joint is a constant placement)."""
+def _inertia(link: ET.Element) -> pin.Inertia:
+    """A link's ``<inertial>`` (kg, m, kg·m² about the centre of mass, in the frame its origin
+    names) as a Pinocchio inertia in the link's frame; zero when it has none."""
+    inertial = link.find("inertial")
+    if inertial is None:
+        return pin.Inertia.Zero()
+    mass = inertial.find("mass")
+    tensor = inertial.find("inertia")
+    values = np.zeros((3, 3))
+    for key, i, j in _TENSOR if tensor is not None else ():
+        values[i, j] = values[j, i] = float(tensor.get(key, "0"))
+    at = _origin(inertial)
+    return pin.Inertia(
+        0.0 if mass is None else float(mass.get("value", "0")),
+        at.translation,
+        at.rotation @ values @ at.rotation.T,
+    )
+
+
+def _set_inertia(link: ET.Element, inertia: pin.Inertia) -> None:
+    for el in link.findall("inertial"):
+        link.remove(el)
+    inertial = ET.SubElement(link, "inertial")
+    ET.SubElement(inertial, "origin", xyz=" ".join(f"{x:.17g}" for x in inertia.lever), rpy="0 0 0")
+    ET.SubElement(inertial, "mass", value=f"{inertia.mass:.17g}")
+    tensor = inertia.inertia
+    ET.SubElement(inertial, "inertia", {key: f"{tensor[i, j]:.17g}" for key, i, j in _TENSOR})
+
+
+def _fuse_fixed(root: ET.Element) -> None:
+    """Merge every link fixed to its parent into the parent, as Pinocchio's model does: the inertias
+    added (``pin.Inertia`` algebra), the child's children re-attached to the parent with the origins
+    composed (exact: a fixed joint is a constant placement). MuJoCo's compiler fuses such bodies too,
+    but raises each one to ``boundmass``/``boundinertia`` first: panda's massless ``link8`` and
+    ``hand_tcp`` would add 1e-6 kg each, finger_edu's rod-like lower link 1e-9 kg·m²."""
     links = {link.get("name"): link for link in root.findall("link")}
     while True:
         joints = root.findall("joint")
-        frame = next(
-            (
-                j
-                for j in joints
-                if j.get("type") == "fixed" and _massless(links[j.find("child").get("link")])
-            ),
-            None,
-        )
-        if frame is None:
+        fixed = next((j for j in joints if j.get("type") == "fixed"), None)
+        if fixed is None:
             return
-        name, parent = frame.find("child").get("link"), frame.find("parent").get("link")
+        name, parent = fixed.find("child").get("link"), fixed.find("parent").get("link")
+        placement = _origin(fixed)
+        child = links.pop(name)
+        _set_inertia(links[parent], _inertia(links[parent]) + placement.act(_inertia(child)))
         for joint in joints:
             if joint.find("parent").get("link") == name:
                 joint.find("parent").set("link", parent)
-                _set_origin(joint, _origin(frame) * _origin(joint))
-        root.remove(frame)
-        root.remove(links.pop(name))
+                _set_origin(joint, placement * _origin(joint))
+        root.remove(fixed)
+        root.remove(child)
 
 
 def mujoco_urdf(robot: Robot) -> str:
@@ -137,7 +161,7 @@ def mujoco_urdf(robot: Robot) -> str:
     by_name = {j.get("name"): j for j in root.iter("joint")}
     for name, value in zip(names, q_lock, strict=True):
         _lock(by_name[name], value)
-    _drop_frames(root)
+    _fuse_fixed(root)
     return ET.tostring(root, encoding="unicode")
 
 

@@ -14,9 +14,9 @@ from pathctl.exceptions import InvalidParameterError, UnknownNameError
 from tests.conftest import ARM4
 
 #: Agreement of M(q) and the bias forces C(q, v) v + D(q), relative to their largest entry: both
-#: engines compute the same rigid bodies, so only rounding separates them (measured 5e-15 over 2000
-#: random states of panda, ur5 and kinova). A body MuJoCo raised to ``min_inertia`` (the RTR's point
-#: masses) adds at most 3 ``min_inertia`` to any entry of M.
+#: engines compute the same rigid bodies, so only rounding separates them (measured 3e-15 over 200
+#: random states each of panda, ur3, ur5, ur10, kinova, z1 and finger_edu). A body MuJoCo raised to
+#: ``min_inertia`` (the RTR's point masses) adds at most 3 ``min_inertia`` to any entry of M.
 REL_DYNAMICS = 1e-13
 
 
@@ -34,9 +34,9 @@ def _random_states(robot: Robot, n: int, seed: int):
         yield q, rng.normal(size=robot.nv)
 
 
-@pytest.mark.parametrize("name", ["rtr", "panda", "ur5", "kinova"])
+@pytest.mark.parametrize("name", ["rtr", "panda", "ur5", "kinova", "z1", "finger_edu"])
 def test_inertia_and_bias_forces_match_pinocchio(name):
-    robot = Robot.load(name)
+    robot = Robot.load(name)  # z1 and finger_edu: example-robot-data arms no scenario names
     plant = MujocoPlant(robot, damping=0.0, frictionloss=0.0)
     raised = 3 * plant.report["min_inertia"] * len(plant.report["inertia_raised"])
     for q, v in _random_states(robot, 50, seed=len(name)):
@@ -46,16 +46,26 @@ def test_inertia_and_bias_forces_match_pinocchio(name):
         assert np.abs(plant.bias(q, v) - bias).max() <= REL_DYNAMICS * np.abs(bias).max()
 
 
-def test_massless_frames_add_no_mass():
-    """panda's link8 and hand_tcp have no mass: MuJoCo's compiler would raise each to min_mass before
-    fusing it into link7 (a false 2e-6 kg there); pathctl removes such frames first."""
-    robot = Robot.load("panda")
+@pytest.mark.parametrize("name", ["panda", "finger_edu"])
+def test_fixed_links_are_merged_as_in_pinocchio(name):
+    """Each moving body MuJoCo compiles weighs what Pinocchio's joint body does, with the same
+    principal inertias: panda's massless link8 and hand_tcp, finger_edu's rod-like lower link (a zero
+    principal inertia) would otherwise each be raised to min_mass / min_inertia before MuJoCo fuses
+    them (link7 was 2e-6 kg too heavy, finger_edu's lower link 1e-9 kg·m² too stiff)."""
+    robot = Robot.load(name)
     plant = MujocoPlant(robot)
-    link7 = robot.model.getJointId("panda_joint7")
-    assert plant.model.body("panda_link7").mass[0] == pytest.approx(
-        robot.model.inertias[link7].mass, rel=1e-15
-    )
-    assert plant.model.nbody == robot.model.njoints  # world (link0 fused in), link1..link7
+    assert plant.model.nbody == robot.model.njoints  # world (fixed links fused in) + moving bodies
+    for j, joint in enumerate(robot.joint_names, start=1):
+        body = plant.model.jnt_bodyid[plant.model.joint(joint).id]
+        pin_body = robot.model.inertias[j]
+        assert plant.model.body_mass[body] == pytest.approx(pin_body.mass, rel=1e-14)
+        np.testing.assert_allclose(
+            np.sort(plant.model.body_inertia[body]),
+            np.linalg.eigvalsh(pin_body.inertia),
+            rtol=1e-10,
+            atol=1e-15,
+        )
+    assert plant.report["inertia_raised"] == {}
 
 
 def test_massless_frame_between_moving_joints(tmp_path):
