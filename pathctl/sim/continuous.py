@@ -275,7 +275,13 @@ class _Seams:
         last, self._last = self._last, (t, sdot)
         if sdot == 0.0:
             return
-        ahead = self.breaks[self.breaks > s] if sdot > 0 else self.breaks[self.breaks < s][::-1]
+        # within reach of a breakpoint (just restarted past it, or s turning there) aim beyond it
+        reach = self.reach
+        ahead = (
+            self.breaks[self.breaks > s + reach]
+            if sdot > 0
+            else self.breaks[self.breaks < s - reach][::-1]
+        )
         if not ahead.size:
             return
         b = float(ahead[0])
@@ -283,7 +289,7 @@ class _Seams:
         d = (b - s) * (1.0 - self.short)  # solve s + ṡ τ + ½ s̈ τ² = s + d for the first root
         disc = sdot * sdot + 2.0 * sddot * d
         tau = 2.0 * d / (sdot + math.copysign(math.sqrt(disc), sdot)) if disc > 0 else d / sdot
-        if 0.0 < tau < h and t + tau < duration:
+        if t < t + tau < min(t + h, duration):
             solver.t_bound = t + tau
             self._aimed = b, sdot
 

@@ -6,6 +6,7 @@ from __future__ import annotations
 import shutil
 
 import numpy as np
+import pytest
 
 from pathctl.app.scenario import Scenario
 from pathctl.sim import continuous
@@ -40,19 +41,30 @@ duration = 4.0
 """
 
 
-def test_a_run_meets_every_join_it_passes_and_keeps_its_accuracy(tmp_path, monkeypatch):
+BACKWARD = [  # the arm starts near the path's end and s_d runs back towards its start
+    "pace.sdot=-0.06",
+    "initial.window=[0.2, 0.4557]",
+    "initial.q=[0.631, -0.279, 1.819, 1.020]",
+    "frame.n1_0=[0.0, 0.0, 1.0]",
+]
+
+
+@pytest.mark.parametrize("overrides", [[], BACKWARD], ids=["forward", "backward"])
+def test_a_run_meets_every_join_it_passes_and_keeps_its_accuracy(tmp_path, monkeypatch, overrides):
     shutil.copy(ARM4, tmp_path / "arm4.urdf")
     (tmp_path / "corners.toml").write_text(CORNERS)
     scenario = str(tmp_path / "corners.toml")
-    run = Scenario.load(scenario).run()
+    run = Scenario.load(scenario, overrides).run()
     breaks = Scenario.load(scenario).make_curve().breakpoints
-    s = run["s"]
-    passed = int(np.sum((breaks > s[0]) & (breaks < s[-1])))
-    assert passed == 2  # (s first moves back a little: the arm starts 0.33 m off the path)
+    lo, hi = sorted((run["s"][0], run["s"][-1]))
+    passed = int(np.sum((breaks > lo) & (breaks < hi)))
+    assert passed == 2  # (forward, s first moves back a little: the arm starts 0.33 m off the path)
     assert run.status == "completed" and run.meta["breakpoints_met"] == passed
     # the reference: tight tolerances, and steps that straddle the joins as they come
     monkeypatch.setattr(continuous._Seams, "aim", lambda self, solver, duration: None)
-    tight = Scenario.load(scenario, ["simulation.rtol=1e-12", "simulation.atol=1e-14"]).run()
+    tight = Scenario.load(
+        scenario, [*overrides, "simulation.rtol=1e-12", "simulation.atol=1e-14"]
+    ).run()
     assert tight.meta["breakpoints_met"] == 0
     # measured: s and e_xi within 4e-12, q within 5e-11 rad (a restart moves s by < atol)
     assert np.abs(run["s"] - tight["s"]).max() < 1e-10
