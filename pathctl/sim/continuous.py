@@ -154,7 +154,12 @@ def simulate(
     status, reason = "completed", ""
     wall = time.perf_counter()
     bar = _progress(duration, progress)
-    solver = METHODS[method](loop.rhs, 0.0, x0, duration, rtol=rtol, atol=atol, max_step=max_step)
+
+    def start(cls, t: float, x: FloatArray):
+        """An integrator of ``cls`` from (t, x) to the run's end, at the run's tolerances."""
+        return cls(loop.rhs, t, x, duration, rtol=rtol, atol=atol, max_step=max_step)
+
+    solver = start(METHODS[method], 0.0, x0)
     guard = _StiffnessGuard(stiff_rate if method in ("DOP853", "RK45") else None, max_rate)
     if max_wall is not None and not (max_wall > 0):
         raise InvalidParameterError(
@@ -175,16 +180,12 @@ def simulate(
                 # LSODA can linger in its non-stiff mode on an extreme transient: go fully implicit
                 guard.escalate(solver.t, nfev + solver.nfev)
                 nfev += solver.nfev
-                solver = Radau(
-                    loop.rhs, solver.t, solver.y, duration, rtol=rtol, atol=atol, max_step=max_step
-                )
+                solver = start(Radau, solver.t, solver.y)
             elif over_budget:
                 guard.stop(solver.t, nfev + solver.nfev)
             if guard.is_stiff(solver.t, nfev + solver.nfev):
                 nfev += solver.nfev
-                solver = LSODA(
-                    loop.rhs, solver.t, solver.y, duration, rtol=rtol, atol=atol, max_step=max_step
-                )
+                solver = start(LSODA, solver.t, solver.y)
             seams.aim(solver, duration)
             msg = solver.step()
             restart = seams.release(solver, duration)
@@ -203,9 +204,7 @@ def simulate(
             loop.check_limits(solver.t, solver.y, margin_stop, mu_stop)
             if restart is not None:  # on the far side of a breakpoint: the method starts afresh
                 nfev += solver.nfev
-                solver = type(solver)(
-                    loop.rhs, solver.t, restart, duration, rtol=rtol, atol=atol, max_step=max_step
-                )
+                solver = start(type(solver), solver.t, restart)
             if bar is not None:
                 bar.update(solver.t - t_prev)
     except KeyboardInterrupt:
@@ -276,11 +275,10 @@ class _Seams:
         if sdot == 0.0:
             return
         # within reach of a breakpoint (just restarted past it, or s turning there) aim beyond it
-        reach = self.reach
         ahead = (
-            self.breaks[self.breaks > s + reach]
+            self.breaks[self.breaks > s + self.reach]
             if sdot > 0
-            else self.breaks[self.breaks < s - reach][::-1]
+            else self.breaks[self.breaks < s - self.reach][::-1]
         )
         if not ahead.size:
             return

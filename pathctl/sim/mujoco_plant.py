@@ -47,8 +47,9 @@ INTEGRATORS = {
 }
 
 
-def _origin(joint: ET.Element) -> pin.SE3:
-    origin = joint.find("origin")
+def _origin(element: ET.Element) -> pin.SE3:
+    """The placement an element's ``<origin>`` gives (a joint's, an inertial's); identity without."""
+    origin = element.find("origin")
     xyz = (
         [0.0, 0.0, 0.0]
         if origin is None
