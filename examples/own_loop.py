@@ -21,7 +21,7 @@ parser.add_argument("--duration", type=float, default=30.0, help="simulated seco
 parser.add_argument("--noise", type=float, default=0.0, help="encoder noise std (rad or m)")
 args = parser.parse_args()
 
-follower = pathctl.PathFollower.from_scenario(args.scenario)
+follower = pathctl.Scenario.load(args.scenario).follower()
 robot = follower.robot
 plant = pathctl.Robot.load(robot.urdf or robot.name, robot.frame)  # an independent model copy
 limit = robot.effort_limits  # N·m or N, from the URDF

@@ -22,7 +22,7 @@ parser.add_argument("--duration", type=float, default=30.0, help="simulated seco
 parser.add_argument("--lag", type=float, default=0.01, help="servo time constant (s)")
 args = parser.parse_args()
 
-follower = pathctl.PathFollower.from_scenario(args.scenario)
+follower = pathctl.Scenario.load(args.scenario).follower()
 robot = follower.robot
 dt = 1.0 / 500.0  # s
 decay = math.exp(-dt / args.lag)

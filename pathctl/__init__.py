@@ -5,90 +5,135 @@ Data flows one way, one subpackage per stage:
     paths (r(s)) -> frames (S(s)) -> robot (k(q), J, M) -> control (PathFollower) -> sim (plants,
     Results) -> viz (plots, meshcat), with app (scenarios, CLI, sweeps) on top.
 
-The names users type are importable from here.
+The names users type are importable from here; each is imported on first use, so that ``import
+pathctl`` (or ``import pathctl.paths``) loads only what it needs: no Pinocchio, no MuJoCo, no app.
 """
 
-from pathctl.app.scenario import Scenario
-from pathctl.control import (
-    AdaptiveController,
-    Command,
-    ComputedTorque,
-    ConstantPace,
-    DynamicController,
-    KinematicController,
-    Pace,
-    PathFollower,
-    SCurvePace,
-    TrapezoidPace,
-)
-from pathctl.exceptions import PathctlError
-from pathctl.frames import FRAME_VARIANTS, Bishop, Frame, FrameSample, SerretFrenet, make_frame
-from pathctl.paths import (
-    BlendedPolyline,
-    BSplinePath,
-    Circle,
-    Curve,
-    Helix,
-    Line,
-    Shifted,
-    WaypointSpline,
-)
-from pathctl.robot import Robot, UnknownParameters
-from pathctl.sim import (
-    NonIdeal,
-    PinocchioPlant,
-    Plant,
-    Results,
-    simulate,
-    simulate_sampled,
-)
+from __future__ import annotations
+
+import importlib
+from typing import TYPE_CHECKING, Any
 
 __version__ = "0.1.0"
 
+#: Where each public name lives.
+_EXPORTS = {
+    "pathctl.app.scenario": ("Scenario",),
+    "pathctl.control": (
+        "AdaptiveController",
+        "Command",
+        "ComputedTorque",
+        "ConstantPace",
+        "DynamicController",
+        "FollowerConfig",
+        "KinematicConfig",
+        "KinematicController",
+        "Pace",
+        "PathFollower",
+        "SCurvePace",
+        "TrapezoidPace",
+    ),
+    "pathctl.exceptions": ("PathctlError",),
+    "pathctl.frames": (
+        "FRAME_VARIANTS",
+        "FRAMES",
+        "Bishop",
+        "Frame",
+        "FrameSample",
+        "SerretFrenet",
+        "make_frame",
+    ),
+    "pathctl.paths": (
+        "PATHS",
+        "BlendedPolyline",
+        "BSplinePath",
+        "Circle",
+        "Curve",
+        "Helix",
+        "Line",
+        "Path",
+        "Shifted",
+        "WaypointSpline",
+        "make_path",
+    ),
+    "pathctl.robot": ("Robot", "RobotConfig", "UnknownParameters", "load_robot"),
+    "pathctl.sim": (
+        "PLANTS",
+        "NonIdeal",
+        "PinocchioPlant",
+        "Plant",
+        "Results",
+        "simulate",
+        "simulate_sampled",
+    ),
+    "pathctl.sim.mujoco_plant": ("MujocoPlant",),
+}
+_WHERE = {name: module for module, names in _EXPORTS.items() for name in names}
 
-def __getattr__(name: str):
-    """:class:`MujocoPlant` on first use: MuJoCo's import is left to the runs that need it."""
-    if name == "MujocoPlant":
-        from pathctl.sim.mujoco_plant import MujocoPlant
-
-        return MujocoPlant
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+__all__ = sorted(_WHERE)
 
 
-__all__ = [
-    "FRAME_VARIANTS",
-    "AdaptiveController",
-    "BSplinePath",
-    "Bishop",
-    "BlendedPolyline",
-    "Circle",
-    "Command",
-    "ComputedTorque",
-    "ConstantPace",
-    "Curve",
-    "DynamicController",
-    "Frame",
-    "FrameSample",
-    "Helix",
-    "KinematicController",
-    "Line",
-    "NonIdeal",
-    "Pace",
-    "PathFollower",
-    "PathctlError",
-    "MujocoPlant",
-    "PinocchioPlant",
-    "Plant",
-    "Results",
-    "Robot",
-    "SCurvePace",
-    "Scenario",
-    "SerretFrenet",
-    "Shifted",
-    "TrapezoidPace",
-    "UnknownParameters",
-    "WaypointSpline",
-    "make_frame",
-    "simulate",
-    "simulate_sampled",
-]
+def __getattr__(name: str) -> Any:
+    """A public name, imported from its subpackage on first use."""
+    module = _WHERE.get(name)
+    if module is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted([*globals(), *__all__])
+
+
+if TYPE_CHECKING:  # for type checkers and IDEs: the same names, imported eagerly
+    from pathctl.app.scenario import Scenario
+    from pathctl.control import (
+        AdaptiveController,
+        Command,
+        ComputedTorque,
+        ConstantPace,
+        DynamicController,
+        FollowerConfig,
+        KinematicConfig,
+        KinematicController,
+        Pace,
+        PathFollower,
+        SCurvePace,
+        TrapezoidPace,
+    )
+    from pathctl.exceptions import PathctlError
+    from pathctl.frames import (
+        FRAME_VARIANTS,
+        FRAMES,
+        Bishop,
+        Frame,
+        FrameSample,
+        SerretFrenet,
+        make_frame,
+    )
+    from pathctl.paths import (
+        PATHS,
+        BlendedPolyline,
+        BSplinePath,
+        Circle,
+        Curve,
+        Helix,
+        Line,
+        Path,
+        Shifted,
+        WaypointSpline,
+        make_path,
+    )
+    from pathctl.robot import Robot, RobotConfig, UnknownParameters, load_robot
+    from pathctl.sim import (
+        PLANTS,
+        NonIdeal,
+        PinocchioPlant,
+        Plant,
+        Results,
+        simulate,
+        simulate_sampled,
+    )
+    from pathctl.sim.mujoco_plant import MujocoPlant

@@ -8,10 +8,10 @@ import sys
 from pathlib import Path
 
 import pytest
+from pathctl.app.registry import REGISTRIES
 
 from pathctl.app.cli import build_parser
 from pathctl.app.reference import cli_reference, scenario_reference
-from pathctl.app.registry import REGISTRIES
 from pathctl.app.scenario import SCHEMA
 
 DOCS = Path(__file__).resolve().parent.parent / "docs"

@@ -92,7 +92,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
             if plots is not None:
                 plots.submit(str(saved))
             if not args.no_html:
-                from pathctl.viz.viewer import write_html
+                from pathctl.app.scene import write_html
 
                 write_html(results, files.path("animation.html"))
             if plots is not None:
@@ -136,8 +136,8 @@ def _cmd_plot(args: argparse.Namespace) -> int:
 
 
 def _cmd_view(args: argparse.Namespace) -> int:
+    from pathctl.app.scene import serve, write_html
     from pathctl.sim.results import Results
-    from pathctl.viz.viewer import serve, write_html
 
     results = Results.load(args.result)
     if args.html:

@@ -94,7 +94,7 @@ STARTS = [
     ("q3 = 1.2 rad", ["initial.q=[0.0, -0.8, 1.2]"]),
     ("below the helix (no orthogonal projection)", ["initial.q=[0.0, -1.5, 1.8]"]),
     # An orthogonal projection on the far side of the axis: κ d2 = 2.25, beyond the bound (36).
-    ("far side, κ d2 > 1", ["initial.q=[0.0, -0.6601, 1.8]", "initial.s=3.1573"]),
+    ("far side, κ d2 > 1", ["initial.q=[0.0, -0.6601, 1.8]", "initial.start=3.1573"]),
 ]
 FORMULATION_NAMES = ("off-path", "on-path", "non-orthogonal")
 
@@ -105,8 +105,8 @@ def formulation_table(duration: float | None = None) -> list[dict[str, Any]]:
     for label, start in STARTS:
         for form in FORMULATION_NAMES:
             over = [f'control.formulation="{form}"', *start]
-            if form == "non-orthogonal" and not any(o.startswith("initial.s=") for o in start):
-                over.append('initial.s="nearest"')
+            if form == "non-orthogonal" and not any(o.startswith("initial.start=") for o in start):
+                over.append('initial.start="nearest"')
             if duration is not None:
                 over.append(f"simulation.duration={duration}")
             row: dict[str, Any] = {"start": label, "formulation": form}

@@ -1,18 +1,19 @@
 """The scenario and command-line references, generated from what the code declares.
 
-:func:`scenario_reference` walks :data:`pathctl.app.scenario.SECTIONS` and the registries of
-:mod:`pathctl.app.registry` (every key's default, unit, meaning and accepted values), and
-:func:`cli_reference` walks the argparse parser of :mod:`pathctl.app.cli`; the documentation is
-built from their Markdown (and ``pathctl scenarios --keys`` prints the first), so neither can drift
-from the code.
+:func:`scenario_reference` walks the sections of :mod:`pathctl.app.schema`, which the components'
+own configs make, and the registries of the kinds they choose (every key's default, unit, meaning
+and accepted values), and :func:`cli_reference` walks the argparse parser of :mod:`pathctl.app.cli`;
+the documentation is built from their Markdown (and ``pathctl scenarios --keys`` prints the first),
+so neither can drift from the code.
 """
 
 from __future__ import annotations
 
 import argparse
+from collections.abc import Iterable
 from typing import Any
 
-from pathctl.app.registry import REGISTRIES, REQUIRED, Key
+from pathctl.config import REQUIRED, Setting
 
 
 def _value(value: Any) -> str:
@@ -31,7 +32,7 @@ def _cell(text: str) -> str:
     return text.replace("|", "\\|").replace("\n", " ")
 
 
-def _key_table(keys: tuple[Key, ...] | list[Key]) -> list[str]:
+def _key_table(keys: Iterable[Setting]) -> list[str]:
     lines = ["| key | default | unit | accepts | meaning |", "| --- | --- | --- | --- | --- |"]
     for key in keys:
         accepts = key.check.describe() if key.check is not None else ""
@@ -44,28 +45,27 @@ def _key_table(keys: tuple[Key, ...] | list[Key]) -> list[str]:
 
 def scenario_reference() -> str:
     """Every section and key of a scenario file, as Markdown."""
-    from pathctl.app.scenario import SECTIONS, TOP_LEVEL
+    from pathctl.app.schema import RENAMED, SECTIONS, TOP_LEVEL
 
     out = [
         "Top-level keys: " + ", ".join(f"`{k}`" for k in TOP_LEVEL) + " (`extends` names a shipped"
         " scenario or a file, relative to the scenario's own folder).",
         "",
+        "Keys renamed in this release, still read with a warning: "
+        + ", ".join(f"`[{a}] {b}` → `[{c}] {d}`" for (a, b), (c, d) in RENAMED.items())
+        + ".",
+        "",
     ]
-    for section, keys in SECTIONS.items():
-        out += [f"## [{section}]", "", *_key_table(keys), ""]
-        registry = REGISTRIES.get(section)
+    for name, section in SECTIONS.items():
+        out += [f"## [{name}]", "", *_key_table(section.fixed()), ""]
+        registry = section.registry
         if registry is None:
             continue
-        out += [
-            f"`{registry.selector}` chooses the {registry.what}; each adds its own keys:",
-            "",
-        ]
-        for kind in registry.kinds.values():
+        out += [f"`{registry.selector}` chooses the {registry.what}; each adds its own keys:", ""]
+        for kind in registry:
             out += [f'### {registry.selector} = "{kind.name}"', "", kind.doc + ".", ""]
-            if kind.keys:
-                out += [*_key_table(kind.keys), ""]
-            else:
-                out += ["No keys of its own.", ""]
+            settings = kind.config.settings()
+            out += [*_key_table(settings), ""] if settings else ["No keys of its own.", ""]
     return "\n".join(out)
 
 

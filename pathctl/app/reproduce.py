@@ -668,7 +668,7 @@ def reproduce(
     for key, res in runs.items():
         res.save(out / "runs" / f"{key.replace('/', '_')}.npz")
         if html:
-            from pathctl.viz.viewer import write_html
+            from pathctl.app.scene import write_html
 
             write_html(res, out / "runs" / f"{key.replace('/', '_')}.html")
     dmap = delta_map(map_size)

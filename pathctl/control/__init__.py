@@ -3,7 +3,8 @@
 - :mod:`~pathctl.control.path_state`: the guidance point relative to the path (d, ξ, δ, P, R) in
   the three formulations;
 - :mod:`~pathctl.control.pace`: the :class:`Pace` protocol and its profiles (constant, trapezoid,
-  S-curve, tabulated), :mod:`~pathctl.control.toppra_pace` the time-optimal one;
+  S-curve, tabulated), :mod:`~pathctl.control.toppra_pace` the time-optimal one,
+  :mod:`~pathctl.control.paces` the kinds by name (:data:`PACES`);
 - :mod:`~pathctl.control.kinematic`: the kinematic law (41) with its exact rate;
 - :mod:`~pathctl.control.dynamic`: the :class:`DynamicController` base, the computed-torque law
   (42) and the adaptive law (51)-(52);
@@ -13,14 +14,40 @@
 This layer knows no plant: simulators, other engines and real arms drive a follower from outside.
 """
 
-from pathctl.control.dynamic import AdaptiveController, ComputedTorque, DynamicController
-from pathctl.control.follower import Command, PathFollower, frame_span
+from pathctl.control.dynamic import (
+    DYNAMICS,
+    AdaptiveConfig,
+    AdaptiveController,
+    ComputedTorque,
+    ComputedTorqueConfig,
+    DynamicController,
+)
+from pathctl.control.follower import Command, FollowerConfig, PathFollower, frame_span
 from pathctl.control.gains import gain_matrix
-from pathctl.control.kinematic import KinematicController, KinematicOutput
-from pathctl.control.pace import ConstantPace, Pace, SCurvePace, TabulatedPace, TrapezoidPace
+from pathctl.control.kinematic import KinematicConfig, KinematicController, KinematicOutput
+from pathctl.control.pace import (
+    ConstantConfig,
+    ConstantPace,
+    Pace,
+    SCurvePace,
+    TabulatedPace,
+    TrapezoidConfig,
+    TrapezoidPace,
+)
+from pathctl.control.paces import PACES, ToppraConfig, make_pace
 from pathctl.control.path_state import FORMULATIONS, PathState, check_formulation
 
 __all__ = [
+    "DYNAMICS",
+    "PACES",
+    "AdaptiveConfig",
+    "ComputedTorqueConfig",
+    "ConstantConfig",
+    "FollowerConfig",
+    "KinematicConfig",
+    "ToppraConfig",
+    "TrapezoidConfig",
+    "make_pace",
     "FORMULATIONS",
     "AdaptiveController",
     "Command",

@@ -8,22 +8,77 @@ records V without knowing which law it runs. Two laws ship:
 - :class:`ComputedTorque`, eq. (42): u = M q̈_ref + C q̇_ref + D - K_d (q̇ - q̇_ref);
 - :class:`AdaptiveController`, eqs. (51)-(52), with unknowns π = π0 + A a.
 
-Add a law by subclassing :class:`DynamicController`; the scenario layer registers it by name
-(:func:`pathctl.app.registry.register_dynamic`).
+Add a law by subclassing :class:`DynamicController`, and register it in :data:`DYNAMICS` with its
+config to choose it by name (``[control] dynamic`` in a scenario, ``dynamic=`` of a follower).
 """
 
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike
 
-from pathctl.control.gains import gain_matrix
+from pathctl.config import POSITIVE, Choice, Config, Gain, Registry, Texts, Vector, either, setting
+from pathctl.control.gains import auto_damping, gain_matrix
+from pathctl.exceptions import InvalidParameterError
 from pathctl.paths import FloatArray
 from pathctl.robot import Robot, UnknownParameters
+
+#: The gain that sets K_d from the arm's inertia: K_d,i = bandwidth x M_ii(q0).
+AUTO = "auto"
+
+
+@dataclass(frozen=True)
+class ComputedTorqueConfig(Config):
+    """The settings of the computed-torque law (42) (:class:`ComputedTorque`)."""
+
+    what = "the computed-torque law"
+    Kd: Any = setting(
+        AUTO,
+        unit="N·m·s/rad | N·s/m",
+        doc=f'velocity-error gain K_d: scalar, per joint, matrix, or "{AUTO}" (K_d,i = bandwidth x M_ii(q0))',
+        check=either(Gain(), Choice((AUTO,))),
+    )
+    bandwidth: float = setting(
+        20.0, unit="1/s", doc=f'the rate ω_d of Kd = "{AUTO}"', check=POSITIVE
+    )
+
+    def damping(self, robot: Robot, q0: ArrayLike | None = None) -> FloatArray:
+        """K_d (nv x nv) on ``robot``, "auto" evaluated at q0 (default: the neutral configuration)."""
+        if isinstance(self.Kd, str):
+            q = robot.neutral() if q0 is None else q0
+            return np.diag(auto_damping(robot, q, self.bandwidth))
+        return gain_matrix(self.Kd, robot.nv, "Kd")
+
+
+@dataclass(frozen=True)
+class AdaptiveConfig(ComputedTorqueConfig):
+    """The settings of the adaptive law (51)-(52) (:class:`AdaptiveController`)."""
+
+    what = "the adaptive law"
+    Gamma: Any = setting(
+        50.0, unit="SI", doc="adaptation gain: scalar, per unknown, or matrix", check=Gain()
+    )
+    unknown: Any = setting(
+        "scale",
+        doc='unknown parameters by name (joint.param, e.g. "q3.mcx"), or "scale": one factor on all',
+        check=either(Texts(), Choice(("scale",))),
+    )
+    a0: list[float] | None = setting(
+        None, unit="SI", doc="initial estimates â(0) (default zeros)", check=Vector()
+    )
+
+    def unknowns(self, robot: Robot) -> UnknownParameters:
+        """The unknown parameters on ``robot``: named ones, or one factor on all ("scale")."""
+        if self.unknown == "scale":
+            return UnknownParameters.linear(
+                robot, robot.parameters[:, None], np.zeros_like(robot.parameters), [1.0], ["scale"]
+            )
+        return UnknownParameters.select(robot, list(self.unknown))
 
 
 class DynamicController(ABC):
@@ -62,14 +117,22 @@ class DynamicController(ABC):
 class ComputedTorque(DynamicController):
     """The dynamic controller of eq. (42): u = M q̈_ref + C(q, q̇) q̇_ref + D - K_d (q̇ - q̇_ref).
 
-    ``Kd``: a scalar, nv diagonal entries or an nv x nv positive-definite matrix (N·m·s/rad, N·s/m).
+    ``Kd``: a scalar, nv diagonal entries or an nv x nv positive-definite matrix (N·m·s/rad, N·s/m),
+    or "auto": K_d,i = ``bandwidth`` x M_ii(q0) (:func:`~pathctl.control.gains.auto_damping`, q0
+    the neutral configuration unless given).
     """
 
     n_params = 0
 
-    def __init__(self, robot: Robot, Kd: ArrayLike = 100.0) -> None:
+    def __init__(
+        self,
+        robot: Robot,
+        Kd: ArrayLike | str = ComputedTorqueConfig.Kd,
+        bandwidth: float = ComputedTorqueConfig.bandwidth,
+        q0: ArrayLike | None = None,
+    ) -> None:
         self.robot = robot
-        self.Kd = gain_matrix(Kd, robot.nv, "Kd")
+        self.Kd = ComputedTorqueConfig(Kd=Kd, bandwidth=bandwidth).damping(robot, q0)
 
     def __call__(
         self,
@@ -97,11 +160,17 @@ class AdaptiveController(DynamicController):
     """
 
     def __init__(
-        self, unknown: UnknownParameters, Kd: ArrayLike = 100.0, Gamma: ArrayLike = 50.0
+        self,
+        unknown: UnknownParameters,
+        Kd: ArrayLike | str = AdaptiveConfig.Kd,
+        Gamma: ArrayLike = AdaptiveConfig.Gamma,
+        bandwidth: float = AdaptiveConfig.bandwidth,
+        q0: ArrayLike | None = None,
     ) -> None:
         self.unknown = unknown
         self.robot = unknown.robot
-        self.Kd = gain_matrix(Kd, self.robot.nv, "Kd")
+        config = AdaptiveConfig(Kd=Kd, Gamma=Gamma, bandwidth=bandwidth)
+        self.Kd = config.damping(self.robot, q0)
         self.Gamma = gain_matrix(Gamma, unknown.size, "Gamma")
 
     @property
@@ -121,9 +190,42 @@ class AdaptiveController(DynamicController):
         u = known + Ya @ a_hat - self.Kd @ e_qdot
         return u, -self.Gamma @ (Ya.T @ e_qdot)
 
+    def check_estimates(self, a: ArrayLike | None) -> FloatArray:
+        """â as n_params finite estimates (zeros when None)."""
+        if a is None:
+            return np.zeros(self.n_params)
+        arr = np.asarray(a, dtype=float).reshape(-1)
+        if arr.shape != (self.n_params,) or not np.isfinite(arr).all():
+            raise InvalidParameterError(
+                f"a0 must hold {self.n_params} finite estimates (one per unknown parameter:"
+                f" {', '.join(self.unknown.names)}), got {np.asarray(a).tolist()}"
+            )
+        return arr
+
     def lyapunov(self, a_hat: FloatArray) -> float:
         a_err = a_hat - self.unknown.a_true
         return float(0.5 * a_err @ np.linalg.solve(self.Gamma, a_err))
 
     def metadata(self) -> dict[str, Any]:
         return {"a_true": self.unknown.a_true.tolist(), "a_names": list(self.unknown.names)}
+
+
+#: Dynamic laws by name; builders take (config, robot, q0) and return (law, â(0) or None).
+DYNAMICS: Registry[tuple[DynamicController, FloatArray | None]] = Registry(
+    "dynamic controller", "dynamic", "computed-torque"
+)
+
+
+@DYNAMICS.register("computed-torque", "eq. (42)", ComputedTorqueConfig)
+def _computed_torque(
+    c: ComputedTorqueConfig, robot: Robot, q0: ArrayLike | None
+) -> tuple[DynamicController, None]:
+    return ComputedTorque(robot, c.Kd, c.bandwidth, q0), None
+
+
+@DYNAMICS.register("adaptive", "eqs. (51)-(52)", AdaptiveConfig)
+def _adaptive(
+    c: AdaptiveConfig, robot: Robot, q0: ArrayLike | None
+) -> tuple[DynamicController, FloatArray]:
+    law = AdaptiveController(c.unknowns(robot), c.Kd, c.Gamma, c.bandwidth, q0)
+    return law, law.check_estimates(c.a0)

@@ -28,30 +28,83 @@ loops only: φ is updated by :meth:`step`).
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING, NamedTuple
+from dataclasses import dataclass
+from typing import Any, NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike
 
-from pathctl.control.dynamic import ComputedTorque, DynamicController
-from pathctl.control.kinematic import KinematicController, KinematicOutput
-from pathctl.control.pace import ConstantPace, Pace, time_off_path
-from pathctl.control.path_state import PathState
-from pathctl.exceptions import (
-    InvalidParameterError,
-    PathctlError,
-    ProjectionError,
-    UnknownNameError,
+from pathctl.config import (
+    FINITE,
+    NONNEGATIVE,
+    POSITIVE,
+    Choice,
+    Config,
+    SettingError,
+    Vector,
+    either,
+    setting,
+    split_settings,
 )
-from pathctl.frames import Frame, make_frame
+from pathctl.control.dynamic import DYNAMICS, DynamicController
+from pathctl.control.kinematic import (
+    HOLD_INITIAL,
+    KinematicConfig,
+    KinematicController,
+    KinematicOutput,
+)
+from pathctl.control.pace import ConstantConfig, ConstantPace, Pace, time_off_path
+from pathctl.control.path_state import PathState
+from pathctl.exceptions import InvalidParameterError, PathctlError, ProjectionError
+from pathctl.frames import FRAMES, Frame, make_frame
 from pathctl.paths import Curve, FloatArray
 from pathctl.robot import Robot
 
-if TYPE_CHECKING:  # the application layer sits above this one; imported only when used
-    from pathctl.app.scenario import Scenario
-
 #: Rules for the start s when :meth:`PathFollower.reset` is not given one.
 START_RULES = ("projection", "nearest")
+
+
+@dataclass(frozen=True)
+class FollowerConfig(Config):
+    """The follower's own settings: its start rule and checks, and the singularity guard."""
+
+    what = "the path follower"
+    start: Any = setting(
+        "projection",
+        unit="m",
+        doc='s(0): "projection" (the orthogonal projection nearest the window\'s start),'
+        ' "nearest" (the nearest point of the window) or a number',
+        check=either(FINITE, Choice(START_RULES)),
+    )
+    window: list[float] | None = setting(
+        None,
+        unit="m",
+        doc="(s_lo, s_hi) where the start rule searches (default: the path's bounded domain, or"
+        " 5 m from its start)",
+        check=Vector(2, increasing=True),
+    )
+    margin_start: float = setting(
+        1e-3, doc="refuse a start whose singularity margin is under this", check=NONNEGATIVE
+    )
+    mu_start: float = setting(
+        1e-6, unit="SI", doc="refuse a start whose manipulability is under this", check=NONNEGATIVE
+    )
+    horizon: float = setting(
+        60.0, unit="s", doc="seconds of pace that a frame built by name covers", check=POSITIVE
+    )
+    guard_margin: float = setting(
+        0.0, doc="slow the pace below this singularity margin (0: no guard)", check=NONNEGATIVE
+    )
+    guard_stop: float = setting(
+        0.0, doc="margin at which the guarded pace stops", check=NONNEGATIVE
+    )
+
+    def validate(self) -> None:
+        if self.guard_margin and not self.guard_margin > self.guard_stop:
+            raise SettingError(
+                f"{{where}}guard_margin = {self.guard_margin!r} must exceed guard_stop ="
+                f" {self.guard_stop!r} (the guard slows the pace between the two; 0: no guard)"
+            )
 
 
 class Command(NamedTuple):
@@ -97,7 +150,7 @@ def check_start_limits(robot: Robot, q: FloatArray) -> None:
         raise InvalidParameterError(
             "the arm starts outside its joint limits: "
             + ", ".join(f"{name} = {v:.4g} (limit {lim:.4g})" for name, v, lim in outside)
-            + "; start from a configuration inside them ([initial] q)"
+            + "; start from a configuration q inside them"
         )
 
 
@@ -113,9 +166,9 @@ def start_arc_length(
             return curve.project(p, window=(lo, hi))
         except ProjectionError as exc:
             raise ProjectionError(
-                f"{exc}; widen the window ([initial] window), or start from the nearest point"
-                ' ([initial] s = "nearest") with formulation = "non-orthogonal", which needs no'
-                " orthogonal projection"
+                f"{exc}; widen the window, or start from the nearest point (start ="
+                ' "nearest") with formulation = "non-orthogonal", which needs no orthogonal'
+                " projection"
             ) from exc
     if rule == "nearest":
         grid = np.linspace(lo, hi, 20001)
@@ -157,59 +210,51 @@ class PathFollower:
         robot: the arm (its guidance frame is the point that follows the path).
         path: the curve r(s), by arc length.
         frame: a :class:`~pathctl.frames.Frame` on ``path``, or a variant name of
-            :data:`~pathctl.frames.FRAME_VARIANTS` (then built at each reset, initialised at the
-            start s, its table covering ``horizon`` seconds of the pace).
-        pace: s_d(t), a :class:`~pathctl.control.Pace` (default: 0.2 m/s, eq. 58); moved along the
-            path at each reset so that s_d(0) is the start s.
-        formulation: "off-path" (default), "on-path" or "non-orthogonal".
-        Kk: kinematic gain (1/s): scalar, diagonal or 3 x 3.
-        dynamic: the dynamic law; default :class:`ComputedTorque` with gain ``Kd``.
-        Kd: damping gain of the default law (N·m·s/rad, N·s/m): scalar, nv diagonal or nv x nv.
+            :data:`~pathctl.frames.FRAMES` (then built at each reset, initialised at the start s,
+            its table covering ``horizon`` seconds of the pace), with ``frame_options``.
+        pace: s_d(t), a :class:`~pathctl.control.Pace` (default: the constant pace of eq. 58);
+            moved along the path at each reset so that s_d(0) is the start s.
+        dynamic: the dynamic law: a :class:`DynamicController`, or a name of
+            :data:`~pathctl.control.DYNAMICS` (default "computed-torque") built here on ``robot``
+            with its settings among ``settings`` (``Kd``, ``bandwidth``...).
         q0: the default start configuration (default: the robot's neutral one).
-        start: start rule for s: "projection" (the orthogonal projection of p(q) nearest the start
-            of ``window``), "nearest" (the nearest point of the window), or a number (m).
-        window: (s_lo, s_hi) in m where the start rule searches (default: the bounded domain, or
-            5 m from its start).
-        a0: initial estimates â(0) (default zeros).
-        horizon: seconds of pace that a frame built by name covers.
-        margin_start: the smallest margin to the orthogonal singularity accepted at reset.
-        mu_start: the smallest manipulability accepted at reset.
-        guard_margin, guard_stop: the singularity guard (see the module docstring); 0: none.
-        **kinematic_options: the rest of :class:`KinematicController`'s options (q_rest, k_null,
-            mu0, lambda_max, tool_rotation, Ko, ks).
+        a0: initial estimates â(0) (default zeros, or the adaptive law's ``a0``).
+        **settings: the settings of :class:`FollowerConfig` (start, window, margin_start,
+            mu_start, horizon, guard_margin, guard_stop), of :class:`KinematicConfig`
+            (formulation, Kk, q_rest, k_null, k_limits, mu0, lambda_max, tool_rotation, Ko, ks),
+            and of the dynamic law chosen by name; each with the default and the check a
+            scenario's key of the same name has.
     """
 
     def __init__(
         self,
         robot: Robot,
         path: Curve,
-        frame: Frame | str = "bishop-sf-init",
+        frame: Frame | str = FRAMES.default,
         *,
         frame_options: dict | None = None,
         pace: Pace | None = None,
-        formulation: str = "off-path",
-        Kk: ArrayLike = 0.5,
-        dynamic: DynamicController | None = None,
-        Kd: ArrayLike = 100.0,
+        dynamic: DynamicController | str = DYNAMICS.default,
         q0: ArrayLike | None = None,
-        start: str | float = "projection",
-        window: tuple[float, float] | None = None,
         a0: ArrayLike | None = None,
-        horizon: float = 60.0,
-        margin_start: float = 1e-3,
-        mu_start: float = 1e-6,
-        guard_margin: float = 0.0,
-        guard_stop: float = 0.0,
-        **kinematic_options,
+        **settings: Any,
     ) -> None:
         if not isinstance(path, Curve):
             raise InvalidParameterError(f"path must be a pathctl Curve, got {type(path).__name__}")
-        pace = ConstantPace(0.2) if pace is None else pace
+        pace = ConstantPace(ConstantConfig.sdot) if pace is None else pace
         if not isinstance(pace, Pace):
             raise InvalidParameterError(
                 f"pace must be a Pace (callable at t, with span and starting_at), got"
                 f" {type(pace).__name__}"
             )
+        law = DYNAMICS[dynamic].config if isinstance(dynamic, str) else None
+        parts = split_settings(settings, FollowerConfig, KinematicConfig, *([law] if law else []))
+        self.config = FollowerConfig.from_mapping(parts[0])
+        kinematic = KinematicConfig.from_mapping(parts[1])
+        self.robot = robot
+        self.path = path
+        self.pace = pace
+        self._q0 = robot.normalize(robot.neutral() if q0 is None else q0)
         if isinstance(frame, Frame):
             if frame.curve is not path:
                 raise InvalidParameterError("the frame must be built on the follower's path")
@@ -222,47 +267,27 @@ class PathFollower:
             frame = make_frame(
                 frame, path, span=frame_span(path, s_hint, pace, 1.0), **self._frame_options
             )
-        self.robot = robot
-        self.path = path
-        self.pace = pace
-        self.kinematic = KinematicController(
-            robot, frame, formulation=formulation, Kk=Kk, **kinematic_options
-        )
-        self.dynamic = dynamic if dynamic is not None else ComputedTorque(robot, Kd)
+        self.kinematic = KinematicController(robot, frame, config=kinematic)
+        if isinstance(dynamic, str):
+            dynamic, law_a0 = DYNAMICS.build(dynamic, robot, self._q0, **parts[2])
+            a0 = law_a0 if a0 is None else a0
+        if not isinstance(dynamic, DynamicController):
+            raise InvalidParameterError(
+                f"dynamic must be a DynamicController or one of {', '.join(DYNAMICS.names())},"
+                f" got {type(dynamic).__name__}"
+            )
+        self.dynamic = dynamic
         if self.dynamic.robot is not robot:
             raise InvalidParameterError("the dynamic controller must be built on the same Robot")
-        self._q0 = robot.normalize(robot.neutral() if q0 is None else q0)
-        if isinstance(start, str):
-            if start not in START_RULES:
-                raise UnknownNameError("start rule", start, [*START_RULES, "a number (m)"])
-        elif not math.isfinite(float(start)):
-            raise InvalidParameterError(f"start must be a finite arc length (m), got {start!r}")
-        self.start = start
-        self.window = search_window(path, window)
+        self.start = self.config.start
+        self.window = search_window(path, self.config.window)
         self.a0 = self._params(a0, "a0")
-        if not (math.isfinite(horizon) and horizon > 0):
-            raise InvalidParameterError(
-                f"horizon must be a positive number of seconds, got {horizon}"
-            )
-        self.horizon = float(horizon)
-        self.margin_start = float(margin_start)
-        self.mu_start = float(mu_start)
-        if guard_margin and not guard_margin > guard_stop >= 0:
-            raise InvalidParameterError("the guard needs guard_margin > guard_stop >= 0")
-        self.guard_margin, self.guard_stop = float(guard_margin), float(guard_stop)
+        self.horizon = float(self.config.horizon)
+        self.margin_start = float(self.config.margin_start)
+        self.mu_start = float(self.config.mu_start)
+        self.guard_margin = float(self.config.guard_margin)
+        self.guard_stop = float(self.config.guard_stop)
         self._ready = False
-
-    # -- construction from a scenario ------------------------------------------------------------
-
-    @classmethod
-    def from_scenario(cls, ref: str | Scenario = "default", overrides: list[str] | None = None):
-        """The follower a scenario describes: ``ref`` a shipped name, a TOML file or a
-        :class:`~pathctl.app.scenario.Scenario`; ``overrides`` as ``section.key=value`` strings.
-        It is reset at the scenario's start (q0, q̇0, s0, a0) and ready to step."""
-        from pathctl.app.scenario import Scenario  # the app layer, above this one
-
-        scenario = ref if isinstance(ref, Scenario) else Scenario.load(ref, overrides)
-        return scenario.build().follower
 
     # -- readable state --------------------------------------------------------------------------
 
@@ -357,6 +382,11 @@ class PathFollower:
                 self._variant, self.path, s0=s, span=span, **self._frame_options
             )
         self._check_margin(p, s)
+        kin = self.kinematic
+        if kin.config.q_rest is None and robot.nv > 3:
+            kin.q_rest = q.copy()  # a redundant arm keeps the posture it starts in
+        if kin.config.tool_rotation == HOLD_INITIAL:
+            kin.hold_tool(q, s)
         self._q_start, self._v_start = q.copy(), v.copy()
         self._t = self._t0 = float(t)
         self._s = self._s_start = s

@@ -39,10 +39,6 @@ def auto_damping(robot, q0: ArrayLike, bandwidth: float) -> FloatArray:
     M's diagonal gives every joint about the same rate ω_d, where one scalar K_d gives the light
     distal joints rates K_d / M_ii orders of magnitude faster than the rest (a stiff system).
     """
-    if not (np.isfinite(bandwidth) and bandwidth > 0):
-        raise InvalidParameterError(
-            f"[control] bandwidth must be a positive rate (1/s), got {bandwidth!r}"
-        )
     return float(bandwidth) * np.diag(robot.mass_matrix(q0)).copy()
 
 

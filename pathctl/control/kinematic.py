@@ -16,6 +16,8 @@ With λ = 0 the task-space closed loop is ė_ξ = -K_k e_ξ + P J ė_q (eq. 43 w
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
@@ -23,14 +25,79 @@ from numpy.typing import ArrayLike
 from scipy.linalg.lapack import dpotrf as _potrf
 from scipy.linalg.lapack import dpotrs as _potrs
 
+from pathctl.config import (
+    NONNEGATIVE,
+    POSITIVE,
+    Choice,
+    Config,
+    Gain,
+    Matrix,
+    Vector,
+    either,
+    setting,
+)
 from pathctl.control.gains import gain_matrix
 from pathctl.control.joint_limits import LimitBarrier
 from pathctl.control.pace import Pace
-from pathctl.control.path_state import PathState, check_formulation, singularity_margin
+from pathctl.control.path_state import FORMULATIONS, PathState, singularity_margin
 from pathctl.exceptions import InvalidParameterError
 from pathctl.frames import Frame, FrameSample
 from pathctl.paths import FloatArray
 from pathctl.robot import Robot
+
+#: The tool rotation that keeps the tool's orientation at the start relative to the path frame.
+HOLD_INITIAL = "initial"
+
+
+@dataclass(frozen=True)
+class KinematicConfig(Config):
+    """The settings of the kinematic law (41) (:class:`KinematicController`)."""
+
+    what = "the kinematic controller"
+    formulation: str = setting(
+        "off-path",
+        doc="how the guidance point relates to the path: "
+        + ", ".join(f'"{f}"' for f in FORMULATIONS),
+        check=Choice(FORMULATIONS),
+    )
+    Kk: Any = setting(
+        0.5, unit="1/s", doc="kinematic gain of eq. (41): scalar, diagonal or 3 x 3", check=Gain()
+    )
+    q_rest: list[float] | None = setting(
+        None,
+        unit="rad | m",
+        doc="rest posture kept in the null space of a redundant arm (default: the start q)",
+        check=Vector(),
+    )
+    k_null: float = setting(
+        1.0, unit="1/s", doc="null-space gain of the rest posture", check=NONNEGATIVE
+    )
+    k_limits: float = setting(
+        0.0,
+        unit="rad²/s | m²/s",
+        doc="null-space gain of the joint-limit barrier (0: off)",
+        check=NONNEGATIVE,
+    )
+    mu0: float = setting(
+        1e-3, unit="SI", doc="manipulability below which J⁺ is damped", check=POSITIVE
+    )
+    lambda_max: float = setting(
+        0.05, unit="SI", doc="the largest damping λ of J⁺", check=NONNEGATIVE
+    )
+    tool_rotation: Any = setting(
+        None,
+        unit="rad",
+        doc="pose task: the tool's rotation relative to the path frame (a rotation vector or a"
+        f' 3 x 3 matrix), or "{HOLD_INITIAL}" (the start\'s); none: the position task',
+        check=either(Vector(3), Matrix(3, 3), Choice((HOLD_INITIAL,))),
+    )
+    Ko: float = setting(1.0, unit="1/s", doc="pose task: orientation gain", check=POSITIVE)
+    ks: float = setting(
+        1.0,
+        unit="1/s",
+        doc="non-orthogonal formulation: gain of d1 in the law for ṡ",
+        check=NONNEGATIVE,
+    )
 
 
 def _rotation(value: ArrayLike) -> FloatArray:
@@ -188,45 +255,57 @@ class KinematicController:
         frame: Frame,
         pace: Pace | None = None,
         *,
-        formulation: str = "off-path",
-        Kk: ArrayLike = 0.5,
-        q_rest: ArrayLike | None = None,
-        k_null: float = 1.0,
-        k_limits: float = 0.0,
-        mu0: float = 1e-3,
-        lambda_max: float = 0.05,
-        tool_rotation: ArrayLike | None = None,
-        Ko: float = 1.0,
-        ks: float = 1.0,
+        config: KinematicConfig | None = None,
+        **settings: Any,
     ) -> None:
+        if config is None:
+            config = KinematicConfig.from_mapping(settings)
+        elif settings:
+            raise InvalidParameterError("give either a KinematicConfig or settings by keyword")
+        self.config = config
         self.robot = robot
         self.frame = frame
         self.pace = pace
-        self.formulation = check_formulation(formulation)
-        self.Kk = gain_matrix(Kk, 3, "Kk")
+        self.formulation = config.formulation
+        self.Kk = gain_matrix(config.Kk, 3, "Kk")
         self._K = self.Kk.tolist()
-        self.q_rest = robot.check_q(q_rest) if q_rest is not None else None
-        self.k_null = float(k_null)
-        if not (math.isfinite(k_limits) and k_limits >= 0):
-            raise InvalidParameterError(f"k_limits must be a gain >= 0, got {k_limits!r}")
-        self.k_limits = float(k_limits)
+        self.q_rest = robot.check_q(config.q_rest) if config.q_rest is not None else None
+        self.k_null = float(config.k_null)
+        self.k_limits = float(config.k_limits)
         self._barrier = LimitBarrier(*robot.position_bounds()) if self.k_limits > 0 else None
         self._neutral = robot.neutral()
-        self.mu0 = float(mu0)
-        self.lambda_max = float(lambda_max)
-        self.R_rel = None if tool_rotation is None else _rotation(tool_rotation)
-        self._R_rel_T = None if self.R_rel is None else self.R_rel.T.copy()
-        if self.R_rel is not None and robot.nv < 6:
+        self.mu0 = float(config.mu0)
+        self.lambda_max = float(config.lambda_max)
+        self.Ko = float(config.Ko)
+        self.ks = float(config.ks)
+        self.R_rel: FloatArray | None = None
+        self._R_rel_T: FloatArray | None = None
+        tool = config.tool_rotation
+        if tool is not None and robot.nv < 6:
             raise InvalidParameterError(
                 f"a pose task (position and orientation, 6-D) needs at least 6 joints; {robot.name}"
                 f" has {robot.nv}: follow the path with the position task (no tool_rotation)"
             )
-        if not (math.isfinite(Ko) and Ko > 0):
-            raise InvalidParameterError(f"Ko must be a positive scalar gain (1/s), got {Ko!r}")
-        self.Ko = float(Ko)
-        if not (math.isfinite(ks) and ks >= 0):
-            raise InvalidParameterError(f"ks must be a gain >= 0 (1/s), got {ks!r}")
-        self.ks = float(ks)
+        self._hold_pending = tool == HOLD_INITIAL
+        if tool is not None and tool != HOLD_INITIAL:
+            self.set_tool_rotation(tool)
+
+    @property
+    def pose(self) -> bool:
+        """Whether this is a pose task (position and the tool's orientation)."""
+        return self.config.tool_rotation is not None
+
+    def set_tool_rotation(self, value: ArrayLike) -> None:
+        """The tool's rotation relative to the path frame: R_d = S(s) R_rel (a rotation vector in
+        rad, or a 3 x 3 rotation matrix)."""
+        self.R_rel = _rotation(value)
+        self._R_rel_T = self.R_rel.T.copy()
+        self._hold_pending = False
+
+    def hold_tool(self, q: FloatArray, s: float) -> None:
+        """Keep the tool's orientation at (q, s) relative to the path frame (``tool_rotation =
+        "initial"``): R_rel = S(s)ᵀ R(q)."""
+        self.set_tool_rotation(self.frame.at(s).S.T @ self.robot.placement(q).rotation)
 
     def __call__(self, t: float, q: FloatArray, qdot: FloatArray, s: float) -> KinematicOutput:
         """:meth:`evaluate` with the desired motion read from ``pace`` at t (s)."""
@@ -253,11 +332,16 @@ class KinematicController:
         that form; the controller's tests check this one against finite differences.
         """
         pose = self.R_rel is not None
+        if not pose and self._hold_pending:
+            raise InvalidParameterError(
+                'tool_rotation = "initial" is resolved at the start: call hold_tool(q, s) first'
+                " (a PathFollower does it at reset)"
+            )
         if pose:
-            p, R_tool, J6, J6dot = self.robot._kinematics6(q, qdot)
+            p, R_tool, J6, J6dot = self.robot.pose_kinematics(q, qdot)
             J, Jdot = J6[:3], J6dot[:3]
         else:
-            p, J, Jdot = self.robot._kinematics(q, qdot)
+            p, J, Jdot = self.robot.point_kinematics(q, qdot)
         pdot = (J @ qdot).tolist()
         s_d, sdot_d, sddot_d = desired
         fv = self.frame.values_at(s)

@@ -15,7 +15,37 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
+from pathctl.config import FINITE, NONNEGATIVE, POSITIVE, REQUIRED, Config, Flag, setting
 from pathctl.exceptions import InvalidParameterError
+
+#: The distance (m) of a rest-to-rest pace, from s(0).
+LENGTH = setting(REQUIRED, unit="m", doc="distance travelled from s(0)", check=POSITIVE)
+
+
+@dataclass(frozen=True)
+class ConstantConfig(Config):
+    """s_d = s(0) + ṡ_d t (eq. 58; :class:`ConstantPace`)."""
+
+    what = "a constant pace"
+    sdot: float = setting(0.2, unit="m/s", doc="the pace ṡ_d", check=FINITE)
+
+
+@dataclass(frozen=True)
+class TrapezoidConfig(Config):
+    """Rest to rest with a trapezoidal speed profile (:class:`TrapezoidPace`), jerk-limited with
+    ``jerk`` (:class:`SCurvePace`)."""
+
+    what = "a trapezoid pace"
+    length: float = LENGTH
+    v_max: float = setting(REQUIRED, unit="m/s", doc="peak speed", check=POSITIVE)
+    a_max: float = setting(REQUIRED, unit="m/s²", doc="acceleration", check=POSITIVE)
+    dwell: float = setting(
+        0.0, unit="s", doc="rest at the far end before coming back (with back)", check=NONNEGATIVE
+    )
+    back: bool = setting(False, doc="come back to s(0) after the dwell", check=Flag())
+    jerk: float | None = setting(
+        None, unit="m/s³", doc="limit the jerk: the S-curve of the same trapezoid", check=POSITIVE
+    )
 
 
 @runtime_checkable
@@ -72,8 +102,8 @@ class TrapezoidPace:
     s_end: float
     v_max: float
     a_max: float
-    dwell: float = 0.0
-    back: bool = False
+    dwell: float = TrapezoidConfig.dwell
+    back: bool = TrapezoidConfig.back
 
     def __post_init__(self) -> None:
         for name in ("s_start", "s_end", "v_max", "a_max", "dwell"):

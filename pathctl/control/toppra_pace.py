@@ -43,7 +43,7 @@ def time_optimal_pace(
     s_end: float,
     q_start: FloatArray,
     *,
-    factor: float = 0.9,
+    factor: float = 0.9,  # the default of a scenario's is ToppraConfig's
     grid: int = 200,
     waypoints: int = 60,
 ) -> tuple[TabulatedPace, dict]:
@@ -57,8 +57,9 @@ def time_optimal_pace(
 
     if robot.nq != robot.nv:
         raise InvalidParameterError("the toppra pace needs nq = nv (no continuous joints)")
-    if not 0 < factor <= 1:
-        raise InvalidParameterError(f"factor must be in (0, 1], got {factor!r}")
+    from pathctl.control.paces import ToppraConfig
+
+    ToppraConfig.check("factor", factor)
     if not s_end > s_start:
         raise InvalidParameterError(f"need s_end > s_start, got {s_start} and {s_end}")
     vlim, tlim = factor * robot.velocity_limits, factor * robot.effort_limits

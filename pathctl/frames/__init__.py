@@ -30,11 +30,12 @@ from pathctl.frames.base import Frame, FrameSample
 from pathctl.frames.bishop import Bishop
 from pathctl.frames.orientation import frame_quaternions, trajectory_length
 from pathctl.frames.serret_frenet import SerretFrenet
-from pathctl.frames.variants import FRAME_LABELS, FRAME_VARIANTS, make_frame
+from pathctl.frames.variants import FRAME_LABELS, FRAME_VARIANTS, FRAMES, make_frame
 
 __all__ = [
     "FRAME_LABELS",
     "FRAME_VARIANTS",
+    "FRAMES",
     "Bishop",
     "Frame",
     "FrameSample",

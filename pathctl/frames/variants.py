@@ -1,20 +1,28 @@
-"""The paper's four frame variants by name (Section 5, curves 1-4) and :func:`make_frame`."""
+"""The paper's four frame variants by name (Section 5, curves 1-4): :data:`FRAMES` and
+:func:`make_frame`.
+
+Each variant is a kind of :data:`FRAMES` with its config; a builder takes (config, curve, s0, span):
+the start s0 (m) where the frame is initialised (None: the span's start, or the curve's) and the
+s-range its table covers (None: the curve's bounded domain).
+"""
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
-from numpy.typing import ArrayLike
 
-from pathctl.exceptions import InvalidParameterError, UnknownNameError, ZeroCurvatureError
+from pathctl.config import FINITE, Config, Registry, Vector, setting
+from pathctl.exceptions import InvalidParameterError, ZeroCurvatureError
 from pathctl.frames.base import Frame
 from pathctl.frames.bishop import Bishop, default_normal
 from pathctl.frames.serret_frenet import SerretFrenet
 from pathctl.paths.base import Curve
 
-#: Frame variants by name, as the paper's Section 5 numbers them (curves 1-4).
-FRAME_VARIANTS = ("serret-frenet", "bishop-from-sf", "bishop-sf-init", "bishop-arbitrary")
+#: Frame variants by name; builders take (config, curve, s0, span) and return a :class:`Frame`.
+FRAMES: Registry[Frame] = Registry("frame", "variant", "bishop-sf-init")
 
 #: How the paper names each variant (legends of Figs. 5-20).
 FRAME_LABELS = {
@@ -25,30 +33,57 @@ FRAME_LABELS = {
 }
 
 
+@dataclass(frozen=True)
+class FromSerretFrenetConfig(Config):
+    """Bishop from Serret–Frenet by eq. (7) (variant a)."""
+
+    what = "the bishop-from-sf frame"
+    theta0: float = setting(
+        0.0, unit="rad", doc="θ(s0), the angle between N and N1 at the start", check=FINITE
+    )
+
+
+@dataclass(frozen=True)
+class ArbitraryConfig(Config):
+    """Bishop with an arbitrary N1(s0) (variant c)."""
+
+    what = "the bishop-arbitrary frame"
+    angle: float = setting(
+        math.pi / 3, unit="rad", doc="N1(s0) = N(s0) rotated by this angle about T", check=FINITE
+    )
+    n1_0: list[float] | None = setting(
+        None, doc="N1(s0) itself, orthogonal to T(s0) (instead of angle)", check=Vector(3)
+    )
+
+
 def make_frame(
     variant: str,
     curve: Curve,
     *,
     s0: float | None = None,
     span: tuple[float, float] | None = None,
-    angle: float = math.pi / 3,
-    n1_0: ArrayLike | None = None,
-    theta0: float = 0.0,
+    **settings: Any,
 ) -> Frame:
-    """Build one of :data:`FRAME_VARIANTS` on ``curve``.
+    """Build the variant ``variant`` of :data:`FRAMES` on ``curve`` with its ``settings``.
 
     "serret-frenet" (1); "bishop-from-sf" (2, eq. 7 with θ(s0) = theta0); "bishop-sf-init" (3,
     N1(s0) = N(s0) and transport); "bishop-arbitrary" (4, N1(s0) = ``n1_0`` if given, else N(s0)
     rotated by ``angle`` rad about T). A variant that needs N(s0) where κ(s0) = 0 (a straight
     start) is refused with the way out (:func:`straight_start_error`).
     """
+    kind = FRAMES[variant]
+    config = kind.config.from_mapping(settings)
     try:
-        return _make(variant, curve, s0, span, angle, n1_0, theta0)
+        return kind.build(config, curve, s0, span)
     except ZeroCurvatureError as exc:
         start = _start_of(curve, s0, span)
         if variant == "serret-frenet" and abs(exc.s - start) > 1e-9:
             raise  # SF defined at the start, undefined further on: its own message says where
         raise straight_start_error(variant, curve, start, exc.kappa) from exc
+
+
+#: The variants in the paper's order (curves 1-4).
+FRAME_VARIANTS: tuple[str, ...]
 
 
 def straight_start_error(
@@ -59,7 +94,7 @@ def straight_start_error(
     t = curve(s0, 1)
     n1 = default_normal(curve, s0)
     return InvalidParameterError(
-        f"[frame] variant = {variant!r} needs the normal N(s0), undefined at s0 = {s0:.4g} m where"
+        f"the frame variant {variant!r} needs the normal N(s0), undefined at s0 = {s0:.4g} m where"
         f" the curvature is {kappa:.2g} 1/m (a straight piece); use variant ="
         f' "bishop-arbitrary" with n1_0 = {np.round(n1, 4).tolist()} (any unit vector orthogonal'
         f" to T(s0) = {np.round(t, 4).tolist()})"
@@ -74,17 +109,30 @@ def _start_of(curve: Curve, s0: float | None, span: tuple[float, float] | None) 
     return curve.s_min if math.isfinite(curve.s_min) else 0.0
 
 
-def _make(variant, curve, s0, span, angle, n1_0, theta0) -> Frame:
-    if variant == "serret-frenet":
-        frame = SerretFrenet(curve)
-        frame.at(_start_of(curve, s0, span))  # refuse a straight start now, not mid-run
-        return frame
-    if variant == "bishop-from-sf":
-        return Bishop.from_serret_frenet(curve, theta0, s0=s0, span=span)
-    if variant == "bishop-sf-init":
-        return Bishop.initialised_as_serret_frenet(curve, s0=s0, span=span)
-    if variant == "bishop-arbitrary":
-        if n1_0 is not None:
-            return Bishop(curve, n1_0, s0=s0, span=span)
-        return Bishop.with_angle(curve, angle, s0=s0, span=span)
-    raise UnknownNameError("frame", variant, FRAME_VARIANTS)
+@FRAMES.register("serret-frenet", "Serret–Frenet [T N B] (eqs. 1-3; C3 and κ ≠ 0)")
+def _serret_frenet(c: Config, curve: Curve, s0: float | None, span: Any) -> Frame:
+    frame = SerretFrenet(curve)
+    frame.at(_start_of(curve, s0, span))  # refuse a straight start now, not mid-run
+    return frame
+
+
+@FRAMES.register(
+    "bishop-from-sf", "Bishop from Serret–Frenet by eq. (7) (variant a)", FromSerretFrenetConfig
+)
+def _bishop_from_sf(c: FromSerretFrenetConfig, curve: Curve, s0: float | None, span: Any) -> Frame:
+    return Bishop.from_serret_frenet(curve, float(c.theta0), s0=s0, span=span)
+
+
+@FRAMES.register("bishop-sf-init", "Bishop with N1(s0) = N(s0) (variant b)")
+def _bishop_sf_init(c: Config, curve: Curve, s0: float | None, span: Any) -> Frame:
+    return Bishop.initialised_as_serret_frenet(curve, s0=s0, span=span)
+
+
+@FRAMES.register("bishop-arbitrary", "Bishop with an arbitrary N1(s0) (variant c)", ArbitraryConfig)
+def _bishop_arbitrary(c: ArbitraryConfig, curve: Curve, s0: float | None, span: Any) -> Frame:
+    if c.n1_0 is not None:
+        return Bishop(curve, c.n1_0, s0=s0, span=span)
+    return Bishop.with_angle(curve, float(c.angle), s0=s0, span=span)
+
+
+FRAME_VARIANTS = tuple(FRAMES.names())

@@ -2,16 +2,45 @@
 waypoints, B-splines and line-arc paths. Each curve gives r and its s-derivatives up to the fourth,
 its domain and smoothness class, and the orthogonal projection of a point (eq. 17).
 
-Add a path kind by subclassing :class:`Curve` (implement ``_jet``); the scenario layer registers
-kinds by name (:mod:`pathctl.app.registry`).
+Add a path kind by subclassing :class:`Curve` (implement ``_jet``) and, to choose it by name in a
+scenario, registering it in :data:`PATHS` with its config (:mod:`pathctl.paths.registry`).
 """
 
-from pathctl.paths.analytic import Circle, Helix, Line, Shifted
+from pathctl.paths.analytic import (
+    Circle,
+    CircleConfig,
+    Helix,
+    HelixConfig,
+    Line,
+    LineConfig,
+    Shifted,
+)
 from pathctl.paths.base import C_INFINITY, MAX_ORDER, Curve, FloatArray, as_vector3
-from pathctl.paths.linearc import BlendedPolyline
-from pathctl.paths.splines import ArcLengthSpline, BSplinePath, WaypointSpline
+from pathctl.paths.linearc import BlendedPolyline, PolylineConfig
+from pathctl.paths.registry import PATHS, Placement, load_points, make_path
+from pathctl.paths.splines import (
+    ArcLengthSpline,
+    BSplineConfig,
+    BSplinePath,
+    WaypointsConfig,
+    WaypointSpline,
+)
+
+#: One word for one concept: a path is a :class:`Curve` by arc length.
+Path = Curve
 
 __all__ = [
+    "PATHS",
+    "BSplineConfig",
+    "CircleConfig",
+    "HelixConfig",
+    "LineConfig",
+    "Path",
+    "Placement",
+    "PolylineConfig",
+    "WaypointsConfig",
+    "load_points",
+    "make_path",
     "C_INFINITY",
     "MAX_ORDER",
     "ArcLengthSpline",

@@ -3,12 +3,50 @@
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike
 
+from pathctl.config import FINITE, POSITIVE, REQUIRED, Config, Vector, setting
 from pathctl.exceptions import InvalidParameterError
 from pathctl.paths.base import Curve, FloatArray, as_vector3
+
+
+@dataclass(frozen=True)
+class HelixConfig(Config):
+    """The helix of eq. (57) (:class:`Helix`)."""
+
+    what = "a helix"
+    a: float = setting(1.0, unit="m", doc="radius", check=POSITIVE)
+    b: float = setting(0.1, unit="m", doc="rise per radian (2π b per turn)", check=FINITE)
+
+
+@dataclass(frozen=True)
+class LineConfig(Config):
+    """A straight line (:class:`Line`), unbounded or from its origin over ``length``."""
+
+    what = "a line path"
+    origin: list[float] = setting(REQUIRED, unit="m", doc="the point at s = 0", check=Vector(3))
+    direction: list[float] = setting(REQUIRED, doc="its direction (normalised)", check=Vector(3))
+    length: float | None = setting(
+        None, unit="m", doc="length from the origin (unbounded if not given)", check=POSITIVE
+    )
+
+
+@dataclass(frozen=True)
+class CircleConfig(Config):
+    """A circle (:class:`Circle`), s from its start point."""
+
+    what = "a circle"
+    center: tuple[float, ...] = setting(
+        (0.0, 0.0, 0.0), unit="m", doc="its centre", check=Vector(3)
+    )
+    radius: float = setting(1.0, unit="m", doc="its radius", check=POSITIVE)
+    normal: tuple[float, ...] = setting((0.0, 0.0, 1.0), doc="the plane's normal", check=Vector(3))
+    start: tuple[float, ...] = setting(
+        (1.0, 0.0, 0.0), doc="direction from the centre to r(0)", check=Vector(3)
+    )
 
 
 class Helix(Curve):
@@ -19,13 +57,15 @@ class Helix(Curve):
     """
 
     def __init__(
-        self, a: float = 1.0, b: float = 0.1, *, s_min: float = -math.inf, s_max: float = math.inf
+        self,
+        a: float = HelixConfig.a,
+        b: float = HelixConfig.b,
+        *,
+        s_min: float = -math.inf,
+        s_max: float = math.inf,
     ) -> None:
+        HelixConfig(a=a, b=b)  # the checks of a and b
         a, b = float(a), float(b)
-        if not (math.isfinite(a) and a > 0.0):
-            raise InvalidParameterError(f"helix radius a must be a finite number > 0, got {a!r}")
-        if not math.isfinite(b):
-            raise InvalidParameterError(f"helix pitch parameter b must be finite, got {b!r}")
         if not (s_min < s_max) or math.isnan(s_min) or math.isnan(s_max):
             raise InvalidParameterError(f"need s_min < s_max, got [{s_min}, {s_max}]")
         self.a, self.b = a, b
@@ -124,20 +164,16 @@ class Circle(Curve):
 
     def __init__(
         self,
-        center: ArrayLike = (0.0, 0.0, 0.0),
-        radius: float = 1.0,
-        normal: ArrayLike = (0.0, 0.0, 1.0),
-        start: ArrayLike = (1.0, 0.0, 0.0),
+        center: ArrayLike = CircleConfig.center,
+        radius: float = CircleConfig.radius,
+        normal: ArrayLike = CircleConfig.normal,
+        start: ArrayLike = CircleConfig.start,
         *,
         s_min: float = -math.inf,
         s_max: float = math.inf,
     ) -> None:
         self.center = as_vector3(center, "center")
-        radius = float(radius)
-        if not (math.isfinite(radius) and radius > 0.0):
-            raise InvalidParameterError(
-                f"circle radius must be a finite number > 0, got {radius!r}"
-            )
+        radius = float(CircleConfig.check("radius", radius))
         n = as_vector3(normal, "normal")
         if np.linalg.norm(n) < 1e-12:
             raise InvalidParameterError("circle normal must be a non-zero vector")

@@ -9,12 +9,27 @@ Serret–Frenet is undefined on the straight parts; the Bishop frame carries thr
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
 
+from pathctl.config import POSITIVE, REQUIRED, Config, setting
 from pathctl.exceptions import InvalidParameterError
 from pathctl.paths.base import Curve, FloatArray
+from pathctl.paths.splines import POINTS
+
+
+@dataclass(frozen=True)
+class PolylineConfig(Config):
+    """Line segments through waypoints, corners rounded by arcs (:class:`BlendedPolyline`)."""
+
+    what = "a polyline path"
+    points: Any = POINTS
+    blend_radius: float = setting(
+        REQUIRED, unit="m", doc="radius of the corner arcs", check=POSITIVE
+    )
 
 
 class BlendedPolyline(Curve):
@@ -35,9 +50,7 @@ class BlendedPolyline(Curve):
             raise InvalidParameterError(f"waypoints must have shape (n >= 2, 3), got {pts.shape}")
         if not np.all(np.isfinite(pts)):
             raise InvalidParameterError("waypoints must be finite numbers")
-        radius = float(blend_radius)
-        if not (math.isfinite(radius) and radius > 0):
-            raise InvalidParameterError(f"blend_radius must be > 0 m, got {blend_radius!r}")
+        radius = float(PolylineConfig.check("blend_radius", blend_radius))
         seg = np.diff(pts, axis=0)
         lengths = np.linalg.norm(seg, axis=1)
         if np.any(lengths < 1e-12):

@@ -11,11 +11,14 @@ A spline of degree k with simple knots is of class C^(k-1): cubic -> C2 (Bishop 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
 from scipy.interpolate import BSpline, make_interp_spline
 
+from pathctl.config import REQUIRED, Choice, Config, Number, Points, setting
 from pathctl.exceptions import InvalidParameterError
 from pathctl.paths.base import Curve, FloatArray
 
@@ -154,6 +157,38 @@ class ArcLengthSpline(Curve):
         return f"{type(self).__name__}(degree={self.degree}, length={self.length:.4g} m)"
 
 
+#: The waypoints of a spline or polyline path: inline, or a data file (:func:`load_points`).
+POINTS = setting(
+    REQUIRED,
+    unit="m",
+    doc="waypoints [[x, y, z], ...], or a file: .csv / .txt (3 columns), .npy",
+    check=Points(),
+)
+
+
+@dataclass(frozen=True)
+class WaypointsConfig(Config):
+    """An interpolating spline through waypoints (:class:`WaypointSpline`)."""
+
+    what = "a waypoints path"
+    points: Any = POINTS
+    degree: int = setting(3, doc="3 (class C2) or 5 (C4)", check=Choice((3, 5)))
+
+
+@dataclass(frozen=True)
+class BSplineConfig(Config):
+    """A clamped uniform B-spline on control points (:class:`BSplinePath`)."""
+
+    what = "a bspline path"
+    points: Any = setting(
+        REQUIRED,
+        unit="m",
+        doc="control points [[x, y, z], ...], or a data file like waypoints",
+        check=Points(),
+    )
+    degree: int = setting(3, doc="2 to 5 (class C^(degree-1))", check=Number(2, 5, integer=True))
+
+
 class WaypointSpline(ArcLengthSpline):
     """Interpolating spline through ``waypoints`` (shape (n, 3), metres), with s in [0, length].
 
@@ -161,9 +196,8 @@ class WaypointSpline(ArcLengthSpline):
     consecutive waypoints may coincide.
     """
 
-    def __init__(self, waypoints: ArrayLike, degree: int = 3) -> None:
-        if degree not in (3, 5):
-            raise InvalidParameterError(f"spline degree must be 3 or 5, got {degree!r}")
+    def __init__(self, waypoints: ArrayLike, degree: int = WaypointsConfig.degree) -> None:
+        WaypointsConfig.check("degree", degree)
         pts = _points(waypoints, degree + 1, "waypoints", f"a degree-{degree} spline")
         u = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(pts, axis=0), axis=1))])
         self.waypoints = pts
@@ -180,9 +214,9 @@ class BSplinePath(ArcLengthSpline):
     Class C^(degree-1): degree 2 (C1) and 3 (C2) are accepted by Bishop only, 4 and 5 by both frames.
     """
 
-    def __init__(self, control_points: ArrayLike, degree: int = 3) -> None:
-        if degree not in (2, 3, 4, 5):
-            raise InvalidParameterError(f"B-spline degree must be 2, 3, 4 or 5, got {degree!r}")
+    def __init__(self, control_points: ArrayLike, degree: int = BSplineConfig.degree) -> None:
+        BSplineConfig.check("degree", degree)
+        degree = int(degree)
         pts = _points(control_points, degree + 1, "control points", f"a degree-{degree} B-spline")
         n = len(pts)
         inner = np.linspace(0.0, 1.0, n - degree + 1)

@@ -2,7 +2,24 @@
 k(q), its Jacobian J and J̇ q̇, M, C, D, the regressor, inverse kinematics) and the unknown inertial
 parameters π = π0 + A a of the adaptive law (eq. 11). It knows no path."""
 
+from pathctl.robot.loading import (
+    RobotConfig,
+    example_robot_names,
+    is_example_robot_data,
+    load_robot,
+    shipped_robots,
+    shipped_urdf,
+)
 from pathctl.robot.parameters import UnknownParameters
-from pathctl.robot.robot import Robot, example_robot_names, shipped_robots, shipped_urdf
+from pathctl.robot.robot import Robot
 
-__all__ = ["Robot", "UnknownParameters", "example_robot_names", "shipped_robots", "shipped_urdf"]
+__all__ = [
+    "Robot",
+    "RobotConfig",
+    "UnknownParameters",
+    "example_robot_names",
+    "is_example_robot_data",
+    "load_robot",
+    "shipped_robots",
+    "shipped_urdf",
+]

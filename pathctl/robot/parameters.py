@@ -99,5 +99,5 @@ class UnknownParameters:
         self, q: ArrayLike, v: ArrayLike, v_r: ArrayLike, a_r: ArrayLike
     ) -> tuple[FloatArray, FloatArray]:
         """(M0 q̈_r + C0(q, q̇) q̇_r + D0, Y_a) of eq. (11): the known torque and the regressor of a."""
-        Y = self.robot._regressor(q, v, v_r, a_r)  # the follower checked q and q̇
+        Y = self.robot.regressor_of(q, v, v_r, a_r)  # the follower checked q and q̇
         return Y @ self.pi_known, Y @ self.A

@@ -15,8 +15,6 @@ from __future__ import annotations
 
 import hashlib
 import math
-import os
-import xml.etree.ElementTree as ET
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -25,82 +23,21 @@ import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
 from pathctl.exceptions import InvalidParameterError, RobotModelError, UnknownNameError
+from pathctl.robot.loading import (
+    DEFAULT_FRAME,
+    DEFAULT_LOCKED,
+    _lock_values,
+    _locked,
+    _mimic_joints,
+    _vector,
+    default_package_dirs,
+    example_robot_names,
+    shipped_robots,
+)
 
 FloatArray = NDArray[np.float64]
 
-#: Joints locked by default when an example-robot-data arm is loaded by name (gripper fingers).
-DEFAULT_LOCKED = {"panda": ("panda_finger_joint1", "panda_finger_joint2")}
-
-#: Guidance frames used by default where the model's last frame is not the tool.
-DEFAULT_FRAME = {"kinova": "j2s6s200_end_effector"}
-
 _LOCAL_WORLD_ALIGNED = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
-
-
-def robots_dir() -> Path:
-    """The folder of URDFs shipped with pathctl: ``pathctl/robots`` in an installed package (the
-    top-level ``robots/`` of the source tree is installed there), else that source folder."""
-    package = Path(__file__).resolve().parent.parent
-    installed = package / "robots"
-    return installed if installed.is_dir() else package.parent / "robots"
-
-
-def shipped_robots() -> list[str]:
-    """Names of the robots shipped in ``robots/`` (each ``robots/NAME/NAME.urdf``)."""
-    return sorted(p.parent.name for p in robots_dir().glob("*/*.urdf") if p.stem == p.parent.name)
-
-
-def shipped_urdf(name: str) -> Path:
-    """Path of the shipped URDF ``robots/NAME/NAME.urdf``."""
-    path = robots_dir() / name / f"{name}.urdf"
-    if not path.is_file():
-        raise UnknownNameError("shipped robot", name, shipped_robots())
-    return path
-
-
-def default_package_dirs(urdf: Path) -> list[Path]:
-    """Where ``package://NAME/...`` meshes are looked for by default: the URDF's folder and its two
-    parents (the usual ``NAME/urdf/robot.urdf`` layout), example-robot-data's ``share`` folder
-    (its URDFs name ``package://example-robot-data/...``), and each entry of ``ROS_PACKAGE_PATH``
-    with its parent (an entry may be a package or a folder of packages)."""
-    urdf = Path(urdf).resolve()
-    dirs = [urdf.parent, *list(urdf.parents)[1:3]]
-    try:
-        import example_robot_data
-
-        # .../cmeel.prefix/lib/pythonX.Y/site-packages/example_robot_data/__init__.py
-        share = Path(example_robot_data.__file__).resolve().parents[4] / "share"
-        if share.is_dir():
-            dirs.append(share)
-    except ImportError:  # pragma: no cover - a dependency, present in every install
-        pass
-    for entry in os.environ.get("ROS_PACKAGE_PATH", "").split(os.pathsep):
-        if entry:
-            dirs += [Path(entry), Path(entry).parent]
-    unique: list[Path] = []
-    for d in dirs:
-        if d not in unique:
-            unique.append(d)
-    return unique
-
-
-def example_robot_names(fixed_base: bool = False) -> list[str]:
-    """Names that example-robot-data's loaders know; with ``fixed_base`` only those its loaders
-    do not mount on a free-flyer joint (the candidates for pathctl, which refuses floating bases)."""
-    from example_robot_data.robots_loader import ROBOTS
-
-    if fixed_base:
-        return sorted(n for n, loader in ROBOTS.items() if not getattr(loader, "free_flyer", False))
-    return sorted(ROBOTS)
-
-
-def _vector(value: ArrayLike, size: int, name: str) -> FloatArray:
-    v = np.asarray(value, dtype=float)
-    if v.shape != (size,):
-        raise InvalidParameterError(f"{name} must have shape ({size},), got {v.shape}")
-    if not np.all(np.isfinite(v)):
-        raise InvalidParameterError(f"{name} must be finite, got {v}")
-    return v
 
 
 class Robot:
@@ -217,29 +154,11 @@ class Robot:
 
     @classmethod
     def load(cls, robot: str | Path, frame: str | None = None, **kwargs) -> Robot:
-        """A robot from a URDF path, a shipped name (``rtr``), or an example-robot-data name."""
-        text = str(robot)
-        if text in shipped_robots():
-            return cls.from_urdf(shipped_urdf(text), frame, **kwargs)
-        if text.endswith(".urdf") or Path(text).is_file():
-            return cls.from_urdf(text, frame, **kwargs)
-        if text in example_robot_names():
-            return cls.from_example_robot_data(text, frame, **kwargs)
-        raise UnknownNameError(
-            "robot (a URDF path, a shipped robot or a fixed-base example-robot-data name)",
-            text,
-            shipped_robots() + example_robot_names(fixed_base=True),
-        )
+        """A robot from a URDF path, a shipped name (``rtr``), or an example-robot-data name
+        (:func:`~pathctl.robot.loading.load_robot`; ``kwargs``: lock, q_lock, package_dirs)."""
+        from pathctl.robot.loading import load_robot
 
-    @staticmethod
-    def is_example_robot_data(name: str | Path) -> bool:
-        """True when ``name`` is loaded from example-robot-data by :meth:`load` (not a file)."""
-        text = str(name)
-        return (
-            text not in shipped_robots()
-            and not (text.endswith(".urdf") or Path(text).is_file())
-            and text in example_robot_names()
-        )
+        return load_robot(name=str(robot), frame=frame, **kwargs)
 
     @staticmethod
     def _check_model(model: pin.Model) -> None:
@@ -416,12 +335,13 @@ class Robot:
     def kinematics(self, q: ArrayLike, v: ArrayLike) -> tuple[FloatArray, FloatArray, FloatArray]:
         """(p, J, J̇) in one pass: the guidance point (m), its 3 x nv Jacobian in world axes and the
         Jacobian's time derivative along q̇ = v (LOCAL_WORLD_ALIGNED, linear rows)."""
-        return self._kinematics(self.check_q(q), self.check_v(v))
+        return self.point_kinematics(self.check_q(q), self.check_v(v))
 
-    def _kinematics(
+    def point_kinematics(
         self, q: FloatArray, v: FloatArray
     ) -> tuple[FloatArray, FloatArray, FloatArray]:
-        """:meth:`kinematics` without the argument checks, for the inner loop."""
+        """:meth:`kinematics` on arrays already checked (float, of sizes nq and nv): one pass of
+        forward kinematics and Jacobians per (q, v), for the controller's inner loop."""
         m, d = self.model, self.data
         pin.computeJointJacobiansTimeVariation(m, d, q, v)  # also runs forward kinematics
         p = np.array(pin.updateFramePlacement(m, d, self.frame_id).translation)
@@ -429,11 +349,12 @@ class Robot:
         Jdot = pin.getFrameJacobianTimeVariation(m, d, self.frame_id, _LOCAL_WORLD_ALIGNED)[:3]
         return p, np.array(J), np.array(Jdot)
 
-    def _kinematics6(
+    def pose_kinematics(
         self, q: FloatArray, v: FloatArray
     ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
         """(p, R, J, J̇) of the guidance frame: position, rotation, and the 6 x nv Jacobian in world
-        axes at the frame's origin (linear rows, then angular) with its time derivative."""
+        axes at the frame's origin (linear rows, then angular) with its time derivative; q and v
+        checked already, as for :meth:`point_kinematics`."""
         m, d = self.model, self.data
         pin.computeJointJacobiansTimeVariation(m, d, q, v)
         M = pin.updateFramePlacement(m, d, self.frame_id)
@@ -442,30 +363,13 @@ class Robot:
         return np.array(M.translation), np.array(M.rotation), np.array(J), np.array(Jdot)
 
     def inverse_kinematics(
-        self,
-        target: ArrayLike,
-        q0: ArrayLike,
-        *,
-        tol: float = 1e-10,
-        damping: float = 1e-5,
-        iterations: int = 200,
-        within_limits: bool = False,
+        self, target: ArrayLike, q0: ArrayLike, **options
     ) -> tuple[FloatArray, float]:
-        """(q, miss): damped least squares from q0 towards the guidance point at ``target`` (m);
-        ``miss`` is the remaining distance. ``within_limits`` clips q to the position limits."""
-        target = _vector(target, 3, "target")
-        q = self.check_q(q0).copy()
-        lo, hi = self.lower_limits, self.upper_limits
-        clip = within_limits and self.nq == self.nv
-        for _ in range(iterations):
-            err = target - self.position(q)
-            if np.linalg.norm(err) < tol:
-                break
-            J = self.jacobian(q)
-            q = self.integrate(q, J.T @ np.linalg.solve(J @ J.T + damping**2 * np.eye(3), err))
-            if clip:
-                q = np.where(np.isfinite(lo) & np.isfinite(hi), np.clip(q, lo, hi), q)
-        return q, float(np.linalg.norm(target - self.position(q)))
+        """(q, miss): the guidance point moved to ``target`` (m) from q0 by damped least squares
+        (:func:`pathctl.robot.ik.inverse_kinematics`, whose ``options`` these are)."""
+        from pathctl.robot.ik import inverse_kinematics
+
+        return inverse_kinematics(self, target, q0, **options)
 
     def manipulability(self, q: ArrayLike) -> float:
         """Yoshikawa's measure sqrt(det(J Jᵀ)) of the position Jacobian (m^3 for 3 revolute axes)."""
@@ -526,10 +430,12 @@ class Robot:
         """
         q, v = self.check_q(q), self.check_v(v)
         v_r, a_r = self.check_v(v_r, "v_r"), self.check_v(a_r, "a_r")
-        return self._regressor(q, v, v_r, a_r)
+        return self.regressor_of(q, v, v_r, a_r)
 
-    def _regressor(self, q: FloatArray, v: FloatArray, v_r: FloatArray, a_r: FloatArray):
-        """:meth:`regressor` without the argument checks, for the inner loop."""
+    def regressor_of(
+        self, q: FloatArray, v: FloatArray, v_r: FloatArray, a_r: FloatArray
+    ) -> FloatArray:
+        """:meth:`regressor` on arrays already checked, for the inner loop."""
         zero = np.zeros(self.nv)
         m, d = self.model, self.data
         Y = np.array(pin.computeJointTorqueRegressor(m, d, q, zero, a_r))
@@ -583,57 +489,3 @@ def _frame_id(model: pin.Model, name: str) -> int:
         bodies = [i for i in ids if model.frames[i].type == pin.FrameType.BODY]
         return bodies[0] if bodies else ids[-1]
     return ids[0]
-
-
-def _mimic_joints(path: Path) -> list[str]:
-    """Names of the joints of a URDF that carry a <mimic> tag."""
-    try:
-        root = ET.parse(path).getroot()
-    except ET.ParseError as exc:
-        raise RobotModelError(f"{path} is not well-formed XML: {exc}") from exc
-    if root.tag != "robot":
-        raise RobotModelError(
-            f"{path} is not a URDF: its root element is <{root.tag}>, not <robot>"
-        )
-    return [j.get("name", "?") for j in root.iter("joint") if j.find("mimic") is not None]
-
-
-def _lock_values(
-    model: pin.Model, lock: Sequence[str], q_lock: ArrayLike | None
-) -> list[tuple[str, float]]:
-    """(name, position) of each locked joint, from the full model's q_lock (default neutral)."""
-    if not lock:
-        return []
-    names = list(model.names)[1:]
-    unknown = [j for j in lock if j not in names]
-    if unknown:
-        raise UnknownNameError("joint", unknown[0], names)
-    q_ref = pin.neutral(model) if q_lock is None else _vector(q_lock, model.nq, "q_lock")
-    out = []
-    for name in lock:
-        joint = model.joints[model.getJointId(name)]
-        if joint.nq != 1:
-            raise RobotModelError(f"locking the continuous joint {name} is not supported")
-        out.append((name, float(q_ref[joint.idx_q])))
-    return out
-
-
-def _locked(
-    model: pin.Model,
-    visual: pin.GeometryModel | None,
-    lock: Sequence[str],
-    q_lock: ArrayLike | None,
-) -> tuple[pin.Model, pin.GeometryModel | None]:
-    """The model with the joints ``lock`` fixed at ``q_lock`` (full nq; default neutral)."""
-    if not lock:
-        return model, visual
-    names = list(model.names)[1:]
-    unknown = [j for j in lock if j not in names]
-    if unknown:
-        raise UnknownNameError("joint", unknown[0], names)
-    q_ref = pin.neutral(model) if q_lock is None else _vector(q_lock, model.nq, "q_lock")
-    ids = [model.getJointId(j) for j in lock]
-    if visual is None:
-        return pin.buildReducedModel(model, ids, q_ref), None
-    reduced, geoms = pin.buildReducedModel(model, [visual], ids, q_ref)
-    return reduced, geoms[0]

@@ -2,6 +2,7 @@
 
 - :mod:`~pathctl.sim.plant`: the :class:`Plant` protocol and :class:`PinocchioPlant` (eq. 10);
 - :mod:`~pathctl.sim.mujoco_plant`: :class:`MujocoPlant`, the same URDF on MuJoCo (a second engine);
+- :mod:`~pathctl.sim.plants`: the plants by name (:data:`PLANTS`) with their configs;
 - :mod:`~pathctl.sim.continuous`: :func:`simulate`, the continuous loop (adaptive step, the
   follower's ``rates``);
 - :mod:`~pathctl.sim.sampled`: :func:`simulate_sampled`, the digital loop (the follower's ``step``;
@@ -12,10 +13,11 @@
 
 from typing import TYPE_CHECKING
 
-from pathctl.sim.continuous import METHODS, simulate
-from pathctl.sim.plant import PinocchioPlant, Plant, scaled_model
+from pathctl.sim.continuous import METHODS, IntegratorConfig, simulate
+from pathctl.sim.plant import PinocchioPlant, PinocchioPlantConfig, Plant, scaled_model
+from pathctl.sim.plants import PLANTS, MujocoPlantConfig, make_plant
 from pathctl.sim.results import SIGNALS, Results
-from pathctl.sim.run import SimulationStop
+from pathctl.sim.run import RunConfig, SimulationStop
 from pathctl.sim.sampled import NonIdeal, simulate_sampled
 
 if TYPE_CHECKING:
@@ -32,6 +34,12 @@ def __getattr__(name: str):
 
 
 __all__ = [
+    "PLANTS",
+    "IntegratorConfig",
+    "MujocoPlantConfig",
+    "PinocchioPlantConfig",
+    "RunConfig",
+    "make_plant",
     "METHODS",
     "MujocoPlant",
     "SIGNALS",

@@ -19,21 +19,22 @@ from __future__ import annotations
 import math
 import sys
 import time
+from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike
 from scipy.integrate import DOP853, LSODA, RK45, Radau
 
+from pathctl.config import POSITIVE, Choice, Config, Number, setting
 from pathctl.control import Command, PathFollower
-from pathctl.exceptions import InvalidParameterError, PathctlError, UnknownNameError
+from pathctl.exceptions import PathctlError
 from pathctl.paths import FloatArray
 from pathctl.sim.plant import PinocchioPlant
 from pathctl.sim.results import Recorder, Results
 from pathctl.sim.run import (
+    RunConfig,
     SimulationStop,
-    check_duration,
-    check_joint_limit_mode,
     check_joint_limits,
     check_limits,
     record,
@@ -41,6 +42,42 @@ from pathctl.sim.run import (
 )
 
 METHODS = {"DOP853": DOP853, "RK45": RK45, "Radau": Radau, "LSODA": LSODA}
+
+
+@dataclass(frozen=True)
+class IntegratorConfig(Config):
+    """How the continuous loop is integrated (:func:`simulate`)."""
+
+    what = "the integrator"
+    rtol: float = setting(
+        1e-9,
+        doc="relative tolerance of the integrator",
+        check=Number(0, 1, open_lo=True, open_hi=True),
+    )
+    atol: float = setting(
+        1e-11, unit="SI", doc="absolute tolerance of the integrator", check=POSITIVE
+    )
+    method: str = setting(
+        "DOP853",
+        doc=", ".join(METHODS) + " (an explicit one moves to LSODA when the loop is stiff)",
+        check=Choice(tuple(METHODS)),
+    )
+    max_step: float | None = setting(
+        None, unit="s", doc="the longest step of the integrator (default: no limit)", check=POSITIVE
+    )
+    stiff_rate: float | None = setting(
+        5_000.0,
+        unit="1/s",
+        doc="right-hand sides per simulated second past which an explicit method moves to LSODA"
+        " (none: never)",
+        check=POSITIVE,
+    )
+    max_rate: float = setting(
+        500_000.0,
+        unit="1/s",
+        doc="right-hand sides per simulated second past which LSODA moves to Radau, then stops",
+        check=POSITIVE,
+    )
 
 
 class ContinuousLoop:
@@ -99,21 +136,21 @@ def simulate(
     qdot0: ArrayLike | None = None,
     s0: float | None = None,
     a0: ArrayLike | None = None,
-    duration: float,
-    rtol: float = 1e-9,
-    atol: float = 1e-11,
-    max_step: float = math.inf,
-    method: str = "DOP853",
-    output_rate: float = 100.0,
-    margin_stop: float = 1e-9,
-    mu_stop: float = 1e-6,
+    duration: float = RunConfig.duration,
+    rtol: float = IntegratorConfig.rtol,
+    atol: float = IntegratorConfig.atol,
+    max_step: float | None = IntegratorConfig.max_step,
+    method: str = IntegratorConfig.method,
+    output_rate: float = RunConfig.output_rate,
+    margin_stop: float = RunConfig.margin_stop,
+    mu_stop: float = RunConfig.mu_stop,
     progress: bool = False,
     meta: dict | None = None,
-    stiff_rate: float | None = 5_000.0,
-    joint_limits: str = "flag",
-    max_wall: float | None = None,
-    max_rate: float = 500_000.0,
-    max_records: int = 200_000,
+    stiff_rate: float | None = IntegratorConfig.stiff_rate,
+    joint_limits: str = RunConfig.joint_limits,
+    max_wall: float | None = RunConfig.max_wall,
+    max_rate: float = IntegratorConfig.max_rate,
+    max_records: int = RunConfig.max_records,
 ) -> Results:
     """Reset ``follower`` at (q0, q̇0, s0, â0) (each defaulting to the follower's own start) and
     integrate it on a Pinocchio plant over ``duration`` seconds, recording at ``output_rate`` Hz.
@@ -135,10 +172,8 @@ def simulate(
     most ``max_records`` instants (:class:`~pathctl.sim.results.Recorder` halves the recording rate
     when it would hold more).
     """
-    if method not in METHODS:
-        raise UnknownNameError("integration method", method, list(METHODS))
-    check_joint_limit_mode(joint_limits)
-    check_duration(duration, output_rate)
+    RunConfig(duration, output_rate, margin_stop, mu_stop, joint_limits, max_wall, max_records)
+    IntegratorConfig(rtol, atol, method, max_step, stiff_rate, max_rate)
     follower.reset(q0, qdot0, 0.0, s0, a0)
     follower.check_run(duration)
     plant = PinocchioPlant(follower.robot)
@@ -157,14 +192,11 @@ def simulate(
 
     def start(cls, t: float, x: FloatArray):
         """An integrator of ``cls`` from (t, x) to the run's end, at the run's tolerances."""
-        return cls(loop.rhs, t, x, duration, rtol=rtol, atol=atol, max_step=max_step)
+        longest = math.inf if max_step is None else max_step
+        return cls(loop.rhs, t, x, duration, rtol=rtol, atol=atol, max_step=longest)
 
     solver = start(METHODS[method], 0.0, x0)
     guard = _StiffnessGuard(stiff_rate if method in ("DOP853", "RK45") else None, max_rate)
-    if max_wall is not None and not (max_wall > 0):
-        raise InvalidParameterError(
-            f"max_wall must be a positive number of seconds, got {max_wall}"
-        )
     nfev = 0
     seams = _Seams(follower.path.breakpoints, 2 * follower.robot.nv, reach=atol)
     try:

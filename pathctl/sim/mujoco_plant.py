@@ -35,15 +35,14 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike
 
-from pathctl.exceptions import InvalidParameterError, RobotModelError, UnknownNameError
+from pathctl.exceptions import InvalidParameterError, RobotModelError
 from pathctl.paths import FloatArray
 from pathctl.robot import Robot
+from pathctl.sim.plants import MUJOCO_INTEGRATORS, MujocoPlantConfig
 
 #: MuJoCo's integrators by the names a scenario uses.
 INTEGRATORS = {
-    "RK4": mujoco.mjtIntegrator.mjINT_RK4,
-    "implicitfast": mujoco.mjtIntegrator.mjINT_IMPLICITFAST,
-    "Euler": mujoco.mjtIntegrator.mjINT_EULER,
+    name: getattr(mujoco.mjtIntegrator, member) for name, member in MUJOCO_INTEGRATORS.items()
 }
 
 
@@ -176,34 +175,38 @@ def _per_joint(value: Any, names: list[str], what: str) -> list[float] | None:
     )
     if arr.shape != (len(names),) or not np.all(np.isfinite(arr)) or np.any(arr < 0):
         raise InvalidParameterError(
-            f"[plant] {what} must be one number >= 0 or {len(names)} of them (one per joint:"
+            f"{what} must be one number >= 0 or {len(names)} of them (one per joint:"
             f" {', '.join(names)}), got {value!r}"
         )
     return arr.tolist()
 
 
 class MujocoPlant:
-    """The arm on MuJoCo (see the module docstring); a :class:`~pathctl.sim.Plant`."""
+    """The arm on MuJoCo (see the module docstring); a :class:`~pathctl.sim.Plant`.
+
+    Its settings are :class:`~pathctl.sim.plants.MujocoPlantConfig`'s (timestep, integrator,
+    joint_damping, frictionloss, armature, min_mass, min_inertia), given as a ``config`` or by
+    keyword; ``mass_factor`` scales every body's mass and inertia.
+    """
 
     def __init__(
         self,
         robot: Robot,
         *,
-        timestep: float = 1e-4,
-        integrator: str = "RK4",
-        damping: ArrayLike | None = None,
-        frictionloss: ArrayLike | None = None,
-        armature: ArrayLike | None = None,
         mass_factor: float = 1.0,
-        min_mass: float = 1e-6,
-        min_inertia: float = 1e-9,
+        config: MujocoPlantConfig | None = None,
+        **settings: Any,
     ) -> None:
-        if integrator not in INTEGRATORS:
-            raise UnknownNameError("MuJoCo integrator", integrator, list(INTEGRATORS))
-        if not (math.isfinite(timestep) and timestep > 0):
-            raise InvalidParameterError(f"[plant] timestep must be > 0 s, got {timestep!r}")
+        if config is None:
+            config = MujocoPlantConfig.from_mapping(settings)
+        elif settings:
+            raise InvalidParameterError("give either a MujocoPlantConfig or settings by keyword")
+        self.config = config
         if not (math.isfinite(mass_factor) and mass_factor > 0):
             raise InvalidParameterError(f"mass_factor must be > 0, got {mass_factor!r}")
+        timestep, integrator = config.timestep, config.integrator
+        damping, frictionloss, armature = config.joint_damping, config.frictionloss, config.armature
+        min_mass, min_inertia = config.min_mass, config.min_inertia
         self.robot = robot
         spec = mujoco.MjSpec.from_string(mujoco_urdf(robot))
         spec.option.timestep = float(timestep)
@@ -330,14 +333,14 @@ class MujocoPlant:
     def apply(self, u: ArrayLike) -> None:
         self.data.qfrc_applied[:] = self._to_mj_v(np.asarray(u, dtype=float))
 
+    def check_period(self, period: float) -> None:
+        """Refuse a control period (s) that is not a whole number of this plant's timesteps."""
+        self.config.check_period(period)
+
     def advance(self, dt: float) -> None:
-        steps = dt / self.model.opt.timestep
-        n = int(round(steps))
-        if n < 1 or abs(steps - n) > 1e-6 * max(1.0, steps):
-            raise InvalidParameterError(
-                f"the control period {dt:g} s must be a whole number of MuJoCo timesteps"
-                f" ({self.model.opt.timestep:g} s)"
-            )
+        n = int(round(dt / self.model.opt.timestep))
+        if n < 1 or abs(dt / self.model.opt.timestep - n) > 1e-6 * max(1.0, n):
+            self.check_period(dt)
         for _ in range(n):
             mujoco.mj_step(self.model, self.data)
         self._t += dt

@@ -9,12 +9,14 @@ integrated by classical Runge–Kutta substeps on the configuration manifold.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Protocol, runtime_checkable
 
 import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike
 
+from pathctl.config import Config, Number, setting
 from pathctl.exceptions import InvalidParameterError
 from pathctl.paths import FloatArray
 from pathctl.robot import Robot
@@ -55,17 +57,32 @@ def scaled_model(model: pin.Model, factor: float) -> pin.Model:
     return plant
 
 
+@dataclass(frozen=True)
+class PinocchioPlantConfig(Config):
+    """The controller's own model as the plant (:class:`~pathctl.sim.PinocchioPlant`, eq. 10)."""
+
+    what = "the pinocchio plant"
+    substeps: int = setting(
+        2, doc="RK4 steps of the plant per control period", check=Number(1, integer=True)
+    )
+
+
 class PinocchioPlant:
     """Eq. (10) on ``robot``'s model, its inertial parameters scaled by ``mass_factor`` (a plant
     that differs from the controller's model), integrated by ``substeps`` RK4 steps per
     :meth:`advance` with u held. The state is the displacement δq from the reset configuration and
     v, so that q = q_reset ⊕ δq stays exact on the manifold (continuous joints included)."""
 
-    def __init__(self, robot: Robot, *, mass_factor: float = 1.0, substeps: int = 2) -> None:
+    def __init__(
+        self,
+        robot: Robot,
+        *,
+        mass_factor: float = 1.0,
+        substeps: int = PinocchioPlantConfig.substeps,
+    ) -> None:
         if not mass_factor > 0:
             raise InvalidParameterError(f"mass_factor must be > 0, got {mass_factor!r}")
-        if not (int(substeps) == substeps and substeps >= 1):
-            raise InvalidParameterError(f"substeps must be a whole number >= 1, got {substeps!r}")
+        PinocchioPlantConfig.check("substeps", substeps)
         self.robot = robot
         self.model = robot.model if mass_factor == 1.0 else scaled_model(robot.model, mass_factor)
         #: How the plant integrates, for a run's metadata.

@@ -4,13 +4,15 @@ build on these and on :class:`~pathctl.control.PathFollower`, so no simulator re
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import pinocchio as pin
 
+from pathctl.config import NONNEGATIVE, POSITIVE, Choice, Config, Number, setting
 from pathctl.control import Command, PathFollower
-from pathctl.exceptions import InvalidParameterError, PathctlError
+from pathctl.exceptions import PathctlError
 from pathctl.paths import FloatArray
 
 
@@ -40,13 +42,36 @@ def check_limits(
 JOINT_LIMIT_MODES = ("flag", "stop")
 
 
-def check_joint_limit_mode(mode: str) -> str:
-    if mode not in JOINT_LIMIT_MODES:
-        raise InvalidParameterError(
-            f"joint_limits must be one of {', '.join(JOINT_LIMIT_MODES)} (flag the violations in the"
-            f" summary, or stop the run at the first), got {mode!r}"
-        )
-    return mode
+@dataclass(frozen=True)
+class RunConfig(Config):
+    """What every simulated run takes, continuous or sampled: its length, its record and when it
+    stops early (:func:`~pathctl.sim.simulate`, :func:`~pathctl.sim.simulate_sampled`)."""
+
+    what = "a run"
+    duration: float = setting(30.0, unit="s", doc="simulated time", check=POSITIVE)
+    output_rate: float = setting(100.0, unit="Hz", doc="recording rate", check=POSITIVE)
+    margin_stop: float = setting(
+        1e-9, doc="stop when the singularity margin falls under this", check=NONNEGATIVE
+    )
+    mu_stop: float = setting(
+        1e-6, unit="SI", doc="stop when the manipulability falls under this", check=NONNEGATIVE
+    )
+    joint_limits: str = setting(
+        "flag",
+        doc='"flag": report joints that leave their limits in the summary; "stop": end the run there',
+        check=Choice(JOINT_LIMIT_MODES),
+    )
+    max_wall: float | None = setting(
+        None,
+        unit="s",
+        doc="stop the run after this much wall time (default: no limit)",
+        check=POSITIVE,
+    )
+    max_records: int = setting(
+        200_000,
+        doc="the most instants a record holds (the recording rate halves past it)",
+        check=Number(1, integer=True),
+    )
 
 
 def check_joint_limits(follower: PathFollower, t: float, q: FloatArray, mode: str) -> None:
@@ -128,13 +153,3 @@ def run_info(follower: PathFollower, meta: dict | None, **fields) -> dict:
     )
     info.update(follower.dynamic.metadata())
     return info
-
-
-def check_duration(duration: float, output_rate: float) -> None:
-    """A run's length and recording rate must be positive and finite."""
-    if not (duration > 0 and duration < float("inf")):
-        raise InvalidParameterError(
-            f"duration must be a positive number of seconds, got {duration}"
-        )
-    if not (output_rate > 0 and output_rate < float("inf")):
-        raise InvalidParameterError(f"output_rate must be > 0 Hz, got {output_rate}")

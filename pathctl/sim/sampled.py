@@ -12,13 +12,14 @@ classical Runge–Kutta substeps. The follower's singularity guard, if set, is r
 
 from __future__ import annotations
 
-import math
 import time
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
 
+from pathctl.config import NONNEGATIVE, POSITIVE, Choice, Config, Number, Vector, either, setting
 from pathctl.control import PathFollower
 from pathctl.control.gains import velocity_loop_rate
 from pathctl.exceptions import InvalidParameterError, PathctlError
@@ -26,10 +27,9 @@ from pathctl.paths import FloatArray
 from pathctl.sim.plant import PinocchioPlant, Plant
 from pathctl.sim.results import Recorder, Results
 from pathctl.sim.run import (
+    RunConfig,
     SimulationStop,
     check_command,
-    check_duration,
-    check_joint_limit_mode,
     check_joint_limits,
     record,
     run_info,
@@ -37,33 +37,52 @@ from pathctl.sim.run import (
 
 
 @dataclass(frozen=True)
-class NonIdeal:
+class NonIdeal(Config):
     """The non-ideal effects of a sampled run (SI units; zeros mean ideal)."""
 
-    rate: float = 1000.0  # Hz
-    delay: int = 0  # whole samples between measurement and actuation
-    noise_q: float = 0.0  # std of the position noise (rad or m)
-    noise_qdot: float = 0.0  # std of the velocity noise (rad/s or m/s)
-    encoder: float = 0.0  # position quantum (rad or m); 0: none
-    torque_limit: tuple[float, ...] | None = None  # |u_i| <= limit_i (N·m or N)
-    mass_factor: float = 1.0  # the plant's inertial parameters = factor x the model's
-    seed: int = 0
-    substeps: int = 2  # RK4 steps of the default plant per sample
+    what = "the non-ideal effects"
+    rate: float = setting(1000.0, unit="Hz", doc="control rate", check=POSITIVE)
+    delay: int = setting(
+        0,
+        unit="samples",
+        doc="delay between measurement and actuation",
+        check=Number(0, integer=True),
+    )
+    noise_q: float = setting(
+        0.0, unit="rad | m", doc="std of the position noise", check=NONNEGATIVE
+    )
+    noise_v: float = setting(
+        0.0, unit="rad/s | m/s", doc="std of the velocity noise", check=NONNEGATIVE
+    )
+    encoder: float = setting(
+        0.0, unit="rad | m", doc="position quantum (0: none)", check=NONNEGATIVE
+    )
+    torque_limit: Any = setting(
+        None,
+        unit="N·m | N",
+        doc='saturation |u_i| <= limit_i: per joint, a fraction of the URDF\'s effort limits, or "urdf"',
+        check=either(POSITIVE, Vector(), Choice(("urdf",))),
+    )
+    mass_factor: float = setting(
+        1.0, doc="the plant's inertial parameters = factor x the model's", check=POSITIVE
+    )
+    seed: int = setting(0, doc="random seed of the noise", check=Number(0, integer=True))
 
-    def __post_init__(self) -> None:
-        if not (self.rate > 0 and math.isfinite(self.rate)):
-            raise InvalidParameterError(f"rate must be a positive number of Hz, got {self.rate!r}")
-        if self.delay < 0 or int(self.delay) != self.delay:
-            raise InvalidParameterError(
-                f"delay must be a whole number of samples >= 0, got {self.delay!r}"
-            )
-        for name in ("noise_q", "noise_qdot", "encoder"):
-            if not getattr(self, name) >= 0:
-                raise InvalidParameterError(f"{name} must be >= 0, got {getattr(self, name)!r}")
-        if not self.mass_factor > 0:
-            raise InvalidParameterError(f"mass_factor must be > 0, got {self.mass_factor!r}")
-        if self.substeps < 1:
-            raise InvalidParameterError(f"substeps must be >= 1, got {self.substeps!r}")
+    def limits(self, effort_limits: FloatArray) -> FloatArray | None:
+        """The saturation per joint (N·m or N) on an arm with these URDF effort limits."""
+        limit = self.torque_limit
+        if limit is None:
+            return None
+        if limit == "urdf":
+            return np.asarray(effort_limits, dtype=float)
+        if isinstance(limit, list):
+            out = np.asarray(limit, dtype=float)
+            if out.shape != effort_limits.shape or np.any(out <= 0):
+                raise InvalidParameterError(
+                    f"torque_limit must hold {effort_limits.size} positive values, got {limit}"
+                )
+            return out
+        return float(limit) * np.asarray(effort_limits, dtype=float)
 
 
 class Sensors:
@@ -82,8 +101,8 @@ class Sensors:
             q = self.robot.integrate(q, self.rng.normal(0.0, cfg.noise_q, nv))
         if self.quantise:
             q = np.round(q / cfg.encoder) * cfg.encoder
-        if cfg.noise_qdot:
-            v = v + self.rng.normal(0.0, cfg.noise_qdot, nv)
+        if cfg.noise_v:
+            v = v + self.rng.normal(0.0, cfg.noise_v, nv)
         return q, v
 
 
@@ -121,28 +140,27 @@ def simulate_sampled(
     qdot0: ArrayLike | None = None,
     s0: float | None = None,
     a0: ArrayLike | None = None,
-    duration: float,
-    output_rate: float = 100.0,
-    margin_stop: float = 1e-9,
-    mu_stop: float = 1e-6,
+    duration: float = RunConfig.duration,
+    output_rate: float = RunConfig.output_rate,
+    margin_stop: float = RunConfig.margin_stop,
+    mu_stop: float = RunConfig.mu_stop,
     meta: dict | None = None,
-    joint_limits: str = "flag",
-    max_wall: float | None = None,
-    max_records: int = 200_000,
+    joint_limits: str = RunConfig.joint_limits,
+    max_wall: float | None = RunConfig.max_wall,
+    max_records: int = RunConfig.max_records,
 ) -> Results:
     """A run of ``follower`` stepped at ``nonideal.rate`` Hz under ``nonideal``'s effects, on
     ``plant`` (default: Pinocchio's, scaled by ``nonideal.mass_factor``). ``joint_limits``: "flag"
     the joints that leave their limits (in the summary) or "stop" the run there."""
-    check_joint_limit_mode(joint_limits)
+    RunConfig(duration, output_rate, margin_stop, mu_stop, joint_limits, max_wall, max_records)
     cfg = nonideal
     robot = follower.robot
-    nv = robot.nv
-    check_duration(duration, output_rate)
-    limit = None if cfg.torque_limit is None else np.asarray(cfg.torque_limit, dtype=float)
-    if limit is not None and (limit.shape != (nv,) or np.any(limit <= 0)):
-        raise InvalidParameterError(f"torque_limit must hold {nv} positive values, got {limit}")
+    limit = cfg.limits(robot.effort_limits)
     if plant is None:
-        plant = PinocchioPlant(robot, mass_factor=cfg.mass_factor, substeps=cfg.substeps)
+        plant = PinocchioPlant(robot, mass_factor=cfg.mass_factor)
+    check_period = getattr(plant, "check_period", None)
+    if check_period is not None:
+        check_period(1.0 / cfg.rate)
     follower.reset(q0, qdot0, 0.0, s0, a0)
     follower.check_run(duration)
     check_sampling(follower, cfg.rate)
@@ -192,7 +210,7 @@ def simulate_sampled(
         reason=reason,
         wall_time=time.perf_counter() - wall,
         method=f"sampled {cfg.rate:g} Hz, ZOH, {getattr(plant, 'description', type(plant).__name__)}",
-        nonideal={k: getattr(cfg, k) for k in cfg.__dataclass_fields__},
+        nonideal=cfg.as_dict(),
         **({"plant": dict(plant.report)} if getattr(plant, "report", None) else {}),
     )
     return records.results(info)

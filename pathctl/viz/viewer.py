@@ -29,7 +29,7 @@ import numpy as np
 import pinocchio as pin
 from meshcat.animation import Animation, AnimationClip, AnimationTrack
 
-from pathctl.exceptions import InvalidParameterError, PathctlError
+from pathctl.exceptions import InvalidParameterError
 from pathctl.files import write_text_atomic
 from pathctl.frames import Frame
 from pathctl.frames.orientation import rotation_to_quaternion
@@ -140,38 +140,6 @@ def set_camera(vis: meshcat.Visualizer, points: FloatArray) -> None:
     vis["/Cameras/default/rotated/<object>"].set_property("position", [d, 0.75 * d, d])
 
 
-def robot_for(results: Results, robot: str | None = None, frame: str | None = None) -> Robot:
-    """The robot a results file was computed with: from its scenario (checked against ``robot``
-    when given), or, for results without one (a run made from Python), ``robot`` itself: a URDF
-    path, a shipped name or an example-robot-data name, with its guidance ``frame``."""
-    from pathctl.app.scenario import Scenario
-
-    meta = results.meta
-    if "scenario" in meta and robot is None:
-        model = Scenario(meta["scenario"]).make_robot()
-    elif "scenario" in meta:
-        recorded = str(meta.get("robot"))
-        if robot != recorded and Path(robot).stem != recorded and robot != meta.get("urdf"):
-            raise InvalidParameterError(
-                f"the results were computed with robot {recorded!r}, not {robot!r}; view them with"
-                f" --robot {recorded} (or without --robot)"
-            )
-        model = Scenario(meta["scenario"]).make_robot()
-    elif robot is None:
-        raise PathctlError(
-            "this results file has no scenario in its metadata (a run made from Python): name its"
-            " robot with --robot NAME_OR_URDF (and --frame F for its guidance frame)"
-        )
-    else:
-        model = Robot.load(robot, frame or meta.get("guidance_frame"))
-    if results["q"].shape[1] != model.nq:
-        raise InvalidParameterError(
-            f"the results hold configurations of size {results['q'].shape[1]}, but {model.name}"
-            f" has nq = {model.nq}"
-        )
-    return model
-
-
 def build_playback(
     vis: meshcat.Visualizer,
     results: Results,
@@ -250,27 +218,17 @@ def build_playback(
     return Playback(len(times), sorted(path.lower() for path in anim.clips), anim)
 
 
-def _scene_parts(
-    results: Results, robot: str | None, frame: str | None = None
-) -> tuple[Robot, Curve | None]:
-    from pathctl.app.scenario import Scenario
-
-    model = robot_for(results, robot, frame)
-    curve = Scenario(results.meta["scenario"]).make_curve() if "scenario" in results.meta else None
-    return model, curve
-
-
 def write_html(
     results: Results,
     path: str | Path,
+    model: Robot,
+    curve: Curve | None = None,
     *,
-    robot: str | None = None,
-    frame: str | None = None,
     speed: float = 1.0,
     fps: int = 30,
 ) -> Path:
-    """One self-contained HTML file with the scene and its animation (opens without a server)."""
-    model, curve = _scene_parts(results, robot, frame)
+    """One self-contained HTML file with the scene of ``results`` (the arm ``model`` and the path
+    ``curve``, when known) and its animation; it opens without a server."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     vis = recording_visualizer()
@@ -281,16 +239,15 @@ def write_html(
 
 def serve(
     results: Results,
+    model: Robot,
+    curve: Curve | None = None,
     *,
-    robot: str | None = None,
-    frame: str | None = None,
     speed: float = 1.0,
     fps: int = 30,
     open_browser: bool = False,
     duration: float | None = None,
 ) -> None:
     """Serve the playback on 127.0.0.1 until Ctrl-C (or ``duration`` seconds); prints the URL."""
-    model, curve = _scene_parts(results, robot, frame)
     with meshcat_server() as vis:
         playback = build_playback(vis, results, model, curve, speed=speed, fps=fps)
         hold(vis, f"{playback.frames} frames, {speed:g}x real time", open_browser, duration)

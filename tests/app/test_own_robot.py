@@ -16,9 +16,11 @@ import numpy as np
 import pytest
 
 from pathctl import PathFollower, Robot, simulate
+from pathctl.app.build import make_plant
 from pathctl.app.cli import build_parser, main
 from pathctl.app.compare import cell_reason
 from pathctl.app.scenario import Scenario
+from pathctl.app.schema import RenamedKeyWarning
 from pathctl.control import ConstantPace
 from pathctl.control.gains import auto_damping, velocity_loop_rate
 from pathctl.control.joint_limits import LimitBarrier
@@ -268,12 +270,13 @@ def test_sampled_rate_too_slow_for_the_damping_says_why():
         Scenario.load("panda-helix", over).run()
     faster = Scenario.load("panda-helix", [*over, "nonideal.rate=4000.0"]).run()
     assert faster.status == "completed" and np.isfinite(faster["u"]).all()
+    robot = Robot.load("panda")
     assert (
-        Scenario.load("panda-helix", [*over, "nonideal.substeps=5"])
-        .nonideal(Robot.load("panda"))
-        .substeps
-        == 5
+        make_plant(Scenario.load("panda-helix", [*over, "plant.substeps=5"]), robot).substeps == 5
     )
+    with pytest.warns(RenamedKeyWarning, match=r"\[nonideal\] substeps is now \[plant\] substeps"):
+        old = Scenario.load("panda-helix", [*over, "nonideal.substeps=5"])
+    assert make_plant(old, robot).substeps == 5
 
 
 # -- messages -------------------------------------------------------------------------------
@@ -298,7 +301,7 @@ def test_messages_read_right():
 
 
 def test_singular_or_projectionless_starts_name_the_non_orthogonal_way_out():
-    far = ["initial.q=[0.0, -0.6601, 1.8]", "initial.s=3.1573"]  # κ d2 = 2.25 > 1 (eq. 36)
+    far = ["initial.q=[0.0, -0.6601, 1.8]", "initial.start=3.1573"]  # κ d2 = 2.25 > 1 (eq. 36)
     with pytest.raises(InvalidParameterError, match='orthogonal singularity.*"non-orthogonal"'):
         Scenario.load("default", far).build()
     Scenario.load("default", [*far, 'control.formulation="non-orthogonal"']).build()
@@ -308,7 +311,7 @@ def test_singular_or_projectionless_starts_name_the_non_orthogonal_way_out():
         "default",
         [
             "initial.q=[0.0, -0.8, 3.1]",
-            'initial.s="nearest"',
+            'initial.start="nearest"',
             'control.formulation="non-orthogonal"',
         ],
     ).build()

@@ -6,8 +6,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
 from pathctl.app.registry import PATHS, REGISTRIES, REQUIRED, Key
+
 from pathctl.app.scenario import SCHEMA, Scenario, scenario_names
 from pathctl.exceptions import InvalidParameterError, UnknownNameError
 from pathctl.paths import Line

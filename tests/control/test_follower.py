@@ -39,7 +39,7 @@ def stepped(follower: PathFollower, rate: float, duration: float) -> tuple[np.nd
 
 
 def test_stepping_converges_to_the_continuous_loop_at_first_order():
-    follower = PathFollower.from_scenario("default")
+    follower = pathctl.Scenario.load("default").follower()
     exact = simulate(follower, duration=2.0, rtol=1e-11, atol=1e-13)
     q_ref, s_ref = exact["q"][-1], exact["s"][-1]
     errors = []
@@ -52,7 +52,7 @@ def test_stepping_converges_to_the_continuous_loop_at_first_order():
 
 
 def test_rates_matches_step_and_leaves_the_state_alone():
-    f = PathFollower.from_scenario("paper-adaptive-bishop")
+    f = pathctl.Scenario.load("paper-adaptive-bishop").follower()
     q, v = f.q0, np.array([0.1, 0.0, -0.2])
     first = f.step(0.0, q, v)
     s, a = f.s, f.a_hat
@@ -70,7 +70,7 @@ def test_a_velocity_controlled_arm_converges_at_the_kinematic_rate():
     """Ideal joint-velocity interface: the arm moves at qdot_ref held over each 2 ms period (and
     reports that velocity). Then ė_ξ = -K_k e_ξ (eq. 43 with ė_q = 0): |e_ξ| decays like
     exp(-0.5 t) to sampling accuracy."""
-    f = PathFollower.from_scenario("default")
+    f = pathctl.Scenario.load("default").follower()
     robot, dt = f.robot, 1.0 / 500.0
     q, v = f.q0, np.zeros(robot.nv)
     f.reset(q)
@@ -150,7 +150,7 @@ def test_reset_rules_and_readable_state(rtr, tmp_path):
     np.testing.assert_array_equal(f.q0, Q0)
     toml = tmp_path / "own.toml"
     toml.write_text('extends = "default"\n[control]\nKk = 1.0\n')
-    g = PathFollower.from_scenario(str(toml))
+    g = pathctl.Scenario.load(str(toml)).follower()
     np.testing.assert_allclose(g.kinematic.Kk, np.eye(3))
-    h = PathFollower.from_scenario(pathctl.Scenario.load("default"))
+    h = pathctl.Scenario.load("default").follower()
     np.testing.assert_array_equal(h.q0, Q0)

@@ -21,7 +21,7 @@ def test_converges_from_a_start_the_orthogonal_formulations_refuse():
         with pytest.raises(ProjectionError, match="no orthogonal projection"):
             Scenario.load(
                 "rtr-helix-nonorthogonal",
-                [f'control.formulation="{form}"', 'initial.s="projection"'],
+                [f'control.formulation="{form}"', 'initial.start="projection"'],
             ).build()
     r = Scenario.load("rtr-helix-nonorthogonal").run()
     assert r.status == "completed"
@@ -35,7 +35,7 @@ def test_converges_from_a_start_the_orthogonal_formulations_refuse():
 
 
 def test_beyond_the_orthogonal_bound():
-    over = ["initial.q=[0.0, -0.6601, 1.8]", "initial.s=3.1573"]
+    over = ["initial.q=[0.0, -0.6601, 1.8]", "initial.start=3.1573"]
     with pytest.raises(InvalidParameterError, match="orthogonal singularity"):
         Scenario.load("default", over).build()  # κ d2 = 2.25 > 1
     r = Scenario.load("default", over + ['control.formulation="non-orthogonal"']).run()
@@ -52,7 +52,7 @@ def test_on_the_path_the_formulations_agree():
             "default",
             [
                 f'control.formulation="{form}"',
-                "initial.s=0.0",
+                "initial.start=0.0",
                 f"initial.q={q0.tolist()}",
                 "simulation.duration=5.0",
             ],
@@ -66,7 +66,7 @@ def test_on_the_path_the_formulations_agree():
     with pytest.raises(InvalidParameterError, match="orthogonal singularity"):
         Scenario.load(
             "default",
-            ['control.formulation="on-path"', "initial.s=0.0", f"initial.q={q0.tolist()}"],
+            ['control.formulation="on-path"', "initial.start=0.0", f"initial.q={q0.tolist()}"],
         ).build()
 
 

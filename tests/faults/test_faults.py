@@ -81,7 +81,7 @@ def test_view_listens_on_loopback_only_and_leaves_nothing(short_run, tmp_path, s
 
 
 def test_static_pages_need_no_server(short_run, tmp_path):
-    from pathctl.viz.viewer import write_html
+    from pathctl.app.scene import write_html
 
     before = children(os.getpid())
     write_html(Results.load(short_run), tmp_path / "a.html")

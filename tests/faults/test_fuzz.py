@@ -10,9 +10,9 @@ from contextlib import redirect_stderr, redirect_stdout
 
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+from pathctl.app.registry import REGISTRIES
 
 from pathctl.app.cli import main
-from pathctl.app.registry import REGISTRIES
 from pathctl.app.scenario import SCHEMA, Scenario, _merge, _read
 from pathctl.exceptions import PathctlError
 

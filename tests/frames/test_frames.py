@@ -50,7 +50,8 @@ def test_serret_frenet_closed_form(helix):
 )
 def test_bishop_closed_form_on_helix(helix, variant, theta0):
     """N1 = cos θ N - sin θ B and N2 = sin θ N + cos θ B with θ = τ s + θ0."""
-    f = make_frame(variant, helix, span=SPAN, angle=math.pi / 3)(S)
+    options = {"angle": math.pi / 3} if variant == "bishop-arbitrary" else {}
+    f = make_frame(variant, helix, span=SPAN, **options)(S)
     cf = helix_closed_form(S)
     th = (cf["tau"] * S + theta0)[:, None]
     n1 = np.cos(th) * cf["N"] - np.sin(th) * cf["B"]
@@ -307,7 +308,8 @@ def test_scalar_fast_path_equals_the_vectorized_one(variant, curve_name):
     if variant == "bishop":  # Serret–Frenet is undefined at the inflection: an explicit N1(s0)
         frame = Bishop(curve, span=span)
     else:
-        frame = make_frame(variant, curve, span=span, angle=0.4)
+        options = {"angle": 0.4} if variant == "bishop-arbitrary" else {}
+        frame = make_frame(variant, curve, span=span, **options)
     for s in np.linspace(span[0], span[1], 37):
         a, b = frame.at(float(s)), frame(s)
         np.testing.assert_allclose(a.S, b.S, atol=1e-14)

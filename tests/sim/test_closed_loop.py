@@ -145,7 +145,7 @@ def test_every_shipped_scenario_builds():
         (["control.Kk=-0.5"], InvalidParameterError, r"Kk = -0.5 is not a positive"),
         (["control.Kd=[100.0, 0.0, 100.0]"], InvalidParameterError, "positive definite"),
         (
-            ["initial.q=[0.0, -0.8, 0.0]", "initial.s=0.0"],
+            ["initial.q=[0.0, -0.8, 0.0]", "initial.start=0.0"],
             InvalidParameterError,
             "kinematic singularity",
         ),
@@ -156,7 +156,7 @@ def test_every_shipped_scenario_builds():
         ),
         (
             [
-                "initial.s=0.0",
+                "initial.start=0.0",
                 'control.formulation="on-path"',
                 "initial.q=[0.0, -0.8660254037844386, 2.0943951023931957]",
             ],

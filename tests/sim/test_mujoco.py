@@ -155,13 +155,13 @@ def test_bad_plant_settings_are_refused():
 
 
 def test_scenarios_converge_on_mujoco_and_play_back(tmp_path):
-    from pathctl.viz.viewer import write_html
+    from pathctl.app.scene import write_html
 
     rtr = Scenario.load("default", ['plant.engine="mujoco"']).run()
     assert rtr.status == "completed" and np.linalg.norm(rtr["e_xi"][-1]) < 1e-6
     assert rtr.meta["plant"]["engine"] == "mujoco"
     pose_mj = Scenario.load(
-        "panda-helix-pose", ['plant.engine="mujoco"', "plant.damping=0.0"]
+        "panda-helix-pose", ['plant.engine="mujoco"', "plant.joint_damping=0.0"]
     ).run()
     pose_pin = Scenario.load("panda-helix-pose", ["nonideal.enabled=true"]).run()
     e_mj, e_pin = (np.linalg.norm(r["e_xi"][-1]) for r in (pose_mj, pose_pin))

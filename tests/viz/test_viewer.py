@@ -20,10 +20,10 @@ from matplotlib.image import imread
 
 from pathctl.app.cli import main
 from pathctl.app.scenario import Scenario
+from pathctl.app.scene import write_html
 from pathctl.exceptions import InvalidParameterError
 from pathctl.paths import Helix
 from pathctl.sim.results import Results
-from pathctl.viz.viewer import write_html
 
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 
@@ -159,7 +159,8 @@ def test_frames_scene(tmp_path):
 
 
 def test_pose_run_draws_the_tool_frame():
-    from pathctl.viz.viewer import build_playback, meshcat_server, robot_for
+    from pathctl.app.scene import robot_for
+    from pathctl.viz.viewer import build_playback, meshcat_server
 
     res = Scenario.load("ur5-helix-pose", ["simulation.duration=0.5"]).run()
     curve = Scenario(res.meta["scenario"]).make_curve()
@@ -180,11 +181,12 @@ def test_keyframes_match_meshcat_per_frame_transforms(rtr_run):
     import pinocchio as pin
     from meshcat.animation import Animation
 
+    from pathctl.app.scene import scene_for
     from pathctl.viz.static import recording_visualizer
-    from pathctl.viz.viewer import _scene_parts, build_playback
+    from pathctl.viz.viewer import build_playback
 
     results = Results.load(rtr_run)
-    robot, curve = _scene_parts(results, None)
+    robot, curve = scene_for(results, None)
     vis = recording_visualizer()
     playback = build_playback(vis, results, robot, curve, fps=10)
     anim = Animation(default_framerate=10)
@@ -223,11 +225,12 @@ def test_commands_are_packed_as_meshcat_packs_them(rtr_run):
     of a scene: meshes, typed arrays (extensions), properties and the animation."""
     import umsgpack
 
+    from pathctl.app.scene import scene_for
     from pathctl.viz.static import pack, recording_visualizer
-    from pathctl.viz.viewer import _scene_parts, build_playback
+    from pathctl.viz.viewer import build_playback
 
     results = Results.load(rtr_run)
-    robot, curve = _scene_parts(results, None)
+    robot, curve = scene_for(results, None)
     vis = recording_visualizer()
     sent = []
     window_send = vis.window.send

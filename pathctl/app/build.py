@@ -1,0 +1,188 @@
+"""A scenario turned into the objects of a run, and the run itself.
+
+:func:`build` makes the robot, the path, the pace, the frame and the follower from the completed
+sections, each from the config its component owns (:func:`pathctl.app.schema.of`), and makes every
+check that can be made before integrating: names, gains, the start's distance to the orthogonal
+singularity, the Jacobian at the start, the plant against the control period, and the reach of the
+path over the run. :func:`run` simulates what it built.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from pathctl.app.schema import StartPosture, Switches, of
+from pathctl.control import (
+    DYNAMICS,
+    PACES,
+    FollowerConfig,
+    KinematicConfig,
+    PathFollower,
+    frame_span,
+)
+from pathctl.control.follower import check_start_limits, search_window, start_arc_length
+from pathctl.exceptions import InvalidParameterError
+from pathctl.frames import FRAMES, Frame
+from pathctl.paths import PATHS, Curve, Placement
+from pathctl.robot import Robot, RobotConfig, load_robot
+from pathctl.sim import PLANTS, IntegratorConfig, NonIdeal, Results, RunConfig, simulate
+
+if TYPE_CHECKING:
+    from pathctl.app.scenario import Scenario
+
+
+@dataclass
+class Built:
+    """A scenario turned into objects, ready to simulate."""
+
+    robot: Robot
+    curve: Curve
+    frame: Frame
+    follower: PathFollower
+    qdot0: np.ndarray
+    s0: float
+    a0: np.ndarray | None
+    run: RunConfig
+    integrator: IntegratorConfig
+    pace_report: dict[str, Any]
+
+    @property
+    def settings(self) -> dict[str, Any]:
+        """The keyword arguments of :func:`~pathctl.sim.simulate` for this run."""
+        return {**self.run.as_dict(), **self.integrator.as_dict()}
+
+
+def make_robot(scenario: Scenario) -> Robot:
+    """The ``[robot]`` section's arm."""
+    return load_robot(of(scenario["robot"], RobotConfig))
+
+
+def make_curve(scenario: Scenario) -> Curve:
+    """The ``[path]`` section's curve, placed by its offset."""
+    c = scenario["path"]
+    kind = PATHS[c["type"]]
+    return of(c, Placement).place(kind.build(of(c, kind.config)))
+
+
+def _kind(registry: Any, section: dict[str, Any]) -> Any:
+    kind = registry[section[registry.selector]]
+    return kind, of(section, kind.config)
+
+
+def build(scenario: Scenario) -> Built:
+    """Objects for the run, after every check that can be made before integrating; the follower is
+    reset at the scenario's start."""
+    robot = make_robot(scenario)
+    curve = make_curve(scenario)
+    ini, sim = scenario["initial"], scenario["simulation"]
+    posture: StartPosture = of(ini, StartPosture)
+    follow: FollowerConfig = of({**ini, **sim, **scenario["nonideal"]}, FollowerConfig)
+    if not scenario["nonideal"]["enabled"]:  # the guard acts in stepped loops only
+        follow = follow.replace(guard_margin=0.0, guard_stop=0.0)
+    run_cfg, integrator = of(sim, RunConfig), of(sim, IntegratorConfig)
+    q0 = robot.normalize(posture.q if posture.q is not None else robot.neutral())
+    qdot0 = robot.check_v(posture.v if posture.v is not None else np.zeros(robot.nv), "v")
+    if posture.place:  # start on the path: inverse kinematics from q0 to r(s0), s0 a number
+        if isinstance(follow.start, str):
+            raise InvalidParameterError("[initial] place = true needs a numeric [initial] start")
+        from pathctl.control.toppra_pace import path_ik
+
+        q0 = path_ik(robot, curve, np.array([float(follow.start)]), q0)[0]
+    check_start_limits(robot, q0)
+    window = search_window(curve, follow.window)
+    s0 = start_arc_length(curve, robot.position(q0), follow.start, window)
+    kind, pace_cfg = _kind(PACES, scenario["pace"])
+    pace, pace_report = kind.build(pace_cfg, robot, curve, s0, q0)
+    kind, frame_cfg = _kind(FRAMES, scenario["frame"])
+    from pathctl.frames.variants import make_frame
+
+    span = frame_span(curve, s0, pace, run_cfg.duration)
+    frame = make_frame(kind.name, curve, s0=s0, span=span, **frame_cfg.as_dict())
+    kind, law_cfg = _kind(DYNAMICS, scenario["control"])
+    dynamic, a0 = kind.build(law_cfg, robot, q0)
+    follower = PathFollower(
+        robot,
+        curve,
+        frame,
+        pace=pace,
+        dynamic=dynamic,
+        q0=q0,
+        a0=a0,
+        **{**follow.replace(start=s0).as_dict(), "window": list(window)},
+        **of(scenario["control"], KinematicConfig).as_dict(),
+    )
+    follower.reset(q0, qdot0)  # refuses a start at a kinematic or orthogonal singularity
+    follower.check_run(run_cfg.duration)  # refuses a pace that leaves an open path
+    plant_section = scenario["plant"]
+    if plant_section["engine"] != PLANTS.default or scenario["nonideal"]["enabled"]:
+        _, plant_cfg = _kind(PLANTS, plant_section)
+        check = getattr(plant_cfg, "check_period", None)
+        if check is not None:
+            try:
+                check(1.0 / float(scenario["nonideal"]["rate"]))
+            except InvalidParameterError as exc:
+                raise InvalidParameterError(f"[plant] {exc}") from None
+    if of(sim, Switches).check_reach:
+        check_reach(robot, curve, q0, pace, run_cfg.duration)
+    return Built(robot, curve, frame, follower, qdot0, s0, a0, run_cfg, integrator, pace_report)
+
+
+def check_reach(robot: Robot, curve: Curve, q0: Any, pace: Any, duration: float) -> None:
+    """Every point r(s_d) of the run, sampled every 2 cm or closer, is within the reach of the
+    guidance point inside the joint limits (:func:`pathctl.robot.reach.reach`: IK continued along
+    the path plus random restarts); otherwise refuse with the true gap."""
+    from pathctl.robot.reach import reach
+
+    lo, hi = pace.span(duration)
+    lo, hi = max(lo, curve.s_min), min(hi, curve.s_max)
+    samples = int(np.clip(math.ceil((hi - lo) / 0.02) + 1, 24, 400))
+    s = np.linspace(lo, hi, samples)
+    found = reach(robot, curve(s), q0, tol=1e-6, first_gap=True)
+    i = len(found.gaps) - 1
+    if found.gaps[i] >= 1e-6:
+        raise InvalidParameterError(
+            f"the path leaves the reach of {robot.name}: r(s) = "
+            f"{np.round(found.points[i], 4).tolist()} at s = {s[i]:.4g} m is {found.gaps[i]:.3g} m"
+            " from the nearest point the guidance point reaches within the joint limits; move"
+            " the path ([path] offset), shorten the run, or skip this check with"
+            " [simulation] check_reach = false"
+        )
+
+
+def nonideal(scenario: Scenario) -> NonIdeal | None:
+    """The [nonideal] section's effects, or None when disabled."""
+    c = scenario["nonideal"]
+    return of(c, NonIdeal) if c["enabled"] else None
+
+
+def make_plant(scenario: Scenario, robot: Robot, mass_factor: float = 1.0) -> Any:
+    """The [plant] section's plant for ``robot``, checked against the [nonideal] rate."""
+    kind, config = _kind(PLANTS, scenario["plant"])
+    return kind.build(config, robot, mass_factor, 1.0 / float(scenario["nonideal"]["rate"]))
+
+
+def run(scenario: Scenario, progress: bool = False) -> Results:
+    """Build and simulate; the results' metadata holds the resolved scenario. A sampled run
+    ([nonideal] enabled, or a plant other than the controller's own model) steps the follower at
+    the [nonideal] rate; the continuous one integrates it."""
+    built = build(scenario)
+    meta = {
+        "scenario": scenario.config,
+        "scenario_name": scenario.name,
+        "frame_variant": scenario["frame"]["variant"],
+        "pace": built.pace_report,
+    }
+    effects = nonideal(scenario)
+    start = {"qdot0": built.qdot0, "s0": built.s0, "a0": built.a0, "meta": meta}
+    sampled = scenario["plant"]["engine"] != PLANTS.default or effects is not None
+    if not sampled:
+        return simulate(built.follower, progress=progress, **start, **built.settings)
+    from pathctl.sim import simulate_sampled
+
+    effects = effects or NonIdeal(rate=float(scenario["nonideal"]["rate"]))
+    plant = make_plant(scenario, built.robot, effects.mass_factor)
+    return simulate_sampled(built.follower, effects, plant=plant, **start, **built.run.as_dict())

@@ -1,0 +1,221 @@
+"""The scenario schema, composed from the configs the components own.
+
+A scenario file has sections; each section's keys are the settings of one or more configs
+(:mod:`pathctl.config`) declared beside the components that use them, and a section with a
+registry adds the settings of the kind its selector chooses (``[path] type``, ``[control]
+dynamic``, ``[plant] engine``...). Nothing here declares a default or a check of its own, except for
+the few keys only the application uses (:class:`StartPosture`, :class:`Switches`). Keys renamed in
+this release are still read, with a warning (:data:`RENAMED`).
+"""
+
+from __future__ import annotations
+
+import warnings
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+from pathctl.config import REQUIRED, Config, Flag, Registry, Setting, Text, Vector, setting
+from pathctl.control import DYNAMICS, PACES, FollowerConfig, KinematicConfig
+from pathctl.exceptions import InvalidParameterError, UnknownNameError
+from pathctl.frames import FRAMES
+from pathctl.paths import PATHS, Placement
+from pathctl.robot import RobotConfig
+from pathctl.sim import PLANTS, IntegratorConfig, NonIdeal, RunConfig
+
+
+@dataclass(frozen=True)
+class StartPosture(Config):
+    """The arm's state at t = 0 (the application builds the follower's reset from it)."""
+
+    what = "the start"
+    q: list[float] | None = setting(
+        None, unit="rad | m", doc="q(0) (default: the neutral configuration)", check=Vector()
+    )
+    v: list[float] | None = setting(
+        None, unit="rad/s | m/s", doc="q̇(0) (default zeros)", check=Vector()
+    )
+    place: bool = setting(
+        False, doc="start on the path: q(0) by inverse kinematics to r(s(0))", check=Flag()
+    )
+
+
+@dataclass(frozen=True)
+class Switches(Config):
+    """What the application does around a run."""
+
+    what = "the run"
+    enabled: bool = setting(
+        False,
+        doc="run the digital controller (sampled) instead of the continuous one",
+        check=Flag(),
+    )
+    check_reach: bool = setting(
+        True, doc="refuse a path that leaves the arm's reach (before running)", check=Flag()
+    )
+
+
+@dataclass(frozen=True)
+class Part:
+    """The settings of ``config`` that a section holds: ``names``, or all of them."""
+
+    config: type[Config]
+    names: tuple[str, ...] | None = None
+
+    def settings(self) -> list[Setting]:
+        chosen = self.names or tuple(self.config.names())
+        return [s for s in self.config.settings() if s.name in chosen]
+
+
+@dataclass(frozen=True)
+class Section:
+    """One section of a scenario: its fixed keys (``parts``) and, if it has one, the registry whose
+    kind its selector key chooses."""
+
+    name: str
+    parts: tuple[Part, ...] = ()
+    registry: Registry | None = None
+
+    @property
+    def where(self) -> str:
+        return f"[{self.name}]"
+
+    def selector(self) -> Setting | None:
+        """The selector key as a setting (its default is the registry's)."""
+        r = self.registry
+        if r is None:
+            return None
+        doc = f"the {r.what}: " + ", ".join(f'"{n}"' for n in r.names())
+        return Setting(r.selector, r.default, "-", doc, Text())
+
+    def fixed(self) -> list[Setting]:
+        """The keys every scenario's section has, whatever kind it chooses."""
+        own = [s for p in self.parts for s in p.settings()]
+        sel = self.selector()
+        return ([sel] if sel else []) + own
+
+    def complete(self, given: Mapping[str, Any]) -> dict[str, Any]:
+        """``given`` checked and completed with defaults; a key that is not a setting of the
+        section (or of its chosen kind) is refused with the valid ones."""
+        where = self.where
+        kind = None
+        if self.registry is not None:
+            kind = self.registry[given.get(self.registry.selector, self.registry.default)]
+        fixed = [s.name for s in self.fixed()]
+        own = kind.key_names if kind else []
+        for key, value in given.items():
+            if key in fixed or key in own:
+                continue
+            if kind is not None and value is None:  # a completed config of an older pathctl
+                continue
+            label = f"key of {where}"
+            if kind is not None:
+                label += f" for {self.registry.selector} = {kind.name!r}"  # type: ignore[union-attr]
+                others = [k.name for k in self.registry if key in k.key_names]  # type: ignore[union-attr]
+                if others:
+                    raise InvalidParameterError(
+                        f"{where} {key} is a setting of {self.registry.selector} ="  # type: ignore[union-attr]
+                        f" {others[0]!r}, not of {kind.name!r}; valid here: {', '.join(fixed + own)}"
+                    )
+            raise UnknownNameError(label, key, fixed + own)
+        out: dict[str, Any] = {}
+        if kind is not None:
+            out[self.registry.selector] = kind.name  # type: ignore[union-attr]
+        for part in self.parts:
+            names = [s.name for s in part.settings()]
+            config = part.config.from_mapping({k: given[k] for k in names if k in given}, where)
+            out.update({k: getattr(config, k) for k in names})
+        if kind is not None:
+            values = {k: given[k] for k in own if k in given and given[k] is not None}
+            out.update(kind.config.from_mapping(values, where).as_dict())
+        return out
+
+
+_FOLLOWER_START = Part(FollowerConfig, ("start", "window"))
+_FOLLOWER_CHECKS = Part(FollowerConfig, ("margin_start", "mu_start"))
+_FOLLOWER_GUARD = Part(FollowerConfig, ("guard_margin", "guard_stop"))
+
+#: The sections of a scenario, in the order the reference lists them.
+SECTIONS: dict[str, Section] = {
+    s.name: s
+    for s in (
+        Section("robot", (Part(RobotConfig),)),
+        Section("path", (Part(Placement),), PATHS),
+        Section("frame", (), FRAMES),
+        Section("control", (Part(KinematicConfig),), DYNAMICS),
+        Section("pace", (), PACES),
+        Section("initial", (Part(StartPosture), _FOLLOWER_START)),
+        Section("nonideal", (Part(Switches, ("enabled",)), Part(NonIdeal), _FOLLOWER_GUARD)),
+        Section("plant", (), PLANTS),
+        Section(
+            "simulation",
+            (
+                Part(RunConfig),
+                Part(IntegratorConfig),
+                _FOLLOWER_CHECKS,
+                Part(Switches, ("check_reach",)),
+            ),
+        ),
+    )
+}
+#: The top-level keys of a scenario.
+TOP_LEVEL = ("name", "description", "extends")
+
+#: Keys renamed in this release, (section, old) -> (section, new): read with a warning.
+RENAMED: dict[tuple[str, str], tuple[str, str]] = {
+    ("initial", "s"): ("initial", "start"),
+    ("initial", "qdot"): ("initial", "v"),
+    ("nonideal", "noise_qdot"): ("nonideal", "noise_v"),
+    ("nonideal", "substeps"): ("plant", "substeps"),
+    ("plant", "damping"): ("plant", "joint_damping"),
+}
+
+
+class RenamedKeyWarning(FutureWarning):
+    """A scenario used a key under its old name; it still works in this release."""
+
+
+def renamed(cfg: dict[str, Any]) -> dict[str, Any]:
+    """``cfg`` with the keys of :data:`RENAMED` moved to their new names (a warning for each)."""
+    for (section, old), (to_section, new) in RENAMED.items():
+        table = cfg.get(section)
+        if not isinstance(table, dict) or old not in table:
+            continue
+        value = table.pop(old)
+        target = cfg.setdefault(to_section, {})
+        if new in target and target[new] != value:
+            raise InvalidParameterError(
+                f"[{section}] {old} is the old name of [{to_section}] {new}: give only the new one"
+            )
+        target[new] = value
+        warnings.warn(
+            f"[{section}] {old} is now [{to_section}] {new}; the old name is read until the next"
+            " release",
+            RenamedKeyWarning,
+            stacklevel=3,
+        )
+    return cfg
+
+
+def complete(cfg: Mapping[str, Any]) -> dict[str, Any]:
+    """A whole scenario checked and completed: top-level texts, then every section."""
+    cfg = renamed({k: dict(v) if isinstance(v, dict) else v for k, v in cfg.items()})
+    out: dict[str, Any] = {}
+    for key, value in cfg.items():
+        if key in TOP_LEVEL:
+            if not (isinstance(value, str) and value):
+                raise InvalidParameterError(f"{key} = {value!r} is not a non-empty text")
+            out[key] = value
+        elif key not in SECTIONS:
+            raise UnknownNameError("scenario section", key, [*TOP_LEVEL, *SECTIONS])
+        elif not isinstance(value, dict):
+            raise InvalidParameterError(f"scenario section [{key}] must be a table")
+    for name, section in SECTIONS.items():
+        out[name] = section.complete(cfg.get(name, {}))
+    return out
+
+
+def of(values: Mapping[str, Any], config: type[Config]) -> Any:
+    """The ``config`` made from the keys of a completed section that are its settings."""
+    names = config.names()
+    return config(**{k: v for k, v in values.items() if k in names and v is not REQUIRED})

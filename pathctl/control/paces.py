@@ -1,0 +1,92 @@
+"""The pace kinds by name (:data:`PACES`), each with its config: what ``[pace] type`` chooses.
+
+A builder takes (config, robot, path, s0, q0) and returns (pace, report): the :class:`Pace` starting
+at s0 (m) and a small dict for the run's metadata. ``make_pace("trapezoid", robot, path, s0, q0,
+length=1.0, v_max=0.2, a_max=0.5)`` builds one in Python with the same defaults and checks.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from pathctl.config import Config, Number, Registry, setting
+from pathctl.control.pace import (
+    LENGTH,
+    ConstantConfig,
+    ConstantPace,
+    Pace,
+    SCurvePace,
+    TrapezoidConfig,
+    TrapezoidPace,
+)
+from pathctl.exceptions import InvalidParameterError
+from pathctl.paths import Curve
+from pathctl.robot import Robot
+
+#: Pace kinds by name; builders take (config, robot, path, s0, q0) -> (pace, report).
+PACES: Registry[tuple[Pace, dict[str, Any]]] = Registry("pace type", "type", "constant")
+
+
+@dataclass(frozen=True)
+class ToppraConfig(Config):
+    """Time-optimal under the URDF's velocity and effort limits (:mod:`pathctl.control.toppra_pace`)."""
+
+    what = "a toppra pace"
+    length: float = LENGTH
+    factor: float = setting(
+        0.9, doc="fraction of the limits used", check=Number(0, 1, open_lo=True)
+    )
+
+
+def make_pace(kind: str, robot: Robot, path: Curve, s0: float, q0: Any, **settings: Any) -> Pace:
+    """The pace ``kind`` of :data:`PACES` from its settings, starting at s0 (m) with the arm at q0."""
+    return PACES.build(kind, robot, path, s0, np.asarray(q0, dtype=float), **settings)[0]
+
+
+def _end(length: float, path: Curve, s0: float) -> float:
+    s_end = s0 + float(length)
+    if s_end > path.s_max:
+        raise InvalidParameterError(
+            f"length = {length:g} m takes s to {s_end:.4g} m, past the path's end at"
+            f" {path.s_max:.4g} m"
+        )
+    return s_end
+
+
+@PACES.register("constant", "s_d = s(0) + ṡ_d t (eq. 58)", ConstantConfig)
+def _constant(
+    c: ConstantConfig, robot: Robot, path: Curve, s0: float, q0: Any
+) -> tuple[Pace, dict]:
+    return ConstantPace(float(c.sdot), s0), {"type": "constant"}
+
+
+@PACES.register(
+    "trapezoid",
+    "rest to rest with a trapezoidal speed profile (jerk-limited S-curve with jerk)",
+    TrapezoidConfig,
+)
+def _trapezoid(
+    c: TrapezoidConfig, robot: Robot, path: Curve, s0: float, q0: Any
+) -> tuple[Pace, dict]:
+    s_end = _end(c.length, path, s0)
+    pace: Pace = TrapezoidPace(
+        s0, s_end, float(c.v_max), float(c.a_max), float(c.dwell), bool(c.back)
+    )
+    if c.jerk is not None:
+        pace = SCurvePace(pace, float(c.jerk))  # type: ignore[arg-type]
+    label = "trapezoid" if c.jerk is None else "s-curve"
+    return pace, {"type": label, "maneuver_time": pace.duration}  # type: ignore[attr-defined]
+
+
+@PACES.register(
+    "toppra", "time-optimal under the URDF's velocity and effort limits (toppra)", ToppraConfig
+)
+def _toppra(c: ToppraConfig, robot: Robot, path: Curve, s0: float, q0: Any) -> tuple[Pace, dict]:
+    from pathctl.control.toppra_pace import time_optimal_pace
+
+    s_end = _end(c.length, path, s0)
+    pace, report = time_optimal_pace(robot, path, s0, s_end, q0, factor=float(c.factor))
+    return pace, {"type": "toppra", **report}
