@@ -294,8 +294,9 @@ class SettingError(InvalidParameterError):
         return SettingError(self.template, where)
 
 
-def check_value(name: str, value: Any, check: Check | None) -> None:
-    """Refuse ``value`` for the setting ``name`` unless ``check`` accepts it (None passes)."""
+def check_value(name: str, value: Any, check: Check | None, meaning: str = "") -> None:
+    """Refuse ``value`` for the setting ``name`` unless ``check`` accepts it (None passes); the
+    message ends with the setting's ``meaning`` when given."""
     if check is None or value is None:
         return
     value = plain(value)
@@ -304,6 +305,7 @@ def check_value(name: str, value: Any, check: Check | None) -> None:
         shown = repr(value)
         shown = shown if len(shown) <= 60 else shown[:57] + "..."
         text = f"{name} = {shown} {problem}: give {check.describe()}"
+        text += f" ({meaning})" if meaning else ""
         raise SettingError("{where}" + text.replace("{", "{{").replace("}", "}}"))
 
 
@@ -328,6 +330,11 @@ class Setting:
     unit: str
     doc: str
     check: Check | None
+
+    @property
+    def meaning(self) -> str:
+        """The doc and unit, as a message ends with them."""
+        return self.doc + (f", {self.unit}" if self.unit != "-" else "")
 
     @property
     def required(self) -> bool:
@@ -359,7 +366,7 @@ class Config:
             raise SettingError(esc.replace("\0", "{where}"))
         for s in self.settings():
             value = getattr(self, s.name)
-            check_value(s.name, value, s.check)
+            check_value(s.name, value, s.check, s.meaning)
             if isinstance(value, (np.ndarray, tuple, np.generic)):
                 object.__setattr__(self, s.name, plain(value))
         self.validate()
@@ -385,7 +392,13 @@ class Config:
     def check(cls, name: str, value: Any) -> Any:
         """Run the check of the setting ``name`` on ``value`` alone; returns ``value``."""
         meta = cls.__dataclass_fields__[name].metadata  # type: ignore[attr-defined]
-        check_value(name, value, meta.get("check"))
+        unit = meta.get("unit", "-")
+        check_value(
+            name,
+            value,
+            meta.get("check"),
+            meta.get("doc", "") + (f", {unit}" if unit != "-" else ""),
+        )
         return value
 
     @classmethod

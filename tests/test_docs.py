@@ -8,25 +8,23 @@ import sys
 from pathlib import Path
 
 import pytest
-from pathctl.app.registry import REGISTRIES
 
 from pathctl.app.cli import build_parser
 from pathctl.app.reference import cli_reference, scenario_reference
-from pathctl.app.scenario import SCHEMA
+from pathctl.app.schema import SECTIONS
 
 DOCS = Path(__file__).resolve().parent.parent / "docs"
 
 
 def test_scenario_reference_lists_every_key_and_kind():
     text = scenario_reference()
-    for section, keys in SCHEMA.items():
-        assert f"## [{section}]" in text
-        for key in keys:
-            assert f"| `{key}` |" in text
-    for registry in REGISTRIES.values():
-        for kind in registry.kinds.values():
-            assert f'### {registry.selector} = "{kind.name}"' in text
-            for key in kind.keys:
+    for name, section in SECTIONS.items():
+        assert f"## [{name}]" in text
+        for key in section.fixed():
+            assert f"| `{key.name}` |" in text
+        for kind in section.registry or ():
+            assert f'### {section.registry.selector} = "{kind.name}"' in text
+            for key in kind.config.settings():
                 assert f"| `{key.name}` |" in text
     assert "a number > 0" in text  # the accepted values come from the keys' checks
 

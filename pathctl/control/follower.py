@@ -515,8 +515,8 @@ class PathFollower:
         bound = path.s_max if end == "end" else path.s_min
         raise InvalidParameterError(
             f"the pace takes s_d past the path's {end} (s = {bound:.4g} m) at t = {t_off:.4g} s of"
-            f' the {duration:g} s run; use a pace that stops there ([pace] type = "trapezoid" or'
-            f' "toppra" with length <= {abs(bound - self._s_start):.4g} m), or a duration of at'
+            f' the {duration:g} s run; use a pace that stops there (a "trapezoid" or'
+            f' "toppra" pace with length <= {abs(bound - self._s_start):.4g} m), or a duration of at'
             f" most {t_off:.4g} s"
         )
 

@@ -186,7 +186,9 @@ class BSplineConfig(Config):
         doc="control points [[x, y, z], ...], or a data file like waypoints",
         check=Points(),
     )
-    degree: int = setting(3, doc="2 to 5 (class C^(degree-1))", check=Number(2, 5, integer=True))
+    degree: int = setting(
+        3, doc="the B-spline's degree (class C^(degree-1))", check=Number(2, 5, integer=True)
+    )
 
 
 class WaypointSpline(ArcLengthSpline):

@@ -85,7 +85,7 @@ def check_joint_limits(follower: PathFollower, t: float, q: FloatArray, mode: st
         raise SimulationStop(
             f"at t = {t:.6g} s joint {name} reached {value:.4g}, beyond its limit {limit:.4g}"
             ' (joint_limits = "stop"); the path or the posture asks for it: move the path,'
-            " change q(0) or q_rest, or for a redundant arm raise [control] k_limits"
+            " change q(0) or q_rest, or for a redundant arm raise k_limits (the joint-limit barrier)"
         )
 
 

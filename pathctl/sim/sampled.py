@@ -116,7 +116,7 @@ def check_sampling(follower: PathFollower, rate: float) -> None:
         raise InvalidParameterError(
             f"the digital controller is unstable at {rate:g} Hz: the kinematic gain Kk = {kk:.4g} 1/s"
             f" times the period T = {T:.3g} s is {kk * T:.3g} >= 2 (the sampled error e_(k+1) ="
-            f" (1 - Kk T) e_k diverges); lower Kk under {2 / T:.4g} 1/s or raise [nonideal] rate"
+            f" (1 - Kk T) e_k diverges); lower Kk under {2 / T:.4g} 1/s or raise the control rate"
         )
     Kd = follower.dynamic.damping
     if Kd is None:
@@ -127,7 +127,7 @@ def check_sampling(follower: PathFollower, rate: float) -> None:
             f"the digital controller is unstable at {rate:g} Hz: Kd gives the velocity loop a rate"
             f" λ = {lam:.4g} 1/s (largest eigenvalue of M⁻¹ Kd at q0), and λ T = {lam * T:.3g} >= 2"
             f' for T = {T:.3g} s; lower Kd (Kd = "auto" with bandwidth < {2 / T:.4g} 1/s sets'
-            f" K_d,i = bandwidth x M_ii) or raise [nonideal] rate above {lam / 2:.4g} Hz"
+            f" K_d,i = bandwidth x M_ii) or raise the control rate above {lam / 2:.4g} Hz"
         )
 
 

@@ -21,7 +21,7 @@ from pathctl.app.cli import build_parser, main
 from pathctl.app.compare import cell_reason
 from pathctl.app.scenario import Scenario
 from pathctl.app.schema import RenamedKeyWarning
-from pathctl.control import ConstantPace
+from pathctl.control import ComputedTorque, ConstantPace
 from pathctl.control.gains import auto_damping, velocity_loop_rate
 from pathctl.control.joint_limits import LimitBarrier
 from pathctl.exceptions import InvalidParameterError, ProjectionError, UnknownNameError
@@ -164,8 +164,8 @@ def test_auto_damping_is_bandwidth_times_the_inertia_diagonal():
     # the fastest rate of M ė = -Kd e: scalar Kd = 20 is three orders faster than "auto"
     assert velocity_loop_rate(panda, q0, np.diag(Kd)) < 100.0
     assert velocity_loop_rate(panda, q0, 20.0 * np.eye(7)) > 2000.0
-    with pytest.raises(InvalidParameterError, match="bandwidth"):
-        auto_damping(panda, q0, -1.0)
+    with pytest.raises(InvalidParameterError, match=r"bandwidth = -1.0 is out of range"):
+        ComputedTorque(panda, "auto", bandwidth=-1.0)
 
 
 def test_stiff_run_switches_to_an_implicit_method_and_agrees():
@@ -285,7 +285,7 @@ def test_sampled_rate_too_slow_for_the_damping_says_why():
 def test_messages_read_right():
     with pytest.raises(UnknownNameError) as exc:
         Scenario.load("default", ["control.nope=1"])
-    assert "valid: formulation" in str(exc.value) and "[control]s" not in str(exc.value)
+    assert "formulation, Kk" in str(exc.value) and "[control]s" not in str(exc.value)
     with pytest.raises(UnknownNameError) as exc:
         Robot.load("nope")
     names = str(exc.value).split("valid: ")[1].split(", ")

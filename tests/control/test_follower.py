@@ -124,7 +124,7 @@ def test_misuse_is_a_clear_error(rtr):
         f.step(0.6, Q0, np.array([0.0, math.nan, 0.0]))
     with pytest.raises(InvalidParameterError, match="backwards"):
         f.step(math.nan, Q0, np.zeros(3))
-    with pytest.raises(UnknownNameError, match="projection, nearest"):
+    with pytest.raises(InvalidParameterError, match=r"start = 'closest'.*'projection', 'nearest'"):
         PathFollower(rtr, Helix(), start="closest")
     with pytest.raises(InvalidParameterError, match="a0 must hold 0"):
         PathFollower(rtr, Helix(), a0=[1.0])

@@ -109,7 +109,9 @@ def test_bspline_degree_class_and_arc_length(degree):
 
 
 def test_bspline_bad_input():
-    with pytest.raises(InvalidParameterError, match="degree must be 2, 3, 4 or 5"):
+    with pytest.raises(
+        InvalidParameterError, match=r"degree = 6 is out of range: give a whole number in \[2, 5\]"
+    ):
         BSplinePath(POINTS, 6)
     with pytest.raises(InvalidParameterError, match="at least 4 control points"):
         BSplinePath(POINTS[:3], 3)

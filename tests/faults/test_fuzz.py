@@ -10,20 +10,20 @@ from contextlib import redirect_stderr, redirect_stdout
 
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-from pathctl.app.registry import REGISTRIES
 
 from pathctl.app.cli import main
-from pathctl.app.scenario import SCHEMA, Scenario, _merge, _read
+from pathctl.app.scenario import Scenario, _merge, _read
+from pathctl.app.schema import SECTIONS
 from pathctl.exceptions import PathctlError
 
 #: Every key a section may hold: its own and those of every kind its registry knows.
 KEYS = {
-    section: sorted(
-        set(keys) | (REGISTRIES[section].all_keys() if section in REGISTRIES else set())
-    )
-    for section, keys in SCHEMA.items()
+    name: sorted({k.name for k in s.fixed()} | (s.registry.all_keys() if s.registry else set()))
+    for name, s in SECTIONS.items()
 }
-SELECTORS = {r.section: (r.selector, r.names()) for r in REGISTRIES.values()}
+SELECTORS = {
+    name: (s.registry.selector, s.registry.names()) for name, s in SECTIONS.items() if s.registry
+}
 
 numbers = st.one_of(
     st.floats(allow_nan=True, allow_infinity=True),

@@ -166,16 +166,19 @@ def test_projection_errors(helix):
 @pytest.mark.parametrize(
     "make, match",
     [
-        (lambda: Helix(0.0, 0.1), "radius a"),
-        (lambda: Helix(-1.0, 0.1), "radius a"),
-        (lambda: Helix(float("nan"), 0.1), "radius a"),
+        (lambda: Helix(0.0, 0.1), r"a = 0.0 is out of range: give a number > 0 \(radius, m\)"),
+        (lambda: Helix(-1.0, 0.1), r"a = -1.0 is out of range.*radius"),
+        (lambda: Helix(float("nan"), 0.1), r"a = nan is not finite.*radius"),
         (lambda: WaypointSpline(np.zeros((3, 3)), 3), "at least 4"),
         (lambda: WaypointSpline(np.zeros((6, 2)), 3), r"shape \(n, 3\)"),
         (
             lambda: WaypointSpline([[0, 0, 0], [1, 0, 0], [1, 0, 0], [2, 1, 0], [3, 0, 1]], 3),
             "coincide",
         ),
-        (lambda: WaypointSpline(smooth_waypoints(), 4), "degree must be 3 or 5"),
+        (
+            lambda: WaypointSpline(smooth_waypoints(), 4),
+            "degree = 4 is not one of the choices: give one of 3, 5",
+        ),
         (lambda: WaypointSpline([[0, 0, 0], [1, 0, 0], [np.nan, 0, 0], [2, 1, 0]], 3), "finite"),
         (lambda: Line([0, 0, 0], [0, 0, 0]), "non-zero"),
         (lambda: Circle(radius=-1.0), "radius"),

@@ -10,7 +10,7 @@ import pytest
 
 from pathctl import MujocoPlant, NonIdeal, PinocchioPlant, Robot, simulate_sampled
 from pathctl.app.scenario import Scenario
-from pathctl.exceptions import InvalidParameterError, UnknownNameError
+from pathctl.exceptions import InvalidParameterError
 from tests.conftest import ARM4
 
 #: Agreement of M(q) and the bias forces C(q, v) v + D(q), relative to their largest entry: both
@@ -37,7 +37,7 @@ def _random_states(robot: Robot, n: int, seed: int):
 @pytest.mark.parametrize("name", ["rtr", "panda", "ur5", "kinova", "z1", "finger_edu"])
 def test_inertia_and_bias_forces_match_pinocchio(name):
     robot = Robot.load(name)  # z1 and finger_edu: example-robot-data arms no scenario names
-    plant = MujocoPlant(robot, damping=0.0, frictionloss=0.0)
+    plant = MujocoPlant(robot, joint_damping=0.0, frictionloss=0.0)
     raised = 3 * plant.report["min_inertia"] * len(plant.report["inertia_raised"])
     for q, v in _random_states(robot, 50, seed=len(name)):
         M = robot.mass_matrix(q)
@@ -82,7 +82,7 @@ def test_massless_frame_between_moving_joints(tmp_path):
     )
     (tmp_path / "arm4f.urdf").write_text(text.replace("</robot>", flange + "</robot>"))
     robot = Robot.from_urdf(tmp_path / "arm4f.urdf", "tip")
-    plant = MujocoPlant(robot, damping=0.0, frictionloss=0.0)
+    plant = MujocoPlant(robot, joint_damping=0.0, frictionloss=0.0)
     assert "flange" not in [plant.model.body(b).name for b in range(plant.model.nbody)]
     for q, v in _random_states(robot, 20, seed=4):
         M = robot.mass_matrix(q)
@@ -101,7 +101,7 @@ def test_same_controller_same_motion_on_both_engines(name, tol):
         simulate_sampled(built.follower, NonIdeal(rate=1000.0), plant=plant, duration=2.0)
         for plant in (
             PinocchioPlant(built.robot, substeps=10),
-            MujocoPlant(built.robot, timestep=1e-4, damping=0.0, frictionloss=0.0),
+            MujocoPlant(built.robot, timestep=1e-4, joint_damping=0.0, frictionloss=0.0),
         )
     ]
     assert all(r.status == "completed" for r in runs)
@@ -127,7 +127,7 @@ def test_joints_are_matched_by_name_not_order(tmp_path):
 
 def test_locked_fingers_continuous_joints_and_point_masses():
     panda = Robot.from_example_robot_data("panda", q_lock=np.r_[np.zeros(7), 0.03, 0.03])
-    plant = MujocoPlant(panda, damping=0.0)
+    plant = MujocoPlant(panda, joint_damping=0.0)
     q = np.array([0.1, -0.5, 0.2, -2.0, 0.3, 1.5, 0.4])
     M = panda.mass_matrix(q)  # fingers open 3 cm: moved in both models
     assert np.abs(plant.mass_matrix(q) - M).max() <= REL_DYNAMICS * np.abs(M).max()
@@ -144,14 +144,23 @@ def test_locked_fingers_continuous_joints_and_point_masses():
 
 def test_bad_plant_settings_are_refused():
     robot = Robot.load("rtr")
-    with pytest.raises(UnknownNameError, match="RK4, implicitfast, Euler"):
+    with pytest.raises(InvalidParameterError, match="give one of 'RK4', 'implicitfast', 'Euler'"):
         MujocoPlant(robot, integrator="RK5")
     with pytest.raises(InvalidParameterError, match="one per joint: q1, q2, q3"):
-        MujocoPlant(robot, damping=[1.0, 2.0])
+        MujocoPlant(robot, joint_damping=[1.0, 2.0])
     plant = MujocoPlant(robot, timestep=1e-3)
     plant.reset(robot.neutral(), np.zeros(3))
-    with pytest.raises(InvalidParameterError, match="whole number of MuJoCo timesteps"):
+    with pytest.raises(
+        InvalidParameterError, match="timestep = 0.001 s does not divide the control"
+    ):
         plant.advance(1.5e-3)
+    # a scenario refuses it when it is built, before running (exit 2), naming the engine's key
+    with pytest.raises(
+        InvalidParameterError, match=r"\[plant\] timestep = 0.0003 s does not divide"
+    ):
+        Scenario.load("default", ['plant.engine="mujoco"', "plant.timestep=3e-4"]).build()
+    with pytest.raises(InvalidParameterError, match=r"timestep is a setting of engine = 'mujoco'"):
+        Scenario.load("default", ["plant.timestep=1e-4"])
 
 
 def test_scenarios_converge_on_mujoco_and_play_back(tmp_path):
