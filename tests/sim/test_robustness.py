@@ -25,11 +25,11 @@ def test_saturation_respects_the_limits_exactly():
 
 
 def test_the_same_seed_reproduces_the_run_bit_for_bit():
-    over = ("nonideal.noise_q=1e-3", "nonideal.noise_qdot=1e-2", "nonideal.seed=7")
+    over = ("nonideal.noise_q=1e-3", "nonideal.noise_v=1e-2", "nonideal.seed=7")
     a, b = run(*over), run(*over)
     for key in ("q", "qdot", "u", "e_xi"):
         assert np.array_equal(a[key], b[key])
-    c = run("nonideal.noise_q=1e-3", "nonideal.noise_qdot=1e-2", "nonideal.seed=8")
+    c = run("nonideal.noise_q=1e-3", "nonideal.noise_v=1e-2", "nonideal.seed=8")
     assert not np.array_equal(a["u"], c["u"])
 
 
