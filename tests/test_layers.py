@@ -14,6 +14,7 @@ PACKAGE = Path(__file__).resolve().parent.parent / "pathctl"
 #: Lowest first: a module may import its own layer and those below it.
 ORDER = [
     "exceptions",
+    "checks",
     "config",
     "files",
     "paths",

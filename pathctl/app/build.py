@@ -24,7 +24,7 @@ from pathctl.control import (
     PathFollower,
     frame_span,
 )
-from pathctl.control.follower import check_start_limits, search_window, start_arc_length
+from pathctl.control.start import check_start_limits, search_window, start_arc_length
 from pathctl.exceptions import InvalidParameterError
 from pathctl.frames import FRAMES, Frame
 from pathctl.paths import PATHS, Curve, Placement

@@ -131,7 +131,7 @@ def test_gains_must_be_positive_definite():
 
 
 def test_inverse3_against_numpy():
-    from pathctl.control.kinematic import _inverse3
+    from pathctl.control.linalg import _inverse3
 
     for _ in range(20):
         A = RNG.normal(size=(3, 3))

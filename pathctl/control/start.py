@@ -1,0 +1,138 @@
+"""Where a :class:`~pathctl.control.PathFollower` starts, and its own settings
+(:class:`FollowerConfig`): the start rule for s (projection, nearest point, or a number) and the
+window it searches, the checks of the start (joint limits, margin, manipulability), the frame's
+table span for a run, and the singularity guard."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from pathctl.config import (
+    FINITE,
+    NONNEGATIVE,
+    POSITIVE,
+    Choice,
+    Config,
+    SettingError,
+    Vector,
+    either,
+    setting,
+)
+from pathctl.control.pace import Pace
+from pathctl.exceptions import InvalidParameterError, ProjectionError
+from pathctl.paths import Curve, FloatArray
+from pathctl.robot import Robot
+
+#: Rules for the start s when :meth:`PathFollower.reset` is not given one.
+START_RULES = ("projection", "nearest")
+
+
+@dataclass(frozen=True)
+class FollowerConfig(Config):
+    """The follower's own settings: its start rule and checks, and the singularity guard."""
+
+    what = "the path follower"
+    start: Any = setting(
+        "projection",
+        unit="m",
+        doc='s(0): "projection" (the orthogonal projection nearest the window\'s start),'
+        ' "nearest" (the nearest point of the window) or a number',
+        check=either(FINITE, Choice(START_RULES)),
+    )
+    window: list[float] | None = setting(
+        None,
+        unit="m",
+        doc="(s_lo, s_hi) where the start rule searches (default: the path's bounded domain, or"
+        " 5 m from its start)",
+        check=Vector(2, increasing=True),
+    )
+    margin_start: float = setting(
+        1e-3, doc="refuse a start whose singularity margin is under this", check=NONNEGATIVE
+    )
+    mu_start: float = setting(
+        1e-6, unit="SI", doc="refuse a start whose manipulability is under this", check=NONNEGATIVE
+    )
+    horizon: float = setting(
+        60.0, unit="s", doc="seconds of pace that a frame built by name covers", check=POSITIVE
+    )
+    guard_margin: float = setting(
+        0.0, doc="slow the pace below this singularity margin (0: no guard)", check=NONNEGATIVE
+    )
+    guard_stop: float = setting(
+        0.0, doc="margin at which the guarded pace stops", check=NONNEGATIVE
+    )
+
+    def validate(self) -> None:
+        if self.guard_margin and not self.guard_margin > self.guard_stop:
+            raise SettingError(
+                f"{{where}}guard_margin = {self.guard_margin!r} must exceed guard_stop ="
+                f" {self.guard_stop!r} (the guard slows the pace between the two; 0: no guard)"
+            )
+
+
+def frame_span(curve: Curve, s0: float, pace: Pace, duration: float) -> tuple[float, float]:
+    """The s-range (m) a frame's table must cover for a run of ``duration`` s from s0: the pace's
+    span, widened by half its length (at least 2 m) for the virtual object's transient, within the
+    curve's domain."""
+    lo, hi = pace.span(duration)
+    margin = max(2.0, 0.5 * (hi - lo))
+    return (max(curve.s_min, min(lo, s0) - margin), min(curve.s_max, max(hi, s0) + margin))
+
+
+def check_start_limits(robot: Robot, q: FloatArray) -> None:
+    """Refuse a start configuration outside the joint limits, naming the joints."""
+    outside = robot.limit_violations(q)
+    if outside:
+        raise InvalidParameterError(
+            "the arm starts outside its joint limits: "
+            + ", ".join(f"{name} = {v:.4g} (limit {lim:.4g})" for name, v, lim in outside)
+            + "; start from a configuration q inside them"
+        )
+
+
+def start_arc_length(
+    curve: Curve, p: FloatArray, rule: str | float, window: tuple[float, float]
+) -> float:
+    """The start s (m) for the guidance point p by ``rule``: "projection" (the orthogonal projection
+    nearest the start of ``window``), "nearest" (the nearest point of the window, orthogonal or an
+    end of it), or a number."""
+    lo, hi = window
+    if rule == "projection":
+        try:
+            return curve.project(p, window=(lo, hi))
+        except ProjectionError as exc:
+            raise ProjectionError(
+                f"{exc}; widen the window, or start from the nearest point (start ="
+                ' "nearest") with formulation = "non-orthogonal", which needs no orthogonal'
+                " projection"
+            ) from exc
+    if rule == "nearest":
+        grid = np.linspace(lo, hi, 20001)
+        return float(grid[np.argmin(np.linalg.norm(curve(grid) - p, axis=1))])
+    return float(rule)
+
+
+def search_window(path: Curve, window: tuple[float, float] | None) -> tuple[float, float]:
+    """The finite s-range (m) where a start rule searches: ``window`` clipped to the path's domain,
+    or by default the bounded domain (5 m from its start if unbounded)."""
+    if window is None:
+        lo = path.s_min if math.isfinite(path.s_min) else 0.0
+        hi = path.s_max if math.isfinite(path.s_max) else lo + 5.0
+        return lo, hi
+    try:
+        lo, hi = (float(x) for x in window)
+    except (TypeError, ValueError):
+        raise InvalidParameterError(
+            f"window must be two arc lengths (s_lo, s_hi) in m, got {window!r}"
+        ) from None
+    lo, hi = max(lo, path.s_min), min(hi, path.s_max)
+    if not (math.isfinite(lo) and math.isfinite(hi) and hi > lo):
+        raise InvalidParameterError(
+            f"window must be a finite range s_lo < s_hi inside the path's domain"
+            f" [{path.s_min}, {path.s_max}], got {window!r}"
+        )
+    return lo, hi
