@@ -20,7 +20,7 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover
     import tomli as tomllib
 
-from pathctl.app.schema import SECTIONS, complete
+from pathctl.app.schema import SECTIONS, complete, renamed
 from pathctl.exceptions import InvalidParameterError, PathctlError, UnknownNameError
 
 SCENARIO_DIR = Path(__file__).resolve().parent / "scenarios"
@@ -75,7 +75,7 @@ def _read(ref: str | Path, seen: tuple[str, ...] = ()) -> dict[str, Any]:
         raise PathctlError(f"{path} is not valid TOML: {exc}") from exc
     except (OSError, UnicodeDecodeError) as exc:
         raise PathctlError(f"cannot read the scenario {path}: {exc}") from exc
-    cfg = resolve_files(cfg, path.resolve().parent)
+    cfg = resolve_files(renamed(cfg), path.resolve().parent)
     parent = cfg.pop("extends", None)
     if parent is None:
         return cfg
@@ -141,7 +141,7 @@ class Scenario:
                     f" {', '.join(SECTIONS)}"
                 )
             over.setdefault(parts[0], {})[parts[1]] = _parse_value(text.strip())
-        return cls(_merge(cfg, over), Path(str(ref)).stem)
+        return cls(_merge(cfg, renamed(over)), Path(str(ref)).stem)
 
     def __getitem__(self, section: str) -> dict[str, Any]:
         return self.config[section]

@@ -86,3 +86,40 @@ def test_a_registered_path_kind_is_usable_by_name():
             Scenario.load("default", ['path.type="nope"'])
     finally:
         del PATHS.kinds["test-vertical"]
+
+
+def test_an_old_key_name_still_works_with_a_warning():
+    from pathctl.app.schema import RenamedKeyWarning
+
+    with pytest.warns(RenamedKeyWarning, match=r"\[initial\] s is now \[initial\] start"):
+        sc = Scenario.load("default", ["initial.s=0.5"])  # over a file that gives start
+    assert sc["initial"]["start"] == 0.5 and "s" not in sc["initial"]
+
+
+def test_python_and_toml_users_get_the_same_defaults_and_the_same_errors():
+    from pathctl.control import FollowerConfig, KinematicConfig
+
+    robot = pathctl.Robot.load("rtr")
+    follower = pathctl.PathFollower(robot, pathctl.Helix())
+    from pathctl.app.schema import complete
+
+    empty = complete({})  # a scenario that sets nothing: every default
+    for name, value in follower.kinematic.config.as_dict().items():
+        assert empty["control"][name] == value
+    assert empty["control"]["Kd"] == "auto" and empty["control"]["bandwidth"] == 20.0
+    assert empty["initial"]["start"] == follower.config.start == "projection"
+    assert empty["plant"]["engine"] == "pinocchio"
+    assert follower.config == FollowerConfig() and follower.kinematic.config == KinematicConfig()
+    with pytest.raises(InvalidParameterError) as from_file:
+        Scenario.load("default", ["control.Kk=-1"])
+    with pytest.raises(InvalidParameterError) as from_python:
+        pathctl.PathFollower(robot, pathctl.Helix(), Kk=-1)
+    assert str(from_file.value) == "[control] " + str(from_python.value)
+    with pytest.raises(InvalidParameterError) as from_file:
+        Scenario.load("default", ['control.Kd="fast"'])
+    with pytest.raises(InvalidParameterError) as from_python:
+        pathctl.PathFollower(robot, pathctl.Helix(), Kd="fast")
+    assert str(from_file.value) == "[control] " + str(from_python.value)
+    # Kd = "auto" works from Python too (it was a raw ValueError)
+    auto = pathctl.PathFollower(robot, pathctl.Helix(), Kd="auto")
+    assert auto.dynamic.Kd.shape == (3, 3)
