@@ -71,31 +71,15 @@ class _Required:
 REQUIRED: Any = _Required()
 
 
+#: This module's own names (the checks are importable from here too, documented in
+#: :mod:`pathctl.checks`).
 __all__ = [
-    "FINITE",
-    "NONNEGATIVE",
-    "POSITIVE",
     "REQUIRED",
-    "Check",
-    "Choice",
     "Config",
-    "Either",
-    "Flag",
-    "Gain",
     "Kind",
-    "Matrix",
     "NoSettings",
-    "Number",
-    "Points",
     "Registry",
     "Setting",
-    "SettingError",
-    "Text",
-    "Texts",
-    "Vector",
-    "check_value",
-    "either",
-    "plain",
     "setting",
     "split_settings",
 ]
