@@ -1,7 +1,7 @@
 """Sphinx configuration of pathctl's documentation.
 
 The scenario and command-line references are generated at build time from the code
-(:mod:`pathctl.app.reference`) into ``docs/_generated/``, so they cannot drift from what pathctl
+(:mod:`pathctl.app.docgen`) into ``docs/_generated/``, so they cannot drift from what pathctl
 accepts. Build with ``sphinx-build -W -b html docs docs/_build/html``.
 """
 
@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from pathctl.app.reference import cli_reference, scenario_reference
+from pathctl.app.docgen import cli_reference, scenario_reference
 
 project = "pathctl"
 author = "the pathctl developers"

@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 
 from pathctl.app.cli import build_parser
-from pathctl.app.reference import cli_reference, scenario_reference
+from pathctl.app.docgen import cli_reference, scenario_reference
 from pathctl.app.schema import SECTIONS
 
 DOCS = Path(__file__).resolve().parent.parent / "docs"

@@ -1,41 +1,30 @@
-"""The ``pathctl`` command line: run, plot, scenarios, frames."""
+"""The ``pathctl`` command line: its parser (each option written once) and :func:`main`.
+
+What each command does is in :mod:`pathctl.app.commands`.
+"""
 
 from __future__ import annotations
 
 import argparse
-import contextlib
-import json
-import signal
 import sys
-from collections.abc import Sequence
-from pathlib import Path
+from collections.abc import Callable, Sequence
+from typing import Any
 
-import numpy as np
-
+from pathctl.app import commands
+from pathctl.app.signals import ctrl_c_on_termination, last_signal
 from pathctl.exceptions import PathctlError
-from pathctl.files import OutputSet, check_output_file, check_writable, write_text_atomic
-from pathctl.frames import FRAME_LABELS, FRAME_VARIANTS, make_frame
-from pathctl.frames.orientation import frame_quaternions, trajectory_length
-from pathctl.paths import Helix
 
 
-def _number(kind: type, lo: float, what: str, strict: bool = True):
+def _number(kind: type, lo: float, what: str, strict: bool = True) -> Callable[[str], Any]:
     """An argparse type: a finite number of ``kind`` above ``lo`` (or at least, if not strict)."""
 
-    def parse(text: str):
+    def parse(text: str) -> Any:
         try:
             value = kind(text)
         except ValueError:
             raise argparse.ArgumentTypeError(f"{text!r} is not {what}") from None
-        if (
-            not (value > lo if strict else value >= lo)
-            or value != value
-            or value
-            in (
-                float("inf"),
-                float("-inf"),
-            )
-        ):
+        finite = value == value and value not in (float("inf"), float("-inf"))
+        if not finite or not (value > lo if strict else value >= lo):
             raise argparse.ArgumentTypeError(f"{text!r} is not {what}")
         return value
 
@@ -47,278 +36,61 @@ POSITIVE_FLOAT = _number(float, 0.0, "a positive number")
 COUNT = _number(int, 0, "a whole number >= 0", strict=False)
 
 
-def _import_plots() -> None:
-    import pathctl.viz.plots  # noqa: F401  (matplotlib: half a second, done while the run runs)
-
-
-def _plot_job(folder: Path):
-    def job(results_file: str) -> None:
-        from pathctl.sim.results import Results
-        from pathctl.viz.plots import plot_run
-
-        plot_run(Results.load(results_file), folder)
-
-    return job
-
-
-def _cmd_run(args: argparse.Namespace) -> int:
-    from pathctl.app.background import Background
-    from pathctl.app.scenario import Scenario
-
-    scenario = Scenario.load(args.scenario, args.set)
-    out = Path(args.out) if args.out else Path("pathctl-out") / scenario.name
-    print(f"scenario {scenario.name}: {scenario.config.get('description', '').strip()}")
-    # The run's files are staged and moved into `out` together once all are written: a run that
-    # fails or is interrupted leaves the previous run's files as they were.
-    with OutputSet(out) as files, contextlib.ExitStack() as stack:
-        # The plots are drawn by a forked child that imports matplotlib during the run and draws
-        # while this process writes animation.html (the files are the same if it cannot).
-        plots = None
-        if not args.no_plots:
-            plots = stack.enter_context(Background(_import_plots, _plot_job(files.staging)))
-        results = scenario.run(progress=not args.no_progress)
-        if results.status == "interrupted":
-            partial = results.save(out / "interrupted-results.npz")
-            print(
-                f"pathctl: {results.reason}; what was computed is in {partial}, the folder's"
-                " previous results are untouched",
-                file=sys.stderr,
-            )
-            raise _Interrupted(int(_SIGNAL))
-        print(results.format_summary())
-        try:
-            saved = results.save(files.path("results.npz"))
-            write_text_atomic(files.path("summary.json"), json.dumps(results.summary(), indent=2))
-            if plots is not None:
-                plots.submit(str(saved))
-            if not args.no_html:
-                from pathctl.app.scene import write_html
-
-                write_html(results, files.path("animation.html"))
-            if plots is not None:
-                plots.join()
-        except OSError as exc:
-            raise PathctlError(
-                f"cannot write the run's files into {out}: {exc.strerror or exc}; the folder's"
-                " previous results are untouched"
-            ) from exc
-        staged = sorted(p.name for p in files.staging.iterdir())
-    print(f"results written to {out / 'results.npz'}")
-    plots = [n for n in staged if n.endswith(".png")]
-    if plots:
-        print("plots written to " + ", ".join(str(out / n) for n in plots))
-    if "animation.html" in staged:
-        print(f"3-D playback written to {out / 'animation.html'} (open it in a browser)")
-    if results.status != "completed":
-        print(f"pathctl: the run stopped early: {results.reason}", file=sys.stderr)
-        return 1
-    return 0
-
-
-class _Interrupted(Exception):
-    """A run ended by Ctrl-C or a termination signal (its number)."""
-
-    def __init__(self, signum: int) -> None:
-        super().__init__(signum)
-        self.signum = int(signum)
-
-
-def _cmd_plot(args: argparse.Namespace) -> int:
-    from pathctl.sim.results import Results
-    from pathctl.viz.plots import plot_run
-
-    results = Results.load(args.result)
-    out = check_writable(Path(args.out) if args.out else Path(args.result).parent)
-    print(results.format_summary())
-    files = plot_run(results, out)
-    print("plots written to " + ", ".join(str(f) for f in files))
-    return 0
-
-
-def _cmd_view(args: argparse.Namespace) -> int:
-    from pathctl.app.scene import serve, write_html
-    from pathctl.sim.results import Results
-
-    results = Results.load(args.result)
-    if args.html:
-        check_output_file(args.html)
-        path = write_html(
-            results, args.html, robot=args.robot, frame=args.frame, speed=args.speed, fps=args.fps
-        )
-        print(f"3-D playback written to {path}")
-        return 0
-    serve(
-        results,
-        robot=args.robot,
-        frame=args.frame,
-        speed=args.speed,
-        fps=args.fps,
-        open_browser=args.open,
-        duration=args.seconds,
+def _overrides(p: argparse.ArgumentParser, help: str) -> None:
+    p.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="SECTION.KEY=VALUE",
+        help=help + "; repeatable",
     )
-    return 0
 
 
-def _cmd_scenarios(args: argparse.Namespace) -> int:
-    from pathctl.app.scenario import SCENARIO_DIR, Scenario, scenario_names
-
-    if args.keys:
-        from pathctl.app.reference import scenario_reference
-
-        print(scenario_reference())
-        return 0
-
-    for name in scenario_names():
-        desc = " ".join(str(Scenario.load(name).config.get("description", "")).split())
-        print(f"{name:<28s} {desc}")
-    print(f"\n(files in {SCENARIO_DIR}; copy one to start your own)")
-    return 0
+def _out(p: argparse.ArgumentParser, default: str | None, help: str | None = None) -> None:
+    p.add_argument("--out", default=default, help=help or f"output folder (default {default})")
 
 
-def _cmd_reproduce(args: argparse.Namespace) -> int:
-    from pathctl.app.reproduce import reproduce, reproduce_group
+def _progress(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
 
-    if args.group:
-        figures = reproduce_group(
-            args.group, args.out, duration=args.duration, progress=not args.no_progress
-        )
-        for path in figures.values():
-            print(path)
-        return 0
-    result = reproduce(
-        args.out, duration=args.duration, progress=not args.no_progress, map_size=args.map_size
+
+def _duration(p: argparse.ArgumentParser, default: float | None, help: str) -> None:
+    p.add_argument("--duration", type=POSITIVE_FLOAT, default=default, help=help)
+
+
+def _pool(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--workers", type=POSITIVE_INT, help="local processes (default: all cores)")
+    p.add_argument("--dask", metavar="ADDRESS", help="a Dask scheduler address, or 'local'")
+
+
+def _seeds(p: argparse.ArgumentParser, default: int, per: str) -> None:
+    p.add_argument(
+        "--seeds", type=POSITIVE_INT, default=default, help=f"seeds per {per} (default {default})"
     )
-    n = result["numbers"]
-    failed = [r["feature"] for r in n["table1"] if not r["confirmed"]]
-    print(f"{len(n['runs'])} runs, {len(result['figures'])} figures in {n['wall_time']:.1f} s")
-    print(f"report: {result['report']}")
-    print(
-        "Table 1: "
-        + ("every row confirmed" if not failed else "not confirmed: " + ", ".join(failed))
-    )
-    return 0
 
 
-def _cmd_compare(args: argparse.Namespace) -> int:
-    from pathctl.app import compare as cmp
-
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    tables = {
-        "pose": (cmp.compare, cmp.markdown),
-        "formulations": (cmp.formulation_table, cmp.formulation_markdown),
-        "degrees": (cmp.degree_table, cmp.degree_markdown),
-        "paces": (cmp.pace_table, cmp.pace_markdown),
-        "plants": (cmp.plant_table, cmp.plant_markdown),
-    }
-    for name in [args.only] if args.only else [t for t in tables if t != "plants"]:
-        run, render = tables[name]
-        rows = run(args.duration)
-        text = render(rows)
-        print(f"\n{name}:\n{text}")
-        write_text_atomic(out / f"{name}.md", text + "\n")
-        write_text_atomic(out / f"{name}.json", json.dumps(rows, indent=2))
-    print(f"\ntables written to {out}/")
-    return 0
+def _seconds(p: argparse.ArgumentParser, help: str) -> None:
+    p.add_argument("--seconds", type=POSITIVE_FLOAT, help=help)
 
 
-def _cmd_sweep(args: argparse.Namespace) -> int:
-    from pathctl.app.sweep import SUCCESS_RULE, parse_params, sweep
-
-    params = parse_params(args.param)
-    if args.out is None:
-        args.out = str(Path("pathctl-out") / "sweep" / f"{Path(args.scenario).stem}.csv")
-    table = sweep(
-        args.scenario,
-        params,
-        args.out,
-        seeds=args.seeds,
-        fixed=args.set,
-        workers=args.workers,
-        scheduler=args.dask,
-        limit=args.limit,
-        progress=not args.no_progress,
-    )
-    done = [row for row in table if row["status"] != "failed"]
-    ok = sum(row["success"] == "True" for row in done)
-    failed = len(table) - len(done)
-    print(
-        f"{len(table)} runs in {args.out}: {len(done)} ran ({ok} met the success criterion:"
-        f" {SUCCESS_RULE}), {failed} failed to run"
-    )
-    return 0
+def _result(p: argparse.ArgumentParser) -> None:
+    p.add_argument("result", help="results.npz written by `pathctl run`")
 
 
-def _cmd_study(args: argparse.Namespace) -> int:
-    from pathctl.app.study import markdown, study
-
-    summary = study(
-        args.out,
-        duration=args.duration,
-        seeds=args.seeds,
-        workers=args.workers,
-        scheduler=args.dask,
-        progress=not args.no_progress,
-    )
-    print(markdown(summary))
-    print(f"study written to {args.out}/ (study.csv, study.md, study.json, study.png)")
-    return 0
-
-
-def frames_report(
-    a: float,
-    b: float,
-    s_max: float,
-    out: Path,
-    *,
-    html: bool = True,
-    view: bool = False,
-    seconds: float | None = None,
-) -> dict[str, float]:
-    """Frames of the helix (eq. 57) over s in [0, s_max]: figures, quaternion lengths, and a
-    meshcat scene of the triads (frames.html, or served live with ``view``)."""
-    from pathctl.viz.plots import plot_frames_3d, plot_quaternions
-    from pathctl.viz.static import recording_visualizer, static_html
-    from pathctl.viz.viewer import frames_scene, hold, meshcat_server
-
-    helix = Helix(a, b)
-    frames = {FRAME_LABELS[v]: make_frame(v, helix, span=(0.0, s_max)) for v in FRAME_VARIANTS}
-    s = np.linspace(0.0, s_max, max(2, int(s_max * 1000) + 1))
-    lengths = {label: trajectory_length(frame_quaternions(f, s)) for label, f in frames.items()}
-    out.mkdir(parents=True, exist_ok=True)
-    plot_frames_3d(frames, np.linspace(0.0, s_max, 2001), out / "frames_3d.png")
-    plot_quaternions(frames, s, out / "frames_quaternions.png")
-    print(f"helix a = {a:g} m, b = {b:g} m, s in [0, {s_max:g}] m")
-    print("length of the frame's quaternion trajectory (Section 5.4):")
-    for label, length in lengths.items():
-        print(f"  {label:<38s} {length:.4f}")
-    print(f"figures written to {out}/frames_3d.png and {out}/frames_quaternions.png")
-    if html:
-        vis = recording_visualizer()
-        frames_scene(vis, frames, np.linspace(0.0, s_max, 1501))
-        write_text_atomic(out / "frames.html", static_html(vis))
-        print(f"3-D frames written to {out}/frames.html")
-    if view:
-        with meshcat_server() as vis:
-            frames_scene(vis, frames, np.linspace(0.0, s_max, 1501))
-            hold(vis, "the four frames along the helix", duration=seconds)
-    return lengths
-
-
-def _cmd_frames(args: argparse.Namespace) -> int:
-    frames_report(
-        args.a,
-        args.b,
-        args.s_max,
-        Path(args.out),
-        html=not args.no_html,
-        view=args.view,
-        seconds=args.seconds,
-    )
-    return 0
+def _command(
+    sub: argparse._SubParsersAction,
+    name: str,
+    func: Callable[[argparse.Namespace], int],
+    help: str,
+    description: str,
+) -> argparse.ArgumentParser:
+    p = sub.add_parser(name, help=help, description=description)
+    p.set_defaults(func=func)
+    return p
 
 
 def build_parser() -> argparse.ArgumentParser:
+    """The parser of every command; the CLI reference in the docs is generated from it."""
     parser = argparse.ArgumentParser(
         prog="pathctl",
         description="Path following for robot manipulators (Dyba & Mazur): curves, local frames,"
@@ -326,10 +98,12 @@ def build_parser() -> argparse.ArgumentParser:
     )
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
-    run = sub.add_parser(
+    run = _command(
+        sub,
         "run",
-        help="simulate a scenario; writes results.npz, summary.json and plots",
-        description="Simulate a scenario (a shipped name or a TOML file; default: the paper's"
+        commands.cmd_run,
+        "simulate a scenario; writes results.npz, summary.json and plots",
+        "Simulate a scenario (a shipped name or a TOML file; default: the paper's"
         " recommended case, RTR arm on the helix, Bishop frame, singularity moved off the path)."
         " Prints a summary and writes results.npz, summary.json and PNG plots of e_ξ, u and the"
         " singularity margin. Exit status 1 if the run stopped early (its record is kept).",
@@ -340,44 +114,42 @@ def build_parser() -> argparse.ArgumentParser:
         default="default",
         help="shipped scenario name (see `pathctl scenarios`) or path to a .toml file",
     )
-    run.add_argument(
-        "--set",
-        action="append",
-        default=[],
-        metavar="SECTION.KEY=VALUE",
-        help="override a scenario key, value in TOML syntax, e.g. --set"
-        " control.Kk=1.0 --set frame.variant='\"serret-frenet\"'; repeatable",
+    _overrides(
+        run,
+        "override a scenario key, value in TOML syntax, e.g. --set"
+        " control.Kk=1.0 --set frame.variant='\"serret-frenet\"'",
     )
-    run.add_argument("--out", help="output folder (default: pathctl-out/<scenario>)")
+    _out(run, None, "output folder (default: pathctl-out/<scenario>)")
     run.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
     run.add_argument(
         "--no-html",
         action="store_true",
         help="skip the 3-D playback (animation.html, a self-contained meshcat page)",
     )
-    run.add_argument("--no-progress", action="store_true", help="no progress bar")
-    run.set_defaults(func=_cmd_run)
+    _progress(run)
 
-    plot = sub.add_parser(
+    plot = _command(
+        sub,
         "plot",
-        help="redraw the plots of a results file",
-        description="Redraw the PNG plots (and print the summary) of a results"
-        " file written by `pathctl run`.",
+        commands.cmd_plot,
+        "redraw the plots of a results file",
+        "Redraw the PNG plots (and print the summary) of a results file written by `pathctl run`.",
     )
-    plot.add_argument("result", help="results.npz written by `pathctl run`")
-    plot.add_argument("--out", help="output folder (default: the results file's folder)")
-    plot.set_defaults(func=_cmd_plot)
+    _result(plot)
+    _out(plot, None, "output folder (default: the results file's folder)")
 
-    view = sub.add_parser(
+    view = _command(
+        sub,
         "view",
-        help="play a run back in a meshcat viewer (browser), or write it as one HTML file",
-        description="Play a results file back in 3-D: the robot from its URDF, the path, the local"
+        commands.cmd_view,
+        "play a run back in a meshcat viewer (browser), or write it as one HTML file",
+        "Play a results file back in 3-D: the robot from its URDF, the path, the local"
         " frame at the virtual object (T red, first normal blue, second green), the guidance point,"
         " its trace and the projection segment p -> r(s). Without --html, a meshcat server starts"
         " on 127.0.0.1 (a free port), its URL is printed, and it runs until Ctrl-C; play, pause,"
         " scrub and loop with the page's animation controls.",
     )
-    view.add_argument("result", help="results.npz written by `pathctl run`")
+    _result(view)
     view.add_argument(
         "--html",
         metavar="FILE",
@@ -399,15 +171,14 @@ def build_parser() -> argparse.ArgumentParser:
         "--fps", type=POSITIVE_INT, default=30, help="keyframes per second (default 30)"
     )
     view.add_argument("--open", action="store_true", help="also open the page in a web browser")
-    view.add_argument(
-        "--seconds", type=POSITIVE_FLOAT, help="stop the server after this many seconds"
-    )
-    view.set_defaults(func=_cmd_view)
+    _seconds(view, "stop the server after this many seconds")
 
-    scen = sub.add_parser(
+    scen = _command(
+        sub,
         "scenarios",
-        help="list the shipped scenarios",
-        description="List the scenarios shipped with pathctl (the paper's Section 5 cases, a"
+        commands.cmd_scenarios,
+        "list the shipped scenarios",
+        "List the scenarios shipped with pathctl (the paper's Section 5 cases, a"
         " straight line, panda) with their descriptions. Run one with `pathctl run NAME`; copy"
         " its TOML file (the folder is printed) to start your own.",
     )
@@ -416,23 +187,19 @@ def build_parser() -> argparse.ArgumentParser:
         action="store_true",
         help="print every section and key a scenario accepts (default, unit, accepted values)",
     )
-    scen.set_defaults(func=_cmd_scenarios)
 
-    rep = sub.add_parser(
+    rep = _command(
+        sub,
         "reproduce",
-        help="regenerate the paper's Section 5 (Figs. 5-20, Table 1) with a report",
-        description="Run the paper's ten Section-5 scenarios, draw Figs. 5-20 as PNG files, check"
+        commands.cmd_reproduce,
+        "regenerate the paper's Section 5 (Figs. 5-20, Table 1) with a report",
+        "Run the paper's ten Section-5 scenarios, draw Figs. 5-20 as PNG files, check"
         " Table 1 by running code, and write DIR/index.html pairing each figure with the paper's"
-        " claim and the numbers pathctl measured (also DIR/numbers.json and DIR/runs/*.npz).",
+        " claim and the numbers pathctl measured (also DIR/numbers.json, DIR/runs/*.npz and"
+        " their playbacks DIR/runs/*.html).",
     )
-    rep.add_argument(
-        "--out",
-        default="pathctl-out/reproduce",
-        help="output folder (default pathctl-out/reproduce)",
-    )
-    rep.add_argument(
-        "--duration", type=POSITIVE_FLOAT, help="shorten every run to this many seconds"
-    )
+    _out(rep, "pathctl-out/reproduce")
+    _duration(rep, None, "shorten every run to this many seconds")
     rep.add_argument(
         "--map-size",
         type=_number(int, 1, "a whole number >= 2"),
@@ -444,13 +211,17 @@ def build_parser() -> argparse.ArgumentParser:
         choices=["on-path", "off-path", "adaptive", "map", "frames"],
         help="draw one figure group only (5-9, 10-12 and 14, 15-17, 13, 18-20), no report",
     )
-    rep.add_argument("--no-progress", action="store_true", help="no progress bar")
-    rep.set_defaults(func=_cmd_reproduce)
+    rep.add_argument(
+        "--no-html", action="store_true", help="skip the runs' 3-D playbacks (runs/*.html)"
+    )
+    _progress(rep)
 
-    swp = sub.add_parser(
+    swp = _command(
+        sub,
         "sweep",
-        help="run a grid of scenario variants in parallel into one CSV table (resumable)",
-        description="Run SCENARIO for every combination of --param values (x --seeds, set as"
+        commands.cmd_sweep,
+        "run a grid of scenario variants in parallel into one CSV table (resumable)",
+        "Run SCENARIO for every combination of --param values (x --seeds, set as"
         " nonideal.seed) in parallel — a local process pool on all cores, or a Dask cluster with"
         " --dask ADDRESS ('local' for a two-worker local cluster) — and append each run's row to"
         " --out as it finishes. Started again on the same file, it skips the runs already there."
@@ -464,49 +235,34 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="SECTION.KEY=V1,V2,...",
         help="a swept key and its values (TOML syntax; lists in brackets); repeatable",
     )
-    swp.add_argument(
-        "--seeds", type=POSITIVE_INT, default=1, help="seeds per combination (default 1)"
-    )
-    swp.add_argument(
-        "--set",
-        action="append",
-        default=[],
-        metavar="SECTION.KEY=VALUE",
-        help="a fixed override for every run; repeatable",
-    )
-    swp.add_argument(
-        "--out",
-        help="the CSV table, appended to (default pathctl-out/sweep/<scenario>.csv)",
-    )
-    swp.add_argument("--workers", type=POSITIVE_INT, help="local processes (default: all cores)")
-    swp.add_argument("--dask", metavar="ADDRESS", help="a Dask scheduler address, or 'local'")
+    _seeds(swp, 1, "combination")
+    _overrides(swp, "a fixed override for every run")
+    _out(swp, None, "the CSV table, appended to (default pathctl-out/sweep/<scenario>.csv)")
+    _pool(swp)
     swp.add_argument("--limit", type=COUNT, help="run at most this many of the missing runs")
-    swp.add_argument("--no-progress", action="store_true", help="no progress bar")
-    swp.set_defaults(func=_cmd_sweep)
+    _progress(swp)
 
-    std = sub.add_parser(
+    std = _command(
+        sub,
         "study",
-        help="the robustness study: noise, control rate, torque limit, mass mismatch",
-        description="Sweep noise on q, control rate, torque limit and plant mass mismatch for the"
+        commands.cmd_study,
+        "the robustness study: noise, control rate, torque limit, mass mismatch",
+        "Sweep noise on q, control rate, torque limit and plant mass mismatch for the"
         " computed-torque and adaptive controllers with Serret–Frenet and Bishop frames (RTR,"
         " helix), and write study.csv (resumable), study.md, study.json and study.png.",
     )
-    std.add_argument(
-        "--out", default="pathctl-out/study", help="output folder (default pathctl-out/study)"
-    )
-    std.add_argument(
-        "--duration", type=POSITIVE_FLOAT, default=30.0, help="seconds per run (default 30)"
-    )
-    std.add_argument("--seeds", type=POSITIVE_INT, default=2, help="seeds per setting (default 2)")
-    std.add_argument("--workers", type=POSITIVE_INT, help="local processes (default: all cores)")
-    std.add_argument("--dask", metavar="ADDRESS", help="a Dask scheduler address, or 'local'")
-    std.add_argument("--no-progress", action="store_true", help="no progress bar")
-    std.set_defaults(func=_cmd_study)
+    _out(std, "pathctl-out/study")
+    _duration(std, 30.0, "seconds per run (default 30)")
+    _seeds(std, 2, "setting")
+    _pool(std)
+    _progress(std)
 
-    cmp = sub.add_parser(
+    cmp = _command(
+        sub,
         "compare",
-        help="comparison tables: pose task SF vs Bishop, formulations, B-spline degrees, paces",
-        description="Regenerate the comparison tables of the docs: (pose) panda holding its tool"
+        commands.cmd_compare,
+        "comparison tables: pose task SF vs Bishop, formulations, B-spline degrees, paces",
+        "Regenerate the comparison tables of the docs: (pose) panda holding its tool"
         " relative to Serret–Frenet or Bishop references on a helix and a line-arc path; "
         "(formulations) off-path, on-path and non-orthogonal from four starts, two beyond the"
         " orthogonal formulations' reach; (degrees) the RTR arm on B-spline paths of degree 2-5;"
@@ -514,24 +270,21 @@ def build_parser() -> argparse.ArgumentParser:
         " line-arc path; (plants, only with --only plants) every shipped scenario on Pinocchio's"
         " plant and on MuJoCo's. Each is printed and written as OUT/<table>.md and .json.",
     )
-    cmp.add_argument(
-        "--out", default="pathctl-out/compare", help="output folder (default pathctl-out/compare)"
-    )
-    cmp.add_argument(
-        "--duration", type=POSITIVE_FLOAT, help="shorten the runs to this many seconds"
-    )
+    _out(cmp, "pathctl-out/compare")
+    _duration(cmp, None, "shorten the runs to this many seconds")
     cmp.add_argument(
         "--only",
         choices=["pose", "formulations", "degrees", "paces", "plants"],
         help="one table only (default: the first four; plants, every shipped scenario on"
         " Pinocchio and on MuJoCo, takes a few minutes and runs only when named)",
     )
-    cmp.set_defaults(func=_cmd_compare)
 
-    frames = sub.add_parser(
+    frames = _command(
+        sub,
         "frames",
-        help="the Serret–Frenet and Bishop frames along the helix, as PNG figures",
-        description="Draw the four frame variants along the helix (Fig. 18), their quaternion"
+        commands.cmd_frames,
+        "the Serret–Frenet and Bishop frames along the helix, as PNG figures",
+        "Draw the four frame variants along the helix (Fig. 18), their quaternion"
         " trajectories (Figs. 19-20), print the trajectories' lengths (Section 5.4), and write"
         " frames.html: a meshcat scene with one copy of the path per frame, triads along it and"
         " one triad travelling along s (no robot).",
@@ -548,52 +301,34 @@ def build_parser() -> argparse.ArgumentParser:
     frames.add_argument(
         "--s-max", type=POSITIVE_FLOAT, default=30.0, help="arc length in m (default 30)"
     )
-    frames.add_argument("--out", default="pathctl-out/frames", help="output folder")
+    _out(frames, "pathctl-out/frames")
     frames.add_argument("--no-html", action="store_true", help="skip frames.html (meshcat scene)")
     frames.add_argument(
         "--view", action="store_true", help="serve the 3-D frames on 127.0.0.1 until Ctrl-C"
     )
-    frames.add_argument(
-        "--seconds", type=POSITIVE_FLOAT, help="with --view: stop after this many seconds"
-    )
-    frames.set_defaults(func=_cmd_frames)
+    _seconds(frames, "with --view: stop after this many seconds")
     return parser
 
 
-def _on_signal(signum, frame) -> None:
-    """SIGTERM / SIGHUP end pathctl like Ctrl-C: through the same clean-up (a run keeps what it
-    computed, a viewer's server is stopped, a sweep cancels its queue)."""
-    global _SIGNAL
-    _SIGNAL = signum
-    raise KeyboardInterrupt
-
-
-_SIGNAL = signal.SIGINT
-
-
 def main(argv: Sequence[str] | None = None) -> int:
+    """Run ``pathctl ARGV``; the exit status: 0, 1 (a run stopped early), 2 (bad input or an
+    unwritable output), 128 + the signal's number (interrupted)."""
     args = build_parser().parse_args(argv)
-    handlers = {}
-    for sig in (signal.SIGTERM, signal.SIGHUP):
-        with contextlib.suppress(ValueError, OSError):  # not the main thread: leave them
-            handlers[sig] = signal.signal(sig, _on_signal)
-    try:
-        return int(args.func(args))
-    except PathctlError as exc:
-        print(f"pathctl: error: {exc}", file=sys.stderr)
-        return 2
-    except _Interrupted as exc:
-        return 128 + exc.signum
-    except KeyboardInterrupt:
-        print(f"pathctl: interrupted ({signal.Signals(_SIGNAL).name})", file=sys.stderr)
-        return 128 + int(_SIGNAL)
-    except OSError as exc:  # a full disk, a folder that vanished...
-        where = f" ({exc.filename})" if exc.filename else ""
-        print(f"pathctl: error: {exc.strerror or exc}{where}", file=sys.stderr)
-        return 2
-    finally:
-        for sig, handler in handlers.items():
-            signal.signal(sig, handler)
+    with ctrl_c_on_termination():
+        try:
+            return int(args.func(args))
+        except PathctlError as exc:
+            print(f"pathctl: error: {exc}", file=sys.stderr)
+            return 2
+        except commands.Interrupted as exc:
+            return 128 + exc.signum
+        except KeyboardInterrupt:
+            print(f"pathctl: interrupted ({last_signal().name})", file=sys.stderr)
+            return 128 + int(last_signal())
+        except OSError as exc:  # a full disk, a folder that vanished...
+            where = f" ({exc.filename})" if exc.filename else ""
+            print(f"pathctl: error: {exc.strerror or exc}{where}", file=sys.stderr)
+            return 2
 
 
 if __name__ == "__main__":

@@ -26,7 +26,7 @@ from typing import Any
 
 import numpy as np
 
-from pathctl.app.table import Table
+from pathctl.app.sweep_table import Table
 from pathctl.exceptions import InvalidParameterError, PathctlError
 
 FIELDS = [
@@ -179,7 +179,7 @@ def sweep(
 ) -> list[dict[str, str]]:
     """Run the grid's runs missing from ``out`` (at most ``limit`` of them); returns the table.
 
-    The table is locked for the sweep (:class:`pathctl.app.table.Table`); rows are written whole
+    The table is locked for the sweep (:class:`pathctl.app.sweep_table.Table`); rows are written whole
     as runs finish. Ctrl-C (or SIGTERM through the CLI) cancels the queued runs at once and keeps
     the finished rows. A worker process that dies (killed, out of memory, a crash in native code)
     breaks the pool: the runs it left unfinished are run again one by one, each in a fresh worker,

@@ -22,7 +22,7 @@ frames are used:
   T and dT/ds, so it works on C2 curves, lines and inflection points.
 
 :meth:`Frame.at`, the one-s evaluation of the simulation's inner loop, reads every frame from
-Chebyshev tables built on first use (:mod:`pathctl.frames.table`), so that its cost does not depend
+Chebyshev tables built on first use (:mod:`pathctl.frames.chebyshev`), so that its cost does not depend
 on the curve; :meth:`Frame.evaluate` on arrays, and :meth:`Frame.at_exact`, compute it directly.
 """
 

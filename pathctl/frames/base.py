@@ -15,7 +15,7 @@ from pathctl.exceptions import (
     InvalidParameterError,
     SmoothnessError,
 )
-from pathctl.frames.table import FrameTable
+from pathctl.frames.chebyshev import FrameTable
 from pathctl.paths.base import Curve, FloatArray
 
 
@@ -149,7 +149,7 @@ class Frame(ABC):
         """The frame at one float s, for the simulation's inner loop: the values of
         :meth:`evaluate` to within 2e-14 of each component's size (at least 1; up to 1e-12 where
         the exact route's own rounding noise is larger), read from Chebyshev tables built on first
-        use (:class:`~pathctl.frames.table.FrameTable`), so that a step costs the same on any
+        use (:class:`~pathctl.frames.chebyshev.FrameTable`), so that a step costs the same on any
         path."""
         if self.table_cell is None:
             return self.at_exact(s)

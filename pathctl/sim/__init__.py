@@ -7,17 +7,17 @@
   follower's ``rates``);
 - :mod:`~pathctl.sim.sampled`: :func:`simulate_sampled`, the digital loop (the follower's ``step``;
   zero-order hold, noise, delay, saturation, model mismatch);
-- :mod:`~pathctl.sim.run`: the stop, limit checks, record and metadata they share;
+- :mod:`~pathctl.sim.base`: the stop, limit checks, record and metadata they share;
 - :mod:`~pathctl.sim.results`: :class:`Results`, a run's arrays and metadata (one ``.npz``).
 """
 
 from typing import TYPE_CHECKING
 
+from pathctl.sim.base import RunConfig, SimulationStop
 from pathctl.sim.continuous import METHODS, IntegratorConfig, simulate
 from pathctl.sim.plant import PinocchioPlant, PinocchioPlantConfig, Plant, scaled_model
 from pathctl.sim.plants import PLANTS, MujocoPlantConfig, make_plant
 from pathctl.sim.results import SIGNALS, Results
-from pathctl.sim.run import RunConfig, SimulationStop
 from pathctl.sim.sampled import NonIdeal, simulate_sampled
 
 if TYPE_CHECKING:

@@ -30,9 +30,7 @@ from pathctl.config import POSITIVE, Choice, Config, Number, setting
 from pathctl.control import Command, PathFollower
 from pathctl.exceptions import PathctlError
 from pathctl.paths import FloatArray
-from pathctl.sim.plant import PinocchioPlant
-from pathctl.sim.results import Recorder, Results
-from pathctl.sim.run import (
+from pathctl.sim.base import (
     RunConfig,
     SimulationStop,
     check_joint_limits,
@@ -40,6 +38,8 @@ from pathctl.sim.run import (
     record,
     run_info,
 )
+from pathctl.sim.plant import PinocchioPlant
+from pathctl.sim.results import Recorder, Results
 
 METHODS = {"DOP853": DOP853, "RK45": RK45, "Radau": Radau, "LSODA": LSODA}
 

@@ -24,9 +24,7 @@ from pathctl.control import PathFollower
 from pathctl.control.gains import velocity_loop_rate
 from pathctl.exceptions import InvalidParameterError, PathctlError
 from pathctl.paths import FloatArray
-from pathctl.sim.plant import PinocchioPlant, Plant
-from pathctl.sim.results import Recorder, Results
-from pathctl.sim.run import (
+from pathctl.sim.base import (
     RunConfig,
     SimulationStop,
     check_command,
@@ -34,6 +32,8 @@ from pathctl.sim.run import (
     record,
     run_info,
 )
+from pathctl.sim.plant import PinocchioPlant, Plant
+from pathctl.sim.results import Recorder, Results
 
 
 @dataclass(frozen=True)

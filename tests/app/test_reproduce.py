@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 
 from pathctl.app.cli import main
-from pathctl.app.reproduce import _fmt, decay_rate, scenario_list
+from pathctl.app.report import _fmt
+from pathctl.app.reproduce import decay_rate, scenario_list
 from pathctl.sim.results import Results
 
 EXPECTED = [

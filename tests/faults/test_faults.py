@@ -20,7 +20,7 @@ import numpy as np
 import pytest
 
 from pathctl.app.sweep import FIELDS, read_table
-from pathctl.app.table import Table, TableBusy
+from pathctl.app.sweep_table import Table, TableBusy
 from pathctl.exceptions import PathctlError
 from pathctl.sim.results import Results
 from tests.faults.procs import alive, children, listening, port_listening
@@ -394,8 +394,8 @@ def test_absurd_gains_end_quickly_with_a_message(tmp_path):
         res = Scenario.load("default", over).run()
         assert time.monotonic() - start < 60
         assert res.meta["method"] == method and res.status == "completed"
+    from pathctl.sim.base import SimulationStop
     from pathctl.sim.continuous import _StiffnessGuard
-    from pathctl.sim.run import SimulationStop
 
     guard = _StiffnessGuard(None, max_rate=1000.0)  # an implicit method the user chose
     assert not guard.over_budget(5.0, 19_000) and not guard.over_budget(30.0, 25_000)

@@ -1,4 +1,4 @@
-"""The Chebyshev tables behind Frame.at (pathctl.frames.table) against the exact frame, on every
+"""The Chebyshev tables behind Frame.at (pathctl.frames.chebyshev) against the exact frame, on every
 kind of path: helix, splines by arc length, B-splines, line-arc paths (breakpoints), unbounded
 curves; the pieces it must leave exact; its memory bound."""
 

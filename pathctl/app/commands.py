@@ -1,0 +1,297 @@
+"""What each ``pathctl`` command does, once its arguments are parsed (:mod:`pathctl.app.cli`).
+
+Each ``cmd_*`` takes the parsed namespace and returns the exit status; a :class:`Interrupted`
+carries the number of the signal that ended a run.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from pathctl.app.signals import last_signal
+from pathctl.exceptions import PathctlError
+from pathctl.files import OutputSet, check_output_file, check_writable, write_text_atomic
+from pathctl.frames import FRAME_LABELS, FRAME_VARIANTS, make_frame
+from pathctl.frames.orientation import frame_quaternions, trajectory_length
+from pathctl.paths import Helix
+
+
+def _import_plots() -> None:
+    import pathctl.viz.plots  # noqa: F401  (matplotlib: half a second, done while the run runs)
+
+
+def _plot_job(folder: Path):
+    def job(results_file: str) -> None:
+        from pathctl.sim.results import Results
+        from pathctl.viz.plots import plot_run
+
+        plot_run(Results.load(results_file), folder)
+
+    return job
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    from pathctl.app.background import Background
+    from pathctl.app.scenario import Scenario
+
+    scenario = Scenario.load(args.scenario, args.set)
+    out = Path(args.out) if args.out else Path("pathctl-out") / scenario.name
+    print(f"scenario {scenario.name}: {scenario.config.get('description', '').strip()}")
+    # The run's files are staged and moved into `out` together once all are written: a run that
+    # fails or is interrupted leaves the previous run's files as they were.
+    with OutputSet(out) as files, contextlib.ExitStack() as stack:
+        # The plots are drawn by a forked child that imports matplotlib during the run and draws
+        # while this process writes animation.html (the files are the same if it cannot).
+        plots = None
+        if not args.no_plots:
+            plots = stack.enter_context(Background(_import_plots, _plot_job(files.staging)))
+        results = scenario.run(progress=not args.no_progress)
+        if results.status == "interrupted":
+            partial = results.save(out / "interrupted-results.npz")
+            print(
+                f"pathctl: {results.reason}; what was computed is in {partial}, the folder's"
+                " previous results are untouched",
+                file=sys.stderr,
+            )
+            raise Interrupted(int(last_signal()))
+        print(results.format_summary())
+        try:
+            saved = results.save(files.path("results.npz"))
+            write_text_atomic(files.path("summary.json"), json.dumps(results.summary(), indent=2))
+            if plots is not None:
+                plots.submit(str(saved))
+            if not args.no_html:
+                from pathctl.app.scene import write_html
+
+                write_html(results, files.path("animation.html"))
+            if plots is not None:
+                plots.join()
+        except OSError as exc:
+            raise PathctlError(
+                f"cannot write the run's files into {out}: {exc.strerror or exc}; the folder's"
+                " previous results are untouched"
+            ) from exc
+        staged = sorted(p.name for p in files.staging.iterdir())
+    print(f"results written to {out / 'results.npz'}")
+    plots = [n for n in staged if n.endswith(".png")]
+    if plots:
+        print("plots written to " + ", ".join(str(out / n) for n in plots))
+    if "animation.html" in staged:
+        print(f"3-D playback written to {out / 'animation.html'} (open it in a browser)")
+    if results.status != "completed":
+        print(f"pathctl: the run stopped early: {results.reason}", file=sys.stderr)
+        return 1
+    return 0
+
+
+class Interrupted(Exception):
+    """A run ended by Ctrl-C or a termination signal (its number)."""
+
+    def __init__(self, signum: int) -> None:
+        super().__init__(signum)
+        self.signum = int(signum)
+
+
+def cmd_plot(args: argparse.Namespace) -> int:
+    from pathctl.sim.results import Results
+    from pathctl.viz.plots import plot_run
+
+    results = Results.load(args.result)
+    out = check_writable(Path(args.out) if args.out else Path(args.result).parent)
+    print(results.format_summary())
+    files = plot_run(results, out)
+    print("plots written to " + ", ".join(str(f) for f in files))
+    return 0
+
+
+def cmd_view(args: argparse.Namespace) -> int:
+    from pathctl.app.scene import serve, write_html
+    from pathctl.sim.results import Results
+
+    results = Results.load(args.result)
+    if args.html:
+        check_output_file(args.html)
+        path = write_html(
+            results, args.html, robot=args.robot, frame=args.frame, speed=args.speed, fps=args.fps
+        )
+        print(f"3-D playback written to {path}")
+        return 0
+    serve(
+        results,
+        robot=args.robot,
+        frame=args.frame,
+        speed=args.speed,
+        fps=args.fps,
+        open_browser=args.open,
+        duration=args.seconds,
+    )
+    return 0
+
+
+def cmd_scenarios(args: argparse.Namespace) -> int:
+    from pathctl.app.scenario import SCENARIO_DIR, Scenario, scenario_names
+
+    if args.keys:
+        from pathctl.app.docgen import scenario_reference
+
+        print(scenario_reference())
+        return 0
+
+    for name in scenario_names():
+        desc = " ".join(str(Scenario.load(name).config.get("description", "")).split())
+        print(f"{name:<28s} {desc}")
+    print(f"\n(files in {SCENARIO_DIR}; copy one to start your own)")
+    return 0
+
+
+def cmd_reproduce(args: argparse.Namespace) -> int:
+    from pathctl.app.reproduce import reproduce, reproduce_group
+
+    if args.group:
+        figures = reproduce_group(
+            args.group, args.out, duration=args.duration, progress=not args.no_progress
+        )
+        for path in figures.values():
+            print(path)
+        return 0
+    result = reproduce(
+        args.out,
+        duration=args.duration,
+        progress=not args.no_progress,
+        map_size=args.map_size,
+        animations=not args.no_html,
+    )
+    n = result["numbers"]
+    failed = [r["feature"] for r in n["table1"] if not r["confirmed"]]
+    print(f"{len(n['runs'])} runs, {len(result['figures'])} figures in {n['wall_time']:.1f} s")
+    print(f"report: {result['report']}")
+    print(
+        "Table 1: "
+        + ("every row confirmed" if not failed else "not confirmed: " + ", ".join(failed))
+    )
+    return 0
+
+
+def cmd_compare(args: argparse.Namespace) -> int:
+    from pathctl.app import compare as cmp
+
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    tables = {
+        "pose": (cmp.compare, cmp.markdown),
+        "formulations": (cmp.formulation_table, cmp.formulation_markdown),
+        "degrees": (cmp.degree_table, cmp.degree_markdown),
+        "paces": (cmp.pace_table, cmp.pace_markdown),
+        "plants": (cmp.plant_table, cmp.plant_markdown),
+    }
+    for name in [args.only] if args.only else [t for t in tables if t != "plants"]:
+        run, render = tables[name]
+        rows = run(args.duration)
+        text = render(rows)
+        print(f"\n{name}:\n{text}")
+        write_text_atomic(out / f"{name}.md", text + "\n")
+        write_text_atomic(out / f"{name}.json", json.dumps(rows, indent=2))
+    print(f"\ntables written to {out}/")
+    return 0
+
+
+def cmd_sweep(args: argparse.Namespace) -> int:
+    from pathctl.app.sweep import SUCCESS_RULE, parse_params, sweep
+
+    params = parse_params(args.param)
+    if args.out is None:
+        args.out = str(Path("pathctl-out") / "sweep" / f"{Path(args.scenario).stem}.csv")
+    table = sweep(
+        args.scenario,
+        params,
+        args.out,
+        seeds=args.seeds,
+        fixed=args.set,
+        workers=args.workers,
+        scheduler=args.dask,
+        limit=args.limit,
+        progress=not args.no_progress,
+    )
+    done = [row for row in table if row["status"] != "failed"]
+    ok = sum(row["success"] == "True" for row in done)
+    failed = len(table) - len(done)
+    print(
+        f"{len(table)} runs in {args.out}: {len(done)} ran ({ok} met the success criterion:"
+        f" {SUCCESS_RULE}), {failed} failed to run"
+    )
+    return 0
+
+
+def cmd_study(args: argparse.Namespace) -> int:
+    from pathctl.app.study import markdown, study
+
+    summary = study(
+        args.out,
+        duration=args.duration,
+        seeds=args.seeds,
+        workers=args.workers,
+        scheduler=args.dask,
+        progress=not args.no_progress,
+    )
+    print(markdown(summary))
+    print(f"study written to {args.out}/ (study.csv, study.md, study.json, study.png)")
+    return 0
+
+
+def frames_report(
+    a: float,
+    b: float,
+    s_max: float,
+    out: Path,
+    *,
+    html: bool = True,
+    view: bool = False,
+    seconds: float | None = None,
+) -> dict[str, float]:
+    """Frames of the helix (eq. 57) over s in [0, s_max]: figures, quaternion lengths, and a
+    meshcat scene of the triads (frames.html, or served live with ``view``)."""
+    from pathctl.viz.plots import plot_frames_3d, plot_quaternions
+    from pathctl.viz.static import recording_visualizer, static_html
+    from pathctl.viz.viewer import frames_scene, hold, meshcat_server
+
+    helix = Helix(a, b)
+    frames = {FRAME_LABELS[v]: make_frame(v, helix, span=(0.0, s_max)) for v in FRAME_VARIANTS}
+    s = np.linspace(0.0, s_max, max(2, int(s_max * 1000) + 1))
+    lengths = {label: trajectory_length(frame_quaternions(f, s)) for label, f in frames.items()}
+    out.mkdir(parents=True, exist_ok=True)
+    plot_frames_3d(frames, np.linspace(0.0, s_max, 2001), out / "frames_3d.png")
+    plot_quaternions(frames, s, out / "frames_quaternions.png")
+    print(f"helix a = {a:g} m, b = {b:g} m, s in [0, {s_max:g}] m")
+    print("length of the frame's quaternion trajectory (Section 5.4):")
+    for label, length in lengths.items():
+        print(f"  {label:<38s} {length:.4f}")
+    print(f"figures written to {out}/frames_3d.png and {out}/frames_quaternions.png")
+    if html:
+        vis = recording_visualizer()
+        frames_scene(vis, frames, np.linspace(0.0, s_max, 1501))
+        write_text_atomic(out / "frames.html", static_html(vis))
+        print(f"3-D frames written to {out}/frames.html")
+    if view:
+        with meshcat_server() as vis:
+            frames_scene(vis, frames, np.linspace(0.0, s_max, 1501))
+            hold(vis, "the four frames along the helix", duration=seconds)
+    return lengths
+
+
+def cmd_frames(args: argparse.Namespace) -> int:
+    frames_report(
+        args.a,
+        args.b,
+        args.s_max,
+        Path(args.out),
+        html=not args.no_html,
+        view=args.view,
+        seconds=args.seconds,
+    )
+    return 0
