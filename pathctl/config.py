@@ -33,7 +33,7 @@ where its values came from (``where``, ``"[control]"`` say) and its errors start
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Callable, Iterable, Mapping
+from collections.abc import Callable, Iterable, Iterator, Mapping
 from dataclasses import dataclass, field
 from typing import Any, ClassVar, Generic, TypeVar
 
@@ -167,7 +167,7 @@ class Config:
     @classmethod
     def check(cls, name: str, value: Any) -> Any:
         """Run the check of the setting ``name`` on ``value`` alone; returns ``value``."""
-        meta = cls.__dataclass_fields__[name].metadata  # type: ignore[attr-defined]
+        meta = cls.__dataclass_fields__[name].metadata
         unit = meta.get("unit", "-")
         check_value(
             name,
@@ -289,7 +289,7 @@ class Registry(Generic[T]):
     def __contains__(self, name: Any) -> bool:
         return isinstance(name, str) and name in self.kinds
 
-    def __iter__(self) -> Iterable[Kind[T]]:  # type: ignore[override]
+    def __iter__(self) -> Iterator[Kind[T]]:
         return iter(self.kinds.values())
 
     def all_keys(self) -> set[str]:

@@ -58,12 +58,14 @@ def atomic_path(path: str | Path, suffix: str | None = None) -> Iterator[Path]:
 
 
 def write_bytes_atomic(path: str | Path, data: bytes) -> Path:
+    """Write ``data`` to ``path`` atomically (a temporary file beside it, then a rename)."""
     with atomic_path(path) as tmp:
         tmp.write_bytes(data)
     return Path(path)
 
 
 def write_text_atomic(path: str | Path, text: str) -> Path:
+    """Write ``text`` (UTF-8) to ``path`` atomically (a temporary file beside it, then a rename)."""
     return write_bytes_atomic(path, text.encode("utf-8"))
 
 
@@ -133,9 +135,11 @@ class OutputSet:
         return self.staging / name
 
     def final(self, name: str) -> Path:
+        """Where ``name`` will be once the set is committed."""
         return self.folder / name
 
     def commit(self) -> None:
+        """Move every staged file into the folder, one rename each."""
         for staged in sorted(self.staging.iterdir()):
             os.replace(staged, self.folder / staged.name)
         _fsync_folder(self.folder)

@@ -177,7 +177,7 @@ def run(scenario: Scenario, progress: bool = False) -> Results:
         "pace": built.pace_report,
     }
     effects = nonideal(scenario)
-    start = {"qdot0": built.qdot0, "s0": built.s0, "a0": built.a0, "meta": meta}
+    start: dict[str, Any] = {"qdot0": built.qdot0, "s0": built.s0, "a0": built.a0, "meta": meta}
     sampled = scenario["plant"]["engine"] != PLANTS.default or effects is not None
     if not sampled:
         return simulate(built.follower, progress=progress, **start, **built.settings)

@@ -37,6 +37,7 @@ def _plot_job(folder: Path):
 
 
 def cmd_run(args: argparse.Namespace) -> int:
+    """``pathctl run``: simulate a scenario and write its files together (exit 1 if it stopped early)."""
     from pathctl.app.background import Background
     from pathctl.app.scenario import Scenario
 
@@ -79,9 +80,9 @@ def cmd_run(args: argparse.Namespace) -> int:
             ) from exc
         staged = sorted(p.name for p in files.staging.iterdir())
     print(f"results written to {out / 'results.npz'}")
-    plots = [n for n in staged if n.endswith(".png")]
-    if plots:
-        print("plots written to " + ", ".join(str(out / n) for n in plots))
+    pngs = [n for n in staged if n.endswith(".png")]
+    if pngs:
+        print("plots written to " + ", ".join(str(out / n) for n in pngs))
     if "animation.html" in staged:
         print(f"3-D playback written to {out / 'animation.html'} (open it in a browser)")
     if results.status != "completed":
@@ -99,6 +100,7 @@ class Interrupted(Exception):
 
 
 def cmd_plot(args: argparse.Namespace) -> int:
+    """``pathctl plot``: redraw a results file's plots and print its summary."""
     from pathctl.sim.results import Results
     from pathctl.viz.plots import plot_run
 
@@ -111,6 +113,7 @@ def cmd_plot(args: argparse.Namespace) -> int:
 
 
 def cmd_view(args: argparse.Namespace) -> int:
+    """``pathctl view``: serve a results file's playback on 127.0.0.1, or write it as one HTML file."""
     from pathctl.app.scene import serve, write_html
     from pathctl.sim.results import Results
 
@@ -135,6 +138,7 @@ def cmd_view(args: argparse.Namespace) -> int:
 
 
 def cmd_scenarios(args: argparse.Namespace) -> int:
+    """``pathctl scenarios``: list the shipped scenarios, or every key with ``--keys``."""
     from pathctl.app.scenario import SCENARIO_DIR, Scenario, scenario_names
 
     if args.keys:
@@ -151,6 +155,7 @@ def cmd_scenarios(args: argparse.Namespace) -> int:
 
 
 def cmd_reproduce(args: argparse.Namespace) -> int:
+    """``pathctl reproduce``: the paper's Section 5, every figure and Table 1, with a report."""
     from pathctl.app.reproduce import reproduce, reproduce_group
 
     if args.group:
@@ -179,6 +184,7 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
 
 
 def cmd_compare(args: argparse.Namespace) -> int:
+    """``pathctl compare``: the comparison tables of the docs, printed and written as .md and .json."""
     from pathctl.app import compare as cmp
 
     out = Path(args.out)
@@ -202,6 +208,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
 
 
 def cmd_sweep(args: argparse.Namespace) -> int:
+    """``pathctl sweep``: a grid of scenario variants into one resumable CSV table."""
     from pathctl.app.sweep import SUCCESS_RULE, parse_params, sweep
 
     params = parse_params(args.param)
@@ -229,6 +236,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
 
 
 def cmd_study(args: argparse.Namespace) -> int:
+    """``pathctl study``: the robustness study (noise, rate, torque limit, mass mismatch)."""
     from pathctl.app.study import markdown, study
 
     summary = study(
@@ -285,6 +293,7 @@ def frames_report(
 
 
 def cmd_frames(args: argparse.Namespace) -> int:
+    """``pathctl frames``: the four frames along the helix, their quaternions and a 3-D scene."""
     frames_report(
         args.a,
         args.b,

@@ -45,6 +45,7 @@ def tool_metrics(res: Results) -> dict[str, float]:
 
 
 def compare(duration: float | None = None) -> list[dict[str, Any]]:
+    """The pose table: panda holding its tool relative to Serret–Frenet or Bishop frames, one row per run."""
     rows = []
     for path, variant, scenario in CASES:
         overrides = [f'frame.variant="{variant}"']
@@ -62,6 +63,7 @@ def compare(duration: float | None = None) -> list[dict[str, Any]]:
 
 
 def markdown(rows: list[dict[str, Any]]) -> str:
+    """The pose table's rows as a Markdown table."""
     head = (
         "| path | frame | tool rotation about T [rad] | peak rate about T [rad/s] |"
         " effort ∫\\|u\\|² dt [N²m²s] | final \\|e_ξ\\| [m] | final \\|e_o\\| [rad] |"
@@ -81,6 +83,7 @@ def markdown(rows: list[dict[str, Any]]) -> str:
 
 
 def write(rows: list[dict[str, Any]], out: Path) -> Path:
+    """Write the pose table as ``out/compare.md`` and ``compare.json``; returns the Markdown file."""
     out.mkdir(parents=True, exist_ok=True)
     write_text_atomic(out / "compare.json", json.dumps(rows, indent=2))
     path = out / "compare.md"
@@ -138,6 +141,7 @@ def cell_reason(message: str) -> str:
 
 
 def formulation_markdown(rows: list[dict[str, Any]]) -> str:
+    """The formulations table's rows as a Markdown table."""
     lines = [
         "| start | formulation | outcome | \\|p − r(s)\\| at the end [m] | \\|e_ξ\\| at the end [m] |"
         " peak \\|u\\| (q1 N·m, q2 N, q3 N·m) |",
@@ -189,6 +193,7 @@ def degree_table(duration: float | None = None) -> list[dict[str, Any]]:
 
 
 def degree_markdown(rows: list[dict[str, Any]]) -> str:
+    """The B-spline degrees table's rows as a Markdown table."""
     lines = [
         "| degree | class | peak \\|u\\| after 5 s (q1, q2, q3) | peak \\|du/dt\\| after 5 s"
         " | final \\|e_ξ\\| [m] |",
@@ -251,6 +256,7 @@ def pace_table(duration: float | None = None) -> list[dict[str, Any]]:
 
 
 def pace_markdown(rows: list[dict[str, Any]]) -> str:
+    """The paces table's rows as a Markdown table."""
     lines = [
         "| path | pace | maneuver time [s] | peak \\|u\\| / limit | feed-forward / limit |"
         " final \\|e_ξ\\| [m] | final max \\|q̇\\| |",
@@ -301,6 +307,7 @@ def plant_table(duration: float | None = None, names: list[str] | None = None) -
 
 
 def plant_markdown(rows: list[dict[str, Any]]) -> str:
+    """The plants table's rows (Pinocchio's plant against MuJoCo's) as a Markdown table."""
     lines = [
         "| scenario | engine | outcome | final \\|e_ξ\\| [m] | peak \\|u\\| [N·m or N] | wall [s] |",
         "| --- | --- | --- | --- | --- | --- |",

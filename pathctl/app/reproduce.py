@@ -85,6 +85,7 @@ def decay_rate_e1(res: Results) -> float:
 
 
 def run_numbers(res: Results) -> dict[str, Any]:
+    """What the report quotes of one run: status, errors, decay rate, peak |u|, margins (SI units)."""
     s = res.summary()
     return {
         "status": s["status"],
@@ -102,6 +103,7 @@ def run_numbers(res: Results) -> dict[str, Any]:
 
 
 def quaternion_lengths(s_max: float = 30.0) -> dict[str, float]:
+    """Length in R⁴ of each frame variant's quaternion path on the helix, s in [0, s_max] m (5.4)."""
     helix = Helix(1.0, 0.1)
     s = np.linspace(0.0, s_max, int(1000 * s_max) + 1)
     return {
@@ -266,6 +268,7 @@ def make_figures(
 
 
 def measure(runs: dict[str, Results], dmap: dict[str, np.ndarray]) -> dict[str, Any]:
+    """Every number the report states, measured on the runs and the δ map."""
     numbers: dict[str, Any] = {"runs": {k: run_numbers(r) for k, r in runs.items()}}
     on = [runs[f"on/{v}"] for v in FRAME_VARIANTS]
     off = [runs[f"off/{v}"] for v in FRAME_VARIANTS]

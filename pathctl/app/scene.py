@@ -24,7 +24,7 @@ def robot_for(results: Results, robot: str | None = None, frame: str | None = No
         model = Scenario(meta["scenario"]).make_robot()
     elif "scenario" in meta:
         recorded = str(meta.get("robot"))
-        if robot != recorded and Path(robot).stem != recorded and robot != meta.get("urdf"):
+        if robot != recorded and Path(str(robot)).stem != recorded and robot != meta.get("urdf"):
             raise InvalidParameterError(
                 f"the results were computed with robot {recorded!r}, not {robot!r}; view them with"
                 f" --robot {recorded} (or without --robot)"

@@ -63,6 +63,7 @@ class Part:
     names: tuple[str, ...] | None = None
 
     def settings(self) -> list[Setting]:
+        """The part's settings, in the config's order."""
         chosen = self.names or tuple(self.config.names())
         return [s for s in self.config.settings() if s.name in chosen]
 
@@ -78,6 +79,7 @@ class Section:
 
     @property
     def where(self) -> str:
+        """The section as a scenario file writes it, ``[name]``, for error messages."""
         return f"[{self.name}]"
 
     def selector(self) -> Setting | None:

@@ -51,6 +51,7 @@ def study(
     scheduler: str | None = None,
     progress: bool = True,
 ) -> dict[str, Any]:
+    """Run the robustness study into ``out`` (study.csv, resumable; .md, .json, .png): its summary."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     summary: dict[str, Any] = {}
@@ -115,6 +116,7 @@ def markdown(summary: dict[str, Any]) -> str:
 
 
 def plot(summary: dict[str, Any], path: Path) -> Path:
+    """Draw the study's summary as one PNG figure at ``path``."""
     from pathctl.viz.plots import plt, save
 
     fig, axes = plt.subplots(2, len(summary), figsize=(4.2 * len(summary), 7), squeeze=False)

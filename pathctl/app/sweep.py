@@ -80,6 +80,7 @@ def parse_params(items: Iterable[str]) -> dict[str, list[str]]:
 
 
 def run_id(scenario: str, overrides: list[str]) -> str:
+    """A stable identifier of one run of a sweep: the scenario and its sorted overrides, hashed."""
     return hashlib.sha1(json.dumps([scenario, overrides]).encode()).hexdigest()[:12]
 
 

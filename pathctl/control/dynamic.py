@@ -154,7 +154,7 @@ class ComputedTorque(DynamicController):
 
 
 class AdaptiveController(DynamicController):
-    """The adaptive law of eqs. (51)-(52) with unknowns π = π0 + A a (:mod:`pathctl.robot.parameters`):
+    """The adaptive law of eqs. (51)-(52) with unknowns π = π0 + A a (see pathctl.robot.parameters).
 
     u = M0 q̈_ref + C0 q̇_ref + D0 + Y_a â - K_d ė_q,   d â/dt = -Γ Y_aᵀ ė_q,   ė_q = q̇ - q̇_ref.
     """
@@ -175,6 +175,7 @@ class AdaptiveController(DynamicController):
 
     @property
     def n_params(self) -> int:  # type: ignore[override]
+        """Number of unknown parameters the law estimates (the size of â)."""
         return self.unknown.size
 
     def __call__(
@@ -185,6 +186,7 @@ class AdaptiveController(DynamicController):
         qddot_ref: FloatArray,
         a_hat: FloatArray,
     ) -> tuple[FloatArray, FloatArray]:
+        """u = Y₀ + Y_a â − K_d ė_q and â̇ = −Γ Y_aᵀ ė_q, eqs. (51)-(52) (N·m or N; a's unit per s)."""
         known, Ya = self.unknown.split(q, qdot, qdot_ref, qddot_ref)
         e_qdot = qdot - qdot_ref
         u = known + Ya @ a_hat - self.Kd @ e_qdot
@@ -203,10 +205,12 @@ class AdaptiveController(DynamicController):
         return arr
 
     def lyapunov(self, a_hat: FloatArray) -> float:
+        """The estimation term of eq. (54), ½ (â − a)ᵀ Γ⁻¹ (â − a)."""
         a_err = a_hat - self.unknown.a_true
         return float(0.5 * a_err @ np.linalg.solve(self.Gamma, a_err))
 
     def metadata(self) -> dict[str, Any]:
+        """What a run records about the law: the true parameters and their names."""
         return {"a_true": self.unknown.a_true.tolist(), "a_names": list(self.unknown.names)}
 
 

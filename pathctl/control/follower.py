@@ -190,6 +190,7 @@ class PathFollower:
 
     @property
     def formulation(self) -> str:
+        """The kinematic controller's formulation, ``off-path``, ``on-path`` or ``non-orthogonal``."""
         return self.kinematic.formulation
 
     @property

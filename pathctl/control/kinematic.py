@@ -201,6 +201,7 @@ class KinematicController:
                 'tool_rotation = "initial" is resolved at the start: call hold_tool(q, s) first'
                 " (a PathFollower does it at reset)"
             )
+        R_tool: FloatArray | None
         if pose:
             p, R_tool, J6, J6dot = self.robot.pose_kinematics(q, qdot)
             J, Jdot = J6[:3], J6dot[:3]
@@ -429,7 +430,7 @@ class KinematicController:
                     i20 * a0 + i21 * a1 + i22 * a2,
                 ]
                 return np.array([x0, x1, x2]), np.array(qddot_ref), abs(det), 0.0
-        v, v_dot = np.array(v), np.array(v_dot)
+        v_arr, v_dot_arr = np.array(v), np.array(v_dot)
         A0 = J @ J.T
         chol, info = _potrf(A0)
         if info == 0:
@@ -438,7 +439,7 @@ class KinematicController:
                 X = _potrs(chol, J)[0]  # A0⁻¹ J = (J⁺)ᵀ
                 JdJt = Jdot @ J.T
                 Y = _potrs(chol, Jdot - (JdJt + JdJt.T) @ X)[0]  # (d/dt J⁺)ᵀ
-                return self._null_space(q, qdot, J, Jdot, X.T, Y.T, v, v_dot, mu2, 0.0)
+                return self._null_space(q, qdot, J, Jdot, X.T, Y.T, v_arr, v_dot_arr, mu2, 0.0)
         mu2 = max(float(np.linalg.det(A0)), 0.0)
         lam2, lam2_dot = 0.0, 0.0
         JdJt = Jdot @ J.T
@@ -452,7 +453,7 @@ class KinematicController:
         Ainv = np.linalg.inv(A)
         Jp = J.T @ Ainv  # A symmetric
         Jp_dot = (Jdot.T - Jp @ A_dot) @ Ainv
-        return self._null_space(q, qdot, J, Jdot, Jp, Jp_dot, v, v_dot, mu2, lam2)
+        return self._null_space(q, qdot, J, Jdot, Jp, Jp_dot, v_arr, v_dot_arr, mu2, lam2)
 
     def _null_space(self, q, qdot, J, Jdot, Jp, Jp_dot, v, v_dot, mu2, lam2):
         """q̇_ref = J⁺ v + (I - J⁺J) z and its rate, given J⁺ and its time derivative.

@@ -63,7 +63,7 @@ class KinematicOutput:
         self._s, self._s_d, self._d, self._frame = s, s_d, d, frame
         self._rho, self._formulation = rho, formulation
         self.e_o, self.R_tool, self.omega = e_o, R_tool, omega
-        self._state = None
+        self._state: PathState | None = None
 
     @property
     def pdot(self) -> FloatArray:
@@ -105,12 +105,12 @@ class KinematicOutput:
 
     @property
     def r(self) -> FloatArray:
-        """The path point r(s) (m)."""
+        """The path point at the virtual object's s (m)."""
         return np.array(self._frame[:3])
 
     @property
     def S(self) -> FloatArray:
-        """The frame S(s) = [T M1 M2] at the virtual object's s."""
+        """The frame [T M1 M2] at the virtual object's s."""
         return np.array(self._frame[3:12]).reshape(3, 3)
 
     @property

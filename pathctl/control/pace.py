@@ -10,13 +10,14 @@ how a :class:`~pathctl.control.PathFollower` starts the pace where the virtual o
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from typing import Protocol, runtime_checkable
 
 import numpy as np
 
 from pathctl.config import FINITE, NONNEGATIVE, POSITIVE, REQUIRED, Config, Flag, setting
 from pathctl.exceptions import InvalidParameterError
+from pathctl.paths import FloatArray
 
 #: The distance (m) of a rest-to-rest pace, from s(0).
 LENGTH = setting(REQUIRED, unit="m", doc="distance travelled from s(0)", check=POSITIVE)
@@ -177,6 +178,8 @@ class TabulatedPace:
 
     s: tuple[float, ...]
     sdot: tuple[float, ...]
+    _t: FloatArray = field(init=False, repr=False, compare=False)
+    _acc: FloatArray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         s, v = np.asarray(self.s, dtype=float), np.asarray(self.sdot, dtype=float)

@@ -6,6 +6,7 @@ table span for a run, and the singularity guard."""
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -67,6 +68,7 @@ class FollowerConfig(Config):
     )
 
     def validate(self) -> None:
+        """Checks that span settings: the guard margin against the start margin."""
         if self.guard_margin and not self.guard_margin > self.guard_stop:
             raise SettingError(
                 f"{{where}}guard_margin = {self.guard_margin!r} must exceed guard_stop ="
@@ -116,7 +118,7 @@ def start_arc_length(
     return float(rule)
 
 
-def search_window(path: Curve, window: tuple[float, float] | None) -> tuple[float, float]:
+def search_window(path: Curve, window: Sequence[float] | None) -> tuple[float, float]:
     """The finite s-range (m) where a start rule searches: ``window`` clipped to the path's domain,
     or by default the bounded domain (5 m from its start if unbounded)."""
     if window is None:

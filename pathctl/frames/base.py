@@ -30,15 +30,15 @@ class FrameSample(NamedTuple):
     (k1, k2, 0, k1', k2', 0).
     """
 
-    s: FloatArray
+    s: FloatArray | float
     r: FloatArray
     S: FloatArray
-    c1: FloatArray
-    c2: FloatArray
-    w: FloatArray
-    dc1: FloatArray
-    dc2: FloatArray
-    dw: FloatArray
+    c1: FloatArray | float
+    c2: FloatArray | float
+    w: FloatArray | float
+    dc1: FloatArray | float
+    dc2: FloatArray | float
+    dw: FloatArray | float
 
     @classmethod
     def from_values(cls, s: float, v: list[float]) -> FrameSample:

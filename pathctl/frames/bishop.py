@@ -317,6 +317,7 @@ class Bishop(Frame):
     # -- evaluation ------------------------------------------------------------------------------
 
     def check_s(self, s: ArrayLike) -> FloatArray:
+        """``s`` as floats inside the frame's domain, or a :class:`DomainError` naming the span."""
         arr = self.curve.check_s(s)
         lo, hi = self.span
         if arr.size and (arr.min() < lo or arr.max() > hi):
@@ -329,6 +330,7 @@ class Bishop(Frame):
 
     @property
     def domain(self) -> tuple[float, float]:
+        """The arc-length span (m) the frame was integrated over."""
         return self.span
 
     @property

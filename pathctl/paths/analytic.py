@@ -216,10 +216,12 @@ class Shifted(Curve):
 
     @property
     def breakpoints(self) -> FloatArray:
+        """The arc lengths (m) where the path's pieces join."""
         return self.base.breakpoints
 
     @property
     def piece_smoothness(self) -> float:
+        """How many derivatives of r(s) exist inside a piece (infinitely many for an analytic path)."""
         return self.base.piece_smoothness
 
     def _jet(self, s: FloatArray, order: int) -> FloatArray:

@@ -42,6 +42,7 @@ class BlendedPolyline(Curve):
 
     @property
     def piece_smoothness(self) -> float:
+        """How many derivatives of r(s) exist inside a piece (infinitely many for lines and arcs)."""
         return math.inf
 
     def __init__(self, waypoints: ArrayLike, blend_radius: float) -> None:

@@ -52,6 +52,7 @@ class ArcLengthSpline(Curve):
 
     @property
     def piece_smoothness(self) -> float:
+        """How many derivatives of r(s) exist inside a piece (infinitely many, a polynomial)."""
         return math.inf  # polynomial between the knots
 
     # -- arc length --------------------------------------------------------------------------

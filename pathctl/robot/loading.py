@@ -112,6 +112,7 @@ class RobotConfig(Config):
     )
 
     def validate(self) -> None:
+        """Checks that span settings: ``q_lock`` needs joints to lock."""
         if self.package_dirs is not None and is_example_robot_data(self.name):
             raise InvalidParameterError(
                 "package_dirs applies to a URDF path; example-robot-data robots by name find"

@@ -96,7 +96,7 @@ class UnknownParameters:
         return self.A.shape[1]
 
     def split(
-        self, q: ArrayLike, v: ArrayLike, v_r: ArrayLike, a_r: ArrayLike
+        self, q: FloatArray, v: FloatArray, v_r: FloatArray, a_r: FloatArray
     ) -> tuple[FloatArray, FloatArray]:
         """(M0 q̈_r + C0(q, q̇) q̇_r + D0, Y_a) of eq. (11): the known torque and the regressor of a."""
         Y = self.robot.regressor_of(q, v, v_r, a_r)  # the follower checked q and q̇

@@ -69,6 +69,7 @@ class Robot:
         self.urdf = urdf
         self.package_dirs = list(package_dirs)
         self._visual_model = visual_model
+        self._lock_values: list[tuple[str, float]] = []
         names = self.frame_names
         frame = frame if frame is not None else names[-1]
         if not isinstance(frame, str) or not model.existFrame(frame):
@@ -466,8 +467,7 @@ class Robot:
     @property
     def locked_joints(self) -> tuple[list[str], list[float]]:
         """The joints removed from the model at load time and the positions they are fixed at."""
-        values = getattr(self, "_lock_values", [])
-        return [name for name, _ in values], [v for _, v in values]
+        return [name for name, _ in self._lock_values], [v for _, v in self._lock_values]
 
     @property
     def urdf_sha256(self) -> str | None:

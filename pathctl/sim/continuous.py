@@ -90,6 +90,7 @@ class ContinuousLoop:
         self.q0 = follower.robot.normalize(plant.state()[1])
 
     def unpack(self, x: FloatArray) -> tuple[FloatArray, FloatArray, float, FloatArray]:
+        """(q, q̇, s, â) from the integrator's state x (q as a displacement from the start)."""
         nv = self.robot.nv
         return (
             pin.integrate(self.robot.model, self.q0, x[:nv]),
@@ -99,6 +100,7 @@ class ContinuousLoop:
         )
 
     def pack(self, q: FloatArray, v: FloatArray, s: float, a_hat: FloatArray) -> FloatArray:
+        """The integrator's state x of (q, q̇, s, â), the inverse of :meth:`unpack`."""
         return np.concatenate([self.robot.difference(self.q0, q), v, [s], a_hat])
 
     def evaluate(self, t: float, x: FloatArray) -> tuple[FloatArray, Command]:
@@ -109,6 +111,7 @@ class ContinuousLoop:
         return np.concatenate([v, qddot, [cmd.sdot], cmd.a_hat_dot]), cmd
 
     def rhs(self, t: float, x: FloatArray) -> FloatArray:
+        """ẋ at (t, x) for the integrator; a controller error or a non-finite ẋ ends the run."""
         try:
             xdot = self.evaluate(t, x)[0]
         except PathctlError as exc:
@@ -118,6 +121,7 @@ class ContinuousLoop:
         return xdot
 
     def record(self, t: float, x: FloatArray) -> dict:
+        """The recorded signals at (t, x): the cascade evaluated once (see :func:`record`)."""
         q, v, s, a = self.unpack(x)
         return record(self.follower, q, v, self.follower.rates(t, q, v, s, a))
 
@@ -226,7 +230,7 @@ def simulate(
             first = j = k
             while j < len(t_out) and t_out[j] <= solver.t + 1e-12:
                 j += 1
-            states = solver.dense_output()(t_out[first:j]) if j > first else None  # one call
+            states = solver.dense_output()(t_out[first:j]) if j > first else solver.y[:, None]
             while k < j:
                 rec = loop.record(float(t_out[k]), states[:, k - first])
                 records.append(rec, force=k == len(t_out) - 1)
@@ -243,7 +247,8 @@ def simulate(
         status, reason = "interrupted", f"interrupted at t = {solver.t:.6g} s"
     except SimulationStop as exc:
         status, reason = "stopped", str(exc)
-        if records.last["t"] < solver.t and np.all(np.isfinite(solver.y)):
+        last = records.last
+        if last is not None and last["t"] < solver.t and np.all(np.isfinite(solver.y)):
             try:
                 records.append(loop.record(solver.t, solver.y), force=True)
             except PathctlError:
@@ -393,7 +398,8 @@ class _StiffnessGuard:
     def escalate(self, t: float, nfev: int) -> None:
         """Record the hand-over from LSODA to Radau and start a fresh budget."""
         self.escalated = True
-        self.switched["then"] = {"t": float(t), "to": "Radau"}
+        if self.switched is not None:
+            self.switched["then"] = {"t": float(t), "to": "Radau"}
         self.budget_t0, self.budget_n0 = t, nfev
 
     def stop(self, t: float, nfev: int) -> None:
@@ -415,6 +421,7 @@ class ProgressLines:
         self.start = self.last = time.monotonic()
 
     def update(self, dt: float) -> None:
+        """Advance the bar by ``dt`` simulated seconds (redrawn at most every ``every`` s)."""
         self.t += dt
         now = time.monotonic()
         if now - self.last >= self.every:
@@ -427,6 +434,7 @@ class ProgressLines:
             )
 
     def close(self) -> None:
+        """Close the bar."""
         pass
 
 

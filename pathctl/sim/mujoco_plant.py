@@ -46,6 +46,21 @@ INTEGRATORS = {
 }
 
 
+def _child(element: ET.Element, tag: str) -> ET.Element:
+    """``element``'s ``<tag>``, which a URDF that Pinocchio read must have."""
+    found = element.find(tag)
+    if found is None:
+        raise RobotModelError(f"the URDF's {element.tag} {element.get('name')!r} has no <{tag}>")
+    return found
+
+
+def _attribute(element: ET.Element, key: str) -> str:
+    value = element.get(key)
+    if value is None:
+        raise RobotModelError(f"the URDF's <{element.tag}> has no {key!r} attribute")
+    return value
+
+
 def _origin(element: ET.Element) -> pin.SE3:
     """The placement an element's ``<origin>`` gives (a joint's, an inertial's); identity without."""
     origin = element.find("origin")
@@ -67,7 +82,9 @@ def _lock(joint: ET.Element, value: float) -> None:
     kind = joint.get("type")
     axis_el = joint.find("axis")
     axis = np.array(
-        [1.0, 0.0, 0.0] if axis_el is None else [float(x) for x in axis_el.get("xyz").split()]
+        [1.0, 0.0, 0.0]
+        if axis_el is None
+        else [float(x) for x in _attribute(axis_el, "xyz").split()]
     )
     axis = axis / np.linalg.norm(axis)
     motion = pin.SE3.Identity()
@@ -102,8 +119,9 @@ def _inertia(link: ET.Element) -> pin.Inertia:
     mass = inertial.find("mass")
     tensor = inertial.find("inertia")
     values = np.zeros((3, 3))
-    for key, i, j in _TENSOR if tensor is not None else ():
-        values[i, j] = values[j, i] = float(tensor.get(key, "0"))
+    if tensor is not None:
+        for key, i, j in _TENSOR:
+            values[i, j] = values[j, i] = float(tensor.get(key, "0"))
     at = _origin(inertial)
     return pin.Inertia(
         0.0 if mass is None else float(mass.get("value", "0")),
@@ -134,13 +152,14 @@ def _fuse_fixed(root: ET.Element) -> None:
         fixed = next((j for j in joints if j.get("type") == "fixed"), None)
         if fixed is None:
             return
-        name, parent = fixed.find("child").get("link"), fixed.find("parent").get("link")
+        name = _attribute(_child(fixed, "child"), "link")
+        parent = _attribute(_child(fixed, "parent"), "link")
         placement = _origin(fixed)
         child = links.pop(name)
         _set_inertia(links[parent], _inertia(links[parent]) + placement.act(_inertia(child)))
         for joint in joints:
-            if joint.find("parent").get("link") == name:
-                joint.find("parent").set("link", parent)
+            if _attribute(_child(joint, "parent"), "link") == name:
+                _child(joint, "parent").set("link", parent)
                 _set_origin(joint, placement * _origin(joint))
         root.remove(fixed)
         root.remove(child)
@@ -248,6 +267,7 @@ class MujocoPlant:
         except ValueError as exc:
             raise RobotModelError(f"MuJoCo cannot compile {robot.name}'s URDF: {exc}") from exc
         self.data = mujoco.MjData(self.model)
+        self.nq, self.nv = robot.model.nq, robot.model.nv  # the Plant protocol: Pinocchio's sizes
         self._map = []  # (pin idx_q, pin nq, pin idx_v, mj qposadr, mj dofadr) per joint, by name
         for j, name in enumerate(names, start=1):
             pj = robot.model.joints[j]

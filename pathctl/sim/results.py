@@ -65,11 +65,12 @@ class Results:
 
     @property
     def status(self) -> str:
-        """ "completed", or "stopped" with :attr:`reason`."""
+        """How the run ended: "completed", or "stopped" with :attr:`reason`."""
         return str(self.meta.get("status", "completed"))
 
     @property
     def reason(self) -> str:
+        """Why the run ended, ``completed`` or the stop's message."""
         return str(self.meta.get("reason", ""))
 
     def save(self, path: str | Path) -> Path:
@@ -78,7 +79,8 @@ class Results:
         path = Path(path)
         meta = np.array(json.dumps(self.meta, default=str))
         with atomic_path(path, suffix=".npz") as tmp:
-            np.savez_compressed(tmp, **self.arrays, meta=meta)
+            arrays: dict[str, Any] = {**self.arrays, "meta": meta}
+            np.savez_compressed(tmp, **arrays)
         return path
 
     @classmethod
@@ -168,6 +170,7 @@ class Results:
         }
 
     def format_summary(self) -> str:
+        """The summary as the lines ``pathctl run`` prints."""
         s = self.summary()
         joints = self.meta.get("joint_names") or [f"u{i + 1}" for i in range(len(s["peak_abs_u"]))]
         units = self.meta.get("joint_units") or ["rad"] * len(joints)
@@ -267,11 +270,13 @@ class Recorder:
 
     @property
     def last(self) -> dict[str, Any] | None:
+        """The last record appended, or None before the first."""
         if not self.n:
             return None
         return {k: v[self.n - 1] for k, v in self.arrays.items()}
 
     def stacked(self) -> dict[str, FloatArray]:
+        """Every signal as one array over the records (first axis: time)."""
         return {k: v[: self.n].copy() for k, v in self.arrays.items()}
 
     def results(self, meta: dict[str, Any]) -> Results:

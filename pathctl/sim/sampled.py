@@ -96,6 +96,7 @@ class Sensors:
         self.quantise = cfg.encoder > 0 and self.robot.nq == self.robot.nv
 
     def __call__(self, q: FloatArray, v: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """The measured (q, q̇): the plant's state through the encoder's quantization and the noise."""
         cfg, nv = self.cfg, self.robot.nv
         if cfg.noise_q:
             q = self.robot.integrate(q, self.rng.normal(0.0, cfg.noise_q, nv))
@@ -197,12 +198,11 @@ def simulate_sampled(
             plant.apply(applied)
             plant.advance(T)
     except KeyboardInterrupt:
-        status, reason = (
-            "interrupted",
-            f"interrupted at t = {records.last['t'] if len(records) else 0:.6g} s",
-        )
+        last = records.last
+        status, reason = "interrupted", f"interrupted at t = {last['t'] if last else 0:.6g} s"
     except (SimulationStop, PathctlError) as exc:
         status, reason = "stopped", str(exc)
+    report = getattr(plant, "report", None)
     info = run_info(
         follower,
         meta,
@@ -211,6 +211,6 @@ def simulate_sampled(
         wall_time=time.perf_counter() - wall,
         method=f"sampled {cfg.rate:g} Hz, ZOH, {getattr(plant, 'description', type(plant).__name__)}",
         nonideal=cfg.as_dict(),
-        **({"plant": dict(plant.report)} if getattr(plant, "report", None) else {}),
+        **({"plant": dict(report)} if report else {}),
     )
     return records.results(info)

@@ -84,6 +84,7 @@ def start(timeout: float = 30.0) -> Server:
 
 
 def main() -> None:
+    """Run meshcat's server bound to 127.0.0.1 (the child process :func:`meshcat_server` starts)."""
     from meshcat.servers.zmqserver import ZMQWebSocketBridge
 
     class LoopbackBridge(ZMQWebSocketBridge):

@@ -124,6 +124,7 @@ def add_triad(vis: meshcat.Visualizer, length: float) -> None:
 
 
 def add_path(vis: meshcat.Visualizer, points: FloatArray, colour: int = 0x444444) -> None:
+    """Draw the path through ``points`` (N x 3, m) as a line in ``vis``."""
     vis.set_object(g.Line(g.PointsGeometry(points.T), g.LineBasicMaterial(color=colour)))
 
 

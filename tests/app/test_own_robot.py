@@ -30,6 +30,7 @@ from pathctl.paths import Line
 from pathctl.sim.continuous import ProgressLines
 from pathctl.sim.results import Results
 from tests.conftest import ARM4
+from tests.helpers import write_scenario
 
 CIRCLE = """
 [robot]
@@ -69,7 +70,7 @@ def _scenario_folder(tmp_path: Path, duration: float = 2.0) -> Path:
 
 def test_relative_paths_resolve_against_the_scenario_file(tmp_path, monkeypatch):
     folder = _scenario_folder(tmp_path)
-    (folder / "child.toml").write_text('extends = "circle.toml"\n[simulation]\nduration = 1.0\n')
+    write_scenario(folder / "child.toml", extends="circle.toml", simulation={"duration": 1.0})
     elsewhere = tmp_path / "elsewhere"
     elsewhere.mkdir()
     monkeypatch.chdir(elsewhere)
@@ -97,13 +98,15 @@ def test_waypoints_from_a_data_file_next_to_the_scenario(tmp_path, monkeypatch):
         [[1.0, 0.0, 0.0], [0.8, 0.6, 0.1], [0.2, 1.0, 0.2], [-0.4, 0.9, 0.3]],
         delimiter=",",
     )
-    (folder / "s.toml").write_text(
-        '[path]\ntype = "waypoints"\npoints = "pts.csv"\n[simulation]\nduration = 1.0\n'
+    write_scenario(
+        folder / "s.toml",
+        path={"type": "waypoints", "points": "pts.csv"},
+        simulation={"duration": 1.0},
     )
     monkeypatch.chdir(tmp_path)
     curve = Scenario.load("w/s.toml").make_curve()
     assert np.allclose(curve(curve.s_min), [1.0, 0.0, 0.0])
-    (folder / "bad.toml").write_text('[path]\ntype = "waypoints"\npoints = "none.csv"\n')
+    write_scenario(folder / "bad.toml", path={"type": "waypoints", "points": "none.csv"})
     with pytest.raises(InvalidParameterError, match="no data file at .*none.csv"):
         Scenario.load("w/bad.toml").make_curve()
 
@@ -143,8 +146,9 @@ def test_package_dirs_key_and_ros_package_path(tmp_path, monkeypatch):
     with pytest.raises(RobotModelError, match="visual geometry"):
         _ = Robot.from_urdf(urdf, "tip").visual_model
     # [robot] package_dirs, relative to the scenario file
-    (tmp_path / "robot" / "s.toml").write_text(
-        '[robot]\nname = "arm.urdf"\nframe = "tip"\npackage_dirs = ["../pkgs"]\n'
+    write_scenario(
+        tmp_path / "robot" / "s.toml",
+        robot={"name": "arm.urdf", "frame": "tip", "package_dirs": ["../pkgs"]},
     )
     assert Scenario.load(tmp_path / "robot" / "s.toml").make_robot().visual_model.ngeoms == 5
     monkeypatch.setenv("ROS_PACKAGE_PATH", str(tmp_path / "pkgs"))

@@ -15,6 +15,7 @@ from pathctl.app.schema import SECTIONS
 from pathctl.config import REQUIRED, Config, setting
 from pathctl.exceptions import InvalidParameterError, UnknownNameError
 from pathctl.paths import PATHS, Line
+from tests.helpers import write_scenario
 
 
 def test_a_helix_refuses_a_circle_key():
@@ -45,10 +46,12 @@ def test_an_override_that_changes_the_kind_drops_the_old_kinds_keys():
 
 def test_a_scenario_in_another_folder_extends_a_shipped_one(tmp_path):
     path = tmp_path / "mine.toml"
-    path.write_text(
-        'extends = "default"\n[path]\ntype = "line"\norigin = [1.2, -1.0, 0.3]\n'
-        'direction = [0, 1, 0]\n[frame]\nvariant = "bishop-arbitrary"\n'
-        "n1_0 = [0, 0, 1]\n[simulation]\nduration = 2.0\n"
+    write_scenario(
+        path,
+        extends="default",
+        path={"type": "line", "origin": [1.2, -1.0, 0.3], "direction": [0, 1, 0]},
+        frame={"variant": "bishop-arbitrary", "n1_0": [0, 0, 1]},
+        simulation={"duration": 2.0},
     )
     sc = Scenario.load(path)
     assert sc.name == "mine" and "a" not in sc["path"]

@@ -14,6 +14,7 @@ import pathctl
 from pathctl import ConstantPace, Helix, PathFollower, Robot, WaypointSpline
 from pathctl.exceptions import InvalidParameterError, PathctlError, UnknownNameError
 from pathctl.sim import PinocchioPlant, simulate
+from tests.helpers import write_scenario
 
 Q0 = np.array([0.0, -0.8, 1.8])
 
@@ -149,7 +150,7 @@ def test_reset_rules_and_readable_state(rtr, tmp_path):
     assert isinstance(f.frame, pathctl.Frame) and f.robot is rtr
     np.testing.assert_array_equal(f.q0, Q0)
     toml = tmp_path / "own.toml"
-    toml.write_text('extends = "default"\n[control]\nKk = 1.0\n')
+    write_scenario(toml, extends="default", control={"Kk": 1.0})
     g = pathctl.Scenario.load(str(toml)).follower()
     np.testing.assert_allclose(g.kinematic.Kk, np.eye(3))
     h = pathctl.Scenario.load("default").follower()

@@ -24,19 +24,9 @@ from pathctl.app.sweep_table import Table, TableBusy
 from pathctl.exceptions import PathctlError
 from pathctl.sim.results import Results
 from tests.faults.procs import alive, children, listening, port_listening
+from tests.helpers import CLI, assert_bad_input, run_cli, start_cli
 
-CLI = str(Path(sys.executable).parent / "pathctl")
-
-
-def _start(args: list[str], cwd: Path, **kw) -> subprocess.Popen:
-    return subprocess.Popen(
-        [CLI, *args],
-        cwd=cwd,
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-        **kw,
-    )
+_start = start_cli
 
 
 def _wait_for(predicate, timeout: float = 60.0, every: float = 0.1) -> bool:
@@ -122,11 +112,8 @@ def test_kill_9_during_save_leaves_the_previous_file_whole(short_run, tmp_path):
 
 def test_an_interrupted_run_keeps_the_previous_results(tmp_path):
     out = tmp_path / "out"
-    done = subprocess.run(
-        [CLI, "run", "--set", "simulation.duration=1.0", "--out", str(out), "--no-html"],
-        capture_output=True,
-        text=True,
-        timeout=300,
+    done = run_cli(
+        "run", "--set", "simulation.duration=1.0", "--out", str(out), "--no-html", timeout=300
     )
     assert done.returncode == 0, done.stderr
     before = {p.name: _digest(p) for p in out.iterdir() if p.is_file()}
@@ -164,11 +151,8 @@ def test_unwritable_output_is_refused_before_simulating(tmp_path, where):
     blocker.write_text("x")
     out = {"file": blocker, "under-file": blocker / "sub", "proc": Path("/proc/pathctl-out")}[where]
     start = time.monotonic()
-    done = subprocess.run(
-        [CLI, "run", "--out", str(out)], capture_output=True, text=True, timeout=120
-    )
-    assert done.returncode == 2
-    assert done.stderr.startswith("pathctl: error: cannot ") and "Traceback" not in done.stderr
+    done = run_cli("run", "--out", str(out), timeout=120)
+    assert_bad_input(done, "cannot ")
     assert time.monotonic() - start < 20  # not after a 30-s simulation
     assert blocker.read_text() == "x"
 
@@ -181,9 +165,7 @@ def test_damaged_results_files_are_one_line_errors(tmp_path, content, command):
     bad = tmp_path / "results.npz"
     bad.write_bytes(content)
     args = [command, str(bad)] + (["--html", str(tmp_path / "v.html")] if command == "view" else [])
-    done = subprocess.run([CLI, *args], capture_output=True, text=True, timeout=120)
-    assert done.returncode == 2 and "Traceback" not in done.stderr
-    assert done.stderr.startswith("pathctl: error:") and len(done.stderr.splitlines()) == 1
+    assert_bad_input(run_cli(*args, timeout=120))
 
 
 def test_truncated_and_ragged_results_are_refused(short_run, tmp_path):
@@ -218,25 +200,14 @@ def test_a_second_sweep_on_the_table_refuses_naming_the_holder(tmp_path):
     with Table(table, FIELDS):
         with pytest.raises(TableBusy, match=f"another sweep \\(pid {os.getpid()}\\)"):
             Table(table, FIELDS).__enter__()
-        done = subprocess.run(
-            [CLI, *SWEEP, "--param", "control.Kk=0.5", "--out", str(table)],
-            capture_output=True,
-            text=True,
-            timeout=120,
-        )
+        done = run_cli(*SWEEP, "--param", "control.Kk=0.5", "--out", str(table), timeout=120)
         assert done.returncode == 2 and "another sweep" in done.stderr
-    done = subprocess.run(
-        [CLI, *SWEEP, "--param", "control.Kk=0.5,1.0", "--out", str(table), "--workers", "1"],
-        capture_output=True,
-        text=True,
-        timeout=300,
+    done = run_cli(
+        *SWEEP, "--param", "control.Kk=0.5,1.0", "--out", str(table), "--workers", "1", timeout=300
     )
     assert done.returncode == 0, done.stderr
-    again = subprocess.run(
-        [CLI, *SWEEP, "--param", "control.Kk=0.5,1.0", "--out", str(table), "--workers", "1"],
-        capture_output=True,
-        text=True,
-        timeout=300,
+    again = run_cli(
+        *SWEEP, "--param", "control.Kk=0.5,1.0", "--out", str(table), "--workers", "1", timeout=300
     )
     assert again.returncode == 0
     text = table.read_text()
@@ -256,10 +227,14 @@ def test_torn_rows_and_headers_are_repaired_and_redone(tmp_path):
     # a repeated header (two old sweeps) and a row cut mid-line (a crash while writing)
     table.write_text(lines[0] + lines[1] + lines[0] + lines[2] + lines[3][:25])
     assert len(read_table(table)) == 2
-    done = subprocess.run(
-        [CLI, *SWEEP, "--param", "control.Kk=0.5,1.0,1.5", "--out", str(table), "--workers", "1"],
-        capture_output=True,
-        text=True,
+    done = run_cli(
+        *SWEEP,
+        "--param",
+        "control.Kk=0.5,1.0,1.5",
+        "--out",
+        str(table),
+        "--workers",
+        "1",
         timeout=300,
     )
     assert done.returncode == 0, done.stderr
@@ -437,11 +412,7 @@ def test_cli_options_and_addresses_are_checked(short_run, tmp_path):
             "cannot reach the Dask scheduler",
         ),
     ):
-        done = subprocess.run(
-            [CLI, *args], capture_output=True, text=True, cwd=tmp_path, timeout=120
-        )
-        assert done.returncode == 2 and what in done.stderr, (args, done.stderr)
-        assert "Traceback" not in done.stderr
+        assert_bad_input(run_cli(*args, cwd=tmp_path, timeout=120), what)
 
 
 def test_a_full_disk_leaves_the_previous_run_whole(tmp_path):
@@ -459,9 +430,7 @@ def test_a_full_disk_leaves_the_previous_run_whole(tmp_path):
         small = [CLI, "run", "--set", "simulation.duration=1.0", "--out", str(out), "--no-html"]
         assert subprocess.run(small, capture_output=True, timeout=300).returncode == 0
         before = {p.name: _digest(p) for p in out.iterdir()}
-        done = subprocess.run(
-            [CLI, "run", "--out", str(out)], capture_output=True, text=True, timeout=300
-        )
+        done = run_cli("run", "--out", str(out), timeout=300)
         assert done.returncode == 2 and "No space left on device" in done.stderr
         assert "previous results are untouched" in done.stderr
         assert {p.name: _digest(p) for p in out.iterdir()} == before

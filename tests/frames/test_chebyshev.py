@@ -11,7 +11,7 @@ import pytest
 
 from pathctl.exceptions import ZeroCurvatureError
 from pathctl.frames import Bishop, FrameSample, SerretFrenet, make_frame
-from pathctl.frames import table as table_module
+from pathctl.frames import chebyshev as table_module
 from pathctl.paths import BlendedPolyline, BSplinePath, Circle, Helix, Shifted, WaypointSpline
 from tests.conftest import WAYPOINTS
 
