@@ -13,13 +13,39 @@ of them is complete, so a run that fails halfway leaves the previous run's files
 from __future__ import annotations
 
 import contextlib
+import fcntl
 import os
+import re
 import shutil
 import tempfile
 from collections.abc import Iterator
 from pathlib import Path
 
 from pathctl.exceptions import PathctlError
+
+_COMPONENT = re.compile(r"\w[\w .+-]{0,99}")
+
+
+def file_name(name: str, what: str) -> str:
+    """``name`` if it can be one file or folder name inside an output folder, else an error.
+
+    The one rule for every name that becomes part of a path (a scenario's ``name``, the output
+    folder named after it): letters, digits, ``_``, and inside the name also spaces, ``.``, ``+``
+    and ``-``, at most 100 in all; so no ``/``, no ``..``, no absolute path can take a write
+    elsewhere.
+    """
+    if not isinstance(name, str) or not _COMPONENT.fullmatch(name):
+        raise PathctlError(
+            f"{what} = {name!r} cannot name an output folder: use letters, digits and '_', then"
+            " also ' ', '.', '+' or '-' (up to 100; no '/'), e.g. \"my-run\""
+        )
+    return name
+
+
+def _umask() -> int:
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
 
 
 def _fsync_folder(folder: Path) -> None:
@@ -46,6 +72,7 @@ def atomic_path(path: str | Path, suffix: str | None = None) -> Iterator[Path]:
     os.close(fd)
     tmp_path = Path(tmp)
     try:
+        os.chmod(tmp_path, 0o666 & ~_umask())  # mkstemp makes 0600; a file gets the umask's mode
         yield tmp_path
         with open(tmp_path, "rb+") as fh:
             fh.flush()
@@ -73,6 +100,11 @@ def ensure_folder(folder: str | Path) -> Path:
     """``folder``, created if missing, or a clear error when it cannot be (a file in the way, no
     permission)."""
     folder = Path(folder)
+    if folder.is_symlink() and not folder.exists():
+        raise PathctlError(
+            f"cannot write into {folder}: it is a symbolic link to {os.readlink(folder)}, which"
+            " does not exist; create that folder or give another one"
+        )
     if folder.exists() and not folder.is_dir():
         raise PathctlError(f"cannot write into {folder}: it is a file, not a folder")
     for parent in folder.parents:
@@ -106,19 +138,84 @@ def check_output_file(path: str | Path) -> Path:
     return path
 
 
+class Busy(PathctlError):
+    """Another process holds a lock pathctl needs (a sweep table, an output folder)."""
+
+
+class FileLock:
+    """An exclusive, non-blocking lock on ``path`` (``flock``), holding the owner's pid.
+
+    Taking it when another process holds it raises :class:`Busy` with ``busy`` (formatted with
+    ``pid``, the holder's). The lock file is removed on release; a process that took the lock on
+    a file that its holder removed meanwhile takes it again on the new file (inode check), so two
+    processes never both hold it.
+    """
+
+    def __init__(self, path: str | Path, busy: str, error: type[Busy] = Busy) -> None:
+        self.path = Path(path)
+        self.busy, self.error = busy, error
+        self._fd: int | None = None
+
+    def __enter__(self) -> FileLock:
+        while True:
+            fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o666 & ~_umask())
+            try:
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except BlockingIOError:
+                holder = os.pread(fd, 32, 0).decode(errors="replace").strip() or "?"
+                os.close(fd)
+                raise self.error(self.busy.format(pid=holder)) from None
+            try:
+                current = os.stat(self.path).st_ino == os.fstat(fd).st_ino
+            except FileNotFoundError:
+                current = False
+            if current:
+                break
+            os.close(fd)  # its holder removed it as we took it: lock the file there now
+        os.ftruncate(fd, 0)
+        os.pwrite(fd, f"{os.getpid()}\n".encode(), 0)
+        self._fd = fd
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        if self._fd is None:
+            return
+        with contextlib.suppress(OSError):
+            os.unlink(self.path)  # while still held: a waiting process sees the inode change
+        with contextlib.suppress(OSError):
+            fcntl.flock(self._fd, fcntl.LOCK_UN)
+        os.close(self._fd)
+        self._fd = None
+
+
 class OutputSet:
     """The files of one run, written into a staging folder and moved into ``folder`` together.
 
     Use as a context manager; write each file under :attr:`staging` (with the atomic helpers or
     directly). On a clean exit every staged file replaces its namesake in ``folder``; on an error
-    the staging folder is removed and ``folder`` keeps what it had.
+    the staging folder is removed and ``folder`` keeps what it had. The folder is locked for the
+    set's life (``.pathctl.lock``): a second run into it is refused, naming the first one's pid, so
+    two runs never mix their files. Staging folders that a killed run left behind are removed.
     """
+
+    LOCK = ".pathctl.lock"
 
     def __init__(self, folder: str | Path) -> None:
         self.folder = check_writable(folder)
-        self.staging = Path(
-            tempfile.mkdtemp(prefix=f".{self.folder.name}.staging.", dir=self.folder)
+        self._lock = FileLock(
+            self.folder / self.LOCK,
+            f"another pathctl process (pid {{pid}}) is writing into {self.folder}; wait for it to"
+            " finish or give this run another --out",
         )
+        self._lock.__enter__()
+        try:
+            prefix = f".{self.folder.name}.staging."
+            for stale in self.folder.glob(prefix + "*"):  # the lock is ours: no one writes there
+                shutil.rmtree(stale, ignore_errors=True)
+            self.staging = Path(tempfile.mkdtemp(prefix=prefix, dir=self.folder))
+        except BaseException:
+            self._lock.__exit__()
+            raise
 
     def __enter__(self) -> OutputSet:
         return self
@@ -129,6 +226,7 @@ class OutputSet:
                 self.commit()
         finally:
             shutil.rmtree(self.staging, ignore_errors=True)
+            self._lock.__exit__()
 
     def path(self, name: str) -> Path:
         """Where to write ``name`` now; it lands at ``folder / name`` on commit."""

@@ -313,6 +313,10 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: Sequence[str] | None = None) -> int:
     """Run ``pathctl ARGV``; the exit status: 0, 1 (a run stopped early), 2 (bad input or an
     unwritable output), 128 + the signal's number (interrupted)."""
+    for stream in (sys.stdout, sys.stderr):  # a C-locale terminal gets escapes, not an error
+        reconfigure = getattr(stream, "reconfigure", None)
+        if reconfigure is not None:
+            reconfigure(errors="backslashreplace")
     args = build_parser().parse_args(argv)
     with ctrl_c_on_termination():
         try:

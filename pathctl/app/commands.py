@@ -9,17 +9,56 @@ from __future__ import annotations
 import argparse
 import contextlib
 import json
+import os
+import shutil
 import sys
+import tempfile
+from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
 
 from pathctl.app.signals import last_signal
 from pathctl.exceptions import PathctlError
-from pathctl.files import OutputSet, check_output_file, check_writable, write_text_atomic
+from pathctl.files import (
+    OutputSet,
+    check_output_file,
+    check_writable,
+    file_name,
+    write_text_atomic,
+)
 from pathctl.frames import FRAME_LABELS, FRAME_VARIANTS, make_frame
 from pathctl.frames.orientation import frame_quaternions, trajectory_length
 from pathctl.paths import Helix
+
+
+@contextlib.contextmanager
+def _matplotlib_folder() -> Iterator[None]:
+    """A config folder for matplotlib in the plot child when the default one is not writable.
+
+    Matplotlib then makes a temporary folder that it removes at exit, but the forked child ends
+    with ``os._exit`` (past atexit), which would leave a ``/tmp/matplotlib-*`` folder per run; this
+    one is made here and removed when the block ends."""
+    default = os.environ.get("MPLCONFIGDIR") or str(
+        Path(os.environ.get("XDG_CONFIG_HOME") or Path.home() / ".config") / "matplotlib"
+    )
+    probe = Path(default)
+    while not probe.exists() and probe != probe.parent:
+        probe = probe.parent
+    if os.access(probe, os.W_OK):
+        yield
+        return
+    folder = tempfile.mkdtemp(prefix="pathctl-matplotlib-")
+    before = os.environ.get("MPLCONFIGDIR")
+    os.environ["MPLCONFIGDIR"] = folder
+    try:
+        yield
+    finally:
+        if before is None:
+            os.environ.pop("MPLCONFIGDIR", None)
+        else:
+            os.environ["MPLCONFIGDIR"] = before
+        shutil.rmtree(folder, ignore_errors=True)
 
 
 def _import_plots() -> None:
@@ -40,10 +79,12 @@ def cmd_run(args: argparse.Namespace) -> int:
     """``pathctl run``: simulate a scenario and write its files together (exit 1 if it stopped early)."""
     from pathctl.app.background import Background
     from pathctl.app.scenario import Scenario
+    from pathctl.sim import RunInterrupted
 
     scenario = Scenario.load(args.scenario, args.set)
-    out = Path(args.out) if args.out else Path("pathctl-out") / scenario.name
+    out = Path(args.out) if args.out else Path("pathctl-out") / file_name(scenario.name, "name")
     print(f"scenario {scenario.name}: {scenario.config.get('description', '').strip()}")
+    late: list[str] = []  # outputs that failed after the run was saved
     # The run's files are staged and moved into `out` together once all are written: a run that
     # fails or is interrupted leaves the previous run's files as they were.
     with OutputSet(out) as files, contextlib.ExitStack() as stack:
@@ -51,33 +92,41 @@ def cmd_run(args: argparse.Namespace) -> int:
         # while this process writes animation.html (the files are the same if it cannot).
         plots = None
         if not args.no_plots:
+            stack.enter_context(_matplotlib_folder())
             plots = stack.enter_context(Background(_import_plots, _plot_job(files.staging)))
-        results = scenario.run(progress=not args.no_progress)
-        if results.status == "interrupted":
-            partial = results.save(out / "interrupted-results.npz")
+        try:
+            results = scenario.run(progress=not args.no_progress)
+        except RunInterrupted as stop:
+            partial = stop.results.save(out / "interrupted-results.npz")
             print(
-                f"pathctl: {results.reason}; what was computed is in {partial}, the folder's"
-                " previous results are untouched",
+                f"pathctl: {stop.results.reason}; what was computed is in {partial}, the"
+                " folder's previous results are untouched",
                 file=sys.stderr,
             )
-            raise Interrupted(int(last_signal()))
-        print(results.format_summary())
-        try:
+            raise Interrupted(int(last_signal())) from None
+        try:  # what was computed is kept first
             saved = results.save(files.path("results.npz"))
             write_text_atomic(files.path("summary.json"), json.dumps(results.summary(), indent=2))
-            if plots is not None:
-                plots.submit(str(saved))
-            if not args.no_html:
-                from pathctl.app.scene import write_html
-
-                write_html(results, files.path("animation.html"))
-            if plots is not None:
-                plots.join()
         except OSError as exc:
             raise PathctlError(
                 f"cannot write the run's files into {out}: {exc.strerror or exc}; the folder's"
                 " previous results are untouched"
             ) from exc
+        print(results.format_summary())
+        if plots is not None:
+            plots.submit(str(saved))
+        if not args.no_html:
+            try:
+                from pathctl.app.scene import write_html
+
+                write_html(results, files.path("animation.html"))
+            except (PathctlError, OSError, ValueError, RuntimeError) as exc:
+                late.append(f"animation.html ({_reason(exc)})")
+        if plots is not None:
+            try:
+                plots.join()
+            except (PathctlError, OSError, ValueError, RuntimeError) as exc:
+                late.append(f"the plots ({_reason(exc)})")
         staged = sorted(p.name for p in files.staging.iterdir())
     print(f"results written to {out / 'results.npz'}")
     pngs = [n for n in staged if n.endswith(".png")]
@@ -85,10 +134,21 @@ def cmd_run(args: argparse.Namespace) -> int:
         print("plots written to " + ", ".join(str(out / n) for n in pngs))
     if "animation.html" in staged:
         print(f"3-D playback written to {out / 'animation.html'} (open it in a browser)")
+    if late:
+        raise PathctlError(
+            "the run is saved in " + str(out / "results.npz") + ", but these could not be"
+            " written: " + "; ".join(late)
+        )
     if results.status != "completed":
         print(f"pathctl: the run stopped early: {results.reason}", file=sys.stderr)
         return 1
     return 0
+
+
+def _reason(exc: BaseException) -> str:
+    if isinstance(exc, OSError):
+        return str(exc.strerror or exc)
+    return str(exc).splitlines()[0] if str(exc) else type(exc).__name__
 
 
 class Interrupted(Exception):
@@ -117,9 +177,18 @@ def cmd_view(args: argparse.Namespace) -> int:
     from pathctl.app.scene import serve, write_html
     from pathctl.sim.results import Results
 
+    if args.html:
+        target = check_output_file(args.html)
+        if target.suffix.lower() not in (".html", ".htm"):
+            raise PathctlError(
+                f"--html {args.html} does not end in .html: give the page a name such as"
+                f" {Path(args.result).with_suffix('.html').name} (an existing file of another kind"
+                " is never overwritten)"
+            )
+        if target.exists() and target.resolve() == Path(args.result).resolve():
+            raise PathctlError(f"--html {args.html} is the results file itself; give another name")
     results = Results.load(args.result)
     if args.html:
-        check_output_file(args.html)
         path = write_html(
             results, args.html, robot=args.robot, frame=args.frame, speed=args.speed, fps=args.fps
         )

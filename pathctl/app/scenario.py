@@ -61,7 +61,9 @@ def resolve_files(cfg: dict[str, Any], folder: Path) -> dict[str, Any]:
     return cfg
 
 
-def _read(ref: str | Path, seen: tuple[str, ...] = ()) -> dict[str, Any]:
+def _read(ref: str | Path, seen: tuple[Path, ...] = ()) -> dict[str, Any]:
+    """The scenario ``ref`` (a file or a shipped name) with its ``extends`` chain merged in;
+    ``seen``: the files already on the chain, which ``ref`` may not be again."""
     path = Path(ref).expanduser()
     if not path.suffix == ".toml" or not path.is_file():
         if str(ref) not in scenario_names():
@@ -69,6 +71,13 @@ def _read(ref: str | Path, seen: tuple[str, ...] = ()) -> dict[str, Any]:
                 raise PathctlError(f"no scenario file at {path.resolve()}")
             raise UnknownNameError("scenario", str(ref), scenario_names())
         path = SCENARIO_DIR / f"{ref}.toml"
+    here = path.resolve()
+    if here in seen:
+        chain = " -> ".join(p.name for p in (*seen, here))
+        raise PathctlError(
+            f"scenario {seen[0].name} extends itself: {chain}; break the cycle by removing one"
+            " of these extends"
+        )
     try:
         cfg = tomllib.loads(path.read_text())
     except tomllib.TOMLDecodeError as exc:
@@ -79,9 +88,11 @@ def _read(ref: str | Path, seen: tuple[str, ...] = ()) -> dict[str, Any]:
     parent = cfg.pop("extends", None)
     if parent is None:
         return cfg
-    if parent in seen:
-        raise PathctlError(f"scenario {path.stem!r} extends itself through {' -> '.join(seen)}")
-    base = _read(parent, (*seen, path.stem))
+    if not isinstance(parent, str) or not parent:
+        raise InvalidParameterError(
+            f"{path.name}: extends = {parent!r} must name a shipped scenario or a .toml file"
+        )
+    base = _read(parent, (*seen, here))
     base.pop("name", None)
     base.pop("description", None)
     return _merge(base, cfg)

@@ -22,6 +22,13 @@ def robot_for(results: Results, robot: str | None = None, frame: str | None = No
     meta = results.meta
     if "scenario" in meta and robot is None:
         model = Scenario(meta["scenario"]).make_robot()
+        recorded_sha = meta.get("urdf_sha256")
+        if recorded_sha and model.urdf_sha256 not in (None, recorded_sha):
+            raise InvalidParameterError(
+                f"the results were computed on a URDF with SHA-256 {str(recorded_sha)[:12]}...,"
+                f" but {model.urdf} now has {str(model.urdf_sha256)[:12]}... (edited, or another"
+                " file): give the URDF the run was made with, --robot PATH"
+            )
     elif "scenario" in meta:
         recorded = str(meta.get("robot"))
         if robot != recorded and Path(str(robot)).stem != recorded and robot != meta.get("urdf"):

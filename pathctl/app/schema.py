@@ -18,6 +18,7 @@ from typing import Any
 from pathctl.config import REQUIRED, Config, Flag, Registry, Setting, Text, Vector, setting
 from pathctl.control import DYNAMICS, PACES, FollowerConfig, KinematicConfig
 from pathctl.exceptions import InvalidParameterError, UnknownNameError
+from pathctl.files import file_name
 from pathctl.frames import FRAMES
 from pathctl.paths import PATHS, Placement
 from pathctl.robot import RobotConfig
@@ -207,7 +208,7 @@ def complete(cfg: Mapping[str, Any]) -> dict[str, Any]:
         if key in TOP_LEVEL:
             if not (isinstance(value, str) and value):
                 raise InvalidParameterError(f"{key} = {value!r} is not a non-empty text")
-            out[key] = value
+            out[key] = file_name(value, key) if key == "name" else value
         elif key not in SECTIONS:
             raise UnknownNameError("scenario section", key, [*TOP_LEVEL, *SECTIONS])
         elif not isinstance(value, dict):

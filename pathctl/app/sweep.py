@@ -157,12 +157,19 @@ def read_table(path: Path) -> list[dict[str, str]]:
 
 def _worker_init() -> None:
     """Pool workers end with the sweep: a parent-death signal (Linux), and Ctrl-C is the
-    parent's to handle (the worker ignores SIGINT; the parent cancels and terminates)."""
+    parent's to handle (the worker ignores SIGINT; the parent cancels and terminates).
+
+    A forked worker inherits the CLI's handlers that turn SIGTERM and SIGHUP into Ctrl-C; they
+    are put back to the default (the worker dies at once) so that a worker whose parent died, or
+    that the parent terminates, cannot catch the signal as an interrupted run and wait on the call
+    queue for ever, holding the table's lock."""
     import signal
 
     from pathctl.viz.meshcat_server import _die_with_parent
 
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    signal.signal(signal.SIGHUP, signal.SIG_DFL)
     _die_with_parent()
 
 

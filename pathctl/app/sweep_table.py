@@ -15,19 +15,17 @@ A sweep appends one row per finished run. :class:`Table` makes that safe:
 
 from __future__ import annotations
 
-import contextlib
 import csv
-import fcntl
 import io
 import os
 from pathlib import Path
 from typing import Any
 
 from pathctl.exceptions import PathctlError
-from pathctl.files import check_output_file, write_bytes_atomic
+from pathctl.files import Busy, FileLock, check_output_file, write_bytes_atomic
 
 
-class TableBusy(PathctlError):
+class TableBusy(Busy):
     """Another process holds the table's lock."""
 
 
@@ -44,7 +42,12 @@ class Table:
         self.path = check_output_file(path)
         self.fields = list(fields)
         self.repairs: list[str] = []
-        self._lock_fd: int | None = None
+        self._lock = FileLock(
+            self.path.with_name(self.path.name + ".lock"),
+            f"another sweep (pid {{pid}}) is writing {self.path}; wait for it to finish or give"
+            " this one another --out",
+            TableBusy,
+        )
         self._fd: int | None = None
 
     # -- reading and repairing -----------------------------------------------------------------
@@ -104,20 +107,7 @@ class Table:
     # -- writing --------------------------------------------------------------------------------
 
     def __enter__(self) -> Table:
-        lock_path = self.path.with_name(self.path.name + ".lock")
-        fd = os.open(lock_path, os.O_RDWR | os.O_CREAT, 0o644)
-        try:
-            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except BlockingIOError:
-            holder = os.pread(fd, 32, 0).decode(errors="replace").strip() or "?"
-            os.close(fd)
-            raise TableBusy(
-                f"another sweep (pid {holder}) is writing {self.path}; wait for it to finish or"
-                " give this one another --out"
-            ) from None
-        os.ftruncate(fd, 0)
-        os.pwrite(fd, f"{os.getpid()}\n".encode(), 0)
-        self._lock_fd = fd
+        self._lock.__enter__()
         try:
             rows, notes = self._parse()
             if notes or not self.path.is_file() or self.path.stat().st_size == 0:
@@ -125,7 +115,7 @@ class Table:
             self.repairs = notes
             self._fd = os.open(self.path, os.O_WRONLY | os.O_APPEND)
         except BaseException:
-            self._unlock()
+            self._lock.__exit__()
             raise
         return self
 
@@ -139,15 +129,8 @@ class Table:
             raise OSError(28, "the row could not be written whole", str(self.path))
         os.fsync(self._fd)
 
-    def _unlock(self) -> None:
-        if self._lock_fd is not None:
-            with contextlib.suppress(OSError):
-                fcntl.flock(self._lock_fd, fcntl.LOCK_UN)
-                os.close(self._lock_fd)
-            self._lock_fd = None
-
     def __exit__(self, *exc) -> None:
         if self._fd is not None:
             os.close(self._fd)
             self._fd = None
-        self._unlock()
+        self._lock.__exit__()

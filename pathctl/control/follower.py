@@ -28,6 +28,7 @@ loops only: φ is updated by :meth:`step`).
 from __future__ import annotations
 
 import math
+import threading
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -88,6 +89,17 @@ class Command(NamedTuple):
 def _smoothstep(x: float) -> float:
     x = min(max(x, 0.0), 1.0)
     return x * x * (3.0 - 2.0 * x)
+
+
+def _time(t: Any) -> float:
+    """``t`` as a finite time in s, or an error naming it."""
+    try:
+        value = float(t)
+    except (TypeError, ValueError):
+        value = math.nan
+    if not math.isfinite(value) or isinstance(t, (bool, complex)):
+        raise InvalidParameterError(f"t must be a finite time (s), got {t!r}")
+    return value
 
 
 class PathFollower:
@@ -175,6 +187,7 @@ class PathFollower:
         self.guard_margin = float(self.config.guard_margin)
         self.guard_stop = float(self.config.guard_stop)
         self._ready = False
+        self._busy = threading.Lock()
 
     # -- readable state --------------------------------------------------------------------------
 
@@ -244,11 +257,24 @@ class PathFollower:
         outside the joint limits, at a kinematic singularity or at the orthogonal singularity is
         refused.
         """
+        self._enter()
+        try:
+            return self._reset(q, v, t, s, a0)
+        finally:
+            self._busy.release()
+
+    def _reset(
+        self,
+        q: ArrayLike | None,
+        v: ArrayLike | None,
+        t: float,
+        s: float | None,
+        a0: ArrayLike | None,
+    ) -> PathFollower:
         robot = self.robot
         q = self._q0 if q is None else self._check(q, robot.nq, "q")
         v = np.zeros(robot.nv) if v is None else self._check(v, robot.nv, "v")
-        if not math.isfinite(t):
-            raise InvalidParameterError(f"t must be a finite time (s), got {t!r}")
+        t = _time(t)
         check_start_limits(robot, q)
         mu = robot.manipulability(q)
         if mu < self.mu_start:
@@ -288,8 +314,14 @@ class PathFollower:
         """The command for the measured joint state (q: nq, on the configuration manifold; v: nv)
         at time t (s, never before the previous call's). s and â first advance from the previous
         call's t by the rates computed there (held over the interval)."""
+        self._enter()
+        try:
+            return self._step(_time(t), q, v)
+        finally:
+            self._busy.release()
+
+    def _step(self, t: float, q: ArrayLike, v: ArrayLike) -> Command:
         self._require_reset()
-        t = float(t)
         dt = t - self._t
         if not dt >= 0.0:
             raise InvalidParameterError(
@@ -318,13 +350,18 @@ class PathFollower:
         """The command at (t, q, v) with the virtual object at s (m) and estimates â, leaving the
         follower's states alone: ``sdot`` and ``a_hat_dot`` are the rates a continuous-time
         integrator integrates. The pace's clock is the reset's (t counted from it)."""
-        self._require_reset()
-        q = self._check(q, self.robot.nq, "q")
-        v = self._check(v, self.robot.nv, "v")
-        a = self._a if a_hat is None else self._params(a_hat, "a_hat")
-        if not math.isfinite(s):
-            raise InvalidParameterError(f"s must be a finite arc length (m), got {s!r}")
-        return self._evaluate(float(t), q, v, float(s), a)
+        self._enter()
+        try:
+            self._require_reset()
+            t = _time(t)
+            q = self._check(q, self.robot.nq, "q")
+            v = self._check(v, self.robot.nv, "v")
+            a = self._a if a_hat is None else self._params(a_hat, "a_hat")
+            if not isinstance(s, (int, float, np.floating, np.integer)) or not math.isfinite(s):
+                raise InvalidParameterError(f"s must be a finite arc length (m), got {s!r}")
+            return self._evaluate(t, q, v, float(s), a)
+        finally:
+            self._busy.release()
 
     def kinematics(self, t: float, q: FloatArray, v: FloatArray, s: float) -> KinematicOutput:
         """The kinematic level alone at (t, q, v, s): q̇_ref, q̈_ref, the path state, μ (cheaper
@@ -366,13 +403,26 @@ class PathFollower:
         s_d, v_d, a_d = self._pace(self._tau)
         return s_d, phi * v_d, phi * phi * a_d
 
+    def _enter(self) -> None:
+        """Take the follower for one call, or refuse: its state is one loop's, not shared."""
+        if not self._busy.acquire(blocking=False):
+            raise PathctlError(
+                "this PathFollower is already computing a command in another thread: a follower"
+                " holds one control loop's state; give each thread its own PathFollower"
+            )
+
     def _require_reset(self) -> None:
         if not self._ready:
             raise PathctlError("the PathFollower has not been reset: call reset(q) before stepping")
 
     @staticmethod
     def _check(x: ArrayLike, size: int, name: str) -> FloatArray:
-        arr = np.asarray(x, dtype=float)
+        raw = np.asarray(x)
+        if raw.dtype.kind not in "biuf":
+            raise InvalidParameterError(
+                f"{name} must hold {size} real numbers, got {np.asarray(x).tolist()!r}"
+            )
+        arr = raw.astype(float, copy=False)
         if arr.shape != (size,):
             raise InvalidParameterError(f"{name} must have shape ({size},), got {arr.shape}")
         if not math.isfinite(sum(arr.tolist())):

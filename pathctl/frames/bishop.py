@@ -89,6 +89,11 @@ def default_normal(curve: Curve, s: float) -> FloatArray:
     return m / np.linalg.norm(m)
 
 
+#: How far from unit length and from orthogonal to T(s0) a given ``n1_0`` may be (it is then
+#: projected and normalised): four written digits are enough.
+NORMAL_TOL = 1e-3
+
+
 class Bishop(Frame):
     """The rotation-minimising Bishop frame [T N1 N2] with invariants k1, k2 (eqs. 4-5).
 
@@ -199,11 +204,12 @@ class Bishop(Frame):
     def _check_initial_normal(self, n1_0: ArrayLike, s0: float) -> FloatArray:
         n1 = as_vector3(n1_0, "n1_0")
         t = self.curve(s0, 1)
-        if abs(np.linalg.norm(n1) - 1.0) > 1e-9:
+        # A vector written to a few digits is accepted and made exact: unit, and orthogonal to T.
+        if abs(np.linalg.norm(n1) - 1.0) > NORMAL_TOL:
             raise InvalidParameterError(
                 f"n1_0 must be a unit vector, |n1_0| = {np.linalg.norm(n1):.12g}"
             )
-        if abs(n1 @ t) > 1e-9:
+        if abs(n1 @ t) > NORMAL_TOL:
             raise InvalidParameterError(
                 f"n1_0 must be orthogonal to T(s0) = {t.round(12).tolist()}: <n1_0, T> = {n1 @ t:.3g}"
             )

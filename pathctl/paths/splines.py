@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 from scipy.interpolate import BSpline, make_interp_spline
+from scipy.optimize import minimize_scalar
 
 from pathctl.config import REQUIRED, Choice, Config, Number, Points, setting
 from pathctl.exceptions import InvalidParameterError
@@ -42,12 +43,11 @@ class ArcLengthSpline(Curve):
         self._u_nodes, self._s_nodes = self._arc_length_table(knots)
         self._u_knots = knots
         self.s_min, self.s_max = 0.0, float(self._s_nodes[-1])
-        samples = np.linspace(knots[0], knots[-1], 40 * len(knots))
-        speed = self._speed(samples)
-        if speed.min() <= 1e-9 * speed.max():
+        cusp = self._cusp(knots)
+        if cusp is not None:
             raise InvalidParameterError(
-                f"the {what} has a cusp (|dg/du| ≈ 0 at u = {samples[np.argmin(speed)]:.4g});"
-                " space its points more evenly"
+                f"the {what} has a cusp (it stops and turns back at s ≈ {self._s_of_u(cusp):.4g} m,"
+                f" u = {cusp:.4g}); move or remove the points there, or space them more evenly"
             )
 
     @property
@@ -56,6 +56,36 @@ class ArcLengthSpline(Curve):
         return math.inf  # polynomial between the knots
 
     # -- arc length --------------------------------------------------------------------------
+
+    def _cusp(self, knots: FloatArray) -> float | None:
+        """A parameter u where g stops (|g'| ≈ 0) or turns back (its tangent reverses between two
+        close samples), else None. A sampled minimum of |g'| is refined on its neighbourhood, so a
+        zero between samples is found."""
+        u = np.linspace(knots[0], knots[-1], 20 * len(knots) + 1)
+        d = self._dg[0](u)
+        speed = np.linalg.norm(d, axis=1)
+        top = float(speed.max())
+        if top == 0.0:
+            return float(u[0])
+        tangent = d / np.maximum(speed, 1e-300)[:, None]
+        turns = np.einsum("ij,ij->i", tangent[:-1], tangent[1:]) < 0.0
+        if turns.any():
+            return float(u[int(np.argmax(turns))])
+        inner = np.flatnonzero((speed[1:-1] <= speed[:-2]) & (speed[1:-1] <= speed[2:])) + 1
+        for i in [0, len(u) - 1, *inner[speed[inner] < 1e-2 * top].tolist()]:
+            lo, hi = u[max(i - 1, 0)], u[min(i + 1, len(u) - 1)]
+            found = minimize_scalar(
+                lambda x: float(np.linalg.norm(self._dg[0](x))),
+                bounds=(lo, hi),
+                method="bounded",
+                options={"xatol": 1e-12 * max(1.0, abs(hi))},
+            )
+            if found.fun <= 1e-6 * top:
+                return float(found.x)
+        return None
+
+    def _s_of_u(self, u: float) -> float:
+        return float(np.interp(u, self._u_nodes, self._s_nodes))
 
     def _speed(self, u: FloatArray) -> FloatArray:
         return np.linalg.norm(self._dg[0](u), axis=-1)

@@ -34,6 +34,7 @@ from pathctl.robot.loading import (
     example_robot_names,
     shipped_robots,
 )
+from pathctl.robot.physics import check_model, check_urdf
 
 FloatArray = NDArray[np.float64]
 
@@ -112,6 +113,7 @@ class Robot:
                 f"{path.name} has mimic joints ({', '.join(bad)}), which pathctl does not model:"
                 " lock them (lock=[...]) or remove the <mimic> tags"
             )
+        check_urdf(path)
         try:
             model = pin.buildModelFromUrdf(str(path))
         except (ValueError, RuntimeError) as exc:
@@ -180,6 +182,7 @@ class Robot:
                 f"{model.name} has {model.nv} degrees of freedom; following a 3-D path needs at"
                 " least 3"
             )
+        check_model(model)
 
     # -- sizes, names, limits -------------------------------------------------------------------
 

@@ -13,7 +13,7 @@
 
 from typing import TYPE_CHECKING
 
-from pathctl.sim.base import RunConfig, SimulationStop
+from pathctl.sim.base import RunConfig, RunInterrupted, SimulationStop
 from pathctl.sim.continuous import METHODS, IntegratorConfig, simulate
 from pathctl.sim.plant import PinocchioPlant, PinocchioPlantConfig, Plant, scaled_model
 from pathctl.sim.plants import PLANTS, MujocoPlantConfig, make_plant
@@ -47,6 +47,7 @@ __all__ = [
     "PinocchioPlant",
     "Plant",
     "Results",
+    "RunInterrupted",
     "SimulationStop",
     "scaled_model",
     "simulate",

@@ -8,6 +8,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pinocchio as pin
 
 from pathctl.config import NONNEGATIVE, POSITIVE, Choice, Config, Number, setting
@@ -18,6 +19,19 @@ from pathctl.paths import FloatArray
 
 class SimulationStop(PathctlError):
     """Raised inside a run to end it; the run keeps what it recorded."""
+
+
+class RunInterrupted(KeyboardInterrupt):
+    """Ctrl-C (or a termination signal turned into it) during a run: the run stops, and this
+    carries what it recorded up to then as :attr:`results` (status ``"interrupted"``).
+
+    It is a ``KeyboardInterrupt``, so a loop of runs (a comparison, a study, a sweep's worker) ends
+    with it instead of going on with a cut run; a caller that wants the partial record catches it.
+    """
+
+    def __init__(self, results: Any) -> None:
+        super().__init__(results.reason)
+        self.results = results
 
 
 def check_limits(
@@ -42,13 +56,22 @@ def check_limits(
 JOINT_LIMIT_MODES = ("flag", "stop")
 
 
+#: The longest simulated run, s (11.6 days): a longer one is a typo or a unit slip.
+MAX_DURATION = 1e6
+
+
 @dataclass(frozen=True)
 class RunConfig(Config):
     """What every simulated run takes, continuous or sampled: its length, its record and when it
     stops early (:func:`~pathctl.sim.simulate`, :func:`~pathctl.sim.simulate_sampled`)."""
 
     what = "a run"
-    duration: float = setting(30.0, unit="s", doc="simulated time", check=POSITIVE)
+    duration: float = setting(
+        30.0,
+        unit="s",
+        doc=f"simulated time (at most {MAX_DURATION:g} s)",
+        check=Number(0, MAX_DURATION, open_lo=True),
+    )
     output_rate: float = setting(100.0, unit="Hz", doc="recording rate", check=POSITIVE)
     margin_stop: float = setting(
         1e-9, doc="stop when the singularity margin falls under this", check=NONNEGATIVE
@@ -72,6 +95,20 @@ class RunConfig(Config):
         doc="the most instants a record holds (the recording rate halves past it)",
         check=Number(1, integer=True),
     )
+
+    def record_times(self) -> tuple[FloatArray, int]:
+        """The instants (s) a continuous run records at and the factor by which they are thinned
+        at the source: 1, unless ``duration x output_rate`` is over 4 ``max_records``, when every
+        2^k-th instant alone is offered (the rows the record's halving would have kept), so that
+        neither the instants nor the evaluations grow past a few ``max_records``."""
+        n = self.duration * self.output_rate
+        thin = 1
+        while n / thin > 4 * self.max_records:
+            thin *= 2
+        t = np.arange(0.0, self.duration, thin / self.output_rate)
+        if t[-1] < self.duration - 1e-12:
+            t = np.append(t, self.duration)
+        return t, thin
 
 
 def check_joint_limits(follower: PathFollower, t: float, q: FloatArray, mode: str) -> None:

@@ -32,6 +32,7 @@ from pathctl.exceptions import PathctlError
 from pathctl.paths import FloatArray
 from pathctl.sim.base import (
     RunConfig,
+    RunInterrupted,
     SimulationStop,
     check_joint_limits,
     check_limits,
@@ -176,7 +177,10 @@ def simulate(
     most ``max_records`` instants (:class:`~pathctl.sim.results.Recorder` halves the recording rate
     when it would hold more).
     """
-    RunConfig(duration, output_rate, margin_stop, mu_stop, joint_limits, max_wall, max_records)
+    run = RunConfig(
+        duration, output_rate, margin_stop, mu_stop, joint_limits, max_wall, max_records
+    )
+    IntegratorConfig(rtol, atol, method, max_step, stiff_rate, max_rate)
     IntegratorConfig(rtol, atol, method, max_step, stiff_rate, max_rate)
     follower.reset(q0, qdot0, 0.0, s0, a0)
     follower.check_run(duration)
@@ -185,9 +189,8 @@ def simulate(
     loop = ContinuousLoop(follower, plant)
     _, q, v = plant.state()
     x0 = loop.pack(q, v, follower.s, follower.a_hat)
-    t_out = np.arange(0.0, duration, 1.0 / output_rate)
-    t_out = np.append(t_out, duration) if t_out[-1] < duration - 1e-12 else t_out
-    records = Recorder(max_records)
+    t_out, thin = run.record_times()
+    records = Recorder(max_records, thinned=thin)
     records.append(loop.record(0.0, x0))
     k = 1
     status, reason = "completed", ""
@@ -271,7 +274,10 @@ def simulate(
         atol=atol,
         breakpoints_met=seams.crossed,
     )
-    return records.results(info)
+    results = records.results(info)
+    if status == "interrupted":
+        raise RunInterrupted(results)
+    return results
 
 
 class _Seams:

@@ -48,6 +48,49 @@ SIGNALS: dict[str, tuple[str, str]] = {
 }
 
 
+#: The most bytes a results file may hold once decompressed (1 GiB: a default record of a 7-joint
+#: arm holds at most ~0.2 GB); :meth:`Results.load` takes another bound.
+MAX_BYTES = 1 << 30
+
+
+def inspect_archive(path: Path, max_bytes: int) -> None:
+    """Check a results archive without decompressing its arrays: each member an ``.npy`` of a
+    numeric dtype whose header's shape matches the member's stored size, all of them together at
+    most ``max_bytes``. Raises :class:`PathctlError` naming the problem."""
+    where = f"{path} is not a readable pathctl results file"
+    try:
+        with zipfile.ZipFile(path) as archive:
+            members = archive.infolist()
+            total = sum(m.file_size for m in members)
+            if total > max_bytes:
+                raise PathctlError(
+                    f"{where}: it would take {total / 2**20:.0f} MiB once decompressed, more than"
+                    f" the {max_bytes / 2**20:.0f} MiB bound (Results.load(path, max_bytes=...)"
+                    " reads a larger file that you trust)"
+                )
+            for member in members:
+                if not member.filename.endswith(".npy"):
+                    raise PathctlError(f"{where}: it holds {member.filename!r}, not only arrays")
+                with archive.open(member) as fh:
+                    version = np.lib.format.read_magic(fh)
+                    if version == (1, 0):
+                        shape, _, dtype = np.lib.format.read_array_header_1_0(fh)
+                    else:
+                        shape, _, dtype = np.lib.format.read_array_header_2_0(fh)
+                    header = fh.tell()
+                if dtype.hasobject or dtype.kind not in "biufcU":
+                    raise PathctlError(f"{where}: {member.filename} holds {dtype}, not numbers")
+                claimed = int(np.prod(shape, dtype=np.float64)) * dtype.itemsize
+                if claimed != member.file_size - header:
+                    raise PathctlError(
+                        f"{where}: the header of {member.filename} claims {claimed} bytes but the"
+                        f" archive holds {member.file_size - header} (a damaged or forged file)"
+                    )
+    except (zipfile.BadZipFile, ValueError, OSError, EOFError, zlib.error) as exc:
+        why = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        raise PathctlError(f"{where} ({why})") from exc
+
+
 @dataclass
 class Results:
     """Arrays over time (keys of :data:`SIGNALS`) and metadata (``meta``)."""
@@ -84,11 +127,18 @@ class Results:
         return path
 
     @classmethod
-    def load(cls, path: str | Path) -> Results:
-        """Read a results file; a missing, damaged or foreign file is a :class:`PathctlError`."""
+    def load(cls, path: str | Path, max_bytes: int | None = None) -> Results:
+        """Read a results file; a missing, damaged or foreign file is a :class:`PathctlError`.
+
+        Nothing is decompressed before every array's header has been read and checked against
+        the archive (:func:`inspect_archive`): an archive whose headers claim more than its
+        members hold, arrays that are not plain numbers, or more than ``max_bytes`` (default
+        :data:`MAX_BYTES`) once decompressed are refused without allocating them.
+        """
         path = Path(path)
         if not path.is_file():
             raise PathctlError(f"no results file at {path}")
+        inspect_archive(path, MAX_BYTES if max_bytes is None else max_bytes)
         try:
             with np.load(path, allow_pickle=False) as f:
                 if not hasattr(f, "files"):
@@ -230,10 +280,11 @@ class Recorder:
     then bounded by ``max_rows`` rows whatever the run's length; :attr:`decimation` (1, 2, 4...)
     says by how much the recording rate was cut, and the run's metadata records it."""
 
-    def __init__(self, max_rows: int = 200_000, chunk: int = 4096) -> None:
+    def __init__(self, max_rows: int = 200_000, chunk: int = 4096, thinned: int = 1) -> None:
         if max_rows < 2:
             raise InvalidParameterError(f"max_rows must be >= 2, got {max_rows}")
         self.max_rows, self.chunk = int(max_rows), int(chunk)
+        self.thinned = int(thinned)  # the offered records were already every thinned-th instant
         self.arrays: dict[str, np.ndarray] = {}
         self.n = 0
         self.decimation = 1
@@ -281,8 +332,8 @@ class Recorder:
 
     def results(self, meta: dict[str, Any]) -> Results:
         """The run's :class:`Results`; ``meta`` gains ``recording_decimated`` if it applied."""
-        if self.decimation > 1:
-            meta = {**meta, "recording_decimated": self.decimation}
+        if self.decimation * self.thinned > 1:
+            meta = {**meta, "recording_decimated": self.decimation * self.thinned}
         return Results(self.stacked(), meta)
 
 

@@ -26,6 +26,7 @@ from pathctl.exceptions import InvalidParameterError, PathctlError
 from pathctl.paths import FloatArray
 from pathctl.sim.base import (
     RunConfig,
+    RunInterrupted,
     SimulationStop,
     check_command,
     check_joint_limits,
@@ -213,4 +214,7 @@ def simulate_sampled(
         nonideal=cfg.as_dict(),
         **({"plant": dict(report)} if report else {}),
     )
-    return records.results(info)
+    results = records.results(info)
+    if status == "interrupted":
+        raise RunInterrupted(results)
+    return results

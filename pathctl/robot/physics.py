@@ -1,0 +1,160 @@
+"""A robot's physics, checked at load: what Pinocchio accepts but no real arm can have.
+
+urdfdom and Pinocchio read a URDF whose link has a negative mass, an inertia that no body can have
+(not positive semi-definite, not finite), a joint axis of zero length, or a lower limit above the
+upper one; urdfdom even replaces a NaN inertia by zero with a message on stderr. A run on such a
+model fails much later with a message that blames a gain, the frame span or the integrator.
+:func:`check_urdf` reads the file's own numbers and :func:`check_model` the model's, and both name
+the link or joint at fault.
+"""
+
+from __future__ import annotations
+
+import math
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+
+from pathctl.exceptions import RobotModelError
+
+#: Relative slack on the inertia checks (eigenvalues, triangle inequality), for rounded URDFs.
+INERTIA_TOL = 1e-6
+
+_TENSOR = ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")
+
+
+def _inertia_problem(mass: float, tensor: np.ndarray) -> str | None:
+    if not math.isfinite(mass):
+        return f"mass {mass}"
+    if mass < 0:
+        return f"negative mass {mass:g} kg"
+    if not np.all(np.isfinite(tensor)):
+        return "an inertia that is not finite"
+    scale = max(float(np.abs(tensor).max()), 1e-300)
+    eig = np.linalg.eigvalsh(0.5 * (tensor + tensor.T))
+    if eig.min() < -INERTIA_TOL * scale:
+        return (
+            f"an inertia that is not positive semi-definite (eigenvalues {eig.round(12).tolist()})"
+        )
+    a, b, c = eig
+    if a + b < c * (1 - INERTIA_TOL) - INERTIA_TOL * scale:
+        return (
+            "principal moments that break the triangle inequality (no body has them:"
+            f" {a:.4g} + {b:.4g} < {c:.4g} kg·m²)"
+        )
+    return None
+
+
+def _numbers(text: str | None, n: int, what: str) -> list[float]:
+    try:
+        values = [float(x) for x in (text or "").split()]
+    except ValueError:
+        raise RobotModelError(f"{what} = {text!r} is not {n} numbers") from None
+    if len(values) != n:
+        raise RobotModelError(f"{what} = {text!r} is not {n} numbers")
+    return values
+
+
+def check_urdf(path: str | Path) -> None:
+    """Refuse a URDF whose numbers no arm can have; the link or joint is named.
+
+    Checked: each ``<inertial>`` (mass finite and >= 0; the inertia finite, positive
+    semi-definite and obeying the triangle inequality), each joint's ``<axis>`` (finite, not of
+    zero length) and ``<limit>`` (finite, lower <= upper; velocity and effort >= 0).
+    """
+    try:
+        root = ET.parse(path).getroot()
+    except (ET.ParseError, OSError) as exc:
+        raise RobotModelError(f"{path} is not a valid URDF: {exc}") from exc
+    for link in root.iter("link"):
+        inertial = link.find("inertial")
+        if inertial is None:
+            continue
+        name = link.get("name", "?")
+        mass_el, tensor_el = inertial.find("mass"), inertial.find("inertia")
+        try:
+            mass = float(mass_el.get("value", "0")) if mass_el is not None else 0.0
+            values = (
+                {k: float(tensor_el.get(k, "0")) for k in _TENSOR} if tensor_el is not None else {}
+            )
+        except ValueError as exc:
+            raise RobotModelError(
+                f"{path}: link {name!r} has an inertial that is not numbers"
+            ) from exc
+        v = {k: values.get(k, 0.0) for k in _TENSOR}
+        tensor = np.array(
+            [
+                [v["ixx"], v["ixy"], v["ixz"]],
+                [v["ixy"], v["iyy"], v["iyz"]],
+                [v["ixz"], v["iyz"], v["izz"]],
+            ]
+        )
+        problem = _inertia_problem(mass, tensor)
+        if problem:
+            raise RobotModelError(f"{path}: link {name!r} has {problem}; fix its <inertial>")
+    for joint in root.iter("joint"):
+        name, kind = joint.get("name", "?"), joint.get("type", "")
+        if kind in ("fixed", "floating"):
+            continue
+        axis = joint.find("axis")
+        if axis is not None:
+            xyz = _numbers(axis.get("xyz"), 3, f"{path}: joint {name!r} axis")
+            if not all(math.isfinite(x) for x in xyz) or math.hypot(*xyz) < 1e-12:
+                raise RobotModelError(
+                    f"{path}: joint {name!r} has the axis {axis.get('xyz')!r}; give a direction"
+                    ' of non-zero length, e.g. "0 0 1"'
+                )
+        limit = joint.find("limit")
+        if limit is None:
+            continue
+        values = {}
+        for key in ("lower", "upper", "velocity", "effort"):
+            if limit.get(key) is not None:
+                try:
+                    values[key] = float(limit.get(key, ""))
+                except ValueError:
+                    raise RobotModelError(
+                        f"{path}: joint {name!r} limit {key} = {limit.get(key)!r} is not a number"
+                    ) from None
+                if math.isnan(values[key]):
+                    raise RobotModelError(f"{path}: joint {name!r} limit {key} is NaN")
+        for key in ("velocity", "effort"):
+            if values.get(key, 0.0) < 0:
+                raise RobotModelError(
+                    f"{path}: joint {name!r} has a negative {key} limit ({values[key]:g})"
+                )
+        if kind != "continuous" and values.get("lower", 0.0) > values.get("upper", 0.0):
+            if "lower" in values or "upper" in values:
+                raise RobotModelError(
+                    f"{path}: joint {name!r} has lower = {values.get('lower', 0.0):g} above"
+                    f" upper = {values.get('upper', 0.0):g}; swap them"
+                )
+
+
+def check_model(model: pin.Model) -> None:
+    """Refuse a Pinocchio model whose bodies or joints no arm can have (the body or joint named):
+    a mass or inertia as in :func:`check_urdf`, a lower position limit above the upper one, a
+    negative velocity or effort limit."""
+    for i in range(1, model.njoints):
+        inertia = model.inertias[i]
+        problem = _inertia_problem(float(inertia.mass), np.asarray(inertia.inertia))
+        if problem:
+            raise RobotModelError(
+                f"{model.name}: the body of joint {model.names[i]!r} has {problem}"
+            )
+        joint = model.joints[i]
+        if joint.nq == 1:
+            lo, hi = model.lowerPositionLimit[joint.idx_q], model.upperPositionLimit[joint.idx_q]
+            if lo > hi:
+                raise RobotModelError(
+                    f"{model.name}: joint {model.names[i]!r} has a lower limit {lo:g} above its"
+                    f" upper limit {hi:g}"
+                )
+        for what, limits in (("velocity", model.velocityLimit), ("effort", model.effortLimit)):
+            value = float(limits[joint.idx_v])
+            if value < 0 or math.isnan(value):
+                raise RobotModelError(
+                    f"{model.name}: joint {model.names[i]!r} has a {what} limit of {value:g}"
+                )
