@@ -17,6 +17,7 @@ ORDER = [
     "checks",
     "config",
     "files",
+    "interrupts",
     "paths",
     "frames",
     "robot",

@@ -11,8 +11,8 @@ from collections.abc import Callable, Sequence
 from typing import Any
 
 from pathctl.app import commands
-from pathctl.app.signals import ctrl_c_on_termination, last_signal
 from pathctl.exceptions import PathctlError
+from pathctl.interrupts import ctrl_c_on_termination, last_signal, received
 
 
 def _number(kind: type, lo: float, what: str, strict: bool = True) -> Callable[[str], Any]:
@@ -325,8 +325,10 @@ def main(argv: Sequence[str] | None = None) -> int:
             print(f"pathctl: error: {exc}", file=sys.stderr)
             return 2
         except commands.Interrupted as exc:
+            received()
             return 128 + exc.signum
         except KeyboardInterrupt:
+            received()
             print(f"pathctl: interrupted ({last_signal().name})", file=sys.stderr)
             return 128 + int(last_signal())
         except OSError as exc:  # a full disk, a folder that vanished...

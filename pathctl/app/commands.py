@@ -18,7 +18,6 @@ from pathlib import Path
 
 import numpy as np
 
-from pathctl.app.signals import last_signal
 from pathctl.exceptions import PathctlError
 from pathctl.files import (
     OutputSet,
@@ -29,6 +28,7 @@ from pathctl.files import (
 )
 from pathctl.frames import FRAME_LABELS, FRAME_VARIANTS, make_frame
 from pathctl.frames.orientation import frame_quaternions, trajectory_length
+from pathctl.interrupts import last_signal
 from pathctl.paths import Helix
 
 

@@ -29,6 +29,7 @@ from scipy.integrate import DOP853, LSODA, RK45, Radau
 from pathctl.config import POSITIVE, Choice, Config, Number, setting
 from pathctl.control import Command, PathFollower
 from pathctl.exceptions import PathctlError
+from pathctl.interrupts import received
 from pathctl.paths import FloatArray
 from pathctl.sim.base import (
     RunConfig,
@@ -247,6 +248,7 @@ def simulate(
             if bar is not None:
                 bar.update(solver.t - t_prev)
     except KeyboardInterrupt:
+        received()  # the run stops here, with its record
         status, reason = "interrupted", f"interrupted at t = {solver.t:.6g} s"
     except SimulationStop as exc:
         status, reason = "stopped", str(exc)

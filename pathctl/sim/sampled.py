@@ -23,6 +23,7 @@ from pathctl.config import NONNEGATIVE, POSITIVE, Choice, Config, Number, Vector
 from pathctl.control import PathFollower
 from pathctl.control.gains import velocity_loop_rate
 from pathctl.exceptions import InvalidParameterError, PathctlError
+from pathctl.interrupts import received
 from pathctl.paths import FloatArray
 from pathctl.sim.base import (
     RunConfig,
@@ -199,6 +200,7 @@ def simulate_sampled(
             plant.apply(applied)
             plant.advance(T)
     except KeyboardInterrupt:
+        received()  # the run stops here, with its record
         last = records.last
         status, reason = "interrupted", f"interrupted at t = {last['t'] if last else 0:.6g} s"
     except (SimulationStop, PathctlError) as exc:

@@ -33,6 +33,7 @@ from pathctl.exceptions import InvalidParameterError
 from pathctl.files import write_text_atomic
 from pathctl.frames import Frame
 from pathctl.frames.orientation import rotation_to_quaternion
+from pathctl.interrupts import received
 from pathctl.paths import Curve, FloatArray
 from pathctl.robot import Robot
 from pathctl.sim.results import Results
@@ -266,6 +267,7 @@ def hold(
         while time.monotonic() < end:
             time.sleep(0.2)
     except KeyboardInterrupt:
+        received()  # the viewer stops here (its server is stopped by the caller's clean-up)
         print("stopping the viewer", flush=True)
 
 
