@@ -14,15 +14,16 @@ from __future__ import annotations
 
 import contextlib
 import signal
+import sys
 from collections.abc import Iterator
 from types import FrameType
+from typing import Any
 
 #: Seconds between the repeated interrupts of a signal that no handler has received yet.
 REPEAT = 0.25
 
 _last = signal.SIGINT
 _pending = False
-_installed = False
 
 
 def last_signal() -> signal.Signals:
@@ -51,11 +52,19 @@ def _again(signum: int, frame: FrameType | None) -> None:
         raise KeyboardInterrupt
 
 
+def _quiet_unraisable(unraisable: Any) -> None:
+    """Drop the "Exception ignored" report of an interrupt that landed in a callback (it is raised
+    again, see the module's docstring); report anything else as Python does."""
+    if _pending and isinstance(unraisable.exc_value, KeyboardInterrupt):
+        return
+    sys.__unraisablehook__(unraisable)
+
+
 @contextlib.contextmanager
 def ctrl_c_on_termination() -> Iterator[None]:
     """SIGINT, SIGTERM and SIGHUP raise ``KeyboardInterrupt`` inside the block, repeated until
     :func:`received` (main thread only; elsewhere the block changes nothing)."""
-    global _last, _pending, _installed
+    global _last, _pending
     _last, _pending = signal.SIGINT, False
     handlers = {}
     for sig, handler in (
@@ -66,11 +75,13 @@ def ctrl_c_on_termination() -> Iterator[None]:
     ):
         with contextlib.suppress(ValueError, OSError):  # not the main thread: leave them
             handlers[sig] = signal.signal(sig, handler)
-    _installed = bool(handlers)
+    hook = sys.unraisablehook
+    if handlers:
+        sys.unraisablehook = _quiet_unraisable
     try:
         yield
     finally:
         received()
         for sig, old in handlers.items():
             signal.signal(sig, old)
-        _installed = False
+        sys.unraisablehook = hook

@@ -56,7 +56,7 @@ def check_limits(
 JOINT_LIMIT_MODES = ("flag", "stop")
 
 
-#: The longest simulated run, s (11.6 days): a longer one is a typo or a unit slip.
+#: The longest simulated run in seconds (11.6 days): a longer one is a typo or a unit slip.
 MAX_DURATION = 1e6
 
 

@@ -123,7 +123,7 @@ def test_misuse_is_a_clear_error(rtr):
         f.step(0.6, np.zeros(2), np.zeros(3))
     with pytest.raises(InvalidParameterError, match="v must be finite"):
         f.step(0.6, Q0, np.array([0.0, math.nan, 0.0]))
-    with pytest.raises(InvalidParameterError, match="backwards"):
+    with pytest.raises(InvalidParameterError, match="t must be a finite time"):
         f.step(math.nan, Q0, np.zeros(3))
     with pytest.raises(InvalidParameterError, match=r"start = 'closest'.*'projection', 'nearest'"):
         PathFollower(rtr, Helix(), start="closest")
