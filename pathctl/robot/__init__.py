@@ -11,10 +11,11 @@ from pathctl.robot.loading import (
     shipped_urdf,
 )
 from pathctl.robot.parameters import UnknownParameters
-from pathctl.robot.robot import Robot
+from pathctl.robot.robot import Robot, Snapshot
 
 __all__ = [
     "Robot",
+    "Snapshot",
     "RobotConfig",
     "UnknownParameters",
     "example_robot_names",

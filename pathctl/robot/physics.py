@@ -4,7 +4,7 @@ urdfdom and Pinocchio read a URDF whose link has a negative mass, an inertia tha
 (not positive semi-definite, not finite), a joint axis of zero length, or a lower limit above the
 upper one; urdfdom even replaces a NaN inertia by zero with a message on stderr. A run on such a
 model fails much later with a message that blames a gain, the frame span or the integrator.
-:func:`check_urdf` reads the file's own numbers and :func:`check_model` the model's, and both name
+:func:`check_urdf` reads the file's own numbers and :func:`check_physics` the model's, and both name
 the link or joint at fault.
 """
 
@@ -133,7 +133,7 @@ def check_urdf(path: str | Path) -> None:
                 )
 
 
-def check_model(model: pin.Model) -> None:
+def check_physics(model: pin.Model) -> None:
     """Refuse a Pinocchio model whose bodies or joints no arm can have (the body or joint named):
     a mass or inertia as in :func:`check_urdf`, a lower position limit above the upper one, a
     negative velocity or effort limit."""
@@ -158,3 +158,25 @@ def check_model(model: pin.Model) -> None:
                 raise RobotModelError(
                     f"{model.name}: joint {model.names[i]!r} has a {what} limit of {value:g}"
                 )
+
+
+def check_model(model: pin.Model) -> None:
+    """Refuse a model pathctl cannot control (a floating base, a joint of several degrees of
+    freedom, fewer than 3 of them) or that no arm can be (:func:`check_physics`)."""
+    kinds = [j.shortname() for j in model.joints[1:]]
+    floating = [k for k in kinds if k in ("JointModelFreeFlyer", "JointModelPlanar")]
+    if floating:
+        raise RobotModelError(
+            f"{model.name} has a floating base ({floating[0]}); pathctl controls fixed-base arms"
+        )
+    multi = [model.names[i] for i in range(1, model.njoints) if model.joints[i].nv != 1]
+    if multi:
+        raise RobotModelError(
+            f"{model.name} has joints with more than one degree of freedom ({', '.join(multi)});"
+            " pathctl handles revolute, continuous and prismatic joints"
+        )
+    if model.nv < 3:
+        raise RobotModelError(
+            f"{model.name} has {model.nv} degrees of freedom; following a 3-D path needs at least 3"
+        )
+    check_physics(model)

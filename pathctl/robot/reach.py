@@ -23,7 +23,7 @@ from numpy.typing import ArrayLike
 from scipy.optimize import least_squares
 
 from pathctl.exceptions import InvalidParameterError
-from pathctl.robot.robot import FloatArray, Robot
+from pathctl.robot.robot import FloatArray, Robot, Snapshot
 
 
 @dataclass(frozen=True)
@@ -60,12 +60,20 @@ class _Solver:
 
     def solve(self, target: FloatArray, x0: FloatArray, tol: float) -> tuple[FloatArray, float]:
         robot = self.robot
+        last: dict[bytes, Snapshot] = {}
+
+        def at(x: FloatArray) -> Snapshot:
+            key = x.tobytes()
+            if key not in last:  # one kinematics pass serves the residual and the Jacobian
+                last.clear()
+                last[key] = robot.snapshot(self.q_of(x))
+            return last[key]
 
         def residual(x: FloatArray) -> FloatArray:
-            return robot.position(self.q_of(x)) - target
+            return at(x).p - target
 
         def jacobian(x: FloatArray) -> FloatArray:
-            return robot.jacobian(self.q_of(x))
+            return at(x).J[:3]
 
         x = self.feasible(x0)
         for _ in range(12):  # Gauss-Newton from the seed: enough where the seed is close

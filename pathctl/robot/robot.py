@@ -17,6 +17,7 @@ import hashlib
 import math
 from collections.abc import Sequence
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 import pinocchio as pin
@@ -41,6 +42,14 @@ FloatArray = NDArray[np.float64]
 _LOCAL_WORLD_ALIGNED = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
 
+class Snapshot(NamedTuple):
+    """The guidance frame's kinematics at one q (:meth:`Robot.snapshot`)."""
+
+    p: FloatArray  #: position, m
+    R: FloatArray  #: rotation (3 x 3)
+    J: FloatArray  #: 6 x nv Jacobian in world axes at the frame's origin (linear, then angular)
+
+
 class Robot:
     """A fixed-base manipulator and its guidance frame.
 
@@ -62,7 +71,7 @@ class Robot:
         lock: Sequence[str] = (),
         q_lock: ArrayLike | None = None,
     ) -> None:
-        self._check_model(model)
+        check_model(model)
         self._lock = (tuple(lock), None if q_lock is None else np.asarray(q_lock, dtype=float))
         self.model = model
         self.data = model.createData()
@@ -162,27 +171,6 @@ class Robot:
         from pathctl.robot.loading import load_robot
 
         return load_robot(name=str(robot), frame=frame, **kwargs)
-
-    @staticmethod
-    def _check_model(model: pin.Model) -> None:
-        kinds = [j.shortname() for j in model.joints[1:]]
-        floating = [k for k in kinds if k in ("JointModelFreeFlyer", "JointModelPlanar")]
-        if floating:
-            raise RobotModelError(
-                f"{model.name} has a floating base ({floating[0]}); pathctl controls fixed-base arms"
-            )
-        multi = [model.names[i] for i in range(1, model.njoints) if model.joints[i].nv != 1]
-        if multi:
-            raise RobotModelError(
-                f"{model.name} has joints with more than one degree of freedom ({', '.join(multi)});"
-                " pathctl handles revolute, continuous and prismatic joints"
-            )
-        if model.nv < 3:
-            raise RobotModelError(
-                f"{model.name} has {model.nv} degrees of freedom; following a 3-D path needs at"
-                " least 3"
-            )
-        check_model(model)
 
     # -- sizes, names, limits -------------------------------------------------------------------
 
@@ -340,6 +328,16 @@ class Robot:
         """(p, J, J̇) in one pass: the guidance point (m), its 3 x nv Jacobian in world axes and the
         Jacobian's time derivative along q̇ = v (LOCAL_WORLD_ALIGNED, linear rows)."""
         return self.point_kinematics(self.check_q(q), self.check_v(v))
+
+    def snapshot(self, q: ArrayLike) -> Snapshot:
+        """The guidance frame's kinematics at q, computed in one pass: position p (m), rotation R
+        and the 6 x nv world-aligned Jacobian (linear rows, then angular); what a solver that
+        needs p and J at the same q (the reach check, inverse kinematics) reads from."""
+        m, d = self.model, self.data
+        pin.computeJointJacobians(m, d, self.check_q(q))  # also runs forward kinematics
+        M = pin.updateFramePlacement(m, d, self.frame_id)
+        J = pin.getFrameJacobian(m, d, self.frame_id, _LOCAL_WORLD_ALIGNED)
+        return Snapshot(np.array(M.translation), np.array(M.rotation), np.array(J))
 
     def point_kinematics(
         self, q: FloatArray, v: FloatArray
