@@ -29,6 +29,7 @@ from pathctl.exceptions import InvalidParameterError
 from pathctl.frames import FRAMES, Frame
 from pathctl.paths import PATHS, Curve, Placement
 from pathctl.robot import Robot, RobotConfig, load_robot
+from pathctl.robot.limits import LimitsConfig
 from pathctl.sim import PLANTS, IntegratorConfig, NonIdeal, Results, RunConfig, simulate
 
 if TYPE_CHECKING:
@@ -112,6 +113,7 @@ def build(scenario: Scenario) -> Built:
         dynamic=dynamic,
         q0=q0,
         a0=a0,
+        limits=of(scenario["limits"], LimitsConfig),
         **{**follow.replace(start=s0).as_dict(), "window": list(window)},
         **of(scenario["control"], KinematicConfig).as_dict(),
     )

@@ -22,6 +22,7 @@ from pathctl.files import file_name
 from pathctl.frames import FRAMES
 from pathctl.paths import PATHS, Placement
 from pathctl.robot import RobotConfig
+from pathctl.robot.limits import LimitsConfig
 from pathctl.sim import PLANTS, IntegratorConfig, NonIdeal, RunConfig
 
 
@@ -149,6 +150,7 @@ SECTIONS: dict[str, Section] = {
         Section("pace", (), PACES),
         Section("initial", (Part(StartPosture), _FOLLOWER_START)),
         Section("nonideal", (Part(Switches, ("enabled",)), Part(NonIdeal), _FOLLOWER_GUARD)),
+        Section("limits", (Part(LimitsConfig),)),
         Section("plant", (), PLANTS),
         Section(
             "simulation",

@@ -44,6 +44,7 @@ from pathctl.control.kinematic import (
     KinematicController,
     KinematicOutput,
 )
+from pathctl.control.limiting import Limiter
 from pathctl.control.pace import ConstantConfig, ConstantPace, Pace, time_off_path
 from pathctl.control.path_state import PathState
 from pathctl.control.start import (
@@ -57,6 +58,7 @@ from pathctl.exceptions import InvalidParameterError, PathctlError
 from pathctl.frames import FRAMES, Frame, make_frame
 from pathctl.paths import Curve, FloatArray
 from pathctl.robot import Robot
+from pathctl.robot.limits import JointLimits, LimitsConfig
 
 
 class Command(NamedTuple):
@@ -68,7 +70,9 @@ class Command(NamedTuple):
     singularity (1 - δ off-path, |δ| on-path, NaN for the non-orthogonal formulation); ``a_hat``
     and ``a_hat_dot`` the estimates and their rate (adaptive law; empty otherwise); ``guard`` the
     pace's scale φ; ``e_o`` the orientation error (rad, pose tasks; None otherwise);
-    ``kinematic`` everything the kinematic level computed (p, ṗ, d, the frame at s, μ, λ...).
+    ``kinematic`` everything the kinematic level computed (p, ṗ, d, the frame at s, μ, λ...);
+    ``scale`` the time scale α in [0, 1] the arm's limits allowed (1: the nominal pace) and
+    ``binding`` the limit that set it ("velocity joint2", "effort joint1", "saturated" or "").
     """
 
     t: float
@@ -84,11 +88,22 @@ class Command(NamedTuple):
     guard: float
     e_o: FloatArray | None
     kinematic: KinematicOutput
+    scale: float = 1.0
+    binding: str = ""
+
+    @property
+    def tau_dot(self) -> float:
+        """The rate of the pace's own clock (the guard's φ times the limits' α)."""
+        return self.guard * self.scale
 
 
 def _smoothstep(x: float) -> float:
     x = min(max(x, 0.0), 1.0)
     return x * x * (3.0 - 2.0 * x)
+
+
+#: The default of ``PathFollower(limits=...)``: the URDF's limits, kept by the loop.
+_DEFAULT_LIMITS = LimitsConfig()
 
 
 def _time(t: Any) -> float:
@@ -118,6 +133,9 @@ class PathFollower:
             with its settings among ``settings`` (``Kd``, ``bandwidth``...).
         q0: the default start configuration (default: the robot's neutral one).
         a0: initial estimates â(0) (default zeros, or the adaptive law's ``a0``).
+        limits: the arm's limits kept by the loop (:mod:`pathctl.control.limiting`): a
+            :class:`~pathctl.robot.limits.LimitsConfig` (default: the URDF's, on), explicit
+            :class:`~pathctl.robot.limits.JointLimits`, or None to ignore them.
         **settings: the settings of :class:`FollowerConfig` (start, window, margin_start,
             mu_start, horizon, guard_margin, guard_stop), of :class:`KinematicConfig`
             (formulation, Kk, q_rest, k_null, k_limits, mu0, lambda_max, tool_rotation, Ko, ks),
@@ -136,6 +154,7 @@ class PathFollower:
         dynamic: DynamicController | str = DYNAMICS.default,
         q0: ArrayLike | None = None,
         a0: ArrayLike | None = None,
+        limits: LimitsConfig | JointLimits | None = _DEFAULT_LIMITS,
         **settings: Any,
     ) -> None:
         if not isinstance(path, Curve):
@@ -188,8 +207,32 @@ class PathFollower:
         self.guard_stop = float(self.config.guard_stop)
         self._ready = False
         self._busy = threading.Lock()
+        self.limits, self._limiter = self._make_limiter(limits)
+
+    def _make_limiter(
+        self, limits: LimitsConfig | JointLimits | None
+    ) -> tuple[JointLimits | None, Limiter | None]:
+        recovery = LimitsConfig.recovery
+        if isinstance(limits, LimitsConfig):
+            if not limits.enabled:
+                return limits.joint_limits(self.robot), None
+            recovery = limits.recovery
+            limits = limits.joint_limits(self.robot)
+        if limits is None:
+            return None, None
+        if not isinstance(limits, JointLimits) or len(limits.names) != self.robot.nv:
+            raise InvalidParameterError(
+                "limits must be a LimitsConfig, JointLimits for the robot's"
+                f" {self.robot.nv} joints, or None; got {limits!r}"
+            )
+        return limits, (Limiter(limits, recovery) if limits.bounded else None)
 
     # -- readable state --------------------------------------------------------------------------
+
+    @property
+    def limiting(self) -> bool:
+        """Whether the loop keeps to :attr:`limits` (slowing the pace when one binds)."""
+        return self._limiter is not None
 
     @property
     def q0(self) -> FloatArray:
@@ -335,9 +378,12 @@ class PathFollower:
             self._s += dt * last.sdot
             if last.a_hat_dot.size:
                 self._a = self._a + dt * last.a_hat_dot
-            self._tau += dt * self._phi
+            self._tau += dt * self._phi * last.scale
         self._t = t
-        cmd = self._evaluate(t, q, v, self._s, self._a)
+        alpha_max = 1.0
+        if self._limiter is not None and last is not None:
+            alpha_max = min(1.0, last.scale + self._limiter.recovery * dt)
+        cmd = self._evaluate(t, q, v, self._s, self._a, alpha_max=alpha_max)
         if self.guard_margin:
             span = self.guard_margin - self.guard_stop
             self._phi = _smoothstep((cmd.margin - self.guard_stop) / span)
@@ -345,11 +391,19 @@ class PathFollower:
         return cmd
 
     def rates(
-        self, t: float, q: ArrayLike, v: ArrayLike, s: float, a_hat: ArrayLike | None = None
+        self,
+        t: float,
+        q: ArrayLike,
+        v: ArrayLike,
+        s: float,
+        a_hat: ArrayLike | None = None,
+        tau: float | None = None,
     ) -> Command:
         """The command at (t, q, v) with the virtual object at s (m) and estimates â, leaving the
-        follower's states alone: ``sdot`` and ``a_hat_dot`` are the rates a continuous-time
-        integrator integrates. The pace's clock is the reset's (t counted from it)."""
+        follower's states alone: ``sdot``, ``a_hat_dot`` and ``tau_dot`` are the rates a
+        continuous-time integrator integrates. The pace is read at ``tau`` (s), the pace's own
+        clock, which the limits slow (τ̇ = :attr:`Command.tau_dot`); without it, at t counted
+        from the reset."""
         self._enter()
         try:
             self._require_reset()
@@ -359,21 +413,45 @@ class PathFollower:
             a = self._a if a_hat is None else self._params(a_hat, "a_hat")
             if not isinstance(s, (int, float, np.floating, np.integer)) or not math.isfinite(s):
                 raise InvalidParameterError(f"s must be a finite arc length (m), got {s!r}")
-            return self._evaluate(t, q, v, float(s), a)
+            if tau is not None and not math.isfinite(tau):
+                raise InvalidParameterError(f"tau must be a finite time (s), got {tau!r}")
+            return self._evaluate(t, q, v, float(s), a, None if tau is None else float(tau))
         finally:
             self._busy.release()
 
-    def kinematics(self, t: float, q: FloatArray, v: FloatArray, s: float) -> KinematicOutput:
-        """The kinematic level alone at (t, q, v, s): q̇_ref, q̈_ref, the path state, μ (cheaper
-        than :meth:`rates` when only the margins are needed)."""
+    def kinematics(
+        self, t: float, q: FloatArray, v: FloatArray, s: float, tau: float | None = None
+    ) -> KinematicOutput:
+        """The kinematic level alone at (t, q, v, s), the pace read at ``tau`` as in
+        :meth:`rates`, at the nominal time scale: q̇_ref, q̈_ref, the path state, μ (cheaper than
+        :meth:`rates` when only the margins are needed)."""
         self._require_reset()
-        return self.kinematic.evaluate(q, v, s, self._desired(t))
+        return self.kinematic.evaluate(q, v, s, self._desired(t, tau))
 
     # -- internals -------------------------------------------------------------------------------
 
-    def _evaluate(self, t: float, q: FloatArray, v: FloatArray, s: float, a: FloatArray) -> Command:
-        kin = self.kinematic.evaluate(q, v, s, self._desired(t))
-        u, a_dot = self.dynamic(q, v, kin.qdot_ref, kin.qddot_ref, a)
+    def _evaluate(
+        self,
+        t: float,
+        q: FloatArray,
+        v: FloatArray,
+        s: float,
+        a: FloatArray,
+        tau: float | None = None,
+        alpha_max: float = 1.0,
+    ) -> Command:
+        scale, binding = 1.0, ""
+        if self._limiter is None:
+            kin = self.kinematic.evaluate(q, v, s, self._desired(t, tau))
+            u, a_dot = self.dynamic(q, v, kin.qdot_ref, kin.qddot_ref, a)
+        else:
+            s_d, v_d, a_d = self._desired(t, tau)
+
+            def at(alpha: float) -> tuple[KinematicOutput, FloatArray, FloatArray]:
+                k = self.kinematic.evaluate(q, v, s, (s_d, alpha * v_d, alpha**2 * a_d), alpha)
+                return (k, *self.dynamic(q, v, k.qdot_ref, k.qddot_ref, a))
+
+            scale, kin, u, a_dot, binding = self._limiter.scale(at, alpha_max)
         if not math.isfinite(kin.sdot + sum(u.tolist()) + sum(a_dot.tolist())):
             raise PathctlError(
                 f"the cascade gave a non-finite command at t = {t:.6g} s (s = {s:.6g} m): the loop"
@@ -393,14 +471,20 @@ class PathFollower:
             self._phi,
             kin.e_o,
             kin,
+            scale,
+            binding,
         )
 
-    def _desired(self, t: float) -> tuple[float, float, float]:
-        """(s_d, ṡ_d, s̈_d) at t: the pace at the time since reset, or on the guard's clock."""
+    def _desired(self, t: float, tau: float | None = None) -> tuple[float, float, float]:
+        """(s_d, ṡ_d, s̈_d) at t: the pace at the time since reset, or on the pace's own clock τ
+        (the guard's and the limits', given by a continuous integrator or kept by :meth:`step`)."""
+        clocked = self.guard_margin or self._limiter is not None
+        if tau is None:
+            tau = self._tau if clocked else t - self._t0
         if not self.guard_margin:
-            return self._pace(t - self._t0)
+            return self._pace(tau)
         phi = self._phi
-        s_d, v_d, a_d = self._pace(self._tau)
+        s_d, v_d, a_d = self._pace(tau)
         return s_d, phi * v_d, phi * phi * a_d
 
     def _enter(self) -> None:

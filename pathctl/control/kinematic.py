@@ -133,6 +133,7 @@ class KinematicController:
         self.formulation = config.formulation
         self.Kk = gain_matrix(config.Kk, 3, "Kk")
         self._K = self.Kk.tolist()
+        self._g, self._Kg = 1.0, self._K  # the gain scale of the current evaluation (limits)
         self.q_rest = robot.check_q(config.q_rest) if config.q_rest is not None else None
         self.k_null = float(config.k_null)
         self.k_limits = float(config.k_limits)
@@ -186,15 +187,24 @@ class KinematicController:
         qdot: FloatArray,
         s: float,
         desired: tuple[float, float, float],
+        gain_scale: float = 1.0,
     ) -> KinematicOutput:
         """q̇_ref (eq. 41), its exact rate q̈_ref, and what was computed on the way, at the joint
         state (q, q̇), the virtual object's arc length s (m) and the desired motion
         ``desired`` = (s_d, ṡ_d, s̈_d) (m, m/s, m/s²).
 
+        ``gain_scale`` α multiplies every gain of the law (K_k, k_s, K_o, k_null, k_limits): with
+        the pace slowed by the same α (ṡ_d → α ṡ_d, s̈_d → α² s̈_d) this is the nominal law on a
+        clock running α times slower, so ė = −α K_k e and q̇_ref ≈ α q̇_ref(1)
+        (:mod:`pathctl.control.limiting`).
+
         The task-space part is :meth:`PathState.pdot_for` written out on Python floats, the frame
         read as 18 floats (:meth:`~pathctl.frames.Frame.values_at`): the projection's tests check
         that form; the controller's tests check this one against finite differences.
         """
+        if gain_scale != self._g:
+            self._g = float(gain_scale)
+            self._Kg = self._K if self._g == 1.0 else [[self._g * k for k in r] for r in self._K]
         pose = self.R_rel is not None
         if not pose and self._hold_pending:
             raise InvalidParameterError(
@@ -287,7 +297,7 @@ class KinematicController:
         dd0 = sp0 - sdot * (1.0 - delta)
         dd1 = sp1 - sdot * (c1 * d1 - w * d3)
         dd2 = sp2 - sdot * (c2 * d1 + w * d2)
-        (k00, k01, k02), (k10, k11, k12), (k20, k21, k22) = self._K
+        (k00, k01, k02), (k10, k11, k12), (k20, k21, k22) = self._Kg
         e0, e1, e2 = e_s, d2, d3
         f0, f1, f2 = sdot - sdot_d, dd1, dd2  # ė
         b0 = sdot_d - (k00 * e0 + k01 * e1 + k02 * e2)  # β = ξ̇_d - K e
@@ -319,13 +329,14 @@ class KinematicController:
         d1, d2, d3 = d
         sp0, sp1, sp2 = sp
         c1, c2, w, dc1, dc2, dw = fv[12:]
-        (k00, k01, k02), (k10, k11, k12), (k20, k21, k22) = self._K
-        sig = sdot_d - k00 * e_s + self.ks * d1
+        (k00, k01, k02), (k10, k11, k12), (k20, k21, k22) = self._Kg
+        ks = self.ks * self._g
+        sig = sdot_d - k00 * e_s + ks * d1
         wd0, wd1, wd2 = -c1 * d2 - c2 * d3, c1 * d1 - w * d3, c2 * d1 + w * d2  # W d
         dd0 = sp0 - sig * (1.0 + wd0)  # ḋ = Sᵀṗ - σ (e1 + W d)
         dd1 = sp1 - sig * wd1
         dd2 = sp2 - sig * wd2
-        sig_dot = sddot_d - k00 * (sig - sdot_d) + self.ks * dd0
+        sig_dot = sddot_d - k00 * (sig - sdot_d) + ks * dd0
         y0 = -(k00 * d1 + k01 * d2 + k02 * d3) + sig * (1.0 + wd0)
         y1 = -(k10 * d1 + k11 * d2 + k12 * d3) + sig * wd1
         y2 = -(k20 * d1 + k21 * d2 + k22 * d3) + sig * wd2
@@ -390,7 +401,7 @@ class KinematicController:
         )  # ω_d* = E ṡ_ref S ω_loc
         k1, k2 = sdot_ref_dot, sdot_ref * sdot
         m0, m1, m2 = k1 * sw[0] + k2 * swd[0], k1 * sw[1] + k2 * swd[1], k1 * sw[2] + k2 * swd[2]
-        ko = self.Ko
+        ko = self.Ko * self._g
         x0, x1, x2 = e_o.tolist()
         w_ref = [b0 - ko * x0, b1 - ko * x1, b2 - ko * x2]
         # d/dt ω_d* = ω_E x ω_d* + E (s̈_ref S ω_loc + ṡ_ref ṡ S ω_loc')
@@ -465,13 +476,15 @@ class KinematicController:
         if n > J.shape[0] and (self.q_rest is not None or self._barrier is not None):
             z, z_dot = np.zeros(n), np.zeros(n)
             if self.q_rest is not None:
-                z = -self.k_null * pin.difference(self.robot.model, self.q_rest, q)
-                z_dot = -self.k_null * qdot
+                k_null = self.k_null * self._g
+                z = -k_null * pin.difference(self.robot.model, self.q_rest, q)
+                z_dot = -k_null * qdot
             if self._barrier is not None:
                 x = pin.difference(self.robot.model, self._neutral, q)
                 grad, curv = self._barrier.gradient(x)
-                z = z - self.k_limits * grad
-                z_dot = z_dot - self.k_limits * curv * qdot
+                k_limits = self.k_limits * self._g
+                z = z - k_limits * grad
+                z_dot = z_dot - k_limits * curv * qdot
             w = v - J @ z
             w_dot = v_dot - Jdot @ z - J @ z_dot
             return Jp @ w + z, Jp_dot @ w + Jp @ w_dot + z_dot, math.sqrt(mu2), lam2

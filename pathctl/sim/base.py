@@ -111,11 +111,31 @@ class RunConfig(Config):
         return t, thin
 
 
-def check_joint_limits(follower: PathFollower, t: float, q: FloatArray, mode: str) -> None:
-    """With ``mode = "stop"``, stop the run when q is outside the joint limits (the controllers do
-    not enforce them); with "flag" the violations are found afterwards in the summary."""
+def check_joint_limits(
+    follower: PathFollower,
+    t: float,
+    q: FloatArray,
+    mode: str,
+    v: FloatArray | None = None,
+    u: FloatArray | None = None,
+) -> None:
+    """With ``mode = "stop"``, stop the run when q is outside the joint limits, or q̇ or u beyond
+    the follower's velocity or effort limits (1e-6 relative slack); with "flag" the violations are
+    found afterwards in the summary."""
     if mode != "stop":
         return
+    limits = follower.limits
+    if limits is not None:
+        for kind, x, lim in (("velocity", v, limits.velocity), ("effort", u, limits.effort)):
+            if x is None:
+                continue
+            over = np.abs(x) > lim * (1 + 1e-6)
+            if over.any():
+                i = int(np.argmax(over))
+                raise SimulationStop(
+                    f"at t = {t:.6g} s the {kind} of {limits.names[i]} reached {x[i]:.4g}, beyond"
+                    f' its limit {lim[i]:.4g} (joint_limits = "stop")'
+                )
     outside = follower.robot.limit_violations(q, tol=1e-6)
     if outside:
         name, value, limit = outside[0]
@@ -160,6 +180,8 @@ def record(follower: PathFollower, q: FloatArray, v: FloatArray, cmd: Command) -
         "margin": cmd.margin,
         "u": cmd.u,
         "qdot_ref": cmd.qdot_ref,
+        "qddot_ref": cmd.qddot_ref,
+        "scale": cmd.scale,
         "a_hat": cmd.a_hat.copy(),
         "p": kin.p,
         "r": kin.r,
@@ -187,6 +209,8 @@ def run_info(follower: PathFollower, meta: dict | None, **fields) -> dict:
         position_limits=[[n, i, lo, hi] for n, i, lo, hi in robot.position_limit_table()],
         frame_axes=list(follower.frame.axis_names),
         formulation=follower.formulation,
+        limits=None if follower.limits is None else follower.limits.as_dict(),
+        limits_kept=follower.limiting,
     )
     info.update(follower.dynamic.metadata())
     return info

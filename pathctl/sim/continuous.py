@@ -83,7 +83,8 @@ class IntegratorConfig(Config):
 
 
 class ContinuousLoop:
-    """The right-hand side ẋ = f(t, x) of a follower on a Pinocchio plant, x = (δq, q̇, s, â)."""
+    """The right-hand side ẋ = f(t, x) of a follower on a Pinocchio plant, x = (δq, q̇, s, â, τ):
+    τ is the pace's own clock (τ̇ = 1 unless the arm's limits slow it, :attr:`Command.tau_dot`)."""
 
     def __init__(self, follower: PathFollower, plant: PinocchioPlant) -> None:
         self.follower = follower
@@ -91,26 +92,29 @@ class ContinuousLoop:
         self.robot = follower.robot
         self.q0 = follower.robot.normalize(plant.state()[1])
 
-    def unpack(self, x: FloatArray) -> tuple[FloatArray, FloatArray, float, FloatArray]:
-        """(q, q̇, s, â) from the integrator's state x (q as a displacement from the start)."""
+    def unpack(self, x: FloatArray) -> tuple[FloatArray, FloatArray, float, FloatArray, float]:
+        """(q, q̇, s, â, τ) from the integrator's state x (q as a displacement from the start)."""
         nv = self.robot.nv
         return (
             pin.integrate(self.robot.model, self.q0, x[:nv]),
             x[nv : 2 * nv],
             x[2 * nv],
-            x[2 * nv + 1 :],
+            x[2 * nv + 1 : -1],
+            x[-1],
         )
 
-    def pack(self, q: FloatArray, v: FloatArray, s: float, a_hat: FloatArray) -> FloatArray:
-        """The integrator's state x of (q, q̇, s, â), the inverse of :meth:`unpack`."""
-        return np.concatenate([self.robot.difference(self.q0, q), v, [s], a_hat])
+    def pack(
+        self, q: FloatArray, v: FloatArray, s: float, a_hat: FloatArray, tau: float = 0.0
+    ) -> FloatArray:
+        """The integrator's state x of (q, q̇, s, â, τ), the inverse of :meth:`unpack`."""
+        return np.concatenate([self.robot.difference(self.q0, q), v, [s], a_hat, [tau]])
 
     def evaluate(self, t: float, x: FloatArray) -> tuple[FloatArray, Command]:
         """(ẋ, the command) at (t, x)."""
-        q, v, s, a = self.unpack(x)
-        cmd = self.follower.rates(t, q, v, s, a)
+        q, v, s, a, tau = self.unpack(x)
+        cmd = self.follower.rates(t, q, v, s, a, tau)
         qddot = self.plant.acceleration(q, v, cmd.u)
-        return np.concatenate([v, qddot, [cmd.sdot], cmd.a_hat_dot]), cmd
+        return np.concatenate([v, qddot, [cmd.sdot], cmd.a_hat_dot, [cmd.tau_dot]]), cmd
 
     def rhs(self, t: float, x: FloatArray) -> FloatArray:
         """ẋ at (t, x) for the integrator; a controller error or a non-finite ẋ ends the run."""
@@ -124,14 +128,14 @@ class ContinuousLoop:
 
     def record(self, t: float, x: FloatArray) -> dict:
         """The recorded signals at (t, x): the cascade evaluated once (see :func:`record`)."""
-        q, v, s, a = self.unpack(x)
-        return record(self.follower, q, v, self.follower.rates(t, q, v, s, a))
+        q, v, s, a, tau = self.unpack(x)
+        return record(self.follower, q, v, self.follower.rates(t, q, v, s, a, tau))
 
     def check_limits(self, t: float, x: FloatArray, margin_stop: float, mu_stop: float) -> None:
         """Stop if the margin or the manipulability at (t, x) is under its threshold; only the
         kinematic level is evaluated."""
-        q, v, s, _ = self.unpack(x)
-        kin = self.follower.kinematics(t, q, v, s)
+        q, v, s, _, tau = self.unpack(x)
+        kin = self.follower.kinematics(t, q, v, s, tau)
         check_limits(t, kin.state.margin, kin.manipulability, margin_stop, mu_stop)
 
 
@@ -240,7 +244,9 @@ def simulate(
                 records.append(rec, force=k == len(t_out) - 1)
                 k += 1
                 check_limits(rec["t"], rec["margin"], rec["manipulability"], margin_stop, mu_stop)
-                check_joint_limits(follower, rec["t"], rec["q"], joint_limits)
+                check_joint_limits(
+                    follower, rec["t"], rec["q"], joint_limits, rec["qdot"], rec["u"]
+                )
             loop.check_limits(solver.t, solver.y, margin_stop, mu_stop)
             if restart is not None:  # on the far side of a breakpoint: the method starts afresh
                 nfev += solver.nfev

@@ -19,6 +19,7 @@ import numpy as np
 from pathctl.exceptions import InvalidParameterError, PathctlError
 from pathctl.files import atomic_path
 from pathctl.paths import FloatArray
+from pathctl.robot.limits import JointLimits
 
 #: Recorded signals: name -> (unit, description).
 SIGNALS: dict[str, tuple[str, str]] = {
@@ -35,6 +36,8 @@ SIGNALS: dict[str, tuple[str, str]] = {
     "margin": ("-", "distance to the orthogonal singularity (1 - δ off-path, |δ| on-path)"),
     "u": ("N·m | N", "control forces (nv)"),
     "qdot_ref": ("rad/s | m/s", "kinematic reference, eq. (41)"),
+    "qddot_ref": ("rad/s² | m/s²", "its rate"),
+    "scale": ("-", "time scale α the arm's limits allowed (1: the nominal pace)"),
     "a_hat": ("SI", "estimates of the unknown parameters (adaptive)"),
     "p": ("m", "guidance point"),
     "r": ("m", "point r(s) of the path"),
@@ -190,6 +193,21 @@ class Results:
             }
         return out
 
+    def limit_violations(self) -> dict[str, dict[str, dict[str, float]]]:
+        """Velocity, acceleration (of q̈_ref) and effort limits broken by the record: kind ->
+        joint -> the limit, the worst value, by how much, the first time (s). Empty for a run
+        made without limits in its metadata (an older file)."""
+        recorded = self.meta.get("limits")
+        if not recorded:
+            return {}
+        limits = JointLimits.from_dict(recorded)
+        signals = {
+            kind: self.arrays[key]
+            for kind, key in (("velocity", "qdot"), ("acceleration", "qddot_ref"), ("effort", "u"))
+            if key in self.arrays and self.arrays[key].ndim == 2
+        }
+        return limits.violations(self["t"], signals)
+
     def summary(self) -> dict[str, Any]:
         """Final and peak |e_ξ|, peak |u| per joint, smallest margin, peak |d1| (SI units), the
         joint-limit violations and the integrator (with its stiffness switch, if any)."""
@@ -207,6 +225,8 @@ class Results:
             else float("nan"),
             "peak_abs_d1": float(np.abs(self["d"][:, 0]).max()),
             "joint_limit_violations": self.joint_limit_violations(),
+            "limit_violations": self.limit_violations(),
+            "min_scale": float(self["scale"].min()) if "scale" in self.arrays else 1.0,
             "method": self.meta.get("method"),
             "method_switch": self.meta.get("method_switch"),
             **(
@@ -263,6 +283,34 @@ class Results:
             )
         elif self.meta.get("position_limits"):
             lines.append("joint limits      respected throughout")
+        broken = s["limit_violations"]
+        if broken:
+            lines.append(
+                "arm limits        EXCEEDED: "
+                + "; ".join(
+                    f"{kind} of {j} reached {v['worst']:.4g} (limit {v['limit']:.4g}, from"
+                    f" t = {v['first_t']:.3g} s)"
+                    for kind, joints_ in broken.items()
+                    for j, v in joints_.items()
+                )
+                + (
+                    ""
+                    if self.meta.get("limits_kept")
+                    else ". The loop did not keep them: [limits] enabled = true slows the pace"
+                )
+            )
+        elif self.meta.get("limits"):
+            kept = "velocity, effort" + (
+                ", acceleration"
+                if any(x is not None for x in self.meta["limits"].get("acceleration", []))
+                else ""
+            )
+            slowed = (
+                f"; the pace slowed to {s['min_scale']:.3g} of nominal at the least"
+                if s["min_scale"] < 1.0
+                else ""
+            )
+            lines.append(f"arm limits        {kept} within the limits throughout{slowed}")
         switch = s.get("method_switch")
         if switch:
             lines.append(

@@ -190,9 +190,10 @@ def simulate_sampled(
                 rec = record(follower, q, v, true)
                 rec["u"] = applied.copy()
                 rec["guard"] = cmd.guard
+                rec["scale"] = cmd.scale
                 records.append(rec, force=k == n_samples)
                 check_command(true, margin_stop, mu_stop)
-                check_joint_limits(follower, t, q, joint_limits)
+                check_joint_limits(follower, t, q, joint_limits, v, applied)
             if k == n_samples:
                 break
             if max_wall is not None and time.perf_counter() - wall > max_wall:
