@@ -1,7 +1,8 @@
 """Parameter sweeps: a grid of scenario overrides x seeds, run in parallel, streamed into one CSV.
 
 Each run is one scenario with ``section.key=value`` overrides; its row holds the overrides, the seed,
-the outcome (status, reason, success), the error at the end, the peak |u| per joint and the wall time.
+the outcome (status, reason, success), the error at the end, the peak |u| per joint, the wall time, the
+arm's limits the run broke (``limits_broken``) and the smallest time scale the limits set (``min_scale``).
 Rows are appended to the CSV as runs finish, so an interrupted sweep keeps them, and a sweep started
 again on the same file skips the runs already in it (matched by a run id hashed from the overrides).
 A run that fails is a row with status "failed" and its reason. Runs execute in a local process pool
@@ -41,6 +42,8 @@ FIELDS = [
     "t_final",
     "reason",
     "wall_time",
+    "limits_broken",
+    "min_scale",
 ]
 
 
@@ -113,7 +116,7 @@ def grid(
 #: Success tolerance on the final |e_ξ| (m).
 SUCCESS_TOL = 1e-3
 #: What a row's ``success`` means, as the summary prints it.
-SUCCESS_RULE = f"completed with final |e_xi| < {SUCCESS_TOL:g} m"
+SUCCESS_RULE = f"completed with final |e_xi| < {SUCCESS_TOL:g} m, within the arm's limits"
 
 
 def run_one(scenario: str, overrides: list[str], tol: float = SUCCESS_TOL) -> dict[str, Any]:
@@ -129,11 +132,17 @@ def run_one(scenario: str, overrides: list[str], tol: float = SUCCESS_TOL) -> di
     try:
         res = Scenario.load(scenario, overrides).run()
         error = float(np.linalg.norm(res["e_xi"][-1]))
+        summary = res.summary()
+        broken = [f"position {j}" for j in summary["joint_limit_violations"]] + [
+            f"{kind} {j}" for kind, joints in summary["limit_violations"].items() for j in joints
+        ]
         row.update(
             status=res.status,
             reason=res.reason,
             final_error=error,
-            success=bool(res.status == "completed" and error < tol),
+            success=bool(res.status == "completed" and error < tol and not broken),
+            limits_broken="; ".join(broken),
+            min_scale=summary["min_scale"],
             peak_abs_u=json.dumps(np.round(np.abs(res["u"]).max(axis=0), 9).tolist()),
             t_final=float(res["t"][-1]),
         )
@@ -145,6 +154,8 @@ def run_one(scenario: str, overrides: list[str], tol: float = SUCCESS_TOL) -> di
             final_error="",
             peak_abs_u="",
             t_final="",
+            limits_broken="",
+            min_scale="",
         )
     row["wall_time"] = time.perf_counter() - wall
     return row
@@ -248,6 +259,8 @@ def _crashed_row(run: dict[str, Any]) -> dict[str, Any]:
         "peak_abs_u": "",
         "t_final": "",
         "wall_time": "",
+        "limits_broken": "",
+        "min_scale": "",
     }
 
 

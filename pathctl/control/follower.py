@@ -212,11 +212,13 @@ class PathFollower:
     def _make_limiter(
         self, limits: LimitsConfig | JointLimits | None
     ) -> tuple[JointLimits | None, Limiter | None]:
-        recovery = LimitsConfig.recovery
+        self._neutral = self.robot.neutral()
+        recovery, margin = LimitsConfig.recovery, LimitsConfig.margin
+        gain = LimitsConfig.position_gain
         if isinstance(limits, LimitsConfig):
             if not limits.enabled:
                 return limits.joint_limits(self.robot), None
-            recovery = limits.recovery
+            recovery, margin, gain = limits.recovery, limits.margin, limits.position_gain
             limits = limits.joint_limits(self.robot)
         if limits is None:
             return None, None
@@ -225,7 +227,8 @@ class PathFollower:
                 "limits must be a LimitsConfig, JointLimits for the robot's"
                 f" {self.robot.nv} joints, or None; got {limits!r}"
             )
-        return limits, (Limiter(limits, recovery) if limits.bounded else None)
+        kept = Limiter(limits.scaled(1.0 - margin), recovery, gain)
+        return limits, kept
 
     # -- readable state --------------------------------------------------------------------------
 
@@ -451,7 +454,8 @@ class PathFollower:
                 k = self.kinematic.evaluate(q, v, s, (s_d, alpha * v_d, alpha**2 * a_d), alpha)
                 return (k, *self.dynamic(q, v, k.qdot_ref, k.qddot_ref, a))
 
-            scale, kin, u, a_dot, binding = self._limiter.scale(at, alpha_max)
+            x = self.robot.difference(self._neutral, q)
+            scale, kin, u, a_dot, binding = self._limiter.scale(at, alpha_max, x)
         if not math.isfinite(kin.sdot + sum(u.tolist()) + sum(a_dot.tolist())):
             raise PathctlError(
                 f"the cascade gave a non-finite command at t = {t:.6g} s (s = {s:.6g} m): the loop"

@@ -47,52 +47,91 @@ def _outputs(kin: Any, u: FloatArray) -> FloatArray:
 
 
 def _largest_feasible(
-    c0: FloatArray, c1: FloatArray, c2: FloatArray, bound: FloatArray, alpha_max: float
+    c0: FloatArray,
+    c1: FloatArray,
+    c2: FloatArray,
+    lo: FloatArray,
+    hi: FloatArray,
+    alpha_max: float,
 ) -> tuple[float, bool]:
-    """The largest α in [0, α_max] with |c0 + c1 α + c2 α²| <= bound for every component, and
-    True; or the α of the smallest worst ratio among the candidates, and False."""
-    finite = np.isfinite(bound)
-    c0, c1, c2, b = c0[finite], c1[finite], c2[finite], bound[finite]
+    """The largest α in [0, α_max] with lo <= c0 + c1 α + c2 α² <= hi for every component, and
+    True; or the α of the smallest worst excess among the candidates, and False."""
     candidates = [alpha_max, 0.0]
-    for sign in (1.0, -1.0):  # c(α) = ±b
-        a, bb, cc = c2, c1, c0 - sign * b
-        lin = np.abs(a) <= 1e-14 * (np.abs(bb) + np.abs(cc) + 1e-300)
+    for bound in (lo, hi):
+        use = np.isfinite(bound)
+        a, b, c = c2[use], c1[use], c0[use] - bound[use]  # roots of c(α) = bound
+        lin = np.abs(a) <= 1e-14 * (np.abs(b) + np.abs(c) + 1e-300)
         with np.errstate(divide="ignore", invalid="ignore"):
-            r_lin = np.where(lin & (bb != 0), -cc / bb, np.nan)
-            disc = bb * bb - 4 * a * cc
+            r_lin = np.where(lin & (b != 0), -c / b, np.nan)
+            disc = b * b - 4 * a * c
             sq = np.sqrt(np.where(disc >= 0, disc, np.nan))
-            r1 = np.where(~lin, (-bb + sq) / (2 * a), np.nan)
-            r2 = np.where(~lin, (-bb - sq) / (2 * a), np.nan)
+            r1 = np.where(~lin, (-b + sq) / (2 * a), np.nan)
+            r2 = np.where(~lin, (-b - sq) / (2 * a), np.nan)
         for r in (r_lin, r1, r2):
             candidates += [float(x) for x in r if 0.0 <= x <= alpha_max]
     cand = np.unique(np.array(candidates))[::-1]  # largest first
     values = c0[None, :] + cand[:, None] * c1[None, :] + cand[:, None] ** 2 * c2[None, :]
-    ratio = (np.abs(values) / b[None, :]).max(axis=1) if b.size else np.zeros(len(cand))
-    ok = np.flatnonzero(ratio <= 1.0 + 1e-9)
+    scale = np.maximum(
+        np.where(np.isfinite(hi), np.abs(hi), 0.0), np.where(np.isfinite(lo), np.abs(lo), 0.0)
+    )
+    scale = np.maximum(scale, 1e-12)
+    excess = np.maximum(values - hi[None, :], lo[None, :] - values) / scale[None, :]
+    worst = excess.max(axis=1) if excess.shape[1] else np.zeros(len(cand))
+    ok = np.flatnonzero(worst <= 1e-9)
     if ok.size:
         return float(cand[ok[0]]), True
-    return float(cand[int(np.argmin(ratio))]), False
+    return float(cand[int(np.argmin(worst))]), False
 
 
 class Limiter:
     """Chooses the time scale α of each evaluation (see the module's docstring)."""
 
-    def __init__(self, limits: JointLimits, recovery: float = 2.0) -> None:
+    def __init__(
+        self, limits: JointLimits, recovery: float = 2.0, position_gain: float = 10.0
+    ) -> None:
         self.limits = limits
         self.recovery = float(recovery)
-        self.bound = np.concatenate([limits.velocity, limits.acceleration, limits.effort])
+        self.position_gain = float(position_gain)
+        self._hi = np.concatenate([limits.velocity, limits.acceleration, limits.effort])
+        self._lo = -self._hi
 
-    def _worst(self, kin: Any, u: FloatArray) -> tuple[float, str]:
-        ratio = np.abs(_outputs(kin, u)) / self.bound
-        i = int(np.argmax(ratio))
+    def bounds(self, x: FloatArray | None) -> tuple[FloatArray, FloatArray]:
+        """Lower and upper bounds of (q̇_ref, q̈_ref, u) at the joint positions x (nv; None: no
+        position limit): the velocity limits, tightened near a position limit to the velocity
+        damper k (q_hi − x) >= q̇ >= −k (x − q_lo), which brings a joint to rest at its limit."""
+        if x is None or self.position_gain <= 0:
+            return self._lo, self._hi
+        nv = len(self.limits.names)
+        lo, hi = self._lo.copy(), self._hi.copy()
+        k = self.position_gain
+        with np.errstate(invalid="ignore"):
+            hi[:nv] = np.minimum(
+                hi[:nv],
+                np.where(np.isfinite(self.limits.upper), k * (self.limits.upper - x), np.inf),
+            )
+            lo[:nv] = np.maximum(
+                lo[:nv],
+                np.where(np.isfinite(self.limits.lower), -k * (x - self.limits.lower), -np.inf),
+            )
+        return lo, hi
+
+    def _worst(self, kin: Any, u: FloatArray, lo: FloatArray, hi: FloatArray) -> tuple[float, str]:
+        """The largest excess over a bound, relative to the limit (<= 0: within), and which."""
+        y = _outputs(kin, u)
+        scale = np.where(np.isfinite(self._hi), np.maximum(self._hi, 1e-12), 1.0)
+        excess = np.maximum(y - hi, lo - y) / scale
+        i = int(np.argmax(excess))
         nv = len(self.limits.names)
         kind = ("velocity", "acceleration", "effort")[i // nv]
-        return float(ratio[i]), f"{kind} {self.limits.names[i % nv]}"
+        if kind == "velocity" and (hi[i] < self._hi[i] or lo[i] > self._lo[i]):
+            kind = "position"
+        return float(excess[i]), f"{kind} {self.limits.names[i % nv]}"
 
     def scale(
         self,
         evaluate: Callable[[float], tuple[Any, FloatArray, FloatArray]],
         alpha_max: float = 1.0,
+        x: FloatArray | None = None,
     ) -> Scaled:
         """The largest α in [0, ``alpha_max``] within the limits; ``evaluate(α)`` gives
         (kinematic output, u, â̇) of the cascade at that time scale.
@@ -104,10 +143,13 @@ class Limiter:
         its limit, and the cascade is evaluated there; what is left over (the damped inverse's
         or the orientation task's departure from the quadratic, rounding) is clipped.
         """
+        lo, hi = self.bounds(x)
         kin1, u1, a1 = evaluate(alpha_max)
-        worst, binding = self._worst(kin1, u1)
-        if worst <= 1.0 + TOL:
+        worst, binding = self._worst(kin1, u1, lo, hi)
+        if worst <= TOL:
             return Scaled(alpha_max, kin1, u1, a1, "")
+        if alpha_max <= 0.0:
+            return self._clipped(0.0, kin1, u1, a1, lo, hi, "saturated")
         kin0, u0, _ = evaluate(0.0)
         half = 0.5 * alpha_max
         kinh, uh, _ = evaluate(half)
@@ -116,16 +158,23 @@ class Limiter:
         c0 = y0
         c2 = 2.0 * (y1 - 2.0 * yh + y0) / alpha_max**2
         c1 = (y1 - y0) / alpha_max - c2 * alpha_max
-        alpha, feasible = _largest_feasible(c0, c1, c2, self.bound, alpha_max)
+        alpha, feasible = _largest_feasible(c0, c1, c2, lo, hi, alpha_max)
         kin, u, a_dot = evaluate(alpha)
-        if self._worst(kin, u)[0] <= 1.0 + TOL:
+        if self._worst(kin, u, lo, hi)[0] <= TOL:
             return Scaled(alpha, kin, u, a_dot, binding)
-        return self._clipped(alpha, kin, u, a_dot, binding if feasible else "saturated")
+        return self._clipped(alpha, kin, u, a_dot, lo, hi, binding if feasible else "saturated")
 
     def _clipped(
-        self, alpha: float, kin: Any, u: FloatArray, a_dot: FloatArray, binding: str
+        self,
+        alpha: float,
+        kin: Any,
+        u: FloatArray,
+        a_dot: FloatArray,
+        lo: FloatArray,
+        hi: FloatArray,
+        binding: str,
     ) -> Scaled:
-        lim = self.limits
-        kin.qdot_ref = np.clip(kin.qdot_ref, -lim.velocity, lim.velocity)
-        kin.qddot_ref = np.clip(kin.qddot_ref, -lim.acceleration, lim.acceleration)
-        return Scaled(alpha, kin, np.clip(u, -lim.effort, lim.effort), a_dot, binding)
+        nv = len(self.limits.names)
+        kin.qdot_ref = np.clip(kin.qdot_ref, lo[:nv], hi[:nv])
+        kin.qddot_ref = np.clip(kin.qddot_ref, lo[nv : 2 * nv], hi[nv : 2 * nv])
+        return Scaled(alpha, kin, np.clip(u, lo[2 * nv :], hi[2 * nv :]), a_dot, binding)

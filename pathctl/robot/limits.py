@@ -77,6 +77,13 @@ class LimitsConfig(Config):
         doc="how fast the pace's scale may grow back to 1 once a limit no longer binds",
         check=POSITIVE,
     )
+    position_gain: float = setting(
+        10.0,
+        unit="1/s",
+        doc="velocity damper near a position limit: |q̇| toward it at most this times the distance"
+        " left (0: position limits only watched)",
+        check=Number(0, 1e6),
+    )
     margin: float = setting(
         0.02,
         doc="keep the references and commands this fraction below each velocity, acceleration"
@@ -122,8 +129,7 @@ class LimitsConfig(Config):
             if self.acceleration is not None
             else np.full(nv, np.inf)
         )
-        keep = 1.0 - self.margin
-        return JointLimits(tuple(names), lo, hi, v * keep, a * keep, u * keep)
+        return JointLimits(tuple(names), lo, hi, v, a, u)
 
 
 def _per_joint(value: Any, nv: int, what: str) -> FloatArray:
@@ -147,6 +153,17 @@ class JointLimits:
     velocity: FloatArray
     acceleration: FloatArray
     effort: FloatArray
+
+    def scaled(self, factor: float) -> JointLimits:
+        """These limits with velocity, acceleration and effort times ``factor`` (positions kept)."""
+        return JointLimits(
+            self.names,
+            self.lower,
+            self.upper,
+            self.velocity * factor,
+            self.acceleration * factor,
+            self.effort * factor,
+        )
 
     @property
     def bounded(self) -> bool:

@@ -196,7 +196,8 @@ def simulate(
     x0 = loop.pack(q, v, follower.s, follower.a_hat)
     t_out, thin = run.record_times()
     records = Recorder(max_records, thinned=thin)
-    records.append(loop.record(0.0, x0))
+    rec0 = loop.record(0.0, x0)
+    records.append(rec0)
     k = 1
     status, reason = "completed", ""
     wall = time.perf_counter()
@@ -212,6 +213,7 @@ def simulate(
     nfev = 0
     seams = _Seams(follower.path.breakpoints, 2 * follower.robot.nv, reach=atol)
     try:
+        check_joint_limits(follower, 0.0, rec0["q"], joint_limits, rec0["qdot"], rec0["u"])
         while solver.status == "running":
             t_prev = solver.t
             if max_wall is not None and time.perf_counter() - wall > max_wall:

@@ -349,7 +349,7 @@ def test_one_output_folder_and_sweep_wording(tmp_path, monkeypatch):
     )
     assert done.returncode == 0, done.stderr
     assert (tmp_path / "pathctl-out" / "sweep" / "default.csv").is_file()
-    assert "2 ran (0 met the success criterion: completed with final |e_xi| < 0.001 m)" in (
+    assert "2 ran (0 met the success criterion: completed with final |e_xi| < 0.001 m, within" in (
         done.stdout
     )
 

@@ -1,0 +1,231 @@
+"""The arm's limits: read from the URDF, kept by time scaling (the pace yields, the path stays),
+watched and reported everywhere. Each law is checked by an independent route: the scaling against
+the controller evaluated with scaled gains and pace, the guarantees against the record."""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from pathctl import PathFollower, Scenario
+from pathctl.exceptions import PathctlError
+from pathctl.paths import Helix
+from pathctl.robot import Robot
+from pathctl.robot.limits import JointLimits, LimitsConfig, LimitsWarning
+from tests.conftest import ARM4
+from tests.helpers import run_cli, write_scenario
+
+Q0 = [0.0, -0.8, 1.8]
+
+
+# -- 1. limits of the arm, one place ---------------------------------------------------------
+
+
+def test_limits_come_from_the_urdf_and_can_be_scaled_or_replaced():
+    arm = Robot.from_urdf(ARM4, "tip")
+    lim = LimitsConfig(margin=0.0).joint_limits(arm)
+    np.testing.assert_array_equal(lim.velocity, [2.0, 2.0, 2.5, 3.0])  # arm4.urdf's <limit>
+    np.testing.assert_array_equal(lim.effort, [80, 80, 40, 10])
+    np.testing.assert_array_equal(lim.lower, [-3.0, -1.6, -2.5, -2.0])
+    assert np.all(np.isinf(lim.acceleration))  # a URDF never gives one
+    half = LimitsConfig(margin=0.0, velocity_factor=0.5, effort=[1, 2, 3, 4], acceleration=5.0)
+    lim = half.joint_limits(arm)
+    np.testing.assert_array_equal(lim.velocity, [1.0, 1.0, 1.25, 1.5])
+    np.testing.assert_array_equal(lim.effort, [1, 2, 3, 4])
+    np.testing.assert_array_equal(lim.acceleration, [5.0] * 4)
+    with pytest.raises(PathctlError, match="4 positive values"):
+        LimitsConfig(effort=[1, 2]).joint_limits(arm)
+    back = JointLimits.from_dict(lim.as_dict())
+    for field in ("lower", "upper", "velocity", "acceleration", "effort"):
+        np.testing.assert_array_equal(getattr(back, field), getattr(lim, field))
+
+
+def test_a_joint_without_limits_is_said_once_at_load(tmp_path):
+    text = ARM4.read_text().replace(
+        '<joint name="wrist" type="revolute">', '<joint name="wrist" type="continuous">'
+    )
+    text = text.replace('<limit lower="-2.0" upper="2.0" effort="10" velocity="3.0"/>', "")
+    (tmp_path / "arm.urdf").write_text(text)
+    arm = Robot.from_urdf(tmp_path / "arm.urdf", "tip")
+    with warnings.catch_warnings(record=True) as seen:
+        warnings.simplefilter("always")
+        lim = LimitsConfig().joint_limits(arm)
+    said = [str(w.message) for w in seen if issubclass(w.category, LimitsWarning)]
+    assert len(said) == 2 and all("wrist" in m for m in said), said  # velocity, effort: once each
+    assert np.isinf(lim.velocity[3]) and np.isinf(lim.effort[3])
+
+
+# -- 3. the law: a clock α times slower -------------------------------------------------------
+
+
+def _state(follower, q, v):
+    follower.reset(np.asarray(q, dtype=float), np.asarray(v, dtype=float))
+    return follower.s
+
+
+def test_scaling_the_pace_and_the_gains_scales_the_reference():
+    """q̇_ref(α) = α q̇_ref(1) and q̈_ref quadratic in α, against the kinematic controller run with
+    gains and pace scaled by hand (an independent route: the config's own numbers)."""
+    rtr = Robot.load("rtr")
+    helix = Helix(1.0, 0.1)
+    q, v = np.array(Q0), np.array([0.1, -0.05, 0.2])
+    follower = PathFollower(rtr, helix, q0=Q0, limits=None)
+    s = _state(follower, q, v)
+    kin = follower.kinematic
+    desired = (s + 0.01, 0.1, 0.02)
+    ref = kin.evaluate(q, v, s, desired)
+    for alpha in (0.25, 0.5, 0.9):
+        scaled = kin.evaluate(q, v, s, (desired[0], alpha * 0.1, alpha**2 * 0.02), alpha)
+        by_hand = PathFollower(rtr, helix, q0=Q0, limits=None, Kk=alpha * 0.5)
+        _state(by_hand, q, v)
+        manual = by_hand.kinematic.evaluate(q, v, s, (desired[0], alpha * 0.1, alpha**2 * 0.02))
+        np.testing.assert_allclose(scaled.qdot_ref, manual.qdot_ref, rtol=0, atol=1e-14)
+        np.testing.assert_allclose(scaled.qdot_ref, alpha * ref.qdot_ref, rtol=1e-12, atol=1e-15)
+    # q̈_ref(α) is quadratic: the third finite difference over equal steps vanishes
+    values = [
+        kin.evaluate(q, v, s, (desired[0], a * 0.1, a * a * 0.02), a).qddot_ref
+        for a in (0.2, 0.4, 0.6, 0.8)
+    ]
+    third = values[3] - 3 * values[2] + 3 * values[1] - values[0]
+    assert np.abs(third).max() < 1e-12 * max(np.abs(values[3]).max(), 1.0)
+
+
+def test_the_default_runs_do_not_change_when_no_limit_binds():
+    on = Scenario.load("default").run()
+    off = Scenario.load("default", ["limits.enabled=false"]).run()
+    assert on["scale"].min() == 1.0
+    for key in ("q", "qdot", "u", "e_xi"):
+        np.testing.assert_allclose(on[key], off[key], rtol=0, atol=1e-12)
+
+
+def _gravity(robot, q):
+    return np.array([pin.computeGeneralizedGravity(robot.model, robot.data, x) for x in q])
+
+
+def test_an_effort_limit_slows_the_pace_and_the_run_converges_within_it():
+    """The issue asks for 60 % of the default run's peak |u|; on the RTR that peak is the static
+    load of the vertical joint (392.4 N of 392.9 N), which no controller can go under. The limit
+    here is the gravity load plus 60 % of the peak of the rest, u − g(q)."""
+    free = Scenario.load("default", ["limits.enabled=false"])
+    base = free.run()
+    g = _gravity(free.follower().robot, base["q"])
+    limit = np.abs(g).max(axis=0) + 0.6 * np.abs(base["u"] - g).max(axis=0)
+    assert np.any(np.abs(base["u"]).max(axis=0) > limit)  # the nominal run breaks it
+    res = Scenario.load("default", [f"limits.effort={limit.tolist()}", "limits.margin=0.0"]).run()
+    assert res.status == "completed"
+    assert np.all(np.abs(res["u"]) <= limit * (1 + 1e-6))
+    assert res["scale"].min() < 0.9  # the pace yielded
+    assert np.linalg.norm(res["e_xi"][-1]) < 1e-6  # and the path was kept
+    assert res.summary()["limit_violations"] == {}
+
+
+def test_a_velocity_limit_keeps_the_arm_under_it_and_the_error_decreasing():
+    base = Scenario.load("default").run()
+    limit = 0.5 * np.abs(base["qdot"]).max(axis=0)
+    res = Scenario.load("default", [f"limits.velocity={limit.tolist()}"]).run()
+    assert res.status == "completed"
+    assert np.all(np.abs(res["qdot_ref"]) <= limit * (1 + 1e-9))
+    assert np.all(np.abs(res["qdot"]) <= limit * (1 + 1e-6))  # the 2 % margin covers the lag
+    e = np.linalg.norm(res["e_xi"], axis=1)
+    assert np.all(np.diff(e) <= 1e-12)  # ė = −α K_k e: never up
+    assert e[-1] < 1e-3 and res["scale"].min() < 0.5
+
+
+@pytest.mark.parametrize("name", ["panda-helix", "ur5-helix-pose"])
+def test_a_velocity_level_user_never_gets_a_reference_beyond_the_limits(name):
+    """From a start 0.3 m off the path, at twice the shipped pace: every q̇_ref of every step is
+    within the URDF's velocity limits, and the arm (a velocity interface) converges."""
+    sc = Scenario.load(name)
+    sdot = float(sc["pace"].get("sdot", 0.05))
+    follower = Scenario.load(name, [f"pace.sdot={2 * sdot}"]).follower()
+    robot = follower.robot
+    q = follower.q0
+    p = robot.position(q)
+    # a start 0.3 m away from the path, inside the joint limits
+    target = p + 0.3 * np.array([0.0, 0.0, 1.0])
+    q_off, miss = robot.inverse_kinematics(target, q)
+    assert miss < 1e-6
+    lo, hi = robot.position_bounds()
+    assert np.all((q_off >= lo) & (q_off <= hi))
+    follower.reset(q_off, np.zeros(robot.nv))
+    limit = follower.limits.velocity
+    dt, q = 2e-3, q_off
+    e0, v = None, np.zeros(robot.nv)
+    for k in range(int(6.0 / dt)):
+        cmd = follower.step(k * dt, q, v)
+        assert np.all(np.abs(cmd.qdot_ref) <= limit * (1 + 1e-12)), (k, cmd.qdot_ref, limit)
+        e0 = np.linalg.norm(cmd.e_xi) if e0 is None else e0
+        q, v = robot.integrate(q, cmd.qdot_ref * dt), cmd.qdot_ref
+    assert np.linalg.norm(cmd.e_xi) < 0.1 * e0
+
+
+def test_with_the_limits_off_an_absurd_gain_is_flagged_and_with_them_on_it_is_bounded(tmp_path):
+    off = Scenario.load(
+        "default", ["control.Kk=1e4", "limits.enabled=false", "simulation.duration=0.2"]
+    ).run()
+    broken = off.summary()["limit_violations"]
+    assert "effort" in broken
+    assert "EXCEEDED" in off.format_summary()
+    on = Scenario.load("default", ["control.Kk=1e4", "simulation.duration=0.2"]).run()
+    limits = on.meta["limits"]
+    assert np.all(np.abs(on["qdot_ref"]) <= np.array(limits["velocity"]) * (1 + 1e-9))
+    assert np.all(np.abs(on["u"]) <= np.array(limits["effort"]) * (1 + 1e-9))
+
+
+def test_joint_limits_stop_extends_to_velocity_and_effort():
+    res = Scenario.load(
+        "default",
+        [
+            "control.Kk=1e4",
+            "limits.enabled=false",
+            'simulation.joint_limits="stop"',
+            "simulation.duration=0.2",
+        ],
+    ).run()
+    assert res.status == "stopped" and "beyond its limit" in res.reason
+    assert "velocity" in res.reason or "effort" in res.reason
+
+
+def test_a_sweep_row_that_broke_a_limit_is_not_a_success(tmp_path):
+    from pathctl.app.sweep import read_table
+
+    table = tmp_path / "t.csv"
+    done = run_cli(
+        "sweep",
+        "default",
+        "--set",
+        "simulation.duration=0.5",
+        "--set",
+        "limits.enabled=false",
+        "--param",
+        "control.Kk=0.5,1e4",
+        "--out",
+        str(table),
+        "--workers",
+        "1",
+        "--no-progress",
+    )
+    assert done.returncode == 0, done.stderr
+    rows = {r["overrides"]: r for r in read_table(table)}
+    high = next(r for k, r in rows.items() if "1e4" in k)
+    assert high["success"] == "False" and "effort" in high["limits_broken"]
+
+
+def test_a_scenario_section_and_python_give_the_same_limits(tmp_path):
+    write_scenario(
+        tmp_path / "s.toml", extends="default", limits={"velocity_factor": 0.5, "margin": 0.0}
+    )
+    from_toml = Scenario.load(tmp_path / "s.toml").follower().limits
+    rtr = Robot.load("rtr")
+    from_python = PathFollower(
+        rtr, Helix(1.0, 0.1), q0=Q0, limits=LimitsConfig(velocity_factor=0.5, margin=0.0)
+    ).limits
+    np.testing.assert_array_equal(from_toml.velocity, from_python.velocity)
+    np.testing.assert_array_equal(from_toml.velocity, [1.5, 0.75, 1.5])
+    with pytest.raises(PathctlError, match=r"\[limits\] margin"):
+        Scenario.load("default", ["limits.margin=0.9"])
+    with pytest.raises(PathctlError, match="margin"):
+        LimitsConfig(margin=0.9)
