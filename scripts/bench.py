@@ -123,6 +123,38 @@ def step_rows(n: int) -> list[dict]:
     return rows
 
 
+def limit_rows(n: int) -> list[dict]:
+    """The step with the arm's limits ignored, kept but not binding, and binding (a velocity
+    limit at 30 % of the step's nominal |q̇_ref|, so every call scales)."""
+    from pathctl.robot.limits import LimitsConfig
+
+    rows = []
+    for label, name in (("RTR, helix", "default"), ("panda, helix (redundant)", "panda-helix")):
+        times = {}
+        for mode in ("off", "on", "binding"):
+            built = Scenario.load(name, ["limits.enabled=false"] if mode == "off" else []).build()
+            follower, robot = built.follower, built.robot
+            q, v = follower.q0, np.full(robot.nv, 0.05)
+            if mode == "binding":
+                follower.reset(q, v)
+                nominal = np.abs(follower.step(0.0, q, v).qdot_ref)
+                limit = np.maximum(0.3 * nominal, 1e-6).tolist()
+                follower = type(follower)(
+                    robot,
+                    built.curve,
+                    built.frame,
+                    pace=follower.pace,
+                    dynamic=follower.dynamic,
+                    q0=q,
+                    limits=LimitsConfig(velocity=limit, margin=0.0),
+                )
+            follower.reset(q, v)
+            clock = itertools.count(0.0, 1e-9)
+            times[mode] = per_call(lambda f=follower, c=clock, q=q, v=v: f.step(next(c), q, v), n)
+        rows.append({"item": label, **{f"{m}_us": t for m, t in times.items()}})
+    return rows
+
+
 # -- target 2: frame evaluation --------------------------------------------------------------------
 
 
@@ -291,7 +323,7 @@ def cli_rows(repeats: int) -> list[dict]:
 # -- tables ------------------------------------------------------------------------------------------
 
 
-def markdown(machine: str, steps, frames, runs, cli, others) -> tuple[str, str]:
+def markdown(machine: str, steps, frames, runs, cli, others, limits) -> tuple[str, str]:
     """(the full tables for docs/benchmarks.md, the short one for the README)."""
     out = [f"Measured on {machine} with `python scripts/bench.py`.", ""]
     out += [
@@ -307,6 +339,21 @@ def markdown(machine: str, steps, frames, runs, cli, others) -> tuple[str, str]:
             f"| {r['item']} | {r['step_us']:.1f} µs | {r['floor_us']:.1f} µs |"
             f" {r['step_us'] / r['floor_us']:.1f}x | {r['rhs_us']:.1f} µs |"
             f" {r['rhs_floor_us']:.1f} µs | {r['rhs_us'] / r['rhs_floor_us']:.1f}x |"
+        )
+    out += [
+        "",
+        "**The step with the arm's limits** (`[limits]`): ignored, kept but not binding (the",
+        "default), and binding at every call (a velocity limit at 30 % of the nominal |q̇_ref|: the",
+        "cascade is evaluated four times to find the time scale):",
+        "",
+        "| case | limits off | on, not binding | ratio | binding | ratio |",
+        "| --- | --- | --- | --- | --- | --- |",
+    ]
+    for r in limits:
+        out.append(
+            f"| {r['item']} | {r['off_us']:.1f} µs | {r['on_us']:.1f} µs |"
+            f" {r['on_us'] / r['off_us']:.2f}x | {r['binding_us']:.1f} µs |"
+            f" {r['binding_us'] / r['off_us']:.2f}x |"
         )
     out += [
         "",
@@ -398,11 +445,12 @@ def main() -> None:
         f"Python {platform.python_version()}, Pinocchio {pin.__version__}"
     )
     steps = step_rows(n)
+    limits = limit_rows(n)
     frames = frame_rows(n)
     runs = run_rows(args.quick)
     cli = cli_rows(1 if args.quick else 5)
     others = other_rows(args.quick)
-    full, short = markdown(machine, steps, frames, runs, cli, others)
+    full, short = markdown(machine, steps, frames, runs, cli, others, limits)
     print(full)
     if args.json:
         with open(args.json, "w") as fh:
@@ -410,6 +458,7 @@ def main() -> None:
                 {
                     "machine": machine,
                     "steps": steps,
+                    "limits": limits,
                     "frames": frames,
                     "runs": runs,
                     "cli": cli,

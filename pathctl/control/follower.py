@@ -32,6 +32,7 @@ import threading
 from typing import Any, NamedTuple
 
 import numpy as np
+import pinocchio as pin
 from numpy.typing import ArrayLike
 
 from pathctl.config import (
@@ -454,7 +455,7 @@ class PathFollower:
                 k = self.kinematic.evaluate(q, v, s, (s_d, alpha * v_d, alpha**2 * a_d), alpha)
                 return (k, *self.dynamic(q, v, k.qdot_ref, k.qddot_ref, a))
 
-            x = self.robot.difference(self._neutral, q)
+            x = pin.difference(self.robot.model, self._neutral, q)
             scale, kin, u, a_dot, binding = self._limiter.scale(at, alpha_max, x)
         if not math.isfinite(kin.sdot + sum(u.tolist()) + sum(a_dot.tolist())):
             raise PathctlError(

@@ -94,6 +94,29 @@ class Limiter:
         self.position_gain = float(position_gain)
         self._hi = np.concatenate([limits.velocity, limits.acceleration, limits.effort])
         self._lo = -self._hi
+        # the nominal command's check on floats (a few µs less than numpy on small arrays)
+        self._v, self._a, self._u = (
+            x.tolist() for x in (limits.velocity, limits.acceleration, limits.effort)
+        )
+        self._up, self._down = limits.upper.tolist(), limits.lower.tolist()
+
+    def within(self, kin: Any, u: FloatArray, x: FloatArray | None) -> bool:
+        """Whether the nominal command is within every bound of :meth:`bounds` (the fast path of
+        :meth:`scale`: nothing binds, most of the time)."""
+        k = self.position_gain if x is not None else 0.0
+        xs = x.tolist() if x is not None else None
+        for i, (qd, qdd, ui) in enumerate(
+            zip(kin.qdot_ref.tolist(), kin.qddot_ref.tolist(), u.tolist(), strict=True)
+        ):
+            if abs(qd) > self._v[i] or abs(qdd) > self._a[i] or abs(ui) > self._u[i]:
+                return False
+            if (
+                k
+                and xs is not None
+                and (qd > k * (self._up[i] - xs[i]) or qd < -k * (xs[i] - self._down[i]))
+            ):
+                return False
+        return True
 
     def bounds(self, x: FloatArray | None) -> tuple[FloatArray, FloatArray]:
         """Lower and upper bounds of (q̇_ref, q̈_ref, u) at the joint positions x (nv; None: no
@@ -143,8 +166,10 @@ class Limiter:
         its limit, and the cascade is evaluated there; what is left over (the damped inverse's
         or the orientation task's departure from the quadratic, rounding) is clipped.
         """
-        lo, hi = self.bounds(x)
         kin1, u1, a1 = evaluate(alpha_max)
+        if self.within(kin1, u1, x):
+            return Scaled(alpha_max, kin1, u1, a1, "")
+        lo, hi = self.bounds(x)
         worst, binding = self._worst(kin1, u1, lo, hi)
         if worst <= TOL:
             return Scaled(alpha_max, kin1, u1, a1, "")

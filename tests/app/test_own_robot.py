@@ -27,6 +27,7 @@ from pathctl.control.joint_limits import LimitBarrier
 from pathctl.exceptions import InvalidParameterError, ProjectionError, UnknownNameError
 from pathctl.frames import Bishop
 from pathctl.paths import Line
+from pathctl.robot.limits import LimitsConfig
 from pathctl.sim.continuous import ProgressLines
 from pathctl.sim.results import Results
 from tests.conftest import ARM4
@@ -207,7 +208,7 @@ def _tight_elbow(tmp_path: Path) -> Robot:
     return Robot.from_urdf(tmp_path / "arm4_tight.urdf", "tip")
 
 
-def _line_run(robot: Robot, k_limits: float, **kw) -> Results:
+def _line_run(robot: Robot, k_limits: float, limits=None, **kw) -> Results:
     q0 = np.array([0.0, 0.3, 1.2, 0.6])
     line = Line(robot.position(q0), [-1.0, 0.0, -1.0], s_min=0.0, s_max=0.4)
     follower = PathFollower(
@@ -219,6 +220,7 @@ def _line_run(robot: Robot, k_limits: float, **kw) -> Results:
         Kd=[2, 2, 1, 0.2],
         q0=q0,
         k_limits=k_limits,
+        limits=limits,
     )
     return simulate(follower, duration=8.0, method="LSODA", **kw)
 
@@ -237,6 +239,12 @@ def test_limits_are_flagged_or_stop_the_run_and_the_barrier_keeps_them(tmp_path)
     assert kept.status == "completed" and kept.summary()["joint_limit_violations"] == {}
     assert kept["q"][:, 2].max() < 1.7
     assert np.linalg.norm(kept["e_xi"][-1]) < 1e-5
+    # with the arm's limits kept (the default) and no barrier: the pace yields at the limit, the
+    # elbow comes to rest there (velocity damper), and the summary says how far the pace slowed
+    held = _line_run(robot, 0.0, limits=LimitsConfig())
+    assert held["q"][:, 2].max() < 1.7 + 0.01
+    assert held["scale"].min() < 0.05
+    assert "the pace slowed to" in held.format_summary()
 
 
 def test_barrier_gradient_and_curvature_by_finite_differences():
