@@ -103,11 +103,13 @@ FORMULATION_NAMES = ("off-path", "on-path", "non-orthogonal")
 
 
 def formulation_table(duration: float | None = None) -> list[dict[str, Any]]:
-    """The three formulations from each of :data:`STARTS` (RTR, helix, Bishop)."""
+    """The three formulations from each of :data:`STARTS` (RTR, helix, Bishop), with the arm's
+    limits off as in the paper: the table compares the formulations' reach, and the far-side run
+    needs 7.7 kN on q2 where the URDF allows 3 kN (with the limits kept it slows and stops)."""
     rows = []
     for label, start in STARTS:
         for form in FORMULATION_NAMES:
-            over = [f'control.formulation="{form}"', *start]
+            over = [f'control.formulation="{form}"', "limits.enabled=false", *start]
             if form == "non-orthogonal" and not any(o.startswith("initial.start=") for o in start):
                 over.append('initial.start="nearest"')
             if duration is not None:

@@ -73,7 +73,8 @@ class Command(NamedTuple):
     pace's scale φ; ``e_o`` the orientation error (rad, pose tasks; None otherwise);
     ``kinematic`` everything the kinematic level computed (p, ṗ, d, the frame at s, μ, λ...);
     ``scale`` the time scale α in [0, 1] the arm's limits allowed (1: the nominal pace) and
-    ``binding`` the limit that set it ("velocity joint2", "effort joint1", "saturated" or "").
+    ``binding`` the limit that set it ("velocity joint2", "effort joint1", "saturated" or "");
+    ``scale_dot`` the rate of α where α is an integrator's state (:meth:`PathFollower.rates`).
     """
 
     t: float
@@ -91,6 +92,7 @@ class Command(NamedTuple):
     kinematic: KinematicOutput
     scale: float = 1.0
     binding: str = ""
+    scale_dot: float = 0.0
 
     @property
     def tau_dot(self) -> float:
@@ -214,12 +216,10 @@ class PathFollower:
         self, limits: LimitsConfig | JointLimits | None
     ) -> tuple[JointLimits | None, Limiter | None]:
         self._neutral = self.robot.neutral()
-        recovery, margin = LimitsConfig.recovery, LimitsConfig.margin
-        gain = LimitsConfig.position_gain
+        config = limits if isinstance(limits, LimitsConfig) else LimitsConfig()
         if isinstance(limits, LimitsConfig):
             if not limits.enabled:
                 return limits.joint_limits(self.robot), None
-            recovery, margin, gain = limits.recovery, limits.margin, limits.position_gain
             limits = limits.joint_limits(self.robot)
         if limits is None:
             return None, None
@@ -228,7 +228,12 @@ class PathFollower:
                 "limits must be a LimitsConfig, JointLimits for the robot's"
                 f" {self.robot.nv} joints, or None; got {limits!r}"
             )
-        kept = Limiter(limits.scaled(1.0 - margin), recovery, gain)
+        kept = Limiter(
+            limits.scaled(1.0 - config.margin),
+            config.recovery,
+            config.position_gain,
+            config.settle,
+        )
         return limits, kept
 
     # -- readable state --------------------------------------------------------------------------
@@ -402,12 +407,16 @@ class PathFollower:
         s: float,
         a_hat: ArrayLike | None = None,
         tau: float | None = None,
+        scale: float | None = None,
     ) -> Command:
         """The command at (t, q, v) with the virtual object at s (m) and estimates â, leaving the
         follower's states alone: ``sdot``, ``a_hat_dot`` and ``tau_dot`` are the rates a
         continuous-time integrator integrates. The pace is read at ``tau`` (s), the pace's own
         clock, which the limits slow (τ̇ = :attr:`Command.tau_dot`); without it, at t counted
-        from the reset."""
+        from the reset. ``scale``: the time scale α as a state of the integrator, which then
+        follows the largest α the limits allow at the rate :attr:`Command.scale_dot` (time
+        constant ``[limits] settle``), the command at α clipped to the limits; without it α is
+        chosen afresh at each call."""
         self._enter()
         try:
             self._require_reset()
@@ -419,7 +428,15 @@ class PathFollower:
                 raise InvalidParameterError(f"s must be a finite arc length (m), got {s!r}")
             if tau is not None and not math.isfinite(tau):
                 raise InvalidParameterError(f"tau must be a finite time (s), got {tau!r}")
-            return self._evaluate(t, q, v, float(s), a, None if tau is None else float(tau))
+            return self._evaluate(
+                t,
+                q,
+                v,
+                float(s),
+                a,
+                None if tau is None else float(tau),
+                alpha=None if scale is None else float(scale),
+            )
         finally:
             self._busy.release()
 
@@ -443,8 +460,9 @@ class PathFollower:
         a: FloatArray,
         tau: float | None = None,
         alpha_max: float = 1.0,
+        alpha: float | None = None,
     ) -> Command:
-        scale, binding = 1.0, ""
+        scale, binding, alpha_dot = 1.0, "", 0.0
         if self._limiter is None:
             kin = self.kinematic.evaluate(q, v, s, self._desired(t, tau))
             u, a_dot = self.dynamic(q, v, kin.qdot_ref, kin.qddot_ref, a)
@@ -456,7 +474,16 @@ class PathFollower:
                 return (k, *self.dynamic(q, v, k.qdot_ref, k.qddot_ref, a))
 
             x = pin.difference(self.robot.model, self._neutral, q)
-            scale, kin, u, a_dot, binding = self._limiter.scale(at, alpha_max, x)
+            scale, kin, u, a_dot, binding, unit = self._limiter.scale(at, alpha_max, x)
+            if alpha is not None:  # a continuous run: α is a state that follows the target
+                alpha_dot = (scale - alpha) / self._limiter.settle
+                if alpha != scale:
+                    kin, u, a_dot = at(alpha)
+                if alpha_dot and unit is not None:  # q̈_ref gains α̇ ∂q̇_ref/∂α = α̇ q̇_ref(1)
+                    kin.qddot_ref = kin.qddot_ref + alpha_dot * unit
+                    u, a_dot = self.dynamic(q, v, kin.qdot_ref, kin.qddot_ref, a)
+                u = self._limiter.clip(kin, u, x)
+                scale = alpha
         if not math.isfinite(kin.sdot + sum(u.tolist()) + sum(a_dot.tolist())):
             raise PathctlError(
                 f"the cascade gave a non-finite command at t = {t:.6g} s (s = {s:.6g} m): the loop"
@@ -478,6 +505,7 @@ class PathFollower:
             kin,
             scale,
             binding,
+            alpha_dot,
         )
 
     def _desired(self, t: float, tau: float | None = None) -> tuple[float, float, float]:

@@ -40,6 +40,7 @@ class Scaled(NamedTuple):
     u: FloatArray
     a_hat_dot: FloatArray
     binding: str
+    unit: FloatArray | None = None  #: q̇_ref per unit of α (its derivative in α)
 
 
 def _outputs(kin: Any, u: FloatArray) -> FloatArray:
@@ -87,11 +88,16 @@ class Limiter:
     """Chooses the time scale α of each evaluation (see the module's docstring)."""
 
     def __init__(
-        self, limits: JointLimits, recovery: float = 2.0, position_gain: float = 10.0
+        self,
+        limits: JointLimits,
+        recovery: float = 2.0,
+        position_gain: float = 10.0,
+        settle: float = 0.01,
     ) -> None:
         self.limits = limits
         self.recovery = float(recovery)
         self.position_gain = float(position_gain)
+        self.settle = float(settle)
         self._hi = np.concatenate([limits.velocity, limits.acceleration, limits.effort])
         self._lo = -self._hi
         # the nominal command's check on floats (a few µs less than numpy on small arrays)
@@ -167,12 +173,13 @@ class Limiter:
         or the orientation task's departure from the quadratic, rounding) is clipped.
         """
         kin1, u1, a1 = evaluate(alpha_max)
+        unit = kin1.qdot_ref / alpha_max if alpha_max > 0 else None
         if self.within(kin1, u1, x):
-            return Scaled(alpha_max, kin1, u1, a1, "")
+            return Scaled(alpha_max, kin1, u1, a1, "", unit)
         lo, hi = self.bounds(x)
         worst, binding = self._worst(kin1, u1, lo, hi)
         if worst <= TOL:
-            return Scaled(alpha_max, kin1, u1, a1, "")
+            return Scaled(alpha_max, kin1, u1, a1, "", unit)
         if alpha_max <= 0.0:
             return self._clipped(0.0, kin1, u1, a1, lo, hi, "saturated")
         kin0, u0, _ = evaluate(0.0)
@@ -186,8 +193,15 @@ class Limiter:
         alpha, feasible = _largest_feasible(c0, c1, c2, lo, hi, alpha_max)
         kin, u, a_dot = evaluate(alpha)
         if self._worst(kin, u, lo, hi)[0] <= TOL:
-            return Scaled(alpha, kin, u, a_dot, binding)
-        return self._clipped(alpha, kin, u, a_dot, lo, hi, binding if feasible else "saturated")
+            return Scaled(alpha, kin, u, a_dot, binding, unit)
+        clipped = self._clipped(alpha, kin, u, a_dot, lo, hi, binding if feasible else "saturated")
+        return clipped._replace(unit=unit)
+
+    def clip(self, kin: Any, u: FloatArray, x: FloatArray | None) -> FloatArray:
+        """The command at a given α clipped to the bounds at x (q̇_ref, q̈_ref in place; u
+        returned): continuous in the state, for an integrator whose α lags the target."""
+        lo, hi = self.bounds(x)
+        return self._clipped(0.0, kin, u, u, lo, hi, "").u
 
     def _clipped(
         self,

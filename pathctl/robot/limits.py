@@ -84,6 +84,13 @@ class LimitsConfig(Config):
         " left (0: position limits only watched)",
         check=Number(0, 1e6),
     )
+    settle: float = setting(
+        0.01,
+        unit="s",
+        doc="in a continuous run, the time constant with which the pace's scale follows what the"
+        " limits allow",
+        check=POSITIVE,
+    )
     margin: float = setting(
         0.02,
         doc="keep the references and commands this fraction below each velocity, acceleration"

@@ -83,8 +83,10 @@ class IntegratorConfig(Config):
 
 
 class ContinuousLoop:
-    """The right-hand side ẋ = f(t, x) of a follower on a Pinocchio plant, x = (δq, q̇, s, â, τ):
-    τ is the pace's own clock (τ̇ = 1 unless the arm's limits slow it, :attr:`Command.tau_dot`)."""
+    """The right-hand side ẋ = f(t, x) of a follower on a Pinocchio plant, x = (δq, q̇, s, â, τ, α):
+    τ is the pace's own clock (τ̇ = α), α the time scale the arm's limits allow, following its
+    target with the time constant ``[limits] settle`` (:attr:`Command.scale_dot`; 0 without
+    limits)."""
 
     def __init__(self, follower: PathFollower, plant: PinocchioPlant) -> None:
         self.follower = follower
@@ -92,29 +94,41 @@ class ContinuousLoop:
         self.robot = follower.robot
         self.q0 = follower.robot.normalize(plant.state()[1])
 
-    def unpack(self, x: FloatArray) -> tuple[FloatArray, FloatArray, float, FloatArray, float]:
-        """(q, q̇, s, â, τ) from the integrator's state x (q as a displacement from the start)."""
+    def unpack(
+        self, x: FloatArray
+    ) -> tuple[FloatArray, FloatArray, float, FloatArray, float, float]:
+        """(q, q̇, s, â, τ, α) from the integrator's state x (q as a displacement from the
+        start)."""
         nv = self.robot.nv
         return (
             pin.integrate(self.robot.model, self.q0, x[:nv]),
             x[nv : 2 * nv],
             x[2 * nv],
-            x[2 * nv + 1 : -1],
+            x[2 * nv + 1 : -2],
+            x[-2],
             x[-1],
         )
 
     def pack(
-        self, q: FloatArray, v: FloatArray, s: float, a_hat: FloatArray, tau: float = 0.0
+        self,
+        q: FloatArray,
+        v: FloatArray,
+        s: float,
+        a_hat: FloatArray,
+        tau: float = 0.0,
+        scale: float = 1.0,
     ) -> FloatArray:
-        """The integrator's state x of (q, q̇, s, â, τ), the inverse of :meth:`unpack`."""
-        return np.concatenate([self.robot.difference(self.q0, q), v, [s], a_hat, [tau]])
+        """The integrator's state x of (q, q̇, s, â, τ, α), the inverse of :meth:`unpack`."""
+        dq = self.robot.difference(self.q0, q)
+        return np.concatenate([dq, v, [s], a_hat, [tau, scale]])
 
     def evaluate(self, t: float, x: FloatArray) -> tuple[FloatArray, Command]:
         """(ẋ, the command) at (t, x)."""
-        q, v, s, a, tau = self.unpack(x)
-        cmd = self.follower.rates(t, q, v, s, a, tau)
+        q, v, s, a, tau, scale = self.unpack(x)
+        cmd = self.follower.rates(t, q, v, s, a, tau, scale)
         qddot = self.plant.acceleration(q, v, cmd.u)
-        return np.concatenate([v, qddot, [cmd.sdot], cmd.a_hat_dot, [cmd.tau_dot]]), cmd
+        rates = [cmd.sdot], cmd.a_hat_dot, [cmd.tau_dot, cmd.scale_dot]
+        return np.concatenate([v, qddot, *rates]), cmd
 
     def rhs(self, t: float, x: FloatArray) -> FloatArray:
         """ẋ at (t, x) for the integrator; a controller error or a non-finite ẋ ends the run."""
@@ -128,13 +142,13 @@ class ContinuousLoop:
 
     def record(self, t: float, x: FloatArray) -> dict:
         """The recorded signals at (t, x): the cascade evaluated once (see :func:`record`)."""
-        q, v, s, a, tau = self.unpack(x)
-        return record(self.follower, q, v, self.follower.rates(t, q, v, s, a, tau))
+        q, v, s, a, tau, scale = self.unpack(x)
+        return record(self.follower, q, v, self.follower.rates(t, q, v, s, a, tau, scale))
 
     def check_limits(self, t: float, x: FloatArray, margin_stop: float, mu_stop: float) -> None:
         """Stop if the margin or the manipulability at (t, x) is under its threshold; only the
         kinematic level is evaluated."""
-        q, v, s, _, tau = self.unpack(x)
+        q, v, s, _, tau, _ = self.unpack(x)
         kin = self.follower.kinematics(t, q, v, s, tau)
         check_limits(t, kin.state.margin, kin.manipulability, margin_stop, mu_stop)
 
@@ -193,7 +207,8 @@ def simulate(
     plant.reset(*follower.reset_state)
     loop = ContinuousLoop(follower, plant)
     _, q, v = plant.state()
-    x0 = loop.pack(q, v, follower.s, follower.a_hat)
+    alpha0 = follower.rates(0.0, q, v, follower.s, follower.a_hat, 0.0).scale  # α the start allows
+    x0 = loop.pack(q, v, follower.s, follower.a_hat, 0.0, alpha0)
     t_out, thin = run.record_times()
     records = Recorder(max_records, thinned=thin)
     rec0 = loop.record(0.0, x0)

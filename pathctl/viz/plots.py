@@ -169,7 +169,8 @@ def plot_errors(runs, path: Path, *, zoom_from: float | None = None) -> Path:
 
 
 def plot_controls(runs, path: Path) -> Path:
-    """Figs. 8, 14 and 16: control forces u_i over time, one panel per joint."""
+    """Figs. 8, 14 and 16: control forces u_i over time, one panel per joint, with the effort
+    limits (dashed) where the forces come within half of them."""
     runs = _runs(runs)
     first = next(iter(runs.values()))
     n = first["u"].shape[1]
@@ -181,8 +182,13 @@ def plot_controls(runs, path: Path) -> Path:
                 res["t"], res["u"][:, i], color=f"C{k}", lw=1.2, label=f"{k + 1} – {label}"
             )
     units = first.meta.get("joint_units") or ["rad"] * n
+    effort = (first.meta.get("limits") or {}).get("effort") or [None] * n
     for i in range(n):
         force = "N" if units[i] == "m" else "N·m"
+        peak = max(float(np.abs(res["u"][:, i]).max()) for res in runs.values())
+        if effort[i] is not None and peak > 0.5 * effort[i]:  # a limit near the data: drawn
+            for bound in (-effort[i], effort[i]):
+                axes[i, 0].axhline(bound, color="tab:red", ls="--", lw=0.9)
         axes[i, 0].set_ylabel(f"u{i + 1} ({joints[i]}) [{force}]", fontsize=8)
         axes[i, 0].grid(alpha=0.3)
     axes[0, 0].set_title("control torques [N·m] and forces [N]")
