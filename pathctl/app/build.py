@@ -27,7 +27,7 @@ from pathctl.control import (
 from pathctl.control.start import check_start_limits, search_window, start_arc_length
 from pathctl.exceptions import InvalidParameterError
 from pathctl.frames import FRAMES, Frame
-from pathctl.paths import PATHS, Curve, Placement
+from pathctl.paths import PATHS, Curve, FloatArray, Placement
 from pathctl.robot import Robot, RobotConfig, load_robot
 from pathctl.robot.limits import LimitsConfig
 from pathctl.sim import PLANTS, IntegratorConfig, NonIdeal, Results, RunConfig, simulate
@@ -74,6 +74,23 @@ def _kind(registry: Any, section: dict[str, Any]) -> Any:
     return kind, of(section, kind.config)
 
 
+def place_on_path(robot: Robot, curve: Curve, s0: float, q_seed: FloatArray) -> FloatArray:
+    """A configuration inside the joint limits that puts the guidance point on r(s0), by bounded
+    least squares from ``q_seed`` and random restarts inside the limits
+    (:func:`pathctl.robot.reach.reach`); refused, naming the gap, when none exists."""
+    from pathctl.robot.reach import reach
+
+    target = curve(s0)
+    found = reach(robot, target[None, :], q_seed, tol=1e-9)
+    if found.gaps[0] > 1e-6:
+        raise InvalidParameterError(
+            f"[initial] place = true: r(s0) = {np.round(target, 4).tolist()} (s0 = {s0:g} m) is"
+            f" {found.gaps[0]:.3g} m out of the guidance point's reach within the joint limits;"
+            " move the path or [initial] start, or give [initial] q instead of place"
+        )
+    return robot.normalize(found.q[0])
+
+
 def build(scenario: Scenario) -> Built:
     """Objects for the run, after every check that can be made before integrating; the follower is
     reset at the scenario's start."""
@@ -90,9 +107,7 @@ def build(scenario: Scenario) -> Built:
     if posture.place:  # start on the path: inverse kinematics from q0 to r(s0), s0 a number
         if isinstance(follow.start, str):
             raise InvalidParameterError("[initial] place = true needs a numeric [initial] start")
-        from pathctl.control.toppra_pace import path_ik
-
-        q0 = path_ik(robot, curve, np.array([float(follow.start)]), q0)[0]
+        q0 = place_on_path(robot, curve, float(follow.start), q0)
     check_start_limits(robot, q0)
     window = search_window(curve, follow.window)
     s0 = start_arc_length(curve, robot.position(q0), follow.start, window)

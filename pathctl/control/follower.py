@@ -239,6 +239,12 @@ class PathFollower:
     # -- readable state --------------------------------------------------------------------------
 
     @property
+    def tau(self) -> float:
+        """The pace's own clock (s) as :meth:`step` keeps it: the time since reset, slowed by the
+        guard's φ and the limits' α."""
+        return self._tau
+
+    @property
     def limiting(self) -> bool:
         """Whether the loop keeps to :attr:`limits` (slowing the pace when one binds)."""
         return self._limiter is not None
@@ -392,7 +398,9 @@ class PathFollower:
         alpha_max = 1.0
         if self._limiter is not None and last is not None:
             alpha_max = min(1.0, last.scale + self._limiter.recovery * dt)
-        cmd = self._evaluate(t, q, v, self._s, self._a, alpha_max=alpha_max)
+        clocked = self.guard_margin or self._limiter is not None
+        tau = self._tau if clocked else None  # the pace's own clock, slowed by φ and α
+        cmd = self._evaluate(t, q, v, self._s, self._a, tau, alpha_max=alpha_max)
         if self.guard_margin:
             span = self.guard_margin - self.guard_stop
             self._phi = _smoothstep((cmd.margin - self.guard_stop) / span)
@@ -511,9 +519,8 @@ class PathFollower:
     def _desired(self, t: float, tau: float | None = None) -> tuple[float, float, float]:
         """(s_d, ṡ_d, s̈_d) at t: the pace at the time since reset, or on the pace's own clock τ
         (the guard's and the limits', given by a continuous integrator or kept by :meth:`step`)."""
-        clocked = self.guard_margin or self._limiter is not None
         if tau is None:
-            tau = self._tau if clocked else t - self._t0
+            tau = self._tau if self.guard_margin else t - self._t0
         if not self.guard_margin:
             return self._pace(tau)
         phi = self._phi

@@ -229,3 +229,31 @@ def test_a_scenario_section_and_python_give_the_same_limits(tmp_path):
         Scenario.load("default", ["limits.margin=0.9"])
     with pytest.raises(PathctlError, match="margin"):
         LimitsConfig(margin=0.9)
+
+
+# -- 4. the start knows the limits -----------------------------------------------------------
+
+
+def test_place_finds_a_start_inside_the_limits_or_names_the_gap(tmp_path):
+    text = ARM4.read_text().replace('lower="-2.5" upper="2.5"', 'lower="0.3" upper="2.5"')
+    (tmp_path / "arm.urdf").write_text(text)
+    write_scenario(
+        tmp_path / "s.toml",
+        robot={"name": "arm.urdf", "frame": "tip"},
+        path={"type": "circle", "center": [0.3, 0.0, 0.7], "radius": 0.15},
+        initial={"q": [0.0, 0.0, 0.0, 0.0], "place": True, "start": 0.0},
+        simulation={"duration": 0.5},
+    )
+    built = Scenario.load(tmp_path / "s.toml").build()
+    robot, q = built.robot, built.follower.q0
+    lo, hi = robot.position_bounds()
+    assert np.all((q >= lo - 1e-12) & (q <= hi + 1e-12))  # the seed's elbow 0 is outside
+    np.testing.assert_allclose(robot.position(q), built.curve(0.0), atol=1e-8)
+    write_scenario(
+        tmp_path / "far.toml",
+        robot={"name": "arm.urdf", "frame": "tip"},
+        path={"type": "circle", "center": [3.0, 0.0, 0.7], "radius": 0.15},
+        initial={"q": [0.0, 0.5, 1.0, 0.5], "place": True, "start": 0.0},
+    )
+    with pytest.raises(PathctlError, match=r"m out of the guidance point's reach within the joint"):
+        Scenario.load(tmp_path / "far.toml").build()

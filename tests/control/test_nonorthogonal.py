@@ -38,7 +38,9 @@ def test_beyond_the_orthogonal_bound():
     over = ["initial.q=[0.0, -0.6601, 1.8]", "initial.start=3.1573"]
     with pytest.raises(InvalidParameterError, match="orthogonal singularity"):
         Scenario.load("default", over).build()  # κ d2 = 2.25 > 1
-    r = Scenario.load("default", over + ['control.formulation="non-orthogonal"']).run()
+    # the formulation's reach, with the arm's limits off as in the paper (it needs 7.7 kN on q2)
+    free = ['control.formulation="non-orthogonal"', "limits.enabled=false"]
+    r = Scenario.load("default", over + free).run()
     assert r.status == "completed" and np.linalg.norm(r["d"][-1]) < 1e-4
 
 

@@ -25,7 +25,9 @@ def run(name: str, *overrides: str) -> Results:
 
 
 def test_orientation_error_decays_at_ko():
-    r = run("panda-helix-pose", "simulation.duration=10.0", "control.Ko=0.8")
+    r = run(
+        "panda-helix-pose", "simulation.duration=10.0", "control.Ko=0.8", "limits.enabled=false"
+    )
     t, e = r["t"], np.linalg.norm(r["e_o"], axis=1)
     m = t > 5.0
     rate = -np.polyfit(t[m], np.log(e[m]), 1)[0]

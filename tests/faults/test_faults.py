@@ -366,7 +366,7 @@ def test_absurd_gains_end_quickly_with_a_message(tmp_path):
         (["control.Kk=1e9", "simulation.duration=0.001"], "DOP853 -> LSODA -> Radau"),
     ):
         start = time.monotonic()
-        res = Scenario.load("default", over).run()
+        res = Scenario.load("default", [*over, "limits.enabled=false"]).run()  # the bare loop
         assert time.monotonic() - start < 60
         assert res.meta["method"] == method and res.status == "completed"
     from pathctl.sim.base import SimulationStop
