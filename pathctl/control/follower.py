@@ -483,11 +483,10 @@ class PathFollower:
 
             x = pin.difference(self.robot.model, self._neutral, q)
             scale, kin, u, a_dot, binding, unit = self._limiter.scale(at, alpha_max, x)
-            if alpha is not None:  # a continuous run: α is a state that follows the target
+            if alpha is not None and alpha != scale:  # a continuous run, α lagging its target
                 alpha_dot = (scale - alpha) / self._limiter.settle
-                if alpha != scale:
-                    kin, u, a_dot = at(alpha)
-                if alpha_dot and unit is not None:  # q̈_ref gains α̇ ∂q̇_ref/∂α = α̇ q̇_ref(1)
+                kin, u, a_dot = at(alpha)
+                if unit is not None:  # q̈_ref gains α̇ ∂q̇_ref/∂α = α̇ q̇_ref(1)
                     kin.qddot_ref = kin.qddot_ref + alpha_dot * unit
                     u, a_dot = self.dynamic(q, v, kin.qdot_ref, kin.qddot_ref, a)
                 u = self._limiter.clip(kin, u, x)
