@@ -281,12 +281,12 @@ def _on_pool(todo: list[dict[str, Any]], workers: int, write) -> list[dict[str, 
     except BaseException:
         # Ctrl-C / SIGTERM: drop the queue now, end the workers, keep the rows written so far.
         # The workers are listed first: shutdown() forgets them.
-        workers = list((getattr(pool, "_processes", None) or {}).values())
+        procs = list((getattr(pool, "_processes", None) or {}).values())
         pool.shutdown(wait=False, cancel_futures=True)
-        for proc in workers:
+        for proc in procs:
             with contextlib.suppress(Exception):
                 proc.terminate()
-        for proc in workers:
+        for proc in procs:
             with contextlib.suppress(Exception):
                 proc.join(5.0)
         raise

@@ -22,11 +22,23 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike
 
-from pathctl.config import POSITIVE, Choice, Config, Gain, Registry, Texts, Vector, either, setting
+from pathctl.config import (
+    POSITIVE,
+    Choice,
+    Config,
+    Flag,
+    Gain,
+    Registry,
+    Texts,
+    Vector,
+    either,
+    setting,
+)
 from pathctl.control.gains import auto_damping, gain_matrix
 from pathctl.exceptions import InvalidParameterError
 from pathctl.paths import FloatArray
 from pathctl.robot import Robot, UnknownParameters
+from pathctl.robot.friction import JointFriction
 
 #: The gain that sets K_d from the arm's inertia: K_d,i = bandwidth x M_ii(q0).
 AUTO = "auto"
@@ -45,6 +57,12 @@ class ComputedTorqueConfig(Config):
     )
     bandwidth: float = setting(
         20.0, unit="1/s", doc=f'the rate ω_d of Kd = "{AUTO}"', check=POSITIVE
+    )
+    friction: bool = setting(
+        True,
+        doc="compensate the URDF's joint damping and friction, D q̇ + F tanh(q̇/ε)"
+        " (pathctl.robot.friction)",
+        check=Flag(),
     )
 
     def damping(self, robot: Robot, q0: ArrayLike | None = None) -> FloatArray:
@@ -130,9 +148,12 @@ class ComputedTorque(DynamicController):
         Kd: ArrayLike | str = ComputedTorqueConfig.Kd,
         bandwidth: float = ComputedTorqueConfig.bandwidth,
         q0: ArrayLike | None = None,
+        friction: bool = ComputedTorqueConfig.friction,
     ) -> None:
         self.robot = robot
-        self.Kd = ComputedTorqueConfig(Kd=Kd, bandwidth=bandwidth).damping(robot, q0)
+        config = ComputedTorqueConfig(Kd=Kd, bandwidth=bandwidth, friction=friction)
+        self.Kd = config.damping(robot, q0)
+        self.friction = JointFriction(robot.model) if friction else None
 
     def __call__(
         self,
@@ -150,6 +171,8 @@ class ComputedTorque(DynamicController):
             pin.rnea(m, d, q, qdot, qddot_ref)
             - (pin.computeCoriolisMatrix(m, d, q, qdot) + self.Kd) @ e
         )
+        if self.friction is not None and self.friction.active:
+            u = u + self.friction.torque(qdot)
         return u, np.empty(0)
 
 
@@ -166,11 +189,13 @@ class AdaptiveController(DynamicController):
         Gamma: ArrayLike = AdaptiveConfig.Gamma,
         bandwidth: float = AdaptiveConfig.bandwidth,
         q0: ArrayLike | None = None,
+        friction: bool = AdaptiveConfig.friction,
     ) -> None:
         self.unknown = unknown
         self.robot = unknown.robot
-        config = AdaptiveConfig(Kd=Kd, Gamma=Gamma, bandwidth=bandwidth)
+        config = AdaptiveConfig(Kd=Kd, Gamma=Gamma, bandwidth=bandwidth, friction=friction)
         self.Kd = config.damping(self.robot, q0)
+        self.friction = JointFriction(self.robot.model) if friction else None
         self.Gamma = gain_matrix(Gamma, unknown.size, "Gamma")
 
     @property
@@ -190,6 +215,8 @@ class AdaptiveController(DynamicController):
         known, Ya = self.unknown.split(q, qdot, qdot_ref, qddot_ref)
         e_qdot = qdot - qdot_ref
         u = known + Ya @ a_hat - self.Kd @ e_qdot
+        if self.friction is not None and self.friction.active:
+            u = u + self.friction.torque(qdot)
         return u, -self.Gamma @ (Ya.T @ e_qdot)
 
     def check_estimates(self, a: ArrayLike | None) -> FloatArray:
@@ -224,12 +251,12 @@ DYNAMICS: Registry[tuple[DynamicController, FloatArray | None]] = Registry(
 def _computed_torque(
     c: ComputedTorqueConfig, robot: Robot, q0: ArrayLike | None
 ) -> tuple[DynamicController, None]:
-    return ComputedTorque(robot, c.Kd, c.bandwidth, q0), None
+    return ComputedTorque(robot, c.Kd, c.bandwidth, q0, c.friction), None
 
 
 @DYNAMICS.register("adaptive", "eqs. (51)-(52)", AdaptiveConfig)
 def _adaptive(
     c: AdaptiveConfig, robot: Robot, q0: ArrayLike | None
 ) -> tuple[DynamicController, FloatArray]:
-    law = AdaptiveController(c.unknowns(robot), c.Kd, c.Gamma, c.bandwidth, q0)
+    law = AdaptiveController(c.unknowns(robot), c.Kd, c.Gamma, c.bandwidth, q0, c.friction)
     return law, law.check_estimates(c.a0)

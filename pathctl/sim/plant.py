@@ -16,10 +16,11 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike
 
-from pathctl.config import Config, Number, setting
+from pathctl.config import Config, Flag, Number, setting
 from pathctl.exceptions import InvalidParameterError
 from pathctl.paths import FloatArray
 from pathctl.robot import Robot
+from pathctl.robot.friction import JointFriction
 
 
 @runtime_checkable
@@ -65,6 +66,12 @@ class PinocchioPlantConfig(Config):
     substeps: int = setting(
         2, doc="RK4 steps of the plant per control period", check=Number(1, integer=True)
     )
+    friction: bool = setting(
+        True,
+        doc="apply the URDF's joint damping and friction, D q̇ + F tanh(q̇/ε)"
+        " (pathctl.robot.friction)",
+        check=Flag(),
+    )
 
 
 class PinocchioPlant:
@@ -79,6 +86,7 @@ class PinocchioPlant:
         *,
         mass_factor: float = 1.0,
         substeps: int = PinocchioPlantConfig.substeps,
+        friction: bool = PinocchioPlantConfig.friction,
     ) -> None:
         if not mass_factor > 0:
             raise InvalidParameterError(f"mass_factor must be > 0, got {mass_factor!r}")
@@ -90,10 +98,15 @@ class PinocchioPlant:
         self.data = self.model.createData()
         self.nq, self.nv = robot.nq, robot.nv
         self.substeps = int(substeps)
+        losses = JointFriction(self.model)
+        self.friction = losses if friction and losses.active else None
         self.reset(robot.neutral(), np.zeros(self.nv))
 
     def acceleration(self, q: FloatArray, v: FloatArray, u: FloatArray) -> FloatArray:
-        """q̈ = M⁻¹ (u - C q̇ - D) by the articulated-body algorithm (rad/s² or m/s²)."""
+        """q̈ = M⁻¹ (u - C q̇ - D - the joint friction) by the articulated-body algorithm
+        (rad/s² or m/s²)."""
+        if self.friction is not None:
+            u = u - self.friction.torque(v)
         return pin.aba(self.model, self.data, q, v, u)
 
     def reset(self, q: ArrayLike, v: ArrayLike, t: float = 0.0) -> None:

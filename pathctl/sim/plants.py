@@ -107,7 +107,7 @@ def make_plant(
 def _pinocchio(
     c: PinocchioPlantConfig, robot: Robot, mass_factor: float, period: float | None
 ) -> Plant:
-    return PinocchioPlant(robot, mass_factor=mass_factor, substeps=c.substeps)
+    return PinocchioPlant(robot, mass_factor=mass_factor, substeps=c.substeps, friction=c.friction)
 
 
 @PLANTS.register("mujoco", "the same URDF on MuJoCo, an independent engine", MujocoPlantConfig)
