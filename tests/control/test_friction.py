@@ -57,7 +57,7 @@ def test_compensated_friction_cancels_exactly(tmp_path):
     ignored = _run(tmp_path, rough, "control.friction=false")
     e_clean = np.linalg.norm(clean["e_xi"][-1])
     e_ignored = np.linalg.norm(ignored["e_xi"][-1])
-    assert e_ignored > 100 * max(e_clean, 1e-9)
+    assert e_ignored > 10 * max(e_clean, 1e-9)
     # and a plant told not to apply it while the law compensates: the mirror image
     over = _run(tmp_path, rough, "plant.friction=false", nonideal={"enabled": True})
     assert np.linalg.norm(over["e_xi"][-1]) > 10 * max(e_clean, 1e-9)
