@@ -193,6 +193,15 @@ def record(follower: PathFollower, q: FloatArray, v: FloatArray, cmd: Command) -
     }
 
 
+def _friction_model(follower: PathFollower) -> dict[str, list[float]]:
+    """The joint damping and friction the dynamic law compensates (zeros where it does not)."""
+    friction = getattr(follower.dynamic, "friction", None)
+    nv = follower.robot.nv
+    if friction is None:
+        return {"damping": [0.0] * nv, "friction": [0.0] * nv}
+    return {"damping": friction.damping.tolist(), "friction": friction.coulomb.tolist()}
+
+
 def run_info(follower: PathFollower, meta: dict | None, **fields) -> dict:
     """A run's metadata: ``meta``, ``fields``, and what the follower knows (joints, frame axes,
     formulation, the dynamic law's own entries such as the adaptive unknowns)."""
@@ -211,6 +220,7 @@ def run_info(follower: PathFollower, meta: dict | None, **fields) -> dict:
         formulation=follower.formulation,
         limits=None if follower.limits is None else follower.limits.as_dict(),
         limits_kept=follower.limiting,
+        controller_friction=_friction_model(follower),
     )
     info.update(follower.dynamic.metadata())
     return info

@@ -193,6 +193,26 @@ class Results:
             }
         return out
 
+    def unmodelled(self) -> list[str]:
+        """What the run's plant applied that the controller's model does not hold: joint damping
+        or friction other than what the dynamic law compensates, armature (MuJoCo)."""
+        plant, mine = self.meta.get("plant"), self.meta.get("controller_friction")
+        if not isinstance(plant, dict) or not isinstance(mine, dict):
+            return []
+        out = []
+        for key, ours, what in (
+            ("damping", "damping", "joint damping"),
+            ("frictionloss", "friction", "friction loss"),
+            ("armature", None, "armature"),
+        ):
+            theirs = np.asarray(plant.get(key, []), dtype=float)
+            model = np.asarray(
+                mine.get(ours, np.zeros_like(theirs)) if ours else np.zeros_like(theirs)
+            )
+            if theirs.size and model.shape == theirs.shape and np.abs(theirs - model).max() > 1e-12:
+                out.append(f"{what} {np.round(theirs, 4).tolist()}")
+        return out
+
     def limit_violations(self) -> dict[str, dict[str, dict[str, float]]]:
         """Velocity, acceleration (of q̈_ref) and effort limits broken by the record: kind ->
         joint -> the limit, the worst value, by how much, the first time (s). Empty for a run
@@ -311,6 +331,11 @@ class Results:
                 else ""
             )
             lines.append(f"arm limits        {kept} within the limits throughout{slowed}")
+        unmodelled = self.unmodelled()
+        if unmodelled:
+            lines.append(
+                "plant             models what the controller does not: " + "; ".join(unmodelled)
+            )
         switch = s.get("method_switch")
         if switch:
             lines.append(

@@ -76,3 +76,12 @@ def test_mujoco_with_the_urdfs_damping_is_followed_as_closely_as_without(tmp_pat
     }
     assert e["comp"] < 2 * e["clean"] + 1e-6, e
     assert e["raw"] > 10 * e["comp"], e
+
+
+def test_a_plant_that_models_more_than_the_controller_is_named(tmp_path):
+    damped = _arm(tmp_path, 0.7, 0.0)
+    plant = {"engine": "mujoco"}
+    raw = _run(tmp_path, damped, "control.friction=false", "simulation.duration=0.5", plant=plant)
+    assert "models what the controller does not: joint damping [0.7" in raw.format_summary()
+    comp = _run(tmp_path, damped, "simulation.duration=0.5", plant=plant)
+    assert "models what the controller does not" not in comp.format_summary()
