@@ -144,21 +144,32 @@ def build(scenario: Scenario) -> Built:
             except InvalidParameterError as exc:
                 raise InvalidParameterError(f"[plant] {exc}") from None
     if of(sim, Switches).check_reach:
-        check_reach(robot, curve, q0, pace, run_cfg.duration)
+        check_reach(robot, curve, q0, pace, run_cfg.duration, follower.kinematic)
     return Built(robot, curve, frame, follower, qdot0, s0, a0, run_cfg, integrator, pace_report)
 
 
-def check_reach(robot: Robot, curve: Curve, q0: Any, pace: Any, duration: float) -> None:
+def check_reach(
+    robot: Robot,
+    curve: Curve,
+    q0: Any,
+    pace: Any,
+    duration: float,
+    kinematic: Any = None,
+) -> None:
     """Every point r(s_d) of the run, sampled every 2 cm or closer, is within the reach of the
     guidance point inside the joint limits (:func:`pathctl.robot.reach.reach`: IK continued along
-    the path plus random restarts); otherwise refuse with the true gap."""
+    the path plus random restarts), with the tool at its held rotation S(s) R_rel when
+    ``kinematic`` is a pose task's controller; otherwise refuse with the true gap."""
     from pathctl.robot.reach import reach
 
     lo, hi = pace.span(duration)
     lo, hi = max(lo, curve.s_min), min(hi, curve.s_max)
     samples = int(np.clip(math.ceil((hi - lo) / 0.02) + 1, 24, 400))
     s = np.linspace(lo, hi, samples)
-    found = reach(robot, curve(s), q0, tol=1e-6, first_gap=True)
+    rotations = None
+    if kinematic is not None and kinematic.R_rel is not None:
+        rotations = kinematic.frame(s).S @ kinematic.R_rel  # R_d = S(s) R_rel
+    found = reach(robot, curve(s), q0, rotations=rotations, tol=1e-6, first_gap=True)
     i = len(found.gaps) - 1
     if found.gaps[i] >= 1e-6:
         raise InvalidParameterError(
@@ -167,6 +178,11 @@ def check_reach(robot: Robot, curve: Curve, q0: Any, pace: Any, duration: float)
             " from the nearest point the guidance point reaches within the joint limits; move"
             " the path ([path] offset), shorten the run, or skip this check with"
             " [simulation] check_reach = false"
+            + (
+                " (the gap includes the tool's held orientation, rad x 0.1 m)"
+                if rotations is not None
+                else ""
+            )
         )
 
 

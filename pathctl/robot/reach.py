@@ -40,6 +40,11 @@ class Reach:
         return int(np.argmax(self.gaps))
 
 
+#: Metres per radian of orientation error in a pose task's reach gap (a 0.1-m tool: 1 rad
+#: counts as 10 cm of position).
+ORIENTATION_ARM = 0.1
+
+
 class _Solver:
     def __init__(self, robot: Robot) -> None:
         self.robot = robot
@@ -58,7 +63,16 @@ class _Solver:
         """x moved strictly inside the bounds (the trust-region reflective method needs it)."""
         return np.clip(x, self.lo + self.inset, self.hi - self.inset)
 
-    def solve(self, target: FloatArray, x0: FloatArray, tol: float) -> tuple[FloatArray, float]:
+    def solve(
+        self,
+        target: FloatArray,
+        x0: FloatArray,
+        tol: float,
+        rotation: FloatArray | None = None,
+        arm: float = ORIENTATION_ARM,
+    ) -> tuple[FloatArray, float]:
+        """(x, gap) nearest to ``target`` (and to ``rotation`` when given: the orientation error
+        log(R_dᵀ R) in rad times ``arm`` m joins the residual) within the bounds."""
         robot = self.robot
         last: dict[bytes, Snapshot] = {}
 
@@ -70,10 +84,18 @@ class _Solver:
             return last[key]
 
         def residual(x: FloatArray) -> FloatArray:
-            return at(x).p - target
+            snap = at(x)
+            if rotation is None:
+                return snap.p - target
+            turn = pin.log3(rotation.T @ snap.R)
+            return np.concatenate([snap.p - target, arm * turn])
 
         def jacobian(x: FloatArray) -> FloatArray:
-            return at(x).J[:3]
+            snap = at(x)
+            if rotation is None:
+                return snap.J[:3]
+            E = rotation.T @ snap.R  # d log(E)/dt = Jlog3(E) Rᵀ ω, ω = J_angular q̇
+            return np.vstack([snap.J[:3], arm * pin.Jlog3(E) @ snap.R.T @ snap.J[3:]])
 
         x = self.feasible(x0)
         for _ in range(12):  # Gauss-Newton from the seed: enough where the seed is close
@@ -81,7 +103,7 @@ class _Solver:
             if np.linalg.norm(err) < tol:
                 return x, float(np.linalg.norm(err))
             J = jacobian(x)
-            x = x - J.T @ np.linalg.solve(J @ J.T + 1e-12 * np.eye(3), err)
+            x = x - J.T @ np.linalg.solve(J @ J.T + 1e-12 * np.eye(len(err)), err)
             if np.any(x < self.lo) or np.any(x > self.hi) or not np.all(np.isfinite(x)):
                 break
         sol = least_squares(
@@ -108,6 +130,7 @@ def reach(
     points: ArrayLike,
     q_seed: ArrayLike,
     *,
+    rotations: ArrayLike | None = None,
     restarts: int = 16,
     tol: float = 1e-6,
     seed: int = 0,
@@ -117,22 +140,28 @@ def reach(
     joint limits, by bounded least squares continued along the points from ``q_seed`` (nq), plus
     up to ``restarts`` random starts inside the limits wherever the gap stays over ``tol`` (m).
     With ``first_gap`` the search ends at the first point left with a gap (the arrays stop
-    there), which is all a yes/no check needs."""
+    there), which is all a yes/no check needs. With ``rotations`` (m, 3, 3), a pose task: each
+    point must be reached with the guidance frame at that rotation too, and the gap adds the
+    orientation error in rad times :data:`ORIENTATION_ARM` m."""
     pts = np.asarray(points, dtype=float)
     if pts.ndim != 2 or pts.shape[1] != 3 or not np.all(np.isfinite(pts)):
         raise InvalidParameterError(f"points must be a finite (m, 3) array, got shape {pts.shape}")
     if restarts < 0:
         raise InvalidParameterError(f"restarts must be >= 0, got {restarts}")
+    rots = None if rotations is None else np.asarray(rotations, dtype=float)
+    if rots is not None and rots.shape != (len(pts), 3, 3):
+        raise InvalidParameterError(f"rotations must be ({len(pts)}, 3, 3), got {rots.shape}")
     solver = _Solver(robot)
     rng = np.random.default_rng(seed)
     x = solver.x_of(robot.normalize(q_seed))
     gaps, qs = np.empty(len(pts)), np.empty((len(pts), robot.nq))
     for i, target in enumerate(pts):
-        best_x, best = solver.solve(target, x, tol)
+        rot = None if rots is None else rots[i]
+        best_x, best = solver.solve(target, x, tol, rot)
         for _ in range(restarts):
             if best < tol:
                 break
-            xr, gap = solver.solve(target, solver.random(rng), tol)
+            xr, gap = solver.solve(target, solver.random(rng), tol, rot)
             if gap < best:
                 best_x, best = xr, gap
         x = best_x

@@ -257,3 +257,53 @@ def test_place_finds_a_start_inside_the_limits_or_names_the_gap(tmp_path):
     )
     with pytest.raises(PathctlError, match=r"m out of the guidance point's reach within the joint"):
         Scenario.load(tmp_path / "far.toml").build()
+
+
+def test_the_reach_check_of_a_pose_task_includes_the_orientation():
+    """Panda can put its hand 0.7 m in front of the shoulder, but not pointing back at its base:
+    the position-only check passed such a path; the pose task's check refuses it."""
+    from types import SimpleNamespace
+
+    from pathctl.app.build import check_reach
+    from pathctl.control import ConstantPace
+    from pathctl.frames import Bishop
+    from pathctl.paths import Line
+    from pathctl.robot.reach import reach
+
+    panda = Robot.load("panda")
+    back = np.column_stack([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]])  # tool z = −x
+    p = np.array([0.7, 0.0, 0.333])
+    assert reach(panda, p[None], panda.neutral()).gaps[0] < 1e-9
+    assert reach(panda, p[None], panda.neutral(), rotations=back[None]).gaps[0] > 0.05
+    line = Line([0.7, -0.05, 0.333], [0.0, 1.0, 0.0], s_min=0.0, s_max=0.1)
+    frame = Bishop(line)
+    task = SimpleNamespace(R_rel=frame.at(0.0).S.T @ back, frame=frame)
+    pace = ConstantPace(0.01)
+    check_reach(panda, line, panda.neutral(), pace, 5.0)  # position only: passes
+    with pytest.raises(PathctlError, match="held orientation"):
+        check_reach(panda, line, panda.neutral(), pace, 5.0, task)
+
+
+def test_the_pose_reach_jacobian_by_finite_differences():
+    import pinocchio as pin
+
+    from pathctl.robot.reach import ORIENTATION_ARM, _Solver
+
+    panda = Robot.load("panda")
+    solver = _Solver(panda)
+    x = np.array([0.1, -0.3, 0.2, -1.5, 0.1, 1.2, 0.3])
+    target, rot = np.array([0.4, 0.1, 0.5]), pin.exp3(np.array([0.3, -0.2, 0.5]))
+
+    def residual(x):
+        q = solver.q_of(x)
+        snap = panda.snapshot(q)
+        return np.concatenate([snap.p - target, ORIENTATION_ARM * pin.log3(rot.T @ snap.R)])
+
+    snap = panda.snapshot(solver.q_of(x))
+    E = rot.T @ snap.R
+    J = np.vstack([snap.J[:3], ORIENTATION_ARM * pin.Jlog3(E) @ snap.R.T @ snap.J[3:]])
+    h = 1e-6
+    fd = np.column_stack(
+        [(residual(x + h * e) - residual(x - h * e)) / (2 * h) for e in np.eye(len(x))]
+    )
+    np.testing.assert_allclose(J, fd, atol=1e-7)
