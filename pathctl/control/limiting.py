@@ -200,8 +200,13 @@ class Limiter:
     def clip(self, kin: Any, u: FloatArray, x: FloatArray | None) -> FloatArray:
         """The command at a given α clipped to the bounds at x (q̇_ref, q̈_ref in place; u
         returned): continuous in the state, for an integrator whose α lags the target."""
-        lo, hi = self.bounds(x)
-        return self._clipped(0.0, kin, u, u, lo, hi, "").u
+        return self._clip(kin, u, *self.bounds(x))
+
+    def _clip(self, kin: Any, u: FloatArray, lo: FloatArray, hi: FloatArray) -> FloatArray:
+        nv = len(self.limits.names)
+        kin.qdot_ref = np.clip(kin.qdot_ref, lo[:nv], hi[:nv])
+        kin.qddot_ref = np.clip(kin.qddot_ref, lo[nv : 2 * nv], hi[nv : 2 * nv])
+        return np.clip(u, lo[2 * nv :], hi[2 * nv :])
 
     def _clipped(
         self,
@@ -213,7 +218,4 @@ class Limiter:
         hi: FloatArray,
         binding: str,
     ) -> Scaled:
-        nv = len(self.limits.names)
-        kin.qdot_ref = np.clip(kin.qdot_ref, lo[:nv], hi[:nv])
-        kin.qddot_ref = np.clip(kin.qddot_ref, lo[nv : 2 * nv], hi[nv : 2 * nv])
-        return Scaled(alpha, kin, np.clip(u, lo[2 * nv :], hi[2 * nv :]), a_dot, binding)
+        return Scaled(alpha, kin, self._clip(kin, u, lo, hi), a_dot, binding)

@@ -246,12 +246,5 @@ class JointLimits:
                 out[kind] = found
         return out
 
-    @staticmethod
-    def none(names: tuple[str, ...]) -> JointLimits:
-        """No limit at all, for ``n = len(names)`` joints."""
-        n = len(names)
-        inf = np.full(n, np.inf)
-        return JointLimits(names, -inf, inf, inf, inf, inf)
-
 
 __all__ = ["KINDS", "JointLimits", "LimitsConfig", "LimitsWarning"]
