@@ -14,6 +14,7 @@
 This layer knows no plant: simulators, other engines and real arms drive a follower from outside.
 """
 
+from pathctl.control.command import Command
 from pathctl.control.dynamic import (
     DYNAMICS,
     AdaptiveConfig,
@@ -22,7 +23,7 @@ from pathctl.control.dynamic import (
     ComputedTorqueConfig,
     DynamicController,
 )
-from pathctl.control.follower import Command, FollowerConfig, PathFollower, frame_span
+from pathctl.control.follower import FollowerConfig, PathFollower, frame_span
 from pathctl.control.gains import gain_matrix
 from pathctl.control.kinematic import KinematicConfig, KinematicController, KinematicOutput
 from pathctl.control.pace import (

@@ -29,7 +29,7 @@ from __future__ import annotations
 
 import math
 import threading
-from typing import Any, NamedTuple
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
@@ -38,6 +38,7 @@ from numpy.typing import ArrayLike
 from pathctl.config import (
     split_settings,
 )
+from pathctl.control.command import Command, checked_vector, finite_time, smoothstep
 from pathctl.control.dynamic import DYNAMICS, DynamicController
 from pathctl.control.kinematic import (
     HOLD_INITIAL,
@@ -45,12 +46,12 @@ from pathctl.control.kinematic import (
     KinematicController,
     KinematicOutput,
 )
-from pathctl.control.limiting import Limiter
+from pathctl.control.limiting import limiter_for
 from pathctl.control.pace import ConstantConfig, ConstantPace, Pace, time_off_path
-from pathctl.control.path_state import PathState
 from pathctl.control.start import (
     FollowerConfig,
     check_start_limits,
+    check_start_margin,
     frame_span,
     search_window,
     start_arc_length,
@@ -61,63 +62,8 @@ from pathctl.paths import Curve, FloatArray
 from pathctl.robot import Robot
 from pathctl.robot.limits import JointLimits, LimitsConfig
 
-
-class Command(NamedTuple):
-    """What the follower commands at one instant (SI units).
-
-    ``u`` (nv; N·m or N) for a torque-controlled arm; ``qdot_ref`` (nv; rad/s or m/s) and its exact
-    rate ``qddot_ref`` for a velocity-controlled one; ``s`` and ``sdot`` the virtual object's arc
-    length (m) and rate (m/s); ``e_xi`` = ξ - ξ_d (m); ``margin`` the distance to the orthogonal
-    singularity (1 - δ off-path, |δ| on-path, NaN for the non-orthogonal formulation); ``a_hat``
-    and ``a_hat_dot`` the estimates and their rate (adaptive law; empty otherwise); ``guard`` the
-    pace's scale φ; ``e_o`` the orientation error (rad, pose tasks; None otherwise);
-    ``kinematic`` everything the kinematic level computed (p, ṗ, d, the frame at s, μ, λ...);
-    ``scale`` the time scale α in [0, 1] the arm's limits allowed (1: the nominal pace) and
-    ``binding`` the limit that set it ("velocity joint2", "effort joint1", "saturated" or "");
-    ``scale_dot`` the rate of α where α is an integrator's state (:meth:`PathFollower.rates`).
-    """
-
-    t: float
-    u: FloatArray
-    qdot_ref: FloatArray
-    qddot_ref: FloatArray
-    s: float
-    sdot: float
-    e_xi: FloatArray
-    margin: float
-    a_hat: FloatArray
-    a_hat_dot: FloatArray
-    guard: float
-    e_o: FloatArray | None
-    kinematic: KinematicOutput
-    scale: float = 1.0
-    binding: str = ""
-    scale_dot: float = 0.0
-
-    @property
-    def tau_dot(self) -> float:
-        """The rate of the pace's own clock (the guard's φ times the limits' α)."""
-        return self.guard * self.scale
-
-
-def _smoothstep(x: float) -> float:
-    x = min(max(x, 0.0), 1.0)
-    return x * x * (3.0 - 2.0 * x)
-
-
 #: The default of ``PathFollower(limits=...)``: the URDF's limits, kept by the loop.
 _DEFAULT_LIMITS = LimitsConfig()
-
-
-def _time(t: Any) -> float:
-    """``t`` as a finite time in s, or an error naming it."""
-    try:
-        value = float(t)
-    except (TypeError, ValueError):
-        value = math.nan
-    if not math.isfinite(value) or isinstance(t, (bool, complex)):
-        raise InvalidParameterError(f"t must be a finite time (s), got {t!r}")
-    return value
 
 
 class PathFollower:
@@ -210,31 +156,8 @@ class PathFollower:
         self.guard_stop = float(self.config.guard_stop)
         self._ready = False
         self._busy = threading.Lock()
-        self.limits, self._limiter = self._make_limiter(limits)
-
-    def _make_limiter(
-        self, limits: LimitsConfig | JointLimits | None
-    ) -> tuple[JointLimits | None, Limiter | None]:
-        self._neutral = self.robot.neutral()
-        config = limits if isinstance(limits, LimitsConfig) else LimitsConfig()
-        if isinstance(limits, LimitsConfig):
-            if not limits.enabled:
-                return limits.joint_limits(self.robot), None
-            limits = limits.joint_limits(self.robot)
-        if limits is None:
-            return None, None
-        if not isinstance(limits, JointLimits) or len(limits.names) != self.robot.nv:
-            raise InvalidParameterError(
-                "limits must be a LimitsConfig, JointLimits for the robot's"
-                f" {self.robot.nv} joints, or None; got {limits!r}"
-            )
-        kept = Limiter(
-            limits.scaled(1.0 - config.margin),
-            config.recovery,
-            config.position_gain,
-            config.settle,
-        )
-        return limits, kept
+        self._neutral = robot.neutral()
+        self.limits, self._limiter = limiter_for(robot, limits)
 
     # -- readable state --------------------------------------------------------------------------
 
@@ -330,9 +253,9 @@ class PathFollower:
         a0: ArrayLike | None,
     ) -> PathFollower:
         robot = self.robot
-        q = self._q0 if q is None else self._check(q, robot.nq, "q")
-        v = np.zeros(robot.nv) if v is None else self._check(v, robot.nv, "v")
-        t = _time(t)
+        q = self._q0 if q is None else checked_vector(q, robot.nq, "q")
+        v = np.zeros(robot.nv) if v is None else checked_vector(v, robot.nv, "v")
+        t = finite_time(t)
         check_start_limits(robot, q)
         mu = robot.manipulability(q)
         if mu < self.mu_start:
@@ -353,7 +276,7 @@ class PathFollower:
             self.kinematic.frame = make_frame(
                 self._variant, self.path, s0=s, span=span, **self._frame_options
             )
-        self._check_margin(p, s)
+        check_start_margin(self.frame(s), p, self.kinematic.formulation, self.margin_start)
         kin = self.kinematic
         if kin.config.q_rest is None and robot.nv > 3:
             kin.q_rest = q.copy()  # a redundant arm keeps the posture it starts in
@@ -374,7 +297,7 @@ class PathFollower:
         call's t by the rates computed there (held over the interval)."""
         self._enter()
         try:
-            return self._step(_time(t), q, v)
+            return self._step(finite_time(t), q, v)
         finally:
             self._busy.release()
 
@@ -386,8 +309,8 @@ class PathFollower:
                 f"step at t = {t!r} s comes before the previous call's t = {self._t:.9g} s: time"
                 " must not go backwards (reset to start again)"
             )
-        q = self._check(q, self.robot.nq, "q")
-        v = self._check(v, self.robot.nv, "v")
+        q = checked_vector(q, self.robot.nq, "q")
+        v = checked_vector(v, self.robot.nv, "v")
         last = self._last
         if last is not None and dt > 0.0:
             self._s += dt * last.sdot
@@ -403,7 +326,7 @@ class PathFollower:
         cmd = self._evaluate(t, q, v, self._s, self._a, tau, alpha_max=alpha_max)
         if self.guard_margin:
             span = self.guard_margin - self.guard_stop
-            self._phi = _smoothstep((cmd.margin - self.guard_stop) / span)
+            self._phi = smoothstep((cmd.margin - self.guard_stop) / span)
         self._last = cmd
         return cmd
 
@@ -428,9 +351,9 @@ class PathFollower:
         self._enter()
         try:
             self._require_reset()
-            t = _time(t)
-            q = self._check(q, self.robot.nq, "q")
-            v = self._check(v, self.robot.nv, "v")
+            t = finite_time(t)
+            q = checked_vector(q, self.robot.nq, "q")
+            v = checked_vector(v, self.robot.nv, "v")
             a = self._a if a_hat is None else self._params(a_hat, "a_hat")
             if not isinstance(s, (int, float, np.floating, np.integer)) or not math.isfinite(s):
                 raise InvalidParameterError(f"s must be a finite arc length (m), got {s!r}")
@@ -538,20 +461,6 @@ class PathFollower:
         if not self._ready:
             raise PathctlError("the PathFollower has not been reset: call reset(q) before stepping")
 
-    @staticmethod
-    def _check(x: ArrayLike, size: int, name: str) -> FloatArray:
-        raw = np.asarray(x)
-        if raw.dtype.kind not in "biuf":
-            raise InvalidParameterError(
-                f"{name} must hold {size} real numbers, got {np.asarray(x).tolist()!r}"
-            )
-        arr = raw.astype(float, copy=False)
-        if arr.shape != (size,):
-            raise InvalidParameterError(f"{name} must have shape ({size},), got {arr.shape}")
-        if not math.isfinite(sum(arr.tolist())):
-            raise InvalidParameterError(f"{name} must be finite, got {arr.tolist()}")
-        return arr
-
     def _params(self, a: ArrayLike | None, name: str) -> FloatArray:
         n = self.dynamic.n_params
         if a is None:
@@ -583,21 +492,3 @@ class PathFollower:
 
     def _start_s(self, p: FloatArray) -> float:
         return start_arc_length(self.path, p, self.start, self.window)
-
-    def _check_margin(self, p: FloatArray, s: float) -> None:
-        formulation = self.kinematic.formulation
-        if formulation == "non-orthogonal":
-            return
-        state = PathState.relate(self.frame(s), p, formulation)
-        if not state.margin >= self.margin_start:
-            hint = (
-                " The on-path formulation is singular on the path itself (δ = 0): use formulation"
-                ' = "off-path", or "non-orthogonal", which has no orthogonal singularity.'
-                if formulation == "on-path"
-                else ' Start elsewhere, or use formulation = "non-orthogonal", which drops the'
-                " orthogonality constraint and with it this singularity."
-            )
-            raise InvalidParameterError(
-                f"the start is at the orthogonal singularity: margin {state.margin:.3g} <"
-                f" {self.margin_start:g} (<dT/ds, p - r> = {state.delta:.6g}).{hint}"
-            )

@@ -24,8 +24,9 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
+from pathctl.exceptions import InvalidParameterError
 from pathctl.paths import FloatArray
-from pathctl.robot.limits import JointLimits
+from pathctl.robot.limits import JointLimits, LimitsConfig
 
 #: Relative slack under which a command counts as within its limits (model and rounding error).
 TOL = 1e-9
@@ -219,3 +220,27 @@ class Limiter:
         binding: str,
     ) -> Scaled:
         return Scaled(alpha, kin, self._clip(kin, u, lo, hi), a_dot, binding)
+
+
+def limiter_for(
+    robot: Any, limits: LimitsConfig | JointLimits | None
+) -> tuple[JointLimits | None, Limiter | None]:
+    """(the arm's limits, the limiter that keeps them) for ``PathFollower(limits=...)``: from a
+    :class:`~pathctl.robot.limits.LimitsConfig` (the URDF's; no limiter when not ``enabled``),
+    explicit :class:`~pathctl.robot.limits.JointLimits`, or None (neither)."""
+    config = limits if isinstance(limits, LimitsConfig) else LimitsConfig()
+    if isinstance(limits, LimitsConfig):
+        if not limits.enabled:
+            return limits.joint_limits(robot), None
+        limits = limits.joint_limits(robot)
+    if limits is None:
+        return None, None
+    if not isinstance(limits, JointLimits) or len(limits.names) != robot.nv:
+        raise InvalidParameterError(
+            "limits must be a LimitsConfig, JointLimits for the robot's"
+            f" {robot.nv} joints, or None; got {limits!r}"
+        )
+    kept = Limiter(
+        limits.scaled(1.0 - config.margin), config.recovery, config.position_gain, config.settle
+    )
+    return limits, kept

@@ -24,6 +24,7 @@ from pathctl.config import (
     setting,
 )
 from pathctl.control.pace import Pace
+from pathctl.control.path_state import PathState
 from pathctl.exceptions import InvalidParameterError, ProjectionError
 from pathctl.paths import Curve, FloatArray
 from pathctl.robot import Robot
@@ -138,3 +139,23 @@ def search_window(path: Curve, window: Sequence[float] | None) -> tuple[float, f
             f" [{path.s_min}, {path.s_max}], got {window!r}"
         )
     return lo, hi
+
+
+def check_start_margin(frame: Any, p: FloatArray, formulation: str, margin_start: float) -> None:
+    """Refuse a start at (or within ``margin_start`` of) the orthogonal singularity of the
+    formulation, at the frame sample ``frame`` (the path at the start s) and the point p (m)."""
+    if formulation == "non-orthogonal":
+        return
+    state = PathState.relate(frame, p, formulation)
+    if not state.margin >= margin_start:
+        hint = (
+            " The on-path formulation is singular on the path itself (δ = 0): use formulation"
+            ' = "off-path", or "non-orthogonal", which has no orthogonal singularity.'
+            if formulation == "on-path"
+            else ' Start elsewhere, or use formulation = "non-orthogonal", which drops the'
+            " orthogonality constraint and with it this singularity."
+        )
+        raise InvalidParameterError(
+            f"the start is at the orthogonal singularity: margin {state.margin:.3g} <"
+            f" {margin_start:g} (<dT/ds, p - r> = {state.delta:.6g}).{hint}"
+        )

@@ -1,0 +1,84 @@
+"""What a :class:`~pathctl.control.PathFollower` returns at each instant, and the checks of what
+it is given (times, joint vectors)."""
+
+from __future__ import annotations
+
+import math
+from typing import Any, NamedTuple
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from pathctl.control.output import KinematicOutput
+from pathctl.exceptions import InvalidParameterError
+from pathctl.paths import FloatArray
+
+
+class Command(NamedTuple):
+    """What the follower commands at one instant (SI units).
+
+    ``u`` (nv; N·m or N) for a torque-controlled arm; ``qdot_ref`` (nv; rad/s or m/s) and its exact
+    rate ``qddot_ref`` for a velocity-controlled one; ``s`` and ``sdot`` the virtual object's arc
+    length (m) and rate (m/s); ``e_xi`` = ξ - ξ_d (m); ``margin`` the distance to the orthogonal
+    singularity (1 - δ off-path, |δ| on-path, NaN for the non-orthogonal formulation); ``a_hat``
+    and ``a_hat_dot`` the estimates and their rate (adaptive law; empty otherwise); ``guard`` the
+    pace's scale φ; ``e_o`` the orientation error (rad, pose tasks; None otherwise);
+    ``kinematic`` everything the kinematic level computed (p, ṗ, d, the frame at s, μ, λ...);
+    ``scale`` the time scale α in [0, 1] the arm's limits allowed (1: the nominal pace) and
+    ``binding`` the limit that set it ("velocity joint2", "effort joint1", "saturated" or "");
+    ``scale_dot`` the rate of α where α is an integrator's state (:meth:`PathFollower.rates`).
+    """
+
+    t: float
+    u: FloatArray
+    qdot_ref: FloatArray
+    qddot_ref: FloatArray
+    s: float
+    sdot: float
+    e_xi: FloatArray
+    margin: float
+    a_hat: FloatArray
+    a_hat_dot: FloatArray
+    guard: float
+    e_o: FloatArray | None
+    kinematic: KinematicOutput
+    scale: float = 1.0
+    binding: str = ""
+    scale_dot: float = 0.0
+
+    @property
+    def tau_dot(self) -> float:
+        """The rate of the pace's own clock (the guard's φ times the limits' α)."""
+        return self.guard * self.scale
+
+
+def smoothstep(x: float) -> float:
+    """3x² − 2x³ on [0, 1], clamped outside (the guard's pace factor φ)."""
+    x = min(max(x, 0.0), 1.0)
+    return x * x * (3.0 - 2.0 * x)
+
+
+def finite_time(t: Any) -> float:
+    """``t`` as a finite time in s, or an error naming it."""
+    try:
+        value = float(t)
+    except (TypeError, ValueError):
+        value = math.nan
+    if not math.isfinite(value) or isinstance(t, (bool, complex)):
+        raise InvalidParameterError(f"t must be a finite time (s), got {t!r}")
+    return value
+
+
+def checked_vector(x: ArrayLike, size: int, name: str) -> FloatArray:
+    """``x`` as ``size`` finite real numbers, or an error naming ``name``."""
+    raw = np.asarray(x)
+    if raw.dtype.kind not in "biuf":
+        raise InvalidParameterError(
+            f"{name} must hold {size} real numbers, got {np.asarray(x).tolist()!r}"
+        )
+    arr = raw.astype(float, copy=False)
+    if arr.shape != (size,):
+        raise InvalidParameterError(f"{name} must have shape ({size},), got {arr.shape}")
+    if not math.isfinite(sum(arr.tolist())):
+        raise InvalidParameterError(f"{name} must be finite, got {arr.tolist()}")
+    return arr
