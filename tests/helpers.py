@@ -4,11 +4,35 @@ from __future__ import annotations
 
 import subprocess
 import sys
+import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 #: The ``pathctl`` entry point installed beside this interpreter (what a user runs).
 CLI = str(Path(sys.executable).parent / "pathctl")
+
+#: Overrides that make the default scenario a run of minutes (to signal or kill it mid-run).
+MINUTES_LONG = [
+    "--set",
+    "pace.sdot=0.001",
+    "--set",
+    "simulation.duration=3000",
+    "--set",
+    "simulation.rtol=1e-13",
+    "--set",
+    "simulation.atol=1e-15",
+]
+
+
+def wait_for(predicate: Callable[[], object], timeout: float = 60.0, every: float = 0.05) -> bool:
+    """Whether ``predicate()`` became true within ``timeout`` s (polled every ``every`` s)."""
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        if predicate():
+            return True
+        time.sleep(every)
+    return False
 
 
 def run_cli(

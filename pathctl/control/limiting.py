@@ -8,11 +8,12 @@ at a rate scaled by α, in the same task-space direction. The references scale w
 
 :class:`Limiter` chooses, at each evaluation, the largest α in [0, α_max] at which q̇_ref, q̈_ref and
 the dynamic law's u are within the arm's limits (:class:`~pathctl.robot.limits.JointLimits`): the
-nominal evaluation first (one cascade evaluation when nothing binds), then an estimate from the
-scaling laws and a bisection on the true cascade (so that nonlinear parts, the damped inverse or the
-orientation task, are accounted for). α_max is the previous step's α plus ``recovery`` · dt, so the
-pace grows back smoothly once a limit no longer binds; it is cut at once when one binds (safety
-first: a limit is never exceeded to keep the pace smooth). When even α = 0 breaks a limit (gravity
+nominal evaluation first (one cascade evaluation when nothing binds), then evaluations at 0 and
+α_max/2, the quadratic in α through the three solved for the largest admissible α, and the cascade
+evaluated there (what the quadratic misses, the damped inverse or the orientation task, is
+clipped). In :meth:`~pathctl.control.PathFollower.step`, α_max is the previous step's α plus
+``recovery`` · dt, so the pace grows back smoothly once a limit no longer binds; it is cut at
+once when one binds (safety first: a limit is never exceeded to keep the pace smooth). When even α = 0 breaks a limit (gravity
 beyond the effort limit, a start moving faster than allowed), the command is saturated joint by
 joint at the limit and :attr:`Scaled.binding` says ``"saturated"``.
 """

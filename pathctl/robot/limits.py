@@ -172,15 +172,6 @@ class JointLimits:
             self.effort * factor,
         )
 
-    @property
-    def bounded(self) -> bool:
-        """Whether any velocity, acceleration or effort limit is finite."""
-        return bool(
-            np.isfinite(self.velocity).any()
-            or np.isfinite(self.acceleration).any()
-            or np.isfinite(self.effort).any()
-        )
-
     def as_dict(self) -> dict[str, Any]:
         """The limits as lists (``None`` for none), for a run's metadata."""
 

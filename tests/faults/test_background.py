@@ -19,17 +19,9 @@ from pathctl.app.background import Background
 from pathctl.sim.results import Results
 from pathctl.viz.plots import plot_run
 from tests.faults.procs import alive, children
+from tests.helpers import wait_for
 
 CLI = str(Path(sys.executable).parent / "pathctl")
-
-
-def _wait_for(predicate, timeout: float = 30.0) -> bool:
-    end = time.monotonic() + timeout
-    while time.monotonic() < end:
-        if predicate():
-            return True
-        time.sleep(0.05)
-    return False
 
 
 def _write(path: Path):
@@ -154,7 +146,7 @@ def test_the_child_dies_with_its_parent_on_sigkill(tmp_path):
     assert alive(child)
     proc.kill()
     proc.wait()
-    assert _wait_for(lambda: not alive(child)), "the plot worker outlived pathctl"
+    assert wait_for(lambda: not alive(child), 30), "the plot worker outlived pathctl"
 
 
 def test_pathctl_run_draws_the_same_plots_in_the_child(tmp_path):
@@ -181,13 +173,13 @@ def test_an_interrupted_run_leaves_no_plot_worker(tmp_path):
         stderr=subprocess.PIPE,
         text=True,
     )
-    assert _wait_for(lambda: len(children(proc.pid)) >= 1, 60)
+    assert wait_for(lambda: len(children(proc.pid)) >= 1, 60)
     workers = children(proc.pid)
     time.sleep(1.0)
     proc.send_signal(signal.SIGTERM)
     proc.wait(timeout=60)
     assert proc.returncode == 128 + signal.SIGTERM, proc.stderr.read()
-    assert _wait_for(lambda: not any(alive(p) for p in workers), 15), "orphaned plot worker"
+    assert wait_for(lambda: not any(alive(p) for p in workers), 15), "orphaned plot worker"
 
 
 def test_no_fork_beside_other_threads(tmp_path):

@@ -24,18 +24,9 @@ from pathctl.app.sweep_table import Table, TableBusy
 from pathctl.exceptions import PathctlError
 from pathctl.sim.results import Results
 from tests.faults.procs import alive, children, listening, port_listening
-from tests.helpers import CLI, assert_bad_input, run_cli, start_cli
+from tests.helpers import CLI, MINUTES_LONG, assert_bad_input, run_cli, start_cli, wait_for
 
 _start = start_cli
-
-
-def _wait_for(predicate, timeout: float = 60.0, every: float = 0.1) -> bool:
-    end = time.monotonic() + timeout
-    while time.monotonic() < end:
-        if predicate():
-            return True
-        time.sleep(every)
-    return False
 
 
 def _digest(path: Path) -> str:
@@ -66,8 +57,8 @@ def test_view_listens_on_loopback_only_and_leaves_nothing(short_run, tmp_path, s
     assert addresses and all(a.startswith("127.0.0.1:") for a in addresses), addresses
     proc.send_signal(sig)
     proc.wait(timeout=30)
-    assert _wait_for(lambda: not any(alive(p) for p in tree), 15), "a server process survived"
-    assert _wait_for(lambda: not port_listening(port), 10), "the port is still served"
+    assert wait_for(lambda: not any(alive(p) for p in tree), 15), "a server process survived"
+    assert wait_for(lambda: not port_listening(port), 10), "the port is still served"
 
 
 def test_static_pages_need_no_server(short_run, tmp_path):
@@ -120,14 +111,7 @@ def test_an_interrupted_run_keeps_the_previous_results(tmp_path):
     proc = _start(
         [
             "run",
-            "--set",
-            "pace.sdot=0.001",
-            "--set",
-            "simulation.duration=3000",
-            "--set",
-            "simulation.rtol=1e-13",
-            "--set",
-            "simulation.atol=1e-15",
+            *MINUTES_LONG,
             "--out",
             str(out),
             "--no-html",
@@ -275,7 +259,7 @@ def test_ctrl_c_cancels_the_queue_at_once_and_keeps_finished_rows(tmp_path):
         [*SWEEP, *SLOW, "--param", f"control.Kk={values}", "--out", str(table), "--workers", "2"],
         tmp_path,
     )
-    assert _wait_for(lambda: table.is_file() and len(read_table(table)) >= 1, 240)
+    assert wait_for(lambda: table.is_file() and len(read_table(table)) >= 1, 240)
     workers = children(proc.pid)
     proc.send_signal(signal.SIGINT)
     start = time.monotonic()
@@ -284,7 +268,7 @@ def test_ctrl_c_cancels_the_queue_at_once_and_keeps_finished_rows(tmp_path):
     assert proc.returncode == 130
     kept = read_table(table)
     assert 1 <= len(kept) < 12
-    assert _wait_for(lambda: not any(alive(p) for p in workers), 15)
+    assert wait_for(lambda: not any(alive(p) for p in workers), 15)
 
 
 def test_sigkill_of_a_sweep_takes_its_workers_along(tmp_path):
@@ -302,12 +286,12 @@ def test_sigkill_of_a_sweep_takes_its_workers_along(tmp_path):
         ],
         tmp_path,
     )
-    assert _wait_for(lambda: len(children(proc.pid)) >= 2, 60)
+    assert wait_for(lambda: len(children(proc.pid)) >= 2, 60)
     time.sleep(2.0)
     workers = children(proc.pid)
     proc.kill()
     proc.wait()
-    assert _wait_for(lambda: not any(alive(p) for p in workers), 15), "orphaned workers"
+    assert wait_for(lambda: not any(alive(p) for p in workers), 15), "orphaned workers"
 
 
 def _kills_its_worker(scenario, overrides, *args):

@@ -27,18 +27,16 @@ from pathctl.sim import RunInterrupted, simulate
 from pathctl.sim.results import Results
 from tests.conftest import ARM4
 from tests.faults.procs import alive, children
-from tests.helpers import assert_bad_input, run_cli, start_cli, write_scenario
+from tests.helpers import (
+    MINUTES_LONG,
+    assert_bad_input,
+    run_cli,
+    start_cli,
+    wait_for,
+    write_scenario,
+)
 
 SHORT = ["--set", "simulation.duration=0.5", "--no-progress"]
-
-
-def _wait_for(predicate, timeout: float = 60.0, every: float = 0.05) -> bool:
-    end = time.monotonic() + timeout
-    while time.monotonic() < end:
-        if predicate():
-            return True
-        time.sleep(every)
-    return False
 
 
 def _files(root: Path) -> set[str]:
@@ -86,7 +84,7 @@ def test_compare_stops_on_a_signal_and_presents_no_cut_table(tmp_path, sig):
     assert code == 128 + sig, err
     assert "Traceback" not in err and "interrupted" in err
     assert not (tmp_path / "tables" / "paces.md").exists()  # no table from cut runs
-    assert _wait_for(lambda: not any(alive(p) for p in tree), 15)
+    assert wait_for(lambda: not any(alive(p) for p in tree), 15)
 
 
 def test_reproduce_stops_on_sigterm_without_a_traceback(tmp_path):
@@ -96,19 +94,10 @@ def test_reproduce_stops_on_sigterm_without_a_traceback(tmp_path):
     assert code == 128 + signal.SIGTERM, err
     assert "Traceback" not in err and "interrupted" in err
     assert not (tmp_path / "r" / "index.html").exists()
-    assert _wait_for(lambda: not any(alive(p) for p in tree), 15)
+    assert wait_for(lambda: not any(alive(p) for p in tree), 15)
 
 
-SLOW = [  # a run of minutes
-    "--set",
-    "pace.sdot=0.001",
-    "--set",
-    "simulation.duration=3000",
-    "--set",
-    "simulation.rtol=1e-13",
-    "--set",
-    "simulation.atol=1e-15",
-]
+SLOW = MINUTES_LONG
 
 
 @pytest.mark.parametrize("how", ["SIGTERM", "SIGKILL"])
@@ -116,14 +105,14 @@ def test_sweep_workers_die_with_the_sweep_and_free_the_table(tmp_path, how):
     table = tmp_path / "t.csv"
     args = ["sweep", "default", *SLOW, "--param", "control.Kk=0.3,0.4,0.5,0.6", "--out", str(table)]
     proc = start_cli([*args, "--workers", "2", "--no-progress"], tmp_path)
-    assert _wait_for(lambda: len(children(proc.pid)) >= 2, 60)
+    assert wait_for(lambda: len(children(proc.pid)) >= 2, 60)
     time.sleep(3.0)  # the workers are inside their runs
     workers = children(proc.pid)
     proc.send_signal(getattr(signal, how))
     proc.communicate(timeout=60)
     if how == "SIGTERM":
         assert proc.returncode == 128 + signal.SIGTERM
-    assert _wait_for(lambda: not any(alive(p) for p in workers), 15), "a worker outlived it"
+    assert wait_for(lambda: not any(alive(p) for p in workers), 15), "a worker outlived it"
     again = run_cli(*args, "--limit", "0", "--no-progress", cwd=tmp_path, timeout=120)
     assert again.returncode == 0, again.stderr  # the table is not held by a dead process
     assert not (tmp_path / "t.csv.lock").exists()
@@ -139,7 +128,7 @@ def test_study_stops_on_sigint(tmp_path):
     assert code == 130, err
     assert "Traceback" not in err
     assert not (tmp_path / "st" / "study.md").exists()
-    assert _wait_for(lambda: not any(alive(p) for p in tree), 15)
+    assert wait_for(lambda: not any(alive(p) for p in tree), 15)
 
 
 def test_a_python_loop_of_runs_ends_on_ctrl_c_with_the_partial_record():
@@ -378,22 +367,12 @@ def test_the_suggested_n1_0_is_accepted(tmp_path):
 # -- 8. outputs -------------------------------------------------------------------------------
 
 
-LONG = [
-    "--set",
-    "pace.sdot=0.001",
-    "--set",
-    "simulation.duration=3000",
-    "--set",
-    "simulation.rtol=1e-13",
-    "--set",
-    "simulation.atol=1e-15",
-    "--no-progress",
-]
+LONG = [*MINUTES_LONG, "--no-progress"]
 
 
 def test_two_runs_into_one_folder_do_not_mix(tmp_path):
     first = start_cli(["run", *LONG, "--out", "out"], tmp_path)
-    assert _wait_for(lambda: (tmp_path / "out" / ".pathctl.lock").exists(), 60)
+    assert wait_for(lambda: (tmp_path / "out" / ".pathctl.lock").exists(), 60)
     second = run_cli("run", *SHORT, "--out", "out", cwd=tmp_path, timeout=120)
     assert_bad_input(second, "another pathctl process", "is writing into")
     first.send_signal(signal.SIGTERM)
