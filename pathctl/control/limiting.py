@@ -13,9 +13,9 @@ nominal evaluation first (one cascade evaluation when nothing binds), then evalu
 evaluated there (what the quadratic misses, the damped inverse or the orientation task, is
 clipped). In :meth:`~pathctl.control.PathFollower.step`, α_max is the previous step's α plus
 ``recovery`` · dt, so the pace grows back smoothly once a limit no longer binds; it is cut at
-once when one binds (safety first: a limit is never exceeded to keep the pace smooth). When even α = 0 breaks a limit (gravity
-beyond the effort limit, a start moving faster than allowed), the command is saturated joint by
-joint at the limit and :attr:`Scaled.binding` says ``"saturated"``.
+once when one binds (safety first: a limit is never exceeded to keep the pace smooth). When even
+α = 0 breaks a limit (gravity beyond the effort limit, a start moving faster than allowed), the
+command is saturated joint by joint at the limit and :attr:`Scaled.binding` says "saturated".
 """
 
 from __future__ import annotations
