@@ -47,6 +47,7 @@ from pathctl.control.kinematic import (
     KinematicOutput,
 )
 from pathctl.control.limiting import limiter_for
+from pathctl.control.redundancy import BoundedRedundancy
 from pathctl.control.pace import ConstantConfig, ConstantPace, Pace, time_off_path
 from pathctl.control.start import (
     FollowerConfig,
@@ -158,6 +159,8 @@ class PathFollower:
         self._busy = threading.Lock()
         self._neutral = robot.neutral()
         self.limits, self._limiter = limiter_for(robot, limits)
+        if self._limiter is not None and self._limiter.redundancy and robot.nv > 3:
+            self.kinematic.redundancy = BoundedRedundancy(self._limiter)
 
     # -- readable state --------------------------------------------------------------------------
 
@@ -288,6 +291,7 @@ class PathFollower:
         self._a = self.a0.copy() if a0 is None else self._params(a0, "a0")
         self._tau, self._phi = 0.0, 1.0
         self._last: Command | None = None
+        self._recovery = self._limiter.recovery_profile() if self._limiter is not None else None
         self._ready = True
         return self
 
@@ -319,14 +323,16 @@ class PathFollower:
             self._tau += dt * self._phi * last.scale
         self._t = t
         alpha_max = 1.0
-        if self._limiter is not None and last is not None:
-            alpha_max = min(1.0, last.scale + self._limiter.recovery * dt)
+        if self._recovery is not None and last is not None:
+            alpha_max = self._recovery.ceiling(dt)
         clocked = self.guard_margin or self._limiter is not None
         tau = self._tau if clocked else None  # the pace's own clock, slowed by φ and α
         cmd = self._evaluate(t, q, v, self._s, self._a, tau, alpha_max=alpha_max)
         if self.guard_margin:
             span = self.guard_margin - self.guard_stop
             self._phi = smoothstep((cmd.margin - self.guard_stop) / span)
+        if self._recovery is not None:
+            self._recovery.commit(cmd.scale)
         self._last = cmd
         return cmd
 

@@ -42,6 +42,7 @@ from pathctl.control.linalg import _inverse3, _rotation
 from pathctl.control.output import KinematicOutput
 from pathctl.control.pace import Pace
 from pathctl.control.path_state import FORMULATIONS
+from pathctl.control.redundancy import BoundedRedundancy
 from pathctl.exceptions import InvalidParameterError
 from pathctl.frames import Frame
 from pathctl.paths import FloatArray
@@ -139,6 +140,10 @@ class KinematicController:
         self.k_limits = float(config.k_limits)
         self._barrier = LimitBarrier(*robot.position_bounds()) if self.k_limits > 0 else None
         self._neutral = robot.neutral()
+        #: keeps a redundant arm's q̇_ref within joint velocity bounds, the task kept (None: off;
+        #: a :class:`~pathctl.control.PathFollower` with limits sets it)
+        self.redundancy: BoundedRedundancy | None = None
+        self._shortfall = 0.0
         self.mu0 = float(config.mu0)
         self.lambda_max = float(config.lambda_max)
         self.Ko = float(config.Ko)
@@ -206,6 +211,7 @@ class KinematicController:
             self._g = float(gain_scale)
             self._Kg = self._K if self._g == 1.0 else [[self._g * k for k in r] for r in self._K]
         pose = self.R_rel is not None
+        self._shortfall = 0.0
         if not pose and self._hold_pending:
             raise InvalidParameterError(
                 'tool_rotation = "initial" is resolved at the start: call hold_tool(q, s) first'
@@ -261,7 +267,7 @@ class KinematicController:
         else:
             R_tool = None
             qdot_ref, qddot_ref, mu, lam2 = self._joint_level(q, qdot, J, Jdot, v, v_dot)
-        return KinematicOutput(
+        out = KinematicOutput(
             qdot_ref,
             qddot_ref,
             p,
@@ -279,6 +285,8 @@ class KinematicController:
             R_tool,
             omega,
         )
+        out.shortfall = self._shortfall
+        return out
 
     def _orthogonal(self, e_s, sdot_d, sddot_d, fv, d, sp):
         """The task-space part of eq. (41) for the orthogonal formulations, in frame coordinates:
@@ -470,7 +478,8 @@ class KinematicController:
         """q̇_ref = J⁺ v + (I - J⁺J) z and its rate, given J⁺ and its time derivative.
 
         With the null-space motion z (rest posture, limit barrier): q̇_ref = J⁺ (v - J z) + z and
-        q̈_ref = d/dt(J⁺) (v - J z) + J⁺ (v̇ - J̇ z - J ż) + ż.
+        q̈_ref = d/dt(J⁺) (v - J z) + J⁺ (v̇ - J̇ z - J ż) + ż; then, with :attr:`redundancy`, kept
+        within the joint velocity bounds (:mod:`pathctl.control.redundancy`).
         """
         n = J.shape[1]
         if n > J.shape[0] and (self.q_rest is not None or self._barrier is not None):
@@ -487,5 +496,10 @@ class KinematicController:
                 z_dot = z_dot - k_limits * curv * qdot
             w = v - J @ z
             w_dot = v_dot - Jdot @ z - J @ z_dot
-            return Jp @ w + z, Jp_dot @ w + Jp @ w_dot + z_dot, math.sqrt(mu2), lam2
-        return Jp @ v, Jp_dot @ v + Jp @ v_dot, math.sqrt(mu2), lam2
+            qd, qdd = Jp @ w + z, Jp_dot @ w + Jp @ w_dot + z_dot
+        else:
+            qd, qdd = Jp @ v, Jp_dot @ v + Jp @ v_dot
+        if self.redundancy is not None and n > J.shape[0]:
+            x = pin.difference(self.robot.model, self._neutral, q)
+            qd, qdd, self._shortfall = self.redundancy.project(x, qdot, J, Jdot, qd, qdd)
+        return qd, qdd, math.sqrt(mu2), lam2

@@ -11,9 +11,12 @@ the dynamic law's u are within the arm's limits (:class:`~pathctl.robot.limits.J
 nominal evaluation first (one cascade evaluation when nothing binds), then evaluations at 0 and
 α_max/2, the quadratic in α through the three solved for the largest admissible α, and the cascade
 evaluated there (what the quadratic misses, the damped inverse or the orientation task, is
-clipped). In :meth:`~pathctl.control.PathFollower.step`, α_max is the previous step's α plus
-``recovery`` · dt, so the pace grows back smoothly once a limit no longer binds; it is cut at
-once when one binds (safety first: a limit is never exceeded to keep the pace smooth). When even
+clipped). In :meth:`~pathctl.control.PathFollower.step`, α_max is where :class:`Recovery` takes α
+after the step's dt: back toward 1 on a jerk-limited profile (ruckig, with |α̇| <= ``recovery``,
+|α̈| <= ``recovery_acceleration``, |d³α/dt³| <= ``recovery_jerk``), so the pace grows back
+smoothly once a limit no longer binds; it is cut at once when one binds (safety first: a limit is
+never exceeded to keep the pace smooth; a smooth slowdown ahead of a limit is what the "toppra"
+pace plans along the path). When even
 α = 0 breaks a limit (gravity beyond the effort limit, a start moving faster than allowed), the
 command is saturated joint by joint at the limit and :attr:`Scaled.binding` says "saturated".
 """
@@ -24,6 +27,7 @@ from collections.abc import Callable
 from typing import Any, NamedTuple
 
 import numpy as np
+from ruckig import InputParameter, Result, Ruckig, Trajectory
 
 from pathctl.exceptions import InvalidParameterError
 from pathctl.paths import FloatArray
@@ -31,6 +35,13 @@ from pathctl.robot.limits import JointLimits, LimitsConfig
 
 #: Relative slack under which a command counts as within its limits (model and rounding error).
 TOL = 1e-9
+
+#: The relative shortfall of a redundant arm's task velocity that counts as the task kept.
+SHORTFALL_TOL = 1e-6
+
+#: Halvings of α when the quadratic's choice still breaks a limit (the redundancy's QP and the
+#: damped inverse are not quadratic in α).
+BISECTIONS = 12
 
 
 class Scaled(NamedTuple):
@@ -95,8 +106,14 @@ class Limiter:
         recovery: float = 2.0,
         position_gain: float = 10.0,
         settle: float = 0.01,
+        redundancy: bool = True,
+        recovery_acceleration: float = 8.0,
+        recovery_jerk: float = 64.0,
     ) -> None:
         self.limits = limits
+        self.redundancy = bool(redundancy)
+        self.recovery_acceleration = float(recovery_acceleration)
+        self.recovery_jerk = float(recovery_jerk)
         self.recovery = float(recovery)
         self.position_gain = float(position_gain)
         self.settle = float(settle)
@@ -108,9 +125,15 @@ class Limiter:
         )
         self._up, self._down = limits.upper.tolist(), limits.lower.tolist()
 
+    def recovery_profile(self) -> Recovery:
+        """A fresh :class:`Recovery` with this limiter's bounds on α's rates."""
+        return Recovery(self.recovery, self.recovery_acceleration, self.recovery_jerk)
+
     def within(self, kin: Any, u: FloatArray, x: FloatArray | None) -> bool:
         """Whether the nominal command is within every bound of :meth:`bounds` (the fast path of
         :meth:`scale`: nothing binds, most of the time)."""
+        if kin.shortfall > SHORTFALL_TOL:
+            return False
         k = self.position_gain if x is not None else 0.0
         xs = x.tolist() if x is not None else None
         for i, (qd, qdd, ui) in enumerate(
@@ -146,6 +169,20 @@ class Limiter:
             )
         return lo, hi
 
+    def velocity_bounds(
+        self, x: FloatArray, qdot: FloatArray
+    ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+        """The velocity part of :meth:`bounds` at x and its time derivative as the joints move at
+        q̇ (the damper's −k q̇ where it is the tighter bound, 0 where the velocity limit is):
+        what :class:`~pathctl.control.redundancy.BoundedRedundancy` keeps."""
+        nv = len(self.limits.names)
+        lo, hi = self.bounds(x)
+        lo, hi = lo[:nv], hi[:nv]
+        k = self.position_gain
+        damped_hi = hi < self._hi[:nv]
+        damped_lo = lo > self._lo[:nv]
+        return lo, hi, np.where(damped_lo, -k * qdot, 0.0), np.where(damped_hi, -k * qdot, 0.0)
+
     def _worst(self, kin: Any, u: FloatArray, lo: FloatArray, hi: FloatArray) -> tuple[float, str]:
         """The largest excess over a bound, relative to the limit (<= 0: within), and which."""
         y = _outputs(kin, u)
@@ -153,6 +190,8 @@ class Limiter:
         excess = np.maximum(y - hi, lo - y) / scale
         i = int(np.argmax(excess))
         nv = len(self.limits.names)
+        if kin.shortfall > SHORTFALL_TOL and kin.shortfall > excess[i]:
+            return float(kin.shortfall), "velocity (no joint velocity within the bounds keeps the task)"
         kind = ("velocity", "acceleration", "effort")[i // nv]
         if kind == "velocity" and (hi[i] < self._hi[i] or lo[i] > self._lo[i]):
             kind = "position"
@@ -184,7 +223,7 @@ class Limiter:
             return Scaled(alpha_max, kin1, u1, a1, "", unit)
         if alpha_max <= 0.0:
             return self._clipped(0.0, kin1, u1, a1, lo, hi, "saturated")
-        kin0, u0, _ = evaluate(0.0)
+        kin0, u0, a0 = evaluate(0.0)
         half = 0.5 * alpha_max
         kinh, uh, _ = evaluate(half)
         y0, yh, y1 = _outputs(kin0, u0), _outputs(kinh, uh), _outputs(kin1, u1)
@@ -196,6 +235,16 @@ class Limiter:
         kin, u, a_dot = evaluate(alpha)
         if self._worst(kin, u, lo, hi)[0] <= TOL:
             return Scaled(alpha, kin, u, a_dot, binding, unit)
+        if self._worst(kin0, u0, lo, hi)[0] <= TOL:  # α = 0 is within: bisect on [0, α]
+            good, bad, best = 0.0, alpha, (kin0, u0, a0)
+            for _ in range(BISECTIONS):
+                mid = 0.5 * (good + bad)
+                kin, u, a_dot = evaluate(mid)
+                if self._worst(kin, u, lo, hi)[0] <= TOL:
+                    good, best = mid, (kin, u, a_dot)
+                else:
+                    bad = mid
+            return Scaled(good, *best, binding, unit)
         clipped = self._clipped(alpha, kin, u, a_dot, lo, hi, binding if feasible else "saturated")
         return clipped._replace(unit=unit)
 
@@ -223,6 +272,51 @@ class Limiter:
         return Scaled(alpha, kin, self._clip(kin, u, lo, hi), a_dot, binding)
 
 
+class Recovery:
+    """The time scale α's way back to 1 after a limit bound: a jerk-limited profile from the
+    current (α, α̇, α̈) to (1, 0, 0) by ruckig (an online trajectory generator made for this),
+    cut to the admissible α, at rest, whenever a limit binds."""
+
+    def __init__(self, rate: float, acceleration: float, jerk: float) -> None:
+        self._otg = Ruckig(1)
+        self._in = InputParameter(1)
+        self._in.max_velocity = [float(rate)]
+        self._in.max_acceleration = [float(acceleration)]
+        self._in.max_jerk = [float(jerk)]
+        self._in.target_position, self._in.target_velocity = [1.0], [0.0]
+        self._in.target_acceleration = [0.0]
+        self._trajectory = Trajectory(1)
+        self.reset()
+
+    def reset(self) -> None:
+        """Back at the nominal pace, at rest."""
+        self.state = (1.0, 0.0, 0.0)
+        self._next = self.state
+
+    def ceiling(self, dt: float) -> float:
+        """The largest α the profile allows dt (s) after the last :meth:`commit`."""
+        alpha, rate, acc = self.state
+        if alpha >= 1.0 or dt <= 0.0:
+            self._next = self.state if dt <= 0.0 else (1.0, 0.0, 0.0)
+            return min(alpha, 1.0) if dt <= 0.0 else 1.0
+        inp = self._in
+        inp.current_position, inp.current_velocity = [alpha], [rate]
+        inp.current_acceleration = [acc]
+        if self._otg.calculate(inp, self._trajectory) not in (Result.Working, Result.Finished):
+            self._next = (min(1.0, alpha + inp.max_velocity[0] * dt), 0.0, 0.0)
+            return self._next[0]
+        if dt >= self._trajectory.duration:
+            self._next = (1.0, 0.0, 0.0)
+        else:
+            p, v, a = self._trajectory.at_time(dt)
+            self._next = (min(1.0, p[0]), v[0], a[0])
+        return self._next[0]
+
+    def commit(self, alpha: float) -> None:
+        """The α the step used: the profile's (it goes on) or below it (a cut: at rest there)."""
+        self.state = self._next if alpha >= self._next[0] - 1e-12 else (alpha, 0.0, 0.0)
+
+
 def limiter_for(
     robot: Any, limits: LimitsConfig | JointLimits | None
 ) -> tuple[JointLimits | None, Limiter | None]:
@@ -242,6 +336,12 @@ def limiter_for(
             f" {robot.nv} joints, or None; got {limits!r}"
         )
     kept = Limiter(
-        limits.scaled(1.0 - config.margin), config.recovery, config.position_gain, config.settle
+        limits.scaled(1.0 - config.margin),
+        config.recovery,
+        config.position_gain,
+        config.settle,
+        config.redundancy,
+        config.recovery_acceleration,
+        config.recovery_jerk,
     )
     return limits, kept

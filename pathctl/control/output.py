@@ -37,6 +37,7 @@ class KinematicOutput:
         "_rho",
         "_formulation",
         "_state",
+        "shortfall",
     )
 
     def __init__(
@@ -64,6 +65,9 @@ class KinematicOutput:
         self._rho, self._formulation = rho, formulation
         self.e_o, self.R_tool, self.omega = e_o, R_tool, omega
         self._state: PathState | None = None
+        #: the part of J q̇_n, relative, that the joint velocity bounds did not let a redundant
+        #: arm deliver (:mod:`pathctl.control.redundancy`; 0: the task is met)
+        self.shortfall = 0.0
 
     @property
     def pdot(self) -> FloatArray:

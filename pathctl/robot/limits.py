@@ -77,6 +77,15 @@ class LimitsConfig(Config):
         doc="how fast the pace's scale may grow back to 1 once a limit no longer binds",
         check=POSITIVE,
     )
+    recovery_acceleration: float = setting(
+        8.0,
+        unit="1/s²",
+        doc="the largest rate of change of that growth (the pace comes back jerk-limited)",
+        check=POSITIVE,
+    )
+    recovery_jerk: float = setting(
+        64.0, unit="1/s³", doc="the largest jerk of the pace's scale on its way back", check=POSITIVE
+    )
     position_gain: float = setting(
         10.0,
         unit="1/s",
@@ -96,6 +105,12 @@ class LimitsConfig(Config):
         doc="keep the references and commands this fraction below each velocity, acceleration"
         " and effort limit (room for the arm's tracking error)",
         check=Number(0, 0.5),
+    )
+    redundancy: bool = setting(
+        True,
+        doc="a redundant arm keeps its joint velocity bounds by a QP in the null space, the task"
+        " kept, before the pace yields",
+        check=Flag(),
     )
 
     def joint_limits(self, robot: Any) -> JointLimits:

@@ -252,16 +252,19 @@ def test_barrier_gradient_and_curvature_by_finite_differences():
     x = np.array([1.3, 7.0, 0.1])
     grad, curv = barrier.gradient(x)
     h = 1e-6
+    w = np.array([3.0, np.inf, 0.5])
     for i in (0, 2):
         e = np.eye(3)[i] * h
-        assert grad[i] == pytest.approx(
-            (barrier.cost(x + e) - barrier.cost(x - e)) / (2 * h), rel=1e-6
-        )
+        g = (barrier.cost(x + e) - barrier.cost(x - e)) / (2 * h)  # ∂H/∂q, then saturated
+        assert grad[i] == pytest.approx(g / np.sqrt(1 + (g * w[i] / 100) ** 2), rel=1e-6)
         assert curv[i] == pytest.approx(
             (barrier.gradient(x + e)[0][i] - barrier.gradient(x - e)[0][i]) / (2 * h), rel=1e-5
         )
     assert grad[1] == 0.0 and curv[1] == 0.0
     assert barrier.cost(np.array([0.5, 0.0, 0.25])) == pytest.approx(2.0)  # 1 per limited joint
+    # bounded at the limits (it once drove a 7-joint arm to 1e14 N·m): |g| < 100 / w
+    edge = barrier.gradient(np.array([2.0 - 1e-9, 0.0, 1e-9]))[0]
+    assert abs(edge[0]) < 100 / 3 and abs(edge[2]) < 100 / 0.5 and abs(edge[0]) > 90 / 3
 
 
 # -- pace against path, sampled rate -----------------------------------------------------------

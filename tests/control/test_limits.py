@@ -307,3 +307,33 @@ def test_the_pose_reach_jacobian_by_finite_differences():
         [(residual(x + h * e) - residual(x - h * e)) / (2 * h) for e in np.eye(len(x))]
     )
     np.testing.assert_allclose(J, fd, atol=1e-7)
+
+
+def test_the_pace_recovers_jerk_limited_and_is_cut_at_once():
+    """The time scale's way back to 1 after a cut keeps |α̇|, |α̈| and the jerk within their
+    bounds (finite differences of the committed α), and a cut is taken at once."""
+    from pathctl.control.limiting import Recovery
+
+    rate, acc, jerk, dt = 2.0, 8.0, 64.0, 1e-3
+    rec = Recovery(rate, acc, jerk)
+    rec.ceiling(dt)
+    rec.commit(0.2)  # a limit bound: α cut to 0.2, at rest
+    assert rec.state == (0.2, 0.0, 0.0)
+    alphas = [0.2]
+    for _ in range(2000):
+        alphas.append(rec.ceiling(dt))
+        rec.commit(alphas[-1])
+    a = np.array(alphas)
+    d1, d2, d3 = (np.diff(a, n) / dt**n for n in (1, 2, 3))
+    assert a[-1] == 1.0 and np.all(np.diff(a) >= 0)
+    assert np.abs(d1).max() <= rate * (1 + 1e-6)
+    assert np.abs(d2).max() <= acc * (1 + 1e-3) and np.abs(d3).max() <= jerk * (1 + 1e-2)
+    assert np.abs(d1).max() > 0.9 * rate  # the bounds are reached: the test is not vacuous
+    # the closed form of the profile's length from rest to rest: 1 - α0 = 0.8 covered with
+    # phases of jerk (acc/jerk = 0.125 s), acceleration and cruise at the rate limit
+    t_j, t_a = acc / jerk, rate / acc - acc / jerk
+    t_v = (0.8 - rate * (2 * t_j + t_a)) / rate
+    assert np.argmax(a >= 1.0) * dt == pytest.approx(4 * t_j + 2 * t_a + t_v, abs=2e-3)
+    # a cut mid-way is immediate
+    rec.commit(0.5)
+    assert rec.ceiling(dt) < 0.5 + rate * dt

@@ -1,0 +1,142 @@
+"""A redundant arm's joint velocity kept within its bounds by a small QP, the task kept.
+
+For an arm with more joints than its task (n > m), eq. (41) picks q̇_n = J⁺ v + (I − J⁺J) z: the
+task velocity v and, in the null space, the rest posture and the limit barrier. When q̇_n breaks a
+joint's velocity bound (its velocity limit, or the position limit's velocity damper k (q_hi − q)
+of :meth:`~pathctl.control.limiting.Limiter.velocity_bounds`), the redundancy can often absorb it
+without touching the task. :class:`BoundedRedundancy` solves
+
+    min ½ ‖q̇ − q̇_n‖²   subject to   J q̇ = J q̇_n,   lo <= q̇ <= hi,
+
+with a dense active-set solver (DAQP, through qpsolvers), the same kind of velocity-level QP with
+joint bounds as pink's and mink's differential IK, here with the task as an equality: the
+guidance point (and the tool, in a pose task) moves exactly as eq. (41) asks, so the closed loop
+ė = −K_k e is unchanged, and only the null-space motion yields. When no joint velocity within
+the bounds gives J q̇_n, the joint velocity within them that comes closest (min ‖J (q̇ − q̇_n)‖²
++ ε ‖q̇ − q̇_n‖², continuous with the exact solution where that exists) is returned with its
+shortfall ‖J (q̇ − q̇_n)‖ / ‖J q̇_n‖, and the limiter of :mod:`pathctl.control.limiting` slows the
+pace until the shortfall is gone (the bounds hold at α = 0 inside the limits).
+
+The dynamic law needs q̈_ref = d/dt q̇_ref. With the active set A (joints held at a bound b_A) and
+the free joints F, the QP's solution is, in closed form,
+
+    q̇_A = b_A,    q̇_F = q̇_nF + J_F⁺ J_A (q̇_nA − b_A),    J_F⁺ = J_Fᵀ (J_F J_Fᵀ)⁻¹,
+
+whose derivative at a fixed active set is exact:
+
+    q̈_F = q̈_nF + (d/dt J_F⁺) J_A d + J_F⁺ (J̇_A d + J_A ḋ),   d = q̇_nA − b_A,
+    d/dt J_F⁺ = (J̇_Fᵀ − J_F⁺ (J̇_F J_Fᵀ + J_F J̇_Fᵀ)) (J_F J_Fᵀ)⁻¹,   q̈_A = ḃ_A.
+
+The solver finds A; the closed form then gives the solution (polished) and its rate. Where the
+free joints barely span the task (σ_min(J_F) < 0.1 σ_min(J)) that rate grows without bound (a
+panda's joints 2, 4, 6 nearly parallel gave q̈_ref ≈ 500 rad/s²): the redundancy counts as
+exhausted there, the shortfall is 1, and the pace yields as when the QP is infeasible.
+"""
+
+from __future__ import annotations
+
+from typing import Protocol
+
+import numpy as np
+from qpsolvers import Problem, solve_problem
+
+from pathctl.paths import FloatArray
+
+#: The QP solver (any of qpsolvers' dense solvers would do; DAQP is quick on problems this small).
+SOLVER = "daqp"
+
+#: Weight of the distance to q̇_n when the task cannot be met within the bounds (dimensionless).
+EPSILON = 1e-6
+
+#: The redundancy counts as exhausted when the free joints' J_F has a smallest singular value
+#: under this fraction of J's: q̈_ref grows as its inverse there (dimensionless).
+CONDITION = 0.1
+
+#: A joint counts as held at a bound within this distance of it (rad/s or m/s).
+ACTIVE_TOL = 1e-9
+
+
+class VelocityBounds(Protocol):
+    """Joint velocity bounds at a joint state, and their time derivatives along q̇."""
+
+    def velocity_bounds(
+        self, x: FloatArray, qdot: FloatArray
+    ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+        """(lo, hi, d/dt lo, d/dt hi) of q̇_ref (nv each) at the tangent coordinates x moving at
+        q̇."""
+
+
+class BoundedRedundancy:
+    """Projects a redundant arm's q̇_n (and its rate) onto the joint velocity bounds of
+    ``bounds`` with the task velocity J q̇_n kept (see the module's docstring)."""
+
+    def __init__(self, bounds: VelocityBounds, solver: str = SOLVER) -> None:
+        self.bounds = bounds
+        self.solver = solver
+        self.solves = 0  #: QPs solved (the nominal was outside the bounds)
+
+    def project(
+        self,
+        x: FloatArray,
+        qdot: FloatArray,
+        J: FloatArray,
+        Jdot: FloatArray,
+        qd: FloatArray,
+        qdd: FloatArray,
+    ) -> tuple[FloatArray, FloatArray, float]:
+        """(q̇_ref, q̈_ref, shortfall): within the bounds at (x, q̇) with J q̇_ref = J q̇_n and
+        shortfall 0, (q̇_n, q̈_n, 0) when they are within already, or the closest within the
+        bounds and its shortfall when no q̇_ref keeps the task (1 when the redundancy is
+        exhausted: see the module's docstring)."""
+        lo, hi, lo_dot, hi_dot = self.bounds.velocity_bounds(x, qdot)
+        if np.all(qd <= hi) and np.all(qd >= lo):
+            return qd, qdd, 0.0
+        n = qd.size
+        if J.shape[0] >= n or np.any(lo > hi):
+            return qd, qdd, 0.0
+        self.solves += 1
+        problem = Problem(np.eye(n), -qd, None, None, J, J @ qd, lo, hi)
+        solution = solve_problem(problem, solver=self.solver)
+        if not solution.found or solution.x is None:
+            return self._closest(J, qd, qdd, lo, hi)
+        y = solution.x
+        at_hi = y >= hi - ACTIVE_TOL
+        at_lo = (y <= lo + ACTIVE_TOL) & ~at_hi
+        held = at_hi | at_lo
+        free = ~held
+        if free.sum() < J.shape[0]:
+            return y, qdd, 0.0
+        b = np.where(at_hi, hi, lo)[held]
+        b_dot = np.where(at_hi, hi_dot, lo_dot)[held]
+        JF, JA, JFd, JAd = J[:, free], J[:, held], Jdot[:, free], Jdot[:, held]
+        A = JF @ JF.T
+        spread = np.linalg.eigvalsh(A)[0] / np.linalg.eigvalsh(J @ J.T)[0]
+        if not spread >= CONDITION**2:  # the free joints barely span the task: exhausted
+            return y, qdd, 1.0
+        Ainv = np.linalg.inv(A)
+        JFp = JF.T @ Ainv
+        d = qd[held] - b
+        d_dot = qdd[held] - b_dot
+        A_dot = JFd @ JF.T + JF @ JFd.T
+        JFp_dot = (JFd.T - JFp @ A_dot) @ Ainv
+        out, out_dot = np.empty(n), np.empty(n)
+        out[held], out_dot[held] = b, b_dot
+        out[free] = qd[free] + JFp @ (JA @ d)
+        out_dot[free] = qdd[free] + JFp_dot @ (JA @ d) + JFp @ (JAd @ d + JA @ d_dot)
+        if np.any(out > hi + 1e-7 * (1 + np.abs(hi))) or np.any(out < lo - 1e-7 * (1 + np.abs(lo))):
+            return y, qdd, 0.0  # the solver's active set was off: its solution, the nominal rate
+        return out, out_dot, 0.0
+
+    def _closest(
+        self, J: FloatArray, qd: FloatArray, qdd: FloatArray, lo: FloatArray, hi: FloatArray
+    ) -> tuple[FloatArray, FloatArray, float]:
+        """The joint velocity within [lo, hi] closest to delivering J q̇_n, and its shortfall;
+        the rate is the nominal one clipped (the limiter does not keep a command with a
+        shortfall: it is only what a continuous run's lagging scale meets on the way)."""
+        n = qd.size
+        P = J.T @ J + EPSILON * np.eye(n)
+        solution = solve_problem(Problem(P, -P @ qd, None, None, None, None, lo, hi), self.solver)
+        y = np.clip(qd, lo, hi) if not solution.found or solution.x is None else solution.x
+        task = float(np.linalg.norm(J @ qd))
+        gap = float(np.linalg.norm(J @ (y - qd)))
+        return y, qdd, gap / task if task > 0 else 0.0

@@ -1,0 +1,139 @@
+"""A redundant arm's joint velocity bounds kept by the QP of pathctl.control.redundancy, the task
+kept: the solution against scipy's constrained minimiser, its rate against finite differences,
+and a run in which one joint's limit no longer slows the pace."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.optimize import minimize
+
+from pathctl import PathFollower, Scenario
+from pathctl.control.redundancy import BoundedRedundancy
+from pathctl.paths import Line
+from pathctl.robot import Robot
+from pathctl.robot.limits import LimitsConfig
+from tests.conftest import ARM4
+
+
+class Box:
+    """Constant bounds, plus a damper-like upper bound hi_0 − k x on the last joint."""
+
+    def __init__(self, n: int, v: float, k: float = 0.0) -> None:
+        self.n, self.v, self.k = n, v, k
+
+    def velocity_bounds(self, x, qdot):
+        hi = np.full(self.n, self.v)
+        hi_dot = np.zeros(self.n)
+        if self.k:
+            hi[-1] = self.v - self.k * x[-1]
+            hi_dot[-1] = -self.k * qdot[-1]
+        return -np.full(self.n, self.v), hi, np.zeros(self.n), hi_dot
+
+
+def _family(t):
+    """A smooth J(t) (3 x 6), q̇_n(t), x(t) with their time derivatives."""
+    base = np.arange(18, dtype=float).reshape(3, 6) / 7.0
+    J = np.sin(base + 0.3 * t) + np.eye(3, 6)
+    Jd = 0.3 * np.cos(base + 0.3 * t)
+    qd = np.array([0.5, -0.4, 0.3, 0.9, -0.2, 0.6]) * (1 + 0.2 * t)
+    qdd = np.array([0.5, -0.4, 0.3, 0.9, -0.2, 0.6]) * 0.2
+    x = 0.1 * t * np.ones(6)
+    xd = 0.1 * np.ones(6)
+    return J, Jd, qd, qdd, x, xd
+
+
+def test_the_projection_is_the_qp_solution_and_keeps_the_task():
+    bounds = Box(6, 0.7, k=1.0)
+    J, Jd, qd, qdd, x, xd = _family(0.2)
+    y, _, shortfall = BoundedRedundancy(bounds).project(x, xd, J, Jd, qd, qdd)
+    lo, hi, _, _ = bounds.velocity_bounds(x, xd)
+    # an independent route: scipy's SLSQP on the same problem
+    ref = minimize(
+        lambda z: 0.5 * np.sum((z - qd) ** 2),
+        np.clip(qd, lo, hi),
+        jac=lambda z: z - qd,
+        constraints=[{"type": "eq", "fun": lambda z: J @ z - J @ qd, "jac": lambda z: J}],
+        bounds=list(zip(lo, hi, strict=True)),
+        method="SLSQP",
+        options={"ftol": 1e-14, "maxiter": 500},
+    )
+    assert ref.success
+    np.testing.assert_allclose(y, ref.x, atol=1e-7)
+    np.testing.assert_allclose(J @ y, J @ qd, atol=1e-12)
+    assert shortfall == 0.0 and np.all(y <= hi + 1e-12) and np.all(y >= lo - 1e-12)
+    assert np.any(qd > hi)  # the nominal broke a bound: the test is not vacuous
+
+
+def test_the_rate_is_the_time_derivative_at_a_fixed_active_set():
+    bounds = Box(6, 0.7, k=1.0)
+    qp = BoundedRedundancy(bounds)
+
+    def at(t):
+        J, Jd, qd, qdd, x, xd = _family(t)
+        return qp.project(x, xd, J, Jd, qd, qdd)
+
+    t, h = 0.2, 1e-6
+    y, ydot, _ = at(t)
+    fd = (at(t + h)[0] - at(t - h)[0]) / (2 * h)
+    np.testing.assert_allclose(ydot, fd, atol=1e-6)
+    assert np.abs(ydot - _family(t)[3]).max() > 1e-3  # differs from the nominal rate
+
+
+def test_an_infeasible_task_gives_the_closest_velocity_and_its_shortfall():
+    bounds = Box(6, 0.01)
+    J, Jd, qd, qdd, x, xd = _family(0.2)
+    y, _, shortfall = BoundedRedundancy(bounds).project(x, xd, J, Jd, qd, qdd)
+    assert np.all(np.abs(y) <= 0.01 + 1e-12)
+    expected = np.linalg.norm(J @ (y - qd)) / np.linalg.norm(J @ qd)
+    assert shortfall == pytest.approx(expected) and shortfall > 0.5
+
+
+def test_a_redundant_arm_keeps_the_pace_when_one_joint_limit_binds():
+    """panda-helix with joint 6's velocity limit at half its peak: without the QP the pace
+    halves; with it the null space absorbs the bound, the pace stays nominal and the limit is
+    kept."""
+    base = Scenario.load("panda-helix", ["simulation.duration=4"]).run()
+    peak = np.abs(base["qdot"]).max(axis=0)
+    limit = 3 * peak
+    limit[5] = 0.5 * peak[5]
+    over = [f"limits.velocity={limit.tolist()}", "simulation.duration=4"]
+    slowed = Scenario.load("panda-helix", [*over, "limits.redundancy=false"]).run()
+    kept = Scenario.load("panda-helix", over).run()
+    assert slowed["scale"].min() < 0.6
+    assert kept.status == "completed" and kept["scale"].min() == pytest.approx(1.0)
+    assert np.all(np.abs(kept["qdot_ref"]) <= 0.98 * limit * (1 + 1e-9))
+    assert np.all(np.abs(kept["qdot"]) <= limit)
+    e = np.linalg.norm(kept["e_xi"], axis=1)
+    assert e[-1] < 1e-4
+
+
+def test_a_hand_written_arm_in_a_users_loop_keeps_the_bounds_from_any_start():
+    """A hand-written 4-joint arm (redundant for the position task) stepped from a user's loop,
+    0.1 m off a line, with velocity limits low enough to bind: each q̇_ref within them, and the
+    path error decreasing at every step (the task is kept or the pace and correction scaled)."""
+    robot = Robot.from_urdf(ARM4, "tip")
+    q0 = np.array([0.1, 0.5, -0.6, 0.4])
+    p0 = robot.position(q0)
+    line = Line(p0 + np.array([0.0, 0.1, 0.05]), [0.0, 0.0, -1.0])
+    limits = LimitsConfig(velocity=0.3)
+    follower = PathFollower(
+        robot,
+        line,
+        "bishop-arbitrary",
+        frame_options={"n1_0": [1.0, 0.0, 0.0]},
+        q0=q0,
+        limits=limits,
+    )
+    follower.reset(q0)
+    limit = follower.limits.velocity
+    q, v, dt = q0, np.zeros(4), 2e-3
+    errors, bound = [], []
+    for k in range(1500):
+        cmd = follower.step(k * dt, q, v)
+        assert np.all(np.abs(cmd.qdot_ref) <= limit * (1 + 1e-12))
+        errors.append(np.linalg.norm(cmd.e_xi[1:]))
+        bound.append(cmd.binding)
+        q, v = robot.integrate(q, cmd.qdot_ref * dt), cmd.qdot_ref
+    assert any(bound) and follower.kinematic.redundancy.solves > 0
+    assert np.all(np.diff(errors) <= 1e-9) and errors[-1] < 0.7 * errors[0]
