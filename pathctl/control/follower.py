@@ -47,8 +47,8 @@ from pathctl.control.kinematic import (
     KinematicOutput,
 )
 from pathctl.control.limiting import limiter_for
-from pathctl.control.redundancy import BoundedRedundancy
 from pathctl.control.pace import ConstantConfig, ConstantPace, Pace, time_off_path
+from pathctl.control.redundancy import BoundedRedundancy
 from pathctl.control.start import (
     FollowerConfig,
     check_start_limits,

@@ -31,7 +31,6 @@ import numpy as np
 
 from pathctl.paths import FloatArray
 
-
 #: The barrier's gradient saturates at this over the joint's range w (1/rad or 1/m).
 SATURATION = 100.0
 

@@ -191,7 +191,9 @@ class Limiter:
         i = int(np.argmax(excess))
         nv = len(self.limits.names)
         if kin.shortfall > SHORTFALL_TOL and kin.shortfall > excess[i]:
-            return float(kin.shortfall), "velocity (no joint velocity within the bounds keeps the task)"
+            return float(
+                kin.shortfall
+            ), "velocity (no joint velocity within the bounds keeps the task)"
         kind = ("velocity", "acceleration", "effort")[i // nv]
         if kind == "velocity" and (hi[i] < self._hi[i] or lo[i] > self._lo[i]):
             kind = "position"

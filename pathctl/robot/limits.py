@@ -84,7 +84,10 @@ class LimitsConfig(Config):
         check=POSITIVE,
     )
     recovery_jerk: float = setting(
-        64.0, unit="1/s³", doc="the largest jerk of the pace's scale on its way back", check=POSITIVE
+        64.0,
+        unit="1/s³",
+        doc="the largest jerk of the pace's scale on its way back",
+        check=POSITIVE,
     )
     position_gain: float = setting(
         10.0,
