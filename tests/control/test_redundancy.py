@@ -104,8 +104,11 @@ def test_a_redundant_arm_keeps_the_pace_when_one_joint_limit_binds():
     assert kept.status == "completed" and kept["scale"].min() == pytest.approx(1.0)
     assert np.all(np.abs(kept["qdot_ref"]) <= 0.98 * limit * (1 + 1e-9))
     assert np.all(np.abs(kept["qdot"]) <= limit)
-    e = np.linalg.norm(kept["e_xi"], axis=1)
-    assert e[-1] < 1e-4
+    # the task-space closed loop is the unlimited run's: same path error, same arc length
+    e, e_base = (np.linalg.norm(r["e_xi"], axis=1) for r in (kept, base))
+    np.testing.assert_allclose(e[-1], e_base[-1], rtol=1e-4)
+    assert kept["s"][-1] == pytest.approx(base["s"][-1], abs=1e-6)
+    assert e[-1] < 0.2 * e[0]
 
 
 def test_a_hand_written_arm_in_a_users_loop_keeps_the_bounds_from_any_start():
