@@ -159,8 +159,9 @@ class PathFollower:
         self._busy = threading.Lock()
         self._neutral = robot.neutral()
         self.limits, self._limiter = limiter_for(robot, limits)
+        self._redundancy = None
         if self._limiter is not None and self._limiter.redundancy and robot.nv > 3:
-            self.kinematic.redundancy = BoundedRedundancy(self._limiter)
+            self._redundancy = BoundedRedundancy(self._limiter)
 
     # -- readable state --------------------------------------------------------------------------
 
@@ -411,14 +412,20 @@ class PathFollower:
                 return (k, *self.dynamic(q, v, k.qdot_ref, k.qddot_ref, a))
 
             x = pin.difference(self.robot.model, self._neutral, q)
-            scale, kin, u, a_dot, binding, unit = self._limiter.scale(at, alpha_max, x)
+            # a continuous integrator (α a state) needs a smooth right-hand side: the QP's
+            # active-set changes and the bisection are not (LSODA stalls), so there the limits
+            # are kept by the time scale alone
+            stepped = alpha is None
+            self.kinematic.redundancy = self._redundancy if stepped else None
+            scale, kin, u, a_dot, binding, unit = self._limiter.scale(at, alpha_max, x, stepped)
             if alpha is not None and alpha != scale:  # a continuous run, α lagging its target
                 alpha_dot = (scale - alpha) / self._limiter.settle
-                kin, u, a_dot = at(alpha)
+                kin = self.kinematic.evaluate(q, v, s, (s_d, alpha * v_d, alpha**2 * a_d), alpha)
                 if unit is not None:  # q̈_ref gains α̇ ∂q̇_ref/∂α = α̇ q̇_ref(1)
                     kin.qddot_ref = kin.qddot_ref + alpha_dot * unit
-                    u, a_dot = self.dynamic(q, v, kin.qdot_ref, kin.qddot_ref, a)
-                u = self._limiter.clip(kin, u, x)
+                self._limiter.clip(kin, x, v)
+                u, a_dot = self.dynamic(q, v, kin.qdot_ref, kin.qddot_ref, a)
+                u = self._limiter.clip_effort(u)
                 scale = alpha
         if not math.isfinite(kin.sdot + sum(u.tolist()) + sum(a_dot.tolist())):
             raise PathctlError(

@@ -16,12 +16,12 @@ redundancy moves joints away from their limits without disturbing the guidance p
 curvature: ż = -k_limits ∇²H q̇. Joints without limits (continuous) contribute nothing.
 
 The gradient grows without bound at a limit, and so would the null-space velocity (a run once
-commanded 1e14 N·m that way). It is therefore saturated smoothly at g_max = 100 / w (about the
-gradient 5 % of the range from a limit):
+commanded 1e14 N·m that way). It is therefore saturated smoothly at g_max = 10⁴ / w (about the
+gradient 0.5 % of the range from a limit):
 
     g = ∂H_i/∂q_i,   g_s = g / sqrt(1 + (g / g_max)²),   ∂g_s/∂q_i = ∂²H_i/∂q_i² (1 + (g / g_max)²)^(-3/2),
 
-so |z_i| <= 100 k_limits / w. Beyond a limit (which the barrier should prevent) q is held just
+so |z_i| <= 10⁴ k_limits / w. Beyond a limit (which the barrier should prevent) q is held just
 inside it, at a distance 10⁻³ w, so the term stays finite and pushes back.
 """
 
@@ -32,7 +32,7 @@ import numpy as np
 from pathctl.paths import FloatArray
 
 #: The barrier's gradient saturates at this over the joint's range w (1/rad or 1/m).
-SATURATION = 100.0
+SATURATION = 1e4
 
 
 class LimitBarrier:

@@ -204,6 +204,7 @@ class Limiter:
         evaluate: Callable[[float], tuple[Any, FloatArray, FloatArray]],
         alpha_max: float = 1.0,
         x: FloatArray | None = None,
+        bisect: bool = True,
     ) -> Scaled:
         """The largest α in [0, ``alpha_max``] within the limits; ``evaluate(α)`` gives
         (kinematic output, u, â̇) of the cascade at that time scale.
@@ -237,7 +238,7 @@ class Limiter:
         kin, u, a_dot = evaluate(alpha)
         if self._worst(kin, u, lo, hi)[0] <= TOL:
             return Scaled(alpha, kin, u, a_dot, binding, unit)
-        if self._worst(kin0, u0, lo, hi)[0] <= TOL:  # α = 0 is within: bisect on [0, α]
+        if bisect and self._worst(kin0, u0, lo, hi)[0] <= TOL:  # α = 0 is within: bisect
             good, bad, best = 0.0, alpha, (kin0, u0, a0)
             for _ in range(BISECTIONS):
                 mid = 0.5 * (good + bad)
@@ -250,10 +251,26 @@ class Limiter:
         clipped = self._clipped(alpha, kin, u, a_dot, lo, hi, binding if feasible else "saturated")
         return clipped._replace(unit=unit)
 
-    def clip(self, kin: Any, u: FloatArray, x: FloatArray | None) -> FloatArray:
-        """The command at a given α clipped to the bounds at x (q̇_ref, q̈_ref in place; u
-        returned): continuous in the state, for an integrator whose α lags the target."""
-        return self._clip(kin, u, *self.bounds(x))
+    def clip(self, kin: Any, x: FloatArray, qdot: FloatArray) -> None:
+        """The references at a given α clipped to the bounds at x, in place, consistently: a
+        joint whose q̇_ref is held at a bound gets the bound's rate as q̈_ref (else the arm,
+        tracking q̈_ref, would run past the bound). Continuous in the state, for an integrator
+        whose α lags the target; the torque is then computed from the clipped references and
+        clipped by :meth:`clip_effort`."""
+        nv = len(self.limits.names)
+        lo, hi, lo_dot, hi_dot = self.velocity_bounds(x, qdot)
+        qd, qdd = kin.qdot_ref, kin.qddot_ref
+        above, below = qd > hi, qd < lo
+        qdd = np.where(
+            above, np.minimum(qdd, hi_dot), np.where(below, np.maximum(qdd, lo_dot), qdd)
+        )
+        kin.qdot_ref = np.clip(qd, lo, hi)
+        kin.qddot_ref = np.clip(qdd, self._lo[nv : 2 * nv], self._hi[nv : 2 * nv])
+
+    def clip_effort(self, u: FloatArray) -> FloatArray:
+        """u clipped to the effort limits."""
+        nv = len(self.limits.names)
+        return np.clip(u, self._lo[2 * nv :], self._hi[2 * nv :])
 
     def _clip(self, kin: Any, u: FloatArray, lo: FloatArray, hi: FloatArray) -> FloatArray:
         nv = len(self.limits.names)

@@ -256,15 +256,15 @@ def test_barrier_gradient_and_curvature_by_finite_differences():
     for i in (0, 2):
         e = np.eye(3)[i] * h
         g = (barrier.cost(x + e) - barrier.cost(x - e)) / (2 * h)  # ∂H/∂q, then saturated
-        assert grad[i] == pytest.approx(g / np.sqrt(1 + (g * w[i] / 100) ** 2), rel=1e-6)
+        assert grad[i] == pytest.approx(g / np.sqrt(1 + (g * w[i] / 1e4) ** 2), rel=1e-6)
         assert curv[i] == pytest.approx(
             (barrier.gradient(x + e)[0][i] - barrier.gradient(x - e)[0][i]) / (2 * h), rel=1e-5
         )
     assert grad[1] == 0.0 and curv[1] == 0.0
     assert barrier.cost(np.array([0.5, 0.0, 0.25])) == pytest.approx(2.0)  # 1 per limited joint
-    # bounded at the limits (it once drove a 7-joint arm to 1e14 N·m): |g| < 100 / w
+    # bounded at the limits (it once drove a 7-joint arm to 1e14 N·m): |g| < 10⁴ / w
     edge = barrier.gradient(np.array([2.0 - 1e-9, 0.0, 1e-9]))[0]
-    assert abs(edge[0]) < 100 / 3 and abs(edge[2]) < 100 / 0.5 and abs(edge[0]) > 90 / 3
+    assert abs(edge[0]) < 1e4 / 3 and abs(edge[2]) < 1e4 / 0.5 and abs(edge[0]) > 9e3 / 3
 
 
 # -- pace against path, sampled rate -----------------------------------------------------------

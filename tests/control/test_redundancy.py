@@ -90,14 +90,15 @@ def test_an_infeasible_task_gives_the_closest_velocity_and_its_shortfall():
 
 
 def test_a_redundant_arm_keeps_the_pace_when_one_joint_limit_binds():
-    """panda-helix with joint 6's velocity limit at half its peak: without the QP the pace
-    halves; with it the null space absorbs the bound, the pace stays nominal and the limit is
-    kept."""
-    base = Scenario.load("panda-helix", ["simulation.duration=4"]).run()
+    """panda-helix (the digital controller, stepped at 1 kHz) with joint 6's velocity limit at
+    half its peak: without the QP the pace halves; with it the null space absorbs the bound, the
+    pace stays nominal and the limit is kept."""
+    run = ["simulation.duration=4", "nonideal.enabled=true"]
+    base = Scenario.load("panda-helix", run).run()
     peak = np.abs(base["qdot"]).max(axis=0)
     limit = 3 * peak
     limit[5] = 0.5 * peak[5]
-    over = [f"limits.velocity={limit.tolist()}", "simulation.duration=4"]
+    over = [f"limits.velocity={limit.tolist()}", *run]
     slowed = Scenario.load("panda-helix", [*over, "limits.redundancy=false"]).run()
     kept = Scenario.load("panda-helix", over).run()
     assert slowed["scale"].min() < 0.6
@@ -106,8 +107,8 @@ def test_a_redundant_arm_keeps_the_pace_when_one_joint_limit_binds():
     assert np.all(np.abs(kept["qdot"]) <= limit)
     # the task-space closed loop is the unlimited run's: same path error, same arc length
     e, e_base = (np.linalg.norm(r["e_xi"], axis=1) for r in (kept, base))
-    np.testing.assert_allclose(e[-1], e_base[-1], rtol=1e-4)
-    assert kept["s"][-1] == pytest.approx(base["s"][-1], abs=1e-6)
+    np.testing.assert_allclose(e[-1], e_base[-1], rtol=2e-3)
+    assert kept["s"][-1] == pytest.approx(base["s"][-1], abs=1e-4)
     assert e[-1] < 0.2 * e[0]
 
 
