@@ -124,21 +124,26 @@ def step_rows(n: int) -> list[dict]:
 
 
 def limit_rows(n: int) -> list[dict]:
-    """The step with the arm's limits ignored, kept but not binding, and binding (a velocity
-    limit at 30 % of the step's nominal |q̇_ref|, so every call scales)."""
+    """The step with the arm's limits ignored, kept but not binding, binding (a velocity limit
+    at 30 % of the step's nominal |q̇_ref|, so every call scales), and one joint bound (its limit
+    at 50 % of its |q̇_ref|, the others' at 3x: a redundant arm's QP absorbs it)."""
     from pathctl.robot.limits import LimitsConfig
 
     rows = []
     for label, name in (("RTR, helix", "default"), ("panda, helix (redundant)", "panda-helix")):
         times = {}
-        for mode in ("off", "on", "binding"):
+        for mode in ("off", "on", "binding", "one"):
             built = Scenario.load(name, ["limits.enabled=false"] if mode == "off" else []).build()
             follower, robot = built.follower, built.robot
             q, v = follower.q0, np.full(robot.nv, 0.05)
-            if mode == "binding":
+            if mode in ("binding", "one"):
                 follower.reset(q, v)
                 nominal = np.abs(follower.step(0.0, q, v).qdot_ref)
                 limit = np.maximum(0.3 * nominal, 1e-6).tolist()
+                if mode == "one":
+                    one = 3.0 * nominal + 1e-6
+                    one[int(np.argmax(nominal))] *= 0.5 / 3.0
+                    limit = one.tolist()
                 follower = type(follower)(
                     robot,
                     built.curve,
@@ -344,16 +349,19 @@ def markdown(machine: str, steps, frames, runs, cli, others, limits) -> tuple[st
         "",
         "**The step with the arm's limits** (`[limits]`): ignored, kept but not binding (the",
         "default), and binding at every call (a velocity limit at 30 % of the nominal |q̇_ref|: the",
-        "cascade is evaluated four times to find the time scale):",
+        "cascade is evaluated four times to find the time scale, more when it bisects), and one",
+        "joint bound (its limit at half its |q̇_ref|: the redundant arm's QP keeps the pace, the",
+        "RTR's pace yields):",
         "",
-        "| case | limits off | on, not binding | ratio | binding | ratio |",
-        "| --- | --- | --- | --- | --- | --- |",
+        "| case | limits off | on, not binding | ratio | binding | ratio | one joint bound | ratio |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
     for r in limits:
         out.append(
             f"| {r['item']} | {r['off_us']:.1f} µs | {r['on_us']:.1f} µs |"
             f" {r['on_us'] / r['off_us']:.2f}x | {r['binding_us']:.1f} µs |"
-            f" {r['binding_us'] / r['off_us']:.2f}x |"
+            f" {r['binding_us'] / r['off_us']:.2f}x | {r['one_us']:.1f} µs |"
+            f" {r['one_us'] / r['off_us']:.2f}x |"
         )
     out += [
         "",

@@ -423,8 +423,11 @@ class PathFollower:
                 kin = self.kinematic.evaluate(q, v, s, (s_d, alpha * v_d, alpha**2 * a_d), alpha)
                 if unit is not None:  # q̈_ref gains α̇ ∂q̇_ref/∂α = α̇ q̇_ref(1)
                     kin.qddot_ref = kin.qddot_ref + alpha_dot * unit
-                self._limiter.clip(kin, x, v)
+                # u from the references before the clip keeps the task's direction while α
+                # catches up (clipping first distorted a pose task: |e_o| at 6 s 4x larger); the
+                # clipped references are what a velocity-level interface gets
                 u, a_dot = self.dynamic(q, v, kin.qdot_ref, kin.qddot_ref, a)
+                self._limiter.clip(kin, x, v)
                 u = self._limiter.clip_effort(u)
                 scale = alpha
         if not math.isfinite(kin.sdot + sum(u.tolist()) + sum(a_dot.tolist())):

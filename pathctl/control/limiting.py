@@ -255,8 +255,7 @@ class Limiter:
         """The references at a given α clipped to the bounds at x, in place, consistently: a
         joint whose q̇_ref is held at a bound gets the bound's rate as q̈_ref (else the arm,
         tracking q̈_ref, would run past the bound). Continuous in the state, for an integrator
-        whose α lags the target; the torque is then computed from the clipped references and
-        clipped by :meth:`clip_effort`."""
+        whose α lags the target; the torque is clipped by :meth:`clip_effort`."""
         nv = len(self.limits.names)
         lo, hi, lo_dot, hi_dot = self.velocity_bounds(x, qdot)
         qd, qdd = kin.qdot_ref, kin.qddot_ref
