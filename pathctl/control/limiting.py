@@ -169,6 +169,17 @@ class Limiter:
             )
         return lo, hi
 
+    def velocity_within(self, x: FloatArray, qd: FloatArray) -> bool:
+        """Whether q̇_ref = ``qd`` is within the velocity part of :meth:`bounds` at x (on floats:
+        the redundancy's fast path, nothing binds most of the time)."""
+        k = self.position_gain
+        for i, (v, xi) in enumerate(zip(qd.tolist(), x.tolist(), strict=True)):
+            if abs(v) > self._v[i] or (
+                k and (v > k * (self._up[i] - xi) or v < -k * (xi - self._down[i]))
+            ):
+                return False
+        return True
+
     def velocity_bounds(
         self, x: FloatArray, qdot: FloatArray
     ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:

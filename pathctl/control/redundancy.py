@@ -59,6 +59,9 @@ ACTIVE_TOL = 1e-9
 class VelocityBounds(Protocol):
     """Joint velocity bounds at a joint state, and their time derivatives along q̇."""
 
+    def velocity_within(self, x: FloatArray, qd: FloatArray) -> bool:
+        """Whether the joint velocity qd (nv) is within the bounds at x (a fast check)."""
+
     def velocity_bounds(
         self, x: FloatArray, qdot: FloatArray
     ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
@@ -88,9 +91,9 @@ class BoundedRedundancy:
         shortfall 0, (q̇_n, q̈_n, 0) when they are within already, or the closest within the
         bounds and its shortfall when no q̇_ref keeps the task (1 when the redundancy is
         exhausted: see the module's docstring)."""
-        lo, hi, lo_dot, hi_dot = self.bounds.velocity_bounds(x, qdot)
-        if np.all(qd <= hi) and np.all(qd >= lo):
+        if self.bounds.velocity_within(x, qd):
             return qd, qdd, 0.0
+        lo, hi, lo_dot, hi_dot = self.bounds.velocity_bounds(x, qdot)
         n = qd.size
         if J.shape[0] >= n or np.any(lo > hi):
             return qd, qdd, 0.0

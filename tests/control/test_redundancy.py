@@ -22,6 +22,10 @@ class Box:
     def __init__(self, n: int, v: float, k: float = 0.0) -> None:
         self.n, self.v, self.k = n, v, k
 
+    def velocity_within(self, x, qd):
+        lo, hi, _, _ = self.velocity_bounds(x, np.zeros(self.n))
+        return bool(np.all(qd <= hi) and np.all(qd >= lo))
+
     def velocity_bounds(self, x, qdot):
         hi = np.full(self.n, self.v)
         hi_dot = np.zeros(self.n)
