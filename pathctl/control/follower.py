@@ -47,10 +47,11 @@ from pathctl.control.kinematic import (
     KinematicOutput,
 )
 from pathctl.control.limiting import limiter_for
-from pathctl.control.pace import ConstantConfig, ConstantPace, Pace, time_off_path
+from pathctl.control.pace import ConstantConfig, ConstantPace, Pace
 from pathctl.control.redundancy import BoundedRedundancy
 from pathctl.control.start import (
     FollowerConfig,
+    check_run_on_path,
     check_start_limits,
     check_start_margin,
     frame_span,
@@ -493,18 +494,7 @@ class PathFollower:
         """Refuse a run of ``duration`` s (from the last reset) whose pace takes s_d off an open
         path, saying when and what to do instead; call after :meth:`reset`."""
         self._require_reset()
-        path = self.path
-        t_off = time_off_path(self._pace, path.s_min, path.s_max, duration)
-        if t_off is None:
-            return
-        end = "end" if self._pace(t_off)[0] > path.s_max else "start"
-        bound = path.s_max if end == "end" else path.s_min
-        raise InvalidParameterError(
-            f"the pace takes s_d past the path's {end} (s = {bound:.4g} m) at t = {t_off:.4g} s of"
-            f' the {duration:g} s run; use a pace that stops there (a "trapezoid" or'
-            f' "toppra" pace with length <= {abs(bound - self._s_start):.4g} m), or a duration of at'
-            f" most {t_off:.4g} s"
-        )
+        check_run_on_path(self._pace, self.path, self._s_start, duration)
 
     def _start_s(self, p: FloatArray) -> float:
         return start_arc_length(self.path, p, self.start, self.window)

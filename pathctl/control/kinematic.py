@@ -140,9 +140,7 @@ class KinematicController:
         self.k_limits = float(config.k_limits)
         self._barrier = LimitBarrier(*robot.position_bounds()) if self.k_limits > 0 else None
         self._neutral = robot.neutral()
-        #: keeps a redundant arm's q̇_ref within joint velocity bounds, the task kept (None: off;
-        #: a :class:`~pathctl.control.PathFollower` with limits sets it)
-        self.redundancy: BoundedRedundancy | None = None
+        self.redundancy: BoundedRedundancy | None = None  #: set by a follower with limits
         self._shortfall = 0.0
         self.mu0 = float(config.mu0)
         self.lambda_max = float(config.lambda_max)
@@ -268,23 +266,9 @@ class KinematicController:
             R_tool = None
             qdot_ref, qddot_ref, mu, lam2 = self._joint_level(q, qdot, J, Jdot, v, v_dot)
         out = KinematicOutput(
-            qdot_ref,
-            qddot_ref,
-            p,
-            pdot,
-            sdot,
-            mu,
-            math.sqrt(lam2),
-            s,
-            s_d,
-            d,
-            fv,
-            rho,
-            self.formulation,
-            e_o,
-            R_tool,
-            omega,
-        )
+            qdot_ref, qddot_ref, p, pdot, sdot, mu, math.sqrt(lam2), s, s_d, d, fv, rho,
+            self.formulation, e_o, R_tool, omega,
+        )  # fmt: skip
         out.shortfall = self._shortfall
         return out
 

@@ -23,7 +23,7 @@ from pathctl.config import (
     either,
     setting,
 )
-from pathctl.control.pace import Pace
+from pathctl.control.pace import Pace, time_off_path
 from pathctl.control.path_state import PathState
 from pathctl.exceptions import InvalidParameterError, ProjectionError
 from pathctl.paths import Curve, FloatArray
@@ -159,3 +159,19 @@ def check_start_margin(frame: Any, p: FloatArray, formulation: str, margin_start
             f"the start is at the orthogonal singularity: margin {state.margin:.3g} <"
             f" {margin_start:g} (<dT/ds, p - r> = {state.delta:.6g}).{hint}"
         )
+
+
+def check_run_on_path(pace: Pace, path: Curve, s_start: float, duration: float) -> None:
+    """Refuse a run of ``duration`` s whose pace (already moved to start at ``s_start``) takes s_d
+    off an open path, saying when and what to do instead."""
+    t_off = time_off_path(pace, path.s_min, path.s_max, duration)
+    if t_off is None:
+        return
+    end = "end" if pace(t_off)[0] > path.s_max else "start"
+    bound = path.s_max if end == "end" else path.s_min
+    raise InvalidParameterError(
+        f"the pace takes s_d past the path's {end} (s = {bound:.4g} m) at t = {t_off:.4g} s of"
+        f' the {duration:g} s run; use a pace that stops there (a "trapezoid" or'
+        f' "toppra" pace with length <= {abs(bound - s_start):.4g} m), or a duration of at'
+        f" most {t_off:.4g} s"
+    )
