@@ -168,33 +168,49 @@ def plot_errors(runs, path: Path, *, zoom_from: float | None = None) -> Path:
     return save(fig, path)
 
 
-def plot_controls(runs, path: Path) -> Path:
-    """Figs. 8, 14 and 16: control forces u_i over time, one panel per joint, with the effort
-    limits (dashed) where the forces come within half of them."""
+def _per_joint(runs, path: Path, key: str, kind: str, unit, title: str) -> Path:
+    """``key`` (t x nv) per joint over time, one panel each, with the arm's ``kind`` limits
+    (dashed) where the data come within half of them; ``unit(joint_unit)`` names the unit."""
     runs = _runs(runs)
     first = next(iter(runs.values()))
-    n = first["u"].shape[1]
+    n = first[key].shape[1]
     joints = first.meta.get("joint_names") or [f"q{i + 1}" for i in range(n)]
     fig, axes = plt.subplots(n, 1, figsize=(10, 2.1 * n + 0.6), sharex=True, squeeze=False)
     for k, (label, res) in enumerate(runs.items()):
         for i in range(n):
             axes[i, 0].plot(
-                res["t"], res["u"][:, i], color=f"C{k}", lw=1.2, label=f"{k + 1} – {label}"
+                res["t"], res[key][:, i], color=f"C{k}", lw=1.2, label=f"{k + 1} – {label}"
             )
     units = first.meta.get("joint_units") or ["rad"] * n
-    effort = (first.meta.get("limits") or {}).get("effort") or [None] * n
+    limit = (first.meta.get("limits") or {}).get(kind) or [None] * n
     for i in range(n):
-        force = "N" if units[i] == "m" else "N·m"
-        peak = max(float(np.abs(res["u"][:, i]).max()) for res in runs.values())
-        if effort[i] is not None and peak > 0.5 * effort[i]:  # a limit near the data: drawn
-            for bound in (-effort[i], effort[i]):
+        peak = max(float(np.abs(res[key][:, i]).max()) for res in runs.values())
+        if limit[i] is not None and peak > 0.5 * limit[i]:  # a limit near the data: drawn
+            for bound in (-limit[i], limit[i]):
                 axes[i, 0].axhline(bound, color="tab:red", ls="--", lw=0.9)
-        axes[i, 0].set_ylabel(f"u{i + 1} ({joints[i]}) [{force}]", fontsize=8)
+        axes[i, 0].set_ylabel(f"{key} {i + 1} ({joints[i]}) [{unit(units[i])}]", fontsize=8)
         axes[i, 0].grid(alpha=0.3)
-    axes[0, 0].set_title("control torques [N·m] and forces [N]")
+    axes[0, 0].set_title(title)
     axes[0, 0].legend(fontsize=8)
     axes[-1, 0].set_xlabel("t [s]")
     return save(fig, path)
+
+
+def plot_controls(runs, path: Path) -> Path:
+    """Figs. 8, 14 and 16: control forces u_i over time, one panel per joint, with the effort
+    limits (dashed) where the forces come within half of them."""
+    force = {"m": "N"}.get
+    return _per_joint(
+        runs, path, "u", "effort", lambda u: force(u, "N·m"), "control torques [N·m] and forces [N]"
+    )
+
+
+def plot_velocities(runs, path: Path) -> Path:
+    """Joint velocities q̇_i over time, one panel per joint, with the velocity limits (dashed)
+    where they come within half of them: what the limits' time scaling keeps."""
+    return _per_joint(
+        runs, path, "qdot", "velocity", lambda u: f"{u}/s", "joint velocities [rad/s] and [m/s]"
+    )
 
 
 def plot_singularity(runs, path: Path) -> Path:
@@ -307,6 +323,7 @@ def plot_run(results, out: Path) -> list[Path]:
         plot_errors(runs, out / "errors.png"),
         plot_convergence(runs, out / "convergence.png"),
         plot_controls(runs, out / "controls.png"),
+        plot_velocities(runs, out / "velocities.png"),
         plot_singularity(runs, out / "singularity.png"),
         plot_joints(results, out / "joints.png"),
         plot_path(results, out / "path.png"),

@@ -390,7 +390,7 @@ def test_plots_of_a_run(tmp_path):
 
     res = Scenario.load("default", ["simulation.duration=1.0"]).run()
     files = {p.name for p in plot_run(res, tmp_path)}
-    assert {"convergence.png", "joints.png", "path.png", "errors.png"} <= files
+    assert {"convergence.png", "joints.png", "path.png", "errors.png", "velocities.png"} <= files
     assert all((tmp_path / f).stat().st_size > 5_000 for f in files)
 
 
