@@ -10,7 +10,9 @@ path over the run. :func:`run` simulates what it built.
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import dataclass
+from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -29,6 +31,7 @@ from pathctl.exceptions import InvalidParameterError
 from pathctl.frames import FRAMES, Frame
 from pathctl.paths import PATHS, Curve, FloatArray, Placement
 from pathctl.robot import Robot, RobotConfig, load_robot
+from pathctl.robot.collision import CollisionConfig, Collisions
 from pathctl.robot.limits import LimitsConfig
 from pathctl.sim import PLANTS, IntegratorConfig, NonIdeal, Results, RunConfig, simulate
 
@@ -67,6 +70,21 @@ def make_curve(scenario: Scenario) -> Curve:
     c = scenario["path"]
     kind = PATHS[c["type"]]
     return of(c, Placement).place(kind.build(of(c, kind.config)))
+
+
+def cache_folder() -> Path:
+    """Where pathctl keeps what it computes once per robot (the collision pairs that never
+    touch): ``$XDG_CACHE_HOME/pathctl``, by default ``~/.cache/pathctl``."""
+    base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
+    return Path(base) / "pathctl"
+
+
+def make_collisions(scenario: Scenario, robot: Robot) -> Collisions | None:
+    """The ``[collisions]`` checks with the scenario's ``[[obstacles]]``, or None when off."""
+    config = of(scenario["collisions"], CollisionConfig)
+    if not config.enabled:
+        return None
+    return Collisions(robot, scenario["obstacles"], config, cache=cache_folder())
 
 
 def _kind(registry: Any, section: dict[str, Any]) -> Any:
@@ -120,6 +138,7 @@ def build(scenario: Scenario) -> Built:
     frame = make_frame(kind.name, curve, s0=s0, span=span, **frame_cfg.as_dict())
     kind, law_cfg = _kind(DYNAMICS, scenario["control"])
     dynamic, a0 = kind.build(law_cfg, robot, q0)
+    collisions = make_collisions(scenario, robot)
     follower = PathFollower(
         robot,
         curve,
@@ -129,6 +148,7 @@ def build(scenario: Scenario) -> Built:
         q0=q0,
         a0=a0,
         limits=of(scenario["limits"], LimitsConfig),
+        collisions=collisions,
         **{**follow.replace(start=s0).as_dict(), "window": list(window)},
         **of(scenario["control"], KinematicConfig).as_dict(),
     )
@@ -144,7 +164,7 @@ def build(scenario: Scenario) -> Built:
             except InvalidParameterError as exc:
                 raise InvalidParameterError(f"[plant] {exc}") from None
     if of(sim, Switches).check_reach:
-        check_reach(robot, curve, q0, pace, run_cfg.duration, follower.kinematic)
+        check_reach(robot, curve, q0, pace, run_cfg.duration, follower.kinematic, collisions)
     return Built(robot, curve, frame, follower, qdot0, s0, a0, run_cfg, integrator, pace_report)
 
 
@@ -155,11 +175,15 @@ def check_reach(
     pace: Any,
     duration: float,
     kinematic: Any = None,
+    collisions: Collisions | None = None,
 ) -> None:
     """Every point r(s_d) of the run, sampled every 2 cm or closer, is within the reach of the
     guidance point inside the joint limits (:func:`pathctl.robot.reach.reach`: IK continued along
     the path plus random restarts), with the tool at its held rotation S(s) R_rel when
-    ``kinematic`` is a pose task's controller; otherwise refuse with the true gap."""
+    ``kinematic`` is a pose task's controller; otherwise refuse with the true gap. With
+    ``collisions`` (and its ``check_path``), the configurations found are checked for contact
+    too: a path that makes the arm touch itself or an obstacle is refused with the arc length,
+    the two bodies and the depth."""
     from pathctl.robot.reach import reach
 
     lo, hi = pace.span(duration)
@@ -184,6 +208,16 @@ def check_reach(
                 else ""
             )
         )
+    if collisions is not None and collisions.config.check_path:
+        hit = collisions.first_contact(found.q)
+        if hit is not None:
+            k, contact = hit
+            raise InvalidParameterError(
+                f"the path makes {robot.name} touch: at s = {s[k]:.4g} m {contact.pair} overlap"
+                f" by {-contact.distance * 1000:.3g} mm (the arm's configuration there found by"
+                " inverse kinematics along the path); move the path or the obstacle, or skip"
+                " this check with [collisions] check_path = false"
+            )
 
 
 def nonideal(scenario: Scenario) -> NonIdeal | None:
@@ -192,10 +226,24 @@ def nonideal(scenario: Scenario) -> NonIdeal | None:
     return of(c, NonIdeal) if c["enabled"] else None
 
 
-def make_plant(scenario: Scenario, robot: Robot, mass_factor: float = 1.0) -> Any:
-    """The [plant] section's plant for ``robot``, checked against the [nonideal] rate."""
+def make_plant(
+    scenario: Scenario, robot: Robot, mass_factor: float = 1.0, collisions: Collisions | None = None
+) -> Any:
+    """The [plant] section's plant for ``robot``, checked against the [nonideal] rate. A plant
+    that simulates contact (MuJoCo's) gets the scenario's obstacles and the arm's collision
+    geometry (``collisions``, else built here when there are obstacles), checks on or off."""
     kind, config = _kind(PLANTS, scenario["plant"])
-    return kind.build(config, robot, mass_factor, 1.0 / float(scenario["nonideal"]["rate"]))
+    period = 1.0 / float(scenario["nonideal"]["rate"])
+    if kind.name != "mujoco":
+        return kind.build(config, robot, mass_factor, period)
+    if collisions is None and scenario["obstacles"]:
+        collisions = Collisions(
+            robot,
+            scenario["obstacles"],
+            of(scenario["collisions"], CollisionConfig),
+            cache_folder(),
+        )
+    return kind.build(config, robot, mass_factor, period, collisions)
 
 
 def run(scenario: Scenario, progress: bool = False) -> Results:
@@ -217,5 +265,5 @@ def run(scenario: Scenario, progress: bool = False) -> Results:
     from pathctl.sim import simulate_sampled
 
     effects = effects or NonIdeal(rate=float(scenario["nonideal"]["rate"]))
-    plant = make_plant(scenario, built.robot, effects.mass_factor)
+    plant = make_plant(scenario, built.robot, effects.mass_factor, built.follower.collisions)
     return simulate_sampled(built.follower, effects, plant=plant, **start, **built.run.as_dict())

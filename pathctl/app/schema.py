@@ -22,7 +22,9 @@ from pathctl.files import file_name
 from pathctl.frames import FRAMES
 from pathctl.paths import PATHS, Placement
 from pathctl.robot import RobotConfig
+from pathctl.robot.collision import CollisionConfig
 from pathctl.robot.limits import LimitsConfig
+from pathctl.robot.obstacles import obstacles_from
 from pathctl.sim import PLANTS, IntegratorConfig, NonIdeal, RunConfig
 
 
@@ -151,6 +153,7 @@ SECTIONS: dict[str, Section] = {
         Section("initial", (Part(StartPosture), _FOLLOWER_START)),
         Section("nonideal", (Part(Switches, ("enabled",)), Part(NonIdeal), _FOLLOWER_GUARD)),
         Section("limits", (Part(LimitsConfig),)),
+        Section("collisions", (Part(CollisionConfig),)),
         Section("plant", (), PLANTS),
         Section(
             "simulation",
@@ -165,6 +168,9 @@ SECTIONS: dict[str, Section] = {
 }
 #: The top-level keys of a scenario.
 TOP_LEVEL = ("name", "description", "extends")
+#: The scenario's lists of tables (``[[obstacles]]``): each entry an
+#: :class:`~pathctl.robot.obstacles.Obstacle`.
+LISTS = ("obstacles",)
 
 #: Keys renamed in this release, (section, old) -> (section, new): read with a warning.
 RENAMED: dict[tuple[str, str], tuple[str, str]] = {
@@ -207,16 +213,19 @@ def complete(cfg: Mapping[str, Any]) -> dict[str, Any]:
     cfg = renamed({k: dict(v) if isinstance(v, dict) else v for k, v in cfg.items()})
     out: dict[str, Any] = {}
     for key, value in cfg.items():
-        if key in TOP_LEVEL:
+        if key in LISTS:
+            out[key] = [o.as_dict() for o in obstacles_from(value)]
+        elif key in TOP_LEVEL:
             if not (isinstance(value, str) and value):
                 raise InvalidParameterError(f"{key} = {value!r} is not a non-empty text")
             out[key] = file_name(value, key) if key == "name" else value
         elif key not in SECTIONS:
-            raise UnknownNameError("scenario section", key, [*TOP_LEVEL, *SECTIONS])
+            raise UnknownNameError("scenario section", key, [*TOP_LEVEL, *LISTS, *SECTIONS])
         elif not isinstance(value, dict):
             raise InvalidParameterError(f"scenario section [{key}] must be a table")
     for name, section in SECTIONS.items():
         out[name] = section.complete(cfg.get(name, {}))
+    out.setdefault("obstacles", [])
     return out
 
 

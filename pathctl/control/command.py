@@ -82,3 +82,16 @@ def checked_vector(x: ArrayLike, size: int, name: str) -> FloatArray:
     if not math.isfinite(sum(arr.tolist())):
         raise InvalidParameterError(f"{name} must be finite, got {arr.tolist()}")
     return arr
+
+
+def checked_params(a: ArrayLike | None, n: int, name: str) -> FloatArray:
+    """``a`` as n finite parameter estimates (zeros when None), or a one-line refusal."""
+    if a is None:
+        return np.zeros(n)
+    arr = np.asarray(a, dtype=float).reshape(-1)
+    if arr.shape != (n,) or not np.isfinite(arr).all():
+        raise InvalidParameterError(
+            f"{name} must hold {n} finite estimates (one per unknown parameter), got"
+            f" {np.asarray(a).tolist()}"
+        )
+    return arr

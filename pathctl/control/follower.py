@@ -15,9 +15,8 @@ owns the plant: pathctl's simulators, another physics engine, or a real arm.
 - :meth:`PathFollower.rates` is the same evaluation at a given (s, â) without touching the states:
   the right-hand side for a continuous-time integrator, which integrates ṡ and d â/dt itself.
 
-Torque-controlled arms take ``Command.u`` (N·m or N); velocity-controlled arms (a joint-velocity
-interface, as UR's speed commands) take ``Command.qdot_ref``, the output of eq. (41), whose closed
-loop ė_ξ = -K_k e_ξ needs only that the arm's joint velocity follow it.
+Torque-controlled arms take ``Command.u`` (N·m or N); velocity-controlled ones ``Command.qdot_ref``
+(eq. 41), whose loop ė_ξ = -K_k e_ξ needs only that the arm's joint velocity follow it.
 
 A singularity guard (``guard_margin`` > ``guard_stop`` >= 0) slows the pace's clock by
 φ = smoothstep((margin - guard_stop) / (guard_margin - guard_stop)) ∈ [0, 1] as the margin to the
@@ -35,10 +34,9 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike
 
-from pathctl.config import (
-    split_settings,
-)
-from pathctl.control.command import Command, checked_vector, finite_time, smoothstep
+from pathctl.config import split_settings
+from pathctl.control.avoidance import damper_rows
+from pathctl.control.command import Command, checked_params, checked_vector, finite_time, smoothstep
 from pathctl.control.dynamic import DYNAMICS, DynamicController
 from pathctl.control.kinematic import (
     HOLD_INITIAL,
@@ -52,6 +50,7 @@ from pathctl.control.redundancy import BoundedRedundancy
 from pathctl.control.start import (
     FollowerConfig,
     check_run_on_path,
+    check_start_clear,
     check_start_limits,
     check_start_margin,
     frame_span,
@@ -87,6 +86,8 @@ class PathFollower:
         limits: the arm's limits kept by the loop (:mod:`pathctl.control.limiting`): a
             :class:`~pathctl.robot.limits.LimitsConfig` (default: the URDF's, on), explicit
             :class:`~pathctl.robot.limits.JointLimits`, or None to ignore them.
+        collisions: a :class:`~pathctl.robot.collision.Collisions` whose margin the loop keeps
+            (with the limits: the damper's rows join them) and whose start is checked; or None.
         **settings: the settings of :class:`FollowerConfig` (start, window, margin_start,
             mu_start, horizon, guard_margin, guard_stop), of :class:`KinematicConfig`
             (formulation, Kk, q_rest, k_null, k_limits, mu0, lambda_max, tool_rotation, Ko, ks),
@@ -106,6 +107,7 @@ class PathFollower:
         q0: ArrayLike | None = None,
         a0: ArrayLike | None = None,
         limits: LimitsConfig | JointLimits | None = _DEFAULT_LIMITS,
+        collisions: Any = None,
         **settings: Any,
     ) -> None:
         if not isinstance(path, Curve):
@@ -160,6 +162,7 @@ class PathFollower:
         self._busy = threading.Lock()
         self._neutral = robot.neutral()
         self.limits, self._limiter = limiter_for(robot, limits)
+        self.collisions = collisions
         self._redundancy = None
         if self._limiter is not None and self._limiter.redundancy and robot.nv > 3:
             self._redundancy = BoundedRedundancy(self._limiter)
@@ -262,6 +265,7 @@ class PathFollower:
         v = np.zeros(robot.nv) if v is None else checked_vector(v, robot.nv, "v")
         t = finite_time(t)
         check_start_limits(robot, q)
+        check_start_clear(self.collisions, q)
         mu = robot.manipulability(q)
         if mu < self.mu_start:
             raise InvalidParameterError(
@@ -418,6 +422,9 @@ class PathFollower:
             # are kept by the time scale alone
             stepped = alpha is None
             self.kinematic.redundancy = self._redundancy if stepped else None
+            self._limiter.rows = rows = damper_rows(self.collisions, q)
+            if self._redundancy is not None:
+                self._redundancy.rows = None if rows is None else (rows.G, rows.h, rows.rate)
             scale, kin, u, a_dot, binding, unit = self._limiter.scale(at, alpha_max, x, stepped)
             if alpha is not None and alpha != scale:  # a continuous run, α lagging its target
                 alpha_dot = (scale - alpha) / self._limiter.settle
@@ -479,16 +486,7 @@ class PathFollower:
             raise PathctlError("the PathFollower has not been reset: call reset(q) before stepping")
 
     def _params(self, a: ArrayLike | None, name: str) -> FloatArray:
-        n = self.dynamic.n_params
-        if a is None:
-            return np.zeros(n)
-        arr = np.asarray(a, dtype=float).reshape(-1)
-        if arr.shape != (n,) or not np.isfinite(arr).all():
-            raise InvalidParameterError(
-                f"{name} must hold {n} finite estimates (one per unknown parameter), got"
-                f" {np.asarray(a).tolist()}"
-            )
-        return arr
+        return checked_params(a, self.dynamic.n_params, name)
 
     def check_run(self, duration: float) -> None:
         """Refuse a run of ``duration`` s (from the last reset) whose pace takes s_d off an open

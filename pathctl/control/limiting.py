@@ -56,8 +56,16 @@ class Scaled(NamedTuple):
     unit: FloatArray | None = None  #: q̇_ref per unit of α (its derivative in α)
 
 
-def _outputs(kin: Any, u: FloatArray) -> FloatArray:
-    return np.concatenate([kin.qdot_ref, kin.qddot_ref, u])
+class Rows(NamedTuple):
+    """Linear bounds G q̇_ref <= h on the joint velocity besides the box ones (the collision
+    damper's, :meth:`pathctl.robot.collision.Collisions.damper`), with a name for each row and
+    the speed (m/s) that their excess is measured against."""
+
+    G: FloatArray
+    h: FloatArray
+    names: list[str]
+    scale: float
+    rate: FloatArray  #: ḣ = rate @ q̇ (the rows' time derivative along the joint velocity)
 
 
 def _largest_feasible(
@@ -124,6 +132,12 @@ class Limiter:
             x.tolist() for x in (limits.velocity, limits.acceleration, limits.effort)
         )
         self._up, self._down = limits.upper.tolist(), limits.lower.tolist()
+        self.rows: Rows | None = None  #: the evaluation's extra rows, set by the follower
+
+    def _outputs(self, kin: Any, u: FloatArray) -> FloatArray:
+        """(q̇_ref, q̈_ref, u, G q̇_ref): what the bounds of :meth:`bounds` apply to."""
+        y = np.concatenate([kin.qdot_ref, kin.qddot_ref, u])
+        return y if self.rows is None else np.concatenate([y, self.rows.G @ kin.qdot_ref])
 
     def recovery_profile(self) -> Recovery:
         """A fresh :class:`Recovery` with this limiter's bounds on α's rates."""
@@ -147,16 +161,22 @@ class Limiter:
                 and (qd > k * (self._up[i] - xs[i]) or qd < -k * (xs[i] - self._down[i]))
             ):
                 return False
-        return True
+        rows = self.rows
+        return rows is None or bool(np.all(rows.G @ kin.qdot_ref <= rows.h + TOL * rows.scale))
 
     def bounds(self, x: FloatArray | None) -> tuple[FloatArray, FloatArray]:
         """Lower and upper bounds of (q̇_ref, q̈_ref, u) at the joint positions x (nv; None: no
         position limit): the velocity limits, tightened near a position limit to the velocity
-        damper k (q_hi − x) >= q̇ >= −k (x − q_lo), which brings a joint to rest at its limit."""
+        damper k (q_hi − x) >= q̇ >= −k (x − q_lo), which brings a joint to rest at its limit;
+        then the bounds (−∞, h] of the :attr:`rows`, when set."""
+        lo, hi = self._lo, self._hi
+        if self.rows is not None:
+            lo = np.concatenate([lo, np.full(len(self.rows.h), -np.inf)])
+            hi = np.concatenate([hi, self.rows.h])
         if x is None or self.position_gain <= 0:
-            return self._lo, self._hi
+            return lo, hi
         nv = len(self.limits.names)
-        lo, hi = self._lo.copy(), self._hi.copy()
+        lo, hi = lo.copy(), hi.copy()
         k = self.position_gain
         with np.errstate(invalid="ignore"):
             hi[:nv] = np.minimum(
@@ -196,11 +216,15 @@ class Limiter:
 
     def _worst(self, kin: Any, u: FloatArray, lo: FloatArray, hi: FloatArray) -> tuple[float, str]:
         """The largest excess over a bound, relative to the limit (<= 0: within), and which."""
-        y = _outputs(kin, u)
+        y = self._outputs(kin, u)
         scale = np.where(np.isfinite(self._hi), np.maximum(self._hi, 1e-12), 1.0)
+        if self.rows is not None:
+            scale = np.concatenate([scale, np.full(len(self.rows.h), self.rows.scale)])
         excess = np.maximum(y - hi, lo - y) / scale
         i = int(np.argmax(excess))
         nv = len(self.limits.names)
+        if i >= 3 * nv and self.rows is not None:
+            return float(excess[i]), f"collision {self.rows.names[i - 3 * nv]}"
         if kin.shortfall > SHORTFALL_TOL and kin.shortfall > excess[i]:
             return float(
                 kin.shortfall
@@ -240,7 +264,7 @@ class Limiter:
         kin0, u0, a0 = evaluate(0.0)
         half = 0.5 * alpha_max
         kinh, uh, _ = evaluate(half)
-        y0, yh, y1 = _outputs(kin0, u0), _outputs(kinh, uh), _outputs(kin1, u1)
+        y0, yh, y1 = self._outputs(kin0, u0), self._outputs(kinh, uh), self._outputs(kin1, u1)
         # y(α) = c0 + c1 α + c2 α² through (0, y0), (α_max/2, yh), (α_max, y1)
         c0 = y0
         c2 = 2.0 * (y1 - 2.0 * yh + y0) / alpha_max**2
@@ -259,6 +283,9 @@ class Limiter:
                 else:
                     bad = mid
             return Scaled(good, *best, binding, unit)
+        worst0, binding0 = self._worst(kin0, u0, lo, hi)
+        if binding0.startswith("collision"):  # the margin cannot be kept on the path: stop
+            return Scaled(0.0, kin0, self._clip(kin0, u0, lo, hi), a0, binding0, unit)
         clipped = self._clipped(alpha, kin, u, a_dot, lo, hi, binding if feasible else "saturated")
         return clipped._replace(unit=unit)
 
@@ -286,7 +313,7 @@ class Limiter:
         nv = len(self.limits.names)
         kin.qdot_ref = np.clip(kin.qdot_ref, lo[:nv], hi[:nv])
         kin.qddot_ref = np.clip(kin.qddot_ref, lo[nv : 2 * nv], hi[nv : 2 * nv])
-        return np.clip(u, lo[2 * nv :], hi[2 * nv :])
+        return np.clip(u, lo[2 * nv : 3 * nv], hi[2 * nv : 3 * nv])
 
     def _clipped(
         self,

@@ -71,12 +71,16 @@ class VelocityBounds(Protocol):
 
 class BoundedRedundancy:
     """Projects a redundant arm's q̇_n (and its rate) onto the joint velocity bounds of
-    ``bounds`` with the task velocity J q̇_n kept (see the module's docstring)."""
+    ``bounds`` and the linear rows G q̇ <= h of :attr:`rows` (the collision damper of
+    :meth:`pathctl.robot.collision.Collisions.damper`, set per evaluation), with the task velocity
+    J q̇_n kept (see the module's docstring)."""
 
     def __init__(self, bounds: VelocityBounds, solver: str = SOLVER) -> None:
         self.bounds = bounds
         self.solver = solver
         self.solves = 0  #: QPs solved (the nominal was outside the bounds)
+        #: (G, h, ḣ per unit q̇ as a matrix H: ḣ = H q̇), or None: no rows
+        self.rows: tuple[FloatArray, FloatArray, FloatArray] | None = None
 
     def project(
         self,
@@ -91,14 +95,16 @@ class BoundedRedundancy:
         shortfall 0, (q̇_n, q̈_n, 0) when they are within already, or the closest within the
         bounds and its shortfall when no q̇_ref keeps the task (1 when the redundancy is
         exhausted: see the module's docstring)."""
-        if self.bounds.velocity_within(x, qd):
+        G, h, H = self.rows if self.rows is not None else (None, None, None)
+        rows_ok = G is None or bool(np.all(G @ qd <= h + ACTIVE_TOL))
+        if rows_ok and self.bounds.velocity_within(x, qd):
             return qd, qdd, 0.0
         lo, hi, lo_dot, hi_dot = self.bounds.velocity_bounds(x, qdot)
-        n = qd.size
-        if J.shape[0] >= n or np.any(lo > hi):
+        n, m = qd.size, J.shape[0]
+        if m >= n or np.any(lo > hi):
             return qd, qdd, 0.0
         self.solves += 1
-        problem = Problem(np.eye(n), -qd, None, None, J, J @ qd, lo, hi)
+        problem = Problem(np.eye(n), -qd, G, h, J, J @ qd, lo, hi)
         solution = solve_problem(problem, solver=self.solver)
         if not solution.found or solution.x is None:
             return self._closest(J, qd, qdd, lo, hi)
@@ -106,39 +112,63 @@ class BoundedRedundancy:
         at_hi = y >= hi - ACTIVE_TOL
         at_lo = (y <= lo + ACTIVE_TOL) & ~at_hi
         held = at_hi | at_lo
-        free = ~held
-        if free.sum() < J.shape[0]:
+        active = np.zeros(0, dtype=bool) if G is None else G @ y >= h - ACTIVE_TOL
+        # the constraints held with equality besides the task: joints at a bound, damper rows
+        B = np.vstack([np.eye(n)[held], G[active]]) if G is not None else np.eye(n)[held]
+        if len(B) + m > n:
             return y, qdd, 0.0
-        b = np.where(at_hi, hi, lo)[held]
-        b_dot = np.where(at_hi, hi_dot, lo_dot)[held]
-        JF, JA, JFd, JAd = J[:, free], J[:, held], Jdot[:, free], Jdot[:, held]
-        A = JF @ JF.T
-        spread = np.linalg.eigvalsh(A)[0] / np.linalg.eigvalsh(J @ J.T)[0]
-        if not spread >= CONDITION**2:  # the free joints barely span the task: exhausted
+        b = np.concatenate([np.where(at_hi, hi, lo)[held], h[active] if G is not None else []])
+        b_dot = np.concatenate(
+            [np.where(at_hi, hi_dot, lo_dot)[held], H[active] @ qdot if G is not None else []]
+        )
+        # the task's room in the null space of B: J N Jᵀ against J Jᵀ (J_F J_Fᵀ for bounds alone)
+        N = np.eye(n) - np.linalg.pinv(B) @ B if len(B) else np.eye(n)
+        spread = np.linalg.eigvalsh(J @ N @ J.T)[0] / np.linalg.eigvalsh(J @ J.T)[0]
+        if not spread >= CONDITION**2:  # the free directions barely span the task: exhausted
             return y, qdd, 1.0
-        Ainv = np.linalg.inv(A)
-        JFp = JF.T @ Ainv
-        d = qd[held] - b
-        d_dot = qdd[held] - b_dot
-        A_dot = JFd @ JF.T + JF @ JFd.T
-        JFp_dot = (JFd.T - JFp @ A_dot) @ Ainv
-        out, out_dot = np.empty(n), np.empty(n)
-        out[held], out_dot[held] = b, b_dot
-        out[free] = qd[free] + JFp @ (JA @ d)
-        out_dot[free] = qdd[free] + JFp_dot @ (JA @ d) + JFp @ (JAd @ d + JA @ d_dot)
+        out, out_dot = self._closed_form(J, Jdot, B, b, b_dot, qd, qdd)
         if np.any(out > hi + 1e-7 * (1 + np.abs(hi))) or np.any(out < lo - 1e-7 * (1 + np.abs(lo))):
             return y, qdd, 0.0  # the solver's active set was off: its solution, the nominal rate
         return out, out_dot, 0.0
 
+    @staticmethod
+    def _closed_form(
+        J: FloatArray,
+        Jdot: FloatArray,
+        B: FloatArray,
+        b: FloatArray,
+        b_dot: FloatArray,
+        qd: FloatArray,
+        qdd: FloatArray,
+    ) -> tuple[FloatArray, FloatArray]:
+        """The QP's solution at its active set and its rate: the least change of q̇_n that meets
+        C y = c, C = [J; B], c = [J q̇_n; b], is y = q̇_n − Cᵀ K r with K = (C Cᵀ)⁻¹ and r = C q̇_n − c;
+        its derivative, with Ċ = [J̇; 0] (B's rows are constant for joint bounds; a damper row's
+        direction is taken as constant over the step), is
+        ẏ = q̈_n − Ċᵀ K r − Cᵀ K̇ r − Cᵀ K ṙ, K̇ = −K (Ċ Cᵀ + C Ċᵀ) K, ṙ = Ċ q̇_n + C q̈_n − ċ."""
+        m = J.shape[0]
+        C = np.vstack([J, B])
+        Cd = np.vstack([Jdot, np.zeros_like(B)])
+        r = np.concatenate([np.zeros(m), B @ qd - b])
+        r_dot = np.concatenate([np.zeros(m), B @ qdd - b_dot])
+        K = np.linalg.inv(C @ C.T)
+        K_dot = -K @ (Cd @ C.T + C @ Cd.T) @ K
+        Kr = K @ r
+        y = qd - C.T @ Kr
+        y_dot = qdd - Cd.T @ Kr - C.T @ (K_dot @ r) - C.T @ (K @ r_dot)
+        return y, y_dot
+
     def _closest(
         self, J: FloatArray, qd: FloatArray, qdd: FloatArray, lo: FloatArray, hi: FloatArray
     ) -> tuple[FloatArray, FloatArray, float]:
-        """The joint velocity within [lo, hi] closest to delivering J q̇_n, and its shortfall;
-        the rate is the nominal one clipped (the limiter does not keep a command with a
-        shortfall: it is only what a continuous run's lagging scale meets on the way)."""
+        """The joint velocity within [lo, hi] (and the damper rows) closest to delivering J q̇_n,
+        and its shortfall; the rate is the nominal one clipped (the limiter does not keep a
+        command with a shortfall: it is only what a continuous run's lagging scale meets on the
+        way)."""
         n = qd.size
+        G, h = (self.rows[0], self.rows[1]) if self.rows is not None else (None, None)
         P = J.T @ J + EPSILON * np.eye(n)
-        solution = solve_problem(Problem(P, -P @ qd, None, None, None, None, lo, hi), self.solver)
+        solution = solve_problem(Problem(P, -P @ qd, G, h, None, None, lo, hi), self.solver)
         y = np.clip(qd, lo, hi) if not solution.found or solution.x is None else solution.x
         task = float(np.linalg.norm(J @ qd))
         gap = float(np.linalg.norm(J @ (y - qd)))

@@ -97,6 +97,18 @@ def check_start_limits(robot: Robot, q: FloatArray) -> None:
         )
 
 
+def check_start_clear(collisions: Any, q: FloatArray) -> None:
+    """Refuse a start configuration in contact (with itself or an obstacle), naming the pair and
+    the depth (m); ``collisions`` a :class:`~pathctl.robot.collision.Collisions` or None."""
+    hit = None if collisions is None else collisions.first_contact(q[None, :])
+    if hit is not None:
+        _, contact = hit
+        raise InvalidParameterError(
+            f"the arm starts in contact: {contact.pair} overlap by {-contact.distance:.3g} m at"
+            f" q0 = {np.round(q, 4).tolist()}; start from a configuration clear of it"
+        )
+
+
 def start_arc_length(
     curve: Curve, p: FloatArray, rule: str | float, window: tuple[float, float]
 ) -> float:

@@ -4,6 +4,7 @@ build on these and on :class:`~pathctl.control.PathFollower`, so no simulator re
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -95,6 +96,12 @@ class RunConfig(Config):
         doc="the most instants a record holds (the recording rate halves past it)",
         check=Number(1, integer=True),
     )
+    collisions: str = setting(
+        "flag",
+        doc='"flag": report contact (the arm with itself or an obstacle) in the summary; "stop":'
+        " end the run there",
+        check=Choice(JOINT_LIMIT_MODES),
+    )
 
     def record_times(self) -> tuple[FloatArray, int]:
         """The instants (s) a continuous run records at and the factor by which they are thinned
@@ -146,6 +153,20 @@ def check_joint_limits(
         )
 
 
+def check_contact(follower: PathFollower, t: float, q: FloatArray, mode: str) -> None:
+    """With ``mode = "stop"``, stop the run when a pair of the follower's
+    :class:`~pathctl.robot.collision.Collisions` touches at q (a signed distance under 0)."""
+    collisions = follower.collisions
+    if mode != "stop" or collisions is None or not collisions.near(q):
+        return
+    hit = collisions.closest(q)
+    if hit is not None and hit.distance < 0.0:
+        raise SimulationStop(
+            f"at t = {t:.6g} s {hit.pair} touch, {-hit.distance * 1000:.3g} mm deep"
+            ' (collisions = "stop"); move the path or the obstacle'
+        )
+
+
 def check_command(cmd: Command, margin_stop: float, mu_stop: float) -> None:
     """:func:`check_limits` on a command."""
     check_limits(cmd.t, cmd.margin, cmd.kinematic.manipulability, margin_stop, mu_stop)
@@ -163,6 +184,9 @@ def record(follower: PathFollower, q: FloatArray, v: FloatArray, cmd: Command) -
     )
     V += follower.dynamic.lyapunov(cmd.a_hat)
     pose = {}
+    if follower.collisions is not None:
+        d = follower.collisions.distances(q)
+        pose = {"distances": d, "clearance": float(d.min()) if len(d) else math.inf}
     if cmd.e_o is not None:
         V += 0.5 * float(cmd.e_o @ cmd.e_o)
         pose = {"e_o": cmd.e_o, "R_tool": kin.R_tool, "omega": kin.omega}
@@ -220,6 +244,7 @@ def run_info(follower: PathFollower, meta: dict | None, **fields) -> dict:
         formulation=follower.formulation,
         limits=None if follower.limits is None else follower.limits.as_dict(),
         limits_kept=follower.limiting,
+        collisions=None if follower.collisions is None else follower.collisions.metadata(),
         controller_friction=_friction_model(follower),
     )
     info.update(follower.dynamic.metadata())

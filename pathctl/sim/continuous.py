@@ -35,6 +35,7 @@ from pathctl.sim.base import (
     RunConfig,
     RunInterrupted,
     SimulationStop,
+    check_contact,
     check_joint_limits,
     check_limits,
     record,
@@ -175,13 +176,15 @@ def simulate(
     max_wall: float | None = RunConfig.max_wall,
     max_rate: float = IntegratorConfig.max_rate,
     max_records: int = RunConfig.max_records,
+    collisions: str = RunConfig.collisions,
 ) -> Results:
     """Reset ``follower`` at (q0, q̇0, s0, â0) (each defaulting to the follower's own start) and
     integrate it on a Pinocchio plant over ``duration`` seconds, recording at ``output_rate`` Hz.
 
     The run stops early, keeping its record, when the singularity margin falls under
     ``margin_stop``, the manipulability under ``mu_stop``, or the closed loop fails; with
-    ``joint_limits = "stop"`` also when q leaves the joint limits (else they are flagged).
+    ``joint_limits = "stop"`` also when q leaves the joint limits, and with ``collisions =
+    "stop"`` when the arm touches itself or an obstacle (else they are flagged).
 
     Stiffness guard: when an explicit method (DOP853, RK45) spends more than ``stiff_rate``
     right-hand sides per simulated second over three stretches of 0.1 s in a row, the run goes on
@@ -197,7 +200,7 @@ def simulate(
     when it would hold more).
     """
     run = RunConfig(
-        duration, output_rate, margin_stop, mu_stop, joint_limits, max_wall, max_records
+        duration, output_rate, margin_stop, mu_stop, joint_limits, max_wall, max_records, collisions
     )
     IntegratorConfig(rtol, atol, method, max_step, stiff_rate, max_rate)
     IntegratorConfig(rtol, atol, method, max_step, stiff_rate, max_rate)
@@ -229,6 +232,7 @@ def simulate(
     seams = _Seams(follower.path.breakpoints, 2 * follower.robot.nv, reach=atol)
     try:
         check_joint_limits(follower, 0.0, rec0["q"], joint_limits, rec0["qdot"], rec0["u"])
+        check_contact(follower, 0.0, rec0["q"], collisions)
         while solver.status == "running":
             t_prev = solver.t
             if max_wall is not None and time.perf_counter() - wall > max_wall:
@@ -264,6 +268,7 @@ def simulate(
                 check_joint_limits(
                     follower, rec["t"], rec["q"], joint_limits, rec["qdot"], rec["u"]
                 )
+                check_contact(follower, rec["t"], rec["q"], collisions)
             loop.check_limits(solver.t, solver.y, margin_stop, mu_stop)
             if restart is not None:  # on the far side of a breakpoint: the method starts afresh
                 nfev += solver.nfev

@@ -8,10 +8,12 @@ controller's rate, u applied as generalised forces (``qfrc_applied``) held over 
 
 The URDF is turned into an ``mujoco.MjSpec`` with these rules:
 
-- geometry is dropped (``<visual>`` and ``<collision>``): the plant needs inertias and joints only,
-  and MuJoCo can neither open ``package://`` meshes nor read every mesh format; without geoms there
-  are no contacts either (pathctl's arms move in free space). Playback draws the robot from
-  Pinocchio's visual model, as for any run;
+- the URDF's geometry is dropped (MuJoCo can neither open ``package://`` meshes nor read every mesh
+  format). Given ``collisions`` (a :class:`~pathctl.robot.collision.Collisions`), the geometry
+  pathctl checks is added instead, with contact on: each link's convex piece on its body, each
+  obstacle on the world body; links touch the obstacles, and the links touch each other in the
+  pairs of interest alone (explicit contact pairs). Geoms add no mass (density 0). Without it
+  there are no geoms and no contacts. Playback draws the robot from Pinocchio's visual model;
 - joints are matched by name, never by order; joints the robot locked (panda's fingers) become fixed
   joints, their child moved to the locked position; continuous joints are MuJoCo hinges whose angle
   maps to Pinocchio's (cos, sin);
@@ -200,6 +202,63 @@ def _per_joint(value: Any, names: list[str], what: str) -> list[float] | None:
     return arr.tolist()
 
 
+def _mj_body(spec: mujoco.MjSpec, robot: Robot, joint: int) -> Any:
+    """The MuJoCo body that moves with Pinocchio's joint ``joint`` (the world for 0): the body of
+    the joint's child link (fixed links were fused into it)."""
+    if joint == 0:
+        return spec.worldbody
+    names = {b.name for b in spec.bodies}
+    for frame in robot.model.frames:
+        if frame.parentJoint == joint and frame.type == pin.FrameType.BODY and frame.name in names:
+            return spec.body(frame.name)
+    raise RobotModelError(f"MuJoCo's model has no body for joint {robot.model.names[joint]!r}")
+
+
+def _add_geom(spec: mujoco.MjSpec, body: Any, name: str, shape: Any, placement: pin.SE3) -> Any:
+    """A MuJoCo geom for a coal shape at ``placement`` in ``body``'s frame."""
+    import coal
+
+    geom = body.add_geom()
+    geom.name = name
+    geom.pos = np.array(placement.translation)
+    geom.quat = pin.Quaternion(placement.rotation).coeffs()[[3, 0, 1, 2]]
+    geom.density = 0.0
+    if isinstance(shape, coal.Box):
+        geom.type, geom.size = mujoco.mjtGeom.mjGEOM_BOX, np.array(shape.halfSide)
+    elif isinstance(shape, coal.Sphere):
+        geom.type, geom.size = mujoco.mjtGeom.mjGEOM_SPHERE, np.array([shape.radius, 0, 0])
+    elif isinstance(shape, coal.Cylinder):
+        geom.type = mujoco.mjtGeom.mjGEOM_CYLINDER
+        geom.size = np.array([shape.radius, shape.halfLength, 0])
+    elif isinstance(shape, coal.Capsule):
+        geom.type = mujoco.mjtGeom.mjGEOM_CAPSULE
+        geom.size = np.array([shape.radius, shape.halfLength, 0])
+    else:  # a convex hull: its vertices (MuJoCo collides with their hull too)
+        mesh = spec.add_mesh()
+        mesh.name = f"{name}_mesh"
+        mesh.uservert = np.asarray(shape.points(), dtype=float).ravel().tolist()
+        geom.type, geom.meshname = mujoco.mjtGeom.mjGEOM_MESH, mesh.name
+    return geom
+
+
+def add_geometry(spec: mujoco.MjSpec, robot: Robot, collisions: Any) -> None:
+    """The geometry of ``collisions`` added to the spec with contact on (see the module's
+    docstring): links (contype 1, conaffinity 2) touch obstacles (2, 1) but not each other except
+    in the pairs of interest, which are explicit pairs."""
+    names = []
+    for i, g in enumerate(collisions.model.geometryObjects):
+        obstacle = i >= collisions.n_links
+        body = spec.worldbody if obstacle else _mj_body(spec, robot, g.parentJoint)
+        name = f"pathctl/{g.name}"
+        geom = _add_geom(spec, body, name, g.geometry, g.placement)
+        geom.contype, geom.conaffinity = (2, 1) if obstacle else (1, 2)
+        names.append(name)
+    for a, b in collisions.pairs:
+        if b < collisions.n_links:
+            pair = spec.add_pair()
+            pair.geomname1, pair.geomname2 = names[a], names[b]
+
+
 class MujocoPlant:
     """The arm on MuJoCo (see the module docstring); a :class:`~pathctl.sim.Plant`.
 
@@ -214,6 +273,7 @@ class MujocoPlant:
         *,
         mass_factor: float = 1.0,
         config: MujocoPlantConfig | None = None,
+        collisions: Any = None,
         **settings: Any,
     ) -> None:
         if config is None:
@@ -231,7 +291,10 @@ class MujocoPlant:
         spec.option.timestep = float(timestep)
         spec.option.integrator = INTEGRATORS[integrator]
         spec.option.gravity = np.array(robot.model.gravity.linear)
-        spec.option.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONTACT
+        if collisions is None:
+            spec.option.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONTACT
+        else:
+            add_geometry(spec, robot, collisions)
         self.report = self._bound_inertia(spec, min_mass, min_inertia)
         if mass_factor != 1.0:
             for body in spec.bodies[1:]:
@@ -304,6 +367,14 @@ class MujocoPlant:
             if abs(mass - lo_m) <= 1e-12 * lo_m or np.any(np.abs(inertia - lo_i) <= 1e-12 * lo_i):
                 out[m.body(b).name] = {"mass": mass, "inertia": inertia.tolist()}
         return out
+
+    def contact_force(self) -> float:
+        """The largest normal force among MuJoCo's contacts now (N; 0 without contact)."""
+        force, largest = np.zeros(6), 0.0
+        for i in range(self.data.ncon):
+            mujoco.mj_contactForce(self.model, self.data, i, force)
+            largest = max(largest, abs(float(force[0])))
+        return largest
 
     # -- conversions -----------------------------------------------------------------------------
 

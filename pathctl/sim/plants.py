@@ -111,9 +111,15 @@ def _pinocchio(
 
 
 @PLANTS.register("mujoco", "the same URDF on MuJoCo, an independent engine", MujocoPlantConfig)
-def _mujoco(c: MujocoPlantConfig, robot: Robot, mass_factor: float, period: float | None) -> Plant:
+def _mujoco(
+    c: MujocoPlantConfig,
+    robot: Robot,
+    mass_factor: float,
+    period: float | None,
+    collisions: Any = None,
+) -> Plant:
     from pathctl.sim.mujoco_plant import MujocoPlant
 
     if period is not None:
         c.check_period(period)
-    return MujocoPlant(robot, mass_factor=mass_factor, config=c)
+    return MujocoPlant(robot, mass_factor=mass_factor, config=c, collisions=collisions)

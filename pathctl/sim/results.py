@@ -48,6 +48,9 @@ SIGNALS: dict[str, tuple[str, str]] = {
     "e_o": ("rad", "pose task: orientation error log(R R_dᵀ), world axes"),
     "R_tool": ("-", "pose task: the guidance frame's rotation (3 x 3)"),
     "omega": ("rad/s", "pose task: the guidance frame's angular velocity, world axes"),
+    "distances": ("m", "signed distance of each pair of interest (meta: collisions.pairs)"),
+    "clearance": ("m", "the smallest of them (negative: a penetration's depth)"),
+    "contact_force": ("N", "the plant's largest contact force (MuJoCo), 0 without contact"),
 }
 
 
@@ -249,6 +252,7 @@ class Results:
             "min_scale": float(self["scale"].min()) if "scale" in self.arrays else 1.0,
             "method": self.meta.get("method"),
             "method_switch": self.meta.get("method_switch"),
+            **self.clearance(),
             **(
                 {
                     "final_orientation_error": float(np.linalg.norm(self["e_o"][-1])),
@@ -258,6 +262,34 @@ class Results:
                 else {}
             ),
         }
+
+    def clearance(self) -> dict[str, Any]:
+        """The smallest distance between the arm and itself or an obstacle over the run (m,
+        negative: in contact), which pair, and when; the first contact, if any; {} without
+        collision checks."""
+        if "distances" not in self.arrays or not self["distances"].size:
+            return {}
+        d = self["distances"]
+        pairs = (self.meta.get("collisions") or {}).get("pairs") or [
+            str(i) for i in range(d.shape[1])
+        ]
+        i, k = np.unravel_index(int(np.argmin(d)), d.shape)
+        out: dict[str, Any] = {
+            "min_clearance": float(d[i, k]),
+            "min_clearance_pair": pairs[k],
+            "min_clearance_t": float(self["t"][i]),
+            "min_clearance_s": float(self["s"][i]),
+            "contact": None,
+        }
+        touching = np.flatnonzero(d.min(axis=1) < 0.0)
+        if touching.size:
+            j = int(touching[0])
+            out["contact"] = {
+                "t": float(self["t"][j]),
+                "s": float(self["s"][j]),
+                "pair": pairs[int(np.argmin(d[j]))],
+            }
+        return out
 
     def format_summary(self) -> str:
         """The summary as the lines ``pathctl run`` prints."""
@@ -331,6 +363,24 @@ class Results:
                 else ""
             )
             lines.append(f"arm limits        {kept} within the limits throughout{slowed}")
+        if "min_clearance" in s:
+            where = (
+                f"{s['min_clearance_pair']} at t = {s['min_clearance_t']:.3g} s"
+                f" (s = {s['min_clearance_s']:.4g} m)"
+            )
+            contact = s["contact"]
+            margin = (self.meta.get("collisions") or {}).get("config", {}).get("margin")
+            lines.append(
+                f"clearance         CONTACT from t = {contact['t']:.3g} s ({contact['pair']}, s ="
+                f" {contact['s']:.4g} m); deepest {-s['min_clearance'] * 1000:.3g} mm, {where}"
+                if contact
+                else f"clearance         {s['min_clearance'] * 1000:.3g} mm at the least, {where}"
+                + (
+                    f"; margin {margin * 1000:.3g} mm kept"
+                    if margin is not None and s["min_clearance"] >= margin - 1e-4
+                    else ""
+                )
+            )
         unmodelled = self.unmodelled()
         if unmodelled:
             lines.append(

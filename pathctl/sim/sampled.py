@@ -30,6 +30,7 @@ from pathctl.sim.base import (
     RunInterrupted,
     SimulationStop,
     check_command,
+    check_contact,
     check_joint_limits,
     record,
     run_info,
@@ -151,11 +152,16 @@ def simulate_sampled(
     joint_limits: str = RunConfig.joint_limits,
     max_wall: float | None = RunConfig.max_wall,
     max_records: int = RunConfig.max_records,
+    collisions: str = RunConfig.collisions,
 ) -> Results:
     """A run of ``follower`` stepped at ``nonideal.rate`` Hz under ``nonideal``'s effects, on
     ``plant`` (default: Pinocchio's, scaled by ``nonideal.mass_factor``). ``joint_limits``: "flag"
-    the joints that leave their limits (in the summary) or "stop" the run there."""
-    RunConfig(duration, output_rate, margin_stop, mu_stop, joint_limits, max_wall, max_records)
+    the joints that leave their limits (in the summary) or "stop" the run there; ``collisions``
+    the same for contact. A plant that reports contact (MuJoCo's, ``contact_force``) has its
+    largest contact force recorded."""
+    RunConfig(
+        duration, output_rate, margin_stop, mu_stop, joint_limits, max_wall, max_records, collisions
+    )
     cfg = nonideal
     robot = follower.robot
     limit = cfg.limits(robot.effort_limits)
@@ -169,6 +175,7 @@ def simulate_sampled(
     check_sampling(follower, cfg.rate)
     plant.reset(*follower.reset_state)
     sensors = Sensors(follower, cfg)
+    contact_force = getattr(plant, "contact_force", None)
     T = 1.0 / cfg.rate
     n_samples = int(round(duration * cfg.rate))
     every = max(1, int(round(cfg.rate / output_rate)))
@@ -191,9 +198,12 @@ def simulate_sampled(
                 rec["u"] = applied.copy()
                 rec["guard"] = cmd.guard
                 rec["scale"] = cmd.scale
+                if contact_force is not None:
+                    rec["contact_force"] = contact_force()
                 records.append(rec, force=k == n_samples)
                 check_command(true, margin_stop, mu_stop)
                 check_joint_limits(follower, t, q, joint_limits, v, applied)
+                check_contact(follower, t, q, collisions)
             if k == n_samples:
                 break
             if max_wall is not None and time.perf_counter() - wall > max_wall:

@@ -1,0 +1,463 @@
+"""The arm's collision geometry and the things around it: distances, contacts, and their rates.
+
+:class:`Collisions` holds the robot's collision geometry from its URDF (``<collision>``; its
+``<visual>`` when there is none, said once), the :class:`~pathctl.robot.obstacles.Obstacle` s fixed in
+the world, and the *pairs of interest*: every link against every obstacle, and every two links
+except
+
+- adjacent links (one the other's parent after fixed joints are merged, or on the same joint):
+  they touch at their joint by design;
+- the pairs an SRDF disables (``<disable_collisions>``), when one is given (example-robot-data's
+  arms ship one);
+- otherwise, the pairs that never touch (or always do) over ``samples`` random configurations
+  inside the joint limits, as MoveIt's setup assistant computes them; the result is cached in a
+  JSON file keyed by the URDF's bytes, the locked joints and the sampling.
+
+Meshes are used as their convex hulls, and a link's meshes and boxes merged into one hull (a
+conservative bound: GJK on a hull costs a microsecond, on the triangles far more). Distances are
+signed (negative: the depth of a penetration, m) and come from coal's GJK/EPA through Pinocchio.
+
+For a pair at distance d with witness points p_a on body a and p_b on body b and the unit normal n
+(from a to b), the distance changes as ḋ = nᵀ (J_b(p_b) − J_a(p_a)) q̇, J_x(p) the world-frame
+velocity Jacobian of the point p fixed to x (zero for an obstacle). :meth:`Collisions.damper`
+turns each pair closer than ``influence`` into the velocity damper
+
+    ḋ >= −k (d − d_s),   k = ``gain`` (1/s), d_s = ``margin`` (m),
+
+as the rows G q̇ <= h of a linear constraint (Faverjon and Tournassoud's damper, the form of mink's
+collision avoidance limit), which the loop keeps (:mod:`pathctl.control.limiting`).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import warnings
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, NamedTuple
+
+import coal
+import numpy as np
+import pinocchio as pin
+from numpy.typing import ArrayLike
+
+from pathctl.config import POSITIVE, Config, Flag, Number, Text, setting
+from pathctl.exceptions import InvalidParameterError, RobotModelError
+from pathctl.robot.obstacles import Obstacle, convex_hull, obstacles_from
+from pathctl.robot.robot import FloatArray, Robot
+
+_WORLD = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+
+#: A pair "always" touches when it does in more than this fraction of the samples.
+ALWAYS = 0.95
+
+
+class CollisionWarning(UserWarning):
+    """Said once per robot: no ``<collision>`` geometry, the visuals stand in."""
+
+
+@dataclass(frozen=True)
+class CollisionConfig(Config):
+    """What pathctl checks and keeps about contact (see the module's docstring)."""
+
+    what = "the collision checks"
+    enabled: bool = setting(
+        True,
+        doc="check the path before the run and record the distances during it",
+        check=Flag(),
+    )
+    check_path: bool = setting(
+        True,
+        doc="refuse a path whose reach-check configurations touch (before the run)",
+        check=Flag(),
+    )
+    self_collision: bool = setting(True, doc="check the links against each other", check=Flag())
+    margin: float = setting(
+        0.02,
+        unit="m",
+        doc="the distance kept between the arm and anything else",
+        check=Number(0, 1),
+    )
+    influence: float = setting(
+        0.08,
+        unit="m",
+        doc="the velocity damper acts on pairs closer than this (> margin)",
+        check=Number(0, 10, open_lo=True),
+    )
+    gain: float = setting(
+        5.0, unit="1/s", doc="the damper: ḋ >= −gain (d − margin)", check=POSITIVE
+    )
+    avoid: bool = setting(
+        True,
+        doc="keep the margin in the loop (redundant arms move their null space, then the pace"
+        " yields)",
+        check=Flag(),
+    )
+    srdf: str | None = setting(
+        None, doc="an SRDF whose <disable_collisions> pairs are left out", check=Text()
+    )
+    samples: int = setting(
+        2000,
+        doc="random configurations that find the pairs that never touch (no SRDF)",
+        check=Number(0, 1e6, integer=True),
+    )
+
+    def validate(self) -> None:
+        """The influence distance must exceed the margin."""
+        if self.influence <= self.margin:
+            raise InvalidParameterError(
+                f"[collisions] influence = {self.influence} m must exceed margin = {self.margin} m"
+            )
+
+
+class Contact(NamedTuple):
+    """The closest pair at one configuration (:meth:`Collisions.closest`)."""
+
+    distance: float  #: signed, m (negative: penetration depth)
+    pair: str  #: "body_a – body_b"
+    point: FloatArray  #: the witness point on body a, m
+
+
+def _points(geometry: Any, placement: pin.SE3) -> FloatArray | None:
+    """The vertices of a mesh or box in the parent joint's frame (None: a round primitive)."""
+    if isinstance(geometry, coal.Box):
+        h = np.asarray(geometry.halfSide)
+        corners = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)]) * h
+    elif isinstance(geometry, coal.ConvexBase):
+        corners = np.array(geometry.points())
+    elif isinstance(geometry, coal.BVHModelBase):
+        corners = np.array(geometry.vertices())
+    else:
+        return None
+    return corners @ placement.rotation.T + placement.translation
+
+
+def _merged(model: pin.Model, geoms: pin.GeometryModel) -> pin.GeometryModel:
+    """One convex geometry per link: its meshes and boxes merged into a hull, spheres, cylinders
+    and capsules kept as they are."""
+    out = pin.GeometryModel()
+    by_link: dict[tuple[int, int], list[Any]] = {}
+    for g in geoms.geometryObjects:
+        by_link.setdefault((g.parentJoint, g.parentFrame), []).append(g)
+    for (joint, frame), items in by_link.items():
+        link = model.frames[frame].name
+        clouds = [_points(g.geometry, g.placement) for g in items]
+        hulled = [p for p in clouds if p is not None]
+        if hulled:
+            obj = pin.GeometryObject(
+                link, joint, frame, pin.SE3.Identity(), convex_hull(np.vstack(hulled))
+            )
+            out.addGeometryObject(obj)
+        for i, (g, p) in enumerate(zip(items, clouds, strict=True)):
+            if p is None:
+                name = link if not hulled and len(items) == 1 else f"{link}/{i}"
+                out.addGeometryObject(
+                    pin.GeometryObject(name, joint, frame, g.placement, g.geometry)
+                )
+    return out
+
+
+def robot_geometry(robot: Robot) -> pin.GeometryModel:
+    """The robot's collision geometry (its URDF's ``<collision>``, else ``<visual>`` with a
+    warning), one convex piece per link."""
+    if robot.urdf is None:
+        raise RobotModelError(f"{robot.name} was built without a URDF: no collision geometry")
+    from pathctl.robot.loading import default_package_dirs
+
+    dirs = robot.package_dirs or [str(d) for d in default_package_dirs(Path(robot.urdf))]
+    try:
+        full, geoms = pin.buildModelsFromUrdf(
+            str(robot.urdf), dirs, geometry_types=pin.GeometryType.COLLISION
+        )
+    except (ValueError, RuntimeError) as exc:
+        raise RobotModelError(
+            f"the collision geometry of {robot.urdf} does not load (meshes are looked up in"
+            f" {dirs}): {exc}"
+        ) from exc
+    names, values = robot.locked_joints
+    if names:
+        q = pin.neutral(full)
+        for name, value in zip(names, values, strict=True):
+            q[full.joints[full.getJointId(name)].idx_q] = value
+        _, reduced = pin.buildReducedModel(full, [geoms], [full.getJointId(n) for n in names], q)
+        geoms = reduced[0]
+    if geoms.ngeoms == 0:
+        warnings.warn(
+            f"{Path(robot.urdf).name} has no <collision> geometry: its <visual> geometry stands in",
+            CollisionWarning,
+            stacklevel=3,
+        )
+        geoms = robot.visual_model.copy()
+    return _merged(robot.model, geoms)
+
+
+def _srdf_beside(robot: Robot) -> Path | None:
+    """The SRDF that comes with the robot's URDF, if one does: ``NAME.srdf`` beside it or in a
+    sibling ``srdf`` folder (the ROS description layout), or the one example-robot-data names."""
+    if robot.urdf is None:
+        return None
+    urdf = Path(robot.urdf)
+    names = [urdf.stem]
+    try:
+        from example_robot_data.robots_loader import ROBOTS
+
+        loader = ROBOTS.get(robot.name)
+        if loader is not None and getattr(loader, "srdf_filename", ""):
+            names.insert(0, Path(loader.srdf_filename).stem)
+    except ImportError:  # pragma: no cover - a dependency
+        pass
+    for name in names:
+        for candidate in (
+            urdf.with_name(f"{name}.srdf"),
+            urdf.parent.parent / "srdf" / f"{name}.srdf",
+        ):
+            if candidate.is_file():
+                return candidate
+    return None
+
+
+class Collisions:
+    """The robot's geometry, its obstacles and the pairs of interest (see the module docstring).
+
+    Args:
+        robot: the arm.
+        obstacles: :class:`~pathctl.robot.obstacles.Obstacle` s (or tables with their fields).
+        config: a :class:`CollisionConfig` (default: its defaults).
+        cache: a folder for the never-touching pairs' cache (default: none, computed each time).
+    """
+
+    def __init__(
+        self,
+        robot: Robot,
+        obstacles: Sequence[Obstacle | dict] = (),
+        config: CollisionConfig | None = None,
+        cache: str | Path | None = None,
+    ) -> None:
+        self.robot = robot
+        self.config = config or CollisionConfig()
+        self.obstacles = obstacles_from(list(obstacles), "obstacles")
+        self.model = robot_geometry(robot)
+        self.n_links = self.model.ngeoms
+        links = [g.name for g in self.model.geometryObjects]
+        for obstacle in self.obstacles:
+            if obstacle.name in links:
+                raise InvalidParameterError(
+                    f"obstacle {obstacle.name!r}: the robot has a link of that name; rename it"
+                )
+            obj = pin.GeometryObject(obstacle.name, 0, 0, obstacle.placement, obstacle.geometry())
+            self.model.addGeometryObject(obj)
+        pairs = self._link_pairs(cache) if self.config.self_collision else []
+        for a in range(self.n_links):
+            if self.model.geometryObjects[a].parentJoint == 0:
+                continue  # the base does not move against the world
+            pairs += [(a, b) for b in range(self.n_links, self.model.ngeoms)]
+        self.model.removeAllCollisionPairs()
+        for a, b in pairs:
+            self.model.addCollisionPair(pin.CollisionPair(a, b))
+        self.pairs = pairs
+        self.names = [self.label(a, b) for a, b in pairs]
+        self.data = pin.GeometryData(self.model)
+        for request in self.data.distanceRequests:
+            request.enable_signed_distance = True
+        for request in self.data.collisionRequests:  # the gate: "closer than influence?"
+            request.security_margin = self.config.influence
+        self._kin = robot.model.createData()
+        self._key = b""
+
+    # -- which pairs -----------------------------------------------------------------------------
+
+    def label(self, a: int, b: int) -> str:
+        """The pair's name, "body_a – body_b"."""
+        geoms = self.model.geometryObjects
+        return f"{geoms[a].name} – {geoms[b].name}"
+
+    def _adjacent(self, a: int, b: int) -> bool:
+        parents = self.robot.model.parents
+        ja, jb = (self.model.geometryObjects[i].parentJoint for i in (a, b))
+        return ja == jb or parents[ja] == jb or parents[jb] == ja
+
+    def _link_pairs(self, cache: str | Path | None) -> list[tuple[int, int]]:
+        pairs = [
+            (a, b)
+            for a in range(self.n_links)
+            for b in range(a + 1, self.n_links)
+            if not self._adjacent(a, b)
+        ]
+        if not pairs:
+            return []
+        srdf = Path(self.config.srdf).expanduser() if self.config.srdf else _srdf_beside(self.robot)
+        self.srdf = srdf
+        if srdf is not None:
+            return self._srdf_pairs(pairs, srdf)
+        key = self._cache_key()
+        path = Path(cache) / f"collision-pairs-{key[:16]}.json" if cache is not None else None
+        if path is not None and path.is_file():
+            try:
+                kept = {tuple(p) for p in json.loads(path.read_text())["pairs"]}
+                return [p for p in pairs if self._names(p) in kept]
+            except (OSError, ValueError, KeyError, TypeError):
+                pass  # a damaged cache is computed again
+        out = self._sampled(pairs)
+        if path is not None:
+            from pathctl.files import write_text_atomic
+
+            try:
+                path.parent.mkdir(parents=True, exist_ok=True)
+                write_text_atomic(
+                    path, json.dumps({"key": key, "pairs": [list(self._names(p)) for p in out]})
+                )
+            except OSError:
+                pass  # a cache that cannot be written is only slower next time
+        return out
+
+    def _names(self, pair: tuple[int, int]) -> tuple[str, str]:
+        return tuple(self.model.geometryObjects[i].name for i in pair)  # type: ignore[return-value]
+
+    def _cache_key(self) -> str:
+        robot = self.robot
+        text = json.dumps(
+            [
+                robot.urdf_sha256,
+                robot.locked_joints,
+                self.config.samples,
+                [g.name for g in self.model.geometryObjects[: self.n_links]],
+            ],
+            default=str,
+        )
+        return hashlib.sha256(text.encode()).hexdigest()
+
+    def _srdf_pairs(self, pairs: list[tuple[int, int]], srdf: Path) -> list[tuple[int, int]]:
+        import xml.etree.ElementTree as ET
+
+        if not srdf.is_file():
+            raise InvalidParameterError(f"[collisions] srdf: no file at {srdf.resolve()}")
+        try:
+            root = ET.parse(srdf).getroot()
+        except ET.ParseError as exc:
+            raise InvalidParameterError(
+                f"[collisions] srdf: {srdf} is not valid XML ({exc})"
+            ) from None
+        off = {frozenset((e.get("link1"), e.get("link2"))) for e in root.iter("disable_collisions")}
+        return [p for p in pairs if frozenset(self._names(p)) not in off]
+
+    def _sampled(self, pairs: list[tuple[int, int]]) -> list[tuple[int, int]]:
+        """The pairs that touch in some but not nearly all of the random configurations."""
+        n = self.config.samples
+        if n == 0:
+            return pairs
+        geoms = self.model.copy()
+        geoms.removeAllCollisionPairs()
+        for a, b in pairs:
+            geoms.addCollisionPair(pin.CollisionPair(a, b))
+        data = pin.GeometryData(geoms)
+        model, kin = self.robot.model, self.robot.model.createData()
+        lo, hi = self.robot.position_bounds()
+        lo = np.where(np.isfinite(lo), lo, -math.pi)
+        hi = np.where(np.isfinite(hi), hi, math.pi)
+        rng = np.random.default_rng(0)
+        neutral = self.robot.neutral()
+        hits = np.zeros(len(pairs))
+        for _ in range(n):
+            q = pin.integrate(model, neutral, rng.uniform(lo, hi))
+            pin.computeCollisions(model, kin, geoms, data, q, False)
+            hits += [r.isCollision() for r in data.collisionResults]
+        pin.computeCollisions(model, kin, geoms, data, neutral, False)
+        default = [r.isCollision() for r in data.collisionResults]  # MoveIt's "Default"
+        return [
+            p for p, h, d in zip(pairs, hits, default, strict=True) if 0 < h <= ALWAYS * n and not d
+        ]
+
+    # -- queries ---------------------------------------------------------------------------------
+
+    def _update(self, q: FloatArray) -> None:
+        key = q.tobytes()
+        if key != self._key:
+            pin.computeDistances(self.robot.model, self._kin, self.model, self.data, q)
+            self._key = key
+
+    def near(self, q: ArrayLike) -> bool:
+        """Whether some pair is closer than ``influence`` at q: one pass of coal's collision test
+        with that security margin, a few µs (reading every pair's distance into Python costs
+        more than computing it)."""
+        if not self.pairs:
+            return False
+        q = np.asarray(q, dtype=float)
+        return bool(
+            pin.computeCollisions(self.robot.model, self._kin, self.model, self.data, q, True)
+        )
+
+    def distances(self, q: ArrayLike) -> FloatArray:
+        """The signed distance of each pair of :attr:`names` at q, m."""
+        if not self.pairs:
+            return np.zeros(0)
+        self._update(np.asarray(q, dtype=float))
+        return np.array([r.min_distance for r in self.data.distanceResults])
+
+    def closest(self, q: ArrayLike) -> Contact | None:
+        """The closest pair at q (None when there are no pairs)."""
+        d = self.distances(q)
+        if not len(d):
+            return None
+        k = int(np.argmin(d))
+        point = np.array(self.data.distanceResults[k].getNearestPoint1())
+        return Contact(float(d[k]), self.names[k], point)
+
+    def first_contact(self, qs: ArrayLike, clearance: float = 0.0) -> tuple[int, Contact] | None:
+        """The first of the configurations ``qs`` (k, nq) where a pair is closer than
+        ``clearance`` (m; 0: in contact), with that pair, or None."""
+        for i, q in enumerate(np.atleast_2d(np.asarray(qs, dtype=float))):
+            hit = self.closest(q)
+            if hit is not None and hit.distance < clearance:
+                return i, hit
+        return None
+
+    def damper(self, q: FloatArray) -> tuple[FloatArray, FloatArray, list[int]]:
+        """The velocity damper's rows G q̇ <= h (G: k x nv, h: k, 1/s·m and m/s) for the pairs
+        closer than ``influence``, and which pairs they are (see the module's docstring)."""
+        nv = self.robot.nv
+        if not self.near(q):
+            return np.zeros((0, nv)), np.zeros(0), []
+        d = self.distances(q)
+        c = self.config
+        close = np.flatnonzero(d < c.influence).tolist()
+        if not close:
+            return np.zeros((0, nv)), np.zeros(0), []
+        model, kin = self.robot.model, self._kin
+        pin.computeJointJacobians(model, kin, q)
+        G = np.empty((len(close), nv))
+        for row, k in enumerate(close):
+            result = self.data.distanceResults[k]
+            a, b = self.pairs[k]
+            n = np.asarray(result.normal)
+            Jb = self._point_jacobian(b, np.asarray(result.getNearestPoint2()))
+            Ja = self._point_jacobian(a, np.asarray(result.getNearestPoint1()))
+            G[row] = -(n @ (Jb - Ja))  # −ḋ per unit q̇
+        h = c.gain * (d[close] - c.margin)
+        return G, h, close
+
+    def _point_jacobian(self, geom: int, p: FloatArray) -> FloatArray:
+        """3 x nv: the velocity in world axes of the point p (world, m) fixed to the body of
+        geometry ``geom`` (zeros on the world), from the joint Jacobians computed last."""
+        joint = self.model.geometryObjects[geom].parentJoint
+        if joint == 0:
+            return np.zeros((3, self.robot.nv))
+        J = pin.getJointJacobian(self.robot.model, self._kin, joint, _WORLD)
+        offset = p - self._kin.oMi[joint].translation
+        return J[:3] - pin.skew(offset) @ J[3:]
+
+    def metadata(self) -> dict[str, Any]:
+        """What a run's results record about the checks."""
+        return {
+            "pairs": list(self.names),
+            "obstacles": [o.as_dict() for o in self.obstacles],
+            "config": self.config.as_dict(),
+        }
+
+    def __repr__(self) -> str:
+        return (
+            f"Collisions({self.robot.name!r}, links={self.n_links},"
+            f" obstacles={len(self.obstacles)}, pairs={len(self.pairs)})"
+        )
