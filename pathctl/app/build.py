@@ -183,7 +183,8 @@ def check_reach(
     ``kinematic`` is a pose task's controller; otherwise refuse with the true gap. With
     ``collisions`` (and its ``check_path``), the configurations found are checked for contact
     too: a path that makes the arm touch itself or an obstacle is refused with the arc length,
-    the two bodies and the depth."""
+    the two bodies and the depth, when the contact is on the branch continued from q0 (a random
+    restart's configuration is another branch, which the arm does not jump to)."""
     from pathctl.robot.reach import reach
 
     lo, hi = pace.span(duration)
@@ -210,6 +211,10 @@ def check_reach(
         )
     if collisions is not None and collisions.config.check_path:
         hit = collisions.first_contact(found.q)
+        if hit is not None:  # on the branch the arm is on? a random restart may have left it
+            along = reach(robot, curve(s), q0, rotations=rotations, tol=1e-6, restarts=0)
+            hit = collisions.first_contact(along.q[along.gaps < 1e-6])
+            s = s[along.gaps < 1e-6]
         if hit is not None:
             k, contact = hit
             raise InvalidParameterError(

@@ -189,7 +189,7 @@ def record(follower: PathFollower, q: FloatArray, v: FloatArray, cmd: Command) -
         pose = {"distances": d, "clearance": float(d.min()) if len(d) else math.inf}
     if cmd.e_o is not None:
         V += 0.5 * float(cmd.e_o @ cmd.e_o)
-        pose = {"e_o": cmd.e_o, "R_tool": kin.R_tool, "omega": kin.omega}
+        pose.update(e_o=cmd.e_o, R_tool=kin.R_tool, omega=kin.omega)
     return {
         "t": cmd.t,
         "q": q,

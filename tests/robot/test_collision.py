@@ -1,0 +1,308 @@
+"""Collisions: geometry, distances against closed forms and finite differences, pairs of interest,
+obstacles' errors, the path refused before the run, the margin kept during it, and MuJoCo's
+contact where pathctl's check flags it."""
+
+from __future__ import annotations
+
+import json
+import textwrap
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from pathctl.app.scenario import Scenario
+from pathctl.exceptions import InvalidParameterError, PathctlError
+from pathctl.robot import Robot
+from pathctl.robot.collision import CollisionConfig, Collisions
+from pathctl.robot.obstacles import Obstacle
+from tests.helpers import assert_bad_input, run_cli
+
+#: A hand-written arm: a vertical slide (2 cm each way), then two links in the plane, 0.4 and
+#: 0.35 m long, a 5-cm sphere on the tip; folded back (|q3| > 2.9 rad) the sphere hits the base.
+TWO_LINK = """<?xml version="1.0"?>
+<robot name="twolink">
+  <link name="base"><collision><geometry><box size="0.1 0.1 0.1"/></geometry></collision></link>
+  <link name="column">
+    <inertial><mass value="1"/><inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/>
+    </inertial>
+  </link>
+  <link name="upper">
+    <inertial><mass value="1"/><origin xyz="0.2 0 0"/>
+      <inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/></inertial>
+    <collision><origin xyz="0.25 0 0"/><geometry><box size="0.3 0.04 0.04"/></geometry></collision>
+  </link>
+  <link name="fore">
+    <inertial><mass value="1"/><origin xyz="0.15 0 0"/>
+      <inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/></inertial>
+    <collision><origin xyz="0.35 0 0"/><geometry><sphere radius="0.05"/></geometry></collision>
+  </link>
+  <link name="tip"/>
+  <joint name="slide" type="prismatic"><parent link="base"/><child link="column"/>
+    <axis xyz="0 0 1"/><limit lower="-0.02" upper="0.02" effort="100" velocity="1"/></joint>
+  <joint name="j1" type="revolute"><parent link="column"/><child link="upper"/>
+    <axis xyz="0 0 1"/><limit lower="-3" upper="3" effort="10" velocity="2"/></joint>
+  <joint name="j2" type="revolute"><parent link="upper"/><child link="fore"/>
+    <origin xyz="0.4 0 0"/><axis xyz="0 0 1"/>
+    <limit lower="-3.1" upper="3.1" effort="10" velocity="2"/></joint>
+  <joint name="tip_joint" type="fixed"><parent link="fore"/><child link="tip"/>
+    <origin xyz="0.35 0 0"/></joint>
+</robot>
+"""
+
+
+@pytest.fixture
+def two_link(tmp_path: Path) -> Robot:
+    urdf = tmp_path / "twolink.urdf"
+    urdf.write_text(TWO_LINK)
+    return Robot.from_urdf(urdf, "tip")
+
+
+def _tip(q: np.ndarray) -> np.ndarray:
+    z, a, b = q
+    return np.array(
+        [0.4 * np.cos(a) + 0.35 * np.cos(a + b), 0.4 * np.sin(a) + 0.35 * np.sin(a + b), z]
+    )
+
+
+def test_sphere_distance_and_its_rate_match_closed_form_and_finite_differences(two_link):
+    ball = Obstacle(name="ball", shape="sphere", size=0.1, position=[0.5, 0.4, 0.0])
+    col = Collisions(two_link, [ball])
+    k = col.names.index("fore – ball")
+    rng = np.random.default_rng(3)
+    for _ in range(5):
+        q = rng.uniform([-0.02, -0.5, -1.0], [0.02, 0.8, 1.0])
+        exact = np.linalg.norm(_tip(q) - np.array(ball.position)) - 0.05 - 0.1
+        d = col.distances(q)[k]
+        assert d == pytest.approx(exact, abs=1e-6)
+        if d < col.config.influence:
+            G, h, which = col.damper(q)
+            row = which.index(k)
+            v = rng.normal(size=3)
+            eps = 1e-6
+            fd = (col.distances(q + eps * v)[k] - col.distances(q - eps * v)[k]) / (2 * eps)
+            assert -G[row] @ v == pytest.approx(fd, rel=1e-5, abs=1e-8)
+            assert h[row] == pytest.approx(col.config.gain * (d - col.config.margin))
+
+
+def test_penetration_is_a_negative_depth(two_link):
+    q = np.array([0.0, 0.3, 0.4])
+    centre = _tip(q) + np.array([0.0, 0.0, 0.12])  # 12 cm above the tip's sphere: 3 cm deep
+    col = Collisions(two_link, [Obstacle(name="ball", shape="sphere", size=0.1, position=centre)])
+    hit = col.closest(q)
+    assert hit.pair == "fore – ball"
+    assert hit.distance == pytest.approx(0.12 - 0.15, abs=1e-6)
+
+
+def test_adjacent_links_are_left_out_and_sampled_pairs_are_cached(two_link, tmp_path):
+    col = Collisions(two_link, cache=tmp_path / "cache")
+    # upper–fore are adjacent; base–upper never touch (3 cm apart at the least); base–fore
+    # touch when the arm folds back
+    assert "upper – fore" not in col.names and "base – upper" not in col.names
+    assert col.names == ["base – fore"]
+    cached = list((tmp_path / "cache").glob("collision-pairs-*.json"))
+    assert len(cached) == 1
+    assert json.loads(cached[0].read_text())["pairs"] == [["base", "fore"]]
+    # the cache is read: a damaged entry list would change the pairs, a valid one keeps them
+    cached[0].write_text(json.dumps({"pairs": []}))
+    assert Collisions(two_link, cache=tmp_path / "cache").names == []
+
+
+def test_srdf_disables_its_pairs():
+    panda = Robot.load("panda")
+    col = Collisions(panda)
+    assert col.srdf is not None and col.srdf.name == "panda.srdf"
+    assert "panda_link5 – panda_link7" not in col.names  # "Default" in the SRDF
+    assert "panda_link1 – panda_link6" in col.names
+
+
+def test_visuals_stand_in_with_a_warning():
+    with pytest.warns(UserWarning, match="no <collision> geometry"):
+        col = Collisions(Robot.load("rtr"))
+    assert col.n_links > 0
+
+
+@pytest.mark.parametrize(
+    ("table", "fragment"),
+    [
+        ({"name": "t", "shape": "box", "size": [0.1, 0.2]}, "obstacle 't': size = [0.1, 0.2]"),
+        ({"name": "t", "shape": "box", "size": [0.1, -0.2, 0.1]}, "obstacle 't'"),
+        ({"name": "t", "shape": "cone", "size": 0.1}, "cone"),
+        ({"name": "t", "shape": "sphere", "size": 0.1, "position": [0, 1]}, "position"),
+        ({"name": "t", "shape": "mesh", "mesh": "/no/such/part.stl"}, "obstacle 't': no mesh file"),
+        ({"name": "t", "shape": "mesh"}, "obstacle 't': shape = 'mesh' needs mesh"),
+    ],
+)
+def test_bad_obstacles_are_one_line_errors_naming_them(table, fragment, tmp_path):
+    with pytest.raises(PathctlError) as info:
+        Collisions(Robot.load("rtr"), [table], CollisionConfig(samples=0))
+    message = str(info.value)
+    assert fragment in message and "\n" not in message
+
+
+def test_bad_obstacle_on_the_cli_exits_2(tmp_path):
+    file = tmp_path / "bad.toml"
+    file.write_text(
+        'extends = "rtr-line-bishop"\n[[obstacles]]\nname = "crate"\nshape = "box"\n'
+        "size = [0.5, 0.5]\n"
+    )
+    done = run_cli("run", str(file), "--out", str(tmp_path / "out"), cwd=tmp_path)
+    assert_bad_input(done, "crate", "size")
+
+
+# -- the shipped 7-joint scenario with a table top ------------------------------------------------
+
+
+def _panda_table(tmp_path: Path, x: float, extra: str = "") -> Scenario:
+    """panda-helix with a table top 0.3 x 0.4 x 0.02 m centred at (x, 0, 0.69): at x = -0.37 it
+    cuts the swept volume of the forearm (panda_link4, panda_link5) late in the first turn."""
+    file = tmp_path / f"table{x}.toml"
+    file.write_text(
+        textwrap.dedent(
+            f"""
+            extends = "panda-helix"
+            name = "panda-table"
+
+            [[obstacles]]
+            name = "table"
+            size = [0.3, 0.4, 0.02]
+            position = [{x}, 0.0, 0.69]
+            """
+        )
+        + textwrap.dedent(extra)
+    )
+    return Scenario.load(file)
+
+
+def test_a_table_through_the_forearm_is_refused_before_the_run(tmp_path):
+    with pytest.raises(InvalidParameterError) as info:
+        _panda_table(tmp_path, -0.37).build()
+    message = str(info.value)
+    assert "at s = 0.2" in message and "panda_link4 – table" in message and "mm" in message
+
+
+def test_the_table_moved_clear_keeps_the_margin_and_the_path(tmp_path):
+    stepped = """
+        [nonideal]
+        enabled = true
+        """
+    moved = _panda_table(tmp_path, -0.42, stepped)
+    kept = moved.run()
+    blind = _panda_table(tmp_path, -0.42, stepped + "[collisions]\navoid = false\n").run()
+    margin = CollisionConfig().margin
+    assert blind.summary()["min_clearance"] < margin - 0.01  # unavoided, it comes within 1 cm
+    s = kept.summary()
+    assert s["status"] == "completed" and s["contact"] is None
+    assert s["min_clearance"] >= margin - 2e-4
+    assert s["min_scale"] == 1.0  # the null space moved, the pace never yielded
+    e = np.linalg.norm(kept["e_xi"], axis=1)
+    t = kept["t"]
+    assert e[np.searchsorted(t, 14.0)] < 1e-4 and e.max() == pytest.approx(e[0], rel=0.2)
+    assert e[-1] < 1e-3  # while the damper holds the forearm off the table
+
+
+def test_the_continuous_run_stops_the_pace_at_the_margin(tmp_path):
+    run = _panda_table(tmp_path, -0.42, "[simulation]\nduration = 8.0\n").run()
+    s = run.summary()
+    assert s["min_clearance"] >= CollisionConfig().margin - 2e-4
+    assert s["min_scale"] < 1e-6  # the pace yields to zero rather than cutting through
+
+
+def test_collisions_stop_ends_the_run_at_the_contact(tmp_path):
+    extra = """
+        [collisions]
+        check_path = false
+        avoid = false
+
+        [simulation]
+        duration = 6.0
+        collisions = "stop"
+        """
+    run = _panda_table(tmp_path, -0.37, extra).run()
+    assert run.status == "stopped" and "panda_link4 – table touch" in run.reason
+    assert 3.5 < run["t"][-1] < 4.5
+
+
+def test_mujoco_shows_the_contact_force_where_pathctl_flags_contact(tmp_path):
+    extra = """
+        [collisions]
+        check_path = false
+        avoid = false
+
+        [plant]
+        engine = "mujoco"
+
+        [simulation]
+        duration = 5.0
+        """
+    run = _panda_table(tmp_path, -0.37, extra).run()
+    clearance, force = run["clearance"], run["contact_force"]
+    touching = clearance < 0.0
+    assert touching.sum() > 50  # pathctl flags contact (on MuJoCo's own states) ...
+    assert run.summary()["contact"]["pair"] == "panda_link4 – table"
+    assert (force[touching] > 0).mean() > 0.9  # ... and MuJoCo pushes back there
+    assert np.all(force[clearance > 0.005] == 0.0)  # and nowhere clear of the table
+    first_flag = run["t"][np.flatnonzero(touching)[0]]
+    first_force = run["t"][np.flatnonzero(force > 0)[0]]
+    assert abs(first_flag - first_force) <= 0.02
+
+
+# -- a 6-joint arm folding its wrist onto its upper arm ------------------------------------------
+
+
+def test_a_wrist_folded_onto_the_upper_arm_is_refused(tmp_path):
+    ur5 = Robot.load("ur5")
+    fold = np.linspace(1.5, 3.1, 40)
+    qs = np.array([[0.0, -1.2, q3, -1.9, -1.57, 0.0] for q3 in fold])
+    points = ur5.positions(qs)
+    chord = float(np.linalg.norm(np.diff(points, axis=0), axis=1).sum())
+    duration = round(0.97 * chord / 0.05, 1)  # to near the path's end, where the wrist folds most
+    file = tmp_path / "fold.toml"
+    file.write_text(
+        textwrap.dedent(
+            f"""
+            name = "ur5-fold"
+            [robot]
+            name = "ur5"
+            [path]
+            type = "waypoints"
+            points = {json.dumps(np.round(points, 6).tolist())}
+            [initial]
+            q = {json.dumps(qs[0].tolist())}
+            start = 0.01
+            [pace]
+            sdot = 0.05
+            [simulation]
+            duration = {duration}
+            """
+        )
+    )
+    with pytest.raises(InvalidParameterError) as info:
+        Scenario.load(file).build()
+    assert "upper_arm_link – wrist_1_link" in str(info.value)
+
+
+def test_a_start_in_contact_is_refused(two_link):
+    from pathctl.control import PathFollower
+    from pathctl.paths import PATHS
+
+    q = np.array([0.0, 0.3, 0.4])
+    ball = Obstacle(name="ball", shape="sphere", size=0.1, position=_tip(q).tolist())
+    follower = PathFollower(
+        two_link,
+        PATHS.build("line", origin=[0.5, 0.3, 0.0], direction=[0.0, 1.0, 0.0]),
+        "bishop-arbitrary",
+        frame_options={"n1_0": [1.0, 0.0, 0.0]},
+        q0=q,
+        collisions=Collisions(two_link, [ball]),
+    )
+    with pytest.raises(InvalidParameterError, match="starts in contact: fore – ball"):
+        follower.reset(q)
+
+
+def test_placement_is_the_urdf_convention():
+    box = Obstacle(name="b", size=[1, 2, 3], position=[0.1, 0.2, 0.3], rpy=[0.0, 0.0, np.pi / 2])
+    M = box.placement
+    assert np.allclose(M.rotation @ [1, 0, 0], [0, 1, 0])
+    assert np.allclose(M.translation, [0.1, 0.2, 0.3])
+    assert box.geometry().halfSide.tolist() == [0.5, 1.0, 1.5]
