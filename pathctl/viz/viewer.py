@@ -178,6 +178,9 @@ def build_playback(
     vis["point"].set_object(g.Sphere(0.012 * max(size, 0.3)), g.MeshLambertMaterial(color=0xFF7F0E))
     _arrow(vis["projection"]["segment"], 1.0, 0.004 * max(size, 0.3), 0x9467BD, 0)
     set_camera(vis, np.vstack([pts, results["p"]]))
+    from pathctl.viz.obstacles import MARK, add_obstacles, closest_marks
+
+    add_obstacles(vis, results.meta)
 
     data, vdata = robot.model.createData(), pin.GeometryData(visual)
     names = [viz.getViewerNodeName(obj, pin.GeometryType.VISUAL) for obj in visual.geometryObjects]
@@ -216,6 +219,18 @@ def build_playback(
     R[far] = _rotations_from_x(gap[far] / length[far, None])
     scale = np.column_stack([np.maximum(length, 1e-6), np.ones((len(idx), 2))])
     _animate(anim, vis["projection"], R, p, scale=scale)
+    marks = closest_marks(robot, results.meta, q[idx])
+    if marks is not None:  # the closest pair under the margin: a red bar between its points
+        _arrow(vis["closest"]["segment"], 1.0, 0.006 * max(size, 0.3), MARK, 0)
+        span = marks[1] - marks[0]
+        length = np.linalg.norm(span, axis=1)
+        R = np.broadcast_to(np.eye(3), (len(idx), 3, 3)).copy()
+        on = length > 1e-9
+        R[on] = _rotations_from_x(span[on] / length[on, None])
+        bar = np.column_stack(
+            [np.maximum(length, 1e-6), np.where(on, 1.0, 1e-6), np.where(on, 1.0, 1e-6)]
+        )
+        _animate(anim, vis["closest"], R, marks[0], scale=bar)
     vis.set_animation(anim, play=True, repetitions=10_000 if loop else 1)
     return Playback(len(times), sorted(path.lower() for path in anim.clips), anim)
 

@@ -306,3 +306,25 @@ def test_placement_is_the_urdf_convention():
     assert np.allclose(M.rotation @ [1, 0, 0], [0, 1, 0])
     assert np.allclose(M.translation, [0.1, 0.2, 0.3])
     assert box.geometry().halfSide.tolist() == [0.5, 1.0, 1.5]
+
+
+def test_the_viewer_draws_the_obstacles_and_marks_the_closest_pair(tmp_path):
+    import msgpack
+
+    from pathctl.viz.static import recording_visualizer
+    from pathctl.viz.viewer import build_playback
+
+    stepped = "[simulation]\nduration = 3.0\n"
+    scenario = _panda_table(tmp_path, -0.45, stepped)
+    run = scenario.run()
+    vis = recording_visualizer()
+    build_playback(vis, run, scenario.make_robot(), scenario.make_curve())
+    commands = [msgpack.unpackb(c, strict_map_key=False) for c in vis.window.commands]
+    paths = {c.get("path") for c in commands}
+    assert "/meshcat/obstacles/table" in paths
+    table = next(
+        c for c in commands if c.get("path") == "/meshcat/obstacles/table" and "object" in c
+    )
+    assert table["object"]["geometries"][0]["type"] == "BoxGeometry"
+    clips = next(c for c in commands if c.get("type") == "set_animation")["animations"]
+    assert any(clip["path"] == "/meshcat/closest" for clip in clips)
