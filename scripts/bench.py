@@ -293,6 +293,43 @@ def other_rows(quick: bool) -> list[dict]:
             "detail": f"{30 / wall:.0f}x real time, max \\|e − e_continuous\\| = {gap:.1e} m",
         }
     )
+    rows += collision_rows()
+    return rows
+
+
+def collision_rows() -> list[dict]:
+    """Issue 27's bar: the distance queries cost at most 30 µs per step on a 7-joint arm with one
+    obstacle (the gate of every step, and the full query the damper and the record make)."""
+    from pathctl.robot import Robot
+    from pathctl.robot.collision import Collisions
+    from pathctl.robot.obstacles import Obstacle
+
+    robot = Robot.load("panda", frame="panda_hand_tcp")
+    q = np.array([0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785])
+    far = Collisions(
+        robot, [Obstacle(name="table", size=[0.3, 0.4, 0.02], position=[-0.6, 0, 0.69])]
+    )
+    near = Collisions(
+        robot, [Obstacle(name="table", size=[0.3, 0.4, 0.02], position=[0.25, 0, 0.25])]
+    )
+    jitter = [q + 1e-4 * k for k in range(64)]  # a new q each call: no cached result
+    rows = []
+    for label, world, call in (
+        ("gate: a pair within the influence distance? (nothing near)", far, "near"),
+        ("damper rows, nothing near (the step's cost)", far, "damper"),
+        ("damper rows, the table within 8 cm (distances + Jacobians)", near, "damper"),
+        ("all pairs' distances (the record, per instant)", far, "distances"),
+    ):
+        f = getattr(world, call)
+        box = iter(range(10**9))
+        us = per_call(lambda f=f: f(jitter[next(box) % 64]), 2000)
+        rows.append(
+            {
+                "item": f"collisions, panda + 1 box, {len(world.pairs)} pairs: {label}",
+                "us": us,
+                "detail": "bar: <= 30 µs per step",
+            }
+        )
     return rows
 
 
@@ -404,7 +441,12 @@ def markdown(machine: str, steps, frames, runs, cli, others, limits) -> tuple[st
     out += ["| command | wall |", "| --- | --- |"]
     out += [f"| {r['item']} | {r['wall_s']:.2f} s |" for r in cli]
     out += ["", "**Other runs:**", "", "| run | wall | notes |", "| --- | --- | --- |"]
-    out += [f"| {r['item']} | {r['wall_s']:.3f} s | {r['detail']} |" for r in others]
+    out += [
+        f"| {r['item']} | "
+        + (f"{r['us']:.1f} µs" if "us" in r else f"{r['wall_s']:.3f} s")
+        + f" | {r['detail']} |"
+        for r in others
+    ]
     full = "\n".join(out)
     s, p, c = steps[0], steps[2], cli[0]
     worst = max(r["ratio"] for r in frames[1:])

@@ -84,7 +84,7 @@ def make_collisions(scenario: Scenario, robot: Robot) -> Collisions | None:
     config = of(scenario["collisions"], CollisionConfig)
     if not config.enabled:
         return None
-    return Collisions(robot, scenario["obstacles"], config, cache=cache_folder())
+    return Collisions(robot, scenario.config["obstacles"], config, cache=cache_folder())
 
 
 def _kind(registry: Any, section: dict[str, Any]) -> Any:
@@ -241,10 +241,10 @@ def make_plant(
     period = 1.0 / float(scenario["nonideal"]["rate"])
     if kind.name != "mujoco":
         return kind.build(config, robot, mass_factor, period)
-    if collisions is None and scenario["obstacles"]:
+    if collisions is None and scenario.config["obstacles"]:
         collisions = Collisions(
             robot,
-            scenario["obstacles"],
+            scenario.config["obstacles"],
             of(scenario["collisions"], CollisionConfig),
             cache_folder(),
         )

@@ -95,16 +95,18 @@ class BoundedRedundancy:
         shortfall 0, (q̇_n, q̈_n, 0) when they are within already, or the closest within the
         bounds and its shortfall when no q̇_ref keeps the task (1 when the redundancy is
         exhausted: see the module's docstring)."""
-        G, h, H = self.rows if self.rows is not None else (None, None, None)
-        rows_ok = G is None or bool(np.all(G @ qd <= h + ACTIVE_TOL))
+        n, m = qd.size, J.shape[0]
+        G, h, H = self.rows if self.rows is not None else (np.zeros((0, n)), np.zeros(0), None)
+        rows_ok = not len(h) or bool(np.all(G @ qd <= h + ACTIVE_TOL))
         if rows_ok and self.bounds.velocity_within(x, qd):
             return qd, qdd, 0.0
         lo, hi, lo_dot, hi_dot = self.bounds.velocity_bounds(x, qdot)
-        n, m = qd.size, J.shape[0]
         if m >= n or np.any(lo > hi):
             return qd, qdd, 0.0
         self.solves += 1
-        problem = Problem(np.eye(n), -qd, G, h, J, J @ qd, lo, hi)
+        problem = Problem(
+            np.eye(n), -qd, G if len(h) else None, h if len(h) else None, J, J @ qd, lo, hi
+        )
         solution = solve_problem(problem, solver=self.solver)
         if not solution.found or solution.x is None:
             return self._closest(J, qd, qdd, lo, hi)
@@ -112,15 +114,14 @@ class BoundedRedundancy:
         at_hi = y >= hi - ACTIVE_TOL
         at_lo = (y <= lo + ACTIVE_TOL) & ~at_hi
         held = at_hi | at_lo
-        active = np.zeros(0, dtype=bool) if G is None else G @ y >= h - ACTIVE_TOL
+        active = G @ y >= h - ACTIVE_TOL
         # the constraints held with equality besides the task: joints at a bound, damper rows
-        B = np.vstack([np.eye(n)[held], G[active]]) if G is not None else np.eye(n)[held]
+        B = np.vstack([np.eye(n)[held], G[active]])
         if len(B) + m > n:
             return y, qdd, 0.0
-        b = np.concatenate([np.where(at_hi, hi, lo)[held], h[active] if G is not None else []])
-        b_dot = np.concatenate(
-            [np.where(at_hi, hi_dot, lo_dot)[held], H[active] @ qdot if G is not None else []]
-        )
+        b = np.concatenate([np.where(at_hi, hi, lo)[held], h[active]])
+        rate = H[active] @ qdot if H is not None else np.zeros(0)
+        b_dot = np.concatenate([np.where(at_hi, hi_dot, lo_dot)[held], rate])
         # the task's room in the null space of B: J N Jᵀ against J Jᵀ (J_F J_Fᵀ for bounds alone)
         N = np.eye(n) - np.linalg.pinv(B) @ B if len(B) else np.eye(n)
         spread = np.linalg.eigvalsh(J @ N @ J.T)[0] / np.linalg.eigvalsh(J @ J.T)[0]

@@ -204,9 +204,9 @@ def _srdf_beside(robot: Robot) -> Path | None:
     try:
         from example_robot_data.robots_loader import ROBOTS
 
-        loader = ROBOTS.get(robot.name)
-        if loader is not None and getattr(loader, "srdf_filename", ""):
-            names.insert(0, Path(loader.srdf_filename).stem)
+        srdf_name = str(getattr(ROBOTS.get(robot.name), "srdf_filename", None) or "")
+        if srdf_name:
+            names.insert(0, Path(srdf_name).stem)
     except ImportError:  # pragma: no cover - a dependency
         pass
     for name in names:
@@ -232,7 +232,7 @@ class Collisions:
     def __init__(
         self,
         robot: Robot,
-        obstacles: Sequence[Obstacle | dict] = (),
+        obstacles: Sequence[Any] = (),
         config: CollisionConfig | None = None,
         cache: str | Path | None = None,
     ) -> None:
@@ -314,7 +314,8 @@ class Collisions:
         return out
 
     def _names(self, pair: tuple[int, int]) -> tuple[str, str]:
-        return tuple(self.model.geometryObjects[i].name for i in pair)  # type: ignore[return-value]
+        geoms = self.model.geometryObjects
+        return geoms[pair[0]].name, geoms[pair[1]].name
 
     def _cache_key(self) -> str:
         robot = self.robot
