@@ -51,10 +51,11 @@ def start_cli(args: list[str], cwd: Path | None = None, **kw: Any) -> subprocess
 
 def assert_bad_input(done: subprocess.CompletedProcess, *fragments: str) -> None:
     """Exit status 2, no traceback, and one error line holding every fragment: ``pathctl: error:
-    ...`` alone, or argparse's ``pathctl CMD: error: ...`` under its usage lines."""
+    ...`` alone (besides one-line warnings), or argparse's ``pathctl CMD: error: ...`` under its
+    usage lines."""
     assert done.returncode == 2, (done.returncode, done.stderr)
     assert "Traceback" not in done.stderr, done.stderr
-    lines = done.stderr.strip().splitlines()
+    lines = [x for x in done.stderr.strip().splitlines() if not x.startswith("pathctl: warning: ")]
     last = lines[-1] if lines else ""
     if last.startswith("pathctl: error: "):
         assert len(lines) == 1, done.stderr

@@ -30,7 +30,7 @@ def errors(text: str) -> list[float]:
 
 
 def test_every_example_is_tested():
-    tested = {"own_loop.py", "velocity_loop.py", "adaptive_mismatch.py"}
+    tested = {"own_loop.py", "velocity_loop.py", "adaptive_mismatch.py", "avoid_obstacle.py"}
     assert {p.name for p in EXAMPLES.glob("*.py")} == tested
 
 
@@ -50,6 +50,15 @@ def test_own_loop_with_noise_and_saturation_stays_near(noise):
 def test_velocity_loop_converges():
     (err,) = errors(run("velocity_loop.py"))
     assert err < 1e-4
+
+
+def test_avoid_obstacle_keeps_the_margin_and_the_path():
+    kept, blind = run("avoid_obstacle.py"), run("avoid_obstacle.py", "--no-avoid")
+    closest = [
+        float(re.search(r"closest approach = ([0-9.e+-]+) mm", t).group(1)) for t in (kept, blind)
+    ]
+    assert closest[0] >= 19.8 and closest[1] < 0.0  # unavoided, the forearm cuts the table
+    assert errors(kept)[0] < 1e-4
 
 
 def test_adaptive_law_beats_computed_torque_on_a_heavier_plant():

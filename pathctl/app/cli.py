@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+import warnings
 from collections.abc import Callable, Sequence
 from typing import Any
 
@@ -310,6 +311,11 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _one_line_warning(message: Warning | str, category: type[Warning], *_: Any, **__: Any) -> str:
+    """A warning as the command line prints it: one line, no source excerpt."""
+    return f"pathctl: warning: {message}\n"
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run ``pathctl ARGV``; the exit status: 0, 1 (a run stopped early), 2 (bad input or an
     unwritable output), 128 + the signal's number (interrupted)."""
@@ -318,6 +324,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         if reconfigure is not None:
             reconfigure(errors="backslashreplace")
     args = build_parser().parse_args(argv)
+    warnings.formatwarning = _one_line_warning
     with ctrl_c_on_termination():
         try:
             return int(args.func(args))

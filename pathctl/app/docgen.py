@@ -66,6 +66,17 @@ def scenario_reference() -> str:
             out += [f'### {registry.selector} = "{kind.name}"', "", kind.doc + ".", ""]
             settings = kind.config.settings()
             out += [*_key_table(settings), ""] if settings else ["No keys of its own.", ""]
+    from pathctl.robot.obstacles import Obstacle
+
+    out += [
+        "## [[obstacles]]",
+        "",
+        "Each `[[obstacles]]` table is one obstacle fixed in the world"
+        " (`pathctl.robot.obstacles.Obstacle` in Python, the same keys):",
+        "",
+        *_key_table(Obstacle.settings()),
+        "",
+    ]
     return "\n".join(out)
 
 

@@ -2,7 +2,8 @@
 
 Each run is one scenario with ``section.key=value`` overrides; its row holds the overrides, the seed,
 the outcome (status, reason, success), the error at the end, the peak |u| per joint, the wall time, the
-arm's limits the run broke (``limits_broken``) and the smallest time scale the limits set (``min_scale``).
+arm's limits the run broke (``limits_broken``), the smallest time scale the limits set (``min_scale``)
+and the smallest distance between the arm and itself or an obstacle (``min_clearance``, m).
 Rows are appended to the CSV as runs finish, so an interrupted sweep keeps them, and a sweep started
 again on the same file skips the runs already in it (matched by a run id hashed from the overrides).
 A run that fails is a row with status "failed" and its reason. Runs execute in a local process pool
@@ -44,6 +45,7 @@ FIELDS = [
     "wall_time",
     "limits_broken",
     "min_scale",
+    "min_clearance",
 ]
 
 
@@ -143,6 +145,7 @@ def run_one(scenario: str, overrides: list[str], tol: float = SUCCESS_TOL) -> di
             success=bool(res.status == "completed" and error < tol and not broken),
             limits_broken="; ".join(broken),
             min_scale=summary["min_scale"],
+            min_clearance=summary.get("min_clearance", ""),
             peak_abs_u=json.dumps(np.round(np.abs(res["u"]).max(axis=0), 9).tolist()),
             t_final=float(res["t"][-1]),
         )
@@ -156,6 +159,7 @@ def run_one(scenario: str, overrides: list[str], tol: float = SUCCESS_TOL) -> di
             t_final="",
             limits_broken="",
             min_scale="",
+            min_clearance="",
         )
     row["wall_time"] = time.perf_counter() - wall
     return row
@@ -261,6 +265,7 @@ def _crashed_row(run: dict[str, Any]) -> dict[str, Any]:
         "wall_time": "",
         "limits_broken": "",
         "min_scale": "",
+        "min_clearance": "",
     }
 
 

@@ -39,6 +39,10 @@ TOL = 1e-9
 #: The relative shortfall of a redundant arm's task velocity that counts as the task kept.
 SHORTFALL_TOL = 1e-6
 
+#: Slack of a damper row G q̇ <= h (m/s): the QP's own tolerance, so that its solution counts as
+#: within.
+ROW_TOL = 1e-7
+
 #: Halvings of α when the quadratic's choice still breaks a limit (the redundancy's QP and the
 #: damped inverse are not quadratic in α).
 BISECTIONS = 12
@@ -162,7 +166,7 @@ class Limiter:
             ):
                 return False
         rows = self.rows
-        return rows is None or bool(np.all(rows.G @ kin.qdot_ref <= rows.h + TOL * rows.scale))
+        return rows is None or bool(np.all(rows.G @ kin.qdot_ref <= rows.h + ROW_TOL))
 
     def bounds(self, x: FloatArray | None) -> tuple[FloatArray, FloatArray]:
         """Lower and upper bounds of (q̇_ref, q̈_ref, u) at the joint positions x (nv; None: no
@@ -172,7 +176,7 @@ class Limiter:
         lo, hi = self._lo, self._hi
         if self.rows is not None:
             lo = np.concatenate([lo, np.full(len(self.rows.h), -np.inf)])
-            hi = np.concatenate([hi, self.rows.h])
+            hi = np.concatenate([hi, self.rows.h + ROW_TOL])
         if x is None or self.position_gain <= 0:
             return lo, hi
         nv = len(self.limits.names)

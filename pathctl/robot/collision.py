@@ -185,12 +185,22 @@ def robot_geometry(robot: Robot) -> pin.GeometryModel:
         _, reduced = pin.buildReducedModel(full, [geoms], [full.getJointId(n) for n in names], q)
         geoms = reduced[0]
     if geoms.ngeoms == 0:
+        name = Path(robot.urdf).name
+        try:
+            geoms = robot.visual_model.copy()
+        except RobotModelError as exc:  # the visuals do not load either: nothing to check
+            warnings.warn(
+                f"{name} has no <collision> geometry and its <visual> geometry does not load"
+                f" ({str(exc).split(': ')[-1]}): the arm's collisions are not checked",
+                CollisionWarning,
+                stacklevel=3,
+            )
+            return pin.GeometryModel()
         warnings.warn(
-            f"{Path(robot.urdf).name} has no <collision> geometry: its <visual> geometry stands in",
+            f"{name} has no <collision> geometry: its <visual> geometry stands in",
             CollisionWarning,
             stacklevel=3,
         )
-        geoms = robot.visual_model.copy()
     return _merged(robot.model, geoms)
 
 
@@ -428,26 +438,28 @@ class Collisions:
             return np.zeros((0, nv)), np.zeros(0), []
         model, kin = self.robot.model, self._kin
         pin.computeJointJacobians(model, kin, q)
-        G = np.empty((len(close), nv))
+        G = np.zeros((len(close), nv))
         for row, k in enumerate(close):
             result = self.data.distanceResults[k]
             a, b = self.pairs[k]
             n = np.asarray(result.normal)
-            Jb = self._point_jacobian(b, np.asarray(result.getNearestPoint2()))
-            Ja = self._point_jacobian(a, np.asarray(result.getNearestPoint1()))
-            G[row] = -(n @ (Jb - Ja))  # −ḋ per unit q̇
+            G[row] -= self._along(b, np.asarray(result.getNearestPoint2()), n)
+            G[row] += self._along(a, np.asarray(result.getNearestPoint1()), n)
         h = c.gain * (d[close] - c.margin)
         return G, h, close
 
-    def _point_jacobian(self, geom: int, p: FloatArray) -> FloatArray:
-        """3 x nv: the velocity in world axes of the point p (world, m) fixed to the body of
-        geometry ``geom`` (zeros on the world), from the joint Jacobians computed last."""
+    def _along(self, geom: int, p: FloatArray, n: FloatArray) -> FloatArray | float:
+        """nᵀ J_p (nv): the velocity along n of the point p (world, m) fixed to the body of
+        geometry ``geom`` per unit q̇, from the joint Jacobians computed last (0 on the world).
+        With v_p = v_o + ω × (p − o), nᵀ v_p = [n; (p − o) × n]ᵀ [v_o; ω]."""
         joint = self.model.geometryObjects[geom].parentJoint
         if joint == 0:
-            return np.zeros((3, self.robot.nv))
+            return 0.0
         J = pin.getJointJacobian(self.robot.model, self._kin, joint, _WORLD)
-        offset = p - self._kin.oMi[joint].translation
-        return J[:3] - pin.skew(offset) @ J[3:]
+        rx, ry, rz = (p - self._kin.oMi[joint].translation).tolist()
+        nx, ny, nz = n.tolist()
+        w = np.array([nx, ny, nz, ry * nz - rz * ny, rz * nx - rx * nz, rx * ny - ry * nx])
+        return w @ J
 
     def metadata(self) -> dict[str, Any]:
         """What a run's results record about the checks."""

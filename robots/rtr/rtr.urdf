@@ -6,7 +6,7 @@
   Each link weighs 20 kg, as a point mass at its distal end (zero rotational inertia about its centre
   of mass); link 1's mass lies on the z axis. Forward kinematics of the frame "tip":
     k(q) = ((l2 + l3 cos q3) cos q1, (l2 + l3 cos q3) sin q1, q2 + l3 sin q3).
-  Visual geometry only; no collision geometry.
+  Collision geometry: the visual shapes.
 -->
 <robot name="rtr">
   <material name="base_grey"><color rgba="0.55 0.57 0.60 1"/></material>
@@ -20,6 +20,10 @@
       <geometry><cylinder radius="0.25" length="0.1"/></geometry>
       <material name="base_grey"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 -2.05" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.25" length="0.1"/></geometry>
+    </collision>
   </link>
 
   <!-- Link 1: the vertical column, turned by q1. Its 20 kg lie on the z axis. -->
@@ -41,6 +45,10 @@
       <geometry><cylinder radius="0.06" length="4.0"/></geometry>
       <material name="base_grey"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.06" length="4.0"/></geometry>
+    </collision>
   </link>
 
   <!-- Link 2: the horizontal arm of l2 = 1.5 m, raised by q2; 20 kg at its distal end. -->
@@ -62,11 +70,19 @@
       <geometry><box size="0.2 0.2 0.16"/></geometry>
       <material name="link_blue"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><box size="0.2 0.2 0.16"/></geometry>
+    </collision>
     <visual>
       <origin xyz="0.75 0 0" rpy="0 0 0"/>
       <geometry><box size="1.5 0.08 0.08"/></geometry>
       <material name="link_blue"/>
     </visual>
+    <collision>
+      <origin xyz="0.75 0 0" rpy="0 0 0"/>
+      <geometry><box size="1.5 0.08 0.08"/></geometry>
+    </collision>
   </link>
 
   <!-- Link 3: l3 = 1 m, turned by q3 about the horizontal axis normal to the arm; 20 kg at its end.
@@ -89,11 +105,19 @@
       <geometry><cylinder radius="0.07" length="0.14"/></geometry>
       <material name="link_orange"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 0" rpy="1.57079633 0 0"/>
+      <geometry><cylinder radius="0.07" length="0.14"/></geometry>
+    </collision>
     <visual>
       <origin xyz="0.5 0 0" rpy="0 1.57079633 0"/>
       <geometry><cylinder radius="0.035" length="1.0"/></geometry>
       <material name="link_orange"/>
     </visual>
+    <collision>
+      <origin xyz="0.5 0 0" rpy="0 1.57079633 0"/>
+      <geometry><cylinder radius="0.035" length="1.0"/></geometry>
+    </collision>
   </link>
 
   <!-- The guidance point: the distal end of link 3. -->
@@ -107,5 +131,8 @@
       <geometry><sphere radius="0.05"/></geometry>
       <material name="tip_red"/>
     </visual>
+    <collision>
+      <geometry><sphere radius="0.05"/></geometry>
+    </collision>
   </link>
 </robot>

@@ -117,9 +117,20 @@ def test_srdf_disables_its_pairs():
 
 
 def test_visuals_stand_in_with_a_warning():
+    from tests.conftest import ARM4
+
     with pytest.warns(UserWarning, match="no <collision> geometry"):
+        col = Collisions(Robot.from_urdf(ARM4, "tip"))
+    assert col.n_links == 5  # one per link with a visual
+
+
+def test_the_shipped_rtr_has_collision_geometry():
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
         col = Collisions(Robot.load("rtr"))
-    assert col.n_links > 0
+    assert col.n_links == 6 and col.names == ["base_link – link2"]  # link2 can sink to the base
 
 
 @pytest.mark.parametrize(
