@@ -46,7 +46,7 @@ from numpy.typing import ArrayLike
 
 from pathctl.config import POSITIVE, Config, Flag, Number, Text, setting
 from pathctl.exceptions import InvalidParameterError, RobotModelError
-from pathctl.robot.obstacles import Obstacle, convex_hull, obstacles_from
+from pathctl.robot.obstacles import convex_hull, obstacles_from
 from pathctl.robot.robot import FloatArray, Robot
 
 _WORLD = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
