@@ -312,7 +312,10 @@ def collision_rows() -> list[dict]:
     near = Collisions(
         robot, [Obstacle(name="table", size=[0.3, 0.4, 0.02], position=[0.25, 0, 0.25])]
     )
-    jitter = [q + 1e-4 * k for k in range(64)]  # a new q each call: no cached result
+    # a new q at each call, as a 1-kHz loop sees it: every joint swinging by 0.2 rad over 2 s
+    # (up to 0.6 mrad per step)
+    swing = np.sin(np.arange(7.0))
+    jitter = [q + 0.2 * np.sin(2 * np.pi * k / 2000) * swing for k in range(2000)]
     rows = []
     for label, world, call in (
         ("gate: a pair within the influence distance? (nothing near)", far, "near"),
@@ -322,7 +325,7 @@ def collision_rows() -> list[dict]:
     ):
         f = getattr(world, call)
         box = iter(range(10**9))
-        us = per_call(lambda f=f: f(jitter[next(box) % 64]), 2000)
+        us = per_call(lambda f=f, box=box: f(jitter[next(box) % 2000]), 2000)
         rows.append(
             {
                 "item": f"collisions, panda + 1 box, {len(world.pairs)} pairs: {label}",

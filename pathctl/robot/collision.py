@@ -33,30 +33,28 @@ from __future__ import annotations
 import hashlib
 import json
 import math
-import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, NamedTuple
 
-import coal
 import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike
 
 from pathctl.config import POSITIVE, Config, Flag, Number, Text, setting
-from pathctl.exceptions import InvalidParameterError, RobotModelError
-from pathctl.robot.obstacles import convex_hull, obstacles_from
+from pathctl.exceptions import InvalidParameterError
+from pathctl.robot.geometry import lever_arms, robot_geometry, srdf_beside
+from pathctl.robot.obstacles import obstacles_from
 from pathctl.robot.robot import FloatArray, Robot
 
 _WORLD = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
+#: What two GJK runs on the same pair may differ by (m): a bound is lowered by it.
+GJK_TOL = 1e-6
+
 #: A pair "always" touches when it does in more than this fraction of the samples.
 ALWAYS = 0.95
-
-
-class CollisionWarning(UserWarning):
-    """Said once per robot: no ``<collision>`` geometry, the visuals stand in."""
 
 
 @dataclass(frozen=True)
@@ -121,114 +119,6 @@ class Contact(NamedTuple):
     point: FloatArray  #: the witness point on body a, m
 
 
-def _points(geometry: Any, placement: pin.SE3) -> FloatArray | None:
-    """The vertices of a mesh or box in the parent joint's frame (None: a round primitive)."""
-    if isinstance(geometry, coal.Box):
-        h = np.asarray(geometry.halfSide)
-        corners = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)]) * h
-    elif isinstance(geometry, coal.ConvexBase):
-        corners = np.array(geometry.points())
-    elif isinstance(geometry, coal.BVHModelBase):
-        corners = np.array(geometry.vertices())
-    else:
-        return None
-    return corners @ placement.rotation.T + placement.translation
-
-
-def _merged(model: pin.Model, geoms: pin.GeometryModel) -> pin.GeometryModel:
-    """One convex geometry per link: its meshes and boxes merged into a hull, spheres, cylinders
-    and capsules kept as they are."""
-    out = pin.GeometryModel()
-    by_link: dict[tuple[int, int], list[Any]] = {}
-    for g in geoms.geometryObjects:
-        by_link.setdefault((g.parentJoint, g.parentFrame), []).append(g)
-    for (joint, frame), items in by_link.items():
-        link = model.frames[frame].name
-        clouds = [_points(g.geometry, g.placement) for g in items]
-        hulled = [p for p in clouds if p is not None]
-        if hulled:
-            obj = pin.GeometryObject(
-                link, joint, frame, pin.SE3.Identity(), convex_hull(np.vstack(hulled))
-            )
-            out.addGeometryObject(obj)
-        for i, (g, p) in enumerate(zip(items, clouds, strict=True)):
-            if p is None:
-                name = link if not hulled and len(items) == 1 else f"{link}/{i}"
-                out.addGeometryObject(
-                    pin.GeometryObject(name, joint, frame, g.placement, g.geometry)
-                )
-    return out
-
-
-def robot_geometry(robot: Robot) -> pin.GeometryModel:
-    """The robot's collision geometry (its URDF's ``<collision>``, else ``<visual>`` with a
-    warning), one convex piece per link."""
-    if robot.urdf is None:
-        raise RobotModelError(f"{robot.name} was built without a URDF: no collision geometry")
-    from pathctl.robot.loading import default_package_dirs
-
-    dirs = robot.package_dirs or [str(d) for d in default_package_dirs(Path(robot.urdf))]
-    try:
-        full, geoms = pin.buildModelsFromUrdf(
-            str(robot.urdf), dirs, geometry_types=pin.GeometryType.COLLISION
-        )
-    except (ValueError, RuntimeError) as exc:
-        raise RobotModelError(
-            f"the collision geometry of {robot.urdf} does not load (meshes are looked up in"
-            f" {dirs}): {exc}"
-        ) from exc
-    names, values = robot.locked_joints
-    if names:
-        q = pin.neutral(full)
-        for name, value in zip(names, values, strict=True):
-            q[full.joints[full.getJointId(name)].idx_q] = value
-        _, reduced = pin.buildReducedModel(full, [geoms], [full.getJointId(n) for n in names], q)
-        geoms = reduced[0]
-    if geoms.ngeoms == 0:
-        name = Path(robot.urdf).name
-        try:
-            geoms = robot.visual_model.copy()
-        except RobotModelError as exc:  # the visuals do not load either: nothing to check
-            warnings.warn(
-                f"{name} has no <collision> geometry and its <visual> geometry does not load"
-                f" ({str(exc).split(': ')[-1]}): the arm's collisions are not checked",
-                CollisionWarning,
-                stacklevel=3,
-            )
-            return pin.GeometryModel()
-        warnings.warn(
-            f"{name} has no <collision> geometry: its <visual> geometry stands in",
-            CollisionWarning,
-            stacklevel=3,
-        )
-    return _merged(robot.model, geoms)
-
-
-def _srdf_beside(robot: Robot) -> Path | None:
-    """The SRDF that comes with the robot's URDF, if one does: ``NAME.srdf`` beside it or in a
-    sibling ``srdf`` folder (the ROS description layout), or the one example-robot-data names."""
-    if robot.urdf is None:
-        return None
-    urdf = Path(robot.urdf)
-    names = [urdf.stem]
-    try:
-        from example_robot_data.robots_loader import ROBOTS
-
-        srdf_name = str(getattr(ROBOTS.get(robot.name), "srdf_filename", None) or "")
-        if srdf_name:
-            names.insert(0, Path(srdf_name).stem)
-    except ImportError:  # pragma: no cover - a dependency
-        pass
-    for name in names:
-        for candidate in (
-            urdf.with_name(f"{name}.srdf"),
-            urdf.parent.parent / "srdf" / f"{name}.srdf",
-        ):
-            if candidate.is_file():
-                return candidate
-    return None
-
-
 class Collisions:
     """The robot's geometry, its obstacles and the pairs of interest (see the module docstring).
 
@@ -272,10 +162,14 @@ class Collisions:
         self.data = pin.GeometryData(self.model)
         for request in self.data.distanceRequests:
             request.enable_signed_distance = True
-        for request in self.data.collisionRequests:  # the gate: "closer than influence?"
-            request.security_margin = self.config.influence
         self._kin = robot.model.createData()
         self._key = b""
+        self._neutral = robot.neutral()
+        levers = lever_arms(robot, self.model)
+        #: per pair, a bound on |∂d/∂x_j| (m per rad or m): the lever arms of its two bodies
+        self._lipschitz = np.array([levers[a] + levers[b] for a, b in pairs]).reshape(-1, robot.nv)
+        self._d0 = np.full(len(pairs), -np.inf)  # each pair's distance where it was last computed
+        self._x0 = np.zeros((len(pairs), robot.nv))  # ... and the joint coordinates there
 
     # -- which pairs -----------------------------------------------------------------------------
 
@@ -298,7 +192,7 @@ class Collisions:
         ]
         if not pairs:
             return []
-        srdf = Path(self.config.srdf).expanduser() if self.config.srdf else _srdf_beside(self.robot)
+        srdf = Path(self.config.srdf).expanduser() if self.config.srdf else srdf_beside(self.robot)
         self.srdf = srdf
         if srdf is not None:
             return self._srdf_pairs(pairs, srdf)
@@ -388,24 +282,40 @@ class Collisions:
         if key != self._key:
             pin.computeDistances(self.robot.model, self._kin, self.model, self.data, q)
             self._key = key
+            self._d0 = np.array([r.min_distance for r in self.data.distanceResults])
+            self._x0[:] = pin.difference(self.robot.model, self._neutral, q)
+
+    def _within(self, q: FloatArray, reach: float) -> tuple[list[int], FloatArray]:
+        """The pairs closer than ``reach`` (m) at q and all pairs' distances where known (the
+        others' lower bounds). A pair is computed again only where its bound allows it to be that
+        close: d(x) >= d(x0) − Σ_j L_j |x_j − x0_j| from where it was last computed (L: the lever
+        arms of :func:`~pathctl.robot.geometry.lever_arms`), so pairs far apart cost a few
+        multiply-adds, not a GJK call and the reading of its result."""
+        x = np.asarray(pin.difference(self.robot.model, self._neutral, q))
+        bound = self._d0 - np.einsum("ij,ij->i", np.abs(self._x0 - x), self._lipschitz)
+        redo = np.flatnonzero(bound < reach + GJK_TOL).tolist()
+        if redo:
+            pin.updateGeometryPlacements(self.robot.model, self._kin, self.model, self.data, q)
+            results = self.data.distanceResults
+            for k in redo:
+                bound[k] = pin.computeDistance(self.model, self.data, k).min_distance
+            self._d0[redo] = bound[redo]
+            self._x0[redo] = x
+            self._key = b""  # the full record of :meth:`distances` is stale now
+        return [k for k in redo if bound[k] < reach], bound
 
     def near(self, q: ArrayLike) -> bool:
-        """Whether some pair is closer than ``influence`` at q: one pass of coal's collision test
-        with that security margin, a few µs (reading every pair's distance into Python costs
-        more than computing it)."""
+        """Whether some pair is closer than ``influence`` at q."""
         if not self.pairs:
             return False
-        q = np.asarray(q, dtype=float)
-        return bool(
-            pin.computeCollisions(self.robot.model, self._kin, self.model, self.data, q, True)
-        )
+        return bool(self._within(np.asarray(q, dtype=float), self.config.influence)[0])
 
     def distances(self, q: ArrayLike) -> FloatArray:
         """The signed distance of each pair of :attr:`names` at q, m."""
         if not self.pairs:
             return np.zeros(0)
         self._update(np.asarray(q, dtype=float))
-        return np.array([r.min_distance for r in self.data.distanceResults])
+        return self._d0.copy()
 
     def closest(self, q: ArrayLike) -> Contact | None:
         """The closest pair at q (None when there are no pairs)."""
@@ -429,35 +339,40 @@ class Collisions:
         """The velocity damper's rows G q̇ <= h (G: k x nv, h: k, 1/s·m and m/s) for the pairs
         closer than ``influence``, and which pairs they are (see the module's docstring)."""
         nv = self.robot.nv
-        if not self.near(q):
-            return np.zeros((0, nv)), np.zeros(0), []
-        d = self.distances(q)
         c = self.config
-        close = np.flatnonzero(d < c.influence).tolist()
+        close, d = self._within(q, c.influence) if self.pairs else ([], np.zeros(0))
         if not close:
             return np.zeros((0, nv)), np.zeros(0), []
         model, kin = self.robot.model, self._kin
         pin.computeJointJacobians(model, kin, q)
+        joints: dict[int, tuple[FloatArray, list[float]]] = {}  # this call's joint Jacobians
         G = np.zeros((len(close), nv))
         for row, k in enumerate(close):
             result = self.data.distanceResults[k]
             a, b = self.pairs[k]
-            n = np.asarray(result.normal)
-            G[row] -= self._along(b, np.asarray(result.getNearestPoint2()), n)
-            G[row] += self._along(a, np.asarray(result.getNearestPoint1()), n)
+            n = np.asarray(result.normal).tolist()
+            G[row] = self._along(a, result.getNearestPoint1(), n, joints) - self._along(
+                b, result.getNearestPoint2(), n, joints
+            )
         h = c.gain * (d[close] - c.margin)
         return G, h, close
 
-    def _along(self, geom: int, p: FloatArray, n: FloatArray) -> FloatArray | float:
+    def _along(
+        self, geom: int, p: Any, n: list[float], joints: dict[int, tuple[FloatArray, list[float]]]
+    ) -> FloatArray | float:
         """nᵀ J_p (nv): the velocity along n of the point p (world, m) fixed to the body of
         geometry ``geom`` per unit q̇, from the joint Jacobians computed last (0 on the world).
         With v_p = v_o + ω × (p − o), nᵀ v_p = [n; (p − o) × n]ᵀ [v_o; ω]."""
         joint = self.model.geometryObjects[geom].parentJoint
         if joint == 0:
             return 0.0
-        J = pin.getJointJacobian(self.robot.model, self._kin, joint, _WORLD)
-        rx, ry, rz = (p - self._kin.oMi[joint].translation).tolist()
-        nx, ny, nz = n.tolist()
+        if joint not in joints:
+            J = pin.getJointJacobian(self.robot.model, self._kin, joint, _WORLD)
+            joints[joint] = (J, self._kin.oMi[joint].translation.tolist())
+        J, (ox, oy, oz) = joints[joint]
+        px, py, pz = np.asarray(p).tolist()
+        rx, ry, rz = px - ox, py - oy, pz - oz
+        nx, ny, nz = n
         w = np.array([nx, ny, nz, ry * nz - rz * ny, rz * nx - rx * nz, rx * ny - ry * nx])
         return w @ J
 

@@ -339,3 +339,25 @@ def test_the_viewer_draws_the_obstacles_and_marks_the_closest_pair(tmp_path):
     assert table["object"]["geometries"][0]["type"] == "BoxGeometry"
     clips = next(c for c in commands if c.get("type") == "set_animation")["animations"]
     assert any(clip["path"] == "/meshcat/closest" for clip in clips)
+
+
+def test_the_skipped_pairs_never_hide_one_within_the_influence_distance():
+    """The lever-arm bound lets far pairs be skipped; along a random walk of panda's joints, the
+    pairs it reports within 8 cm, and their distances, are those of the full query."""
+    panda = Robot.load("panda", frame="panda_hand_tcp")
+    table = Obstacle(name="table", size=[0.3, 0.4, 0.02], position=[0.35, 0.0, 0.35])
+    walk, full = Collisions(panda, [table]), Collisions(panda, [table])
+    rng = np.random.default_rng(7)
+    q = np.array([0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785])
+    lo, hi = panda.position_bounds()
+    seen = 0
+    for _ in range(400):
+        q = np.clip(q + rng.normal(scale=0.03, size=7), lo, hi)
+        close, d = walk._within(q, walk.config.influence)
+        exact = full.distances(q)
+        expected = np.flatnonzero(exact < walk.config.influence).tolist()
+        assert close == expected
+        assert np.allclose(d[close], exact[close], atol=1e-6)
+        assert np.all(d <= exact + 2e-6)  # the others: lower bounds (GJK agrees to ~1e-7 m)
+        seen += len(close)
+    assert seen > 50  # the walk came near the table
