@@ -296,7 +296,6 @@ class Collisions:
         redo = np.flatnonzero(bound < reach + GJK_TOL).tolist()
         if redo:
             pin.updateGeometryPlacements(self.robot.model, self._kin, self.model, self.data, q)
-            results = self.data.distanceResults
             for k in redo:
                 bound[k] = pin.computeDistance(self.model, self.data, k).min_distance
             self._d0[redo] = bound[redo]
