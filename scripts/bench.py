@@ -317,11 +317,26 @@ def collision_rows() -> list[dict]:
     swing = np.sin(np.arange(7.0))
     jitter = [q + 0.2 * np.sin(2 * np.pi * k / 2000) * swing for k in range(2000)]
     rows = []
-    for label, world, call in (
-        ("gate: a pair within the influence distance? (nothing near)", far, "near"),
-        ("damper rows, nothing near (the step's cost)", far, "damper"),
-        ("damper rows, the table within 8 cm (distances + Jacobians)", near, "damper"),
-        ("all pairs' distances (the record, per instant)", far, "distances"),
+    for label, world, call, bar in (
+        (
+            "gate: a pair within the influence distance? (nothing near)",
+            far,
+            "near",
+            "part of the next row",
+        ),
+        ("damper rows, nothing near (the step's cost)", far, "damper", "bar: <= 30 µs per step"),
+        (
+            "damper rows, the table within 8 cm (distances + Jacobians)",
+            near,
+            "damper",
+            "bar: <= 30 µs per step",
+        ),
+        (
+            "all pairs' distances (the record, per recorded instant)",
+            far,
+            "distances",
+            "not in the step",
+        ),
     ):
         f = getattr(world, call)
         box = iter(range(10**9))
@@ -330,7 +345,7 @@ def collision_rows() -> list[dict]:
             {
                 "item": f"collisions, panda + 1 box, {len(world.pairs)} pairs: {label}",
                 "us": us,
-                "detail": "bar: <= 30 µs per step",
+                "detail": bar,
             }
         )
     return rows
