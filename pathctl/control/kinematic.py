@@ -223,6 +223,8 @@ class KinematicController:
             p, J, Jdot = self.robot.point_kinematics(q, qdot)
         pdot = (J @ qdot).tolist()
         s_d, sdot_d, sddot_d = desired
+        curve = self.frame.curve  # an integrator's s may overshoot an open path's end by rounding
+        s = min(max(s, curve.s_min), curve.s_max)
         fv = self.frame.values_at(s)
         r0, r1, r2, S00, S01, S02, S10, S11, S12, S20, S21, S22 = fv[:12]
         px, py, pz = p.tolist()
@@ -243,6 +245,8 @@ class KinematicController:
             rho = 0.0
         else:
             y, yd, sdot, b0, bd0, rho = self._orthogonal(s - s_d, sdot_d, sddot_d, fv, d, sp)
+        if (s <= curve.s_min and sdot < 0.0) or (s >= curve.s_max and sdot > 0.0):
+            sdot = 0.0  # the virtual object waits at the path's end (the arm moved past it)
         y0, y1, y2 = y
         z0, z1, z2 = yd
         v = [  # S y and S ẏ: world axes
