@@ -159,7 +159,10 @@ class Scenario:
                     f" {', '.join(SECTIONS)}"
                 )
             over.setdefault(parts[0], {})[parts[1]] = _parse_value(text.strip())
-        return cls(_merge(cfg, renamed(over)), Path(str(ref)).stem)
+        # a command line's file values are relative to the working directory, as its other
+        # paths are; stored absolute, like a scenario's own (relative to its folder)
+        over = resolve_files(renamed(over), Path.cwd())
+        return cls(_merge(cfg, over), Path(str(ref)).stem)
 
     def __getitem__(self, section: str) -> dict[str, Any]:
         return self.config[section]

@@ -18,6 +18,7 @@ from pathctl.config import FINITE, Config, Registry, Vector, setting
 from pathctl.exceptions import InvalidParameterError, ZeroCurvatureError
 from pathctl.frames.base import Frame
 from pathctl.frames.bishop import Bishop, default_normal
+from pathctl.frames.periodic import Periodic, lap_span
 from pathctl.frames.serret_frenet import SerretFrenet
 from pathctl.paths.base import Curve
 
@@ -74,6 +75,9 @@ def make_frame(
     kind = FRAMES[variant]
     config = kind.config.from_mapping(settings)
     try:
+        lap = lap_span(curve, _start_of(curve, s0, span))
+        if lap is not None:  # a closed curve: one lap, read lap after lap
+            return Periodic(kind.build(config, curve, lap[0], lap), lap[0])
         return kind.build(config, curve, s0, span)
     except ZeroCurvatureError as exc:
         start = _start_of(curve, s0, span)

@@ -189,6 +189,8 @@ class Circle(Curve):
         self.e1 = e1 / np.linalg.norm(e1)
         self.e2 = np.cross(n, self.e1)
         self.s_min, self.s_max = float(s_min), float(s_max)
+        unbounded = math.isinf(self.s_min) and math.isinf(self.s_max)
+        self.period = 2.0 * math.pi * radius if unbounded else None
 
     def _jet(self, s: FloatArray, order: int) -> FloatArray:
         R = self.radius
@@ -213,6 +215,7 @@ class Shifted(Curve):
         self.base = curve
         self.offset = as_vector3(offset, "offset")
         self.s_min, self.s_max, self.smoothness = curve.s_min, curve.s_max, curve.smoothness
+        self.period = curve.period
 
     @property
     def breakpoints(self) -> FloatArray:

@@ -50,6 +50,8 @@ class Curve(ABC):
     s_max: float = math.inf
     #: Smoothness class k of C^k (``C_INFINITY`` for analytic curves).
     smoothness: float = C_INFINITY
+    #: A closed curve's length (m): r(s + period) = r(s) on its unbounded domain; None when open.
+    period: float | None = None
 
     @property
     def piece_smoothness(self) -> float:

@@ -53,8 +53,10 @@ def make_path(kind: str = PATHS.default, **settings: Any) -> Curve:
 
 
 def load_points(value: Any) -> FloatArray | Any:
-    """Waypoints given inline (returned as given), or read from a data file: text with three
-    columns separated by commas or blanks (``#`` comments), or a ``.npy`` array."""
+    """Waypoints given inline (returned as given), or read from a data file: a ``.npy`` array, or
+    text (CSV, TXT) with three columns separated by commas, semicolons, tabs or blanks, ``#``
+    comments, and an optional header line. A header that names ``x``, ``y`` and ``z`` picks those
+    columns among others. A word that is not a number is refused with its line."""
     if not isinstance(value, str):
         return value
     path = Path(value)
@@ -64,9 +66,7 @@ def load_points(value: Any) -> FloatArray | Any:
         if path.suffix == ".npy":
             pts = np.load(path, allow_pickle=False)
         else:
-            text = path.read_text()
-            delimiter = "," if "," in text else None
-            pts = np.loadtxt(path, delimiter=delimiter, comments="#", ndmin=2)
+            pts = _read_table(path, path.read_text())
     except (OSError, ValueError) as exc:
         raise InvalidParameterError(f"points: {path} is not a table of numbers: {exc}") from exc
     if pts.ndim != 2 or pts.shape[1] != 3:
@@ -74,6 +74,51 @@ def load_points(value: Any) -> FloatArray | Any:
             f"points: {path} must hold one point (x, y, z) per row, got shape {pts.shape}"
         )
     return pts
+
+
+def _split(line: str, delimiter: str | None) -> list[str]:
+    return [w.strip() for w in (line.split(delimiter) if delimiter else line.split())]
+
+
+def _read_table(path: Path, text: str) -> FloatArray:
+    """The rows of a text table of numbers as floats (see :func:`load_points`)."""
+    rows = [(n, line.split("#", 1)[0].strip()) for n, line in enumerate(text.splitlines(), start=1)]
+    rows = [(n, line) for n, line in rows if line]
+    if not rows:
+        raise ValueError("it holds no rows")
+    first = rows[0][1]
+    delimiter = next((d for d in (",", ";", "\t") if d in first), None)
+    columns = [0, 1, 2]
+    head = _split(first, delimiter)
+    if not all(_is_number(w) for w in head):  # a header line
+        names = [w.strip("\"' ").lower() for w in head]
+        if {"x", "y", "z"} <= set(names):
+            columns = [names.index(c) for c in ("x", "y", "z")]
+        elif len(names) != 3:
+            raise ValueError(
+                f"line {rows[0][0]}: the header {first!r} names no x, y, z columns among"
+                f" {len(names)}"
+            )
+        rows = rows[1:]
+    out = np.empty((len(rows), 3))
+    for i, (n, line) in enumerate(rows):
+        words = _split(line, delimiter)
+        if len(words) <= max(columns) or (columns == [0, 1, 2] and len(words) != 3):
+            raise ValueError(f"line {n}: {len(words)} columns where the table has {len(head)}")
+        for j, c in enumerate(columns):
+            try:
+                out[i, j] = float(words[c])
+            except ValueError:
+                raise ValueError(f"line {n}: {words[c]!r} is not a number") from None
+    return out
+
+
+def _is_number(word: str) -> bool:
+    try:
+        float(word)
+    except ValueError:
+        return False
+    return True
 
 
 @PATHS.register("helix", "the helix of eq. (57) about the z axis, unbounded", HelixConfig)
