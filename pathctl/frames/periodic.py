@@ -23,6 +23,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from pathctl.frames.base import Frame, FrameSample
 from pathctl.paths.base import Curve, FloatArray
@@ -60,7 +61,7 @@ class Periodic(Frame):
         """Every s: lap after lap."""
         return -math.inf, math.inf
 
-    def check_s(self, s):  # type: ignore[no-untyped-def]
+    def check_s(self, s: ArrayLike) -> FloatArray:
         """s as finite floats (any lap)."""
         return self.curve.check_s(s)
 
