@@ -16,7 +16,6 @@ With λ = 0 the task-space closed loop is ė_ξ = -K_k e_ξ + P J ė_q (eq. 43 w
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -25,82 +24,20 @@ from numpy.typing import ArrayLike
 from scipy.linalg.lapack import dpotrf as _potrf
 from scipy.linalg.lapack import dpotrs as _potrs
 
-from pathctl.config import (
-    NONNEGATIVE,
-    POSITIVE,
-    Choice,
-    Config,
-    Gain,
-    Matrix,
-    Vector,
-    either,
-    setting,
-)
 from pathctl.control.gains import gain_matrix
 from pathctl.control.joint_limits import LimitBarrier
+from pathctl.control.kinematic_config import HOLD_INITIAL, KinematicConfig
 from pathctl.control.linalg import _inverse3, _rotation
 from pathctl.control.output import KinematicOutput
 from pathctl.control.pace import Pace
-from pathctl.control.path_state import FORMULATIONS
 from pathctl.control.redundancy import BoundedRedundancy
 from pathctl.exceptions import InvalidParameterError
 from pathctl.frames import Frame
 from pathctl.paths import FloatArray
 from pathctl.robot import Robot
 
-#: The tool rotation that keeps the tool's orientation at the start relative to the path frame.
-HOLD_INITIAL = "initial"
-
-
-@dataclass(frozen=True)
-class KinematicConfig(Config):
-    """The settings of the kinematic law (41) (:class:`KinematicController`)."""
-
-    what = "the kinematic controller"
-    formulation: str = setting(
-        "off-path",
-        doc="how the guidance point relates to the path: "
-        + ", ".join(f'"{f}"' for f in FORMULATIONS),
-        check=Choice(FORMULATIONS),
-    )
-    Kk: Any = setting(
-        0.5, unit="1/s", doc="kinematic gain of eq. (41): scalar, diagonal or 3 x 3", check=Gain()
-    )
-    q_rest: list[float] | None = setting(
-        None,
-        unit="rad | m",
-        doc="rest posture kept in the null space of a redundant arm (default: the start q)",
-        check=Vector(),
-    )
-    k_null: float = setting(
-        1.0, unit="1/s", doc="null-space gain of the rest posture", check=NONNEGATIVE
-    )
-    k_limits: float = setting(
-        0.0,
-        unit="rad²/s | m²/s",
-        doc="null-space gain of the joint-limit barrier (0: off)",
-        check=NONNEGATIVE,
-    )
-    mu0: float = setting(
-        1e-3, unit="SI", doc="manipulability below which J⁺ is damped", check=POSITIVE
-    )
-    lambda_max: float = setting(
-        0.05, unit="SI", doc="the largest damping λ of J⁺", check=NONNEGATIVE
-    )
-    tool_rotation: Any = setting(
-        None,
-        unit="rad",
-        doc="pose task: the tool's rotation relative to the path frame (a rotation vector or a"
-        f' 3 x 3 matrix), or "{HOLD_INITIAL}" (the start\'s); none: the position task',
-        check=either(Vector(3), Matrix(3, 3), Choice((HOLD_INITIAL,))),
-    )
-    Ko: float = setting(1.0, unit="1/s", doc="pose task: orientation gain", check=POSITIVE)
-    ks: float = setting(
-        1.0,
-        unit="1/s",
-        doc="non-orthogonal formulation: gain of d1 in the law for ṡ",
-        check=NONNEGATIVE,
-    )
+#: The world as a "frame" for the tool rotation: S = I, no invariants (18 numbers, as a frame's).
+_WORLD_FRAME = [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0] + [0.0] * 6
 
 
 class KinematicController:
@@ -155,6 +92,8 @@ class KinematicController:
                 f" has {robot.nv}: follow the path with the position task (no tool_rotation)"
             )
         self._hold_pending = tool == HOLD_INITIAL
+        #: the frame R_d is held in: the path's (its 18 numbers at s), or the world's (fixed)
+        self._world = config.tool_frame == "world"
         if tool is not None and tool != HOLD_INITIAL:
             self.set_tool_rotation(tool)
 
@@ -170,10 +109,21 @@ class KinematicController:
         self._R_rel_T = self.R_rel.T.copy()
         self._hold_pending = False
 
+    def tool_targets(self, s: ArrayLike) -> FloatArray | None:
+        """R_d at the arc lengths s (k,), (k, 3, 3): S(s) R_rel, or R_rel with ``tool_frame =
+        "world"``; None for a position task."""
+        if self.R_rel is None:
+            return None
+        s = np.atleast_1d(np.asarray(s, dtype=float))
+        if self._world:
+            return np.broadcast_to(self.R_rel, (len(s), 3, 3)).copy()
+        return self.frame(s).S @ self.R_rel
+
     def hold_tool(self, q: FloatArray, s: float) -> None:
         """Keep the tool's orientation at (q, s) relative to the path frame (``tool_rotation =
-        "initial"``): R_rel = S(s)ᵀ R(q)."""
-        self.set_tool_rotation(self.frame.at(s).S.T @ self.robot.placement(q).rotation)
+        "initial"``): R_rel = S(s)ᵀ R(q); in the world (``tool_frame = "world"``): R_rel = R(q)."""
+        R = self.robot.placement(q).rotation
+        self.set_tool_rotation(R if self._world else self.frame.at(s).S.T @ R)
 
     def __call__(self, t: float, q: FloatArray, qdot: FloatArray, s: float) -> KinematicOutput:
         """:meth:`evaluate` with the desired motion read from ``pace`` at t (s)."""
@@ -262,7 +212,8 @@ class KinematicController:
         e_o = omega = None
         if pose:
             omega = J6[3:] @ qdot
-            w_ref, w_ref_dot, e_o = self._orientation(fv, R_tool, omega, sdot, b0, bd0)
+            held = _WORLD_FRAME if self._world else fv  # R_d = S R_rel, or S = I, ω_loc = 0
+            w_ref, w_ref_dot, e_o = self._orientation(held, R_tool, omega, sdot, b0, bd0)
             v += w_ref
             v_dot += w_ref_dot
             qdot_ref, qddot_ref, mu, lam2 = self._joint_level(q, qdot, J6, J6dot, v, v_dot)

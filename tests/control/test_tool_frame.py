@@ -1,0 +1,48 @@
+"""The tool held in the world (tool_frame = "world"): R_d fixed whatever the path frame does,
+its rate exact by finite differences, the error decaying at K_o, and a 104° turn of the path no
+longer a wrist flip."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from pathctl.app.scenario import Scenario
+
+RNG = np.random.default_rng(11)
+WORLD = ['control.tool_frame="world"']
+
+
+@pytest.mark.parametrize("name", ["panda-helix-pose", "ur5-helix-pose"])
+def test_qddot_ref_with_the_tool_held_in_the_world_is_exact(name):
+    b = Scenario.load(name, WORLD).build()
+    kin, robot = b.follower.kinematics, b.robot
+    q = robot.integrate(b.follower.q0, RNG.uniform(-0.05, 0.05, robot.nv))
+    qdot = RNG.normal(scale=0.2, size=robot.nv)
+    out = kin(0.3, q, qdot, b.s0)
+    h = 1e-6
+    plus = kin(0.3 + h, robot.integrate(q, qdot, h), qdot, b.s0 + h * out.sdot).qdot_ref
+    minus = kin(0.3 - h, robot.integrate(q, qdot, -h), qdot, b.s0 - h * out.sdot).qdot_ref
+    fd = (plus - minus) / (2 * h)
+    np.testing.assert_allclose(out.qddot_ref, fd, atol=1e-6 * (1 + np.abs(fd).max()))
+
+
+def test_the_tool_keeps_its_start_rotation_in_the_world():
+    run = Scenario.load("ur5-helix-pose", [*WORLD, "simulation.duration=8.0"]).run()
+    R = run["R_tool"]
+    turn = [np.linalg.norm(np.arccos(np.clip((np.trace(R[0].T @ Rk) - 1) / 2, -1, 1))) for Rk in R]
+    assert max(turn) < 5e-3  # rad (the transient of the position error), while the frame turns
+    S = run["S"]
+    frame_turn = np.arccos(np.clip((np.trace(S[0].T @ S[-1]) - 1) / 2, -1, 1))
+    assert frame_turn > 0.5  # the path frame did turn
+    assert np.linalg.norm(run["e_xi"][-1]) < 0.1 * np.linalg.norm(run["e_xi"]).max()
+
+
+def test_a_world_rotation_given_as_a_matrix_is_held():
+    down = [[1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, -1.0]]  # tool z pointing down
+    over = [*WORLD, f"control.tool_rotation={down}", "simulation.duration=6.0"]
+    run = Scenario.load("panda-helix-pose", over).run()
+    e = np.linalg.norm(run["e_o"], axis=1)
+    assert e[0] > 1e-4 and e[-1] < 0.1 * e[0]
+    z = run["R_tool"][-1][:, 2]
+    assert z @ np.array([0.0, 0.0, -1.0]) > np.cos(1e-3)
