@@ -26,6 +26,8 @@ from pathctl.control import (
     PathFollower,
     frame_span,
 )
+from pathctl.control.kinematic_config import HOLD_INITIAL
+from pathctl.control.linalg import _rotation
 from pathctl.control.start import check_start_limits, search_window, start_arc_length
 from pathctl.exceptions import InvalidParameterError
 from pathctl.frames import FRAMES, Frame
@@ -92,14 +94,22 @@ def _kind(registry: Any, section: dict[str, Any]) -> Any:
     return kind, of(section, kind.config)
 
 
-def place_on_path(robot: Robot, curve: Curve, s0: float, q_seed: FloatArray) -> FloatArray:
-    """A configuration inside the joint limits that puts the guidance point on r(s0), by bounded
-    least squares from ``q_seed`` and random restarts inside the limits
-    (:func:`pathctl.robot.reach.reach`); refused, naming the gap, when none exists."""
+def place_on_path(
+    robot: Robot,
+    curve: Curve,
+    s0: float,
+    q_seed: FloatArray,
+    rotation: FloatArray | None = None,
+) -> FloatArray:
+    """A configuration inside the joint limits that puts the guidance point on r(s0) (and the
+    tool at ``rotation``, a pose task's R_d there, when known), by bounded least squares from
+    ``q_seed`` and random restarts inside the limits (:func:`pathctl.robot.reach.reach`);
+    refused, naming the gap, when none exists."""
     from pathctl.robot.reach import reach
 
     target = curve(s0)
-    found = reach(robot, target[None, :], q_seed, tol=1e-9)
+    rotations = None if rotation is None else rotation[None]
+    found = reach(robot, target[None, :], q_seed, rotations=rotations, tol=1e-9)
     if found.gaps[0] > 1e-6:
         raise InvalidParameterError(
             f"[initial] place = true: r(s0) = {np.round(target, 4).tolist()} (s0 = {s0:g} m) is"
@@ -125,7 +135,11 @@ def build(scenario: Scenario) -> Built:
     if posture.place:  # start on the path: inverse kinematics from q0 to r(s0), s0 a number
         if isinstance(follow.start, str):
             raise InvalidParameterError("[initial] place = true needs a numeric [initial] start")
-        q0 = place_on_path(robot, curve, float(follow.start), q0)
+        kin = of(scenario["control"], KinematicConfig)
+        held = None  # a tool held in the world at a given rotation: placed with it
+        if kin.tool_frame == "world" and kin.tool_rotation not in (None, HOLD_INITIAL):
+            held = _rotation(kin.tool_rotation)
+        q0 = place_on_path(robot, curve, float(follow.start), q0, held)
     check_start_limits(robot, q0)
     window = search_window(curve, follow.window)
     s0 = start_arc_length(curve, robot.position(q0), follow.start, window)

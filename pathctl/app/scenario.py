@@ -45,8 +45,8 @@ def _resolve(value: str, folder: Path) -> str:
 def resolve_files(cfg: dict[str, Any], folder: Path) -> dict[str, Any]:
     """The file references of a scenario read from ``folder`` made absolute, relative to that
     folder (not to the working directory): ``extends``, ``[robot] name`` when it is a URDF path,
-    ``[robot] package_dirs``, ``[path] points`` given as a data file, ``[collisions] srdf`` and
-    each obstacle's ``mesh``."""
+    ``[robot] package_dirs``, ``[path] points`` given as a data file, ``[path] file`` (a G-code
+    program), ``[collisions] srdf`` and each obstacle's ``mesh``."""
     if _is_file_ref(cfg.get("extends"), (".toml",)):
         cfg["extends"] = _resolve(cfg["extends"], folder)
     robot = cfg.get("robot")
@@ -59,6 +59,8 @@ def resolve_files(cfg: dict[str, Any], folder: Path) -> dict[str, Any]:
     path = cfg.get("path")
     if isinstance(path, dict) and isinstance(path.get("points"), str):
         path["points"] = _resolve(path["points"], folder)
+    if isinstance(path, dict) and isinstance(path.get("file"), str):
+        path["file"] = _resolve(path["file"], folder)
     collisions = cfg.get("collisions")
     if isinstance(collisions, dict) and isinstance(collisions.get("srdf"), str):
         collisions["srdf"] = _resolve(collisions["srdf"], folder)

@@ -25,6 +25,7 @@ from pathctl.paths.analytic import (
     Shifted,
 )
 from pathctl.paths.base import Curve, FloatArray
+from pathctl.paths.gcode import GcodeConfig
 from pathctl.paths.linearc import BlendedPolyline, PolylineConfig
 from pathctl.paths.splines import BSplineConfig, BSplinePath, WaypointsConfig, WaypointSpline
 
@@ -163,6 +164,15 @@ def _polyline(c: PolylineConfig) -> BlendedPolyline:
 )
 def _bspline(c: BSplineConfig) -> BSplinePath:
     return BSplinePath(load_points(c.points), int(c.degree))
+
+
+@PATHS.register(
+    "gcode",
+    "a G-code program's lines and (helical) arcs, exact, placed by a work frame",
+    GcodeConfig,
+)
+def _gcode(c: GcodeConfig) -> Curve:
+    return c.build()
 
 
 __all__ = ["PATHS", "Placement", "load_points", "make_path"]

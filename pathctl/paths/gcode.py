@@ -1,0 +1,307 @@
+"""G-code tool paths (the RS-274 subset that CAM writes for 3-axis work) as exact :class:`Segments`.
+
+Read: G0 and G1 moves, G2 and G3 arcs by their centre (I, J, K; incremental as G91.1, or absolute
+after G90.1) or their radius (R; negative for more than half a turn), helical arcs (the axis normal
+to the plane moving with the arc), full circles, the planes G17 (XY), G18 (ZX), G19 (YZ), units G20
+(inch) and G21 (mm), G90 and G91 (absolute and incremental positions), F (the feed, per minute, kept
+per piece in m/s), comments in parentheses or after a semicolon, line numbers (N) and program
+numbers (O). Words that only set up a machine (M, S, T, H, D, G4 dwell, G43 tool length, G54-G59
+work offsets, G40, G49, G80, G94, G61, G64) are passed over. Anything else (canned cycles, cutter
+compensation, a word that is not a letter and a number) is refused with its line and the word.
+
+``rapids`` says what G0 becomes: "skip" (default: a rapid only positions the tool, and one that
+would leave a gap in the path is refused), "follow" (a straight piece like G1) or "refuse".
+Corners (two moves that meet at an angle) cannot be followed by a frame: ``corner_radius`` > 0
+(m) blends each corner between two lines by an arc of that radius tangent to both; a corner that
+involves an arc, or any corner with ``corner_radius`` = 0, is refused with its line.
+
+Coordinates come out in metres. Arc end points that miss the circle by more than 0.002 mm, or
+0.1 % of the radius, are refused; within that, the arc ends on its circle at the given end's angle.
+I chose no third-party parser: gcodeparser reads the 3-D printer dialect (";" comments only, no
+modal moves, and it passes over what it cannot read), and pygcode has had no release since 2018.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from dataclasses import dataclass
+from pathlib import Path
+from typing import NoReturn
+
+import numpy as np
+
+from pathctl.config import NONNEGATIVE, POSITIVE, REQUIRED, Choice, Config, Text, Vector, setting
+from pathctl.exceptions import InvalidParameterError
+from pathctl.paths.segments import TANGENT_TOL, Piece, Segments, _cross
+
+#: What G0 becomes.
+RAPIDS = ("skip", "follow", "refuse")
+
+_WORD = re.compile(r"\s*([A-Za-z])\s*([-+]?(?:\d+\.?\d*|\.\d+))")
+_COMMENT = re.compile(r"\([^)]*\)")
+#: Plane: (first axis, second axis, normal axis) as coordinate indices, and the centre words.
+_PLANES = {17: ((0, 1, 2), "IJ"), 18: ((2, 0, 1), "KI"), 19: ((1, 2, 0), "JK")}
+_PASSED = {4, 40, 43, 49, 54, 55, 56, 57, 58, 59, 61, 64, 80, 94}
+_AXES = "XYZ"
+_OFFSETS = "IJK"
+
+
+@dataclass(frozen=True)
+class GcodeConfig(Config):
+    """A G-code program's tool path (:func:`read_gcode`) placed by a work frame."""
+
+    what = "a G-code path"
+    file: str = setting(
+        REQUIRED, doc="the program (relative to the scenario's folder)", check=Text()
+    )
+    rapids: str = setting(
+        "skip",
+        doc='G0 moves: "skip" (positioning only), "follow" or "refuse"',
+        check=Choice(RAPIDS),
+    )
+    corner_radius: float = setting(
+        0.0,
+        unit="m",
+        doc="blend each corner between two lines by an arc of this radius (0: refuse corners)",
+        check=NONNEGATIVE,
+    )
+    origin: tuple[float, ...] = setting(
+        (0.0, 0.0, 0.0),
+        unit="m",
+        doc="the work frame: where the program's zero lands",
+        check=Vector(3),
+    )
+    rpy: tuple[float, ...] = setting(
+        (0.0, 0.0, 0.0),
+        unit="rad",
+        doc="the work frame's rotation: roll, pitch, yaw about the world's x, y, z",
+        check=Vector(3),
+    )
+    scale: float = setting(1.0, doc="the program's coordinates times this", check=POSITIVE)
+
+    def build(self) -> Segments:
+        """The program's path in the world."""
+        path = read_gcode_file(self.file, rapids=self.rapids, corner_radius=self.corner_radius)
+        R = rpy_matrix(*self.rpy)
+        return path.placed(R, np.array(self.origin, dtype=float), float(self.scale))
+
+
+def rpy_matrix(roll: float, pitch: float, yaw: float) -> np.ndarray:
+    """R = Rz(yaw) Ry(pitch) Rx(roll): the URDF convention (rad)."""
+    cr, sr, cp, sp, cy, sy = (f(x) for x in (roll, pitch, yaw) for f in (math.cos, math.sin))
+    return np.array(
+        [
+            [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+            [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+            [-sp, cp * sr, cp * cr],
+        ]
+    )
+
+
+def _fail(line: int, text: str) -> NoReturn:
+    raise InvalidParameterError(f"G-code line {line}: {text}")
+
+
+def _words(text: str, line: int) -> list[tuple[str, float]]:
+    """The (letter, number) words of one line, comments removed; anything else refused."""
+    text = _COMMENT.sub(" ", text).split(";", 1)[0].strip()
+    if text.startswith("%") or not text:
+        return []
+    out, pos = [], 0
+    while pos < len(text):
+        m = _WORD.match(text, pos)
+        if m is None:
+            rest = text[pos:].strip()
+            if not rest:
+                break
+            _fail(line, f"cannot read {rest.split()[0]!r} (words are a letter and a number)")
+        out.append((m.group(1).upper(), float(m.group(2))))
+        pos = m.end()
+    return out
+
+
+def read_gcode(
+    text: str,
+    *,
+    rapids: str = "skip",
+    corner_radius: float = 0.0,
+    start: tuple[float, float, float] = (0.0, 0.0, 0.0),
+) -> Segments:
+    """The tool path of a G-code program (see the module's docstring); ``start`` is where the
+    tool is before the first move (m)."""
+    if rapids not in RAPIDS:
+        raise InvalidParameterError(f"rapids = {rapids!r}: use one of {', '.join(RAPIDS)}")
+    pos = np.array(start, dtype=float)
+    unit, absolute, absolute_centre, plane, motion, feed = 1e-3, True, False, 17, None, None
+    pieces: list[Piece] = []
+    for number, raw in enumerate(text.splitlines(), start=1):
+        words = _words(raw, number)
+        if not words:
+            continue
+        gs = [v for k, v in words if k == "G"]
+        values = {k: v for k, v in words if k != "G"}
+        for g in gs:
+            code = round(g, 1)
+            if code in (0, 1, 2, 3):
+                motion = int(code)
+            elif code in (17, 18, 19):
+                plane = int(code)
+            elif code in (20, 21):
+                unit = 0.0254 if code == 20 else 1e-3
+            elif code in (90, 91):
+                absolute = code == 90
+            elif code in (90.1, 91.1):
+                absolute_centre = code == 90.1
+            elif code not in _PASSED:
+                _fail(number, f"G{g:g} is not read (see pathctl.paths.gcode for what is)")
+        if "F" in values:
+            feed = values["F"] * unit / 60.0
+        if not any(a in values for a in _AXES) and not (motion in (2, 3) and "P" in values):
+            continue
+        if motion is None:
+            _fail(number, "a move before any G0, G1, G2 or G3")
+        target = pos.copy()
+        for i, a in enumerate(_AXES):
+            if a in values:
+                target[i] = values[a] * unit + (0.0 if absolute else pos[i])
+        if motion == 0:
+            if rapids == "refuse" and pieces:
+                _fail(number, "a rapid move (G0) in the path, and rapids = 'refuse'")
+            if rapids == "follow" and np.linalg.norm(target - pos) > 0:
+                pieces.append(Piece.line_from(pos, target, None, number))
+            elif rapids == "skip" and pieces and np.linalg.norm(target - pos) > 1e-12:
+                _fail(
+                    number,
+                    "a rapid move (G0) between cuts would leave a gap in the path: give"
+                    " rapids = 'follow', or split the program",
+                )
+        elif motion == 1:
+            if np.linalg.norm(target - pos) > 1e-12:
+                pieces.append(Piece.line_from(pos, target, feed, number))
+        else:
+            pieces.append(
+                _arc(pos, target, values, motion, plane, unit, absolute_centre, feed, number)
+            )
+        pos = pieces[-1].end() if pieces and motion != 0 else target
+    if not pieces:
+        raise InvalidParameterError("the G-code program has no cutting move (G1, G2, G3)")
+    return Segments(_corners(pieces, corner_radius))
+
+
+def _arc(
+    pos: np.ndarray,
+    target: np.ndarray,
+    values: dict[str, float],
+    motion: int,
+    plane: int,
+    unit: float,
+    absolute_centre: bool,
+    feed: float | None,
+    line: int,
+) -> Piece:
+    """The helical arc of a G2 (clockwise) or G3 move in ``plane``."""
+    (a, b, n), centre_words = _PLANES[plane]
+    p = np.array([pos[a], pos[b]])
+    q = np.array([target[a], target[b]])
+    ccw = motion == 3
+    if "R" in values:
+        r = values["R"] * unit
+        chord = q - p
+        d = float(np.linalg.norm(chord))
+        if d < 1e-12:
+            _fail(
+                line, "an R arc needs distinct start and end points (a full circle takes I, J, K)"
+            )
+        if d > 2 * abs(r) * (1 + 1e-9) + 2e-6:
+            _fail(line, f"R = {values['R']:g} is less than half the chord ({d / unit / 2:g})")
+        h = math.sqrt(max(r * r - d * d / 4, 0.0))
+        left = np.array([-chord[1], chord[0]]) / d
+        side = 1.0 if (r > 0) == ccw else -1.0  # the centre's side of the chord
+        c = 0.5 * (p + q) + side * h * left
+    else:
+        offsets = [values.get(w, 0.0) * unit for w in centre_words]
+        if not any(w in values for w in centre_words):
+            _fail(line, f"G{motion} needs its centre ({'/'.join(centre_words)}) or R")
+        c = np.array(offsets) + (0.0 if absolute_centre else p)
+    radius = float(np.linalg.norm(p - c))
+    miss = abs(float(np.linalg.norm(q - c)) - radius)
+    if radius < 1e-12 or miss > max(2e-6, 1e-3 * radius):
+        _fail(line, f"the arc's end misses its circle by {miss / unit:.4g} (program units)")
+    theta0 = math.atan2(p[1] - c[1], p[0] - c[0])
+    theta1 = math.atan2(q[1] - c[1], q[0] - c[0])
+    sweep = (theta1 - theta0) % (2 * math.pi) if ccw else -((theta0 - theta1) % (2 * math.pi))
+    if float(np.linalg.norm(q - p)) < 1e-9:  # the same point in the plane: a full turn
+        sweep = 2 * math.pi if ccw else -2 * math.pi
+    turns = int(values.get("P", 1))
+    sweep += math.copysign(2 * math.pi * (turns - 1), sweep)
+    axes = np.eye(3)
+    normal = axes[n]  # (e1, e2, n) right-handed in each plane: X Y Z, Z X Y, Y Z X
+    centre = np.zeros(3)
+    centre[a], centre[b], centre[n] = c[0], c[1], pos[n]
+    rise = float(target[n] - pos[n])
+    length = math.hypot(radius * sweep, rise)
+    return Piece(
+        pos.copy(), length, None, centre, normal, axes[a], radius, theta0, sweep, rise, feed, line
+    )
+
+
+def _corners(pieces: list[Piece], radius: float) -> list[Piece]:
+    """The pieces with every corner between two lines blended by an arc of ``radius`` (m), or
+    the first corner refused."""
+    out = [pieces[0]]
+    for nxt in pieces[1:]:
+        prev = out[-1]
+        t0 = prev.jet(np.array([prev.length]), 1)[1, 0]
+        t1 = nxt.jet(np.array([0.0]), 1)[1, 0]
+        turn = math.atan2(float(np.linalg.norm(_cross(t0, t1))), float(t0 @ t1))
+        if turn <= TANGENT_TOL:
+            out.append(nxt)
+            continue
+        where = f"a corner of {math.degrees(turn):.3g}° between lines {prev.line} and {nxt.line}"
+        if radius <= 0:
+            raise InvalidParameterError(
+                f"G-code: {where}; blend the corners (corner_radius > 0) or remove them"
+            )
+        if prev.is_arc or nxt.is_arc or turn > math.pi - 1e-6:
+            raise InvalidParameterError(
+                f"G-code: {where} involves an arc or turns back; only corners between two lines"
+                " are blended"
+            )
+        cut = radius * math.tan(turn / 2)
+        if cut > prev.length or cut > nxt.length:
+            raise InvalidParameterError(
+                f"G-code: corner_radius {radius:g} m is too large for {where}"
+            )
+        corner = prev.start + prev.length * prev.direction
+        a = corner - cut * t0
+        normal = t1 - (t1 @ t0) * t0
+        normal /= np.linalg.norm(normal)
+        axis = _cross(t0, normal)  # the arc turns counter-clockwise about t0 × normal
+        centre = a + radius * normal
+        e1 = -normal
+        out.pop()
+        if prev.length - cut > 1e-12:
+            out.append(Piece.line_from(prev.start, a, prev.feed, prev.line))
+        out.append(
+            Piece(
+                a, radius * turn, None, centre, axis, e1, radius, 0.0, turn, 0.0, nxt.feed, nxt.line
+            )
+        )
+        b = corner + cut * t1
+        rest = nxt.length - cut
+        if rest > 1e-12:
+            out.append(Piece.line_from(b, b + rest * nxt.direction, nxt.feed, nxt.line))
+    return out
+
+
+def read_gcode_file(path: str | Path, **options) -> Segments:
+    """:func:`read_gcode` on a file."""
+    path = Path(path)
+    if not path.is_file():
+        raise InvalidParameterError(f"no G-code file at {path}")
+    try:
+        text = path.read_text()
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InvalidParameterError(f"cannot read the G-code file {path}: {exc}") from exc
+    return read_gcode(text, **options)

@@ -1,0 +1,178 @@
+"""Paths made of exact pieces, lines and (helical) circular arcs, joined end to end by arc length.
+
+:class:`Segments` is what an imported tool path becomes (:mod:`pathctl.paths.gcode`). Each piece
+keeps its exact geometry, so the path's length is the sum of the pieces' closed-form lengths, and its
+derivatives are exact inside each piece:
+
+- a line from a with unit direction t: r = a + u t;
+- a helical arc about the axis n through c, radius ρ, from the angle θ0 by a signed sweep Δθ
+  (positive counter-clockwise about n) while rising by h along n: with L = sqrt((ρ Δθ)² + h²),
+  θ(u) = θ0 + Δθ u / L and r = c + ρ (cos θ e1 + sin θ e2) + (h u / L) n. Its curvature is
+  ρ Δθ² / L² and its torsion h Δθ / L² (a plain arc: h = 0, κ = 1/ρ).
+
+Each join has a geometric continuity (:meth:`Segments.continuity`): G0 (the tangent turns: a
+corner), G1 (the tangent is continuous, the curvature jumps: a line meeting an arc) or G2 (the
+curvature vector is continuous too). A path with a corner is C0 and no frame accepts it; the
+importer blends or refuses its corners.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+from typing import Any
+
+import numpy as np
+
+from pathctl.exceptions import InvalidParameterError
+from pathctl.paths.base import Curve, FloatArray
+
+#: Two tangents closer than this (rad) make a G1 join; a curvature jump under this (1/m) a G2 one.
+TANGENT_TOL = 1e-6
+CURVATURE_TOL = 1e-9
+
+
+@dataclass(frozen=True)
+class Piece:
+    """One exact piece: a line (``sweep`` 0, ``direction`` set) or a helical arc."""
+
+    start: FloatArray  #: r at the piece's start, m
+    length: float  #: m
+    direction: Any = None  #: a line's unit direction
+    centre: Any = None  #: an arc's centre, on its axis at the start's height, m
+    axis: Any = None  #: the arc's unit axis n
+    e1: Any = None  #: in-plane unit vector at angle 0 (e2 = n × e1)
+    radius: float = 0.0  #: m
+    theta0: float = 0.0  #: rad
+    sweep: float = 0.0  #: signed, rad (positive: counter-clockwise about n)
+    rise: float = 0.0  #: along n over the piece, m
+    feed: float | None = None  #: the program's feed on this piece, m/s
+    line: int = 0  #: where it came from (a program's line number)
+    _e2: Any = field(default=None, init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        if self.axis is not None and self.e1 is not None:  # e2 = n × e1, once
+            object.__setattr__(self, "_e2", _cross(self.axis, self.e1))
+
+    @staticmethod
+    def line_from(a: FloatArray, b: FloatArray, feed: float | None = None, line: int = 0) -> Piece:
+        """The line from a to b."""
+        d = b - a
+        length = float(np.linalg.norm(d))
+        return Piece(a, length, direction=d / length, feed=feed, line=line)
+
+    @property
+    def is_arc(self) -> bool:
+        """Whether the piece is a (helical) arc."""
+        return self.direction is None
+
+    def jet(self, u: FloatArray, order: int) -> FloatArray:
+        """(order + 1, len(u), 3): r and its first ``order`` derivatives by arc length at u (m
+        from the piece's start)."""
+        out = np.zeros((order + 1, u.size, 3))
+        if not self.is_arc:
+            out[0] = self.start + u[:, None] * self.direction
+            if order >= 1:
+                out[1] = self.direction
+            return out
+        n, e1, e2 = self.axis, self.e1, self._e2
+        rate = self.sweep / self.length  # dθ/ds
+        theta = self.theta0 + rate * u
+        c, s = np.cos(theta)[:, None], np.sin(theta)[:, None]
+        basis = [(c, s), (-s, c), (-c, -s), (s, -c)]
+        for k in range(order + 1):
+            bc, bs = basis[k % 4]
+            out[k] = self.radius * rate**k * (bc * e1 + bs * e2)
+        out[0] += self.centre + (self.rise / self.length) * u[:, None] * n
+        if order >= 1:
+            out[1] += (self.rise / self.length) * n
+        return out
+
+    def end(self) -> FloatArray:
+        """r at the piece's end."""
+        return self.jet(np.array([self.length]), 0)[0, 0]
+
+    def placed(self, R: FloatArray, origin: FloatArray, scale: float) -> Piece:
+        """The piece scaled by ``scale`` about the origin, turned by R and moved to ``origin``:
+        a line stays a line and an arc an arc (radius, rise and length times ``scale``)."""
+
+        def point(x: Any) -> Any:
+            return None if x is None else R @ (scale * x) + origin
+
+        def axis(x: Any) -> Any:
+            return None if x is None else R @ x
+
+        return replace(
+            self,
+            start=point(self.start),
+            length=scale * self.length,
+            direction=axis(self.direction),
+            centre=point(self.centre),
+            axis=axis(self.axis),
+            e1=axis(self.e1),
+            radius=scale * self.radius,
+            rise=scale * self.rise,
+        )
+
+
+def _cross(a: FloatArray, b: FloatArray) -> FloatArray:
+    """a × b for two 3-vectors (numpy's cross costs ~10 µs a call)."""
+    (a0, a1, a2), (b0, b1, b2) = a.tolist(), b.tolist()
+    return np.array([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0])
+
+
+class Segments(Curve):
+    """The pieces end to end, s from 0 at the first's start (see the module's docstring)."""
+
+    def __init__(self, pieces: list[Piece]) -> None:
+        if not pieces:
+            raise InvalidParameterError("a path of segments needs at least one piece")
+        self.pieces = list(pieces)
+        lengths = np.array([p.length for p in self.pieces])
+        self._starts = np.concatenate([[0.0], np.cumsum(lengths)[:-1]])
+        self.s_min, self.s_max = 0.0, float(lengths.sum())
+        joins = self.continuity()
+        self.smoothness = float(min([2] + [j[1] for j in joins]))
+
+    @property
+    def piece_smoothness(self) -> float:
+        """Lines and helical arcs are C∞."""
+        return math.inf
+
+    @property
+    def breakpoints(self) -> FloatArray:
+        """Arc lengths (m) of the joins."""
+        return self._starts[1:].copy()
+
+    def _jet(self, s: FloatArray, order: int) -> FloatArray:
+        out = np.empty((order + 1, s.size, 3))
+        idx = np.clip(np.searchsorted(self._starts, s, side="right") - 1, 0, len(self.pieces) - 1)
+        for k in np.unique(idx):
+            sel = idx == k
+            out[:, sel] = self.pieces[k].jet(s[sel] - self._starts[k], order)
+        return out
+
+    def placed(self, R: FloatArray, origin: FloatArray, scale: float = 1.0) -> Segments:
+        """The path scaled by ``scale`` about the origin, turned by R and moved to ``origin`` (a
+        work frame: a drawing placed on a table or a tilted board)."""
+        return Segments([p.placed(R, origin, scale) for p in self.pieces])
+
+    def continuity(self) -> list[tuple[float, int, float, float]]:
+        """Per join: (s in m, geometric continuity 0, 1 or 2, the tangent's turn in rad, the
+        curvature vector's jump in 1/m)."""
+        out = []
+        for k in range(1, len(self.pieces)):
+            a = self.pieces[k - 1].jet(np.array([self.pieces[k - 1].length]), 2)[:, 0]
+            b = self.pieces[k].jet(np.array([0.0]), 2)[:, 0]
+            turn = math.atan2(float(np.linalg.norm(_cross(a[1], b[1]))), float(a[1] @ b[1]))
+            jump = float(np.linalg.norm(a[2] - b[2]))
+            level = 0 if turn > TANGENT_TOL else (1 if jump > CURVATURE_TOL else 2)
+            out.append((float(self._starts[k]), level, turn, jump))
+        return out
+
+    def __repr__(self) -> str:
+        arcs = sum(p.is_arc for p in self.pieces)
+        return (
+            f"Segments({len(self.pieces) - arcs} lines, {arcs} arcs, {self.s_max:.6g} m,"
+            f" G{int(self.smoothness)})"
+        )

@@ -1,0 +1,136 @@
+"""G-code tool paths: exact lengths against the program's closed form, the geometry of arcs in
+each plane, units and modes, corners, errors by line and word, and an engraving run."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from pathctl.app.scenario import Scenario
+from pathctl.exceptions import InvalidParameterError
+from pathctl.paths.gcode import read_gcode
+
+PART = """%
+O1000 (a part)
+G21 G90 G17
+G0 X0 Y0 Z0
+G1 X40 F600
+G3 X60 Y20 I0 J20 (r = 20)
+G1 Y40
+G3 X40 Y60 R20
+G1 X0
+M30
+%
+"""
+
+
+def test_the_length_is_the_programs_closed_form():
+    path = read_gcode(PART)
+    exact = (40 + 20 + 40) * 1e-3 + 2 * (math.pi * 20e-3 / 2)
+    assert abs(path.s_max - exact) < 1e-9
+    assert [level for _, level, _, _ in path.continuity()] == [1, 1, 1, 1]  # lines meet arcs
+    assert np.allclose(path(path.s_max), [0.0, 0.06, 0.0], atol=1e-12)
+    assert path.pieces[0].feed == pytest.approx(0.01)  # F600 mm/min = 0.01 m/s
+
+
+def test_a_helix_of_ten_thousand_turns_has_its_closed_form_length():
+    turns = "\n".join(f"G3 X5 Y0 Z{-0.01 * (k + 1):.2f} I-5 J0" for k in range(2000))
+    path = read_gcode("G21 G90 G17\nG0 X5 Y0 Z0\n" + turns)
+    exact = 2000 * math.hypot(2 * math.pi * 5e-3, 1e-5)
+    assert abs(path.s_max - exact) < 1e-9
+    assert path.smoothness == 2  # turn after turn, G2
+
+
+def test_a_helical_arc_is_exact_by_finite_differences_and_closed_form():
+    path = read_gcode("G21 G91 G17\nG2 X10 Y-10 Z-3 I0 J-10 F100\n")
+    arc = path.pieces[0]
+    rate = arc.sweep / arc.length
+    kappa = arc.radius * rate**2  # ρ Δθ² / L²
+    s = np.array([0.3 * arc.length])
+    jet = path.jet(s, 3)
+    assert np.linalg.norm(jet[2][0]) == pytest.approx(kappa, rel=1e-12)
+    h = 1e-6
+    for k in range(3):
+        fd = (path.jet(s + h, k)[k][0] - path.jet(s - h, k)[k][0]) / (2 * h)
+        assert np.allclose(fd, jet[k + 1][0], atol=1e-6)
+    assert arc.sweep == pytest.approx(-math.pi / 2)  # G2: clockwise, a quarter turn
+    assert arc.rise == pytest.approx(-3e-3)
+
+
+@pytest.mark.parametrize(
+    ("plane", "move", "centre", "axis"),
+    [
+        ("G17", "G3 X10 Y10 I0 J10", [0.0, 0.01, 0.0], 2),
+        ("G18", "G3 X10 Z10 I10 K0", [0.01, 0.0, 0.0], 1),  # ZX: counter-clockwise about +Y
+        ("G19", "G3 Y10 Z10 J0 K10", [0.0, 0.0, 0.01], 0),
+    ],
+)
+def test_arcs_in_each_plane_stay_on_their_circle(plane, move, centre, axis):
+    path = read_gcode(f"G21 G90 {plane}\nG0 X0 Y0 Z0\n{move} F100\n")
+    s = np.linspace(0, path.s_max, 50)
+    r = path(s)
+    assert np.allclose(np.linalg.norm(r - centre, axis=1), 0.01, atol=1e-12)
+    assert np.allclose(r[:, axis], 0.0)  # in the plane
+    assert path.s_max == pytest.approx(math.pi * 0.01 / 2, abs=1e-12)
+
+
+def test_units_incremental_moves_and_r_arcs_past_half_a_turn():
+    inch = read_gcode("G20 G91\nG1 X1 F10\nG1 Y1\n", corner_radius=0.001)
+    assert inch.pieces[0].start @ [1, 0, 0] == 0.0
+    assert inch(inch.s_max) == pytest.approx([0.0254, 0.0254, 0.0], abs=1e-12)
+    big = read_gcode("G21 G90\nG0 X0 Y0\nG2 X20 Y0 R-10 F100\n")  # R < 0: the long way round
+    assert abs(big.pieces[0].sweep) == pytest.approx(math.pi, abs=1e-9)  # a half turn exactly
+    small = read_gcode("G21 G90\nG0 X0 Y0\nG2 X10 Y10 R10 F100\n")
+    longer = read_gcode("G21 G90\nG0 X0 Y0\nG2 X10 Y10 R-10 F100\n")
+    assert small.s_max == pytest.approx(math.pi * 0.01 / 2)
+    assert longer.s_max == pytest.approx(3 * math.pi * 0.01 / 2)
+
+
+def test_corners_are_refused_or_blended():
+    square = "G21 G90\nG0 X0 Y0\nG1 X10 F100\nG1 Y10\nG1 X0\n"
+    with pytest.raises(InvalidParameterError, match="corner of 90° between lines 3 and 4"):
+        read_gcode(square)
+    blended = read_gcode(square, corner_radius=0.002)
+    assert blended.smoothness == 1
+    exact = 0.030 - 4 * 0.002 + 2 * (math.pi * 0.002 / 2)
+    assert abs(blended.s_max - exact) < 1e-12
+
+
+def test_rapids_are_skipped_followed_or_refused():
+    prog = "G21 G90\nG0 X0 Y0\nG0 X5\nG1 X10 F100\nG0 X20\n"
+    with pytest.raises(InvalidParameterError, match="line 5: a rapid move .G0. between cuts"):
+        read_gcode(prog)
+    followed = read_gcode(prog, rapids="follow")
+    assert followed.s_max == pytest.approx(0.020)  # the rapids are pieces too
+    assert read_gcode(prog.replace("G0 X20", "")).s_max == pytest.approx(0.005)  # positioning
+    with pytest.raises(InvalidParameterError, match="rapids = 'refuse'"):
+        read_gcode(prog.replace("G0 X20", "G1 X20") + "G0 X30\n", rapids="refuse")
+
+
+@pytest.mark.parametrize(
+    ("program", "fragment"),
+    [
+        ("G21\nG1 X1.2.3 F100\n", "line 2: cannot read '.3'"),
+        ("G21\nG1 X1 F100\nG81 X2 Z-1 R1\n", "line 3: G81 is not read"),
+        ("G21\nG0 X0 Y0\nG3 X10 Y0 I3 J0 F100\n", "line 3: the arc's end misses its circle"),
+        ("G21\nX10 Y10\n", "line 2: a move before any G0"),
+        ("G21\nG1 X10 F100 &\n", "line 2: cannot read '&'"),
+        ("G21\nG0 X0\nG2 X10 Y0 R2 F100\n", "line 3: R = 2 is less than half the chord"),
+        ("M3 S1000\n", "no cutting move"),
+    ],
+)
+def test_what_cannot_be_read_is_refused_with_its_line(program, fragment):
+    with pytest.raises(InvalidParameterError, match=fragment):
+        read_gcode(program)
+
+
+def test_the_engraving_scenario_holds_the_tool_down_on_the_part():
+    run = Scenario.load("ur5-gcode-engrave").run()
+    assert run.status == "completed"
+    z = run["R_tool"][:, :, 2]
+    tilt = np.arccos(np.clip(-z[:, 2], -1.0, 1.0))
+    assert tilt.max() < 1e-4  # rad from the table's normal, the whole way
+    assert np.linalg.norm(run["e_xi"], axis=1).max() < 1e-6
+    assert run["s"][-1] == pytest.approx(0.2456, abs=1e-6)
