@@ -294,6 +294,37 @@ def other_rows(quick: bool) -> list[dict]:
         }
     )
     rows += collision_rows()
+    rows += import_rows()
+    return rows
+
+
+def import_rows() -> list[dict]:
+    """Issue 28's bars: a 10,000-line G-code program imports in under 2 s, a 5,000-point CSV in
+    under 1 s."""
+    import tempfile
+
+    from pathctl.paths.gcode import read_gcode
+    from pathctl.paths.registry import load_points
+
+    turns = "\n".join(f"G3 X5 Y0 Z{-0.01 * (k + 1):.2f} I-5 J0 F500" for k in range(10_000))
+    program = "G21 G90 G17\nG0 X5 Y0 Z0\n" + turns
+    wall, path = best_of(lambda: read_gcode(program), 3)
+    rows = [
+        {
+            "item": "G-code import, 10,000 lines (helical arcs)",
+            "wall_s": wall,
+            "detail": f"{len(path.pieces)} pieces, {path.s_max:.3f} m; bar: < 2 s",
+        }
+    ]
+    with tempfile.TemporaryDirectory() as folder:
+        t = np.linspace(0.0, 2 * np.pi, 5000)
+        pts = np.column_stack([0.3 * np.cos(t), 0.2 * np.sin(t), 0.01 * t])
+        file = Path(folder) / "track.csv"
+        file.write_text("x,y,z\n" + "\n".join(",".join(f"{v:.9f}" for v in p) for p in pts))
+        wall, _ = best_of(lambda: load_points(str(file)), 3)
+    rows.append(
+        {"item": "CSV import, 5,000 points with a header", "wall_s": wall, "detail": "bar: < 1 s"}
+    )
     return rows
 
 
