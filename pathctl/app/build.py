@@ -273,6 +273,7 @@ def run(scenario: Scenario, progress: bool = False) -> Results:
         "scenario_name": scenario.name,
         "frame_variant": scenario["frame"]["variant"],
         "pace": built.pace_report,
+        "path_continuity": built.curve.continuity_summary(),
     }
     effects = nonideal(scenario)
     start: dict[str, Any] = {"qdot0": built.qdot0, "s0": built.s0, "a0": built.a0, "meta": meta}

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 from abc import ABC, abstractmethod
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -73,6 +74,33 @@ class Curve(ABC):
     def breakpoints(self) -> FloatArray:
         """Values of s inside the domain where derivatives above the smoothness class jump."""
         return np.empty(0)
+
+    def continuity(self) -> list[tuple[float, int, float, float]]:
+        """Per join (breakpoint): (s in m, geometric continuity 0, 1 or 2, the tangent's turn in
+        rad, the curvature vector's jump in 1/m), from the pieces on either side (the left one
+        read 1e-9 m before the join, whose effect on the jump is 1e-9 times the curvature's
+        rate)."""
+        out = []
+        for b in self.breakpoints.tolist():
+            left = self.jet(np.array([max(b - 1e-9, self.s_min)]), 2)[:, 0]
+            right = self.jet(np.array([b]), 2)[:, 0]
+            t0, t1 = left[1], right[1]
+            turn = math.atan2(float(np.linalg.norm(np.cross(t0, t1))), float(t0 @ t1))
+            jump = float(np.linalg.norm(left[2] - right[2]))
+            level = 0 if turn > 1e-6 else (1 if jump > 1e-6 * (1 + np.linalg.norm(right[2])) else 2)
+            out.append((b, level, turn, jump))
+        return out
+
+    def continuity_summary(self) -> dict[str, Any]:
+        """:meth:`continuity` counted: joins by level (G0, G1, G2) and the largest curvature
+        jump (1/m) and tangent turn (rad)."""
+        joins = self.continuity()
+        return {
+            "joins": len(joins),
+            **{f"G{k}": sum(1 for j in joins if j[1] == k) for k in (0, 1, 2)},
+            "largest_curvature_jump": max((j[3] for j in joins), default=0.0),
+            "largest_turn": max((j[2] for j in joins), default=0.0),
+        }
 
     # -- evaluation -------------------------------------------------------------------------
 

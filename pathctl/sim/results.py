@@ -363,6 +363,13 @@ class Results:
                 else ""
             )
             lines.append(f"arm limits        {kept} within the limits throughout{slowed}")
+        joins = self.meta.get("path_continuity") or {}
+        if joins.get("joins"):
+            kinds = ", ".join(f"G{k} at {joins[f'G{k}']}" for k in (0, 1, 2) if joins.get(f"G{k}"))
+            lines.append(
+                f"path joins        {joins['joins']}: {kinds} (G1: the curvature jumps, by up to"
+                f" {joins['largest_curvature_jump']:.3g} 1/m; G2: continuous)"
+            )
         if "min_clearance" in s:
             where = (
                 f"{s['min_clearance_pair']} at t = {s['min_clearance_t']:.3g} s"

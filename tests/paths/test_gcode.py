@@ -134,3 +134,23 @@ def test_the_engraving_scenario_holds_the_tool_down_on_the_part():
     assert tilt.max() < 1e-4  # rad from the table's normal, the whole way
     assert np.linalg.norm(run["e_xi"], axis=1).max() < 1e-6
     assert run["s"][-1] == pytest.approx(0.2456, abs=1e-6)
+
+
+def test_continuity_is_reported_per_join_for_any_path():
+    """The joins of a line-arc path (G1: the curvature jumps by 1/radius) and of a cubic
+    B-spline (G2 at its knots), and in the summary of a run."""
+    linearc = Scenario.load("panda-linearc").make_curve()
+    joins = linearc.continuity()
+    assert joins and all(level == 1 for _, level, _, _ in joins)
+    assert max(j for *_, j in joins) == pytest.approx(1 / 0.05)  # the blend radius, 5 cm
+    spline = Scenario.load("rtr-bspline").make_curve()
+    assert all(level == 2 for _, level, _, _ in spline.continuity())
+    part = read_gcode(PART)
+    assert part.continuity_summary() == {
+        "joins": 4,
+        "G0": 0,
+        "G1": 4,
+        "G2": 0,
+        "largest_curvature_jump": pytest.approx(50.0),
+        "largest_turn": pytest.approx(0.0, abs=1e-12),
+    }
