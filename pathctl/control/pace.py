@@ -15,12 +15,21 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
-from pathctl.config import FINITE, NONNEGATIVE, POSITIVE, REQUIRED, Config, Flag, setting
+from pathctl.config import FINITE, NONNEGATIVE, POSITIVE, REQUIRED, Config, Flag, Number, setting
 from pathctl.exceptions import InvalidParameterError
 from pathctl.paths import FloatArray
 
 #: The distance (m) of a rest-to-rest pace, from s(0).
-LENGTH = setting(REQUIRED, unit="m", doc="distance travelled from s(0)", check=POSITIVE)
+LENGTH = setting(
+    None,
+    unit="m",
+    doc="distance travelled from s(0) (default: to an open path's end)",
+    check=POSITIVE,
+)
+#: Laps of a closed path instead of a length.
+LAPS = setting(
+    None, doc="laps of a closed path, instead of length", check=Number(1, 1e6, integer=True)
+)
 
 
 @dataclass(frozen=True)
@@ -37,7 +46,8 @@ class TrapezoidConfig(Config):
     ``jerk`` (:class:`SCurvePace`)."""
 
     what = "a trapezoid pace"
-    length: float = LENGTH
+    length: float | None = LENGTH
+    laps: int | None = LAPS
     v_max: float = setting(REQUIRED, unit="m/s", doc="peak speed", check=POSITIVE)
     a_max: float = setting(REQUIRED, unit="m/s²", doc="acceleration", check=POSITIVE)
     dwell: float = setting(

@@ -7,6 +7,7 @@ length=1.0, v_max=0.2, a_max=0.5)`` builds one in Python with the same defaults 
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -35,7 +36,7 @@ class ToppraConfig(Config):
     """Time-optimal under the URDF's velocity and effort limits (:mod:`pathctl.control.toppra_pace`)."""
 
     what = "a toppra pace"
-    length: float = LENGTH
+    length: float | None = LENGTH
     factor: float = setting(
         0.9, doc="fraction of the limits used", check=Number(0, 1, open_lo=True)
     )
@@ -46,7 +47,25 @@ def make_pace(kind: str, robot: Robot, path: Curve, s0: float, q0: Any, **settin
     return PACES.build(kind, robot, path, s0, np.asarray(q0, dtype=float), **settings)[0]
 
 
-def _end(length: float, path: Curve, s0: float) -> float:
+def _end(length: float | None, path: Curve, s0: float, laps: int | None = None) -> float:
+    """Where a rest-to-rest pace from s0 ends: ``length`` on, ``laps`` laps of a closed path, or
+    (neither given) an open path's end."""
+    if laps is not None:
+        if length is not None:
+            raise InvalidParameterError("give the pace a length or laps, not both")
+        if path.period is None:
+            raise InvalidParameterError(
+                f"laps = {laps} is for a closed path (a circle, a closed waypoint list); {path!r}"
+                " is open: give length"
+            )
+        return s0 + laps * float(path.period)
+    if length is None:
+        if not math.isfinite(path.s_max):
+            raise InvalidParameterError(
+                f"{path!r} has no end: give the pace a length (m)"
+                + (" or laps" if path.period is not None else "")
+            )
+        return float(path.s_max)
     s_end = s0 + float(length)
     if s_end > path.s_max:
         raise InvalidParameterError(
@@ -71,7 +90,7 @@ def _constant(
 def _trapezoid(
     c: TrapezoidConfig, robot: Robot, path: Curve, s0: float, q0: Any
 ) -> tuple[Pace, dict]:
-    s_end = _end(c.length, path, s0)
+    s_end = _end(c.length, path, s0, c.laps)
     pace: Pace = TrapezoidPace(
         s0, s_end, float(c.v_max), float(c.a_max), float(c.dwell), bool(c.back)
     )

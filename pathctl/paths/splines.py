@@ -139,8 +139,10 @@ class ArcLengthSpline(Curve):
 
     @property
     def breakpoints(self) -> FloatArray:
-        """Arc lengths of the interior knots, where r^(degree) jumps."""
-        return np.interp(self._u_knots[1:-1], self._u_nodes, self._s_nodes)
+        """Arc lengths of the interior knots, where r^(degree) jumps (a closed spline: on its
+        first lap, the seam at 0 included)."""
+        inner = np.interp(self._u_knots[1:-1], self._u_nodes, self._s_nodes)
+        return inner if self.period is None else np.concatenate([[0.0], inner])
 
     def _jet(self, s: FloatArray, order: int) -> FloatArray:
         u = self.u_of_s(s)
@@ -234,10 +236,28 @@ class WaypointSpline(ArcLengthSpline):
         pts = _points(waypoints, degree + 1, "waypoints", f"a degree-{degree} spline")
         u = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(pts, axis=0), axis=1))])
         self.waypoints = pts
-        super().__init__(make_interp_spline(u, pts, k=degree), "spline through these waypoints")
+        scale = max(float(np.ptp(pts, axis=0).max()), 1e-300)
+        closed = bool(np.linalg.norm(pts[-1] - pts[0]) <= 1e-9 * scale) and len(pts) > degree + 1
+        if closed:  # the last point is the first: a periodic spline, no seam
+            pts = pts.copy()
+            pts[-1] = pts[0]
+            g = make_interp_spline(u, pts, k=degree, bc_type="periodic")
+        else:
+            g = make_interp_spline(u, pts, k=degree)
+        super().__init__(g, "spline through these waypoints")
+        if closed:
+            self.lap = self.s_max  #: one lap's length (m)
+            self.period = self.lap
+            self.s_min, self.s_max = -math.inf, math.inf
+
+    def _jet(self, s: FloatArray, order: int) -> FloatArray:
+        if self.period is not None:  # a closed spline: s read on the first lap
+            s = np.mod(s, self.period)
+        return super()._jet(s, order)
 
     def __repr__(self) -> str:
-        return f"WaypointSpline({len(self.waypoints)} waypoints, degree={self.degree})"
+        closed = ", closed" if self.period is not None else ""
+        return f"WaypointSpline({len(self.waypoints)} waypoints, degree={self.degree}{closed})"
 
 
 class BSplinePath(ArcLengthSpline):

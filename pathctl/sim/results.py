@@ -366,9 +366,10 @@ class Results:
         joins = self.meta.get("path_continuity") or {}
         if joins.get("joins"):
             kinds = ", ".join(f"G{k} at {joins[f'G{k}']}" for k in (0, 1, 2) if joins.get(f"G{k}"))
+            jump = joins["largest_curvature_jump"]
             lines.append(
-                f"path joins        {joins['joins']}: {kinds} (G1: the curvature jumps, by up to"
-                f" {joins['largest_curvature_jump']:.3g} 1/m; G2: continuous)"
+                f"path joins        {joins['joins']}: {kinds}"
+                + (f" (the curvature jumps by up to {jump:.3g} 1/m)" if joins.get("G1") else "")
             )
         if "min_clearance" in s:
             where = (

@@ -73,3 +73,42 @@ def test_twenty_laps_of_a_circle_end_without_an_error():
     assert run.status == "completed", run.reason
     assert run["s"][-1] > laps * circle.period
     assert np.linalg.norm(run["e_xi"][-1]) < 1e-8
+
+
+def test_a_closed_point_list_is_a_periodic_spline_without_a_seam():
+    """On main the last-equals-first list was an open spline with a kink at the seam."""
+    from pathctl.paths.splines import WaypointSpline
+
+    t = np.linspace(0.0, 2 * np.pi, 13)
+    pts = np.column_stack([0.3 * np.cos(t), 0.2 * np.sin(t), 0.02 * np.sin(2 * t)])
+    pts[-1] = pts[0]
+    for degree in (3, 5):
+        spline = WaypointSpline(pts, degree)
+        L = spline.period
+        assert L is not None and spline.s_min == -np.inf
+        h = 1e-6
+        before, after = spline.jet(np.array([L - h]), 2)[:, 0], spline.jet(np.array([h]), 2)[:, 0]
+        assert np.linalg.norm(before[1] - after[1]) < 10 * h * np.linalg.norm(after[2]) + 1e-9
+        assert np.linalg.norm(before[2] - after[2]) < 1e-3  # curvature continuous across it
+        assert spline.continuity()[0][:2] == (0.0, 2)  # the seam is a G2 join
+        assert np.allclose(spline(np.array([0.37 + 20 * L])), spline(np.array([0.37])), atol=1e-12)
+
+
+def test_three_laps_of_a_closed_csv_track_at_rest_to_rest():
+    from pathctl.app.scenario import Scenario
+
+    run = Scenario.load("rtr-track-laps").run()
+    assert run.status == "completed", run.reason
+    lap = Scenario.load("rtr-track-laps").make_curve().period
+    assert run["s"][-1] == pytest.approx(3 * lap, abs=1e-6)
+    assert np.abs(run["sdot"][-1]) < 1e-9  # at rest after the third lap
+    assert np.linalg.norm(run["e_xi"], axis=1).max() < 1e-6
+
+
+def test_laps_need_a_closed_path():
+    from pathctl.app.scenario import Scenario
+    from pathctl.exceptions import InvalidParameterError
+
+    over = ['pace.type="trapezoid"', "pace.laps=2", "pace.v_max=0.2", "pace.a_max=0.2"]
+    with pytest.raises(InvalidParameterError, match="laps = 2 is for a closed path"):
+        Scenario.load("rtr-line-bishop", over).build()
