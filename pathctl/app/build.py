@@ -205,7 +205,11 @@ def check_reach(
     lo, hi = max(lo, curve.s_min), min(hi, curve.s_max)
     samples = int(np.clip(math.ceil((hi - lo) / 0.02) + 1, 24, 400))
     s = np.linspace(lo, hi, samples)
-    rotations = None if kinematic is None else kinematic.tool_targets(s)
+    rotations = None
+    if kinematic is not None and hasattr(kinematic, "tool_targets"):
+        rotations = kinematic.tool_targets(s)
+    elif kinematic is not None and kinematic.R_rel is not None:  # any object with a frame
+        rotations = kinematic.frame(s).S @ kinematic.R_rel  # R_d = S(s) R_rel
     found = reach(robot, curve(s), q0, rotations=rotations, tol=1e-6, first_gap=True)
     i = len(found.gaps) - 1
     if found.gaps[i] >= 1e-6:

@@ -27,7 +27,7 @@ import math
 import re
 from dataclasses import dataclass
 from pathlib import Path
-from typing import NoReturn
+from typing import Any, NoReturn
 
 import numpy as np
 
@@ -186,7 +186,7 @@ def read_gcode(
         pos = pieces[-1].end() if pieces and motion != 0 else target
     if not pieces:
         raise InvalidParameterError("the G-code program has no cutting move (G1, G2, G3)")
-    return Segments(_corners(pieces, corner_radius))
+    return Segments(_corners(pieces, corner_radius, "G-code lines"))
 
 
 def _arc(
@@ -246,7 +246,7 @@ def _arc(
     )
 
 
-def _corners(pieces: list[Piece], radius: float) -> list[Piece]:
+def _corners(pieces: list[Any], radius: float, where_word: str = "lines") -> list[Any]:
     """The pieces with every corner between two lines blended by an arc of ``radius`` (m), or
     the first corner refused."""
     out = [pieces[0]]
@@ -258,21 +258,21 @@ def _corners(pieces: list[Piece], radius: float) -> list[Piece]:
         if turn <= TANGENT_TOL:
             out.append(nxt)
             continue
-        where = f"a corner of {math.degrees(turn):.3g}° between lines {prev.line} and {nxt.line}"
+        where = (
+            f"a corner of {math.degrees(turn):.3g}° between {where_word} {prev.line} and {nxt.line}"
+        )
         if radius <= 0:
             raise InvalidParameterError(
-                f"G-code: {where}; blend the corners (corner_radius > 0) or remove them"
+                f"{where}; blend the corners (corner_radius > 0) or remove them"
             )
-        if prev.is_arc or nxt.is_arc or turn > math.pi - 1e-6:
+        if prev.direction is None or nxt.direction is None or turn > math.pi - 1e-6:
             raise InvalidParameterError(
-                f"G-code: {where} involves an arc or turns back; only corners between two lines"
-                " are blended"
+                f"{where} involves a curve or turns back; only corners between two straight"
+                " moves are blended"
             )
         cut = radius * math.tan(turn / 2)
         if cut > prev.length or cut > nxt.length:
-            raise InvalidParameterError(
-                f"G-code: corner_radius {radius:g} m is too large for {where}"
-            )
+            raise InvalidParameterError(f"corner_radius {radius:g} m is too large for {where}")
         corner = prev.start + prev.length * prev.direction
         a = corner - cut * t0
         normal = t1 - (t1 @ t0) * t0

@@ -28,6 +28,7 @@ from pathctl.paths.base import Curve, FloatArray
 from pathctl.paths.gcode import GcodeConfig
 from pathctl.paths.linearc import BlendedPolyline, PolylineConfig
 from pathctl.paths.splines import BSplineConfig, BSplinePath, WaypointsConfig, WaypointSpline
+from pathctl.paths.svg import SvgConfig
 
 #: Path kinds by name; builders take the kind's config and return a :class:`Curve`.
 PATHS: Registry[Curve] = Registry("path type", "type", "helix")
@@ -172,6 +173,15 @@ def _bspline(c: BSplineConfig) -> BSplinePath:
     GcodeConfig,
 )
 def _gcode(c: GcodeConfig) -> Curve:
+    return c.build()
+
+
+@PATHS.register(
+    "svg",
+    "one path of an SVG drawing (lines, arcs, Béziers), in its units, placed by a work frame",
+    SvgConfig,
+)
+def _svg(c: SvgConfig) -> Curve:
     return c.build()
 
 

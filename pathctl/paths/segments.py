@@ -172,7 +172,10 @@ class Segments(Curve):
 
     def __repr__(self) -> str:
         arcs = sum(p.is_arc for p in self.pieces)
+        lines = sum(p.direction is not None for p in self.pieces)
+        other = len(self.pieces) - arcs - lines
+        curves = f", {other} curves" if other else ""
         return (
-            f"Segments({len(self.pieces) - arcs} lines, {arcs} arcs, {self.s_max:.6g} m,"
+            f"Segments({lines} lines, {arcs} arcs{curves}, {self.s_max:.6g} m,"
             f" G{int(self.smoothness)})"
         )

@@ -90,7 +90,7 @@ def test_units_incremental_moves_and_r_arcs_past_half_a_turn():
 
 def test_corners_are_refused_or_blended():
     square = "G21 G90\nG0 X0 Y0\nG1 X10 F100\nG1 Y10\nG1 X0\n"
-    with pytest.raises(InvalidParameterError, match="corner of 90° between lines 3 and 4"):
+    with pytest.raises(InvalidParameterError, match="corner of 90° between G-code lines 3 and 4"):
         read_gcode(square)
     blended = read_gcode(square, corner_radius=0.002)
     assert blended.smoothness == 1

@@ -1,0 +1,202 @@
+"""SVG drawings as tool paths: one path of a document, in its units, placed by a work frame.
+
+The document is read by svgelements. It applies the transforms, the viewBox and the units (mm, in,
+cm, pt), gives coordinates in CSS pixels (96 per inch), and turns shapes (rect, circle, polygon…)
+into paths. pathctl turns one path of it into :class:`~pathctl.paths.segments.Segments`:
+
+- lines stay exact lines, and circular arcs (rx = ry) exact arcs;
+- quadratic and cubic Béziers and elliptical arcs become quintic splines by arc length through
+  points that svgelements computes on them, one every ``spacing`` along the curve (at least 16 per
+  segment). Such a spline is C4 and has the segment's ends and end tangents;
+- "close path" becomes a line back to the start.
+
+The drawing's plane is mapped to the work frame's x-y plane with y up, (x, y)_svg → (x, −y). A
+drawing therefore reads the same seen from above the frame's z axis as it does on screen. Corners
+between two lines are blended with ``corner_radius``, as G-code's are (see
+:mod:`pathctl.paths.gcode`); any other corner, and a path of several subpaths (pen lifts), is
+refused with where it is. ``path`` picks a path by its id when the document holds several.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from pathctl.config import NONNEGATIVE, POSITIVE, REQUIRED, Config, Text, Vector, setting
+from pathctl.exceptions import InvalidParameterError
+from pathctl.paths.gcode import _corners, rpy_matrix
+from pathctl.paths.segments import Piece, Segments
+
+#: Metres per CSS pixel as svgelements counts them: 96 per inch, and 0.0393701 inch per mm, so
+#: that a document in mm comes out exact (one in inches 5e-7 small: that constant is rounded).
+PX = 1e-3 / (96.0 * 0.0393701)
+
+
+@dataclass(frozen=True)
+class SvgConfig(Config):
+    """One path of an SVG document placed by a work frame (:func:`read_svg`)."""
+
+    what = "an SVG path"
+    file: str = setting(
+        REQUIRED, doc="the document (relative to the scenario's folder)", check=Text()
+    )
+    path: str | None = setting(
+        None, doc="the id of the path to follow (default: the only one)", check=Text()
+    )
+    spacing: float = setting(
+        0.5e-3, unit="m", doc="points per Bézier or elliptical arc: one every this", check=POSITIVE
+    )
+    corner_radius: float = setting(
+        0.0,
+        unit="m",
+        doc="blend each corner between two lines by this arc (0: refuse)",
+        check=NONNEGATIVE,
+    )
+    origin: tuple[float, ...] = setting(
+        (0.0, 0.0, 0.0),
+        unit="m",
+        doc="the work frame: where the drawing's origin lands",
+        check=Vector(3),
+    )
+    rpy: tuple[float, ...] = setting(
+        (0.0, 0.0, 0.0),
+        unit="rad",
+        doc="the work frame's rotation (roll, pitch, yaw)",
+        check=Vector(3),
+    )
+    scale: float = setting(1.0, doc="the drawing's size times this", check=POSITIVE)
+
+    def build(self) -> Segments:
+        """The drawing's path in the world."""
+        return read_svg(
+            self.file,
+            path_id=self.path,
+            spacing=self.spacing,
+            corner_radius=self.corner_radius,
+            R=rpy_matrix(*self.rpy),
+            origin=np.array(self.origin, dtype=float),
+            scale=float(self.scale),
+        )
+
+
+class SplinePiece:
+    """A piece that is a quintic spline by arc length through ``points`` (k, 3), m: a Bézier or an
+    elliptical arc of a drawing. It has what :class:`Segments` reads of a piece."""
+
+    is_arc = False
+    direction = None
+    feed = None
+
+    def __init__(self, points: np.ndarray, line: int) -> None:
+        from pathctl.paths.splines import WaypointSpline
+
+        self.points = points
+        self.line = line
+        self.curve = WaypointSpline(points, 5)
+        self.length = self.curve.s_max
+        self.start = points[0]
+
+    def jet(self, u: np.ndarray, order: int) -> np.ndarray:
+        """r and its derivatives by arc length at u (m from the piece's start)."""
+        return self.curve.jet(np.clip(u, 0.0, self.length), order)
+
+    def end(self) -> np.ndarray:
+        """r at the piece's end."""
+        return self.points[-1]
+
+    def placed(self, R: np.ndarray, origin: np.ndarray, scale: float) -> SplinePiece:
+        """The piece moved like :meth:`Piece.placed` (its points moved, the spline made again)."""
+        return SplinePiece(scale * self.points @ R.T + origin, self.line)
+
+
+def _plane(z: Any) -> np.ndarray:
+    """An svgelements point (px, y down) as metres in the drawing's x-y plane, y up."""
+    return np.array([float(z.x) * PX, -float(z.y) * PX, 0.0])
+
+
+def _sampled(seg: Any, spacing: float) -> np.ndarray:
+    """Points on an svgelements segment, about ``spacing`` apart (m), ends included."""
+    n = max(16, int(math.ceil(float(seg.length()) * PX / spacing)))
+    return np.array([_plane(seg.point(t)) for t in np.linspace(0.0, 1.0, n + 1)])
+
+
+def read_svg(
+    file: str | Path,
+    *,
+    path_id: str | None = None,
+    spacing: float = 0.5e-3,
+    corner_radius: float = 0.0,
+    R: np.ndarray | None = None,
+    origin: np.ndarray | None = None,
+    scale: float = 1.0,
+) -> Segments:
+    """The path ``path_id`` (or the only path) of the SVG document ``file`` as exact pieces (see
+    the module's docstring), moved by the work frame (R, origin, scale)."""
+    import svgelements as se
+
+    file = Path(file)
+    if not file.is_file():
+        raise InvalidParameterError(f"no SVG file at {file}")
+    try:
+        svg = se.SVG.parse(str(file))
+    except Exception as exc:  # svgelements raises what its XML parser raises
+        raise InvalidParameterError(f"{file} is not an SVG document: {exc}") from exc
+    shapes = [e for e in svg.elements() if isinstance(e, se.Shape) and not isinstance(e, se.Text)]
+    paths = [se.Path(e) if not isinstance(e, se.Path) else e for e in shapes]
+    paths = [p for p in paths if len(p) > 1]
+    ids = [str(p.id) for p in paths]
+    if path_id is not None:
+        if path_id not in ids:
+            raise InvalidParameterError(
+                f"{file.name} has no path with id {path_id!r}; its paths: {', '.join(ids) or 'none'}"
+            )
+        path = paths[ids.index(path_id)]
+    elif len(paths) != 1:
+        raise InvalidParameterError(
+            f"{file.name} holds {len(paths)} paths: pick one with path = ..., among"
+            f" {', '.join(ids) or 'none'}"
+        )
+    else:
+        path = paths[0]
+    subpaths = list(path.as_subpaths())
+    if len(subpaths) > 1:
+        raise InvalidParameterError(
+            f"the path {path.id!r} of {file.name} has {len(subpaths)} subpaths (pen lifts): a"
+            " tool path is one stroke; split the drawing"
+        )
+    pieces: list[Any] = []
+    for k, seg in enumerate(se.Path(subpaths[0])):
+        if isinstance(seg, se.Move) or seg.start is None:
+            continue
+        a, b = _plane(seg.start), _plane(seg.end)
+        if np.linalg.norm(b - a) < 1e-12 and not isinstance(seg, (se.CubicBezier, se.Arc)):
+            continue
+        if isinstance(seg, (se.Line, se.Close)):
+            pieces.append(Piece.line_from(a, b, None, k))
+        elif isinstance(seg, se.Arc) and abs(seg.rx - seg.ry) <= 1e-9 * max(seg.rx, 1e-300):
+            pieces.append(_circular(seg, a, b, k))
+        else:
+            pieces.append(SplinePiece(_sampled(seg, spacing / max(scale, 1e-300)), k))
+    if not pieces:
+        raise InvalidParameterError(f"the path {path.id!r} of {file.name} draws nothing")
+    pieces = _corners(pieces, corner_radius / scale, f"segments of {file.name}")
+    R = np.eye(3) if R is None else R
+    origin = np.zeros(3) if origin is None else origin
+    return Segments([p.placed(R, origin, scale) for p in pieces])
+
+
+def _circular(seg: Any, a: np.ndarray, b: np.ndarray, line: int) -> Piece:
+    """An exact arc Piece for a circular svgelements Arc (y flipped: the sweep's sign turns)."""
+    centre = _plane(seg.center)
+    radius = float(seg.rx) * PX
+    theta0 = math.atan2(a[1] - centre[1], a[0] - centre[0])
+    sweep = -float(seg.sweep)  # y down in SVG: counter-clockwise there is clockwise here
+    length = abs(radius * sweep)
+    return Piece(
+        a, length, None, centre, np.array([0.0, 0.0, 1.0]), np.array([1.0, 0.0, 0.0]), radius,
+        theta0, sweep, 0.0, None, line,
+    )  # fmt: skip
