@@ -26,7 +26,12 @@ from scipy.linalg.lapack import dpotrs as _potrs
 
 from pathctl.control.gains import gain_matrix
 from pathctl.control.joint_limits import LimitBarrier
-from pathctl.control.kinematic_config import HOLD_INITIAL, KinematicConfig
+from pathctl.control.kinematic_config import (
+    HOLD_INITIAL,
+    TANGENT,
+    KinematicConfig,
+    tangent_rotation,
+)
 from pathctl.control.linalg import _inverse3, _rotation
 from pathctl.control.output import KinematicOutput
 from pathctl.control.pace import Pace
@@ -94,7 +99,9 @@ class KinematicController:
         self._hold_pending = tool == HOLD_INITIAL
         #: the frame R_d is held in: the path's (its 18 numbers at s), or the world's (fixed)
         self._world = config.tool_frame == "world"
-        if tool is not None and tool != HOLD_INITIAL:
+        if tool == TANGENT:
+            self.set_tool_rotation(tangent_rotation(config.tool_lead, config.tool_tilt))
+        elif tool is not None and tool != HOLD_INITIAL:
             self.set_tool_rotation(tool)
 
     @property

@@ -6,6 +6,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
+import numpy as np
+
 from pathctl.config import (
     NONNEGATIVE,
     POSITIVE,
@@ -13,6 +15,7 @@ from pathctl.config import (
     Config,
     Gain,
     Matrix,
+    Number,
     Vector,
     either,
     setting,
@@ -22,6 +25,23 @@ from pathctl.control.path_state import FORMULATIONS
 #: Where a pose task's tool rotation is held: relative to the path frame (R_d = S(s) R_rel), or
 #: fixed in the world (R_d = R_rel: a tool kept pointing down whatever the path's turns).
 TOOL_FRAMES = ("path", "world")
+
+#: The tool rotation aligned with the path: x along T, z along −M1 (into the work when M1 is the
+#: work plane's normal), leaned by ``tool_lead`` and tilted by ``tool_tilt``.
+TANGENT = "tangent"
+
+
+def tangent_rotation(lead: float, tilt: float) -> np.ndarray:
+    """R_rel of ``tool_rotation = "tangent"`` in the path frame's axes: R_lead(M2) R_tilt(T) B,
+    with B = [e1 e3 −e2] (tool x = T, y = M2, z = −M1)."""
+    import math
+
+    base = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]])
+    cl, sl, ct, st = math.cos(lead), math.sin(lead), math.cos(tilt), math.sin(tilt)
+    about_m2 = np.array([[cl, -sl, 0.0], [sl, cl, 0.0], [0.0, 0.0, 1.0]])
+    about_t = np.array([[1.0, 0.0, 0.0], [0.0, ct, -st], [0.0, st, ct]])
+    return about_m2 @ about_t @ base
+
 
 #: The tool rotation that keeps the tool's orientation at the start relative to the path frame.
 HOLD_INITIAL = "initial"
@@ -67,8 +87,21 @@ class KinematicConfig(Config):
         unit="rad",
         doc="pose task: the tool's rotation relative to the path frame, or to the world with"
         ' tool_frame = "world" (a rotation vector or a 3 x 3 matrix), or'
-        f' "{HOLD_INITIAL}" (the start\'s); none: the position task',
-        check=either(Vector(3), Matrix(3, 3), Choice((HOLD_INITIAL,))),
+        f' "{HOLD_INITIAL}" (the start\'s), or "{TANGENT}" (x along the path\'s tangent, z along'
+        " −M1, leaned by tool_lead and tilted by tool_tilt); none: the position task",
+        check=either(Vector(3), Matrix(3, 3), Choice((HOLD_INITIAL, TANGENT))),
+    )
+    tool_lead: float = setting(
+        0.0,
+        unit="rad",
+        doc='tool_rotation = "tangent": the lead (> 0) or lag angle, about M2 (welding, gluing)',
+        check=Number(-3.2, 3.2),
+    )
+    tool_tilt: float = setting(
+        0.0,
+        unit="rad",
+        doc='tool_rotation = "tangent": the work (side) angle, about the tangent T',
+        check=Number(-3.2, 3.2),
     )
     tool_frame: str = setting(
         "path",

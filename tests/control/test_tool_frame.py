@@ -46,3 +46,41 @@ def test_a_world_rotation_given_as_a_matrix_is_held():
     assert e[0] > 1e-4 and e[-1] < 0.1 * e[0]
     z = run["R_tool"][-1][:, 2]
     assert z @ np.array([0.0, 0.0, -1.0]) > np.cos(1e-3)
+
+
+TANGENT = [
+    'control.tool_frame="path"',
+    'control.tool_rotation="tangent"',
+    "control.tool_lead=0.2",
+    "control.tool_tilt=0.1",
+    "frame.n1_0=[0.0, 0.0, 1.0]",  # M1: the table's normal, up (the part is planar)
+]
+
+
+def test_qddot_ref_with_a_tangent_tool_is_exact():
+    b = Scenario.load("ur5-gcode-engrave", TANGENT).build()
+    kin, robot = b.follower.kinematics, b.robot
+    q = robot.integrate(b.follower.q0, RNG.uniform(-0.05, 0.05, robot.nv))
+    qdot = RNG.normal(scale=0.2, size=robot.nv)
+    out = kin(0.3, q, qdot, b.s0 + 0.05)
+    h = 1e-6
+    s = b.s0 + 0.05
+    plus = kin(0.3 + h, robot.integrate(q, qdot, h), qdot, s + h * out.sdot).qdot_ref
+    minus = kin(0.3 - h, robot.integrate(q, qdot, -h), qdot, s - h * out.sdot).qdot_ref
+    fd = (plus - minus) / (2 * h)
+    np.testing.assert_allclose(out.qddot_ref, fd, atol=1e-6 * (1 + np.abs(fd).max()))
+
+
+def test_a_tangent_tool_leads_and_tilts_as_asked():
+    from pathctl.control.kinematic_config import tangent_rotation
+
+    R = tangent_rotation(0.2, 0.1)
+    assert np.allclose(R.T @ R, np.eye(3)) and np.linalg.det(R) == pytest.approx(1.0)
+    # tool z against −M1: cos = cos(lead) cos(tilt); tool x stays in the T-M1 plane tilted by lead
+    assert R[:, 2] @ np.array([0.0, -1.0, 0.0]) == pytest.approx(np.cos(0.2) * np.cos(0.1))
+    assert tangent_rotation(0.0, 0.0) @ np.array([0.0, 0.0, 1.0]) == pytest.approx([0, -1, 0])
+    run = Scenario.load("ur5-gcode-engrave", [*TANGENT, "simulation.duration=8.0"]).run()
+    S, Rt = run["S"][-1], run["R_tool"][-1]
+    angle = np.arccos(np.clip(Rt[:, 2] @ -S[:, 1], -1, 1))
+    assert angle == pytest.approx(np.arccos(np.cos(0.2) * np.cos(0.1)), abs=2e-3)
+    assert Rt[:, 0] @ S[:, 0] > 0.9  # x along the direction of travel
