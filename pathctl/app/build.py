@@ -94,6 +94,15 @@ def _kind(registry: Any, section: dict[str, Any]) -> Any:
     return kind, of(section, kind.config)
 
 
+def _with_axis(z: FloatArray) -> FloatArray:
+    """A rotation whose z axis is ``z`` (its x the world's x, or y, made normal to it)."""
+    z = z / np.linalg.norm(z)
+    ref = np.eye(3)[0] if abs(z[0]) < 0.9 else np.eye(3)[1]
+    x = ref - (ref @ z) * z
+    x /= np.linalg.norm(x)
+    return np.column_stack([x, np.cross(z, x), z])
+
+
 def place_on_path(
     robot: Robot,
     curve: Curve,
@@ -139,6 +148,8 @@ def build(scenario: Scenario) -> Built:
         held = None  # a tool held in the world at a given rotation: placed with it
         if kin.tool_frame == "world" and kin.tool_rotation not in (None, HOLD_INITIAL):
             held = _rotation(kin.tool_rotation)
+        elif kin.tool_axis is not None:  # an axis task: a rotation with that z axis
+            held = _with_axis(np.asarray(kin.tool_axis, dtype=float))
         q0 = place_on_path(robot, curve, float(follow.start), q0, held)
     check_start_limits(robot, q0)
     window = search_window(curve, follow.window)

@@ -97,6 +97,14 @@ class KinematicController:
                 f" has {robot.nv}: follow the path with the position task (no tool_rotation)"
             )
         self._hold_pending = tool == HOLD_INITIAL
+        axis = config.tool_axis
+        #: the axis task's world direction for the tool's z axis (unit), or None
+        self._axis = None if axis is None else np.asarray(axis, float) / np.linalg.norm(axis)
+        if axis is not None and robot.nv < 5:
+            raise InvalidParameterError(
+                f"an axis task (position and the tool's axis, 5-D) needs at least 5 joints;"
+                f" {robot.name} has {robot.nv}"
+            )
         #: the frame R_d is held in: the path's (its 18 numbers at s), or the world's (fixed)
         self._world = config.tool_frame == "world"
         if tool == TANGENT:
@@ -173,7 +181,8 @@ class KinematicController:
                 " (a PathFollower does it at reset)"
             )
         R_tool: FloatArray | None
-        if pose:
+        axis = self._axis is not None
+        if pose or axis:
             p, R_tool, J6, J6dot = self.robot.pose_kinematics(q, qdot)
             J, Jdot = J6[:3], J6dot[:3]
         else:
@@ -224,6 +233,12 @@ class KinematicController:
             v += w_ref
             v_dot += w_ref_dot
             qdot_ref, qddot_ref, mu, lam2 = self._joint_level(q, qdot, J6, J6dot, v, v_dot)
+        elif axis:
+            omega = J6[3:] @ qdot
+            J5, J5dot, w, w_dot, e_o = self._axis_task(R_tool, J6, J6dot, omega)
+            v += w
+            v_dot += w_dot
+            qdot_ref, qddot_ref, mu, lam2 = self._joint_level(q, qdot, J5, J5dot, v, v_dot)
         else:
             R_tool = None
             qdot_ref, qddot_ref, mu, lam2 = self._joint_level(q, qdot, J, Jdot, v, v_dot)
@@ -233,6 +248,26 @@ class KinematicController:
         )  # fmt: skip
         out.shortfall = self._shortfall
         return out
+
+    def _axis_task(self, R_tool, J6, J6dot, omega):
+        """The 5-D task's angular rows: the tool's z axis a held along a_d (world), the rotation
+        about a free. With B = [x y] of the tool (both normal to a), the task is Bᵀ ω = Bᵀ ω_ref,
+        ω_ref = K_o (a × a_d): d/dt (a · a_d) = K_o |a × a_d|² >= 0, so a turns onto a_d. Rows
+        Bᵀ J_ω, their rate Ḃᵀ J_ω + Bᵀ J̇_ω with Ḃ = [ω]× B; ω̇_ref = K_o (ω × a) × a_d."""
+        a_d = self._axis
+        B = R_tool[:, :2]
+        a = R_tool[:, 2]
+        ko = self.Ko * self._g
+        e = np.cross(a, a_d)
+        w_ref = ko * e
+        w_ref_dot = ko * np.cross(np.cross(omega, a), a_d)
+        Bdot = np.cross(omega[None, :], B.T).T  # ω × each column
+        Ja, Jadot = J6[3:], J6dot[3:]
+        J5 = np.vstack([J6[:3], B.T @ Ja])
+        J5dot = np.vstack([J6dot[:3], Bdot.T @ Ja + B.T @ Jadot])
+        w = (B.T @ w_ref).tolist()
+        w_dot = (Bdot.T @ w_ref + B.T @ w_ref_dot).tolist()
+        return J5, J5dot, w, w_dot, e
 
     def _orthogonal(self, e_s, sdot_d, sddot_d, fv, d, sp):
         """The task-space part of eq. (41) for the orthogonal formulations, in frame coordinates:

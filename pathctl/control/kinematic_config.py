@@ -8,6 +8,7 @@ from typing import Any
 
 import numpy as np
 
+from pathctl.checks import SettingError
 from pathctl.config import (
     NONNEGATIVE,
     POSITIVE,
@@ -91,6 +92,12 @@ class KinematicConfig(Config):
         " −M1, leaned by tool_lead and tilted by tool_tilt); none: the position task",
         check=either(Vector(3), Matrix(3, 3), Choice((HOLD_INITIAL, TANGENT))),
     )
+    tool_axis: Any = setting(
+        None,
+        doc="axis-only task: the tool's z axis held along this world direction, the rotation about"
+        " it free (a 5-D task: a 6-joint arm keeps one redundant degree); instead of tool_rotation",
+        check=Vector(3),
+    )
     tool_lead: float = setting(
         0.0,
         unit="rad",
@@ -116,3 +123,12 @@ class KinematicConfig(Config):
         doc="non-orthogonal formulation: gain of d1 in the law for ṡ",
         check=NONNEGATIVE,
     )
+
+    def validate(self) -> None:
+        """A 6-D pose task or a 5-D axis task, not both; a tool axis is a direction."""
+        if self.tool_axis is not None and self.tool_rotation is not None:
+            raise SettingError(
+                "{where}give tool_rotation (a 6-D pose task) or tool_axis (5-D), not both"
+            )
+        if self.tool_axis is not None and sum(x * x for x in self.tool_axis) < 1e-24:
+            raise SettingError("{where}tool_axis must be a non-zero direction")

@@ -84,3 +84,47 @@ def test_a_tangent_tool_leads_and_tilts_as_asked():
     angle = np.arccos(np.clip(Rt[:, 2] @ -S[:, 1], -1, 1))
     assert angle == pytest.approx(np.arccos(np.cos(0.2) * np.cos(0.1)), abs=2e-3)
     assert Rt[:, 0] @ S[:, 0] > 0.9  # x along the direction of travel
+
+
+def _axis_scenario(extra=()):
+    # the engraving with the tool's axis held down and its rotation about it left free
+    from pathctl.app.scenario import Scenario as S
+
+    sc = S.load("ur5-gcode-engrave", list(extra))
+    sc.config["control"]["tool_rotation"] = None
+    sc.config["control"]["tool_axis"] = [0.0, 0.0, -1.0]
+    return sc
+
+
+def test_qddot_ref_of_the_axis_task_is_exact():
+    b = _axis_scenario().build()
+    kin, robot = b.follower.kinematics, b.robot
+    q = robot.integrate(b.follower.q0, RNG.uniform(-0.05, 0.05, robot.nv))
+    qdot = RNG.normal(scale=0.2, size=robot.nv)
+    s = b.s0 + 0.05
+    out = kin(0.3, q, qdot, s)
+    h = 1e-6
+    plus = kin(0.3 + h, robot.integrate(q, qdot, h), qdot, s + h * out.sdot).qdot_ref
+    minus = kin(0.3 - h, robot.integrate(q, qdot, -h), qdot, s - h * out.sdot).qdot_ref
+    fd = (plus - minus) / (2 * h)
+    np.testing.assert_allclose(out.qddot_ref, fd, atol=1e-6 * (1 + np.abs(fd).max()))
+
+
+def test_the_axis_task_holds_the_tool_down_and_leaves_its_spin_free():
+    run = _axis_scenario().run()
+    assert run.status == "completed"
+    z = run["R_tool"][:, :, 2]
+    tilt = np.arccos(np.clip(-z[:, 2], -1.0, 1.0))
+    assert tilt.max() < 1e-4  # placed with the tool down, it stays down
+    assert np.linalg.norm(run["e_xi"], axis=1).max() < 1e-6
+    x = run["R_tool"][:, :, 0]
+    spin = np.arctan2(x[:, 1], x[:, 0])
+    assert np.ptp(np.unwrap(spin)) > 1e-3  # the rotation about the axis is not held
+
+
+def test_tool_axis_and_tool_rotation_together_are_refused():
+    from pathctl.control import KinematicConfig
+    from pathctl.exceptions import InvalidParameterError
+
+    with pytest.raises(InvalidParameterError, match="tool_rotation .a 6-D pose task. or tool_axis"):
+        KinematicConfig(tool_rotation="initial", tool_axis=[0.0, 0.0, 1.0])
