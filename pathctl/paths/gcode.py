@@ -12,8 +12,9 @@ compensation, a word that is not a letter and a number) is refused with its line
 ``rapids`` says what G0 becomes: "skip" (default: a rapid only positions the tool, and one that
 would leave a gap in the path is refused), "follow" (a straight piece like G1) or "refuse".
 Corners (two moves that meet at an angle) cannot be followed by a frame: ``corner_radius`` > 0
-(m) blends each corner between two lines by an arc of that radius tangent to both; a corner that
-involves an arc, or any corner with ``corner_radius`` = 0, is refused with its line.
+(m) blends each corner between two lines by an arc of that radius tangent to both, and a corner
+where an arc meets (a helix entered from a level move) by a G2 bridge over that distance on either
+side; with ``corner_radius`` = 0 a corner is refused with its line.
 
 Coordinates come out in metres. Arc end points that miss the circle by more than 0.002 mm, or
 0.1 % of the radius, are refused; within that, the arc ends on its circle at the given end's angle.
@@ -33,7 +34,7 @@ import numpy as np
 
 from pathctl.config import NONNEGATIVE, POSITIVE, REQUIRED, Choice, Config, Text, Vector, setting
 from pathctl.exceptions import InvalidParameterError
-from pathctl.paths.segments import TANGENT_TOL, Piece, Segments, _cross
+from pathctl.paths.segments import TANGENT_TOL, Piece, Segments, _cross, bridge
 
 #: What G0 becomes.
 RAPIDS = ("skip", "follow", "refuse")
@@ -247,8 +248,10 @@ def _arc(
 
 
 def _corners(pieces: list[Any], radius: float, where_word: str = "lines") -> list[Any]:
-    """The pieces with every corner between two lines blended by an arc of ``radius`` (m), or
-    the first corner refused."""
+    """The pieces with their corners blended, or the first corner refused (``radius`` = 0): between
+    two lines by the arc of ``radius`` (m) tangent to both (G1); where an arc meets, by cutting
+    ``radius`` (at most half of either piece) off both sides and joining them with a G2 bridge
+    (:func:`~pathctl.paths.segments.bridge`)."""
     out = [pieces[0]]
     for nxt in pieces[1:]:
         prev = out[-1]
@@ -265,11 +268,16 @@ def _corners(pieces: list[Any], radius: float, where_word: str = "lines") -> lis
             raise InvalidParameterError(
                 f"{where}; blend the corners (corner_radius > 0) or remove them"
             )
-        if prev.direction is None or nxt.direction is None or turn > math.pi - 1e-6:
+        if turn > math.pi - 1e-6 or not hasattr(prev, "trimmed") or not hasattr(nxt, "trimmed"):
             raise InvalidParameterError(
-                f"{where} involves a curve or turns back; only corners between two straight"
-                " moves are blended"
+                f"{where} turns back or involves a sampled curve; such corners are not blended"
             )
+        if prev.direction is None or nxt.direction is None:  # an arc: a G2 bridge
+            cut = min(radius, 0.5 * prev.length, 0.5 * nxt.length)
+            out.pop()
+            head, tail = prev.trimmed(0.0, cut), nxt.trimmed(cut, 0.0)
+            out += [head, bridge(head, tail, nxt.line), tail]
+            continue
         cut = radius * math.tan(turn / 2)
         if cut > prev.length or cut > nxt.length:
             raise InvalidParameterError(f"corner_radius {radius:g} m is too large for {where}")

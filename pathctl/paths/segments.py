@@ -92,6 +92,23 @@ class Piece:
         """r at the piece's end."""
         return self.jet(np.array([self.length]), 0)[0, 0]
 
+    def trimmed(self, head: float, tail: float) -> Piece:
+        """The piece without its first ``head`` and last ``tail`` metres."""
+        keep = self.length - head - tail
+        start = self.jet(np.array([head]), 0)[0, 0]
+        if not self.is_arc:
+            return replace(self, start=start, length=keep)
+        f_head, f_keep = head / self.length, keep / self.length
+        return replace(
+            self,
+            start=start,
+            length=keep,
+            centre=self.centre + self.rise * f_head * self.axis,
+            theta0=self.theta0 + self.sweep * f_head,
+            sweep=self.sweep * f_keep,
+            rise=self.rise * f_keep,
+        )
+
     def placed(self, R: FloatArray, origin: FloatArray, scale: float) -> Piece:
         """The piece scaled by ``scale`` about the origin, turned by R and moved to ``origin``:
         a line stays a line and an arc an arc (radius, rise and length times ``scale``)."""
@@ -113,6 +130,80 @@ class Piece:
             radius=scale * self.radius,
             rise=scale * self.rise,
         )
+
+
+class SplinePiece:
+    """A piece that is a quintic spline by arc length through ``points`` (k, 3), m: a Bézier or an
+    elliptical arc of a drawing. It has what :class:`Segments` reads of a piece."""
+
+    is_arc = False
+    direction = None
+    feed = None
+
+    def __init__(self, points: np.ndarray, line: int) -> None:
+        from pathctl.paths.splines import WaypointSpline
+
+        self.points = points
+        self.line = line
+        self.curve: Curve = WaypointSpline(points, 5)
+        self.length = self.curve.s_max
+        self.start = points[0]
+
+    def jet(self, u: np.ndarray, order: int) -> np.ndarray:
+        """r and its derivatives by arc length at u (m from the piece's start)."""
+        return self.curve.jet(np.clip(u, 0.0, self.length), order)
+
+    def end(self) -> np.ndarray:
+        """r at the piece's end."""
+        return self.points[-1]
+
+    def placed(self, R: np.ndarray, origin: np.ndarray, scale: float) -> SplinePiece:
+        """The piece moved like :meth:`Piece.placed` (its points moved, the spline made again)."""
+        return SplinePiece(scale * self.points @ R.T + origin, self.line)
+
+
+class Bridge(SplinePiece):
+    """A G2 bridge from the end of piece ``a`` to the start of piece ``b``: the quintic whose
+    positions, tangents and curvature vectors at its ends are theirs (the Hermite data, scaled by
+    the chord λ), by arc length. As a Bézier: B0 = p0, B1 = p0 + v0/5, B2 = p0 + 2 v0/5 + a0/20,
+    B3 = p1 − 2 v1/5 + a1/20, B4 = p1 − v1/5, B5 = p1 with v = λ T and a = λ² r''."""
+
+    def __init__(self, a: Any, b: Any, line: int) -> None:
+        end, start = a.jet(np.array([a.length]), 2)[:, 0], b.jet(np.array([0.0]), 2)[:, 0]
+        lam = float(np.linalg.norm(start[0] - end[0]))
+        p0, v0, a0 = end[0], lam * end[1], lam**2 * end[2]
+        p1, v1, a1 = start[0], lam * start[1], lam**2 * start[2]
+        control = np.array(
+            [p0, p0 + v0 / 5, p0 + 2 * v0 / 5 + a0 / 20, p1 - 2 * v1 / 5 + a1 / 20, p1 - v1 / 5, p1]
+        )
+        self._make(control, line)
+
+    def _make(self, control: np.ndarray, line: int) -> None:
+        from scipy.interpolate import BSpline
+
+        from pathctl.paths.splines import ArcLengthSpline
+
+        knots = np.concatenate([np.zeros(6), np.ones(6)])
+        self.points = control
+        self.line = line
+        self.curve = ArcLengthSpline(BSpline(knots, control, 5), "corner bridge")
+        self.length = self.curve.s_max
+        self.start = control[0]
+
+    def end(self) -> np.ndarray:
+        """r at the bridge's end."""
+        return self.points[-1]
+
+    def placed(self, R: np.ndarray, origin: np.ndarray, scale: float) -> SplinePiece:
+        """The bridge moved (a Bézier moves with its control points: exactly)."""
+        moved = Bridge.__new__(Bridge)
+        moved._make(scale * self.points @ R.T + origin, self.line)
+        return moved
+
+
+def bridge(a: Any, b: Any, line: int) -> Bridge:
+    """:class:`Bridge` (a G2 corner blend) from the end of ``a`` to the start of ``b``."""
+    return Bridge(a, b, line)
 
 
 def _cross(a: FloatArray, b: FloatArray) -> FloatArray:

@@ -29,7 +29,7 @@ import numpy as np
 from pathctl.config import NONNEGATIVE, POSITIVE, REQUIRED, Config, Text, Vector, setting
 from pathctl.exceptions import InvalidParameterError
 from pathctl.paths.gcode import _corners, rpy_matrix
-from pathctl.paths.segments import Piece, Segments
+from pathctl.paths.segments import Piece, Segments, SplinePiece
 
 #: Metres per CSS pixel as svgelements counts them: 96 per inch, and 0.0393701 inch per mm, so
 #: that a document in mm comes out exact (one in inches 5e-7 small: that constant is rounded).
@@ -81,36 +81,6 @@ class SvgConfig(Config):
             origin=np.array(self.origin, dtype=float),
             scale=float(self.scale),
         )
-
-
-class SplinePiece:
-    """A piece that is a quintic spline by arc length through ``points`` (k, 3), m: a Bézier or an
-    elliptical arc of a drawing. It has what :class:`Segments` reads of a piece."""
-
-    is_arc = False
-    direction = None
-    feed = None
-
-    def __init__(self, points: np.ndarray, line: int) -> None:
-        from pathctl.paths.splines import WaypointSpline
-
-        self.points = points
-        self.line = line
-        self.curve = WaypointSpline(points, 5)
-        self.length = self.curve.s_max
-        self.start = points[0]
-
-    def jet(self, u: np.ndarray, order: int) -> np.ndarray:
-        """r and its derivatives by arc length at u (m from the piece's start)."""
-        return self.curve.jet(np.clip(u, 0.0, self.length), order)
-
-    def end(self) -> np.ndarray:
-        """r at the piece's end."""
-        return self.points[-1]
-
-    def placed(self, R: np.ndarray, origin: np.ndarray, scale: float) -> SplinePiece:
-        """The piece moved like :meth:`Piece.placed` (its points moved, the spline made again)."""
-        return SplinePiece(scale * self.points @ R.T + origin, self.line)
 
 
 def _plane(z: Any) -> np.ndarray:

@@ -133,7 +133,9 @@ def test_the_engraving_scenario_holds_the_tool_down_on_the_part():
     tilt = np.arccos(np.clip(-z[:, 2], -1.0, 1.0))
     assert tilt.max() < 1e-4  # rad from the table's normal, the whole way
     assert np.linalg.norm(run["e_xi"], axis=1).max() < 1e-6
-    assert run["s"][-1] == pytest.approx(0.2456, abs=1e-6)
+    path = Scenario.load("ur5-gcode-engrave").make_curve()
+    assert run["s"][-1] == pytest.approx(path.s_max, abs=1e-6)  # the whole part, at rest
+    assert run["p"][:, 2].min() < 0.25 - 1.9e-3  # the helix took the tool 2 mm into it
 
 
 def test_continuity_is_reported_per_join_for_any_path():
@@ -154,3 +156,18 @@ def test_continuity_is_reported_per_join_for_any_path():
         "largest_curvature_jump": pytest.approx(50.0),
         "largest_turn": pytest.approx(0.0, abs=1e-12),
     }
+
+
+def test_a_helix_entered_from_a_level_move_is_bridged_g2():
+    prog = "G21 G90 G17\nG0 X5 Y0 Z0\nG3 X5 Y0 Z-1 I0 J5 F300\nG1 X20\nG3 X30 Y10 I0 J10\n"
+    with pytest.raises(
+        InvalidParameterError, match="a corner of 1.82° between G-code lines 3 and 4"
+    ):
+        read_gcode(prog)
+    path = read_gcode(prog, corner_radius=0.001)
+    levels = [level for _, level, _, _ in path.continuity()]
+    assert levels == [2, 2, 1]  # helix–bridge–line G2, line–arc G1
+    helix = math.hypot(2 * math.pi * 5e-3, 1e-3)
+    shortened = path.s_max - (helix + 0.015 + math.pi * 0.01 / 2)  # the bridge replaces 2 mm
+    assert -2e-3 < shortened < 0.0
+    assert np.allclose(path(np.array([path.s_max])), [[0.030, 0.010, -0.001]], atol=1e-12)
