@@ -303,6 +303,12 @@ def build_parser() -> argparse.ArgumentParser:
         "--s-max", type=POSITIVE_FLOAT, default=30.0, help="arc length in m (default 30)"
     )
     _out(frames, "pathctl-out/frames")
+    frames.add_argument(
+        "--path",
+        metavar="SCENARIO",
+        help="instead: the joins of this scenario's path, their continuity (G0 a corner, G1 the"
+        " curvature jumps, G2 continuous) and the curvature jump, as a table",
+    )
     frames.add_argument("--no-html", action="store_true", help="skip frames.html (meshcat scene)")
     frames.add_argument(
         "--view", action="store_true", help="serve the 3-D frames on 127.0.0.1 until Ctrl-C"

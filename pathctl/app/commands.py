@@ -361,8 +361,29 @@ def frames_report(
     return lengths
 
 
+def path_joins(scenario: str) -> str:
+    """The joins of a scenario's path and their continuity, as the table ``pathctl frames --path``
+    prints."""
+    from pathctl.app.scenario import Scenario
+
+    curve = Scenario.load(scenario).make_curve()
+    joins = curve.continuity()
+    lines = [
+        f"{curve!r}: {len(joins)} joins",
+        "s (m)         continuity  turn (rad)  curvature jump (1/m)",
+    ]
+    lines += [
+        f"{s:<13.6g} G{level:<10d} {turn:<11.3g} {jump:.4g}" for s, level, turn, jump in joins
+    ]
+    return "\n".join(lines)
+
+
 def cmd_frames(args: argparse.Namespace) -> int:
-    """``pathctl frames``: the four frames along the helix, their quaternions and a 3-D scene."""
+    """``pathctl frames``: the four frames along the helix, their quaternions and a 3-D scene; with
+    ``--path``, the continuity of a scenario's path per join."""
+    if args.path is not None:
+        print(path_joins(args.path))
+        return 0
     frames_report(
         args.a,
         args.b,

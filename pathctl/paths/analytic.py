@@ -232,5 +232,9 @@ class Shifted(Curve):
         out[0] += self.offset
         return out
 
+    def continuity(self) -> list[tuple[float, int, float, float]]:
+        """The base curve's: a translation changes no join."""
+        return self.base.continuity()
+
     def __repr__(self) -> str:
         return f"{self.base!r} shifted by {self.offset.tolist()}"

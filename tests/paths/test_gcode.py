@@ -171,3 +171,12 @@ def test_a_helix_entered_from_a_level_move_is_bridged_g2():
     shortened = path.s_max - (helix + 0.015 + math.pi * 0.01 / 2)  # the bridge replaces 2 mm
     assert -2e-3 < shortened < 0.0
     assert np.allclose(path(np.array([path.s_max])), [[0.030, 0.010, -0.001]], atol=1e-12)
+
+
+def test_pathctl_frames_lists_a_paths_joins():
+    from tests.helpers import run_cli
+
+    done = run_cli("frames", "--path", "ur5-gcode-engrave")
+    assert done.returncode == 0, done.stderr
+    rows = [line for line in done.stdout.splitlines() if line[:1].isdigit()]
+    assert len(rows) == 10 and sum(" G2 " in r for r in rows) == 3  # helix, bridge, line
