@@ -128,3 +128,39 @@ def test_tool_axis_and_tool_rotation_together_are_refused():
 
     with pytest.raises(InvalidParameterError, match="tool_rotation .a 6-D pose task. or tool_axis"):
         KinematicConfig(tool_rotation="initial", tool_axis=[0.0, 0.0, 1.0])
+
+
+def test_a_104_degree_turn_is_no_wrist_flip_with_the_tool_held_in_the_world():
+    """A line-arc path that turns by 104°: a tool held in the path frame turns with it (UR5's
+    wrist 3 sweeps 2.85 rad); held in the world it stays down and the wrist barely moves."""
+    import math
+
+    ang = math.radians(104)
+    corner = np.array([0.5, 0.1, 0.3])
+    points = [
+        (corner - [0.15, 0.0, 0.0]).tolist(),
+        corner.tolist(),
+        (corner + 0.15 * np.array([-math.cos(ang), math.sin(ang), 0.0])).tolist(),
+    ]
+    base = [
+        'path.type="polyline"',
+        f"path.points={points}",
+        "path.blend_radius=0.03",
+        "path.offset=[0.0, 0.0, 0.0]",
+        'frame.variant="bishop-arbitrary"',
+        "frame.n1_0=[0.0, 0.0, 1.0]",
+        "initial.place=true",
+        "initial.start=0.0",
+        'pace.type="trapezoid"',
+        "pace.v_max=0.05",
+        "pace.a_max=0.1",
+        "simulation.duration=10.0",
+    ]
+    turned = Scenario.load("ur5-helix-pose", [*base, 'control.tool_rotation="tangent"']).run()
+    down = [[1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, -1.0]]
+    held = Scenario.load("ur5-helix-pose", [*base, *WORLD, f"control.tool_rotation={down}"]).run()
+    assert np.ptp(turned["q"][:, 5]) > 1.8  # the wrist follows the path's turn
+    assert np.ptp(held["q"][:, 5]) < 0.5 and np.ptp(held["q"][:, 4]) < 0.1
+    z = held["R_tool"][:, :, 2]
+    assert np.arccos(np.clip(-z[:, 2], -1, 1)).max() < 1e-4
+    assert not held.summary()["joint_limit_violations"]
