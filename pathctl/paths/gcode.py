@@ -268,10 +268,8 @@ def _corners(pieces: list[Any], radius: float, where_word: str = "lines") -> lis
             raise InvalidParameterError(
                 f"{where}; blend the corners (corner_radius > 0) or remove them"
             )
-        if turn > math.pi - 1e-6 or not hasattr(prev, "trimmed") or not hasattr(nxt, "trimmed"):
-            raise InvalidParameterError(
-                f"{where} turns back or involves a sampled curve; such corners are not blended"
-            )
+        if turn > math.pi - 1e-6:
+            raise InvalidParameterError(f"{where} turns back on itself; it cannot be blended")
         if prev.direction is None or nxt.direction is None:  # an arc: a G2 bridge
             cut = min(radius, 0.5 * prev.length, 0.5 * nxt.length)
             out.pop()

@@ -153,6 +153,12 @@ class SplinePiece:
         """r and its derivatives by arc length at u (m from the piece's start)."""
         return self.curve.jet(np.clip(u, 0.0, self.length), order)
 
+    def trimmed(self, head: float, tail: float) -> SplinePiece:
+        """The piece without its first ``head`` and last ``tail`` metres (the spline through as
+        many of its own points over what is kept)."""
+        s = np.linspace(head, self.length - tail, max(len(self.points), 16))
+        return SplinePiece(self.curve(s), self.line)
+
     def end(self) -> np.ndarray:
         """r at the piece's end."""
         return self.points[-1]

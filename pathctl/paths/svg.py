@@ -11,10 +11,12 @@ into paths. pathctl turns one path of it into :class:`~pathctl.paths.segments.Se
 - "close path" becomes a line back to the start.
 
 The drawing's plane is mapped to the work frame's x-y plane with y up, (x, y)_svg → (x, −y). A
-drawing therefore reads the same seen from above the frame's z axis as it does on screen. Corners
-between two lines are blended with ``corner_radius``, as G-code's are (see
-:mod:`pathctl.paths.gcode`); any other corner, and a path of several subpaths (pen lifts), is
-refused with where it is. ``path`` picks a path by its id when the document holds several.
+drawing therefore reads the same seen from above the frame's z axis as it does on screen.
+Corners are blended with ``corner_radius`` as G-code's are (see :mod:`pathctl.paths.gcode`: an
+arc between two lines, a G2 bridge where a curve meets), or refused with where they are. A path
+of several subpaths (pen lifts) is refused, or with ``subpaths = "join"`` its strokes are joined
+by straight moves in the drawing's plane. ``path`` picks a path by its id when the document holds
+several.
 """
 
 from __future__ import annotations
@@ -26,7 +28,7 @@ from typing import Any
 
 import numpy as np
 
-from pathctl.config import NONNEGATIVE, POSITIVE, REQUIRED, Config, Text, Vector, setting
+from pathctl.config import NONNEGATIVE, POSITIVE, REQUIRED, Choice, Config, Text, Vector, setting
 from pathctl.exceptions import InvalidParameterError
 from pathctl.paths.gcode import _corners, rpy_matrix
 from pathctl.paths.segments import Piece, Segments, SplinePiece
@@ -69,6 +71,12 @@ class SvgConfig(Config):
         check=Vector(3),
     )
     scale: float = setting(1.0, doc="the drawing's size times this", check=POSITIVE)
+    subpaths: str = setting(
+        "refuse",
+        doc='a path of several strokes: "refuse", or "join" them by straight moves in the plane'
+        " (their corners then need corner_radius)",
+        check=Choice(("refuse", "join")),
+    )
 
     def build(self) -> Segments:
         """The drawing's path in the world."""
@@ -80,6 +88,7 @@ class SvgConfig(Config):
             R=rpy_matrix(*self.rpy),
             origin=np.array(self.origin, dtype=float),
             scale=float(self.scale),
+            join=self.subpaths == "join",
         )
 
 
@@ -103,6 +112,7 @@ def read_svg(
     R: np.ndarray | None = None,
     origin: np.ndarray | None = None,
     scale: float = 1.0,
+    join: bool = False,
 ) -> Segments:
     """The path ``path_id`` (or the only path) of the SVG document ``file`` as exact pieces (see
     the module's docstring), moved by the work frame (R, origin, scale)."""
@@ -133,14 +143,19 @@ def read_svg(
     else:
         path = paths[0]
     subpaths = list(path.as_subpaths())
-    if len(subpaths) > 1:
+    if len(subpaths) > 1 and not join:
         raise InvalidParameterError(
             f"the path {path.id!r} of {file.name} has {len(subpaths)} subpaths (pen lifts): a"
-            " tool path is one stroke; split the drawing"
+            ' tool path is one stroke; split the drawing, or join them (subpaths = "join")'
         )
     pieces: list[Any] = []
-    for k, seg in enumerate(se.Path(subpaths[0])):
+    segments = [seg for sub in subpaths for seg in se.Path(sub)]
+    for k, seg in enumerate(segments):
         if isinstance(seg, se.Move) or seg.start is None:
+            if pieces and seg.end is not None:  # a pen lift: a straight move to the next stroke
+                b = _plane(seg.end)
+                if np.linalg.norm(b - pieces[-1].end()) > 1e-12:
+                    pieces.append(Piece.line_from(pieces[-1].end(), b, None, k))
             continue
         a, b = _plane(seg.start), _plane(seg.end)
         if np.linalg.norm(b - a) < 1e-12 and not isinstance(seg, (se.CubicBezier, se.Arc)):

@@ -71,8 +71,19 @@ def test_corners_blend_between_lines_and_are_refused_elsewhere(tmp_path):
         read_svg(square)
     assert read_svg(square, corner_radius=0.002).smoothness == 1
     kink = _doc(tmp_path, '<path d="M 10 10 L 50 10 Q 60 40 70 10"/>')
-    with pytest.raises(InvalidParameterError, match="involves a curve"):
-        read_svg(kink, corner_radius=0.002)
+    with pytest.raises(InvalidParameterError, match="corner of 71.6° between segments of d.svg"):
+        read_svg(kink)
+    bridged = read_svg(kink, corner_radius=0.002)  # a line meeting a Bézier: a G2 bridge
+    assert [level for _, level, _, _ in bridged.continuity()] == [2, 2]
+
+
+def test_strokes_are_joined_by_straight_moves_when_asked(tmp_path):
+    file = _doc(tmp_path, '<path d="M 10 50 C 10 20 40 20 50 30 M 60 30 L 90 30"/>')
+    with pytest.raises(InvalidParameterError, match='2 subpaths .pen lifts.*subpaths = "join"'):
+        read_svg(file)
+    joined = read_svg(file, join=True, corner_radius=0.002)
+    assert joined.smoothness >= 1
+    assert np.allclose(joined(np.array([joined.s_max])), [[0.090, -0.030, 0.0]], atol=1e-9)
 
 
 @pytest.mark.parametrize(
