@@ -67,8 +67,8 @@ class Curve(ABC):
 
     @property
     def length(self) -> float:
-        """Arc length of the domain in metres (``inf`` when unbounded)."""
-        return self.s_max - self.s_min
+        """Arc length of the domain in metres (``inf`` when unbounded; one lap of a closed curve)."""
+        return self.period if self.period is not None else self.s_max - self.s_min
 
     @property
     def breakpoints(self) -> FloatArray:

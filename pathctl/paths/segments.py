@@ -228,8 +228,26 @@ class Segments(Curve):
         lengths = np.array([p.length for p in self.pieces])
         self._starts = np.concatenate([[0.0], np.cumsum(lengths)[:-1]])
         self.s_min, self.s_max = 0.0, float(lengths.sum())
+        self._length = self.s_max
         joins = self.continuity()
         self.smoothness = float(min([2] + [j[1] for j in joins]))
+        seam = self._seam()
+        if seam is not None and seam[1] >= 1:  # it ends where it starts, tangent: a closed path
+            self.period = self._length
+            self.s_min, self.s_max = -math.inf, math.inf
+            self.smoothness = float(min(self.smoothness, seam[1]))
+
+    def _seam(self) -> tuple[float, int, float, float] | None:
+        """The join of the last piece's end to the first's start when they meet (None if not)."""
+        last, first = self.pieces[-1], self.pieces[0]
+        a = last.jet(np.array([last.length]), 2)[:, 0]
+        b = first.jet(np.array([0.0]), 2)[:, 0]
+        if np.linalg.norm(a[0] - b[0]) > 1e-9:
+            return None
+        turn = math.atan2(float(np.linalg.norm(_cross(a[1], b[1]))), float(a[1] @ b[1]))
+        jump = float(np.linalg.norm(a[2] - b[2]))
+        level = 0 if turn > TANGENT_TOL else (1 if jump > CURVATURE_TOL else 2)
+        return 0.0, level, turn, jump
 
     @property
     def piece_smoothness(self) -> float:
@@ -238,10 +256,14 @@ class Segments(Curve):
 
     @property
     def breakpoints(self) -> FloatArray:
-        """Arc lengths (m) of the joins."""
-        return self._starts[1:].copy()
+        """Arc lengths (m) of the joins (a closed path's: on its first lap, the seam at 0
+        included)."""
+        inner = self._starts[1:].copy()
+        return inner if self.period is None else np.concatenate([[0.0], inner])
 
     def _jet(self, s: FloatArray, order: int) -> FloatArray:
+        if self.period is not None:  # a closed path: s read on the first lap
+            s = np.mod(s, self.period)
         out = np.empty((order + 1, s.size, 3))
         idx = np.clip(np.searchsorted(self._starts, s, side="right") - 1, 0, len(self.pieces) - 1)
         for k in np.unique(idx):
@@ -257,7 +279,8 @@ class Segments(Curve):
     def continuity(self) -> list[tuple[float, int, float, float]]:
         """Per join: (s in m, geometric continuity 0, 1 or 2, the tangent's turn in rad, the
         curvature vector's jump in 1/m)."""
-        out = []
+        seam = self._seam() if self.period is not None else None
+        out = [] if seam is None else [seam]
         for k in range(1, len(self.pieces)):
             a = self.pieces[k - 1].jet(np.array([self.pieces[k - 1].length]), 2)[:, 0]
             b = self.pieces[k].jet(np.array([0.0]), 2)[:, 0]

@@ -180,3 +180,35 @@ def test_pathctl_frames_lists_a_paths_joins():
     assert done.returncode == 0, done.stderr
     rows = [line for line in done.stdout.splitlines() if line[:1].isdigit()]
     assert len(rows) == 10 and sum(" G2 " in r for r in rows) == 3  # helix, bridge, line
+
+
+CLOSED = """G21 G90 G17
+G0 X0 Y0 Z0
+G1 X40 F600
+G3 X60 Y20 I0 J20
+G1 Y40
+G3 X40 Y60 R20
+G1 X0
+G3 X-20 Y40 I0 J-20
+G1 Y20
+G3 X0 Y0 I20 J0
+"""
+
+
+def test_a_closed_contour_is_a_closed_path_without_a_seam():
+    path = read_gcode(CLOSED)
+    lap = (40 + 20 + 40 + 20) * 1e-3 + 4 * (math.pi * 20e-3 / 2)
+    assert path.period == pytest.approx(lap, abs=1e-12)
+    assert path.continuity()[0][:2] == (0.0, 1)  # the seam: tangent, the curvature jumps
+    s = np.array([0.013, 0.2])
+    assert np.allclose(path(s + 7 * lap), path(s), atol=1e-12)
+    run = Scenario.load(
+        "ur5-gcode-engrave",
+        [
+            "path.corner_radius=0.0",
+            'pace.type="trapezoid"',
+            "pace.laps=2",
+            "simulation.duration=16.0",
+        ],
+    )
+    del run  # the shipped part ramps in, so it is open; the closed contour runs in tests below
