@@ -49,6 +49,7 @@ from pathctl.control.pace import ConstantConfig, ConstantPace, Pace
 from pathctl.control.redundancy import BoundedRedundancy
 from pathctl.control.start import (
     FollowerConfig,
+    check_corners,
     check_run_on_path,
     check_start_clear,
     check_start_limits,
@@ -280,6 +281,7 @@ class PathFollower:
             raise InvalidParameterError(f"s must be a finite arc length (m), got {s!r}")
         s = float(self.path.check_s(float(s)))
         self._pace = self.pace.starting_at(s)
+        self.kinematic.stops = tuple(getattr(self._pace, "stops", ()))
         if self._variant is not None:
             span = frame_span(self.path, s, self._pace, self.horizon)
             self.kinematic.frame = make_frame(
@@ -327,8 +329,7 @@ class PathFollower:
             if last.a_hat_dot.size:
                 self._a = self._a + dt * last.a_hat_dot
             self._tau += dt * self._phi * last.scale
-        self._t = t
-        alpha_max = 1.0
+        self._t, alpha_max = t, 1.0
         if self._recovery is not None and last is not None:
             alpha_max = self._recovery.ceiling(dt)
         clocked = self.guard_margin or self._limiter is not None
@@ -493,6 +494,7 @@ class PathFollower:
         path, saying when and what to do instead; call after :meth:`reset`."""
         self._require_reset()
         check_run_on_path(self._pace, self.path, self._s_start, duration)
+        check_corners(self._pace, self.path, duration)
 
     def _start_s(self, p: FloatArray) -> float:
         return start_arc_length(self.path, p, self.start, self.window)

@@ -15,6 +15,7 @@ With λ = 0 the task-space closed loop is ė_ξ = -K_k e_ξ + P J ė_q (eq. 43 w
 
 from __future__ import annotations
 
+import bisect
 import math
 from typing import Any
 
@@ -83,6 +84,7 @@ class KinematicController:
         self._barrier = LimitBarrier(*robot.position_bounds()) if self.k_limits > 0 else None
         self._neutral = robot.neutral()
         self.redundancy: BoundedRedundancy | None = None  #: set by a follower with limits
+        self.stops: tuple[float, ...] = ()  #: the pace's exact stops (m), set by a follower
         self._shortfall = 0.0
         self.mu0 = float(config.mu0)
         self.lambda_max = float(config.lambda_max)
@@ -189,8 +191,8 @@ class KinematicController:
             p, J, Jdot = self.robot.point_kinematics(q, qdot)
         pdot = (J @ qdot).tolist()
         s_d, sdot_d, sddot_d = desired
-        curve = self.frame.curve  # an integrator's s may overshoot an open path's end by rounding
-        s = min(max(s, curve.s_min), curve.s_max)
+        lo, hi = self._stretch(s_d)  # an integrator's s may overshoot an end by rounding
+        s = min(max(s, lo), hi)
         fv = self.frame.values_at(s)
         r0, r1, r2, S00, S01, S02, S10, S11, S12, S20, S21, S22 = fv[:12]
         px, py, pz = p.tolist()
@@ -211,8 +213,8 @@ class KinematicController:
             rho = 0.0
         else:
             y, yd, sdot, b0, bd0, rho = self._orthogonal(s - s_d, sdot_d, sddot_d, fv, d, sp)
-        if (s <= curve.s_min and sdot < 0.0) or (s >= curve.s_max and sdot > 0.0):
-            sdot = 0.0  # the virtual object waits at the path's end (the arm moved past it)
+        if (s <= lo and sdot < 0.0) or (s >= hi and sdot > 0.0):
+            sdot = 0.0  # the virtual object waits at the end (the arm moved past it)
         y0, y1, y2 = y
         z0, z1, z2 = yd
         v = [  # S y and S ẏ: world axes
@@ -248,6 +250,20 @@ class KinematicController:
         )  # fmt: skip
         out.shortfall = self._shortfall
         return out
+
+    def _stretch(self, s_d: float) -> tuple[float, float]:
+        """Where the virtual object may be: the path's domain, or, with :attr:`stops` (a pace's
+        exact stops at corners), the stretch between the stops that holds s_d (a stop belongs to
+        the stretch that ends there until the pace leaves it): the frame on either side of a
+        corner is then read from the side the pace is on."""
+        curve = self.frame.curve
+        if not self.stops:
+            return curve.s_min, curve.s_max
+        k = bisect.bisect_left(self.stops, s_d)
+        lo = self.stops[k - 1] if k > 0 else curve.s_min
+        # just short of the stop ahead: the frame of the piece that ends there, not the next one's
+        hi = self.stops[k] - 1e-12 if k < len(self.stops) else curve.s_max
+        return lo, hi
 
     def _axis_task(self, R_tool, J6, J6dot, omega):
         """The 5-D task's angular rows: the tool's z axis a held along a_d (world), the rotation

@@ -182,6 +182,38 @@ class TrapezoidPace:
 
 
 @dataclass(frozen=True)
+class StopsPace:
+    """Rest to rest from stop to stop: one trapezoid (:class:`TrapezoidPace`) per stretch between
+    consecutive ``stops`` (m), at rest at each: the exact stop at a path's corners, where no frame
+    can turn at speed."""
+
+    moves: tuple[TrapezoidPace, ...]
+
+    @property
+    def stops(self) -> tuple[float, ...]:
+        """The arc lengths (m) where it comes to rest on its way."""
+        return tuple(m.s_end for m in self.moves[:-1])
+
+    def __call__(self, t: float) -> tuple[float, float, float]:
+        for move in self.moves:
+            if t <= move.move_time:
+                return move(t)
+            t -= move.move_time
+        return self.moves[-1].s_end, 0.0, 0.0
+
+    def span(self, duration: float) -> tuple[float, float]:
+        return self.moves[0].s_start, self.moves[-1].s_end
+
+    def starting_at(self, s0: float) -> StopsPace:
+        shift = float(s0) - self.moves[0].s_start
+        if shift == 0:
+            return self
+        return StopsPace(
+            tuple(replace(m, s_start=m.s_start + shift, s_end=m.s_end + shift) for m in self.moves)
+        )
+
+
+@dataclass(frozen=True)
 class TabulatedPace:
     """ṡ_d given on a grid of s (rest to rest if it starts and ends at 0), with constant
     acceleration between grid points — the profile time-optimal parametrization produces."""

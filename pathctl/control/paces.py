@@ -20,6 +20,7 @@ from pathctl.control.pace import (
     ConstantPace,
     Pace,
     SCurvePace,
+    StopsPace,
     TrapezoidConfig,
     TrapezoidPace,
 )
@@ -91,9 +92,21 @@ def _trapezoid(
     c: TrapezoidConfig, robot: Robot, path: Curve, s0: float, q0: Any
 ) -> tuple[Pace, dict]:
     s_end = _end(c.length, path, s0, c.laps)
+    corners = [s for s, level, _, _ in path.continuity() if level == 0 and s0 < s < s_end]
     pace: Pace = TrapezoidPace(
         s0, s_end, float(c.v_max), float(c.a_max), float(c.dwell), bool(c.back)
     )
+    if corners:  # an exact stop at each corner on the way
+        if c.back or c.jerk is not None:
+            raise InvalidParameterError(
+                "a trapezoid pace that stops at the path's corners takes no back or jerk"
+            )
+        ends = [s0, *corners, s_end]
+        moves = tuple(
+            TrapezoidPace(a, b, float(c.v_max), float(c.a_max))
+            for a, b in zip(ends[:-1], ends[1:], strict=True)
+        )
+        return StopsPace(moves), {"type": "trapezoid", "stops": corners}
     if c.jerk is not None:
         pace = SCurvePace(pace, float(c.jerk))  # type: ignore[arg-type]
     label = "trapezoid" if c.jerk is None else "s-curve"

@@ -97,6 +97,22 @@ def check_start_limits(robot: Robot, q: FloatArray) -> None:
         )
 
 
+def check_corners(pace: Pace, curve: Curve, duration: float) -> None:
+    """Refuse a run whose pace takes the virtual object through a corner of the path (a G0 join:
+    the tangent turns at once) without coming to rest there: no frame can turn at speed. A pace
+    stops at a corner when its ``stops`` include it (:class:`~pathctl.control.pace.StopsPace`)."""
+    lo, hi = pace.span(duration)
+    corners = [s for s, level, _, _ in curve.continuity() if level == 0 and lo < s < hi]
+    stops = getattr(pace, "stops", ())
+    missed = [s for s in corners if not any(abs(s - x) <= 1e-9 for x in stops)]
+    if missed:
+        raise InvalidParameterError(
+            f"the path turns at a corner at s = {missed[0]:.6g} m (G0) and the pace goes through it:"
+            ' blend the corners (corner_radius), or stop at them (a "trapezoid" pace stops at'
+            " every corner on its way)"
+        )
+
+
 def check_start_clear(collisions: Any, q: FloatArray) -> None:
     """Refuse a start configuration in contact (with itself or an obstacle), naming the pair and
     the depth (m); ``collisions`` a :class:`~pathctl.robot.collision.Collisions` or None."""

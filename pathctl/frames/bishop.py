@@ -114,9 +114,10 @@ class Bishop(Frame):
     REFERENCES = ("transport", "serret-frenet")
 
     def accepts(self, curve: Curve) -> bool:
-        """C2, or C1 made of C2 pieces (a line-arc path): parallel transport needs dT/ds only
-        piecewise, and the table's intervals end at the breakpoints. k1, k2 jump there."""
-        return curve.smoothness >= 2 or (curve.smoothness >= 1 and curve.piece_smoothness >= 2)
+        """C2, or made of C2 pieces (a line-arc path): parallel transport needs dT/ds only
+        piecewise, and the table's intervals end at the breakpoints; k1, k2 jump there. At a
+        corner (C0, for an exact stop) N1 is carried into the plane normal to the new T."""
+        return curve.smoothness >= 2 or (curve.smoothness >= 0 and curve.piece_smoothness >= 2)
 
     def __init__(
         self,

@@ -67,6 +67,12 @@ class GcodeConfig(Config):
         doc="blend each corner between two lines by an arc of this radius (0: refuse corners)",
         check=NONNEGATIVE,
     )
+    corners: str = setting(
+        "blend",
+        doc='"blend" (by corner_radius; refused when it is 0) or "stop": keep them, and the'
+        " trapezoid pace comes to rest at each (an exact stop)",
+        check=Choice(("blend", "stop")),
+    )
     origin: tuple[float, ...] = setting(
         (0.0, 0.0, 0.0),
         unit="m",
@@ -83,7 +89,12 @@ class GcodeConfig(Config):
 
     def build(self) -> Segments:
         """The program's path in the world."""
-        path = read_gcode_file(self.file, rapids=self.rapids, corner_radius=self.corner_radius)
+        path = read_gcode_file(
+            self.file,
+            rapids=self.rapids,
+            corner_radius=self.corner_radius,
+            stop_at_corners=self.corners == "stop",
+        )
         R = rpy_matrix(*self.rpy)
         return path.placed(R, np.array(self.origin, dtype=float), float(self.scale))
 
@@ -128,9 +139,10 @@ def read_gcode(
     rapids: str = "skip",
     corner_radius: float = 0.0,
     start: tuple[float, float, float] = (0.0, 0.0, 0.0),
+    stop_at_corners: bool = False,
 ) -> Segments:
     """The tool path of a G-code program (see the module's docstring); ``start`` is where the
-    tool is before the first move (m)."""
+    tool is before the first move (m); ``stop_at_corners`` keeps the corners (an exact stop)."""
     if rapids not in RAPIDS:
         raise InvalidParameterError(f"rapids = {rapids!r}: use one of {', '.join(RAPIDS)}")
     pos = np.array(start, dtype=float)
@@ -187,6 +199,8 @@ def read_gcode(
         pos = pieces[-1].end() if pieces and motion != 0 else target
     if not pieces:
         raise InvalidParameterError("the G-code program has no cutting move (G1, G2, G3)")
+    if stop_at_corners:  # kept: a C0 path that a rest-to-rest pace stops on at each corner
+        return Segments(pieces)
     return Segments(_corners(pieces, corner_radius, "G-code lines"))
 
 

@@ -212,3 +212,30 @@ def test_a_closed_contour_is_a_closed_path_without_a_seam():
         ],
     )
     del run  # the shipped part ramps in, so it is open; the closed contour runs in tests below
+
+
+def _square(tmp_path, extra: str = "") -> Scenario:
+    (tmp_path / "sq.nc").write_text("G21 G90 G17\nG0 X0 Y0 Z0\nG1 X40 F600\nG1 Y40\nG1 X0\n")
+    file = tmp_path / "sq.toml"
+    file.write_text(
+        'extends = "ur5-gcode-engrave"\nname = "square"\n[path]\nfile = "sq.nc"\n'
+        'corners = "stop"\n' + extra
+    )
+    return Scenario.load(file)
+
+
+def test_an_exact_stop_at_each_corner(tmp_path):
+    run = _square(tmp_path, "[simulation]\nduration = 12.0\n").run()
+    assert run.status == "completed", run.reason
+    assert run.meta["pace"]["stops"] == pytest.approx([0.04, 0.08])
+    assert np.linalg.norm(run["e_xi"], axis=1).max() < 1e-8
+    for corner in (0.04, 0.08):  # at rest there: the pace and the arm
+        i = int(np.argmin(np.abs(run["s"] - corner)))
+        assert abs(run["sdot"][i]) < 1e-3 and np.linalg.norm(run["qdot"][i]) < 1e-2
+    assert run["s"][-1] == pytest.approx(0.12, abs=1e-9)
+
+
+def test_a_pace_through_a_corner_is_refused(tmp_path):
+    sc = _square(tmp_path, '[pace]\ntype = "constant"\nsdot = 0.01\n[simulation]\nduration = 5.0\n')
+    with pytest.raises(InvalidParameterError, match="corner at s = 0.04 m .G0. and the pace goes"):
+        sc.build()
