@@ -48,12 +48,20 @@ def test_a_world_rotation_given_as_a_matrix_is_held():
     assert z @ np.array([0.0, 0.0, -1.0]) > np.cos(1e-3)
 
 
+def _up_normal() -> list[float]:
+    """N1(0) for the engraving: the table's normal made orthogonal to T(0) (the part starts down
+    a helix)."""
+    t0 = Scenario.load("ur5-gcode-engrave").make_curve().jet(np.array([0.0]), 1)[1][0]
+    n = np.array([0.0, 0.0, 1.0]) - t0[2] * t0
+    return (n / np.linalg.norm(n)).tolist()
+
+
 TANGENT = [
     'control.tool_frame="path"',
     'control.tool_rotation="tangent"',
     "control.tool_lead=0.2",
     "control.tool_tilt=0.1",
-    "frame.n1_0=[0.0, 0.0, 1.0]",  # M1: the table's normal, up (the part is planar)
+    f"frame.n1_0={_up_normal()}",  # M1: the table's normal, up
 ]
 
 
@@ -71,7 +79,17 @@ def test_qddot_ref_with_a_tangent_tool_is_exact():
     np.testing.assert_allclose(out.qddot_ref, fd, atol=1e-6 * (1 + np.abs(fd).max()))
 
 
-def test_a_tangent_tool_leads_and_tilts_as_asked():
+PLANAR = """G21 G90 G17
+G0 X0 Y0 Z0
+G1 X40 F600
+G3 X60 Y20 I0 J20
+G1 Y40
+G3 X40 Y60 R20
+G1 X0
+"""
+
+
+def test_a_tangent_tool_leads_and_tilts_as_asked(tmp_path):
     from pathctl.control.kinematic_config import tangent_rotation
 
     R = tangent_rotation(0.2, 0.1)
@@ -79,7 +97,11 @@ def test_a_tangent_tool_leads_and_tilts_as_asked():
     # tool z against −M1: cos = cos(lead) cos(tilt); tool x stays in the T-M1 plane tilted by lead
     assert R[:, 2] @ np.array([0.0, -1.0, 0.0]) == pytest.approx(np.cos(0.2) * np.cos(0.1))
     assert tangent_rotation(0.0, 0.0) @ np.array([0.0, 0.0, 1.0]) == pytest.approx([0, -1, 0])
-    run = Scenario.load("ur5-gcode-engrave", [*TANGENT, "simulation.duration=8.0"]).run()
+    (tmp_path / "part.nc").write_text(PLANAR)  # level: M1 stays on the table's normal
+    file = tmp_path / "s.toml"
+    file.write_text('extends = "ur5-gcode-engrave"\n[path]\nfile = "part.nc"\n')
+    over = [*TANGENT[:-1], "frame.n1_0=[0.0, 0.0, 1.0]", "simulation.duration=8.0"]
+    run = Scenario.load(file, over).run()
     S, Rt = run["S"][-1], run["R_tool"][-1]
     angle = np.arccos(np.clip(Rt[:, 2] @ -S[:, 1], -1, 1))
     assert angle == pytest.approx(np.arccos(np.cos(0.2) * np.cos(0.1)), abs=2e-3)
