@@ -17,7 +17,6 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.optimize import brentq
 
 from pathctl.exceptions import DomainError, InvalidParameterError, ProjectionError
 
@@ -264,6 +263,8 @@ class Curve(ABC):
             if f[i] == 0.0 or f[i + 1] == 0.0:
                 candidates.append(a if f[i] == 0.0 else b)
                 continue
+            from scipy.optimize import brentq  # on first use: scipy.optimize costs 0.35 s to load
+
             s = brentq(lambda x: float(self.orthogonality(p, x)), a, b, xtol=1e-15)
             candidates.append(self._newton_polish(p, s, a, b))
         if not candidates:

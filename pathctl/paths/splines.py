@@ -12,16 +12,17 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import ArrayLike
-from scipy.interpolate import BSpline, make_interp_spline
-from scipy.optimize import minimize_scalar
 
 from pathctl.config import REQUIRED, Choice, Config, Number, Points, setting
 from pathctl.exceptions import InvalidParameterError
 from pathctl.paths.base import Curve, FloatArray
+
+if TYPE_CHECKING:
+    from scipy.interpolate import BSpline
 
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(12)
 _SUBDIVISIONS = 8  # sub-intervals per knot span for the arc-length table
@@ -74,6 +75,8 @@ class ArcLengthSpline(Curve):
         inner = np.flatnonzero((speed[1:-1] <= speed[:-2]) & (speed[1:-1] <= speed[2:])) + 1
         for i in [0, len(u) - 1, *inner[speed[inner] < 1e-2 * top].tolist()]:
             lo, hi = u[max(i - 1, 0)], u[min(i + 1, len(u) - 1)]
+            from scipy.optimize import minimize_scalar  # on first use (0.35 s to load)
+
             found = minimize_scalar(
                 lambda x: float(np.linalg.norm(self._dg[0](x))),
                 bounds=(lo, hi),
@@ -236,6 +239,8 @@ class WaypointSpline(ArcLengthSpline):
         pts = _points(waypoints, degree + 1, "waypoints", f"a degree-{degree} spline")
         u = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(pts, axis=0), axis=1))])
         self.waypoints = pts
+        from scipy.interpolate import make_interp_spline  # on first use
+
         scale = max(float(np.ptp(pts, axis=0).max()), 1e-300)
         closed = bool(np.linalg.norm(pts[-1] - pts[0]) <= 1e-9 * scale) and len(pts) > degree + 1
         if closed:  # the last point is the first: a periodic spline, no seam
@@ -275,6 +280,8 @@ class BSplinePath(ArcLengthSpline):
         inner = np.linspace(0.0, 1.0, n - degree + 1)
         knots = np.concatenate([np.zeros(degree), inner, np.ones(degree)])
         self.control_points = pts
+        from scipy.interpolate import BSpline  # on first use
+
         super().__init__(BSpline(knots, pts, degree), "B-spline")
 
     def __repr__(self) -> str:
