@@ -405,9 +405,31 @@ def cli_rows(repeats: int) -> list[dict]:
                 )
                 best = min(best, time.perf_counter() - t)
         rows.append({"item": label, "wall_s": best})
-    t = time.perf_counter()
-    subprocess.run([sys.executable, "-c", "import pathctl.app.cli"], check=True)
-    rows.append({"item": "python -c 'import pathctl.app.cli'", "wall_s": time.perf_counter() - t})
+
+    # each subpackage's import in a fresh interpreter, less the bare interpreter's start (issue 29:
+    # ``import pathctl.paths`` under 0.2 s)
+    def fresh(code: str) -> float:
+        best = float("inf")
+        for _ in range(max(repeats, 3)):
+            t = time.perf_counter()
+            subprocess.run([sys.executable, "-c", code], check=True, capture_output=True)
+            best = min(best, time.perf_counter() - t)
+        return best
+
+    bare = fresh("pass")
+    for module in ("pathctl", "pathctl.paths", "pathctl.frames", "pathctl.robot", "pathctl.control",
+                   "pathctl.sim", "pathctl.viz", "pathctl.app.cli"):  # fmt: skip
+        wall = fresh(f"import {module}") - bare
+        rows.append(
+            {"item": f"python -c 'import {module}' (less the interpreter's start)", "wall_s": wall}
+        )
+    helper = (
+        "import sys; sys.argv = ['pathctl', '--help']; from pathctl.app.cli import main\n"
+        "try: main()\nexcept SystemExit: pass"
+    )
+    rows.append(
+        {"item": "pathctl --help (less the interpreter's start)", "wall_s": fresh(helper) - bare}
+    )
     return rows
 
 
