@@ -236,5 +236,9 @@ class Shifted(Curve):
         """The base curve's: a translation changes no join."""
         return self.base.continuity()
 
+    def join_smoothness(self) -> FloatArray:
+        """The base curve's."""
+        return self.base.join_smoothness()
+
     def __repr__(self) -> str:
         return f"{self.base!r} shifted by {self.offset.tolist()}"

@@ -74,6 +74,11 @@ class Curve(ABC):
         """Values of s inside the domain where derivatives above the smoothness class jump."""
         return np.empty(0)
 
+    def join_smoothness(self) -> FloatArray:
+        """The smoothness class k (C^k, by arc length) at each of :attr:`breakpoints`: the curve's
+        class by default (a spline of degree d: d − 1 at every knot)."""
+        return np.full(len(self.breakpoints), float(self.smoothness))
+
     def continuity(self) -> list[tuple[float, int, float, float]]:
         """Per join (breakpoint): (s in m, geometric continuity 0, 1 or 2, the tangent's turn in
         rad, the curvature vector's jump in 1/m), from the pieces on either side (the left one

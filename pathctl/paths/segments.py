@@ -276,6 +276,10 @@ class Segments(Curve):
         work frame: a drawing placed on a table or a tilted board)."""
         return Segments([p.placed(R, origin, scale) for p in self.pieces])
 
+    def join_smoothness(self) -> FloatArray:
+        """The class at each join: its geometric continuity (the pieces are C∞, by arc length)."""
+        return np.array([float(level) for _, level, _, _ in self.continuity()])
+
     def continuity(self) -> list[tuple[float, int, float, float]]:
         """Per join: (s in m, geometric continuity 0, 1 or 2, the tangent's turn in rad, the
         curvature vector's jump in 1/m)."""

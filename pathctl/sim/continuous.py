@@ -39,6 +39,7 @@ from pathctl.sim.base import (
     check_joint_limits,
     check_limits,
     record,
+    rough_joins,
     run_info,
 )
 from pathctl.sim.plant import PinocchioPlant
@@ -229,7 +230,7 @@ def simulate(
     solver = start(METHODS[method], 0.0, x0)
     guard = _StiffnessGuard(stiff_rate if method in ("DOP853", "RK45") else None, max_rate)
     nfev = 0
-    seams = _Seams(follower.path.breakpoints, 2 * follower.robot.nv, reach=atol)
+    seams = _Seams(rough_joins(follower), 2 * follower.robot.nv, reach=atol)
     try:
         check_joint_limits(follower, 0.0, rec0["q"], joint_limits, rec0["qdot"], rec0["u"])
         check_contact(follower, 0.0, rec0["q"], collisions)

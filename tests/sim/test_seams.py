@@ -75,3 +75,20 @@ def test_a_run_meets_every_join_it_passes_and_keeps_its_accuracy(tmp_path, monke
 
 def test_a_smooth_path_has_no_seams():
     assert Scenario.load("default").run().meta["breakpoints_met"] == 0
+
+
+def test_restarts_only_where_the_right_hand_side_loses_smoothness():
+    """A quintic spline is C4: under Bishop (which reads r''') the right-hand side stays C1 at
+    its knots, so the integrator does not restart there; a cubic spline's knots (C2) and a
+    line-arc path's joins (C1) still restart it."""
+    from pathctl.app.scenario import Scenario
+    from pathctl.sim.base import rough_joins
+
+    quintic = Scenario.load("rtr-bspline", ['path.type="waypoints"', "path.degree=5"]).follower()
+    cubic = Scenario.load("rtr-bspline", ['path.type="waypoints"', "path.degree=3"]).follower()
+    linearc = Scenario.load("panda-linearc").follower()
+    assert quintic.path.breakpoints.size and not rough_joins(quintic).size
+    assert np.array_equal(rough_joins(cubic), cubic.path.breakpoints)
+    assert np.array_equal(rough_joins(linearc), linearc.path.breakpoints)
+    run = Scenario.load("rtr-bspline", ['path.type="waypoints"', "path.degree=5"]).run()
+    assert run.meta["breakpoints_met"] == 0
