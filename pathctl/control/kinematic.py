@@ -25,6 +25,7 @@ from numpy.typing import ArrayLike
 from scipy.linalg.lapack import dpotrf as _potrf
 from scipy.linalg.lapack import dpotrs as _potrs
 
+from pathctl.control.axis_task import axis_task
 from pathctl.control.gains import gain_matrix
 from pathctl.control.joint_limits import LimitBarrier
 from pathctl.control.kinematic_config import (
@@ -235,9 +236,11 @@ class KinematicController:
             v += w_ref
             v_dot += w_ref_dot
             qdot_ref, qddot_ref, mu, lam2 = self._joint_level(q, qdot, J6, J6dot, v, v_dot)
-        elif axis:
+        elif axis and R_tool is not None and self._axis is not None:
             omega = J6[3:] @ qdot
-            J5, J5dot, w, w_dot, e_o = self._axis_task(R_tool, J6, J6dot, omega)
+            J5, J5dot, w, w_dot, e_o = axis_task(
+                R_tool, J6, J6dot, omega, self._axis, self.Ko * self._g
+            )
             v += w
             v_dot += w_dot
             qdot_ref, qddot_ref, mu, lam2 = self._joint_level(q, qdot, J5, J5dot, v, v_dot)
@@ -264,26 +267,6 @@ class KinematicController:
         # just short of the stop ahead: the frame of the piece that ends there, not the next one's
         hi = self.stops[k] - 1e-12 if k < len(self.stops) else curve.s_max
         return lo, hi
-
-    def _axis_task(self, R_tool, J6, J6dot, omega):
-        """The 5-D task's angular rows: the tool's z axis a held along a_d (world), the rotation
-        about a free. With B = [x y] of the tool (both normal to a), the task is Bᵀ ω = Bᵀ ω_ref,
-        ω_ref = K_o (a × a_d): d/dt (a · a_d) = K_o |a × a_d|² >= 0, so a turns onto a_d. Rows
-        Bᵀ J_ω, their rate Ḃᵀ J_ω + Bᵀ J̇_ω with Ḃ = [ω]× B; ω̇_ref = K_o (ω × a) × a_d."""
-        a_d = self._axis
-        B = R_tool[:, :2]
-        a = R_tool[:, 2]
-        ko = self.Ko * self._g
-        e = np.cross(a, a_d)
-        w_ref = ko * e
-        w_ref_dot = ko * np.cross(np.cross(omega, a), a_d)
-        Bdot = np.cross(omega[None, :], B.T).T  # ω × each column
-        Ja, Jadot = J6[3:], J6dot[3:]
-        J5 = np.vstack([J6[:3], B.T @ Ja])
-        J5dot = np.vstack([J6dot[:3], Bdot.T @ Ja + B.T @ Jadot])
-        w = (B.T @ w_ref).tolist()
-        w_dot = (Bdot.T @ w_ref + B.T @ w_ref_dot).tolist()
-        return J5, J5dot, w, w_dot, e
 
     def _orthogonal(self, e_s, sdot_d, sddot_d, fv, d, sp):
         """The task-space part of eq. (41) for the orthogonal formulations, in frame coordinates:
