@@ -266,7 +266,7 @@ def make_plant(
     geometry (``collisions``, else built here when there are obstacles), checks on or off."""
     kind, config = _kind(PLANTS, scenario["plant"])
     period = 1.0 / float(scenario["nonideal"]["rate"])
-    if kind.name != "mujoco":
+    if not getattr(kind.config, "contact", False):  # the plant knows no contact
         return kind.build(config, robot, mass_factor, period)
     if collisions is None and scenario.config["obstacles"]:
         collisions = Collisions(

@@ -32,9 +32,9 @@ from typing import Any, NoReturn
 
 import numpy as np
 
-from pathctl.config import NONNEGATIVE, POSITIVE, REQUIRED, Choice, Config, Text, Vector, setting
+from pathctl.config import NONNEGATIVE, REQUIRED, Choice, Text, setting
 from pathctl.exceptions import InvalidParameterError
-from pathctl.paths.segments import TANGENT_TOL, Piece, Segments, _cross, bridge
+from pathctl.paths.segments import TANGENT_TOL, Piece, Segments, WorkFrame, _cross, bridge
 
 #: What G0 becomes.
 RAPIDS = ("skip", "follow", "refuse")
@@ -49,7 +49,7 @@ _OFFSETS = "IJK"
 
 
 @dataclass(frozen=True)
-class GcodeConfig(Config):
+class GcodeConfig(WorkFrame):
     """A G-code program's tool path (:func:`read_gcode`) placed by a work frame."""
 
     what = "a G-code path"
@@ -73,19 +73,6 @@ class GcodeConfig(Config):
         " trapezoid pace comes to rest at each (an exact stop)",
         check=Choice(("blend", "stop")),
     )
-    origin: tuple[float, ...] = setting(
-        (0.0, 0.0, 0.0),
-        unit="m",
-        doc="the work frame: where the program's zero lands",
-        check=Vector(3),
-    )
-    rpy: tuple[float, ...] = setting(
-        (0.0, 0.0, 0.0),
-        unit="rad",
-        doc="the work frame's rotation: roll, pitch, yaw about the world's x, y, z",
-        check=Vector(3),
-    )
-    scale: float = setting(1.0, doc="the program's coordinates times this", check=POSITIVE)
 
     def build(self) -> Segments:
         """The program's path in the world."""
@@ -95,20 +82,7 @@ class GcodeConfig(Config):
             corner_radius=self.corner_radius,
             stop_at_corners=self.corners == "stop",
         )
-        R = rpy_matrix(*self.rpy)
-        return path.placed(R, np.array(self.origin, dtype=float), float(self.scale))
-
-
-def rpy_matrix(roll: float, pitch: float, yaw: float) -> np.ndarray:
-    """R = Rz(yaw) Ry(pitch) Rx(roll): the URDF convention (rad)."""
-    cr, sr, cp, sp, cy, sy = (f(x) for x in (roll, pitch, yaw) for f in (math.cos, math.sin))
-    return np.array(
-        [
-            [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
-            [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
-            [-sp, cp * sr, cp * cr],
-        ]
-    )
+        return self.place(path)
 
 
 def _fail(line: int, text: str) -> NoReturn:

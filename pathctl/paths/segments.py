@@ -24,6 +24,7 @@ from typing import Any
 
 import numpy as np
 
+from pathctl.config import POSITIVE, Config, Vector, setting
 from pathctl.exceptions import InvalidParameterError
 from pathctl.paths.base import Curve, FloatArray
 
@@ -216,6 +217,49 @@ def _cross(a: FloatArray, b: FloatArray) -> FloatArray:
     """a × b for two 3-vectors (numpy's cross costs ~10 µs a call)."""
     (a0, a1, a2), (b0, b1, b2) = a.tolist(), b.tolist()
     return np.array([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0])
+
+
+def rpy_matrix(roll: float, pitch: float, yaw: float) -> np.ndarray:
+    """R = Rz(yaw) Ry(pitch) Rx(roll): the URDF convention (rad)."""
+    cr, sr, cp, sp, cy, sy = (f(x) for x in (roll, pitch, yaw) for f in (math.cos, math.sin))
+    return np.array(
+        [
+            [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+            [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+            [-sp, cp * sr, cp * cr],
+        ]
+    )
+
+
+@dataclass(frozen=True)
+class WorkFrame(Config):
+    """Where an imported tool path lands: its coordinates times ``scale``, turned by ``rpy`` and
+    moved to ``origin`` (a drawing placed on a table or a tilted board); the settings of every
+    import's config (:class:`~pathctl.paths.gcode.GcodeConfig`,
+    :class:`~pathctl.paths.svg.SvgConfig`)."""
+
+    origin: tuple[float, ...] = setting(
+        (0.0, 0.0, 0.0),
+        unit="m",
+        doc="the work frame: where the program's or drawing's origin lands",
+        check=Vector(3),
+    )
+    rpy: tuple[float, ...] = setting(
+        (0.0, 0.0, 0.0),
+        unit="rad",
+        doc="the work frame's rotation: roll, pitch, yaw about the world's x, y, z",
+        check=Vector(3),
+    )
+    scale: float = setting(1.0, doc="the coordinates times this", check=POSITIVE)
+
+    @property
+    def rotation(self) -> FloatArray:
+        """The work frame's rotation matrix."""
+        return rpy_matrix(*self.rpy)
+
+    def place(self, path: Segments) -> Segments:
+        """``path`` (in the program's or drawing's coordinates, m) in the world."""
+        return path.placed(self.rotation, np.array(self.origin, dtype=float), float(self.scale))
 
 
 class Segments(Curve):

@@ -28,10 +28,10 @@ from typing import Any
 
 import numpy as np
 
-from pathctl.config import NONNEGATIVE, POSITIVE, REQUIRED, Choice, Config, Text, Vector, setting
+from pathctl.config import NONNEGATIVE, POSITIVE, REQUIRED, Choice, Text, setting
 from pathctl.exceptions import InvalidParameterError
-from pathctl.paths.gcode import _corners, rpy_matrix
-from pathctl.paths.segments import Piece, Segments, SplinePiece
+from pathctl.paths.gcode import _corners
+from pathctl.paths.segments import Piece, Segments, SplinePiece, WorkFrame
 
 #: Metres per CSS pixel as svgelements counts them: 96 per inch, and 0.0393701 inch per mm, so
 #: that a document in mm comes out exact (one in inches 5e-7 small: that constant is rounded).
@@ -39,7 +39,7 @@ PX = 1e-3 / (96.0 * 0.0393701)
 
 
 @dataclass(frozen=True)
-class SvgConfig(Config):
+class SvgConfig(WorkFrame):
     """One path of an SVG document placed by a work frame (:func:`read_svg`)."""
 
     what = "an SVG path"
@@ -58,19 +58,6 @@ class SvgConfig(Config):
         doc="blend each corner between two lines by this arc (0: refuse)",
         check=NONNEGATIVE,
     )
-    origin: tuple[float, ...] = setting(
-        (0.0, 0.0, 0.0),
-        unit="m",
-        doc="the work frame: where the drawing's origin lands",
-        check=Vector(3),
-    )
-    rpy: tuple[float, ...] = setting(
-        (0.0, 0.0, 0.0),
-        unit="rad",
-        doc="the work frame's rotation (roll, pitch, yaw)",
-        check=Vector(3),
-    )
-    scale: float = setting(1.0, doc="the drawing's size times this", check=POSITIVE)
     subpaths: str = setting(
         "refuse",
         doc='a path of several strokes: "refuse", or "join" them by straight moves in the plane'
@@ -85,7 +72,7 @@ class SvgConfig(Config):
             path_id=self.path,
             spacing=self.spacing,
             corner_radius=self.corner_radius,
-            R=rpy_matrix(*self.rpy),
+            R=self.rotation,
             origin=np.array(self.origin, dtype=float),
             scale=float(self.scale),
             join=self.subpaths == "join",

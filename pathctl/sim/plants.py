@@ -10,7 +10,7 @@ builds one in Python with the same defaults and checks.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, ClassVar
 
 from pathctl.config import (
     NONNEGATIVE,
@@ -44,6 +44,9 @@ class MujocoPlantConfig(Config):
     """The same URDF on MuJoCo, an independent engine (:class:`~pathctl.sim.MujocoPlant`)."""
 
     what = "the mujoco plant"
+    #: A plant that simulates contact: its builder takes the arm's collision geometry and the
+    #: obstacles (a :class:`~pathctl.robot.collision.Collisions`) as a fifth argument.
+    contact: ClassVar[bool] = True
     timestep: float = setting(
         1e-3, unit="s", doc="MuJoCo's timestep (a divisor of the control period)", check=POSITIVE
     )

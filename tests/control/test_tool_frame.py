@@ -13,18 +13,24 @@ RNG = np.random.default_rng(11)
 WORLD = ['control.tool_frame="world"']
 
 
-@pytest.mark.parametrize("name", ["panda-helix-pose", "ur5-helix-pose"])
-def test_qddot_ref_with_the_tool_held_in_the_world_is_exact(name):
-    b = Scenario.load(name, WORLD).build()
-    kin, robot = b.follower.kinematics, b.robot
-    q = robot.integrate(b.follower.q0, RNG.uniform(-0.05, 0.05, robot.nv))
+def _assert_exact_rate(built, ds: float = 0.0) -> None:
+    """q̈_ref of the built scenario's law against central differences of q̇_ref along (q̇, ṡ),
+    at a perturbed start and ds (m) further along the path."""
+    kin, robot = built.follower.kinematics, built.robot
+    q = robot.integrate(built.follower.q0, RNG.uniform(-0.05, 0.05, robot.nv))
     qdot = RNG.normal(scale=0.2, size=robot.nv)
-    out = kin(0.3, q, qdot, b.s0)
+    s = built.s0 + ds
+    out = kin(0.3, q, qdot, s)
     h = 1e-6
-    plus = kin(0.3 + h, robot.integrate(q, qdot, h), qdot, b.s0 + h * out.sdot).qdot_ref
-    minus = kin(0.3 - h, robot.integrate(q, qdot, -h), qdot, b.s0 - h * out.sdot).qdot_ref
+    plus = kin(0.3 + h, robot.integrate(q, qdot, h), qdot, s + h * out.sdot).qdot_ref
+    minus = kin(0.3 - h, robot.integrate(q, qdot, -h), qdot, s - h * out.sdot).qdot_ref
     fd = (plus - minus) / (2 * h)
     np.testing.assert_allclose(out.qddot_ref, fd, atol=1e-6 * (1 + np.abs(fd).max()))
+
+
+@pytest.mark.parametrize("name", ["panda-helix-pose", "ur5-helix-pose"])
+def test_qddot_ref_with_the_tool_held_in_the_world_is_exact(name):
+    _assert_exact_rate(Scenario.load(name, WORLD).build())
 
 
 def test_the_tool_keeps_its_start_rotation_in_the_world():
@@ -66,17 +72,7 @@ TANGENT = [
 
 
 def test_qddot_ref_with_a_tangent_tool_is_exact():
-    b = Scenario.load("ur5-gcode-engrave", TANGENT).build()
-    kin, robot = b.follower.kinematics, b.robot
-    q = robot.integrate(b.follower.q0, RNG.uniform(-0.05, 0.05, robot.nv))
-    qdot = RNG.normal(scale=0.2, size=robot.nv)
-    out = kin(0.3, q, qdot, b.s0 + 0.05)
-    h = 1e-6
-    s = b.s0 + 0.05
-    plus = kin(0.3 + h, robot.integrate(q, qdot, h), qdot, s + h * out.sdot).qdot_ref
-    minus = kin(0.3 - h, robot.integrate(q, qdot, -h), qdot, s - h * out.sdot).qdot_ref
-    fd = (plus - minus) / (2 * h)
-    np.testing.assert_allclose(out.qddot_ref, fd, atol=1e-6 * (1 + np.abs(fd).max()))
+    _assert_exact_rate(Scenario.load("ur5-gcode-engrave", TANGENT).build(), ds=0.05)
 
 
 PLANAR = """G21 G90 G17
@@ -119,17 +115,7 @@ def _axis_scenario(extra=()):
 
 
 def test_qddot_ref_of_the_axis_task_is_exact():
-    b = _axis_scenario().build()
-    kin, robot = b.follower.kinematics, b.robot
-    q = robot.integrate(b.follower.q0, RNG.uniform(-0.05, 0.05, robot.nv))
-    qdot = RNG.normal(scale=0.2, size=robot.nv)
-    s = b.s0 + 0.05
-    out = kin(0.3, q, qdot, s)
-    h = 1e-6
-    plus = kin(0.3 + h, robot.integrate(q, qdot, h), qdot, s + h * out.sdot).qdot_ref
-    minus = kin(0.3 - h, robot.integrate(q, qdot, -h), qdot, s - h * out.sdot).qdot_ref
-    fd = (plus - minus) / (2 * h)
-    np.testing.assert_allclose(out.qddot_ref, fd, atol=1e-6 * (1 + np.abs(fd).max()))
+    _assert_exact_rate(_axis_scenario().build(), ds=0.05)
 
 
 def test_the_axis_task_holds_the_tool_down_and_leaves_its_spin_free():

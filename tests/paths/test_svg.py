@@ -54,7 +54,7 @@ def test_beziers_follow_svgelements_points(tmp_path):
 
 
 def test_a_work_frame_places_the_drawing_on_a_tilted_board(tmp_path):
-    from pathctl.paths.gcode import rpy_matrix
+    from pathctl.paths.segments import rpy_matrix
 
     file = _doc(tmp_path, '<path d="M 0 0 L 40 0 A 10 10 0 0 0 50 -10"/>')
     R = rpy_matrix(0.0, -0.5, 0.0)
