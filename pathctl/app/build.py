@@ -18,6 +18,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from pathctl.app.schema import StartPosture, Switches, of
+from pathctl.app.shared import key_of, shared
 from pathctl.control import (
     DYNAMICS,
     PACES,
@@ -131,8 +132,9 @@ def place_on_path(
 def build(scenario: Scenario) -> Built:
     """Objects for the run, after every check that can be made before integrating; the follower is
     reset at the scenario's start."""
-    robot = make_robot(scenario)
-    curve = make_curve(scenario)
+    arm, path = key_of(scenario["robot"]), key_of(scenario["path"])
+    robot = shared("robot", arm, lambda: make_robot(scenario))
+    curve = shared("curve", path, lambda: make_curve(scenario))
     ini, sim = scenario["initial"], scenario["simulation"]
     posture: StartPosture = of(ini, StartPosture)
     follow: FollowerConfig = of({**ini, **sim, **scenario["nonideal"]}, FollowerConfig)
@@ -160,10 +162,15 @@ def build(scenario: Scenario) -> Built:
     from pathctl.frames.variants import make_frame
 
     span = frame_span(curve, s0, pace, run_cfg.duration)
-    frame = make_frame(kind.name, curve, s0=s0, span=span, **frame_cfg.as_dict())
+    frame = shared(
+        "frame",
+        key_of(path, scenario["frame"], s0, span),
+        lambda: make_frame(kind.name, curve, s0=s0, span=span, **frame_cfg.as_dict()),
+    )
     kind, law_cfg = _kind(DYNAMICS, scenario["control"])
     dynamic, a0 = kind.build(law_cfg, robot, q0)
-    collisions = make_collisions(scenario, robot)
+    touch = key_of(arm, scenario.config["obstacles"], scenario["collisions"])
+    collisions = shared("collisions", touch, lambda: make_collisions(scenario, robot))
     follower = PathFollower(
         robot,
         curve,
@@ -188,8 +195,15 @@ def build(scenario: Scenario) -> Built:
                 check(1.0 / float(scenario["nonideal"]["rate"]))
             except InvalidParameterError as exc:
                 raise InvalidParameterError(f"[plant] {exc}") from None
-    if of(sim, Switches).check_reach:
-        check_reach(robot, curve, q0, pace, run_cfg.duration, follower.kinematic, collisions)
+    if of(sim, Switches).check_reach:  # a verdict that passed holds for the same run again
+        verdict = (arm, path, touch, q0.tolist(), s0, scenario["pace"], scenario["frame"])
+        shared(
+            "reach",
+            key_of(*verdict, scenario["control"], run_cfg.duration),
+            lambda: check_reach(
+                robot, curve, q0, pace, run_cfg.duration, follower.kinematic, collisions
+            ),
+        )
     return Built(robot, curve, frame, follower, qdot0, s0, a0, run_cfg, integrator, pace_report)
 
 

@@ -239,15 +239,10 @@ class Bishop(Frame):
         _, _, w = self._reference_frame(flat, jet, np.repeat(axis, _GL_X.size))
         return half * (w.reshape(x.shape) @ _GL_W)
 
-    def _angle_in(self, n1: FloatArray, s: float, axis: int) -> float:
-        jet = self.curve.jet(np.array([s]), self._order)
-        f1, f2, _ = self._reference_frame(np.array([s]), jet, np.array([axis]))
-        return math.atan2(float(n1 @ f2[0]), float(n1 @ f1[0]))
-
-    def _normal_from(self, phi: float, s: float, axis: int) -> FloatArray:
-        jet = self.curve.jet(np.array([s]), self._order)
-        f1, f2, _ = self._reference_frame(np.array([s]), jet, np.array([axis]))
-        return math.cos(phi) * f1[0] + math.sin(phi) * f2[0]
+    def _normals_at(self, s: FloatArray, axis: np.ndarray) -> tuple[FloatArray, FloatArray]:
+        """The reference normals F1, F2 at each s (reference axis ``axis``), in one evaluation."""
+        f1, f2, _ = self._reference_frame(s, self.curve.jet(s, self._order), axis)
+        return f1, f2
 
     def _axes(self, a: FloatArray, b: FloatArray) -> np.ndarray:
         """Per interval [a, b], the coordinate axis least aligned with T over it (T at a, the
@@ -291,16 +286,24 @@ class Bishop(Frame):
         self._nodes, self._axis = x, axis
         k = len(x) - 1
         phi = np.empty(k)
+        # the reference normals at each interval's ends (its own axis), all in two evaluations
+        left1, left2 = self._normals_at(x[:-1], axis)
+        right1, right2 = self._normals_at(x[1:], axis)
+
+        def angle(n1: FloatArray, i: int, f1: FloatArray, f2: FloatArray) -> float:
+            return math.atan2(float(n1 @ f2[i]), float(n1 @ f1[i]))
+
         j = int(np.searchsorted(x, self.s0))  # x[j] == s0
         if j < k:
-            phi[j] = self._angle_in(self.n1_0, x[j], self._axis[j])
+            phi[j] = angle(self.n1_0, j, left1, left2)
         for i in range(j, k - 1):  # forwards: carry N1 across node x[i+1]
-            n1 = self._normal_from(phi[i] - integrals[i], x[i + 1], self._axis[i])
-            phi[i + 1] = self._angle_in(n1, x[i + 1], self._axis[i + 1])
+            a = phi[i] - integrals[i]
+            n1 = math.cos(a) * right1[i] + math.sin(a) * right2[i]
+            phi[i + 1] = angle(n1, i + 1, left1, left2)
         n1 = self.n1_0
         for i in range(j - 1, -1, -1):  # backwards: phi(left) = phi(right) + integral
-            phi[i] = self._angle_in(n1, x[i + 1], self._axis[i]) + integrals[i]
-            n1 = self._normal_from(phi[i], x[i], self._axis[i])
+            phi[i] = angle(n1, i, right1, right2) + integrals[i]
+            n1 = math.cos(phi[i]) * left1[i] + math.sin(phi[i]) * left2[i]
         self._phi = phi
         # φ on each interval as a Chebyshev series, interpolated at Chebyshev points where φ comes
         # from the quadrature: evaluation then costs one series instead of a quadrature.

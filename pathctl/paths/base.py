@@ -84,14 +84,18 @@ class Curve(ABC):
         rad, the curvature vector's jump in 1/m), from the pieces on either side (the left one
         read 1e-9 m before the join, whose effect on the jump is 1e-9 times the curvature's
         rate)."""
+        breaks = self.breakpoints
+        if not breaks.size:
+            return []
+        left = self.jet(np.maximum(breaks - 1e-9, self.s_min), 2)  # all joins in one evaluation
+        right = self.jet(breaks, 2)
         out = []
-        for b in self.breakpoints.tolist():
-            left = self.jet(np.array([max(b - 1e-9, self.s_min)]), 2)[:, 0]
-            right = self.jet(np.array([b]), 2)[:, 0]
-            t0, t1 = left[1], right[1]
+        for i, b in enumerate(breaks.tolist()):
+            t0, t1 = left[1, i], right[1, i]
             turn = math.atan2(float(np.linalg.norm(np.cross(t0, t1))), float(t0 @ t1))
-            jump = float(np.linalg.norm(left[2] - right[2]))
-            level = 0 if turn > 1e-6 else (1 if jump > 1e-6 * (1 + np.linalg.norm(right[2])) else 2)
+            jump = float(np.linalg.norm(left[2, i] - right[2, i]))
+            curvature = float(np.linalg.norm(right[2, i]))
+            level = 0 if turn > 1e-6 else (1 if jump > 1e-6 * (1 + curvature) else 2)
             out.append((b, level, turn, jump))
         return out
 
