@@ -171,6 +171,8 @@ def build(scenario: Scenario) -> Built:
     dynamic, a0 = kind.build(law_cfg, robot, q0)
     touch = key_of(arm, scenario.config["obstacles"], scenario["collisions"])
     collisions = shared("collisions", touch, lambda: make_collisions(scenario, robot))
+    if collisions is not None:
+        collisions.reset()  # a shared one starts as a new one would
     follower = PathFollower(
         robot,
         curve,

@@ -159,17 +159,24 @@ class Collisions:
             self.model.addCollisionPair(pin.CollisionPair(a, b))
         self.pairs = pairs
         self.names = [self.label(a, b) for a, b in pairs]
-        self.data = pin.GeometryData(self.model)
-        for request in self.data.distanceRequests:
-            request.enable_signed_distance = True
-        self._kin = robot.model.createData()
-        self._key = b""
         self._neutral = robot.neutral()
         levers = lever_arms(robot, self.model)
         #: per pair, a bound on |∂d/∂x_j| (m per rad or m): the lever arms of its two bodies
         self._lipschitz = np.array([levers[a] + levers[b] for a, b in pairs]).reshape(-1, robot.nv)
-        self._d0 = np.full(len(pairs), -np.inf)  # each pair's distance where it was last computed
-        self._x0 = np.zeros((len(pairs), robot.nv))  # ... and the joint coordinates there
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget every query made so far: fresh Pinocchio and coal data (whose GJK starts from
+        the last witness points, so that a result's last digits depend on the queries before it)
+        and no distance known. A run that reuses this object then computes what a new one
+        would."""
+        self.data = pin.GeometryData(self.model)
+        for request in self.data.distanceRequests:
+            request.enable_signed_distance = True
+        self._kin = self.robot.model.createData()
+        self._key = b""
+        self._d0 = np.full(len(self.pairs), -np.inf)  # each pair's distance where last computed
+        self._x0 = np.zeros((len(self.pairs), self.robot.nv))  # ... and the joint coordinates there
 
     # -- which pairs -----------------------------------------------------------------------------
 
