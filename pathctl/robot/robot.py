@@ -7,8 +7,7 @@ M(q), the Coriolis matrix C(q, q̇) with Ṁ = C + Cᵀ (eq. 49), the gravity ve
 and forward dynamics, joint limits, and the inertial parameters π with a Slotine–Li regressor for
 the adaptive law (eq. 11, see :mod:`pathctl.robot.parameters`).
 
-Configurations q have ``nq`` entries and velocities ``nv``; they differ for continuous joints (kinova),
-so configurations are moved with :meth:`integrate` (on the manifold), never as q + q̇ dt.
+q has ``nq`` entries, q̇ ``nv`` (kinova's continuous joints): q moves by :meth:`integrate`, not q + q̇ dt.
 """
 
 from __future__ import annotations
@@ -17,7 +16,7 @@ import hashlib
 import math
 from collections.abc import Sequence
 from pathlib import Path
-from typing import NamedTuple
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 import pinocchio as pin
@@ -36,6 +35,9 @@ from pathctl.robot.loading import (
     shipped_robots,
 )
 from pathctl.robot.physics import check_model, check_urdf
+
+if TYPE_CHECKING:
+    from pathctl.robot.describe import RobotCard
 
 FloatArray = NDArray[np.float64]
 
@@ -476,6 +478,12 @@ class Robot:
         if self.urdf is None or not Path(self.urdf).is_file():
             return None
         return hashlib.sha256(Path(self.urdf).read_bytes()).hexdigest()
+
+    def describe(self) -> RobotCard:
+        """The arm's card: joints, limits, masses, frames, suggestions (:mod:`.describe`)."""
+        from pathctl.robot.describe import describe
+
+        return describe(self)
 
     def __repr__(self) -> str:
         return f"Robot({self.name!r}, frame={self.frame!r}, nq={self.nq}, nv={self.nv})"

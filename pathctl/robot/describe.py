@@ -1,0 +1,207 @@
+"""A robot's card: what one needs to know before following a path with it (:meth:`Robot.describe`,
+``pathctl robot NAME_OR_URDF``).
+
+The joints with their type and every limit the model gives (position, velocity, effort; damping and
+Coulomb friction), the bodies' masses, the frames of the chain, a suggested guidance frame, the
+joints locked at load time and a suggested start posture.
+
+The suggested guidance frame is the last frame of the kinematic chain that is not part of a finger
+(a name with ``finger``, ``knuckle``, ``thumb`` or ``jaw``): the tool or the flange. A tree with
+several branches (two arms, an arm and a head) has no single such frame, and the card lists the last
+frame of each branch instead (:attr:`RobotCard.candidates`). The suggested start is the middle of
+each joint's position range (0 for an unbounded joint), the arm's manipulability there given.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from dataclasses import asdict, dataclass
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+import pinocchio as pin
+
+if TYPE_CHECKING:
+    from pathctl.robot.robot import Robot
+
+#: Frame and joint names that belong to a gripper's fingers, never a guidance frame.
+FINGER = re.compile(r"finger|knuckle|thumb|jaw", re.IGNORECASE)
+
+
+@dataclass(frozen=True)
+class JointCard:
+    """One joint: its type and limits (SI units: rad or m, rad/s or m/s, N·m or N)."""
+
+    name: str
+    type: str
+    lower: float
+    upper: float
+    velocity: float
+    effort: float
+    damping: float
+    friction: float
+    unit: str
+
+
+@dataclass(frozen=True)
+class RobotCard:
+    """What :meth:`Robot.describe` tells about an arm (see the module's docstring)."""
+
+    name: str
+    urdf: str | None
+    nq: int
+    nv: int
+    mass: float
+    joints: list[JointCard]
+    masses: dict[str, float]
+    frames: list[str]
+    frame: str
+    suggested_frame: str | None
+    candidates: list[str]
+    locked: dict[str, float]
+    start: list[float]
+    start_manipulability: float
+
+    def as_dict(self) -> dict[str, Any]:
+        """The card as plain data (JSON-ready; an infinite limit as None)."""
+        out = asdict(self)
+        for joint in out["joints"]:
+            for key, value in joint.items():
+                if isinstance(value, float) and not math.isfinite(value):
+                    joint[key] = None
+        return out
+
+    def text(self) -> str:
+        """The card as a few plain-text tables."""
+
+        def num(x: float) -> str:
+            return "—" if not math.isfinite(x) else f"{x:.4g}"
+
+        lines = [
+            f"{self.name}: {len(self.joints)} joints (nq = {self.nq}, nv = {self.nv}),"
+            f" {self.mass:.3f} kg in all",
+        ]
+        if self.urdf:
+            lines.append(f"URDF: {self.urdf}")
+        lines += ["", "joint            type        lower      upper      velocity   effort"
+                  "     damping  friction  (rad or m, /s, N·m or N)"]  # fmt: skip
+        for j in self.joints:
+            lines.append(
+                f"{j.name:<16} {j.type:<11} {num(j.lower):>9}  {num(j.upper):>9}  "
+                f"{num(j.velocity):>9}  {num(j.effort):>8}  {num(j.damping):>8}  {num(j.friction):>8}"
+            )
+        lines.append("acceleration limits: none in a URDF; set them with [limits] acceleration")
+        lines += [
+            "",
+            "body masses (kg): " + ", ".join(f"{k} {v:.3g}" for k, v in self.masses.items()),
+        ]
+        if self.locked:
+            lines.append(
+                "locked at load: "
+                + ", ".join(f"{k} = {v:.4g}" for k, v in self.locked.items())
+                + " (removed from the model)"
+            )
+        lines += ["", "frames of the chain: " + ", ".join(self.frames)]
+        if self.suggested_frame is not None:
+            lines.append(f"guidance frame: {self.frame} (suggested: {self.suggested_frame})")
+        else:
+            lines.append(
+                f"guidance frame: {self.frame}; the model branches, so none is suggested:"
+                f" choose one of {', '.join(self.candidates)} ([robot] frame)"
+            )
+        lines.append(
+            f"suggested start (the middle of each joint's range): q = "
+            f"{[round(x, 4) for x in self.start]}, manipulability {self.start_manipulability:.3g}"
+        )
+        return "\n".join(lines)
+
+
+def _kind(joint: Any) -> str:
+    """revolute, continuous, prismatic, or Pinocchio's own name for another joint model."""
+    name = joint.shortname().removeprefix("JointModel")
+    if joint.nq == 2 and joint.nv == 1:  # (cos, sin): an unbounded revolute joint
+        return "continuous"
+    if name.startswith(("RevoluteUnaligned", "RX", "RY", "RZ")):
+        return "revolute"
+    if name.startswith(("PrismaticUnaligned", "PX", "PY", "PZ")):
+        return "prismatic"
+    return name
+
+
+def branch_ends(model: pin.Model) -> list[str]:
+    """The last frame, not a finger's, on each branch of the kinematic tree (one for a chain)."""
+    children = {j: 0 for j in range(model.njoints)}
+    for j in range(1, model.njoints):
+        children[model.parents[j]] += 1
+    frames_of: dict[int, list[str]] = {}
+    for frame in model.frames:
+        if not FINGER.search(frame.name) and frame.name != "universe":
+            frames_of.setdefault(int(frame.parentJoint), []).append(frame.name)
+    ends = []
+    for leaf in (j for j, n in children.items() if n == 0 and j > 0):
+        joint = leaf
+        while joint > 0 and not frames_of.get(joint):  # a finger's joint: back along the chain
+            joint = model.parents[joint]
+        if frames_of.get(joint):
+            ends.append(frames_of[joint][-1])
+    return list(dict.fromkeys(ends))
+
+
+def describe(robot: Robot) -> RobotCard:
+    """The card of ``robot`` (see the module's docstring)."""
+    model = robot.model
+    joints = []
+    for j in range(1, model.njoints):
+        jm = model.joints[j]
+        kind = _kind(jm)
+        v = jm.idx_v
+        lower, upper = (
+            (-math.inf, math.inf)
+            if kind == "continuous"
+            else (
+                float(model.lowerPositionLimit[jm.idx_q]),
+                float(model.upperPositionLimit[jm.idx_q]),
+            )
+        )
+        joints.append(
+            JointCard(
+                name=model.names[j],
+                type=kind,
+                lower=lower,
+                upper=upper,
+                velocity=float(model.velocityLimit[v]),
+                effort=float(model.effortLimit[v]),
+                damping=float(model.damping[v]),
+                friction=float(model.friction[v]),
+                unit="m" if kind == "prismatic" else "rad",
+            )
+        )
+    masses = {model.names[j]: float(model.inertias[j].mass) for j in range(1, model.njoints)}
+    ends = branch_ends(model)
+    chain = [f.name for f in model.frames if f.name != "universe"]
+    lo, hi = robot.position_bounds()
+    start = np.where(np.isfinite(lo) & np.isfinite(hi), 0.5 * (lo + hi), 0.0)
+    q = _start(robot, start)
+    names, values = robot.locked_joints
+    return RobotCard(
+        name=robot.name,
+        urdf=None if robot.urdf is None else str(robot.urdf),
+        nq=robot.nq,
+        nv=robot.nv,
+        mass=float(sum(masses.values())),
+        joints=joints,
+        masses=masses,
+        frames=chain,
+        frame=robot.frame,
+        suggested_frame=ends[0] if len(ends) == 1 else None,
+        candidates=ends,
+        locked=dict(zip(names, values, strict=True)),
+        start=q.tolist(),
+        start_manipulability=float(robot.manipulability(q)),
+    )
+
+
+def _start(robot: Robot, middle: np.ndarray) -> np.ndarray:
+    """q at the middle of each joint's range (``middle``, in tangent coordinates from neutral)."""
+    return robot.normalize(robot.integrate(robot.neutral(), middle))

@@ -1,0 +1,168 @@
+"""A run's joint trajectory for other tools: a CSV table, or the fields of a ROS 2
+``trajectory_msgs/msg/JointTrajectory`` as YAML or JSON (no ROS needed to write or read it).
+
+Both are resampled at ``rate`` Hz (default: the record's own instants) from the recorded q and q̇
+by cubic Hermite interpolation, so positions, velocities and accelerations agree with one another
+(q̈ is that interpolant's second derivative); the torque u is interpolated linearly. A continuous
+joint's position is its angle, unwrapped over time, where the record holds (cos, sin).
+
+Units: time in s, positions in rad (revolute) or m (prismatic), velocities in rad/s or m/s,
+accelerations in rad/s² or m/s², efforts in N·m or N, the joints in the model's order.
+
+The JointTrajectory message: ``header`` (``stamp`` zero: the trajectory starts when it is sent,
+``frame_id`` empty), ``joint_names``, and ``points``, each with ``positions``, ``velocities``,
+``accelerations``, ``effort`` and ``time_from_start`` (``sec``, ``nanosec``), as ros2_control's
+joint_trajectory_controller and MoveIt take them.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from pathctl.exceptions import InvalidParameterError
+from pathctl.files import write_text_atomic
+from pathctl.paths import FloatArray
+from pathctl.sim.results import Results
+
+#: The formats of :func:`export`.
+FORMATS = ("csv", "jointtrajectory")
+
+
+def joint_positions(results: Results) -> FloatArray:
+    """Per joint, its position over time (T, number of joints): q itself for one-coordinate
+    joints, the unwrapped angle atan2(sin, cos) for continuous ones."""
+    q = results["q"]
+    sizes = results.meta.get("joint_nq") or [1] * q.shape[1]
+    if sum(sizes) != q.shape[1]:
+        raise InvalidParameterError(
+            f"the record's q has {q.shape[1]} columns but its joints {sum(sizes)} coordinates:"
+            " these results were saved by an older pathctl; run the scenario again"
+        )
+    columns, i = [], 0
+    for n in sizes:
+        if n == 2:  # (cos, sin)
+            columns.append(np.unwrap(np.arctan2(q[:, i + 1], q[:, i])))
+        else:
+            columns.append(q[:, i])
+        i += n
+    return np.column_stack(columns)
+
+
+def resampled(results: Results, rate: float | None = None) -> dict[str, FloatArray]:
+    """t, positions, velocities, accelerations and efforts at ``rate`` Hz (the record's own
+    instants when None), see the module's docstring."""
+    from scipy.interpolate import CubicHermiteSpline
+
+    t = results["t"]
+    if len(t) < 2:
+        raise InvalidParameterError("the run recorded fewer than two instants: nothing to export")
+    if rate is not None and not (math.isfinite(rate) and rate > 0):
+        raise InvalidParameterError(f"rate must be a positive number (Hz), got {rate!r}")
+    keep = np.concatenate([[True], np.diff(t) > 0])  # a repeated last instant (an early stop)
+    t, pos, vel = t[keep], joint_positions(results)[keep], results["qdot"][keep]
+    u = results["u"][keep]
+    spline = CubicHermiteSpline(t, pos, vel, axis=0)
+    times = t if rate is None else np.arange(0.0, t[-1] + 0.5 / rate, 1.0 / rate)
+    times = times[times <= t[-1] + 1e-12]
+    return {
+        "t": times,
+        "positions": spline(times),
+        "velocities": spline(times, 1),
+        "accelerations": spline(times, 2),
+        "effort": np.column_stack([np.interp(times, t, u[:, j]) for j in range(u.shape[1])]),
+    }
+
+
+def joint_trajectory(results: Results, rate: float | None = None) -> dict[str, Any]:
+    """The fields of a ROS 2 ``trajectory_msgs/msg/JointTrajectory`` (see the module)."""
+    data = resampled(results, rate)
+    points = []
+    for k, t in enumerate(data["t"].tolist()):
+        sec = math.floor(t)
+        points.append(
+            {
+                "positions": data["positions"][k].tolist(),
+                "velocities": data["velocities"][k].tolist(),
+                "accelerations": data["accelerations"][k].tolist(),
+                "effort": data["effort"][k].tolist(),
+                "time_from_start": {"sec": int(sec), "nanosec": int(round((t - sec) * 1e9))},
+            }
+        )
+    return {
+        "header": {"stamp": {"sec": 0, "nanosec": 0}, "frame_id": ""},
+        "joint_names": list(results.meta["joint_names"]),
+        "points": points,
+    }
+
+
+def _yaml(value: Any, indent: int = 0) -> str:
+    """A small YAML writer for the message's plain data (mappings, lists, numbers, strings)."""
+    pad = "  " * indent
+    if isinstance(value, dict):
+        lines = []
+        for key, item in value.items():
+            if isinstance(item, (dict, list)) and item and not _flat(item):
+                lines.append(f"{pad}{key}:\n{_yaml(item, indent + 1)}")
+            else:
+                lines.append(f"{pad}{key}: {_scalar(item)}")
+        return "\n".join(lines)
+    lines = []
+    for item in value:
+        body = _yaml(item, indent + 1).lstrip()
+        lines.append(f"{pad}- {body}")
+    return "\n".join(lines)
+
+
+def _flat(value: Any) -> bool:
+    return isinstance(value, list) and all(not isinstance(v, (dict, list)) for v in value)
+
+
+def _scalar(value: Any) -> str:
+    if isinstance(value, list):
+        return "[" + ", ".join(_scalar(v) for v in value) + "]"
+    if isinstance(value, dict):
+        return "{}"
+    if isinstance(value, str):
+        return json.dumps(value)
+    return repr(value)
+
+
+def export(results: Results, path: str | Path, fmt: str, rate: float | None = None) -> Path:
+    """Write ``results``' joint trajectory to ``path`` (written atomically) as ``fmt``: "csv"
+    (columns t, then per joint its position, velocity, acceleration and effort), or
+    "jointtrajectory" (YAML, or JSON when ``path`` ends in .json)."""
+    if fmt not in FORMATS:
+        raise InvalidParameterError(f"format must be one of {', '.join(FORMATS)}, got {fmt!r}")
+    path = Path(path)
+    if fmt == "csv":
+        data = resampled(results, rate)
+        names = list(results.meta["joint_names"])
+        header = ["t"] + [
+            f"{name}_{field}"
+            for name in names
+            for field in ("position", "velocity", "acceleration", "effort")
+        ]
+        table = np.column_stack(
+            [data["t"]]
+            + [
+                data[key][:, j]
+                for j in range(len(names))
+                for key in ("positions", "velocities", "accelerations", "effort")
+            ]
+        )
+        rows = [",".join(header)] + [",".join(f"{v:.12g}" for v in row) for row in table]
+        text = "\n".join(rows) + "\n"
+    else:
+        message = joint_trajectory(results, rate)
+        if path.suffix.lower() == ".json":
+            text = json.dumps(message, indent=1) + "\n"
+        else:
+            text = "# trajectory_msgs/msg/JointTrajectory, written by pathctl export\n"
+            text += _yaml(message) + "\n"
+    write_text_atomic(path, text)
+    return path
