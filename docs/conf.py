@@ -14,14 +14,17 @@ from pathctl.app.docgen import cli_reference, scenario_reference
 project = "pathctl"
 author = "the pathctl developers"
 extensions = [
-    "myst_parser",
+    "myst_nb",  # MyST Markdown, and the notebooks of docs/notebooks/, executed at every build
     "sphinx.ext.autodoc",
     "sphinx.ext.napoleon",
     "sphinx.ext.mathjax",
     "sphinx.ext.viewcode",
 ]
-source_suffix = {".md": "markdown", ".rst": "restructuredtext"}
-exclude_patterns = ["_build", "_generated"]
+source_suffix = {".md": "myst-nb", ".ipynb": "myst-nb", ".rst": "restructuredtext"}
+exclude_patterns = ["_build", "_generated", "**.ipynb_checkpoints"]
+nb_execution_mode = "force"  # every build runs every notebook: a notebook that breaks fails it
+nb_execution_raise_on_error = True
+nb_execution_timeout = 600
 html_theme = "furo"
 html_static_path = ["_static"]
 html_title = "pathctl"

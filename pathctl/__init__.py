@@ -79,6 +79,8 @@ def __getattr__(name: str) -> Any:
     if module is None:
         raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
     value = getattr(importlib.import_module(module), name)
+    if name == "Results":  # its figures and playback in Jupyter are the app layer's
+        importlib.import_module("pathctl.app.notebook")
     globals()[name] = value
     return value
 

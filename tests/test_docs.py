@@ -7,8 +7,6 @@ import subprocess
 import sys
 from pathlib import Path
 
-import pytest
-
 from pathctl.app.cli import build_parser
 from pathctl.app.docgen import cli_reference, scenario_reference
 from pathctl.app.schema import SECTIONS
@@ -41,12 +39,9 @@ def test_cli_reference_lists_every_command_and_option():
                     assert flag in text
 
 
-@pytest.mark.skipif(
-    shutil.which("sphinx-build") is None
-    and not Path(sys.executable).with_name("sphinx-build").exists(),
-    reason="sphinx not installed ([docs])",
-)
 def test_docs_build_with_warnings_as_errors(tmp_path):
+    """The [test] extra installs the docs' tools, so this runs after the README's install; the
+    build executes the notebooks, so a notebook that breaks fails it."""
     sphinx = shutil.which("sphinx-build") or str(Path(sys.executable).with_name("sphinx-build"))
     done = subprocess.run(
         [sphinx, "-W", "-q", "-b", "html", str(DOCS), str(tmp_path / "html")],
@@ -57,3 +52,10 @@ def test_docs_build_with_warnings_as_errors(tmp_path):
     assert done.returncode == 0, done.stderr[-3000:]
     page = (tmp_path / "html" / "reference" / "scenario.html").read_text()
     assert "bandwidth" in page and "check_reach" in page
+    for name, printed in (
+        ("paper", "|e_xi(30 s)| = "),
+        ("own-robot", "guidance frame: tip (suggested: tip)"),
+        ("own-loop", "|e_xi(10 s)| = "),
+    ):  # each notebook ran: its printed output is on its page
+        notebook = (tmp_path / "html" / "notebooks" / f"{name}.html").read_text()
+        assert printed in notebook.replace("&lt;", "<").replace("&gt;", ">"), name

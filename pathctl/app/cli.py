@@ -11,6 +11,7 @@ import warnings
 from collections.abc import Callable, Sequence
 from typing import Any
 
+from pathctl import __version__
 from pathctl.app import commands
 from pathctl.exceptions import PathctlError
 from pathctl.interrupts import ctrl_c_on_termination, last_signal, received
@@ -97,6 +98,7 @@ def build_parser() -> argparse.ArgumentParser:
         description="Path following for robot manipulators (Dyba & Mazur): curves, local frames,"
         " orthogonal projection, cascaded and adaptive control.",
     )
+    parser.add_argument("--version", action="version", version=f"pathctl {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
     run = _command(
@@ -138,6 +140,47 @@ def build_parser() -> argparse.ArgumentParser:
     )
     _result(plot)
     _out(plot, None, "output folder (default: the results file's folder)")
+
+    rob = _command(
+        sub,
+        "robot",
+        commands.cmd_robot,
+        "a robot's card: joints, limits, masses, frames, a guidance frame and a start",
+        "Describe a robot before following a path with it: each joint's type and limits"
+        " (position, velocity, effort; damping and friction), the bodies' masses, the joints"
+        " locked at load (and a URDF's mimic joints, which pathctl does not model), the frames of"
+        " the chain with a suggested guidance frame (the last one that is not a finger's, or the"
+        " candidates when the model branches), and a start posture (the middle of each range).",
+    )
+    rob.add_argument(
+        "robot", metavar="NAME_OR_URDF", help="a URDF path, a shipped or an example-robot-data name"
+    )
+    rob.add_argument(
+        "--frame", help="the guidance frame to load it with (default: the model's own)"
+    )
+    rob.add_argument("--lock", action="append", metavar="JOINT", help="a joint to lock; repeatable")
+    rob.add_argument("--json", action="store_true", help="print the card as JSON")
+
+    exp = _command(
+        sub,
+        "export",
+        commands.cmd_export,
+        "a run's joint trajectory as CSV or as a ROS 2 JointTrajectory (YAML or JSON)",
+        "Write a results file's joint trajectory for another tool, resampled at --rate Hz (default:"
+        " the record's instants): csv (t, then each joint's position, velocity, acceleration and"
+        " effort in SI units) or jointtrajectory (the fields of a ROS 2"
+        " trajectory_msgs/msg/JointTrajectory, YAML, or JSON when --out ends in .json; no ROS"
+        " needed).",
+    )
+    _result(exp)
+    exp.add_argument(
+        "--format",
+        choices=["csv", "jointtrajectory"],
+        default="csv",
+        help="csv (default) or jointtrajectory",
+    )
+    exp.add_argument("--rate", type=POSITIVE_FLOAT, help="resample at this rate, Hz")
+    _out(exp, None, "the file to write (default: trajectory.csv or .yaml beside the results)")
 
     view = _command(
         sub,

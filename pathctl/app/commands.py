@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from pathctl.exceptions import PathctlError
+from pathctl.exceptions import InvalidParameterError, PathctlError
 from pathctl.files import (
     OutputSet,
     check_output_file,
@@ -169,6 +169,48 @@ def cmd_plot(args: argparse.Namespace) -> int:
     print(results.format_summary())
     files = plot_run(results, out)
     print("plots written to " + ", ".join(str(f) for f in files))
+    return 0
+
+
+def cmd_robot(args: argparse.Namespace) -> int:
+    """``pathctl robot``: a robot's card (joints, limits, masses, frames, suggestions)."""
+    from pathctl.robot import load_robot
+    from pathctl.robot.robot import _mimic_joints
+
+    lock = list(args.lock or [])
+    source = Path(args.robot)
+    mimic = _mimic_joints(source.resolve()) if source.suffix == ".urdf" and source.is_file() else []
+    extra = [j for j in mimic if j not in lock]  # pathctl does not model mimic joints: locked
+    settings = {"name": args.robot, "lock": (lock + extra) or None}
+    try:
+        robot = load_robot(**settings, frame=args.frame)
+    except InvalidParameterError:  # a branching model implies no frame: the card lists them
+        if args.frame is not None:
+            raise
+        robot = load_robot(**settings, frame="universe")
+    card = robot.describe()
+    if args.json:
+        print(json.dumps(card.as_dict(), indent=1))
+        return 0
+    print(card.text())
+    if extra:
+        print(f"mimic joints locked for this card: {', '.join(extra)} (give [robot] lock = them)")
+    return 0
+
+
+def cmd_export(args: argparse.Namespace) -> int:
+    """``pathctl export``: a results file's joint trajectory as CSV or a ROS 2 JointTrajectory."""
+    from pathctl.sim.export import export
+    from pathctl.sim.results import Results
+
+    results = Results.load(args.result)
+    suffix = ".csv" if args.format == "csv" else ".yaml"
+    target = Path(args.out) if args.out else Path(args.result).with_name("trajectory" + suffix)
+    target = check_output_file(target)
+    if target.exists() and target.resolve() == Path(args.result).resolve():
+        raise PathctlError(f"--out {target} is the results file itself; give another name")
+    path = export(results, target, args.format, args.rate)
+    print(f"{args.format} trajectory written to {path}")
     return 0
 
 

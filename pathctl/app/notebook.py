@@ -59,7 +59,9 @@ def scenario_html(scenario: Scenario) -> str:
         if not isinstance(values, dict):
             continue
         shown = ", ".join(
-            f"{key} = {html.escape(repr(value))}" for key, value in values.items() if value is not None
+            f"{key} = {html.escape(repr(value))}"
+            for key, value in values.items()
+            if value is not None
         )
         rows.append(f"<tr><th style='text-align:left'>[{section}]</th><td>{shown}</td></tr>")
     description = html.escape(str(scenario.config.get("description", "")))

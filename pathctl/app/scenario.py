@@ -20,6 +20,7 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover
     import tomli as tomllib
 
+from pathctl.app import notebook  # noqa: F401 - registers the Results views in Jupyter
 from pathctl.app.schema import SECTIONS, complete, renamed
 from pathctl.exceptions import InvalidParameterError, PathctlError, UnknownNameError
 
@@ -165,6 +166,12 @@ class Scenario:
         # paths are; stored absolute, like a scenario's own (relative to its folder)
         over = resolve_files(renamed(over), Path.cwd())
         return cls(_merge(cfg, over), Path(str(ref)).stem)
+
+    def _repr_html_(self) -> str:
+        """Jupyter's rich display: the sections and their settings (:mod:`pathctl.app.notebook`)."""
+        from pathctl.app.notebook import scenario_html
+
+        return scenario_html(self)
 
     def __getitem__(self, section: str) -> dict[str, Any]:
         return self.config[section]

@@ -5,11 +5,12 @@ The joints with their type and every limit the model gives (position, velocity, 
 Coulomb friction), the bodies' masses, the frames of the chain, a suggested guidance frame, the
 joints locked at load time and a suggested start posture.
 
-The suggested guidance frame is the last frame of the kinematic chain that is not part of a finger
-(a name with ``finger``, ``knuckle``, ``thumb`` or ``jaw``): the tool or the flange. A tree with
-several branches (two arms, an arm and a head) has no single such frame, and the card lists the last
-frame of each branch instead (:attr:`RobotCard.candidates`). The suggested start is the middle of
-each joint's position range (0 for an unbounded joint), the arm's manipulability there given.
+The suggested guidance frame is the tool frame at the end of the kinematic chain, not part of a
+finger (:func:`branch_ends`): it is also a robot's default (:func:`default_frame`). A tree with several
+branches (two arms, an arm and a head) has no single such frame: the card lists each branch's
+(:attr:`RobotCard.candidates`) and loading it without a frame is refused with them. The suggested
+start is the middle of each joint's position range (0 for an unbounded joint), with the arm's
+manipulability there.
 """
 
 from __future__ import annotations
@@ -21,6 +22,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pinocchio as pin
+
+from pathctl.exceptions import InvalidParameterError
 
 if TYPE_CHECKING:
     from pathctl.robot.robot import Robot
@@ -107,8 +110,8 @@ class RobotCard:
             lines.append(f"guidance frame: {self.frame} (suggested: {self.suggested_frame})")
         else:
             lines.append(
-                f"guidance frame: {self.frame}; the model branches, so none is suggested:"
-                f" choose one of {', '.join(self.candidates)} ([robot] frame)"
+                "guidance frame: none implied, the model branches: choose one of"
+                f" {', '.join(self.candidates)} ([robot] frame)"
             )
         lines.append(
             f"suggested start (the middle of each joint's range): q = "
@@ -129,23 +132,48 @@ def _kind(joint: Any) -> str:
     return name
 
 
+def _finger_joints(model: pin.Model) -> set[int]:
+    """The movable joints of a gripper's mechanism (a finger's, or a name with ``gripper``)."""
+    return {
+        j
+        for j in range(1, model.njoints)
+        if FINGER.search(model.names[j]) or "gripper" in model.names[j]
+    }
+
+
 def branch_ends(model: pin.Model) -> list[str]:
-    """The last frame, not a finger's, on each branch of the kinematic tree (one for a chain)."""
+    """Per branch of the kinematic tree (one for a chain), its tool frame: the last link or
+    operational frame on the branch's last joint that is not a finger's."""
+    fingers = _finger_joints(model)
     children = {j: 0 for j in range(model.njoints)}
     for j in range(1, model.njoints):
         children[model.parents[j]] += 1
+    kinds = (pin.FrameType.BODY, pin.FrameType.OP_FRAME)
     frames_of: dict[int, list[str]] = {}
     for frame in model.frames:
-        if not FINGER.search(frame.name) and frame.name != "universe":
+        if frame.type in kinds and not FINGER.search(frame.name) and frame.name != "universe":
             frames_of.setdefault(int(frame.parentJoint), []).append(frame.name)
     ends = []
     for leaf in (j for j, n in children.items() if n == 0 and j > 0):
         joint = leaf
-        while joint > 0 and not frames_of.get(joint):  # a finger's joint: back along the chain
-            joint = model.parents[joint]
+        while joint > 0 and (joint in fingers or not frames_of.get(joint)):
+            joint = model.parents[joint]  # a finger's joint, or no frame: back along the chain
         if frames_of.get(joint):
             ends.append(frames_of[joint][-1])
     return list(dict.fromkeys(ends))
+
+
+def default_frame(model: pin.Model, name: str) -> str:
+    """The guidance frame a robot gets when none is given: its one branch's tool frame
+    (:func:`branch_ends`), or the model's last frame when it has no link frame; a model that
+    branches (two arms, an arm and a head) is refused with the candidates."""
+    ends = branch_ends(model)
+    if len(ends) > 1:
+        raise InvalidParameterError(
+            f"{name} branches into {len(ends)} chains, so its guidance frame is not implied: give"
+            f" one ([robot] frame, or frame=...), e.g. {', '.join(ends)}"
+        )
+    return ends[0] if ends else model.frames[len(model.frames) - 1].name
 
 
 def describe(robot: Robot) -> RobotCard:
@@ -177,9 +205,12 @@ def describe(robot: Robot) -> RobotCard:
                 unit="m" if kind == "prismatic" else "rad",
             )
         )
-    masses = {model.names[j]: float(model.inertias[j].mass) for j in range(1, model.njoints)}
+    # per joint, the mass it moves (its body, fixed links merged); the fixed base's under "base"
+    masses = {"base": float(model.inertias[0].mass)} if model.inertias[0].mass > 0 else {}
+    masses.update({model.names[j]: float(model.inertias[j].mass) for j in range(1, model.njoints)})
     ends = branch_ends(model)
-    chain = [f.name for f in model.frames if f.name != "universe"]
+    kinds = (pin.FrameType.BODY, pin.FrameType.OP_FRAME)
+    chain = [f.name for f in model.frames if f.type in kinds and f.name != "universe"]
     lo, hi = robot.position_bounds()
     start = np.where(np.isfinite(lo) & np.isfinite(hi), 0.5 * (lo + hi), 0.0)
     q = _start(robot, start)

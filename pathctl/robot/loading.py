@@ -96,7 +96,10 @@ class RobotConfig(Config):
         "rtr", doc="a shipped robot, an example-robot-data name, or a URDF path", check=Text()
     )
     frame: str | None = setting(
-        None, doc="the guidance frame (default: the model's last frame)", check=Text()
+        None,
+        doc="the guidance frame (default: the tool frame at the end of the chain; a model that"
+        " branches needs one)",
+        check=Text(),
     )
     lock: list[str] | None = setting(
         None, doc="joints locked at q_lock (removed from the model)", check=Texts()

@@ -16,13 +16,14 @@ import hashlib
 import math
 from collections.abc import Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING, NamedTuple
+from typing import NamedTuple
 
 import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
 from pathctl.exceptions import InvalidParameterError, RobotModelError, UnknownNameError
+from pathctl.robot.describe import RobotCard, default_frame, describe
 from pathctl.robot.loading import (
     DEFAULT_FRAME,
     DEFAULT_LOCKED,
@@ -35,9 +36,6 @@ from pathctl.robot.loading import (
     shipped_robots,
 )
 from pathctl.robot.physics import check_model, check_urdf
-
-if TYPE_CHECKING:
-    from pathctl.robot.describe import RobotCard
 
 FloatArray = NDArray[np.float64]
 
@@ -56,9 +54,9 @@ class Robot:
     """A fixed-base manipulator and its guidance frame.
 
     Build it with :meth:`from_urdf`, :meth:`from_example_robot_data` or :meth:`load`. ``frame`` names
-    the guidance frame (default: the model's last frame, which for the shipped URDFs and for
-    example-robot-data arms is the tool or tip). ``lock`` names joints to fix at ``q_lock`` (default
-    their neutral value), e.g. a gripper's fingers.
+    the guidance frame (default: the tool frame at the end of the chain,
+    :func:`~pathctl.robot.describe.default_frame`; a model that branches needs one). ``lock`` names
+    joints to fix at ``q_lock`` (default their neutral value), e.g. a gripper's fingers.
     """
 
     def __init__(
@@ -83,7 +81,7 @@ class Robot:
         self._visual_model = visual_model
         self._lock_values: list[tuple[str, float]] = []
         names = self.frame_names
-        frame = frame if frame is not None else names[-1]
+        frame = frame if frame is not None else default_frame(model, self.name)
         if not isinstance(frame, str) or not model.existFrame(frame):
             raise UnknownNameError("frame", str(frame), names)
         self.frame = frame
@@ -481,8 +479,6 @@ class Robot:
 
     def describe(self) -> RobotCard:
         """The arm's card: joints, limits, masses, frames, suggestions (:mod:`.describe`)."""
-        from pathctl.robot.describe import describe
-
         return describe(self)
 
     def __repr__(self) -> str:

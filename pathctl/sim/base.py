@@ -250,6 +250,7 @@ def run_info(follower: PathFollower, meta: dict | None, **fields) -> dict:
         fields,
         joint_names=robot.joint_names,
         joint_units=robot.joint_units,
+        joint_nq=[robot.model.joints[j].nq for j in range(1, robot.model.njoints)],
         position_limits=[[n, i, lo, hi] for n, i, lo, hi in robot.position_limit_table()],
         frame_axes=list(follower.frame.axis_names),
         formulation=follower.formulation,

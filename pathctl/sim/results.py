@@ -6,10 +6,11 @@ The file opens with plain numpy: ``np.load("run.npz")`` gives the arrays by name
 
 from __future__ import annotations
 
+import html
 import json
 import zipfile
 import zlib
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -57,6 +58,10 @@ SIGNALS: dict[str, tuple[str, str]] = {
 #: The most bytes a results file may hold once decompressed (1 GiB: a default record of a 7-joint
 #: arm holds at most ~0.2 GB); :meth:`Results.load` takes another bound.
 MAX_BYTES = 1 << 30
+
+#: What a :class:`Results` shows in Jupyter after its summary, by name: each view takes the results
+#: and gives HTML (:mod:`pathctl.app.notebook` adds the figures and the 3-D playback).
+HTML_VIEWS: dict[str, Callable[[Results], str]] = {}
 
 
 def inspect_archive(path: Path, max_bytes: int) -> None:
@@ -290,6 +295,11 @@ class Results:
                 "pair": pairs[int(np.argmin(d[j]))],
             }
         return out
+
+    def _repr_html_(self) -> str:
+        """Jupyter's rich display: the summary's table, then each of :data:`HTML_VIEWS`."""
+        views = "".join(view(self) for view in HTML_VIEWS.values())
+        return f"<pre>{html.escape(self.format_summary())}</pre>{views}"
 
     def format_summary(self) -> str:
         """The summary as the lines ``pathctl run`` prints."""

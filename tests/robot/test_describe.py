@@ -1,0 +1,131 @@
+"""A robot's card (``Robot.describe``, ``pathctl robot``) against the URDF read as plain XML, and the
+default guidance frame on hand-written trees: a chain with fingers, two arms, mimic joints."""
+
+from __future__ import annotations
+
+import json
+import math
+import xml.etree.ElementTree as ET
+
+import pytest
+
+from pathctl.exceptions import InvalidParameterError
+from pathctl.robot import Robot
+from tests.conftest import ARM4
+from tests.helpers import assert_bad_input, run_cli
+
+
+def _link(name: str, mass: float = 0.5) -> str:
+    return (
+        f'<link name="{name}"><inertial><mass value="{mass}"/>'
+        '<inertia ixx="0.001" iyy="0.001" izz="0.001" ixy="0" ixz="0" iyz="0"/></inertial></link>'
+    )
+
+
+def _joint(name: str, parent: str, child: str, kind: str = "revolute", extra: str = "") -> str:
+    limit = '<limit lower="-1" upper="1" effort="5" velocity="2"/>' if kind != "fixed" else ""
+    return (
+        f'<joint name="{name}" type="{kind}"><parent link="{parent}"/><child link="{child}"/>'
+        f'<origin xyz="0 0 0.2"/><axis xyz="0 1 0"/>{limit}{extra}</joint>'
+    )
+
+
+def _urdf(name: str, links: list[str], joints: list[str]) -> str:
+    return f'<?xml version="1.0"?><robot name="{name}">{"".join(links + joints)}</robot>'
+
+
+GRIPPER = _urdf(
+    "gripper_arm",
+    [_link(n) for n in ("base", "a", "b", "flange", "left_finger", "right_finger")],
+    [
+        _joint("j1", "base", "a"),
+        _joint("j2", "a", "b"),
+        _joint("tool_mount", "b", "flange", "fixed"),
+        _joint("left_finger_joint", "flange", "left_finger", "prismatic"),
+        _joint("right_finger_joint", "flange", "right_finger", "prismatic"),
+    ],
+)
+TWO_ARMS = _urdf(
+    "two_arms",
+    [_link(n) for n in ("torso", "l1", "l_hand", "r1", "r_hand")],
+    [
+        _joint("l_j1", "torso", "l1"),
+        _joint("l_j2", "l1", "l_hand"),
+        _joint("r_j1", "torso", "r1"),
+        _joint("r_j2", "r1", "r_hand"),
+    ],
+)
+
+
+def test_the_card_matches_the_urdf_read_as_xml():
+    robot = Robot.load("panda")
+    card = robot.describe()
+    root = ET.parse(robot.urdf).getroot()
+    joints = {j.get("name"): j for j in root.iter("joint")}
+    assert [j.name for j in card.joints] == robot.joint_names
+    for j in card.joints:
+        limit = joints[j.name].find("limit")
+        assert j.type == joints[j.name].get("type")
+        assert j.lower == pytest.approx(float(limit.get("lower")))
+        assert j.upper == pytest.approx(float(limit.get("upper")))
+        assert j.velocity == pytest.approx(float(limit.get("velocity")))
+        assert j.effort == pytest.approx(float(limit.get("effort")))
+    # the locked fingers' links are merged into the hand: the whole arm's mass is the URDF's sum
+    urdf_mass = sum(float(m.get("value")) for m in root.iter("mass"))
+    assert card.mass == pytest.approx(urdf_mass, rel=1e-9)
+    assert set(card.locked) == {"panda_finger_joint1", "panda_finger_joint2"}
+    assert card.suggested_frame == card.frame == "panda_hand_tcp"
+    lo, hi = robot.position_bounds()
+    assert card.start == pytest.approx(((lo + hi) / 2).tolist())
+    assert card.start_manipulability == pytest.approx(robot.manipulability(card.start))
+    json.dumps(card.as_dict())  # plain data
+
+
+def test_a_continuous_joint_is_unbounded_and_a_prismatic_one_in_metres():
+    card = Robot.load("kinova").describe()
+    kinds = {j.type for j in card.joints}
+    assert "continuous" in kinds
+    for j in card.joints:
+        if j.type == "continuous":
+            assert j.lower == -math.inf and j.upper == math.inf
+    rtr = Robot.load("rtr").describe()
+    assert [j.type for j in rtr.joints] == ["revolute", "prismatic", "revolute"]
+    assert [j.unit for j in rtr.joints] == ["rad", "m", "rad"]
+
+
+def test_the_default_guidance_frame_is_the_chains_last_that_is_not_a_finger(tmp_path):
+    urdf = tmp_path / "gripper_arm.urdf"
+    urdf.write_text(GRIPPER)
+    robot = Robot.load(urdf)
+    assert robot.frame == "flange"  # not right_finger, the model's last frame
+    assert robot.describe().suggested_frame == "flange"
+    assert Robot.load(ARM4).frame == "tip"
+
+
+def test_a_branching_model_names_its_candidates(tmp_path):
+    urdf = tmp_path / "two_arms.urdf"
+    urdf.write_text(TWO_ARMS)
+    with pytest.raises(InvalidParameterError, match="branches into 2 chains") as err:
+        Robot.load(urdf)
+    assert "l_hand" in str(err.value) and "r_hand" in str(err.value)
+    assert Robot.load(urdf, frame="r_hand").frame == "r_hand"
+    done = run_cli("robot", str(urdf))
+    assert done.returncode == 0, done.stderr
+    assert "none implied, the model branches: choose one of l_hand, r_hand" in done.stdout
+    card = json.loads(run_cli("robot", str(urdf), "--json").stdout)
+    assert card["suggested_frame"] is None and card["candidates"] == ["l_hand", "r_hand"]
+
+
+def test_the_command_locks_mimic_joints_and_refuses_what_it_cannot_read(tmp_path):
+    mimic = GRIPPER.replace(
+        '<joint name="right_finger_joint" type="prismatic">',
+        '<joint name="right_finger_joint" type="prismatic"><mimic joint="left_finger_joint"/>',
+    )
+    urdf = tmp_path / "mimic.urdf"
+    urdf.write_text(mimic)
+    done = run_cli("robot", str(urdf))
+    assert done.returncode == 0, done.stderr
+    assert "mimic joints locked for this card: right_finger_joint" in done.stdout
+    assert "j1" in done.stdout and "left_finger_joint" in done.stdout
+    assert_bad_input(run_cli("robot", "no-such-robot"), "unknown robot", "panda")
+    assert_bad_input(run_cli("robot", "panda", "--frame", "nowhere"), "nowhere")
