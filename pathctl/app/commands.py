@@ -311,7 +311,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
         run, render = tables[name]
         rows = run(args.duration)
         text = render(rows)
-        print(f"\n{name}:\n{text}")
+        print(f"\n{name}:\n{cmp.plain(text)}")
         write_text_atomic(out / f"{name}.md", text + "\n")
         write_text_atomic(out / f"{name}.json", json.dumps(rows, indent=2))
     print(f"\ntables written to {out}/")

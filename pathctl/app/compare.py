@@ -26,6 +26,11 @@ CASES = [
 ]
 
 
+def plain(table: str) -> str:
+    """A Markdown table as a terminal shows it: a norm's escaped bars (Markdown's) made plain."""
+    return table.replace("\\|", "|")
+
+
 def _integral(y: np.ndarray, t: np.ndarray) -> float:
     return float(np.sum(0.5 * (y[1:] + y[:-1]) * np.diff(t)))
 

@@ -153,7 +153,12 @@ class ComputedTorque(DynamicController):
         self.robot = robot
         config = ComputedTorqueConfig(Kd=Kd, bandwidth=bandwidth, friction=friction)
         self.Kd = config.damping(robot, q0)
+        self.Kd_rule = "auto" if isinstance(Kd, str) else "given"  #: how Kd was chosen
         self.friction = JointFriction(robot.model) if friction else None
+
+    def metadata(self) -> dict[str, Any]:
+        """How K_d was chosen ("auto": from the arm's inertia, or "given")."""
+        return {"Kd_rule": self.Kd_rule}
 
     def __call__(
         self,

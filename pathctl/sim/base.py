@@ -251,6 +251,7 @@ def run_info(follower: PathFollower, meta: dict | None, **fields) -> dict:
         joint_names=robot.joint_names,
         joint_units=robot.joint_units,
         joint_nq=[robot.model.joints[j].nq for j in range(1, robot.model.njoints)],
+        k_limits=float(getattr(follower.kinematic, "k_limits", 0.0)),
         position_limits=[[n, i, lo, hi] for n, i, lo, hi in robot.position_limit_table()],
         frame_axes=list(follower.frame.axis_names),
         formulation=follower.formulation,

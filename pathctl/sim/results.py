@@ -340,8 +340,13 @@ class Results:
                     f" from t = {v['first_t']:.3g} s)"
                     for j, v in violations.items()
                 )
-                + ". The controllers do not enforce limits: the path or the posture asks for"
-                " these; move the path, change q(0)/q_rest, or (redundant arm) set k_limits"
+                + ". The path or the posture asks for these; move the path, change"
+                " q(0)/q_rest, or (redundant arm) "
+                + (
+                    f"raise k_limits (now {self.meta['k_limits']:g})"
+                    if self.meta.get("k_limits")
+                    else "set k_limits (the joint-limit barrier)"
+                )
             )
         elif self.meta.get("position_limits"):
             lines.append("joint limits      respected throughout")
@@ -406,10 +411,14 @@ class Results:
             )
         switch = s.get("method_switch")
         if switch:
+            hint = (
+                "a large Kk or bandwidth; lower them"
+                if self.meta.get("Kd_rule") == "auto"
+                else 'a scalar Kd on light distal links, or a large Kk; try Kd = "auto"'
+            )
             lines.append(
                 f"integrator        {s['method']}: switched at t = {switch['t']:.3g} s, {switch['why']}"
-                " (a gain that makes the loop far faster than the path does this: a scalar Kd on"
-                ' light distal links, or a large Kk; try Kd = "auto")'
+                f" (a gain that makes the loop far faster than the path does this: {hint})"
             )
         return "\n".join(lines)
 

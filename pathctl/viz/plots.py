@@ -11,7 +11,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
-from matplotlib.ticker import FuncFormatter, NullFormatter  # noqa: E402
+from matplotlib.ticker import FuncFormatter, NullFormatter, ScalarFormatter  # noqa: E402
 
 from pathctl.files import atomic_path  # noqa: E402
 from pathctl.frames import Frame  # noqa: E402
@@ -54,6 +54,9 @@ def _layout(fig) -> None:
         if ax.get_yscale() == "log":
             ax.yaxis.set_major_formatter(FuncFormatter(_log_label))
             ax.yaxis.set_minor_formatter(NullFormatter())
+        elif ax.name != "3d" and isinstance(ax.yaxis.get_major_formatter(), ScalarFormatter):
+            # no "1e-10+1" offsets; -0.000150 as -1.5 with a x1e-4 at the top
+            ax.ticklabel_format(axis="y", style="sci", scilimits=(-3, 4), useOffset=False)
 
 
 def save(fig, path: Path) -> Path:
@@ -113,7 +116,7 @@ def plot_quaternions(frames: Mapping[str, Frame], s: np.ndarray, path: Path) -> 
     comps = [fig.add_subplot(grid[j // 2, 2 + j % 2]) for j in range(4)]
     for k, (label, frame) in enumerate(frames.items()):
         q = frame_quaternions(frame, s)
-        ball.plot(*q[:, 1:].T, lw=1.5, color=f"C{k}", label=f"{k + 1} – {label}")
+        ball.plot(*q[:, 1:].T, lw=1.5, color=f"C{k}", label=_label(k, label, frames))
         for j, ax in enumerate(comps):
             ax.plot(s, q[:, j], color=f"C{k}", lw=1.0, ls=("-", "--", "-.", ":")[k % 4])
     ball.set_title("quaternion vector part (x, y, z)")
@@ -125,6 +128,11 @@ def plot_quaternions(frames: Mapping[str, Frame], s: np.ndarray, path: Path) -> 
         if j >= 2:
             ax.set_xlabel("s [m]")
     return save(fig, path)
+
+
+def _label(k: int, label: str, runs: Mapping) -> str:
+    """A run's legend entry: its name, numbered when several runs share the figure."""
+    return f"{k + 1} – {label}" if len(runs) > 1 else label
 
 
 def _runs(runs) -> dict:
@@ -150,8 +158,8 @@ def plot_errors(runs, path: Path, *, zoom_from: float | None = None) -> Path:
         t0 = zoom_from if zoom_from is not None else t[-1] / 3
         for i in range(3):
             for ax in axes[i]:
-                ax.plot(t, e[:, i], color=f"C{k}", lw=1.2, label=f"{k + 1} – {label}")
-            if k == 0:
+                ax.plot(t, e[:, i], color=f"C{k}", lw=1.2, label=_label(k, label, runs))
+            if k == 0 and t[-1] > t0:  # a run stopped at its start has no tail to zoom on
                 axes[i, 1].set_xlim(t0, t[-1])
             lo, hi = _zoom_limits(t, e[:, i], t0)
             cur = axes[i, 1].get_ylim() if k else (lo, hi)
@@ -179,7 +187,7 @@ def _per_joint(runs, path: Path, key: str, kind: str, unit, title: str) -> Path:
     for k, (label, res) in enumerate(runs.items()):
         for i in range(n):
             axes[i, 0].plot(
-                res["t"], res[key][:, i], color=f"C{k}", lw=1.2, label=f"{k + 1} – {label}"
+                res["t"], res[key][:, i], color=f"C{k}", lw=1.2, label=_label(k, label, runs)
             )
     units = first.meta.get("joint_units") or ["rad"] * n
     limit = (first.meta.get("limits") or {}).get(kind) or [None] * n
@@ -220,12 +228,14 @@ def plot_singularity(runs, path: Path) -> Path:
     on_path = any(res.meta.get("formulation") == "on-path" for res in runs.values())
     for k, (label, res) in enumerate(runs.items()):
         t = res["t"]
-        kw = dict(color=f"C{k}", lw=1.2, label=f"{k + 1} – {label}")
+        kw = dict(color=f"C{k}", lw=1.2, label=_label(k, label, runs))
         axes[0].plot(t, res["delta"], **kw)
         if on_path:  # the margin |δ| goes to 0: a log scale shows how close
             axes[1].semilogy(t, np.maximum(res["margin"], 1e-300), **kw)
-        else:
+        else:  # 1 − δ from 0 (the singularity) up: an axis from 0, no offset to read
             axes[1].plot(t, res["margin"], **kw)
+            top = float(np.nanmax(res["margin"])) if np.isfinite(res["margin"]).any() else 1.0
+            axes[1].set_ylim(0.0, max(1.05 * top, 1.05, axes[1].get_ylim()[1] if k else 0.0))
         axes[2].semilogy(t, np.maximum(np.abs(res["d"][:, 0]), 1e-300), **kw)
     axes[0].set_ylabel("<dT/ds, p − r> [-]")
     axes[0].axhline(1.0, color="k", ls=":", lw=0.8)
@@ -295,6 +305,16 @@ def plot_path(results, path: Path) -> Path:
     ax3.plot(*r.T, color="0.3", lw=1.4, label="path r(s)")
     ax3.plot(*p.T, color="tab:orange", lw=1.0, label="guidance point p")
     ax3.plot(*p[0], "o", color="tab:orange", ms=5)
+    both = np.vstack([r, p])
+    centre = 0.5 * (both.min(axis=0) + both.max(axis=0))
+    half = max(0.5 * float(np.ptp(both, axis=0).max()), 1e-3)
+    for axis in (ax3.xaxis, ax3.yaxis, ax3.zaxis):
+        axis.get_major_formatter().set_useOffset(False)
+    # equal scales on a cube around the points: a planar track stays flat
+    ax3.set_xlim(centre[0] - half, centre[0] + half)
+    ax3.set_ylim(centre[1] - half, centre[1] + half)
+    ax3.set_zlim(centre[2] - half, centre[2] + half)
+    ax3.set_box_aspect((1.0, 1.0, 1.0))
     ax3.set_xlabel("x [m]")
     ax3.set_ylabel("y [m]")
     ax3.set_zlabel("z [m]")
@@ -347,7 +367,7 @@ def plot_signal(
         t, y = res["t"], np.asarray(values(res))
         t0 = zoom_from if zoom_from is not None else t[-1] / 3
         for ax in axes:
-            ax.plot(t, y, color=f"C{k}", lw=1.2, label=f"{k + 1} – {label}")
+            ax.plot(t, y, color=f"C{k}", lw=1.2, label=_label(k, label, runs))
         axes[1].set_xlim(t0, t[-1])
         lo, hi = _zoom_limits(t, y, t0)
         cur = axes[1].get_ylim() if k else (lo, hi)

@@ -135,11 +135,25 @@ def _path_points(curve: Curve, lo: float, hi: float, n: int = 1500) -> FloatArra
 
 
 def set_camera(vis: meshcat.Visualizer, points: FloatArray) -> None:
-    """Place the default camera, which looks at the world origin, so that ``points`` are in view."""
-    reach = float(np.abs(points).max())
-    d = max(reach, 0.4) * 1.25
-    # The camera's position is given in meshcat's y-up frame: (x, up, -y).
-    vis["/Cameras/default/rotated/<object>"].set_property("position", [d, 0.75 * d, d])
+    """Aim the default camera at the middle of ``points`` (the path, the trace, the arm's joints)
+    and back it off until they are all in view."""
+    lo, hi = points.min(axis=0), points.max(axis=0)
+    centre = 0.5 * (lo + hi)
+    d = max(0.5 * float(np.linalg.norm(hi - lo)), 0.3) * 1.7
+    # the orbit controls turn about the camera rig's origin: move the rig to the scene's middle;
+    # the camera's own position is in meshcat's y-up frame, (x, up, -y)
+    vis["/Cameras/default"].set_transform(_homogeneous(np.eye(3), centre))
+    vis["/Cameras/default/rotated/<object>"].set_property("position", [0.8 * d, 0.5 * d, 0.8 * d])
+
+
+def _arm_points(robot: Robot, qs: FloatArray) -> FloatArray:
+    """The joints' origins of ``robot`` at configurations ``qs`` (m), for the camera."""
+    data = robot.model.createData()
+    out = []
+    for q in qs:
+        pin.forwardKinematics(robot.model, data, q)
+        out += [np.array(m.translation) for m in data.oMi]
+    return np.array(out)
 
 
 def build_playback(
@@ -177,7 +191,8 @@ def build_playback(
         add_triad(vis["tool"], 0.08 * max(size, 0.3))
     vis["point"].set_object(g.Sphere(0.012 * max(size, 0.3)), g.MeshLambertMaterial(color=0xFF7F0E))
     _arrow(vis["projection"]["segment"], 1.0, 0.004 * max(size, 0.3), 0x9467BD, 0)
-    set_camera(vis, np.vstack([pts, results["p"]]))
+    arm = _arm_points(robot, q[:: max(1, len(q) // 20)])
+    set_camera(vis, np.vstack([pts, results["p"], arm]))
     from pathctl.viz.obstacles import MARK, add_obstacles, closest_marks
 
     add_obstacles(vis, results.meta)

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from pathctl.app.cli import build_parser, main
+from tests.helpers import run_cli
 
 
 def test_run_writes_results_summary_and_plots(tmp_path, capsys):
@@ -67,3 +68,10 @@ def test_every_subcommand_has_help(command, capsys):
         build_parser().parse_args([command, "--help"])
     assert exit_info.value.code == 0
     assert len(capsys.readouterr().out) > 200
+
+
+def test_compare_prints_plain_bars_and_writes_markdown(tmp_path):
+    done = run_cli("compare", "--only", "degrees", "--duration", "1", "--out", str(tmp_path))
+    assert done.returncode == 0, done.stderr
+    assert "\\|" not in done.stdout and "|e_ξ|" in done.stdout
+    assert "\\|e_ξ\\|" in (tmp_path / "degrees.md").read_text()

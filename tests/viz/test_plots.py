@@ -1,0 +1,78 @@
+"""What the figures say: equal 3-D scales, no offset texts, one run's plain legend, an early stop
+drawn without warnings. Each figure is read back just before it is written."""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import pytest
+
+from pathctl.app.scenario import Scenario
+from pathctl.viz import plots
+
+
+@pytest.fixture
+def drawn(monkeypatch):
+    """The figures plots.save writes, drawn, by file name."""
+    figures = {}
+    original = plots.save
+
+    def keep(fig, path):
+        plots._layout(fig)
+        fig.canvas.draw()
+        figures[path.name] = {
+            "offsets": [
+                ax.yaxis.get_offset_text().get_text() for ax in fig.axes if ax.name != "3d"
+            ],
+            "legends": [
+                [t.get_text() for t in ax.get_legend().get_texts()]
+                for ax in fig.axes
+                if ax.get_legend()
+            ],
+            "limits3d": [
+                (ax.get_xlim3d(), ax.get_ylim3d(), ax.get_zlim3d())
+                for ax in fig.axes
+                if ax.name == "3d"
+            ],
+            "zoffset": [
+                ax.zaxis.get_offset_text().get_text() for ax in fig.axes if ax.name == "3d"
+            ],
+        }
+        return original(fig, path)
+
+    monkeypatch.setattr(plots, "save", keep)
+    return figures
+
+
+def test_a_planar_track_stays_flat_in_equal_3d_scales(drawn, tmp_path):
+    """The issue's case: a track at z = 0.15 m with 2e-7 m of noise on z."""
+    from pathctl.sim.results import Results
+
+    a = np.linspace(0.0, 2 * np.pi, 400)
+    noise = 2e-7 * np.sin(37 * a)
+    r = np.column_stack([1.4 + 0.35 * np.cos(a), 0.35 * np.sin(a), 0.15 + noise])
+    plots.plot_path(Results({"p": r + 1e-4, "r": r}), tmp_path / "path.png")
+    ((x, y, z),) = drawn["path.png"]["limits3d"]
+    spans = [hi - lo for lo, hi in (x, y, z)]
+    assert max(spans) - min(spans) < 1e-9 * max(spans)  # one scale on the three axes
+    assert spans[2] > 0.6  # the noise does not fill the z axis
+    assert drawn["path.png"]["zoffset"] == [""]  # no "1e-7+1.5e-1" over the z label
+
+
+def test_one_runs_figures_have_plain_legends_and_no_offset_texts(drawn, tmp_path):
+    res = Scenario.load("default", ["simulation.duration=3.0"]).run()
+    plots.plot_run(res, tmp_path)
+    for name, fig in drawn.items():
+        for legend in fig["legends"]:
+            assert not any(" – " in entry and entry.startswith("1") for entry in legend), name
+        for offset in fig["offsets"]:
+            assert "+" not in offset, (name, offset)  # "1e-10+1" would read as a value
+
+
+def test_an_early_stop_is_drawn_without_warnings(tmp_path):
+    res = Scenario.load("default", ["simulation.duration=3.0"]).run()
+    stopped = type(res)({k: v[:1] for k, v in res.arrays.items()}, res.meta)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        plots.plot_run(stopped, tmp_path)
