@@ -295,6 +295,11 @@ def other_rows(quick: bool) -> list[dict]:
     )
     rows += collision_rows()
     rows += import_rows()
+    from bench_speed import latency_rows, spline_rows, sweep_rows  # issue 29's figures
+
+    rows += spline_rows(1 if quick else 5)
+    rows += sweep_rows()
+    rows += latency_rows(2.0 if quick else 5.0)
     return rows
 
 
