@@ -171,8 +171,6 @@ def build(scenario: Scenario) -> Built:
     dynamic, a0 = kind.build(law_cfg, robot, q0)
     touch = key_of(arm, scenario.config["obstacles"], scenario["collisions"])
     collisions = shared("collisions", touch, lambda: make_collisions(scenario, robot))
-    if collisions is not None:
-        collisions.reset()  # a shared one starts as a new one would
     follower = PathFollower(
         robot,
         curve,
@@ -206,6 +204,8 @@ def build(scenario: Scenario) -> Built:
                 robot, curve, q0, pace, run_cfg.duration, follower.kinematic, collisions
             ),
         )
+    if collisions is not None:  # the run's queries start afresh, reach check or none before
+        collisions.reset()
     return Built(robot, curve, frame, follower, qdot0, s0, a0, run_cfg, integrator, pace_report)
 
 
