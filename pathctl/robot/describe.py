@@ -111,7 +111,7 @@ class RobotCard:
         else:
             lines.append(
                 "guidance frame: none implied, the model branches: choose one of"
-                f" {', '.join(self.candidates)} ([robot] frame)"
+                f" {', '.join(self.candidates)}"
             )
         lines.append(
             f"suggested start (the middle of each joint's range): q = "
@@ -170,8 +170,8 @@ def default_frame(model: pin.Model, name: str) -> str:
     ends = branch_ends(model)
     if len(ends) > 1:
         raise InvalidParameterError(
-            f"{name} branches into {len(ends)} chains, so its guidance frame is not implied: give"
-            f" one ([robot] frame, or frame=...), e.g. {', '.join(ends)}"
+            f"{name} branches into {len(ends)} chains, so its guidance frame is not implied:"
+            f" name it (frame), one of {', '.join(ends)}"
         )
     return ends[0] if ends else model.frames[len(model.frames) - 1].name
 
@@ -212,7 +212,9 @@ def describe(robot: Robot) -> RobotCard:
     kinds = (pin.FrameType.BODY, pin.FrameType.OP_FRAME)
     chain = [f.name for f in model.frames if f.type in kinds and f.name != "universe"]
     lo, hi = robot.position_bounds()
-    start = np.where(np.isfinite(lo) & np.isfinite(hi), 0.5 * (lo + hi), 0.0)
+    bounded = np.isfinite(lo) & np.isfinite(hi)
+    start = np.zeros(robot.nv)
+    start[bounded] = 0.5 * (lo[bounded] + hi[bounded])
     q = _start(robot, start)
     names, values = robot.locked_joints
     return RobotCard(

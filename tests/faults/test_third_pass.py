@@ -332,8 +332,9 @@ def test_impossible_physics_is_refused_at_load_naming_the_part(tmp_path, old, ne
 
 
 def test_every_shipped_and_example_robot_passes_the_physics_check():
-    for name in ("rtr", "ur3", "ur5", "panda", "kinova", "talos_arm", "baxter"):
+    for name in ("rtr", "ur3", "ur5", "panda", "kinova", "talos_arm"):
         Robot.load(name)
+    Robot.load("baxter", frame="left_gripper")  # two arms and a head: the frame is not implied
 
 
 # -- 7. paths ----------------------------------------------------------------------------------

@@ -251,3 +251,28 @@ def _leaves(obj):
             yield from _leaves(v)
     else:
         yield obj
+
+
+def test_the_camera_is_aimed_at_the_arm_and_its_path():
+    """The page opens on the scene, not on the world origin: the camera rig sits at the middle of
+    the path, the trace and the arm's joints, and backs off enough to see all of them."""
+    import msgpack
+
+    from pathctl.app.scene import scene_for
+    from pathctl.viz.static import recording_visualizer
+    from pathctl.viz.viewer import _arm_points, build_playback
+
+    res = Scenario.load("panda-helix", ["simulation.duration=0.5"]).run()
+    robot, curve = scene_for(res)
+    vis = recording_visualizer()
+    build_playback(vis, res, robot, curve)
+    sent = [msgpack.unpackb(c, raw=False) for c in vis.window.commands]
+    rig = [c for c in sent if c.get("type") == "set_transform" and c["path"] == "/Cameras/default"]
+    assert rig, "the camera rig was not placed"
+    matrix = np.asarray(rig[-1]["matrix"], dtype=float).reshape(4, 4).T  # column-major
+    pts = np.vstack([res["p"], _arm_points(robot, res["q"][::5])])
+    lo, hi = pts.min(axis=0), pts.max(axis=0)
+    assert np.all(matrix[:3, 3] > lo - 1e-6) and np.all(matrix[:3, 3] < hi + 1.0)
+    assert np.linalg.norm(matrix[:3, 3]) > 0.1  # panda's scene is not centred on the origin
+    eye = [c for c in sent if c.get("path") == "/Cameras/default/rotated/<object>"]
+    assert np.linalg.norm(eye[-1]["value"]) >= 0.5 * np.linalg.norm(hi - lo)
