@@ -42,6 +42,7 @@ class ArcLengthSpline(Curve):
         self._dg = [g.derivative(k) for k in range(1, min(degree, 4) + 1)]
         knots = np.unique(g.t[degree : len(g.t) - degree])
         self._u_nodes, self._s_nodes = self._arc_length_table(knots)
+        self._du_ds = 1.0 / np.maximum(self._speed(self._u_nodes), 1e-300)  # at the nodes
         self._u_knots = knots
         self.s_min, self.s_max = 0.0, float(self._s_nodes[-1])
         cusp = self._cusp(knots)
@@ -132,12 +133,22 @@ class ArcLengthSpline(Curve):
         j = np.clip(np.searchsorted(self._s_nodes, s, side="right") - 1, 0, len(self._u_nodes) - 2)
         s0, s1 = self._s_nodes[j], self._s_nodes[j + 1]
         u0, u1 = self._u_nodes[j], self._u_nodes[j + 1]
-        u = u0 + (s - s0) / (s1 - s0) * (u1 - u0)
+        # start from the cubic Hermite interpolant of u(s) on the node's interval (du/ds = 1/|g'|
+        # at both ends): within ~1e-12 of the root, so that one Newton step lands within rounding
+        # (its error is the square of the start's), where the linear start needed a second step
+        # and a third to confirm it (each a 12-point quadrature)
+        h = s1 - s0
+        x = (s - s0) / h
+        du = u1 - u0
+        m0, m1 = self._du_ds[j] * h, self._du_ds[j + 1] * h
+        u = np.clip(
+            u0 + x * (m0 + x * (3.0 * du - 2.0 * m0 - m1 + x * (m0 + m1 - 2.0 * du))), u0, u1
+        )
         for _ in range(8):
             step = (s0 + self._quad_speed(u0, u) - s) / self._speed(u)
             u = np.clip(u - step, u0, u1)
-            if np.max(np.abs(step), initial=0.0) < 1e-15 * (1.0 + np.abs(u).max()):
-                break
+            if np.max(np.abs(step), initial=0.0) < 1e-9 * (1.0 + np.abs(u).max()):
+                break  # quadratic convergence: the step just taken left < 1e-17 relative
         return u.reshape(shape)
 
     @property
