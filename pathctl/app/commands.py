@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from pathctl.exceptions import InvalidParameterError, PathctlError
+from pathctl.exceptions import PathctlError
 from pathctl.files import (
     OutputSet,
     check_output_file,
@@ -175,7 +175,8 @@ def cmd_plot(args: argparse.Namespace) -> int:
 def cmd_robot(args: argparse.Namespace) -> int:
     """``pathctl robot``: a robot's card (joints, limits, masses, frames, suggestions)."""
     from pathctl.robot import load_robot
-    from pathctl.robot.robot import _mimic_joints
+    from pathctl.robot.describe import BranchingModelError
+    from pathctl.robot.loading import _mimic_joints
 
     lock = list(args.lock or [])
     source = Path(args.robot)
@@ -184,9 +185,7 @@ def cmd_robot(args: argparse.Namespace) -> int:
     settings = {"name": args.robot, "lock": (lock + extra) or None}
     try:
         robot = load_robot(**settings, frame=args.frame)
-    except InvalidParameterError:  # a branching model implies no frame: the card lists them
-        if args.frame is not None:
-            raise
+    except BranchingModelError:  # no frame implied: the card lists the candidates
         robot = load_robot(**settings, frame="universe")
     card = robot.describe()
     if args.json:

@@ -163,13 +163,17 @@ def branch_ends(model: pin.Model) -> list[str]:
     return list(dict.fromkeys(ends))
 
 
+class BranchingModelError(InvalidParameterError):
+    """A robot loaded without a guidance frame whose model branches: no frame is implied."""
+
+
 def default_frame(model: pin.Model, name: str) -> str:
     """The guidance frame a robot gets when none is given: its one branch's tool frame
     (:func:`branch_ends`), or the model's last frame when it has no link frame; a model that
     branches (two arms, an arm and a head) is refused with the candidates."""
     ends = branch_ends(model)
     if len(ends) > 1:
-        raise InvalidParameterError(
+        raise BranchingModelError(
             f"{name} branches into {len(ends)} chains, so its guidance frame is not implied:"
             f" name it (frame), one of {', '.join(ends)}"
         )
