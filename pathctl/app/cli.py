@@ -6,6 +6,8 @@ What each command does is in :mod:`pathctl.app.commands`.
 from __future__ import annotations
 
 import argparse
+import os
+import signal
 import sys
 import warnings
 from collections.abc import Callable, Sequence
@@ -376,7 +378,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     warnings.formatwarning = _one_line_warning
     with ctrl_c_on_termination():
         try:
-            return int(args.func(args))
+            status = int(args.func(args))
+            sys.stdout.flush()  # a reader that left shows here, inside the handlers below
+            return status
         except PathctlError as exc:
             print(f"pathctl: error: {exc}", file=sys.stderr)
             return 2
@@ -387,6 +391,9 @@ def main(argv: Sequence[str] | None = None) -> int:
             received()
             print(f"pathctl: interrupted ({last_signal().name})", file=sys.stderr)
             return 128 + int(last_signal())
+        except BrokenPipeError:  # the reader left (pathctl robot panda | head): stop quietly
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+            return 128 + signal.SIGPIPE
         except OSError as exc:  # a full disk, a folder that vanished...
             where = f" ({exc.filename})" if exc.filename else ""
             print(f"pathctl: error: {exc.strerror or exc}{where}", file=sys.stderr)

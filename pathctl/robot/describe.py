@@ -94,10 +94,13 @@ class RobotCard:
                 f"{j.name:<16} {j.type:<11} {num(j.lower):>9}  {num(j.upper):>9}  "
                 f"{num(j.velocity):>9}  {num(j.effort):>8}  {num(j.damping):>8}  {num(j.friction):>8}"
             )
-        lines.append("acceleration limits: none in a URDF; set them with [limits] acceleration")
+        lines.append(
+            "acceleration limits: a URDF gives none (the limits' acceleration setting adds them)"
+        )
         lines += [
             "",
-            "body masses (kg): " + ", ".join(f"{k} {v:.3g}" for k, v in self.masses.items()),
+            "masses (kg), the fixed base's and each joint's body: "
+            + ", ".join(f"{k} {v:.3g}" for k, v in self.masses.items()),
         ]
         if self.locked:
             lines.append(

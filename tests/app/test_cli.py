@@ -75,3 +75,17 @@ def test_compare_prints_plain_bars_and_writes_markdown(tmp_path):
     assert done.returncode == 0, done.stderr
     assert "\\|" not in done.stdout and "|e_ξ|" in done.stdout
     assert "\\|e_ξ\\|" in (tmp_path / "degrees.md").read_text()
+
+
+def test_a_reader_that_leaves_early_gets_no_error():
+    import subprocess
+
+    from tests.helpers import CLI
+
+    for args in (["robot", "panda"], ["scenarios"]):
+        proc = subprocess.Popen(
+            [CLI, *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+        )
+        proc.stdout.close()  # the reader is gone before the first line (`| head -0`)
+        _, err = proc.communicate(timeout=60)
+        assert err == "" and proc.returncode == 141, (args, proc.returncode, err)
