@@ -32,9 +32,9 @@ from typing import Any, NoReturn
 
 import numpy as np
 
-from pathctl.config import NONNEGATIVE, REQUIRED, Choice, Text, setting
+from pathctl.config import REQUIRED, Choice, Text, setting
 from pathctl.exceptions import InvalidParameterError
-from pathctl.paths.segments import TANGENT_TOL, Piece, Segments, WorkFrame, _cross, bridge
+from pathctl.paths.segments import TANGENT_TOL, ImportConfig, Piece, Segments, _cross, bridge
 
 #: What G0 becomes.
 RAPIDS = ("skip", "follow", "refuse")
@@ -49,7 +49,7 @@ _OFFSETS = "IJK"
 
 
 @dataclass(frozen=True)
-class GcodeConfig(WorkFrame):
+class GcodeConfig(ImportConfig):
     """A G-code program's tool path (:func:`read_gcode`) placed by a work frame."""
 
     what = "a G-code path"
@@ -60,12 +60,6 @@ class GcodeConfig(WorkFrame):
         "skip",
         doc='G0 moves: "skip" (positioning only), "follow" or "refuse"',
         check=Choice(RAPIDS),
-    )
-    corner_radius: float = setting(
-        0.0,
-        unit="m",
-        doc="blend each corner between two lines by an arc of this radius (0: refuse corners)",
-        check=NONNEGATIVE,
     )
     corners: str = setting(
         "blend",

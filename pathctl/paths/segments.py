@@ -24,7 +24,7 @@ from typing import Any
 
 import numpy as np
 
-from pathctl.config import POSITIVE, Config, Vector, setting
+from pathctl.config import NONNEGATIVE, POSITIVE, Config, Vector, setting
 from pathctl.exceptions import InvalidParameterError
 from pathctl.paths.base import Curve, FloatArray
 
@@ -260,6 +260,21 @@ class WorkFrame(Config):
     def place(self, path: Segments) -> Segments:
         """``path`` (in the program's or drawing's coordinates, m) in the world."""
         return path.placed(self.rotation, np.array(self.origin, dtype=float), float(self.scale))
+
+
+@dataclass(frozen=True)
+class ImportConfig(WorkFrame):
+    """What every tool-path import's config holds (:class:`~pathctl.paths.gcode.GcodeConfig`,
+    :class:`~pathctl.paths.svg.SvgConfig`): its work frame, and how a corner between two lines is
+    blended."""
+
+    corner_radius: float = setting(
+        0.0,
+        unit="m",
+        doc="blend each corner between two lines by an arc of this radius (0: no blend; the"
+        " corner is refused, or kept where the import can stop at it)",
+        check=NONNEGATIVE,
+    )
 
 
 class Segments(Curve):

@@ -28,10 +28,10 @@ from typing import Any
 
 import numpy as np
 
-from pathctl.config import NONNEGATIVE, POSITIVE, REQUIRED, Choice, Text, setting
+from pathctl.config import POSITIVE, REQUIRED, Choice, Text, setting
 from pathctl.exceptions import InvalidParameterError
 from pathctl.paths.gcode import _corners
-from pathctl.paths.segments import Piece, Segments, SplinePiece, WorkFrame
+from pathctl.paths.segments import ImportConfig, Piece, Segments, SplinePiece
 
 #: Metres per CSS pixel as svgelements counts them: 96 per inch, and 0.0393701 inch per mm, so
 #: that a document in mm comes out exact (one in inches 5e-7 small: that constant is rounded).
@@ -39,7 +39,7 @@ PX = 1e-3 / (96.0 * 0.0393701)
 
 
 @dataclass(frozen=True)
-class SvgConfig(WorkFrame):
+class SvgConfig(ImportConfig):
     """One path of an SVG document placed by a work frame (:func:`read_svg`)."""
 
     what = "an SVG path"
@@ -51,12 +51,6 @@ class SvgConfig(WorkFrame):
     )
     spacing: float = setting(
         0.5e-3, unit="m", doc="points per Bézier or elliptical arc: one every this", check=POSITIVE
-    )
-    corner_radius: float = setting(
-        0.0,
-        unit="m",
-        doc="blend each corner between two lines by this arc (0: refuse)",
-        check=NONNEGATIVE,
     )
     subpaths: str = setting(
         "refuse",
