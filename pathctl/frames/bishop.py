@@ -21,6 +21,7 @@ from pathctl.exceptions import (
     ZeroCurvatureError,
 )
 from pathctl.frames.base import Frame, FrameSample, _cross, _dot
+from pathctl.frames.chebyshev import cut
 from pathctl.frames.serret_frenet import SerretFrenet, _serret_frenet
 from pathctl.paths.base import Curve, FloatArray, as_vector3
 
@@ -165,9 +166,10 @@ class Bishop(Frame):
                 f" path (one per {node_spacing:g} m, at most {MAX_NODES:.0e}): is the pace (ṡ_d x"
                 " duration) meant to cover that much? Shorten the run or slow the pace"
             )
-        inner = curve.breakpoints
-        inner = inner[(inner > lo) & (inner < hi)]
-        self._nodes = np.unique(np.concatenate([np.linspace(lo, hi, n), inner, [s0]]))
+        # the curve's breakpoints and s0 are nodes, the stretches between them cut evenly
+        self._nodes = np.unique(
+            np.concatenate([cut(lo, hi, curve.breakpoints, node_spacing), [s0]])
+        )
         self._build_table()
 
     # -- the paper's three initialisations ---------------------------------------------------

@@ -1,17 +1,17 @@
 """A frame tabulated by Chebyshev series: what :meth:`Frame.at` evaluates in the inner loop.
 
-Everything a :class:`~pathctl.frames.FrameSample` holds depends on s alone, so it can be computed once
-per stretch of path and reused at every right-hand side. :class:`FrameTable` cuts the frame's domain
-into cells of ``cell`` metres (split again at the curve's breakpoints, where derivatives jump, and at
-the frame's own seams, :attr:`Frame.table_breaks`) and, the first time a cell is visited, interpolates
-the 18 numbers of the sample (r: 3, S: 9, c1, c2, w, dc1, dc2, dw) at ``POINTS`` Chebyshev points of
-the first kind from the frame's exact vectorized evaluation. Each interpolant is checked against the
-exact frame at the points in between; a piece that misses ``tol`` (relative to each component's
-size, at least 1) is halved, up to ``MAX_DEPTH`` times, unless halving no longer helps and the miss
-is the exact route's own rounding noise (:data:`NOISE_SLACK`); a piece that still misses, or where
-the exact frame raises (Serret–Frenet where κ = 0), is evaluated exactly at every call. One
-evaluation then costs the same on any path: one Chebyshev basis and an 18-column product, whether
-the curve is a helix or a spline re-parametrized by arc length.
+Everything a :class:`~pathctl.frames.FrameSample` holds depends on s alone, so it can be computed
+once per stretch of path and reused at every right-hand side. :class:`FrameTable` cuts the frame's
+domain into cells of at most ``cell`` metres between the curve's breakpoints, where derivatives
+jump, and the frame's own seams, :attr:`Frame.table_breaks` (see :func:`cut`), and, the first time a
+cell is visited, interpolates the 18 numbers of the sample (r: 3, S: 9, c1, c2, w, dc1, dc2, dw) at
+``POINTS`` Chebyshev points of the first kind from the frame's exact vectorized evaluation. Each
+interpolant is checked against the exact frame at the points in between; a piece that misses ``tol``
+(relative to each component's size, at least 1) is halved, up to ``MAX_DEPTH`` times, unless halving
+no longer helps and the miss is the exact route's own rounding noise (:data:`NOISE_SLACK`); a piece
+that still misses, or where the exact frame raises (Serret–Frenet where κ = 0), is evaluated exactly
+at every call. One evaluation then costs the same on any path: one Chebyshev basis and an 18-column
+product, whether the curve is a helix or a spline re-parametrized by arc length.
 """
 
 from __future__ import annotations
@@ -22,6 +22,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.polynomial import chebyshev
+from numpy.typing import ArrayLike
 
 from pathctl.exceptions import PathctlError
 from pathctl.paths.base import FloatArray
@@ -58,6 +59,20 @@ COLUMNS = (
 )
 
 
+def cut(lo: float, hi: float, breaks: ArrayLike, spacing: float) -> FloatArray:
+    """The edges of [lo, hi] (m): every break inside, and each stretch between two cut in equal
+    parts of at most ``spacing`` m (1e-9 of slack, so that a stretch of one spacing and its
+    rounding stays whole). No edge comes near a break but the break itself, so a spline's knot
+    interval is one part, where a fixed grid laid over the knots would add a sliver beside each."""
+    inner = np.asarray(breaks, dtype=float)
+    ends = np.concatenate([[lo], np.unique(inner[(inner > lo) & (inner < hi)]), [hi]])
+    edges = [ends[:1]]
+    for a, b in zip(ends[:-1].tolist(), ends[1:].tolist(), strict=True):
+        n = max(1, math.ceil((b - a) / spacing - 1e-9))
+        edges.append(np.linspace(a, b, n + 1)[1:])
+    return np.concatenate(edges)
+
+
 def sample_columns(values: tuple[FloatArray, ...]) -> FloatArray:
     """The 18 columns of :data:`COLUMNS` from an array evaluation (r, S, c1, c2, w, dc1, dc2, dw)."""
     r, S, *inv = values
@@ -79,10 +94,8 @@ class FrameTable:
         breaks = np.concatenate([frame.curve.breakpoints, frame.table_breaks]).astype(float)
         self._breaks = np.unique(breaks[(breaks > lo) & (breaks < hi)]).tolist()
         self.bounded = math.isfinite(lo) and math.isfinite(hi)
-        if self.bounded:  # cells between fixed edges: a grid of `cell` m and every break
-            n = max(1, math.ceil((hi - lo) / self.cell))
-            grid = np.linspace(lo, hi, n + 1)
-            self._edges = np.unique(np.concatenate([grid, self._breaks])).tolist()
+        if self.bounded:  # cells between fixed edges: every break, the stretches between cut
+            self._edges = cut(lo, hi, self._breaks, self.cell).tolist()
         self.origin = lo if math.isfinite(lo) else 0.0
         #: Where the interpolated c1 is at most this, the exact frame is asked instead (Serret–
         #: Frenet: c1 = κ, and the frame is undefined where κ <= its tolerance).

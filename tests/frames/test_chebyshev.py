@@ -88,6 +88,30 @@ def test_breakpoints_are_never_straddled():
         assert {round(k_left, 9), round(k_right, 9)} == {0.0, 20.0}
 
 
+def test_cells_and_nodes_follow_the_knots_without_slivers():
+    """A spline's knots 0.1 m apart under cells and Bishop nodes of 0.25 m: every knot is an edge
+    and no other edge lies within 1 mm of one (a 0.25-m grid laid over the knots left pieces of
+    6e-10 m beside them, each fitted and integrated); each knot interval is one table cell; a
+    stretch longer than the spacing is cut evenly; the cut of a helix is the plain grid."""
+    points = Helix(1.0, 0.1).jet(np.linspace(0.0, 3.0, 31), 0)[0]
+    curve = WaypointSpline(points, 5)
+    frame = make_frame("bishop-sf-init", curve)
+    knots = curve.breakpoints
+    for s in np.linspace(*frame.domain, 400):
+        frame.at(s)
+    table = frame._table
+    for edges in (np.asarray(table._edges), frame.table_breaks):
+        assert np.all(np.isin(knots, edges))
+        others = edges[~np.isin(edges, knots)]
+        assert np.abs(others[:, None] - knots[None, :]).min() > 1e-3
+    edges = np.asarray(table._edges)
+    np.testing.assert_array_equal(edges[(edges >= knots[0]) & (edges <= knots[-1])], knots)
+    assert table.pieces == len(edges) - 1 == len(knots) + 3  # 0.3 m at either end: two cells
+    edges = table_module.cut(0.0, 1.0, [0.1, 0.7], 0.25)
+    np.testing.assert_allclose(edges, [0.0, 0.1, 0.3, 0.5, 0.7, 0.85, 1.0], atol=1e-15)
+    np.testing.assert_array_equal(table_module.cut(0.0, 6.5, [], 0.25), np.linspace(0, 6.5, 27))
+
+
 def test_where_serret_frenet_is_undefined_the_table_stays_exact():
     """A spline with an inflection: cells around κ = 0 cannot be tabulated (the exact frame raises
     inside them); those pieces are evaluated exactly, so the same error names the same s."""
