@@ -167,15 +167,17 @@ def check_contact(follower: PathFollower, t: float, q: FloatArray, mode: str) ->
         )
 
 
-def rough_joins(follower: PathFollower) -> FloatArray:
-    """The breakpoints where the right-hand side loses the smoothness an explicit method needs.
+def joins(follower: PathFollower) -> tuple[FloatArray, FloatArray]:
+    """The path's breakpoints split by what they do to the right-hand side: (rough, smooth).
     The frame's invariants and their s-derivatives use r(s) up to the order min_smoothness + 1
     (Bishop: the third derivative, Serret–Frenet: the fourth), so the right-hand side is C1 across
-    a join of class min_smoothness + 2 or more; the integrator restarts only at the others (a
-    cubic spline's knots, a line-arc path's joins, not a quintic spline's knots under Bishop)."""
+    a join of class min_smoothness + 2 or more (smooth: a quintic spline's knots under Bishop) and
+    loses that at the others (rough: a cubic spline's knots, a line-arc path's joins), where the
+    integrator restarts."""
     path = follower.path
     breaks, classes = path.breakpoints, path.join_smoothness()
-    return breaks[classes < follower.frame.min_smoothness + 2]
+    smooth = classes >= follower.frame.min_smoothness + 2
+    return breaks[~smooth], breaks[smooth]
 
 
 def check_command(cmd: Command, margin_stop: float, mu_stop: float) -> None:

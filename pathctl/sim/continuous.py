@@ -38,8 +38,8 @@ from pathctl.sim.base import (
     check_contact,
     check_joint_limits,
     check_limits,
+    joins,
     record,
-    rough_joins,
     run_info,
 )
 from pathctl.sim.plant import PinocchioPlant
@@ -204,7 +204,6 @@ def simulate(
         duration, output_rate, margin_stop, mu_stop, joint_limits, max_wall, max_records, collisions
     )
     IntegratorConfig(rtol, atol, method, max_step, stiff_rate, max_rate)
-    IntegratorConfig(rtol, atol, method, max_step, stiff_rate, max_rate)
     follower.reset(q0, qdot0, 0.0, s0, a0)
     follower.check_run(duration)
     plant = PinocchioPlant(follower.robot)
@@ -230,7 +229,8 @@ def simulate(
     solver = start(METHODS[method], 0.0, x0)
     guard = _StiffnessGuard(stiff_rate if method in ("DOP853", "RK45") else None, max_rate)
     nfev = 0
-    seams = _Seams(rough_joins(follower), 2 * follower.robot.nv, reach=atol)
+    rough, smooth = joins(follower)
+    seams = _Seams(rough, 2 * follower.robot.nv, reach=atol, smooth=smooth)
     try:
         check_joint_limits(follower, 0.0, rec0["q"], joint_limits, rec0["qdot"], rec0["u"])
         check_contact(follower, 0.0, rec0["q"], collisions)
@@ -324,12 +324,34 @@ class _Seams:
     stage crosses); once s is within ``reach`` (m, the integrator's ``atol``) of it, s is set on its
     far side (a change under the tolerance) and the integrator starts afresh there, its first
     derivative taken beyond the jump.
+
+    A ``smooth`` join (a quintic spline's knot under Bishop: the right-hand side C1, its second
+    derivative jumping) needs no restart, and a short step straddles it at little cost: the local
+    error of a step across it grows like h³ times that jump, against h⁹ within a piece. A step as
+    long as half the knot interval it enters would be rejected and shrunk instead, so such a step is
+    clipped to end just past the knot (``past`` of the distance beyond it, so that a short
+    prediction does not leave a sliver before it), unless the knot lies within ``near`` of the step
+    from its start, and the method goes on without a restart.
     """
 
     def __init__(
-        self, breakpoints: FloatArray, index: int, reach: float, short: float = 1e-3
+        self,
+        breakpoints: FloatArray,
+        index: int,
+        reach: float,
+        short: float = 1e-3,
+        smooth: FloatArray | None = None,
+        past: float = 1e-2,
+        near: float = 0.1,
     ) -> None:
-        self.breaks = np.sort(np.asarray(breakpoints, dtype=float))
+        rough = np.asarray(breakpoints, dtype=float)
+        gentle = np.empty(0) if smooth is None else np.asarray(smooth, dtype=float)
+        joins = np.concatenate([rough, gentle])
+        order = np.argsort(joins, kind="stable")
+        self.breaks = joins[order]
+        #: Whether the join at each of :attr:`breaks` needs a restart.
+        self.rough = np.concatenate([np.ones(len(rough), bool), np.zeros(len(gentle), bool)])[order]
+        self.past, self.near = past, near
         self.index = index
         self.reach = reach
         self.short = short
@@ -349,21 +371,28 @@ class _Seams:
         if sdot == 0.0:
             return
         # within reach of a breakpoint (just restarted past it, or s turning there) aim beyond it
-        ahead = (
-            self.breaks[self.breaks > s + self.reach]
-            if sdot > 0
-            else self.breaks[self.breaks < s - self.reach][::-1]
-        )
-        if not ahead.size:
+        if sdot > 0:
+            i = int(np.searchsorted(self.breaks, s + self.reach, side="right"))
+            step = 1
+        else:
+            i = int(np.searchsorted(self.breaks, s - self.reach, side="left")) - 1
+            step = -1
+        if not 0 <= i < len(self.breaks):
             return
-        b = float(ahead[0])
+        b, rough = float(self.breaks[i]), bool(self.rough[i])
+        if not rough:  # worth clipping only for a step as long as half the interval beyond
+            after = self.breaks[i + step] if 0 <= i + step < len(self.breaks) else math.inf
+            if h * abs(sdot) < 0.5 * abs(after - b):
+                return
         sddot = (sdot - last[1]) / (t - last[0]) if last is not None and t > last[0] else 0.0
-        d = (b - s) * (1.0 - self.short)  # solve s + ṡ τ + ½ s̈ τ² = s + d for the first root
-        disc = sdot * sdot + 2.0 * sddot * d
+        d = (b - s) * (1.0 - self.short if rough else 1.0 + self.past)
+        disc = sdot * sdot + 2.0 * sddot * d  # solve s + ṡ τ + ½ s̈ τ² = s + d for the first root
         tau = 2.0 * d / (sdot + math.copysign(math.sqrt(disc), sdot)) if disc > 0 else d / sdot
+        if not rough and tau < self.near * h:  # the knot near the step's start: straddle it
+            return
         if t < t + tau < min(t + h, duration):
             solver.t_bound = t + tau
-            self._aimed = b, sdot
+            self._aimed = (b, sdot) if rough else None
 
     def release(self, solver, duration: float) -> FloatArray | None:
         """After the step: the solver's end restored; the state to restart from when the step

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from pathctl.app.scenario import Scenario
+from pathctl.paths import Helix
 from pathctl.sim import continuous
 from tests.conftest import ARM4
 
@@ -82,13 +83,34 @@ def test_restarts_only_where_the_right_hand_side_loses_smoothness():
     its knots, so the integrator does not restart there; a cubic spline's knots (C2) and a
     line-arc path's joins (C1) still restart it."""
     from pathctl.app.scenario import Scenario
-    from pathctl.sim.base import rough_joins
+    from pathctl.sim.base import joins
 
     quintic = Scenario.load("rtr-bspline", ['path.type="waypoints"', "path.degree=5"]).follower()
     cubic = Scenario.load("rtr-bspline", ['path.type="waypoints"', "path.degree=3"]).follower()
     linearc = Scenario.load("panda-linearc").follower()
-    assert quintic.path.breakpoints.size and not rough_joins(quintic).size
-    assert np.array_equal(rough_joins(cubic), cubic.path.breakpoints)
-    assert np.array_equal(rough_joins(linearc), linearc.path.breakpoints)
+    assert quintic.path.breakpoints.size and not joins(quintic)[0].size
+    assert np.array_equal(joins(cubic)[0], cubic.path.breakpoints)
+    assert np.array_equal(joins(linearc)[0], linearc.path.breakpoints)
     run = Scenario.load("rtr-bspline", ['path.type="waypoints"', "path.degree=5"]).run()
     assert run.meta["breakpoints_met"] == 0
+
+
+def test_long_steps_end_just_past_a_smooth_knot(monkeypatch):
+    """The default helix as 81 quintic waypoints: once the steps grow to half a knot interval
+    (0.5 s at 0.2 m/s), each ends just past the knot ahead instead of straddling it. The run
+    meets the same trajectory as straddling (to well under the tolerances' effect, 1e-8 rad), with
+    no restart, and takes at least a tenth fewer right-hand sides (2252 -> 1901 when written)."""
+    knots = Helix(1.0, 0.1).jet(np.linspace(0.0, 8.0, 81), 0)[0].tolist()
+    overrides = ['path.type="waypoints"', f"path.points={knots}", "path.degree=5"]
+    aimed = Scenario.load("default", overrides).run()
+    rough_only = continuous.joins
+
+    def straddled(follower):
+        return rough_only(follower)[0], np.empty(0)
+
+    monkeypatch.setattr(continuous, "joins", straddled)
+    plain = Scenario.load("default", overrides).run()
+    assert aimed.meta["breakpoints_met"] == plain.meta["breakpoints_met"] == 0
+    np.testing.assert_allclose(aimed["q"], plain["q"], atol=1e-8)
+    np.testing.assert_allclose(aimed["s"], plain["s"], atol=1e-9)
+    assert aimed.meta["rhs_evaluations"] < 0.9 * plain.meta["rhs_evaluations"]
