@@ -36,12 +36,16 @@ POINTS = 16
 MAX_DEPTH = 10
 #: The most cells kept; the table starts afresh past it (a very long run on an unbounded path).
 MAX_CELLS = 8192
+#: Cells built together (see :meth:`FrameTable._build`): 2 m of a helix, 0.8 m of a spline whose
+#: knots are 0.1 m apart.
+BLOCK = 8
 
 _NODES = np.cos(np.pi * (np.arange(POINTS) + 0.5) / POINTS)  # in (-1, 1), descending
 _CHECK = np.cos(np.pi * np.arange(1, POINTS) / POINTS)  # between the nodes
 _FIT = np.linalg.inv(chebyshev.chebvander(_NODES, POINTS - 1))  # values -> coefficients
 _CHECK_BASIS = chebyshev.chebvander(_CHECK, POINTS - 1)
 _DEGREES = np.arange(POINTS, dtype=float)
+_POINTS_ALL = np.concatenate([_NODES, _CHECK])  # where a piece is evaluated exactly
 
 
 #: The 18 numbers of a frame sample, in the order of :meth:`FrameTable.values`.
@@ -134,40 +138,74 @@ class FrameTable:
         return max(a, self.lo), min(a + self.cell, self.hi)
 
     def _build(self, k: int) -> tuple[list[float], list]:
-        a, b = self._cell_bounds(k)
-        if not b > a:  # s at the upper end of the domain, on a cell boundary
-            a, b = self._cell_bounds(k - 1)
-        edges = [a] + [x for x in self._breaks if a < x < b] + [b]
-        lefts: list[float] = []
-        pieces: list = []
-        for x0, x1 in zip(edges[:-1], edges[1:], strict=True):
-            for left, piece in self._fit(x0, x1, 0):
+        """Cell k, built with the other cells of its block (:data:`BLOCK` cells, the same block
+        whatever was visited before, so that a table's values never depend on its history): the
+        exact frame evaluated once at all their points, which on a spline costs about what one
+        cell's evaluation did (the arc-length inversion's passes are per call, not per point)."""
+        first = BLOCK * (k // BLOCK)
+        spans: list[tuple[int, float, float]] = []  # (cell, a, b) of each piece to fit
+        for j in range(first, first + BLOCK):
+            if self.bounded and j > len(self._edges) - 2:
+                break
+            a, b = self._cell_bounds(j)
+            if not b > a:
+                if j != k:
+                    continue
+                a, b = self._cell_bounds(k - 1)  # s at the upper end, on a cell boundary
+            edges = [a] + [x for x in self._breaks if a < x < b] + [b]
+            spans.extend((j, x0, x1) for x0, x1 in zip(edges[:-1], edges[1:], strict=True))
+        values = self._sample([(a, b) for _, a, b in spans])
+        cells: dict[int, tuple[list[float], list]] = {}
+        for i, (j, a, b) in enumerate(spans):
+            lefts, pieces = cells.setdefault(j, ([], []))
+            given = None if values is None else values[i]
+            for left, piece in self._fit(a, b, 0, values=given):
                 lefts.append(left)
                 pieces.append(piece)
-        if len(self._cells) >= MAX_CELLS:
+        if len(self._cells) + len(cells) > MAX_CELLS:
             self._cells.clear()
-        self._cells[k] = cell = (lefts, pieces)
-        return cell
+        self._cells.update(cells)
+        return cells[k]
+
+    def _sample(self, spans: list[tuple[float, float]]) -> list[FloatArray] | None:
+        """The exact frame's columns at each span's nodes and check points, in one evaluation
+        (None where it raises or is not finite: each piece is then evaluated on its own)."""
+        if not spans:
+            return None
+        a, b = np.array(spans).T
+        s = (0.5 * (a + b))[:, None] + (0.5 * (b - a))[:, None] * _POINTS_ALL[None, :]
+        try:
+            values = sample_columns(self.frame._evaluate(s.reshape(-1)))
+        except PathctlError:
+            return None
+        if not np.all(np.isfinite(values)):
+            return None
+        return np.split(values, len(spans))
 
     def _fit(
-        self, a: float, b: float, depth: int, parent: float = math.inf
+        self,
+        a: float,
+        b: float,
+        depth: int,
+        parent: float = math.inf,
+        values: FloatArray | None = None,
     ) -> list[tuple[float, tuple | None]]:
         """[(left end, piece)] covering [a, b]: (a, width, coefficients) or None (exact).
 
         ``parent`` is the excess (error over tolerance) of the piece this one halves: when halving
         no longer shrinks the excess fourfold, what is left is the exact evaluation's own rounding
         noise, and the piece is kept if that is within :data:`NOISE_SLACK` of the tolerance.
+        ``values``: the exact columns at the piece's points, when :meth:`_sample` has them.
         """
         half, mid = 0.5 * (b - a), 0.5 * (a + b)
         if b - a < 1e-9 * self.cell:  # a sliver between a cell edge and a breakpoint
             self.exact_pieces += 1
             return [(a, None)]
-        try:
-            values = sample_columns(
-                self.frame._evaluate(mid + half * np.concatenate([_NODES, _CHECK]))
-            )
-        except PathctlError:
-            values = None
+        if values is None:
+            try:
+                values = sample_columns(self.frame._evaluate(mid + half * _POINTS_ALL))
+            except PathctlError:
+                values = None
         if values is not None and np.all(np.isfinite(values)):
             coef = _FIT @ values[:POINTS]
             err = np.abs(_CHECK_BASIS @ coef - values[POINTS:]).max(axis=0)
