@@ -1,8 +1,9 @@
 """A forked worker that gets ready while the parent works, then does one job when told.
 
 ``pathctl run`` forks one before simulating: the child imports matplotlib (half a second) on the
-second core while the parent integrates, waits for the results file, draws the plots while the
-parent writes animation.html, and exits. The parent never depends on it:
+second core while the parent integrates, waits for the results file, draws the plots (half of them
+in a fork of itself, which inherits the imports) while the parent writes animation.html, and exits.
+The parent never depends on it:
 
 - :meth:`Background.submit` hands the child the job's argument (one line on a pipe);
 - :meth:`Background.join` waits for it and, if the child failed, was killed, did not finish in time,
@@ -37,10 +38,14 @@ def _die_with_parent(parent: int) -> None:
 
 
 class Background:
-    """``job(argument)`` in a forked child, prepared by ``prepare()`` while the parent works."""
+    """``job(argument)`` in a forked child, prepared by ``prepare()`` while the parent works; each of
+    ``more`` jobs on the same argument in a fork of the prepared child (it inherits what
+    ``prepare`` loaded), so that the jobs run side by side on the machine's cores."""
 
-    def __init__(self, prepare: Callable[[], None], job: Callable[[str], None]) -> None:
-        self.prepare, self.job = prepare, job
+    def __init__(
+        self, prepare: Callable[[], None], job: Callable[[str], None], *more: Callable[[str], None]
+    ) -> None:
+        self.prepare, self.jobs = prepare, (job, *more)
         self.pid: int | None = None
         self._pipe: int | None = None
         self._argument: str | None = None
@@ -73,12 +78,38 @@ class Background:
             with os.fdopen(read, "r", encoding="utf-8") as pipe:
                 argument = pipe.readline()
             if argument.endswith("\n"):  # a whole line: the parent submitted the job
-                self.job(argument[:-1])
+                self._run_all(argument[:-1])
                 code = 0
         except BaseException:  # the parent runs the job itself and reports its error
             code = 1
         finally:
             os._exit(code)
+
+    def _run_all(self, argument: str) -> None:
+        """In the child: the first job here, each other in a fork of this process (dying with it);
+        a job whose fork failed, or could not be made, is run here after the first."""
+        me = os.getpid()
+        forks: list[tuple[int, Callable[[str], None]]] = []
+        for job in self.jobs[1:]:
+            try:
+                pid = os.fork()
+            except OSError:
+                forks.append((0, job))
+                continue
+            if pid == 0:  # the grandchild: one job, then out
+                code = 1
+                try:
+                    _die_with_parent(me)
+                    job(argument)
+                    code = 0
+                finally:
+                    os._exit(code)
+            forks.append((pid, job))
+        self.jobs[0](argument)
+        for pid, job in forks:
+            done = pid != 0 and os.waitstatus_to_exitcode(os.waitpid(pid, 0)[1]) == 0
+            if not done:
+                job(argument)
 
     def submit(self, argument: str) -> None:
         """Start the job on ``argument`` (one line of text) in the child, or remember it."""
@@ -111,7 +142,8 @@ class Background:
                 self.pid = None
                 self.ran_in_child = os.waitstatus_to_exitcode(status) == 0
         if not self.ran_in_child:
-            self.job(self._argument)
+            for job in self.jobs:
+                job(self._argument)
 
     def close(self) -> None:
         """Stop a child still running (the job abandoned) and release the pipe."""

@@ -65,14 +65,19 @@ def _import_plots() -> None:
     import pathctl.viz.plots  # noqa: F401  (matplotlib: half a second, done while the run runs)
 
 
-def _plot_job(folder: Path):
-    def job(results_file: str) -> None:
-        from pathctl.sim.results import Results
-        from pathctl.viz.plots import plot_run
+def _plot_jobs(folder: Path, parts: int = 2):
+    """The run's plots in ``parts`` shares, one job each (drawn side by side by the worker)."""
 
-        plot_run(Results.load(results_file), folder)
+    def share(part: int):
+        def job(results_file: str) -> None:
+            from pathctl.sim.results import Results
+            from pathctl.viz.plots import plot_run
 
-    return job
+            plot_run(Results.load(results_file), folder, part, parts)
+
+        return job
+
+    return [share(k) for k in range(parts)]
 
 
 def cmd_run(args: argparse.Namespace) -> int:
@@ -93,7 +98,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         plots = None
         if not args.no_plots:
             stack.enter_context(_matplotlib_folder())
-            plots = stack.enter_context(Background(_import_plots, _plot_job(files.staging)))
+            plots = stack.enter_context(Background(_import_plots, *_plot_jobs(files.staging)))
         try:
             results = scenario.run(progress=not args.no_progress)
         except RunInterrupted as stop:

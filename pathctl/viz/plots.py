@@ -333,21 +333,39 @@ def plot_path(results, path: Path) -> Path:
     return save(fig, path)
 
 
-def plot_run(results, out: Path) -> list[Path]:
+def plot_run(results, out: Path, part: int = 0, parts: int = 1) -> list[Path]:
     """The standard figures of one run, written into ``out``: the errors (linear and log), the
-    controls, the singularity margin, the joints against their limits, and the path views."""
+    controls, the singularity margin, the joints against their limits, and the path views. With
+    ``parts`` > 1, only the ``part``-th share of them (k = 0 .. parts - 1; the shares take about
+    the same time to draw), so that separate processes can draw them side by side."""
+    if not (isinstance(parts, int) and parts >= 1 and 0 <= part < parts):
+        raise ValueError(f"part must be in 0 .. parts - 1 with parts >= 1, got {part} of {parts}")
     out.mkdir(parents=True, exist_ok=True)
     label = str(results.meta.get("scenario_name", "run"))
     runs = {label: results}
-    return [
-        plot_errors(runs, out / "errors.png"),
-        plot_convergence(runs, out / "convergence.png"),
-        plot_controls(runs, out / "controls.png"),
-        plot_velocities(runs, out / "velocities.png"),
-        plot_singularity(runs, out / "singularity.png"),
-        plot_joints(results, out / "joints.png"),
-        plot_path(results, out / "path.png"),
-    ]
+    figures = {
+        "errors.png": lambda path: plot_errors(runs, path),
+        "convergence.png": lambda path: plot_convergence(runs, path),
+        "controls.png": lambda path: plot_controls(runs, path),
+        "velocities.png": lambda path: plot_velocities(runs, path),
+        "singularity.png": lambda path: plot_singularity(runs, path),
+        "joints.png": lambda path: plot_joints(results, path),
+        "path.png": lambda path: plot_path(results, path),
+    }
+    mine = set(_SLOWEST_FIRST[part::parts])  # dealt out in turn, the slowest first
+    return [draw(out / name) for name, draw in figures.items() if name in mine]
+
+
+#: plot_run's figures by the time they take to draw (a 30-s run), for dealing them out.
+_SLOWEST_FIRST = (
+    "errors.png",
+    "singularity.png",
+    "joints.png",
+    "path.png",
+    "convergence.png",
+    "controls.png",
+    "velocities.png",
+)
 
 
 def plot_signal(

@@ -73,6 +73,56 @@ def test_the_child_does_the_job_and_exits(tmp_path):
     )
 
 
+def test_more_jobs_run_side_by_side_and_a_failed_one_is_redone(tmp_path):
+    """Two jobs: the second in a fork of the prepared child (another pid, the same parent); a
+    second job that fails there is run again by the child; a child killed mid-job takes its fork
+    with it."""
+    _fresh(
+        """
+        first, second = tmp / "first.txt", tmp / "second.txt"
+        with Background(lambda: None, write(first), write(second)) as bg:
+            child = bg.pid
+            bg.submit("both")
+            bg.join()
+        assert bg.ran_in_child and first.read_text() == f"both from {child}"
+        helper = int(second.read_text().rsplit(" ", 1)[1])
+        assert helper not in (child, os.getpid()) and not alive(helper)
+
+        def flaky(text):  # fails the first time (in the fork), then works (in the child)
+            marker = tmp / "failed-once"
+            if not marker.exists():
+                marker.write_text(str(os.getpid()))
+                raise RuntimeError("the fork fails")
+            (tmp / "flaky.txt").write_text(f"{text} from {os.getpid()}")
+
+        with Background(lambda: None, write(first), flaky) as bg:
+            child = bg.pid
+            bg.submit("again")
+            bg.join()
+        assert bg.ran_in_child and (tmp / "flaky.txt").read_text() == f"again from {child}"
+        assert int((tmp / "failed-once").read_text()) not in (child, os.getpid())
+
+        def slow(text):
+            (tmp / "slow.pid").write_text(str(os.getpid()))
+            time.sleep(60)
+
+        bg = Background(lambda: None, slow, slow)
+        bg.submit("never")
+        deadline = time.monotonic() + 30
+        while len(children(bg.pid)) < 1 and time.monotonic() < deadline:
+            time.sleep(0.01)
+        forks = children(bg.pid)
+        assert len(forks) == 1
+        bg.close()
+        deadline = time.monotonic() + 15
+        while alive(forks[0]) and time.monotonic() < deadline:
+            time.sleep(0.01)
+        assert not alive(forks[0]) and not children(os.getpid())
+        """,
+        tmp_path,
+    )
+
+
 def test_a_killed_or_failing_child_is_covered_by_the_parent(tmp_path):
     _fresh(
         """
@@ -121,7 +171,7 @@ def test_a_stuck_child_is_killed_and_covered(tmp_path):
             child = bg.pid
             assert child is not None
             bg.submit("late")
-            bg.job = job  # the parent's own run is the quick one
+            bg.jobs = (job,)  # the parent's own run is the quick one
             start = time.monotonic()
             bg.join(timeout=1.0)
         assert time.monotonic() - start < 10 and not alive(child)

@@ -76,3 +76,16 @@ def test_an_early_stop_is_drawn_without_warnings(tmp_path):
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         plots.plot_run(stopped, tmp_path)
+
+
+def test_shares_of_the_figures_cover_them_once(tmp_path):
+    """plot_run's shares (side-by-side drawing): three shares together are the seven figures,
+    each once, in the full call's order; a share out of range is refused."""
+    run = Scenario.load("default", ["simulation.duration=1.0"]).run()
+    full = [p.name for p in plots.plot_run(run, tmp_path / "all")]
+    shares = [[p.name for p in plots.plot_run(run, tmp_path / f"s{k}", k, 3)] for k in range(3)]
+    assert sorted(sum(shares, [])) == sorted(full) and len(full) == 7
+    assert all(share == [n for n in full if n in share] for share in shares)
+    for part, parts in ((2, 2), (-1, 2), (0, 0)):
+        with pytest.raises(ValueError, match="part must be"):
+            plots.plot_run(run, tmp_path / "bad", part, parts)
