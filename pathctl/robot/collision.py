@@ -173,6 +173,9 @@ class Collisions:
         self.data = pin.GeometryData(self.model)
         for request in self.data.distanceRequests:
             request.enable_signed_distance = True
+        # the results, once: each is a view of coal's, updated in place by every query (reading
+        # them through data.distanceResults builds the list's wrappers again, 7 µs for one pair)
+        self._results = list(self.data.distanceResults)
         self._kin = self.robot.model.createData()
         self._key = b""
         self._d0 = np.full(len(self.pairs), -np.inf)  # each pair's distance where last computed
@@ -289,7 +292,7 @@ class Collisions:
         if key != self._key:
             pin.computeDistances(self.robot.model, self._kin, self.model, self.data, q)
             self._key = key
-            self._d0 = np.array([r.min_distance for r in self.data.distanceResults])
+            self._d0 = np.array([r.min_distance for r in self._results])
             self._x0[:] = pin.difference(self.robot.model, self._neutral, q)
 
     def _within(self, q: FloatArray, reach: float) -> tuple[list[int], FloatArray]:
@@ -300,7 +303,7 @@ class Collisions:
         multiply-adds, not a GJK call and the reading of its result."""
         x = np.asarray(pin.difference(self.robot.model, self._neutral, q))
         bound = self._d0 - np.einsum("ij,ij->i", np.abs(self._x0 - x), self._lipschitz)
-        redo = np.flatnonzero(bound < reach + GJK_TOL).tolist()
+        redo = (bound < reach + GJK_TOL).nonzero()[0].tolist()
         if redo:
             pin.updateGeometryPlacements(self.robot.model, self._kin, self.model, self.data, q)
             for k in redo:
@@ -329,7 +332,7 @@ class Collisions:
         if not len(d):
             return None
         k = int(np.argmin(d))
-        point = np.array(self.data.distanceResults[k].getNearestPoint1())
+        point = np.array(self._results[k].getNearestPoint1())
         return Contact(float(d[k]), self.names[k], point)
 
     def first_contact(self, qs: ArrayLike, clearance: float = 0.0) -> tuple[int, Contact] | None:
@@ -354,7 +357,7 @@ class Collisions:
         joints: dict[int, tuple[FloatArray, list[float]]] = {}  # this call's joint Jacobians
         G = np.zeros((len(close), nv))
         for row, k in enumerate(close):
-            result = self.data.distanceResults[k]
+            result = self._results[k]
             a, b = self.pairs[k]
             n = np.asarray(result.normal).tolist()
             G[row] = self._along(a, result.getNearestPoint1(), n, joints) - self._along(
