@@ -31,6 +31,15 @@ _CHEB_POINTS = 16
 _CHEB_U = np.cos(np.pi * (np.arange(_CHEB_POINTS) + 0.5) / _CHEB_POINTS)
 #: What φ's series must resolve per interval (rad, relative to the twist over it where larger).
 _PHI_TOL = 1e-14
+#: The twist rate w_F is sampled at this many Chebyshev points per interval and integrated as its
+#: interpolant (Clenshaw–Curtis): ∫_a^x w_F at the 16 points of φ's series and over the interval.
+_W_POINTS = 24
+_W_U = np.cos(np.pi * (np.arange(_W_POINTS) + 0.5) / _W_POINTS)
+_W_FIT = np.linalg.inv(chebyshev.chebvander(_W_U, _W_POINTS - 1))  # values -> coefficients
+# the running integral from u = -1 of the interpolant, as matrices on the sampled values
+_W_INT = chebyshev.chebint(_W_FIT, lbnd=-1.0)
+_W_REL = chebyshev.chebvander(_CHEB_U, _W_POINTS) @ _W_INT  # (16, 24): at φ's points
+_W_ALL = chebyshev.chebvander(np.array([1.0]), _W_POINTS)[0] @ _W_INT  # (24,): over [-1, 1]
 #: How many times the node table may be refined.
 _MAX_REFINE = 8
 
@@ -254,12 +263,21 @@ class Bishop(Frame):
         return np.argmin(np.abs(t).max(axis=0), axis=-1)
 
     def _intervals(self, a: FloatArray, b: FloatArray):
-        """(axis, ∫_a^b w_F, ∫_a^x w_F at the Chebyshev points x of [a, b]) per interval."""
+        """(axis, ∫_a^b w_F, ∫_a^x w_F at the Chebyshev points x of [a, b], the size of w_F's
+        last two Chebyshev coefficients x the half-width) per interval: w_F sampled at
+        :data:`_W_POINTS` Chebyshev points and its interpolant integrated exactly (24 curve
+        evaluations per interval where a 12-point Gauss–Legendre rule per point took 204; the
+        series' convergence is checked by :meth:`_build_table`, and :meth:`phi_by_quadrature`
+        keeps the Gauss–Legendre route as the reference)."""
         axis = self._axes(a, b)
-        pts = 0.5 * (a + b)[:, None] + 0.5 * (b - a)[:, None] * _CHEB_U[None, :]
-        left = np.broadcast_to(a[:, None], pts.shape).reshape(-1)
-        rel = self._twist_integral(left, pts.reshape(-1), np.repeat(axis, _CHEB_POINTS))
-        return axis, self._twist_integral(a, b, axis), rel.reshape(pts.shape)
+        half = 0.5 * (b - a)
+        pts = (0.5 * (a + b))[:, None] + half[:, None] * _W_U[None, :]
+        flat = pts.reshape(-1)
+        jet = self.curve.jet(flat, self._order)
+        w = self._reference_frame(flat, jet, np.repeat(axis, _W_POINTS))[2].reshape(pts.shape)
+        rel = half[:, None] * (w @ _W_REL.T)
+        tail = np.abs(w @ _W_FIT[-2:].T).max(axis=1) * half
+        return axis, half * (w @ _W_ALL), rel, tail
 
     def _build_table(self) -> None:
         """φ at the nodes and as a Chebyshev series on each interval between them.
@@ -269,10 +287,10 @@ class Bishop(Frame):
         :data:`MAX_NODES`; only the new halves are integrated again.
         """
         x = self._nodes
-        axis, integrals, rel = self._intervals(x[:-1], x[1:])
+        axis, integrals, rel, w_tail = self._intervals(x[:-1], x[1:])
         for _ in range(_MAX_REFINE):
             tail = np.abs(chebyshev.chebfit(_CHEB_U, rel.T, _CHEB_POINTS - 1)[-2:]).max(axis=0)
-            bad = tail > _PHI_TOL * np.maximum(1.0, np.abs(rel).max(axis=1))
+            bad = np.maximum(tail, w_tail) > _PHI_TOL * np.maximum(1.0, np.abs(rel).max(axis=1))
             if not bad.any() or len(x) + int(bad.sum()) > MAX_NODES:
                 break
             a, b = x[:-1][bad], x[1:][bad]
@@ -280,9 +298,9 @@ class Bishop(Frame):
             halves = self._intervals(np.concatenate([a, m]), np.concatenate([m, b]))
             split = np.nonzero(bad)[0]  # interval i becomes its halves at i + 0.25 and i + 0.5
             order = np.argsort(np.concatenate([np.nonzero(~bad)[0], split + 0.25, split + 0.5]))
-            axis, integrals, rel = (
+            axis, integrals, rel, w_tail = (
                 np.concatenate([old[~bad], new])[order]
-                for old, new in zip((axis, integrals, rel), halves, strict=True)
+                for old, new in zip((axis, integrals, rel, w_tail), halves, strict=True)
             )
             x = np.sort(np.concatenate([x, m]))
         self._nodes, self._axis = x, axis
