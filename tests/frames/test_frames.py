@@ -275,8 +275,17 @@ def test_invariant_derivatives_by_finite_differences(make):
         np.testing.assert_allclose(getattr(f, "d" + name), fd, atol=1e-6, err_msg=name)
 
 
-@pytest.mark.parametrize("curve", [Helix(1.0, 0.1), inflected_curve(3)], ids=["helix", "cubic"])
+QUINTIC_HELIX = WaypointSpline(Helix(1.0, 0.1).jet(np.linspace(0.0, 8.0, 81), 0)[0], 5)
+
+
+@pytest.mark.parametrize(
+    "curve",
+    [Helix(1.0, 0.1), inflected_curve(3), QUINTIC_HELIX],
+    ids=["helix", "cubic", "quintic-knots"],
+)
 def test_chebyshev_phi_matches_the_quadrature(curve):
+    """φ's series, built from the twist's Chebyshev interpolant integrated exactly, against the
+    12-point Gauss–Legendre quadrature of the twist from the interval's node."""
     frame = Bishop(curve, span=(0.0, 10.0) if curve.s_max == math.inf else None)
     lo, hi = frame.span
     s = np.linspace(lo, hi, 3001)
