@@ -210,6 +210,7 @@ def run_rows(quick: bool) -> list[dict]:
     ref = Scenario.load("default", ["simulation.rtol=1e-12", "simulation.atol=1e-14"]).run()
     cases = [
         ("default, 30 s, 100 Hz record", "default", []),
+        ("default, 30 s, 25 Hz record", "default", ["simulation.output_rate=25.0"]),
         ("default, 30 s, 1 Hz record", "default", ["simulation.output_rate=1.0"]),
         ("quintic waypoint spline, 20 s", "rtr-bspline", WAYPOINT_OVERRIDES),
         ("panda pose, line-arc, 8 s", "panda-linearc-pose", []),

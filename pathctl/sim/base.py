@@ -73,7 +73,13 @@ class RunConfig(Config):
         doc=f"simulated time (at most {MAX_DURATION:g} s)",
         check=Number(0, MAX_DURATION, open_lo=True),
     )
-    output_rate: float = setting(100.0, unit="Hz", doc="recording rate", check=POSITIVE)
+    output_rate: float = setting(
+        100.0,
+        unit="Hz",
+        doc="recording rate; each recorded instant evaluates the cascade once (about one"
+        " right-hand side): at 100 Hz the default 30-s run spends two thirds of its loop recording",
+        check=POSITIVE,
+    )
     margin_stop: float = setting(
         1e-9, doc="stop when the singularity margin falls under this", check=NONNEGATIVE
     )
