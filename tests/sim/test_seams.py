@@ -1,4 +1,4 @@
-"""Steps that meet a path's breakpoints instead of straddling them (``sim.continuous._Seams``): a
+"""Steps that meet a path's breakpoints instead of straddling them (``sim.seams.Seams``): a
 hand-written arm on a polyline with rounded corners, whose curvature jumps at each of the joins."""
 
 from __future__ import annotations
@@ -10,7 +10,7 @@ import pytest
 
 from pathctl.app.scenario import Scenario
 from pathctl.paths import Helix
-from pathctl.sim import continuous
+from pathctl.sim import continuous, seams
 from tests.conftest import ARM4
 
 CORNERS = """
@@ -62,7 +62,7 @@ def test_a_run_meets_every_join_it_passes_and_keeps_its_accuracy(tmp_path, monke
     assert passed == 2  # (forward, s first moves back a little: the arm starts 0.33 m off the path)
     assert run.status == "completed" and run.meta["breakpoints_met"] == passed
     # the reference: tight tolerances, and steps that straddle the joins as they come
-    monkeypatch.setattr(continuous._Seams, "aim", lambda self, solver, duration: None)
+    monkeypatch.setattr(seams.Seams, "aim", lambda self, solver, duration: None)
     tight = Scenario.load(
         scenario, [*overrides, "simulation.rtol=1e-12", "simulation.atol=1e-14"]
     ).run()
