@@ -87,10 +87,14 @@ class Background:
 
     def _run_all(self, argument: str) -> None:
         """In the child: the first job here, each other in a fork of this process (dying with it);
-        a job whose fork failed, or could not be made, is run here after the first."""
+        a job whose fork failed, or could not be made (``prepare`` left threads running, which a
+        fork could leave holding a lock), is run here after the first."""
         me = os.getpid()
         forks: list[tuple[int, Callable[[str], None]]] = []
         for job in self.jobs[1:]:
+            if threading.active_count() > 1:
+                forks.append((0, job))
+                continue
             try:
                 pid = os.fork()
             except OSError:

@@ -102,6 +102,22 @@ def test_more_jobs_run_side_by_side_and_a_failed_one_is_redone(tmp_path):
         assert bg.ran_in_child and (tmp / "flaky.txt").read_text() == f"again from {child}"
         assert int((tmp / "failed-once").read_text()) not in (child, os.getpid())
 
+        import threading
+        out = tmp / "threads.txt"
+
+        def share(text):  # both shares in the child when prepare left a thread running
+            with out.open("a") as f:
+                f.write(f"{os.getpid()} ")
+
+        def busy():
+            threading.Thread(target=time.sleep, args=(30,), daemon=True).start()
+
+        with Background(busy, share, share) as bg:
+            child = bg.pid
+            bg.submit("t")
+            bg.join()
+        assert bg.ran_in_child and out.read_text().split() == [str(child)] * 2
+
         def slow(text):
             (tmp / "slow.pid").write_text(str(os.getpid()))
             time.sleep(60)
