@@ -169,9 +169,8 @@ class FrameTable:
 
     def _sample(self, spans: list[tuple[float, float]]) -> list[FloatArray] | None:
         """The exact frame's columns at each span's nodes and check points, in one evaluation
-        (None where it raises or is not finite: each piece is then evaluated on its own)."""
-        if not spans:
-            return None
+        (None where it raises or is not finite: each piece is then evaluated on its own, and a
+        piece without values is left to the exact frame)."""
         a, b = np.array(spans).T
         s = (0.5 * (a + b))[:, None] + (0.5 * (b - a))[:, None] * _POINTS_ALL[None, :]
         try:
@@ -197,16 +196,14 @@ class FrameTable:
         noise, and the piece is kept if that is within :data:`NOISE_SLACK` of the tolerance.
         ``values``: the exact columns at the piece's points, when :meth:`_sample` has them.
         """
-        half, mid = 0.5 * (b - a), 0.5 * (a + b)
+        mid = 0.5 * (a + b)
         if b - a < 1e-9 * self.cell:  # a sliver between a cell edge and a breakpoint
             self.exact_pieces += 1
             return [(a, None)]
         if values is None:
-            try:
-                values = sample_columns(self.frame._evaluate(mid + half * _POINTS_ALL))
-            except PathctlError:
-                values = None
-        if values is not None and np.all(np.isfinite(values)):
+            sampled = self._sample([(a, b)])
+            values = None if sampled is None else sampled[0]
+        if values is not None:
             coef = _FIT @ values[:POINTS]
             err = np.abs(_CHECK_BASIS @ coef - values[POINTS:]).max(axis=0)
             excess = float((err / (self.tol * _scales(values))).max())

@@ -352,11 +352,13 @@ def plot_run(results, out: Path, part: int = 0, parts: int = 1) -> list[Path]:
         "joints.png": lambda path: plot_joints(results, path),
         "path.png": lambda path: plot_path(results, path),
     }
-    mine = set(_SLOWEST_FIRST[part::parts])  # dealt out in turn, the slowest first
+    dealt = sorted(figures, key=lambda name: _SLOWEST_FIRST.index(name))  # the slowest first
+    mine = set(dealt[part::parts])
     return [draw(out / name) for name, draw in figures.items() if name in mine]
 
 
-#: plot_run's figures by the time they take to draw (a 30-s run), for dealing them out.
+#: plot_run's figures by the time they take to draw (a 30-s run), for dealing them out (a
+#: figure missing here fails at once, in every call, rather than going undrawn in a share).
 _SLOWEST_FIRST = (
     "errors.png",
     "singularity.png",
