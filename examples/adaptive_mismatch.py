@@ -21,8 +21,8 @@ parser.add_argument("--duration", type=float, default=20.0, help="simulated seco
 args = parser.parse_args()
 
 robot = pathctl.Robot.load("rtr", "tip")
-helix = pathctl.Helix(a=1.0, b=0.1)  # m, eq. (57)
-pace = pathctl.ConstantPace(sdot=0.2)  # m/s, eq. (58)
+helix = pathctl.Helix()  # a = 1 m, b = 0.1 m: eq. (57) with the paper's values
+# the pace is the follower's default, eq. (58) with sdot = 0.2 m/s
 q0 = np.array([0.0, -0.8, 1.8])  # rad, m, rad
 
 # one unknown a: the plant's parameters are a x the model's (a_true = 1 as far as the model knows)
@@ -30,12 +30,14 @@ scale = pathctl.UnknownParameters.linear(
     robot, robot.parameters[:, None], np.zeros_like(robot.parameters), [1.0], ["scale"]
 )
 laws = {
-    "computed torque (42)": pathctl.ComputedTorque(robot, Kd=100.0),
-    "adaptive (51)-(52)": pathctl.AdaptiveController(scale, Kd=100.0, Gamma=1e-3),
+    "computed torque (42)": pathctl.ComputedTorque(robot, pathctl.ComputedTorqueConfig(Kd=100.0)),
+    "adaptive (51)-(52)": pathctl.AdaptiveController(
+        scale, pathctl.AdaptiveConfig(Kd=100.0, Gamma=1e-3)
+    ),
 }
 for name, law in laws.items():
     a0 = [1.0] if law.n_params else None  # start from the model's belief
-    follower = pathctl.PathFollower(robot, helix, "bishop-sf-init", pace=pace, dynamic=law, a0=a0)
+    follower = pathctl.PathFollower(robot, helix, dynamic=law, a0=a0)
     plant = pathctl.PinocchioPlant(robot, mass_factor=args.factor, substeps=2)
     plant.reset(q0, np.zeros(robot.nv))
     follower.reset(q0)

@@ -30,12 +30,10 @@ world = Collisions(robot, [table], CollisionConfig(avoid=not args.no_avoid))
 follower = pathctl.PathFollower(
     robot,
     scenario.make_curve(),
-    "bishop-sf-init",
     pace=ConstantPace(0.05),  # m/s
-    q0=scenario["initial"]["q"],
+    config=pathctl.FollowerConfig(window=[0.0, 0.6]),  # m: where the start s is searched
     collisions=world,
-    window=[0.0, 0.6],
-    k_null=1.0,
+    q0=scenario.settings.posture.q,
 )
 
 dt = 1.0 / 500.0  # s

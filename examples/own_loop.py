@@ -17,7 +17,9 @@ import pathctl
 
 parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
 parser.add_argument("--scenario", default="default", help="shipped name or TOML file")
-parser.add_argument("--duration", type=float, default=30.0, help="simulated seconds")
+parser.add_argument(
+    "--duration", type=float, default=pathctl.RunConfig.duration, help="simulated seconds"
+)
 parser.add_argument("--noise", type=float, default=0.0, help="encoder noise std (rad or m)")
 args = parser.parse_args()
 
@@ -28,8 +30,7 @@ limit = robot.effort_limits  # N·m or N, from the URDF
 rng = np.random.default_rng(0)
 
 dt = 1e-3  # s: a 1 kHz loop
-q, v = follower.q0, np.zeros(robot.nv)
-follower.reset(q, v)
+q, v = follower.reset_state  # the scenario's start: the follower is reset there, ready to step
 for k in range(int(args.duration / dt) + 1):
     q_measured = pin.integrate(robot.model, q, rng.normal(0.0, args.noise, robot.nv))  # sensors
     cmd = follower.step(k * dt, q_measured, v)

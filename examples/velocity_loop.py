@@ -18,7 +18,9 @@ import pathctl
 
 parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
 parser.add_argument("--scenario", default="default", help="shipped name or TOML file")
-parser.add_argument("--duration", type=float, default=30.0, help="simulated seconds")
+parser.add_argument(
+    "--duration", type=float, default=pathctl.RunConfig.duration, help="simulated seconds"
+)
 parser.add_argument("--lag", type=float, default=0.01, help="servo time constant (s)")
 args = parser.parse_args()
 
@@ -27,8 +29,7 @@ robot = follower.robot
 dt = 1.0 / 500.0  # s
 decay = math.exp(-dt / args.lag)
 
-q, v = follower.q0, np.zeros(robot.nv)
-follower.reset(q, v)
+q, v = follower.reset_state  # the scenario's start: the follower is reset there, ready to step
 for k in range(int(args.duration / dt) + 1):
     cmd = follower.step(k * dt, q, v)  # read the joints, get the speed command
     v_next = cmd.qdot_ref + (v - cmd.qdot_ref) * decay  # the arm's servos track it

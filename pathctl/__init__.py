@@ -19,10 +19,16 @@ __version__ = "0.1.0"
 #: Where each public name lives.
 _EXPORTS = {
     "pathctl.app.scenario": ("Scenario",),
+    "pathctl.config": ("Tagged",),
     "pathctl.control": (
+        "DYNAMICS",
+        "PACES",
+        "AdaptiveConfig",
         "AdaptiveController",
+        "CascadeConfig",
         "Command",
         "ComputedTorque",
+        "ComputedTorqueConfig",
         "ConstantPace",
         "DynamicController",
         "FollowerConfig",
@@ -57,9 +63,14 @@ _EXPORTS = {
         "make_path",
     ),
     "pathctl.robot": ("Robot", "RobotConfig", "UnknownParameters", "load_robot"),
+    "pathctl.robot.collision": ("CollisionConfig", "Collisions"),
+    "pathctl.robot.limits": ("LimitsConfig",),
+    "pathctl.robot.obstacles": ("Obstacle",),
     "pathctl.sim": (
         "PLANTS",
+        "IntegratorConfig",
         "NonIdeal",
+        "RunConfig",
         "PinocchioPlant",
         "Plant",
         "Results",
@@ -91,10 +102,16 @@ def __dir__() -> list[str]:
 
 if TYPE_CHECKING:  # for type checkers and IDEs: the same names, imported eagerly
     from pathctl.app.scenario import Scenario
+    from pathctl.config import Tagged
     from pathctl.control import (
+        DYNAMICS,
+        PACES,
+        AdaptiveConfig,
         AdaptiveController,
+        CascadeConfig,
         Command,
         ComputedTorque,
+        ComputedTorqueConfig,
         ConstantPace,
         DynamicController,
         FollowerConfig,
@@ -129,12 +146,17 @@ if TYPE_CHECKING:  # for type checkers and IDEs: the same names, imported eagerl
         make_path,
     )
     from pathctl.robot import Robot, RobotConfig, UnknownParameters, load_robot
+    from pathctl.robot.collision import CollisionConfig, Collisions
+    from pathctl.robot.limits import LimitsConfig
+    from pathctl.robot.obstacles import Obstacle
     from pathctl.sim import (
         PLANTS,
+        IntegratorConfig,
         NonIdeal,
         PinocchioPlant,
         Plant,
         Results,
+        RunConfig,
         simulate,
         simulate_sampled,
     )

@@ -80,8 +80,9 @@ __all__ = [
     "NoSettings",
     "Registry",
     "Setting",
+    "Tagged",
+    "given",
     "setting",
-    "split_settings",
 ]
 
 
@@ -215,21 +216,16 @@ class NoSettings(Config):
     """The config of a kind that has no settings of its own."""
 
 
-def split_settings(
-    values: Mapping[str, Any], *configs: type[Config], where: str = ""
-) -> list[dict[str, Any]]:
-    """``values`` split among ``configs`` by setting name (one dict per config); a name that none of
-    them declares is refused with every valid name."""
-    parts: list[dict[str, Any]] = [{} for _ in configs]
-    for key, value in values.items():
-        for part, config in zip(parts, configs, strict=True):
-            if key in config.names():
-                part[key] = value
-                break
-        else:
-            valid = [n for config in configs for n in config.names()]
-            raise UnknownNameError(f"key of {where}" if where else "setting", key, valid)
-    return parts
+def given(value: Any, kind: type[C], name: str) -> C:
+    """``value`` when it is a ``kind`` config, its defaults when None; otherwise a one-line
+    refusal naming ``name`` and the type it takes."""
+    if value is None:
+        return kind()
+    if not isinstance(value, kind):
+        raise InvalidParameterError(
+            f"{name} must be a {kind.__name__} or None, got {type(value).__name__}"
+        )
+    return value
 
 
 # -- registries ------------------------------------------------------------------------------------
@@ -250,6 +246,20 @@ class Kind(Generic[T]):
     def key_names(self) -> list[str]:
         """The names of the kind's own settings."""
         return self.config.names()
+
+
+@dataclass(frozen=True)
+class Tagged:
+    """A kind of a registry chosen by name, with its config: what a scenario's ``[frame] variant =
+    "bishop-arbitrary"`` and that section's other keys make, and what :meth:`Registry.choose`
+    gives in Python. :meth:`Registry.build` takes it whole."""
+
+    kind: str
+    config: Config
+
+    def as_dict(self) -> dict[str, Any]:
+        """The kind's settings by name (plain values)."""
+        return self.config.as_dict()
 
 
 class Registry(Generic[T]):
@@ -300,9 +310,40 @@ class Registry(Generic[T]):
         """The config of the kind ``name`` from ``values``."""
         return self[name].config.from_mapping(values or {}, where)
 
-    def build(self, name: str, *args: Any, config: Config | None = None, **values: Any) -> T:
-        """Build the kind ``name`` from ``config`` or from settings given by keyword, passing
-        ``args`` (what the extension point's builders take after the config)."""
+    def choose(self, name: str | Tagged | Config, **values: Any) -> Tagged:
+        """The kind ``name`` with its config made from ``values`` (checked: a setting the kind does
+        not declare is refused with the valid ones). ``name`` may also be a :class:`Tagged`
+        (returned as it is) or a config instance whose class one kind alone uses."""
+        if isinstance(name, Tagged):
+            if values:
+                raise InvalidParameterError("give either a chosen kind or settings, not both")
+            self[name.kind]  # noqa: B018 - a kind of this registry, or the error naming them
+            return name
+        if isinstance(name, Config):
+            if values:
+                raise InvalidParameterError("give either a config or settings by keyword, not both")
+            kinds = [k.name for k in self if type(name) is k.config]
+            if len(kinds) != 1:
+                raise InvalidParameterError(
+                    f"a {type(name).__name__} does not name one {self.what}"
+                    + (f" (it configures {', '.join(kinds)})" if kinds else "")
+                    + f": give the name, one of {', '.join(self.names())}"
+                )
+            return Tagged(kinds[0], name)
+        kind = self[name]
+        return Tagged(kind.name, kind.config.from_mapping(values))
+
+    def build(
+        self, name: str | Tagged, *args: Any, config: Config | None = None, **values: Any
+    ) -> T:
+        """Build the kind ``name`` (or the :class:`Tagged` choice, config included) from ``config``
+        or from settings given by keyword, passing ``args`` (what the extension point's builders
+        take after the config)."""
+        if isinstance(name, Tagged):
+            if config is not None or values:
+                raise InvalidParameterError("a chosen kind carries its config: give nothing else")
+            config = name.config
+            name = name.kind
         kind = self[name]
         if config is None:
             config = kind.config.from_mapping(values)

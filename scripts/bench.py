@@ -283,9 +283,9 @@ def other_rows(quick: bool) -> list[dict]:
     )
     built = Scenario.load("default").build()
     wall, samp = best_of(
-        lambda: simulate_sampled(built.follower, NonIdeal(rate=1000.0), duration=30.0), 1
+        lambda: simulate_sampled(built.follower, NonIdeal(rate=1000.0), run=built.run), 1
     )
-    cont = simulate(built.follower, duration=30.0)
+    cont = simulate(built.follower, built.run)
     gap = float(np.abs(samp["e_xi"] - cont["e_xi"]).max())
     rows.append(
         {

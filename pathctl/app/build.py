@@ -17,25 +17,17 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from pathctl.app.schema import StartPosture, Switches, of
+from pathctl.app.schema import ScenarioConfig
 from pathctl.app.shared import key_of, shared
-from pathctl.control import (
-    DYNAMICS,
-    PACES,
-    FollowerConfig,
-    KinematicConfig,
-    PathFollower,
-    frame_span,
-)
+from pathctl.config import Tagged
+from pathctl.control import PathFollower
 from pathctl.control.kinematic_config import HOLD_INITIAL
-from pathctl.control.linalg import _rotation
-from pathctl.control.start import check_start_limits, search_window, start_arc_length
+from pathctl.control.linalg import rotation_of
 from pathctl.exceptions import InvalidParameterError
-from pathctl.frames import FRAMES, Frame
-from pathctl.paths import PATHS, Curve, FloatArray, Placement
-from pathctl.robot import Robot, RobotConfig, load_robot
-from pathctl.robot.collision import CollisionConfig, Collisions
-from pathctl.robot.limits import LimitsConfig
+from pathctl.frames import Frame, make_frame
+from pathctl.paths import PATHS, Curve, FloatArray
+from pathctl.robot import Robot, load_robot
+from pathctl.robot.collision import Collisions
 from pathctl.sim import PLANTS, IntegratorConfig, NonIdeal, Results, RunConfig, simulate
 
 if TYPE_CHECKING:
@@ -65,14 +57,13 @@ class Built:
 
 def make_robot(scenario: Scenario) -> Robot:
     """The ``[robot]`` section's arm."""
-    return load_robot(of(scenario["robot"], RobotConfig))
+    return load_robot(scenario.settings.robot)
 
 
 def make_curve(scenario: Scenario) -> Curve:
     """The ``[path]`` section's curve, placed by its offset."""
-    c = scenario["path"]
-    kind = PATHS[c["type"]]
-    return of(c, Placement).place(kind.build(of(c, kind.config)))
+    settings = scenario.settings
+    return settings.placement.place(PATHS.build(settings.path))
 
 
 def cache_folder() -> Path:
@@ -84,15 +75,10 @@ def cache_folder() -> Path:
 
 def make_collisions(scenario: Scenario, robot: Robot) -> Collisions | None:
     """The ``[collisions]`` checks with the scenario's ``[[obstacles]]``, or None when off."""
-    config = of(scenario["collisions"], CollisionConfig)
-    if not config.enabled:
+    settings = scenario.settings
+    if not settings.collisions.enabled:
         return None
-    return Collisions(robot, scenario.config["obstacles"], config, cache=cache_folder())
-
-
-def _kind(registry: Any, section: dict[str, Any]) -> Any:
-    kind = registry[section[registry.selector]]
-    return kind, of(section, kind.config)
+    return Collisions(robot, settings.obstacles, settings.collisions, cache=cache_folder())
 
 
 def _with_axis(z: FloatArray) -> FloatArray:
@@ -129,84 +115,78 @@ def place_on_path(
     return robot.normalize(found.q[0])
 
 
-def build(scenario: Scenario) -> Built:
-    """Objects for the run, after every check that can be made before integrating; the follower is
-    reset at the scenario's start."""
-    arm, path = key_of(scenario["robot"]), key_of(scenario["path"])
-    robot = shared("robot", arm, lambda: make_robot(scenario))
-    curve = shared("curve", path, lambda: make_curve(scenario))
-    ini, sim = scenario["initial"], scenario["simulation"]
-    posture: StartPosture = of(ini, StartPosture)
-    follow: FollowerConfig = of({**ini, **sim, **scenario["nonideal"]}, FollowerConfig)
-    if not scenario["nonideal"]["enabled"]:  # the guard acts in stepped loops only
-        follow = follow.replace(guard_margin=0.0, guard_stop=0.0)
-    run_cfg, integrator = of(sim, RunConfig), of(sim, IntegratorConfig)
+def start_posture(
+    settings: ScenarioConfig, robot: Robot, curve: Curve
+) -> tuple[FloatArray, FloatArray]:
+    """(q0, q̇0) of the ``[initial]`` section: its q (default: the neutral configuration), or with
+    ``place = true`` the configuration that puts the guidance point on r(start) (and a tool held
+    in the world, or along an axis, at that rotation) by inverse kinematics from there."""
+    posture, follow = settings.posture, settings.cascade.follower
     q0 = robot.normalize(posture.q if posture.q is not None else robot.neutral())
     qdot0 = robot.check_v(posture.v if posture.v is not None else np.zeros(robot.nv), "v")
     if posture.place:  # start on the path: inverse kinematics from q0 to r(s0), s0 a number
         if isinstance(follow.start, str):
             raise InvalidParameterError("[initial] place = true needs a numeric [initial] start")
-        kin = of(scenario["control"], KinematicConfig)
+        kin = settings.cascade.kinematic
         held = None  # a tool held in the world at a given rotation: placed with it
         if kin.tool_frame == "world" and kin.tool_rotation not in (None, HOLD_INITIAL):
-            held = _rotation(kin.tool_rotation)
+            held = rotation_of(kin.tool_rotation)
         elif kin.tool_axis is not None:  # an axis task: a rotation with that z axis
             held = _with_axis(np.asarray(kin.tool_axis, dtype=float))
         q0 = place_on_path(robot, curve, float(follow.start), q0, held)
-    check_start_limits(robot, q0)
-    window = search_window(curve, follow.window)
-    s0 = start_arc_length(curve, robot.position(q0), follow.start, window)
-    kind, pace_cfg = _kind(PACES, scenario["pace"])
-    pace, pace_report = kind.build(pace_cfg, robot, curve, s0, q0)
-    kind, frame_cfg = _kind(FRAMES, scenario["frame"])
-    from pathctl.frames.variants import make_frame
+    return q0, qdot0
 
-    span = frame_span(curve, s0, pace, run_cfg.duration)
-    frame = shared(
-        "frame",
-        key_of(path, scenario["frame"], s0, span),
-        lambda: make_frame(kind.name, curve, s0=s0, span=span, **frame_cfg.as_dict()),
-    )
-    kind, law_cfg = _kind(DYNAMICS, scenario["control"])
-    dynamic, a0 = kind.build(law_cfg, robot, q0)
+
+def build(scenario: Scenario) -> Built:
+    """Objects for the run, after every check that can be made before integrating; the follower is
+    reset at the scenario's start (once: the run starts from that reset)."""
+    settings = scenario.settings
+    arm, path = key_of(scenario["robot"]), key_of(scenario["path"])
+    robot = shared("robot", arm, lambda: make_robot(scenario))
+    curve = shared("curve", path, lambda: make_curve(scenario))
+    q0, qdot0 = start_posture(settings, robot, curve)
     touch = key_of(arm, scenario.config["obstacles"], scenario["collisions"])
     collisions = shared("collisions", touch, lambda: make_collisions(scenario, robot))
-    follower = PathFollower(
-        robot,
-        curve,
-        frame,
-        pace=pace,
-        dynamic=dynamic,
-        q0=q0,
-        a0=a0,
-        limits=of(scenario["limits"], LimitsConfig),
-        collisions=collisions,
-        **{**follow.replace(start=s0).as_dict(), "window": list(window)},
-        **of(scenario["control"], KinematicConfig).as_dict(),
+
+    def frames(variant: Tagged, s0: float, span: tuple[float, float]) -> Frame:
+        key = key_of(path, scenario["frame"], s0, span)
+        return shared("frame", key, lambda: make_frame(variant, curve, s0=s0, span=span))
+
+    follower = PathFollower.from_config(
+        robot, curve, settings.cascade, q0=q0, v0=qdot0, collisions=collisions, frames=frames
     )
-    follower.reset(q0, qdot0)  # refuses a start at a kinematic or orthogonal singularity
-    follower.check_run(run_cfg.duration)  # refuses a pace that leaves an open path
-    plant_section = scenario["plant"]
-    if plant_section["engine"] != PLANTS.default or scenario["nonideal"]["enabled"]:
-        _, plant_cfg = _kind(PLANTS, plant_section)
-        check = getattr(plant_cfg, "check_period", None)
+    q0, s0 = follower.reset_state[0], follower.s0
+    if settings.sampled:  # a plant stepped at the control rate: its own bound on the period
+        check = getattr(settings.plant.config, "check_period", None)
         if check is not None:
             try:
-                check(1.0 / float(scenario["nonideal"]["rate"]))
+                check(1.0 / settings.nonideal.rate)
             except InvalidParameterError as exc:
                 raise InvalidParameterError(f"[plant] {exc}") from None
-    if of(sim, Switches).check_reach:  # a verdict that passed holds for the same run again
+    duration = settings.run.duration
+    if settings.check_reach:  # a verdict that passed holds for the same run again
         verdict = (arm, path, touch, q0.tolist(), s0, scenario["pace"], scenario["frame"])
         shared(
             "reach",
-            key_of(*verdict, scenario["control"], run_cfg.duration),
+            key_of(*verdict, scenario["control"], duration),
             lambda: check_reach(
-                robot, curve, q0, pace, run_cfg.duration, follower.kinematic, collisions
+                robot, curve, q0, follower.pace, duration, follower.kinematic, collisions
             ),
         )
     if collisions is not None:  # the run's queries start afresh, reach check or none before
         collisions.reset()
-    return Built(robot, curve, frame, follower, qdot0, s0, a0, run_cfg, integrator, pace_report)
+    return Built(
+        robot,
+        curve,
+        follower.frame,
+        follower,
+        qdot0,
+        s0,
+        follower.a0,
+        settings.run,
+        settings.integrator,
+        follower.pace_report,
+    )
 
 
 def check_reach(
@@ -270,8 +250,7 @@ def check_reach(
 
 def nonideal(scenario: Scenario) -> NonIdeal | None:
     """The [nonideal] section's effects, or None when disabled."""
-    c = scenario["nonideal"]
-    return of(c, NonIdeal) if c["enabled"] else None
+    return scenario.settings.effects
 
 
 def make_plant(
@@ -280,39 +259,34 @@ def make_plant(
     """The [plant] section's plant for ``robot``, checked against the [nonideal] rate. A plant
     that simulates contact (MuJoCo's) gets the scenario's obstacles and the arm's collision
     geometry (``collisions``, else built here when there are obstacles), checks on or off."""
-    kind, config = _kind(PLANTS, scenario["plant"])
-    period = 1.0 / float(scenario["nonideal"]["rate"])
-    if not getattr(kind.config, "contact", False):  # the plant knows no contact
-        return kind.build(config, robot, mass_factor, period)
-    if collisions is None and scenario.config["obstacles"]:
-        collisions = Collisions(
-            robot,
-            scenario.config["obstacles"],
-            of(scenario["collisions"], CollisionConfig),
-            cache_folder(),
-        )
-    return kind.build(config, robot, mass_factor, period, collisions)
+    settings = scenario.settings
+    chosen = settings.plant
+    period = 1.0 / settings.nonideal.rate
+    if not getattr(chosen.config, "contact", False):  # the plant knows no contact
+        return PLANTS.build(chosen, robot, mass_factor, period)
+    if collisions is None and settings.obstacles:
+        collisions = Collisions(robot, settings.obstacles, settings.collisions, cache_folder())
+    return PLANTS.build(chosen, robot, mass_factor, period, collisions)
 
 
 def run(scenario: Scenario, progress: bool = False) -> Results:
     """Build and simulate; the results' metadata holds the resolved scenario. A sampled run
     ([nonideal] enabled, or a plant other than the controller's own model) steps the follower at
-    the [nonideal] rate; the continuous one integrates it."""
+    the [nonideal] rate; the continuous one integrates it. The run starts from the follower's
+    reset in :func:`build`."""
     built = build(scenario)
+    settings = scenario.settings
     meta = {
         "scenario": scenario.config,
         "scenario_name": scenario.name,
-        "frame_variant": scenario["frame"]["variant"],
+        "frame_variant": settings.cascade.frame.kind,
         "pace": built.pace_report,
         "path_continuity": built.curve.continuity_summary(),
     }
-    effects = nonideal(scenario)
-    start: dict[str, Any] = {"qdot0": built.qdot0, "s0": built.s0, "a0": built.a0, "meta": meta}
-    sampled = scenario["plant"]["engine"] != PLANTS.default or effects is not None
-    if not sampled:
-        return simulate(built.follower, progress=progress, **start, **built.settings)
+    if not settings.sampled:
+        return simulate(built.follower, built.run, built.integrator, progress=progress, meta=meta)
     from pathctl.sim import simulate_sampled
 
-    effects = effects or NonIdeal(rate=float(scenario["nonideal"]["rate"]))
+    effects = settings.effects or NonIdeal(rate=settings.nonideal.rate)
     plant = make_plant(scenario, built.robot, effects.mass_factor, built.follower.collisions)
-    return simulate_sampled(built.follower, effects, plant=plant, **start, **built.run.as_dict())
+    return simulate_sampled(built.follower, effects, plant, built.run, meta=meta)

@@ -298,7 +298,7 @@ def build_parser() -> argparse.ArgumentParser:
         " helix), and write study.csv (resumable), study.md, study.json and study.png.",
     )
     _out(std, "pathctl-out/study")
-    _duration(std, 30.0, "seconds per run (default 30)")
+    _duration(std, None, "seconds per run (default: the scenario's, 30)")
     _seeds(std, 2, "setting")
     _pool(std)
     _progress(std)

@@ -12,7 +12,7 @@ from typing import Any
 
 import numpy as np
 
-from pathctl.app.scenario import Scenario
+from pathctl.app.scenario import Scenario, shortened
 from pathctl.exceptions import PathctlError
 from pathctl.files import write_text_atomic
 from pathctl.sim.results import Results
@@ -54,11 +54,9 @@ def compare(duration: float | None = None) -> list[dict[str, Any]]:
     rows = []
     for path, variant, scenario in CASES:
         overrides = [f'frame.variant="{variant}"']
-        if duration is not None:
-            overrides.append(f"simulation.duration={duration}")
         row: dict[str, Any] = {"path": path, "frame": variant, "scenario": scenario}
         try:
-            res = Scenario.load(scenario, overrides).run()
+            res = Scenario.load(scenario, overrides, shortened(duration)).run()
         except PathctlError as exc:
             row["refused"] = str(exc)
         else:
@@ -117,11 +115,9 @@ def formulation_table(duration: float | None = None) -> list[dict[str, Any]]:
             over = [f'control.formulation="{form}"', "limits.enabled=false", *start]
             if form == "non-orthogonal" and not any(o.startswith("initial.start=") for o in start):
                 over.append('initial.start="nearest"')
-            if duration is not None:
-                over.append(f"simulation.duration={duration}")
             row: dict[str, Any] = {"start": label, "formulation": form}
             try:
-                res = Scenario.load("default", over).run()
+                res = Scenario.load("default", over, shortened(duration)).run()
             except PathctlError as exc:
                 row["refused"] = str(exc)
             else:
@@ -181,9 +177,7 @@ def degree_table(duration: float | None = None) -> list[dict[str, Any]]:
     rows = []
     for degree in (2, 3, 4, 5):
         over = [f"path.degree={degree}"]
-        if duration is not None:
-            over.append(f"simulation.duration={duration}")
-        res = Scenario.load("rtr-bspline", over).run()
+        res = Scenario.load("rtr-bspline", over, shortened(duration)).run()
         t, u = res["t"], res["u"]
         m = t > min(5.0, t[-1] / 2)
         rate = np.abs(np.diff(u, axis=0) / np.diff(t)[:, None])[m[1:]].max(axis=0)
@@ -240,9 +234,7 @@ def pace_table(duration: float | None = None) -> list[dict[str, Any]]:
     """Constant pace, trapezoid and toppra pace: maneuver time, peak |u| / limit, final error."""
     rows = []
     for label, scenario, over, length in PACE_CASES:
-        if duration is not None:
-            over = [*over, f"simulation.duration={duration}"]
-        sc = Scenario.load(scenario, over)
+        sc = Scenario.load(scenario, over, shortened(duration))
         res = sc.run()
         limits = sc.make_robot().effort_limits
         pace = res.meta["pace"]
@@ -291,12 +283,10 @@ def plant_table(duration: float | None = None, names: list[str] | None = None) -
     for name in names or scenario_names():
         for engine in ENGINES:
             over = [f'plant.engine="{engine}"']
-            if duration is not None:
-                over.append(f"simulation.duration={duration}")
             row: dict[str, Any] = {"scenario": name, "engine": engine}
             wall = time.perf_counter()
             try:
-                res = Scenario.load(name, over).run()
+                res = Scenario.load(name, over, shortened(duration)).run()
             except PathctlError as exc:
                 row["refused"] = str(exc)
                 rows.append(row)

@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 
 from pathctl.app.report import write_report
-from pathctl.app.scenario import Scenario
+from pathctl.app.scenario import Scenario, shortened
 from pathctl.app.table1 import table1_checks
 from pathctl.exceptions import UnknownNameError
 from pathctl.files import write_text_atomic
@@ -51,7 +51,6 @@ def run_all(
 ) -> dict[str, Results]:
     """Simulate the scenarios of :func:`scenario_list` (all, or ``keys``), optionally shortened to
     ``duration`` seconds."""
-    overrides = [f"simulation.duration={duration}"] if duration is not None else []
     items = [(k, v) for k, v in scenario_list().items() if keys is None or k in keys]
     bar = None
     if progress:
@@ -62,7 +61,7 @@ def run_all(
     for key, name in bar if bar is not None else items:
         if bar is not None:
             bar.set_postfix_str(name)
-        out[key] = Scenario.load(name, overrides).run()
+        out[key] = Scenario.load(name, values=shortened(duration)).run()
     return out
 
 

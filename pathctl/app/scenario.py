@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import copy
 import sys
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
@@ -21,7 +22,7 @@ else:  # pragma: no cover
     import tomli as tomllib
 
 from pathctl.app import notebook  # noqa: F401 - registers the Results views in Jupyter
-from pathctl.app.schema import SECTIONS, complete, renamed
+from pathctl.app.schema import SECTIONS, ScenarioConfig, complete, renamed
 from pathctl.exceptions import InvalidParameterError, PathctlError, UnknownNameError
 
 SCENARIO_DIR = Path(__file__).resolve().parent / "scenarios"
@@ -143,12 +144,31 @@ class Scenario:
     def __init__(self, config: dict[str, Any], name: str = "scenario") -> None:
         self.config = complete(config)
         self.name = str(self.config.get("name", name))
+        #: the scenario as typed configs, built once (:class:`~pathctl.app.schema.ScenarioConfig`)
+        self.settings = ScenarioConfig.from_sections(self.config, self.name)
+
+    def replace(self, **sections: Mapping[str, Any]) -> Scenario:
+        """A copy with the keys of ``sections`` changed, values as Python values (numbers as
+        numbers): ``scenario.replace(simulation={"duration": 5.0})``; a section that chooses
+        another kind drops the keys the new kind does not declare, as an ``extends`` does."""
+        over: dict[str, Any] = {}
+        for section, values in sections.items():
+            if section not in SECTIONS:
+                raise UnknownNameError("scenario section", section, list(SECTIONS))
+            over[section] = dict(values)
+        config = _merge(self.config, resolve_files(renamed(over), Path.cwd()))
+        return Scenario(config, self.name)
 
     @classmethod
     def load(
-        cls, ref: str | Path = DEFAULT_SCENARIO, overrides: list[str] | None = None
+        cls,
+        ref: str | Path = DEFAULT_SCENARIO,
+        overrides: list[str] | None = None,
+        values: Mapping[str, Mapping[str, Any]] | None = None,
     ) -> Scenario:
-        """A shipped scenario by name, or a TOML file, with ``section.key=value`` overrides."""
+        """A shipped scenario by name, or a TOML file, with ``section.key=value`` overrides (the
+        command line's text), then ``values`` by section as Python values (numbers as numbers:
+        ``values={"simulation": {"duration": 5.0}}``)."""
         cfg = _read(ref)
         over: dict[str, Any] = {}
         for item in overrides or []:
@@ -164,6 +184,10 @@ class Scenario:
             over.setdefault(parts[0], {})[parts[1]] = _parse_value(text.strip())
         # a command line's file values are relative to the working directory, as its other
         # paths are; stored absolute, like a scenario's own (relative to its folder)
+        for section, given in (values or {}).items():
+            if section not in SECTIONS:
+                raise UnknownNameError("scenario section", section, list(SECTIONS))
+            over.setdefault(section, {}).update(given)
         over = resolve_files(renamed(over), Path.cwd())
         return cls(_merge(cfg, over), Path(str(ref)).stem)
 
@@ -205,3 +229,8 @@ class Scenario:
         from pathctl.app.build import run
 
         return run(self, progress)
+
+
+def shortened(duration: float | None) -> dict[str, dict[str, Any]]:
+    """The ``values`` of :meth:`Scenario.load` that set a run's duration (s), or none for None."""
+    return {} if duration is None else {"simulation": {"duration": float(duration)}}

@@ -15,8 +15,9 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
-from pathctl.config import REQUIRED, Config, Flag, Registry, Setting, Text, Vector, setting
+from pathctl.config import REQUIRED, Config, Flag, Registry, Setting, Tagged, Text, Vector, setting
 from pathctl.control import DYNAMICS, PACES, FollowerConfig, KinematicConfig
+from pathctl.control.assembly import CascadeConfig
 from pathctl.exceptions import InvalidParameterError, UnknownNameError
 from pathctl.files import file_name
 from pathctl.frames import FRAMES
@@ -24,7 +25,7 @@ from pathctl.paths import PATHS, Placement
 from pathctl.robot import RobotConfig
 from pathctl.robot.collision import CollisionConfig
 from pathctl.robot.limits import LimitsConfig
-from pathctl.robot.obstacles import obstacles_from
+from pathctl.robot.obstacles import Obstacle, obstacles_from
 from pathctl.sim import PLANTS, IntegratorConfig, NonIdeal, RunConfig
 
 
@@ -233,3 +234,78 @@ def of(values: Mapping[str, Any], config: type[Config]) -> Any:
     """The ``config`` made from the keys of a completed section that are its settings."""
     names = config.names()
     return config(**{k: v for k, v in values.items() if k in names and v is not REQUIRED})
+
+
+def _tagged(registry: Registry, section: Mapping[str, Any]) -> Tagged:
+    """The kind a completed section's selector chooses, with its config."""
+    kind = registry[section[registry.selector]]
+    return Tagged(kind.name, of(section, kind.config))
+
+
+@dataclass(frozen=True)
+class ScenarioConfig:
+    """A whole scenario as the configs of its parts, built once from its completed sections
+    (:func:`complete`): what :func:`pathctl.app.build.build` reads, attribute by attribute.
+
+    ``cascade`` is the follower's whole config (:class:`~pathctl.control.assembly.CascadeConfig`:
+    ``[frame]``, ``[control]``, ``[pace]``, ``[limits]`` and the follower's start rule and
+    guard); its frame covers the run's duration. ``effects`` is the ``[nonideal]`` section's
+    :class:`~pathctl.sim.NonIdeal` when enabled, else None (``nonideal`` always: its ``rate`` is
+    the control period a plant is checked against).
+    """
+
+    name: str
+    robot: RobotConfig
+    path: Tagged
+    placement: Placement
+    cascade: CascadeConfig
+    posture: StartPosture
+    nonideal: NonIdeal
+    effects: NonIdeal | None
+    collisions: CollisionConfig
+    obstacles: tuple[Obstacle, ...]
+    plant: Tagged
+    run: RunConfig
+    integrator: IntegratorConfig
+    check_reach: bool
+
+    @property
+    def sampled(self) -> bool:
+        """Whether the run is stepped (effects on, or a plant other than the model's own)."""
+        return self.effects is not None or self.plant.kind != PLANTS.default
+
+    @classmethod
+    def from_sections(cls, config: Mapping[str, Any], name: str) -> ScenarioConfig:
+        """The typed config of a completed scenario (:func:`complete`)."""
+        ini, sim, noisy = config["initial"], config["simulation"], config["nonideal"]
+        run = of(sim, RunConfig)
+        enabled = bool(noisy["enabled"])
+        follower = of({**ini, **sim, **noisy}, FollowerConfig).replace(horizon=run.duration)
+        if not enabled:  # the guard acts in stepped loops only
+            follower = follower.replace(guard_margin=0.0, guard_stop=0.0)
+        limits = of(config["limits"], LimitsConfig)
+        cascade = CascadeConfig(
+            frame=_tagged(FRAMES, config["frame"]),
+            kinematic=of(config["control"], KinematicConfig),
+            dynamic=_tagged(DYNAMICS, config["control"]),
+            pace=_tagged(PACES, config["pace"]),
+            follower=follower,
+            limits=limits,
+        )
+        effects = of(noisy, NonIdeal)
+        return cls(
+            name=name,
+            robot=of(config["robot"], RobotConfig),
+            path=_tagged(PATHS, config["path"]),
+            placement=of(config["path"], Placement),
+            cascade=cascade,
+            posture=of(ini, StartPosture),
+            nonideal=effects,
+            effects=effects if enabled else None,
+            collisions=of(config["collisions"], CollisionConfig),
+            obstacles=tuple(obstacles_from(config.get("obstacles", []))),
+            plant=_tagged(PLANTS, config["plant"]),
+            run=run,
+            integrator=of(sim, IntegratorConfig),
+            check_reach=bool(of(sim, Switches).check_reach),
+        )

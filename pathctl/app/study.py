@@ -45,7 +45,7 @@ FACTORS = {
 def study(
     out: str | Path,
     *,
-    duration: float = 30.0,
+    duration: float | None = None,
     seeds: int = 2,
     workers: int | None = None,
     scheduler: str | None = None,
@@ -57,7 +57,9 @@ def study(
     summary: dict[str, Any] = {}
     for factor, (key, values) in FACTORS.items():
         for label, over in CONTROLLERS.items():
-            fixed = ["nonideal.enabled=true", f"simulation.duration={duration}", *over]
+            # a sweep's runs are keyed by their overrides as the command line writes them
+            length = [] if duration is None else [f"simulation.duration={float(duration)!r}"]
+            fixed = ["nonideal.enabled=true", *length, *over]
             table = sweep(
                 "default",
                 {key: values},

@@ -9,11 +9,13 @@
 - :mod:`~pathctl.control.dynamic`: the :class:`DynamicController` base, the computed-torque law
   (42) and the adaptive law (51)-(52);
 - :mod:`~pathctl.control.follower`: :class:`PathFollower` (reset, step, rates) and its
-  :class:`Command`.
+  :class:`Command`; :mod:`~pathctl.control.assembly` a whole follower from one
+  :class:`CascadeConfig` (``PathFollower.from_config``).
 
 This layer knows no plant: simulators, other engines and real arms drive a follower from outside.
 """
 
+from pathctl.control.assembly import CascadeConfig
 from pathctl.control.command import Command
 from pathctl.control.dynamic import (
     DYNAMICS,
@@ -42,6 +44,7 @@ __all__ = [
     "DYNAMICS",
     "PACES",
     "AdaptiveConfig",
+    "CascadeConfig",
     "ComputedTorqueConfig",
     "ConstantConfig",
     "FollowerConfig",

@@ -21,12 +21,15 @@ class Command(NamedTuple):
     rate ``qddot_ref`` for a velocity-controlled one; ``s`` and ``sdot`` the virtual object's arc
     length (m) and rate (m/s); ``e_xi`` = ξ - ξ_d (m); ``margin`` the distance to the orthogonal
     singularity (1 - δ off-path, |δ| on-path, NaN for the non-orthogonal formulation); ``a_hat``
-    and ``a_hat_dot`` the estimates and their rate (adaptive law; empty otherwise); ``guard`` the
-    pace's scale φ; ``e_o`` the orientation error (rad, pose tasks; None otherwise);
-    ``kinematic`` everything the kinematic level computed (p, ṗ, d, the frame at s, μ, λ...);
-    ``scale`` the time scale α in [0, 1] the arm's limits allowed (1: the nominal pace) and
-    ``binding`` the limit that set it ("velocity joint2", "effort joint1", "saturated" or "");
-    ``scale_dot`` the rate of α where α is an integrator's state (:meth:`PathFollower.rates`).
+    and ``a_hat_dot`` the estimates and their rate (adaptive law; empty otherwise); ``guard`` φ in
+    [0, 1], the singularity guard's factor on the pace (1: no slowing; the module docstring of
+    :mod:`pathctl.control.follower`); ``e_o`` the orientation error (rad, pose tasks; None
+    otherwise); ``kinematic`` everything the kinematic level computed (p, ṗ, d, the frame at s,
+    μ, λ...); ``scale`` α in [0, 1], the time scale the arm's limits allowed (1: the nominal
+    pace; :mod:`pathctl.control.limiting`) and ``binding`` the limit that set it ("velocity
+    joint2", "effort joint1", "saturated" or ""); ``scale_dot`` α̇ where α is an integrator's
+    state (:meth:`PathFollower.rates`). The pace's own clock runs at τ̇ = φ α
+    (:attr:`tau_dot`). Built by keyword.
     """
 
     t: float

@@ -14,9 +14,10 @@ config to choose it by name (``[control] dynamic`` in a scenario, ``dynamic=`` o
 
 from __future__ import annotations
 
+import warnings
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, TypeVar
 
 import numpy as np
 import pinocchio as pin
@@ -99,6 +100,26 @@ class AdaptiveConfig(ComputedTorqueConfig):
         return UnknownParameters.select(robot, list(self.unknown))
 
 
+C = TypeVar("C", bound=ComputedTorqueConfig)
+
+
+def _config_of(kind: type[C], config: Any, deprecated: dict[str, Any]) -> C:
+    """A law's config: ``config`` itself, or (deprecated in 0.9) made from the settings once given
+    by keyword (``Kd=...``) or a gain given in its place."""
+    if config is not None and not isinstance(config, kind):
+        deprecated = {"Kd": config, **deprecated}
+        config = None
+    if not deprecated:
+        return kind() if config is None else config
+    warnings.warn(
+        f"a dynamic law's settings by keyword are deprecated: give {kind.__name__}(...) as its"
+        " config (read until the next release)",
+        DeprecationWarning,
+        stacklevel=3,
+    )
+    return (kind() if config is None else config).replace(**deprecated)
+
+
 class DynamicController(ABC):
     """Base of the dynamic laws: u and d â/dt from the joint state and the kinematic reference."""
 
@@ -145,16 +166,16 @@ class ComputedTorque(DynamicController):
     def __init__(
         self,
         robot: Robot,
-        Kd: ArrayLike | str = ComputedTorqueConfig.Kd,
-        bandwidth: float = ComputedTorqueConfig.bandwidth,
+        config: ComputedTorqueConfig | None = None,
         q0: ArrayLike | None = None,
-        friction: bool = ComputedTorqueConfig.friction,
+        **deprecated: Any,
     ) -> None:
+        config = _config_of(ComputedTorqueConfig, config, deprecated)
         self.robot = robot
-        config = ComputedTorqueConfig(Kd=Kd, bandwidth=bandwidth, friction=friction)
+        self.config = config
         self.Kd = config.damping(robot, q0)
-        self.Kd_rule = "auto" if isinstance(Kd, str) else "given"  #: how Kd was chosen
-        self.friction = JointFriction(robot.model) if friction else None
+        self.Kd_rule = "auto" if isinstance(config.Kd, str) else "given"  #: how Kd was chosen
+        self.friction = JointFriction(robot.model) if config.friction else None
 
     def metadata(self) -> dict[str, Any]:
         """How K_d was chosen ("auto": from the arm's inertia, or "given")."""
@@ -190,18 +211,17 @@ class AdaptiveController(DynamicController):
     def __init__(
         self,
         unknown: UnknownParameters,
-        Kd: ArrayLike | str = AdaptiveConfig.Kd,
-        Gamma: ArrayLike = AdaptiveConfig.Gamma,
-        bandwidth: float = AdaptiveConfig.bandwidth,
+        config: AdaptiveConfig | None = None,
         q0: ArrayLike | None = None,
-        friction: bool = AdaptiveConfig.friction,
+        **deprecated: Any,
     ) -> None:
+        config = _config_of(AdaptiveConfig, config, deprecated)
         self.unknown = unknown
         self.robot = unknown.robot
-        config = AdaptiveConfig(Kd=Kd, Gamma=Gamma, bandwidth=bandwidth, friction=friction)
+        self.config = config
         self.Kd = config.damping(self.robot, q0)
-        self.friction = JointFriction(self.robot.model) if friction else None
-        self.Gamma = gain_matrix(Gamma, unknown.size, "Gamma")
+        self.friction = JointFriction(self.robot.model) if config.friction else None
+        self.Gamma = gain_matrix(config.Gamma, unknown.size, "Gamma")
 
     @property
     def n_params(self) -> int:  # type: ignore[override]
@@ -256,12 +276,12 @@ DYNAMICS: Registry[tuple[DynamicController, FloatArray | None]] = Registry(
 def _computed_torque(
     c: ComputedTorqueConfig, robot: Robot, q0: ArrayLike | None
 ) -> tuple[DynamicController, None]:
-    return ComputedTorque(robot, c.Kd, c.bandwidth, q0, c.friction), None
+    return ComputedTorque(robot, c, q0), None
 
 
 @DYNAMICS.register("adaptive", "eqs. (51)-(52)", AdaptiveConfig)
 def _adaptive(
     c: AdaptiveConfig, robot: Robot, q0: ArrayLike | None
 ) -> tuple[DynamicController, FloatArray]:
-    law = AdaptiveController(c.unknowns(robot), c.Kd, c.Gamma, c.bandwidth, q0, c.friction)
+    law = AdaptiveController(c.unknowns(robot), c, q0)
     return law, law.check_estimates(c.a0)

@@ -22,19 +22,37 @@ A singularity guard (``guard_margin`` > ``guard_stop`` >= 0) slows the pace's cl
 φ = smoothstep((margin - guard_stop) / (guard_margin - guard_stop)) ∈ [0, 1] as the margin to the
 orthogonal singularity shrinks; the virtual object slows down instead of ṡ blowing up (stepped
 loops only: φ is updated by :meth:`step`).
+
+:meth:`PathFollower.from_config` assembles a follower from one :class:`~pathctl.control.assembly
+.CascadeConfig` (the frame, the laws, the pace, the start rule and the limits, each a config):
+what a scenario file gives, in Python.
 """
 
 from __future__ import annotations
 
 import math
 import threading
-from typing import Any
+import warnings
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike
 
-from pathctl.config import split_settings
+from pathctl.config import (
+    FINITE,
+    NONNEGATIVE,
+    POSITIVE,
+    Choice,
+    Config,
+    SettingError,
+    Tagged,
+    Vector,
+    either,
+    setting,
+)
 from pathctl.control.avoidance import damper_rows
 from pathctl.control.command import Command, checked_params, checked_vector, finite_time, smoothstep
 from pathctl.control.dynamic import DYNAMICS, DynamicController
@@ -48,7 +66,7 @@ from pathctl.control.limiting import limiter_for
 from pathctl.control.pace import ConstantConfig, ConstantPace, Pace
 from pathctl.control.redundancy import BoundedRedundancy
 from pathctl.control.start import (
-    FollowerConfig,
+    START_RULES,
     check_corners,
     check_run_on_path,
     check_start_clear,
@@ -64,8 +82,83 @@ from pathctl.paths import Curve, FloatArray
 from pathctl.robot import Robot
 from pathctl.robot.limits import JointLimits, LimitsConfig
 
+if TYPE_CHECKING:
+    from pathctl.control.assembly import CascadeConfig, FrameSource
+
 #: The default of ``PathFollower(limits=...)``: the URDF's limits, kept by the loop.
-_DEFAULT_LIMITS = LimitsConfig()
+DEFAULT_LIMITS = LimitsConfig()
+
+
+@dataclass(frozen=True)
+class FollowerConfig(Config):
+    """The follower's own settings: its start rule and checks, and the singularity guard."""
+
+    what = "the path follower"
+    start: Any = setting(
+        "projection",
+        unit="m",
+        doc='s(0): "projection" (the orthogonal projection nearest the window\'s start),'
+        ' "nearest" (the nearest point of the window) or a number',
+        check=either(FINITE, Choice(START_RULES)),
+    )
+    window: list[float] | None = setting(
+        None,
+        unit="m",
+        doc="(s_lo, s_hi) where the start rule searches (default: the path's bounded domain, or"
+        " 5 m from its start)",
+        check=Vector(2, increasing=True),
+    )
+    margin_start: float = setting(
+        1e-3, doc="refuse a start whose singularity margin is under this", check=NONNEGATIVE
+    )
+    mu_start: float = setting(
+        1e-6, unit="SI", doc="refuse a start whose manipulability is under this", check=NONNEGATIVE
+    )
+    horizon: float = setting(
+        60.0, unit="s", doc="seconds of pace that a frame built by name covers", check=POSITIVE
+    )
+    guard_margin: float = setting(
+        0.0, doc="slow the pace below this singularity margin (0: no guard)", check=NONNEGATIVE
+    )
+    guard_stop: float = setting(
+        0.0, doc="margin at which the guarded pace stops", check=NONNEGATIVE
+    )
+
+    def validate(self) -> None:
+        """Checks that span settings: the guard margin against the start margin."""
+        if self.guard_margin and not self.guard_margin > self.guard_stop:
+            raise SettingError(
+                f"{{where}}guard_margin = {self.guard_margin!r} must exceed guard_stop ="
+                f" {self.guard_stop!r} (the guard slows the pace between the two; 0: no guard)"
+            )
+
+
+def _from_keywords(
+    settings: Mapping[str, Any], dynamic: Any
+) -> tuple[dict[str, Any], dict[str, Any], dict[str, Any]]:
+    """The settings once given to ``PathFollower(**settings)``, split into the follower's, the
+    kinematic law's and the dynamic law's (deprecated in 0.9: give the configs)."""
+    law = DYNAMICS[dynamic].config if isinstance(dynamic, str) else None
+    configs: list[type[Config]] = [FollowerConfig, KinematicConfig, *([law] if law else [])]
+    parts: list[dict[str, Any]] = [{}, {}, {}]
+    for key, value in settings.items():
+        for part, config in zip(parts, configs, strict=False):
+            if key in config.names():
+                part[key] = value
+                break
+        else:
+            from pathctl.exceptions import UnknownNameError
+
+            valid = [n for config in configs for n in config.names()]
+            raise UnknownNameError("setting", key, valid)
+    warnings.warn(
+        "PathFollower(**settings) is deprecated: give config=FollowerConfig(...),"
+        " kinematic=KinematicConfig(...) and dynamic=DYNAMICS.choose(name, ...) (read until the"
+        " next release)",
+        DeprecationWarning,
+        stacklevel=3,
+    )
+    return parts[0], parts[1], parts[2]
 
 
 class PathFollower:
@@ -74,42 +167,45 @@ class PathFollower:
     Args:
         robot: the arm (its guidance frame is the point that follows the path).
         path: the curve r(s), by arc length.
-        frame: a :class:`~pathctl.frames.Frame` on ``path``, or a variant name of
-            :data:`~pathctl.frames.FRAMES` (then built at each reset, initialised at the start s,
-            its table covering ``horizon`` seconds of the pace), with ``frame_options``.
+        frame: a :class:`~pathctl.frames.Frame` on ``path``, or a variant of
+            :data:`~pathctl.frames.FRAMES` (a name, or ``FRAMES.choose(name, ...)`` with its
+            settings), then built at each reset, initialised at the start s, its table covering
+            ``config.horizon`` seconds of the pace.
         pace: s_d(t), a :class:`~pathctl.control.Pace` (default: the constant pace of eq. 58);
             moved along the path at each reset so that s_d(0) is the start s.
-        dynamic: the dynamic law: a :class:`DynamicController`, or a name of
-            :data:`~pathctl.control.DYNAMICS` (default "computed-torque") built here on ``robot``
-            with its settings among ``settings`` (``Kd``, ``bandwidth``...).
-        q0: the default start configuration (default: the robot's neutral one).
-        a0: initial estimates â(0) (default zeros, or the adaptive law's ``a0``).
+        dynamic: the dynamic law: a :class:`DynamicController`, or a kind of
+            :data:`~pathctl.control.DYNAMICS` (a name, its config, or ``DYNAMICS.choose(name,
+            ...)``; default "computed-torque") built here on ``robot``.
+        config: the follower's own settings (:class:`FollowerConfig`: start rule, start checks,
+            guard).
+        kinematic: the kinematic law's settings (:class:`~pathctl.control.KinematicConfig`).
         limits: the arm's limits kept by the loop (:mod:`pathctl.control.limiting`): a
             :class:`~pathctl.robot.limits.LimitsConfig` (default: the URDF's, on), explicit
             :class:`~pathctl.robot.limits.JointLimits`, or None to ignore them.
         collisions: a :class:`~pathctl.robot.collision.Collisions` whose margin the loop keeps
             (with the limits: the damper's rows join them) and whose start is checked; or None.
-        **settings: the settings of :class:`FollowerConfig` (start, window, margin_start,
-            mu_start, horizon, guard_margin, guard_stop), of :class:`KinematicConfig`
-            (formulation, Kk, q_rest, k_null, k_limits, mu0, lambda_max, tool_rotation, Ko, ks),
-            and of the dynamic law chosen by name; each with the default and the check a
-            scenario's key of the same name has.
+        q0: the default start configuration (default: the robot's neutral one).
+        a0: initial estimates â(0) (default zeros, or the adaptive law's ``a0``).
+
+    The settings once given by keyword (``Kk=...``, ``start=...``) and ``frame_options`` are
+    still read in this release, with a :class:`DeprecationWarning`.
     """
 
     def __init__(
         self,
         robot: Robot,
         path: Curve,
-        frame: Frame | str = FRAMES.default,
+        frame: Frame | str | Tagged = FRAMES.default,
         *,
-        frame_options: dict | None = None,
         pace: Pace | None = None,
-        dynamic: DynamicController | str = DYNAMICS.default,
+        dynamic: DynamicController | str | Tagged | Config = DYNAMICS.default,
+        config: FollowerConfig | None = None,
+        kinematic: KinematicConfig | None = None,
+        limits: LimitsConfig | JointLimits | None = DEFAULT_LIMITS,
+        collisions: Any = None,
         q0: ArrayLike | None = None,
         a0: ArrayLike | None = None,
-        limits: LimitsConfig | JointLimits | None = _DEFAULT_LIMITS,
-        collisions: Any = None,
-        **settings: Any,
+        **deprecated: Any,
     ) -> None:
         if not isinstance(path, Curve):
             raise InvalidParameterError(f"path must be a pathctl Curve, got {type(path).__name__}")
@@ -119,29 +215,43 @@ class PathFollower:
                 f"pace must be a Pace (callable at t, with span and starting_at), got"
                 f" {type(pace).__name__}"
             )
-        law = DYNAMICS[dynamic].config if isinstance(dynamic, str) else None
-        parts = split_settings(settings, FollowerConfig, KinematicConfig, *([law] if law else []))
-        self.config = FollowerConfig.from_mapping(parts[0])
-        kinematic = KinematicConfig.from_mapping(parts[1])
+        options = deprecated.pop("frame_options", None)
+        if deprecated:
+            own, kin, law = _from_keywords(deprecated, dynamic)
+            config = (config or FollowerConfig()).replace(**own)
+            kinematic = (kinematic or KinematicConfig()).replace(**kin)
+            if isinstance(dynamic, str) and law:
+                dynamic = DYNAMICS.choose(dynamic, **law)
+        if options is not None:
+            warnings.warn(
+                "PathFollower(frame_options=...) is deprecated: give frame=FRAMES.choose(name,"
+                " ...) (read until the next release)",
+                DeprecationWarning,
+                stacklevel=2,
+            )
+            if not isinstance(frame, str):
+                raise InvalidParameterError("frame_options go with a frame variant's name")
+            frame = FRAMES.choose(frame, **options)
+        self.config = config = FollowerConfig() if config is None else config
+        if not isinstance(config, FollowerConfig):
+            raise InvalidParameterError(
+                f"config must be a FollowerConfig, got {type(config).__name__}"
+            )
         self.robot = robot
         self.path = path
         self.pace = pace
         self._q0 = robot.normalize(robot.neutral() if q0 is None else q0)
-        if isinstance(frame, Frame):
-            if frame.curve is not path:
-                raise InvalidParameterError("the frame must be built on the follower's path")
-            self._variant = None
-        else:
-            self._variant = frame
-            self._frame_options = dict(frame_options or {})
+        self._variant: Tagged | None = None
+        if not isinstance(frame, Frame):
+            self._variant = FRAMES.choose(frame)
             # a first frame now, so that a wrong name or option fails here and not at reset
             s_hint = path.s_min if math.isfinite(path.s_min) else 0.0
-            frame = make_frame(
-                frame, path, span=frame_span(path, s_hint, pace, 1.0), **self._frame_options
-            )
-        self.kinematic = KinematicController(robot, frame, config=kinematic)
-        if isinstance(dynamic, str):
-            dynamic, law_a0 = DYNAMICS.build(dynamic, robot, self._q0, **parts[2])
+            frame = make_frame(self._variant, path, span=frame_span(path, s_hint, pace, 1.0))
+        elif frame.curve is not path:
+            raise InvalidParameterError("the frame must be built on the follower's path")
+        self.kinematic = KinematicController(robot, frame, config=kinematic or KinematicConfig())
+        if not isinstance(dynamic, DynamicController):
+            dynamic, law_a0 = DYNAMICS.build(DYNAMICS.choose(dynamic), robot, self._q0)
             a0 = law_a0 if a0 is None else a0
         if not isinstance(dynamic, DynamicController):
             raise InvalidParameterError(
@@ -151,14 +261,10 @@ class PathFollower:
         self.dynamic = dynamic
         if self.dynamic.robot is not robot:
             raise InvalidParameterError("the dynamic controller must be built on the same Robot")
-        self.start = self.config.start
-        self.window = search_window(path, self.config.window)
+        self.window = search_window(path, config.window)
         self.a0 = self._params(a0, "a0")
-        self.horizon = float(self.config.horizon)
-        self.margin_start = float(self.config.margin_start)
-        self.mu_start = float(self.config.mu_start)
-        self.guard_margin = float(self.config.guard_margin)
-        self.guard_stop = float(self.config.guard_stop)
+        #: what the pace's builder reported (a time-optimal pace's profile), when assembled
+        self.pace_report: dict[str, Any] = {}
         self._ready = False
         self._busy = threading.Lock()
         self._neutral = robot.neutral()
@@ -167,6 +273,29 @@ class PathFollower:
         self._redundancy = None
         if self._limiter is not None and self._limiter.redundancy and robot.nv > 3:
             self._redundancy = BoundedRedundancy(self._limiter)
+
+    @classmethod
+    def from_config(
+        cls,
+        robot: Robot,
+        path: Curve,
+        config: CascadeConfig | None = None,
+        *,
+        q0: ArrayLike | None = None,
+        v0: ArrayLike | None = None,
+        collisions: Any = None,
+        frames: FrameSource | None = None,
+    ) -> PathFollower:
+        """The follower a :class:`~pathctl.control.assembly.CascadeConfig` describes, reset at
+        (q0, v0) (default: the neutral configuration, at rest): the start s by the start rule,
+        the pace built from there, the frame initialised at s and covering ``horizon`` seconds
+        of the pace, the dynamic law on ``robot``. ``frames`` (optional) builds the frame from
+        (variant, s0, span): a cache shared between runs. What a scenario builds, in Python."""
+        from pathctl.control.assembly import assemble
+
+        return assemble(
+            cls, robot, path, config, q0=q0, v0=v0, collisions=collisions, frames=frames
+        )
 
     # -- readable state --------------------------------------------------------------------------
 
@@ -185,6 +314,11 @@ class PathFollower:
     def q0(self) -> FloatArray:
         """The default start configuration (nq)."""
         return self._q0.copy()
+
+    @property
+    def ready(self) -> bool:
+        """Whether the follower has been reset (and so can step)."""
+        return self._ready
 
     @property
     def frame(self) -> Frame:
@@ -268,10 +402,10 @@ class PathFollower:
         check_start_limits(robot, q)
         check_start_clear(self.collisions, q)
         mu = robot.manipulability(q)
-        if mu < self.mu_start:
+        if mu < self.config.mu_start:
             raise InvalidParameterError(
                 f"the arm starts at a kinematic singularity: manipulability {mu:.3g} <"
-                f" {self.mu_start:g} at q0 = {np.round(q, 6).tolist()}; start from another"
+                f" {self.config.mu_start:g} at q0 = {np.round(q, 6).tolist()}; start from another"
                 " configuration"
             )
         p = robot.position(q)
@@ -283,11 +417,9 @@ class PathFollower:
         self._pace = self.pace.starting_at(s)
         self.kinematic.stops = tuple(getattr(self._pace, "stops", ()))
         if self._variant is not None:
-            span = frame_span(self.path, s, self._pace, self.horizon)
-            self.kinematic.frame = make_frame(
-                self._variant, self.path, s0=s, span=span, **self._frame_options
-            )
-        check_start_margin(self.frame(s), p, self.kinematic.formulation, self.margin_start)
+            span = frame_span(self.path, s, self._pace, self.config.horizon)
+            self.kinematic.frame = make_frame(self._variant, self.path, s0=s, span=span)
+        check_start_margin(self.frame(s), p, self.kinematic.formulation, self.config.margin_start)
         kin = self.kinematic
         if kin.config.q_rest is None and robot.nv > 3:
             kin.q_rest = q.copy()  # a redundant arm keeps the posture it starts in
@@ -297,11 +429,27 @@ class PathFollower:
         self._t = self._t0 = float(t)
         self._s = self._s_start = s
         self._a = self.a0.copy() if a0 is None else self._params(a0, "a0")
+        self._a_start = self._a.copy()
         self._tau, self._phi = 0.0, 1.0
         self._last: Command | None = None
         self._recovery = self._limiter.recovery_profile() if self._limiter is not None else None
         self._ready = True
         return self
+
+    def restart(self) -> PathFollower:
+        """Back to the state of the last :meth:`reset` (q, v, t, s, â, the pace's clock), without
+        redoing its checks and builds: a second run from the same start."""
+        self._enter()
+        try:
+            self._require_reset()
+            self._t, self._s = self._t0, self._s_start
+            self._a = self._a_start.copy()
+            self._tau, self._phi = 0.0, 1.0
+            self._last = None
+            self._recovery = self._limiter.recovery_profile() if self._limiter is not None else None
+            return self
+        finally:
+            self._busy.release()
 
     def step(self, t: float, q: ArrayLike, v: ArrayLike) -> Command:
         """The command for the measured joint state (q: nq, on the configuration manifold; v: nv)
@@ -332,12 +480,13 @@ class PathFollower:
         self._t, alpha_max = t, 1.0
         if self._recovery is not None and last is not None:
             alpha_max = self._recovery.ceiling(dt)
-        clocked = self.guard_margin or self._limiter is not None
+        guard = self.config
+        clocked = guard.guard_margin or self._limiter is not None
         tau = self._tau if clocked else None  # the pace's own clock, slowed by φ and α
         cmd = self._evaluate(t, q, v, self._s, self._a, tau, alpha_max=alpha_max)
-        if self.guard_margin:
-            span = self.guard_margin - self.guard_stop
-            self._phi = smoothstep((cmd.margin - self.guard_stop) / span)
+        if guard.guard_margin:
+            span = guard.guard_margin - guard.guard_stop
+            self._phi = smoothstep((cmd.margin - guard.guard_stop) / span)
         if self._recovery is not None:
             self._recovery.commit(cmd.scale)
         self._last = cmd
@@ -445,30 +594,30 @@ class PathFollower:
                 " diverged or met a singularity"
             )
         return Command(
-            t,
-            u,
-            kin.qdot_ref,
-            kin.qddot_ref,
-            s,
-            kin.sdot,
-            kin.e_xi,
-            kin.margin,
-            a,
-            a_dot,
-            self._phi,
-            kin.e_o,
-            kin,
-            scale,
-            binding,
-            alpha_dot,
+            t=t,
+            u=u,
+            qdot_ref=kin.qdot_ref,
+            qddot_ref=kin.qddot_ref,
+            s=s,
+            sdot=kin.sdot,
+            e_xi=kin.e_xi,
+            margin=kin.margin,
+            a_hat=a,
+            a_hat_dot=a_dot,
+            guard=self._phi,
+            e_o=kin.e_o,
+            kinematic=kin,
+            scale=scale,
+            binding=binding,
+            scale_dot=alpha_dot,
         )
 
     def _desired(self, t: float, tau: float | None = None) -> tuple[float, float, float]:
         """(s_d, ṡ_d, s̈_d) at t: the pace at the time since reset, or on the pace's own clock τ
         (the guard's and the limits', given by a continuous integrator or kept by :meth:`step`)."""
         if tau is None:
-            tau = self._tau if self.guard_margin else t - self._t0
-        if not self.guard_margin:
+            tau = self._tau if self.config.guard_margin else t - self._t0
+        if not self.config.guard_margin:
             return self._pace(tau)
         phi = self._phi
         s_d, v_d, a_d = self._pace(tau)
@@ -497,4 +646,4 @@ class PathFollower:
         check_corners(self._pace, self.path, duration)
 
     def _start_s(self, p: FloatArray) -> float:
-        return start_arc_length(self.path, p, self.start, self.window)
+        return start_arc_length(self.path, p, self.config.start, self.window)

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import bisect
 import math
+import warnings
 from typing import Any
 
 import numpy as np
@@ -34,7 +35,7 @@ from pathctl.control.kinematic_config import (
     KinematicConfig,
     tangent_rotation,
 )
-from pathctl.control.linalg import _inverse3, _rotation
+from pathctl.control.linalg import inverse3, rotation_of
 from pathctl.control.output import KinematicOutput
 from pathctl.control.pace import Pace
 from pathctl.control.redundancy import BoundedRedundancy
@@ -65,32 +66,32 @@ class KinematicController:
         pace: Pace | None = None,
         *,
         config: KinematicConfig | None = None,
-        **settings: Any,
+        **deprecated: Any,
     ) -> None:
-        if config is None:
-            config = KinematicConfig.from_mapping(settings)
-        elif settings:
-            raise InvalidParameterError("give either a KinematicConfig or settings by keyword")
+        if deprecated:
+            warnings.warn(
+                "KinematicController(**settings) is deprecated: give config=KinematicConfig(...)"
+                " (read until the next release)",
+                DeprecationWarning,
+                stacklevel=2,
+            )
+            config = (config or KinematicConfig()).replace(**deprecated)
+        config = KinematicConfig() if config is None else config
         self.config = config
         self.robot = robot
         self.frame = frame
         self.pace = pace
-        self.formulation = config.formulation
+        #: K_k as a 3 x 3 matrix (1/s)
         self.Kk = gain_matrix(config.Kk, 3, "Kk")
         self._K = self.Kk.tolist()
         self._g, self._Kg = 1.0, self._K  # the gain scale of the current evaluation (limits)
+        #: the rest posture of the null space: the config's, or the start's (set at reset)
         self.q_rest = robot.check_q(config.q_rest) if config.q_rest is not None else None
-        self.k_null = float(config.k_null)
-        self.k_limits = float(config.k_limits)
-        self._barrier = LimitBarrier(*robot.position_bounds()) if self.k_limits > 0 else None
+        self._barrier = LimitBarrier(*robot.position_bounds()) if config.k_limits > 0 else None
         self._neutral = robot.neutral()
         self.redundancy: BoundedRedundancy | None = None  #: set by a follower with limits
         self.stops: tuple[float, ...] = ()  #: the pace's exact stops (m), set by a follower
         self._shortfall = 0.0
-        self.mu0 = float(config.mu0)
-        self.lambda_max = float(config.lambda_max)
-        self.Ko = float(config.Ko)
-        self.ks = float(config.ks)
         self.R_rel: FloatArray | None = None
         self._R_rel_T: FloatArray | None = None
         tool = config.tool_rotation
@@ -116,6 +117,11 @@ class KinematicController:
             self.set_tool_rotation(tool)
 
     @property
+    def formulation(self) -> str:
+        """How the guidance point relates to the path (:attr:`KinematicConfig.formulation`)."""
+        return self.config.formulation
+
+    @property
     def pose(self) -> bool:
         """Whether this is a pose task (position and the tool's orientation)."""
         return self.config.tool_rotation is not None
@@ -123,7 +129,7 @@ class KinematicController:
     def set_tool_rotation(self, value: ArrayLike) -> None:
         """The tool's rotation relative to the path frame: R_d = S(s) R_rel (a rotation vector in
         rad, or a 3 x 3 rotation matrix)."""
-        self.R_rel = _rotation(value)
+        self.R_rel = rotation_of(value)
         self._R_rel_T = self.R_rel.T.copy()
         self._hold_pending = False
 
@@ -239,7 +245,7 @@ class KinematicController:
         elif axis and R_tool is not None and self._axis is not None:
             omega = J6[3:] @ qdot
             J5, J5dot, w, w_dot, e_o = axis_task(
-                R_tool, J6, J6dot, omega, self._axis, self.Ko * self._g
+                R_tool, J6, J6dot, omega, self._axis, self.config.Ko * self._g
             )
             v += w
             v_dot += w_dot
@@ -318,7 +324,7 @@ class KinematicController:
         sp0, sp1, sp2 = sp
         c1, c2, w, dc1, dc2, dw = fv[12:]
         (k00, k01, k02), (k10, k11, k12), (k20, k21, k22) = self._Kg
-        ks = self.ks * self._g
+        ks = self.config.ks * self._g
         sig = sdot_d - k00 * e_s + ks * d1
         wd0, wd1, wd2 = -c1 * d2 - c2 * d3, c1 * d1 - w * d3, c2 * d1 + w * d2  # W d
         dd0 = sp0 - sig * (1.0 + wd0)  # ḋ = Sᵀṗ - σ (e1 + W d)
@@ -389,7 +395,7 @@ class KinematicController:
         )  # ω_d* = E ṡ_ref S ω_loc
         k1, k2 = sdot_ref_dot, sdot_ref * sdot
         m0, m1, m2 = k1 * sw[0] + k2 * swd[0], k1 * sw[1] + k2 * swd[1], k1 * sw[2] + k2 * swd[2]
-        ko = self.Ko * self._g
+        ko = self.config.Ko * self._g
         x0, x1, x2 = e_o.tolist()
         w_ref = [b0 - ko * x0, b1 - ko * x1, b2 - ko * x2]
         # d/dt ω_d* = ω_E x ω_d* + E (s̈_ref S ω_loc + ṡ_ref ṡ S ω_loc')
@@ -411,9 +417,10 @@ class KinematicController:
     ) -> tuple[FloatArray, FloatArray, float, float]:
         """q̇_ref = J⁺ v + (I - J⁺J) z and its time derivative (J⁺ damped near singularities)."""
         m, n = J.shape
+        mu0, lambda_max = self.config.mu0, self.config.lambda_max
         if m == n == 3:
-            det, Jinv = _inverse3(J)
-            if det * det >= self.mu0**2:  # away from singularities: plain J⁻¹, on floats
+            det, Jinv = inverse3(J)
+            if det * det >= mu0**2:  # away from singularities: plain J⁻¹, on floats
                 (i00, i01, i02), (i10, i11, i12), (i20, i21, i22) = Jinv
                 v0, v1, v2 = v
                 x0 = i00 * v0 + i01 * v1 + i02 * v2
@@ -434,7 +441,7 @@ class KinematicController:
         chol, info = _potrf(A0)
         if info == 0:
             mu2 = float(chol.diagonal().prod()) ** 2  # det A0 from its Cholesky factor
-            if mu2 >= self.mu0**2:  # undamped: J⁺ = Jᵀ A0⁻¹ by two Cholesky solves
+            if mu2 >= mu0**2:  # undamped: J⁺ = Jᵀ A0⁻¹ by two Cholesky solves
                 X = _potrs(chol, J)[0]  # A0⁻¹ J = (J⁺)ᵀ
                 JdJt = Jdot @ J.T
                 Y = _potrs(chol, Jdot - (JdJt + JdJt.T) @ X)[0]  # (d/dt J⁺)ᵀ
@@ -442,11 +449,11 @@ class KinematicController:
         mu2 = max(float(np.linalg.det(A0)), 0.0)
         lam2, lam2_dot = 0.0, 0.0
         JdJt = Jdot @ J.T
-        if mu2 < self.mu0**2:
-            x = 1.0 - mu2 / self.mu0**2
-            lam2 = self.lambda_max**2 * x**2
+        if mu2 < mu0**2:
+            x = 1.0 - mu2 / mu0**2
+            lam2 = lambda_max**2 * x**2
             mu2_dot = 2.0 * mu2 * float(np.trace(np.linalg.solve(A0, JdJt))) if mu2 > 0 else 0.0
-            lam2_dot = -2.0 * self.lambda_max**2 * x * mu2_dot / self.mu0**2
+            lam2_dot = -2.0 * lambda_max**2 * x * mu2_dot / mu0**2
         A = A0 + lam2 * np.eye(m)
         A_dot = JdJt + JdJt.T + lam2_dot * np.eye(m)
         Ainv = np.linalg.inv(A)
@@ -465,13 +472,13 @@ class KinematicController:
         if n > J.shape[0] and (self.q_rest is not None or self._barrier is not None):
             z, z_dot = np.zeros(n), np.zeros(n)
             if self.q_rest is not None:
-                k_null = self.k_null * self._g
+                k_null = self.config.k_null * self._g
                 z = -k_null * pin.difference(self.robot.model, self.q_rest, q)
                 z_dot = -k_null * qdot
             if self._barrier is not None:
                 x = pin.difference(self.robot.model, self._neutral, q)
                 grad, curv = self._barrier.gradient(x)
-                k_limits = self.k_limits * self._g
+                k_limits = self.config.k_limits * self._g
                 z = z - k_limits * grad
                 z_dot = z_dot - k_limits * curv * qdot
             w = v - J @ z

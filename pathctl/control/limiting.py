@@ -112,23 +112,13 @@ def _largest_feasible(
 class Limiter:
     """Chooses the time scale α of each evaluation (see the module's docstring)."""
 
-    def __init__(
-        self,
-        limits: JointLimits,
-        recovery: float = 2.0,
-        position_gain: float = 10.0,
-        settle: float = 0.01,
-        redundancy: bool = True,
-        recovery_acceleration: float = 8.0,
-        recovery_jerk: float = 64.0,
-    ) -> None:
+    def __init__(self, limits: JointLimits, config: LimitsConfig | None = None) -> None:
+        config = LimitsConfig() if config is None else config
         self.limits = limits
-        self.redundancy = bool(redundancy)
-        self.recovery_acceleration = float(recovery_acceleration)
-        self.recovery_jerk = float(recovery_jerk)
-        self.recovery = float(recovery)
-        self.position_gain = float(position_gain)
-        self.settle = float(settle)
+        self.config = config
+        self.redundancy = config.redundancy  #: whether a redundant arm's null space is bounded
+        self.position_gain = config.position_gain  #: the position damper's k (1/s)
+        self.settle = config.settle  #: α's time constant where α is a state (s)
         self._hi = np.concatenate([limits.velocity, limits.acceleration, limits.effort])
         self._lo = -self._hi
         # the nominal command's check on floats (a few µs less than numpy on small arrays)
@@ -145,7 +135,8 @@ class Limiter:
 
     def recovery_profile(self) -> Recovery:
         """A fresh :class:`Recovery` with this limiter's bounds on α's rates."""
-        return Recovery(self.recovery, self.recovery_acceleration, self.recovery_jerk)
+        c = self.config
+        return Recovery(c.recovery, c.recovery_acceleration, c.recovery_jerk)
 
     def within(self, kin: Any, u: FloatArray, x: FloatArray | None) -> bool:
         """Whether the nominal command is within every bound of :meth:`bounds` (the fast path of
@@ -395,13 +386,4 @@ def limiter_for(
             "limits must be a LimitsConfig, JointLimits for the robot's"
             f" {robot.nv} joints, or None; got {limits!r}"
         )
-    kept = Limiter(
-        limits.scaled(1.0 - config.margin),
-        config.recovery,
-        config.position_gain,
-        config.settle,
-        config.redundancy,
-        config.recovery_acceleration,
-        config.recovery_jerk,
-    )
-    return limits, kept
+    return limits, Limiter(limits.scaled(1.0 - config.margin), config)

@@ -11,7 +11,7 @@ from pathctl.exceptions import InvalidParameterError
 from pathctl.paths import FloatArray
 
 
-def _rotation(value: ArrayLike) -> FloatArray:
+def rotation_of(value: ArrayLike) -> FloatArray:
     """A rotation matrix from a rotation vector (3,) in rad or a 3 x 3 rotation matrix."""
     R = np.asarray(value, dtype=float)
     if R.shape == (3,):
@@ -25,7 +25,7 @@ def _rotation(value: ArrayLike) -> FloatArray:
     return R
 
 
-def _inverse3(A: FloatArray) -> tuple[float, list[list[float]]]:
+def inverse3(A: FloatArray) -> tuple[float, list[list[float]]]:
     """(det A, A⁻¹ as nested lists) of a 3 x 3 matrix by cofactors (zeros if det = 0: check it)."""
     (a, b, c), (d, e, f), (g, h, i) = A.tolist()
     co0, co1, co2 = e * i - f * h, f * g - d * i, d * h - e * g

@@ -1,28 +1,17 @@
-"""Where a :class:`~pathctl.control.PathFollower` starts, and its own settings
-(:class:`FollowerConfig`): the start rule for s (projection, nearest point, or a number) and the
-window it searches, the checks of the start (joint limits, margin, manipulability), the frame's
-table span for a run, and the singularity guard."""
+"""Where a :class:`~pathctl.control.PathFollower` starts: the start rule for s (projection, nearest
+point, or a number) and the window it searches, the checks of the start (joint limits, contact,
+margin), the frame's table span for a run, and the checks of a run's pace against the path (its
+ends, its corners). The follower's settings of these are its
+:class:`~pathctl.control.FollowerConfig`."""
 
 from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
-from pathctl.config import (
-    FINITE,
-    NONNEGATIVE,
-    POSITIVE,
-    Choice,
-    Config,
-    SettingError,
-    Vector,
-    either,
-    setting,
-)
 from pathctl.control.pace import Pace, time_off_path
 from pathctl.control.path_state import PathState
 from pathctl.exceptions import InvalidParameterError, ProjectionError
@@ -31,50 +20,6 @@ from pathctl.robot import Robot
 
 #: Rules for the start s when :meth:`PathFollower.reset` is not given one.
 START_RULES = ("projection", "nearest")
-
-
-@dataclass(frozen=True)
-class FollowerConfig(Config):
-    """The follower's own settings: its start rule and checks, and the singularity guard."""
-
-    what = "the path follower"
-    start: Any = setting(
-        "projection",
-        unit="m",
-        doc='s(0): "projection" (the orthogonal projection nearest the window\'s start),'
-        ' "nearest" (the nearest point of the window) or a number',
-        check=either(FINITE, Choice(START_RULES)),
-    )
-    window: list[float] | None = setting(
-        None,
-        unit="m",
-        doc="(s_lo, s_hi) where the start rule searches (default: the path's bounded domain, or"
-        " 5 m from its start)",
-        check=Vector(2, increasing=True),
-    )
-    margin_start: float = setting(
-        1e-3, doc="refuse a start whose singularity margin is under this", check=NONNEGATIVE
-    )
-    mu_start: float = setting(
-        1e-6, unit="SI", doc="refuse a start whose manipulability is under this", check=NONNEGATIVE
-    )
-    horizon: float = setting(
-        60.0, unit="s", doc="seconds of pace that a frame built by name covers", check=POSITIVE
-    )
-    guard_margin: float = setting(
-        0.0, doc="slow the pace below this singularity margin (0: no guard)", check=NONNEGATIVE
-    )
-    guard_stop: float = setting(
-        0.0, doc="margin at which the guarded pace stops", check=NONNEGATIVE
-    )
-
-    def validate(self) -> None:
-        """Checks that span settings: the guard margin against the start margin."""
-        if self.guard_margin and not self.guard_margin > self.guard_stop:
-            raise SettingError(
-                f"{{where}}guard_margin = {self.guard_margin!r} must exceed guard_stop ="
-                f" {self.guard_stop!r} (the guard slows the pace between the two; 0: no guard)"
-            )
 
 
 def frame_span(curve: Curve, s0: float, pace: Pace, duration: float) -> tuple[float, float]:

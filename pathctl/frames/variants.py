@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from pathctl.config import FINITE, Config, Registry, Vector, setting
+from pathctl.config import FINITE, Config, Registry, Tagged, Vector, setting
 from pathctl.exceptions import InvalidParameterError, ZeroCurvatureError
 from pathctl.frames.base import Frame
 from pathctl.frames.bishop import Bishop, default_normal
@@ -58,22 +58,23 @@ class ArbitraryConfig(Config):
 
 
 def make_frame(
-    variant: str,
+    variant: str | Tagged,
     curve: Curve,
     *,
     s0: float | None = None,
     span: tuple[float, float] | None = None,
     **settings: Any,
 ) -> Frame:
-    """Build the variant ``variant`` of :data:`FRAMES` on ``curve`` with its ``settings``.
+    """Build the variant ``variant`` of :data:`FRAMES` on ``curve`` with its ``settings`` (or the
+    variant chosen with its config, ``FRAMES.choose(name, ...)``).
 
     "serret-frenet" (1); "bishop-from-sf" (2, eq. 7 with θ(s0) = theta0); "bishop-sf-init" (3,
     N1(s0) = N(s0) and transport); "bishop-arbitrary" (4, N1(s0) = ``n1_0`` if given, else N(s0)
     rotated by ``angle`` rad about T). A variant that needs N(s0) where κ(s0) = 0 (a straight
     start) is refused with the way out (:func:`straight_start_error`).
     """
-    kind = FRAMES[variant]
-    config = kind.config.from_mapping(settings)
+    chosen = FRAMES.choose(variant, **settings)
+    kind, config, variant = FRAMES[chosen.kind], chosen.config, chosen.kind
     try:
         lap = lap_span(curve, _start_of(curve, s0, span))
         if lap is not None:  # a closed curve: one lap, read lap after lap

@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from pathctl.config import Config, Registry, Vector, setting, split_settings
+from pathctl.config import Config, Registry, Vector, setting
 from pathctl.exceptions import InvalidParameterError
 from pathctl.paths.analytic import (
     Circle,
@@ -50,8 +50,8 @@ class Placement(Config):
 
 def make_path(kind: str = PATHS.default, **settings: Any) -> Curve:
     """The path ``kind`` of :data:`PATHS` from its settings (and ``offset``, :class:`Placement`)."""
-    own, placement = split_settings(settings, PATHS[kind].config, Placement)
-    return Placement(**placement).place(PATHS.build(kind, **own))
+    offset = settings.pop("offset", None)
+    return Placement(offset).place(PATHS.build(kind, **settings))
 
 
 def load_points(value: Any) -> FloatArray | Any:

@@ -5,6 +5,7 @@ build on these and on :class:`~pathctl.control.PathFollower`, so no simulator re
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -122,6 +123,48 @@ class RunConfig(Config):
         if t[-1] < self.duration - 1e-12:
             t = np.append(t, self.duration)
         return t, thin
+
+
+#: The start keywords a simulation once took; the follower's :meth:`~pathctl.control.PathFollower
+#: .reset` takes them now.
+START_KEYWORDS = {"q0": "q", "qdot0": "v", "s0": "s", "a0": "a0"}
+
+
+def start_of_run(
+    follower: PathFollower, deprecated: dict[str, Any], *configs: Config
+) -> list[Config]:
+    """Get ``follower`` ready for a run and return ``configs``: a follower not yet reset is reset
+    at its defaults. Keywords once taken by a simulation (deprecated in 0.9) are still read, with
+    a :class:`DeprecationWarning`: the start (q0, qdot0, s0, a0) resets the follower there, and
+    a config's fields by name change that config."""
+    out = list(configs)
+    if deprecated:
+        fields: dict[int, dict[str, Any]] = {}
+        start = {
+            START_KEYWORDS[k]: deprecated.pop(k) for k in list(deprecated) if k in START_KEYWORDS
+        }
+        for key, value in deprecated.items():
+            owner = next((i for i, c in enumerate(out) if key in c.names()), None)
+            if owner is None:
+                from pathctl.exceptions import UnknownNameError
+
+                valid = [*START_KEYWORDS, *(n for c in out for n in c.names())]
+                raise UnknownNameError("setting of a run", key, valid)
+            fields.setdefault(owner, {})[key] = value
+        for i, changes in fields.items():
+            out[i] = out[i].replace(**changes)
+        warnings.warn(
+            "a simulation's settings by keyword are deprecated: reset the follower at its start"
+            f" and give the configs ({', '.join(type(c).__name__ for c in out)}) whole (read"
+            " until the next release)",
+            DeprecationWarning,
+            stacklevel=3,
+        )
+        if start or not follower.ready:
+            follower.reset(**start)
+    elif not follower.ready:
+        follower.reset()
+    return out
 
 
 def check_joint_limits(
@@ -259,7 +302,7 @@ def run_info(follower: PathFollower, meta: dict | None, **fields) -> dict:
         joint_names=robot.joint_names,
         joint_units=robot.joint_units,
         joint_nq=[robot.model.joints[j].nq for j in range(1, robot.model.njoints)],
-        k_limits=float(getattr(follower.kinematic, "k_limits", 0.0)),
+        k_limits=float(follower.kinematic.config.k_limits),
         position_limits=[[n, i, lo, hi] for n, i, lo, hi in robot.position_limit_table()],
         frame_axes=list(follower.frame.axis_names),
         formulation=follower.formulation,

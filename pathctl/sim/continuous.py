@@ -20,13 +20,13 @@ import math
 import sys
 import time
 from dataclasses import dataclass
+from typing import Any, cast
 
 import numpy as np
 import pinocchio as pin
-from numpy.typing import ArrayLike
 from scipy.integrate import DOP853, LSODA, RK45, Radau
 
-from pathctl.config import POSITIVE, Choice, Config, Number, setting
+from pathctl.config import POSITIVE, Choice, Config, Number, given, setting
 from pathctl.control import Command, PathFollower
 from pathctl.exceptions import PathctlError
 from pathctl.interrupts import received
@@ -41,6 +41,7 @@ from pathctl.sim.base import (
     joins,
     record,
     run_info,
+    start_of_run,
 )
 from pathctl.sim.plant import PinocchioPlant
 from pathctl.sim.results import Recorder, Results
@@ -158,30 +159,18 @@ class ContinuousLoop:
 
 def simulate(
     follower: PathFollower,
+    run: RunConfig | None = None,
+    integrator: IntegratorConfig | None = None,
     *,
-    q0: ArrayLike | None = None,
-    qdot0: ArrayLike | None = None,
-    s0: float | None = None,
-    a0: ArrayLike | None = None,
-    duration: float = RunConfig.duration,
-    rtol: float = IntegratorConfig.rtol,
-    atol: float = IntegratorConfig.atol,
-    max_step: float | None = IntegratorConfig.max_step,
-    method: str = IntegratorConfig.method,
-    output_rate: float = RunConfig.output_rate,
-    margin_stop: float = RunConfig.margin_stop,
-    mu_stop: float = RunConfig.mu_stop,
     progress: bool = False,
     meta: dict | None = None,
-    stiff_rate: float | None = IntegratorConfig.stiff_rate,
-    joint_limits: str = RunConfig.joint_limits,
-    max_wall: float | None = RunConfig.max_wall,
-    max_rate: float = IntegratorConfig.max_rate,
-    max_records: int = RunConfig.max_records,
-    collisions: str = RunConfig.collisions,
+    **deprecated: Any,
 ) -> Results:
-    """Reset ``follower`` at (q0, q̇0, s0, â0) (each defaulting to the follower's own start) and
-    integrate it on a Pinocchio plant over ``duration`` seconds, recording at ``output_rate`` Hz.
+    """Integrate ``follower`` from its last reset (reset at its defaults if it has none) on a
+    Pinocchio plant for ``run.duration`` seconds, recording at ``run.output_rate`` Hz, with the
+    ``integrator``'s method and tolerances (defaults: :class:`RunConfig`,
+    :class:`IntegratorConfig`). The follower's own states are left as the reset set them, so a
+    second run from the same follower is the same run.
 
     The run stops early, keeping its record, when the singularity margin falls under
     ``margin_stop``, the manipulability under ``mu_stop``, or the closed loop fails; with
@@ -201,11 +190,17 @@ def simulate(
     most ``max_records`` instants (:class:`~pathctl.sim.results.Recorder` halves the recording rate
     when it would hold more).
     """
-    run = RunConfig(
-        duration, output_rate, margin_stop, mu_stop, joint_limits, max_wall, max_records, collisions
+    run, integrator = (
+        given(run, RunConfig, "run"),
+        given(integrator, IntegratorConfig, "integrator"),
     )
-    IntegratorConfig(rtol, atol, method, max_step, stiff_rate, max_rate)
-    follower.reset(q0, qdot0, 0.0, s0, a0)
+    chosen = start_of_run(follower, deprecated, run, integrator)
+    run, integrator = cast(RunConfig, chosen[0]), cast(IntegratorConfig, chosen[1])
+    duration, max_wall = run.duration, run.max_wall
+    margin_stop, mu_stop, joint_limits = run.margin_stop, run.mu_stop, run.joint_limits
+    collisions = run.collisions
+    rtol, atol, method = integrator.rtol, integrator.atol, integrator.method
+    max_step = integrator.max_step
     follower.check_run(duration)
     plant = PinocchioPlant(follower.robot)
     plant.reset(*follower.reset_state)
@@ -214,7 +209,7 @@ def simulate(
     alpha0 = follower.rates(0.0, q, v, follower.s, follower.a_hat, 0.0).scale  # α the start allows
     x0 = loop.pack(q, v, follower.s, follower.a_hat, 0.0, alpha0)
     t_out, thin = run.record_times()
-    records = Recorder(max_records, thinned=thin)
+    records = Recorder(run.max_records, thinned=thin)
     rec0 = loop.record(0.0, x0)
     records.append(rec0)
     k = 1
@@ -228,7 +223,8 @@ def simulate(
         return cls(loop.rhs, t, x, duration, rtol=rtol, atol=atol, max_step=longest)
 
     solver = start(METHODS[method], 0.0, x0)
-    guard = _StiffnessGuard(stiff_rate if method in ("DOP853", "RK45") else None, max_rate)
+    stiff_rate = integrator.stiff_rate if method in ("DOP853", "RK45") else None
+    guard = _StiffnessGuard(stiff_rate, integrator.max_rate)
     nfev = 0
     rough, smooth = joins(follower)
     seams = Seams(rough, 2 * follower.robot.nv, reach=atol, smooth=smooth)

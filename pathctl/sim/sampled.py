@@ -14,18 +14,28 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
-from numpy.typing import ArrayLike
 
-from pathctl.config import NONNEGATIVE, POSITIVE, Choice, Config, Number, Vector, either, setting
+from pathctl.config import (
+    NONNEGATIVE,
+    POSITIVE,
+    Choice,
+    Config,
+    Number,
+    Vector,
+    either,
+    given,
+    setting,
+)
 from pathctl.control import PathFollower
 from pathctl.control.gains import velocity_loop_rate
 from pathctl.exceptions import InvalidParameterError, PathctlError
 from pathctl.interrupts import received
 from pathctl.paths import FloatArray
 from pathctl.sim.base import (
+    START_KEYWORDS,
     RunConfig,
     RunInterrupted,
     SimulationStop,
@@ -34,6 +44,7 @@ from pathctl.sim.base import (
     check_joint_limits,
     record,
     run_info,
+    start_of_run,
 )
 from pathctl.sim.plant import PinocchioPlant, Plant
 from pathctl.sim.results import Recorder, Results
@@ -137,32 +148,30 @@ def check_sampling(follower: PathFollower, rate: float) -> None:
 
 def simulate_sampled(
     follower: PathFollower,
-    nonideal: NonIdeal = NonIdeal(),
-    *,
+    nonideal: NonIdeal | None = None,
     plant: Plant | None = None,
-    q0: ArrayLike | None = None,
-    qdot0: ArrayLike | None = None,
-    s0: float | None = None,
-    a0: ArrayLike | None = None,
-    duration: float = RunConfig.duration,
-    output_rate: float = RunConfig.output_rate,
-    margin_stop: float = RunConfig.margin_stop,
-    mu_stop: float = RunConfig.mu_stop,
+    run: RunConfig | None = None,
+    *,
     meta: dict | None = None,
-    joint_limits: str = RunConfig.joint_limits,
-    max_wall: float | None = RunConfig.max_wall,
-    max_records: int = RunConfig.max_records,
-    collisions: str = RunConfig.collisions,
+    **deprecated: Any,
 ) -> Results:
-    """A run of ``follower`` stepped at ``nonideal.rate`` Hz under ``nonideal``'s effects, on
-    ``plant`` (default: Pinocchio's, scaled by ``nonideal.mass_factor``). ``joint_limits``: "flag"
-    the joints that leave their limits (in the summary) or "stop" the run there; ``collisions``
-    the same for contact. A plant that reports contact (MuJoCo's, ``contact_force``) has its
-    largest contact force recorded."""
-    RunConfig(
-        duration, output_rate, margin_stop, mu_stop, joint_limits, max_wall, max_records, collisions
-    )
-    cfg = nonideal
+    """A run of ``follower`` from its last reset (reset at its defaults if it has none), stepped
+    at ``nonideal.rate`` Hz under ``nonideal``'s effects (default: :class:`NonIdeal`, none but the
+    sampling), on ``plant`` (default: Pinocchio's, scaled by ``nonideal.mass_factor``), for
+    ``run.duration`` s (:class:`RunConfig`: its ``joint_limits`` "flag" the joints that leave their
+    limits in the summary or "stop" the run there; ``collisions`` the same for contact). A plant
+    that reports contact (MuJoCo's, ``contact_force``) has its largest contact force recorded. The
+    follower steps from its reset's state, a second run as the first (:meth:`PathFollower
+    .restart`)."""
+    again = follower.ready and not any(k in deprecated for k in START_KEYWORDS)
+    chosen = start_of_run(follower, deprecated, given(run, RunConfig, "run"))
+    run = cast(RunConfig, chosen[0])
+    duration, output_rate, max_wall = run.duration, run.output_rate, run.max_wall
+    margin_stop, mu_stop = run.margin_stop, run.mu_stop
+    joint_limits, collisions = run.joint_limits, run.collisions
+    if again:
+        follower.restart()  # whatever it stepped since its reset, this run starts there
+    cfg = given(nonideal, NonIdeal, "nonideal")
     robot = follower.robot
     limit = cfg.limits(robot.effort_limits)
     if plant is None:
@@ -170,7 +179,6 @@ def simulate_sampled(
     check_period = getattr(plant, "check_period", None)
     if check_period is not None:
         check_period(1.0 / cfg.rate)
-    follower.reset(q0, qdot0, 0.0, s0, a0)
     follower.check_run(duration)
     check_sampling(follower, cfg.rate)
     plant.reset(*follower.reset_state)
@@ -179,7 +187,7 @@ def simulate_sampled(
     T = 1.0 / cfg.rate
     n_samples = int(round(duration * cfg.rate))
     every = max(1, int(round(cfg.rate / output_rate)))
-    records, status, reason = Recorder(max_records), "completed", ""
+    records, status, reason = Recorder(run.max_records), "completed", ""
     queue: list[FloatArray] = []
     wall = time.perf_counter()
     try:

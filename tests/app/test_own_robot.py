@@ -21,13 +21,14 @@ from pathctl.app.cli import build_parser, main
 from pathctl.app.compare import cell_reason
 from pathctl.app.scenario import Scenario
 from pathctl.app.schema import RenamedKeyWarning
-from pathctl.control import ComputedTorque, ConstantPace
+from pathctl.control import ComputedTorque, ComputedTorqueConfig, ConstantPace, KinematicConfig
 from pathctl.control.gains import auto_damping, velocity_loop_rate
 from pathctl.control.joint_limits import LimitBarrier
 from pathctl.exceptions import InvalidParameterError, ProjectionError, UnknownNameError
 from pathctl.frames import Bishop
 from pathctl.paths import Line
 from pathctl.robot.limits import LimitsConfig
+from pathctl.sim import IntegratorConfig, RunConfig
 from pathctl.sim.continuous import ProgressLines
 from pathctl.sim.results import Results
 from tests.conftest import ARM4
@@ -170,7 +171,7 @@ def test_auto_damping_is_bandwidth_times_the_inertia_diagonal():
     assert velocity_loop_rate(panda, q0, np.diag(Kd)) < 100.0
     assert velocity_loop_rate(panda, q0, 20.0 * np.eye(7)) > 2000.0
     with pytest.raises(InvalidParameterError, match=r"bandwidth = -1.0 is out of range"):
-        ComputedTorque(panda, "auto", bandwidth=-1.0)
+        ComputedTorque(panda, ComputedTorqueConfig(Kd="auto", bandwidth=-1.0))
 
 
 def test_stiff_run_switches_to_an_implicit_method_and_agrees():
@@ -180,7 +181,7 @@ def test_stiff_run_switches_to_an_implicit_method_and_agrees():
     assert guarded.meta["method_switch"]["rhs_per_second"] > 5000
     assert "switched at t = " in guarded.format_summary()
     built = Scenario.load("panda-helix", over).build()
-    plain = simulate(built.follower, duration=1.5, stiff_rate=None)
+    plain = simulate(built.follower, built.run, built.integrator.replace(stiff_rate=None))
     assert plain.meta["rhs_evaluations"] > 2 * guarded.meta["rhs_evaluations"]
     assert np.allclose(guarded["q"][-1], plain["q"][-1], atol=1e-6)
 
@@ -208,7 +209,7 @@ def _tight_elbow(tmp_path: Path) -> Robot:
     return Robot.from_urdf(tmp_path / "arm4_tight.urdf", "tip")
 
 
-def _line_run(robot: Robot, k_limits: float, limits=None, **kw) -> Results:
+def _line_run(robot: Robot, k_limits: float, limits=None, **run) -> Results:
     q0 = np.array([0.0, 0.3, 1.2, 0.6])
     line = Line(robot.position(q0), [-1.0, 0.0, -1.0], s_min=0.0, s_max=0.4)
     follower = PathFollower(
@@ -216,13 +217,12 @@ def _line_run(robot: Robot, k_limits: float, limits=None, **kw) -> Results:
         line,
         Bishop(line),
         pace=ConstantPace(0.04),
-        Kk=1.0,
-        Kd=[2, 2, 1, 0.2],
-        q0=q0,
-        k_limits=k_limits,
+        dynamic=ComputedTorqueConfig(Kd=[2, 2, 1, 0.2]),
+        kinematic=KinematicConfig(Kk=1.0, k_limits=k_limits),
         limits=limits,
+        q0=q0,
     )
-    return simulate(follower, duration=8.0, method="LSODA", **kw)
+    return simulate(follower, RunConfig(duration=8.0, **run), IntegratorConfig(method="LSODA"))
 
 
 def test_limits_are_flagged_or_stop_the_run_and_the_barrier_keeps_them(tmp_path):
@@ -371,10 +371,9 @@ def test_one_output_folder_and_sweep_wording(tmp_path, monkeypatch):
 def test_view_results_of_a_run_made_from_python(tmp_path, monkeypatch, arm4):
     q0 = np.array([0.0, 0.3, 1.2, 0.6])
     line = Line(arm4.position(q0), [-1.0, 0.0, -1.0], s_min=0.0, s_max=0.4)
-    follower = PathFollower(
-        arm4, line, Bishop(line), pace=ConstantPace(0.04), q0=q0, Kd=[2, 2, 1, 0.2]
-    )
-    res = simulate(follower, duration=1.0, method="LSODA")
+    law = ComputedTorqueConfig(Kd=[2, 2, 1, 0.2])
+    follower = PathFollower(arm4, line, Bishop(line), pace=ConstantPace(0.04), dynamic=law, q0=q0)
+    res = simulate(follower, RunConfig(duration=1.0), IntegratorConfig(method="LSODA"))
     res.save(tmp_path / "api.npz")
     monkeypatch.chdir(tmp_path)
     assert main(["view", "api.npz", "--html", "a.html"]) == 2  # no scenario: says to name it

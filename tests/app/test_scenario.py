@@ -116,13 +116,54 @@ def test_python_and_toml_users_get_the_same_defaults_and_the_same_errors():
     with pytest.raises(InvalidParameterError) as from_file:
         Scenario.load("default", ["control.Kk=-1"])
     with pytest.raises(InvalidParameterError) as from_python:
-        pathctl.PathFollower(robot, pathctl.Helix(), Kk=-1)
+        KinematicConfig(Kk=-1)
     assert str(from_file.value) == "[control] " + str(from_python.value)
     with pytest.raises(InvalidParameterError) as from_file:
         Scenario.load("default", ['control.Kd="fast"'])
     with pytest.raises(InvalidParameterError) as from_python:
-        pathctl.PathFollower(robot, pathctl.Helix(), Kd="fast")
+        pathctl.ComputedTorqueConfig(Kd="fast")
     assert str(from_file.value) == "[control] " + str(from_python.value)
     # Kd = "auto" works from Python too (it was a raw ValueError)
-    auto = pathctl.PathFollower(robot, pathctl.Helix(), Kd="auto")
+    auto = pathctl.PathFollower(robot, pathctl.Helix(), dynamic=pathctl.ComputedTorqueConfig())
     assert auto.dynamic.Kd.shape == (3, 3)
+
+
+def test_no_shipped_scenario_restates_a_default():
+    """Each default lives once, in its config: a shipped scenario writes only what departs from it
+    (or from the scenario it extends)."""
+    import tomllib
+
+    from pathctl.app.scenario import SCENARIO_DIR, _read
+    from pathctl.app.schema import SECTIONS
+
+    restated = []
+    for path in sorted(SCENARIO_DIR.glob("*.toml")):
+        raw = tomllib.loads(path.read_text())
+        chosen = _read(path)
+        parent = _read(raw["extends"]) if "extends" in raw else {}
+        for name, table in raw.items():
+            if name not in SECTIONS or not isinstance(table, dict):
+                continue
+            section = SECTIONS[name]
+            defaults = {s.name: s.default for s in section.fixed()}
+            if section.registry is not None:
+                registry = section.registry
+                kind = registry[chosen[name].get(registry.selector, registry.default)]
+                defaults.update({s.name: s.default for s in kind.config.settings()})
+            for key, value in table.items():
+                inherited = parent.get(name, {}).get(key, defaults.get(key))
+                if key in defaults and value == inherited:
+                    restated.append(f"{path.name} [{name}] {key}")
+    assert restated == []
+
+
+def test_numbers_reach_a_scenario_as_numbers():
+    sc = Scenario.load("default", values={"simulation": {"duration": 1.25}, "control": {"Kk": 2}})
+    assert sc.settings.run.duration == 1.25 and sc.settings.cascade.kinematic.Kk == 2
+    assert sc.settings.cascade.follower.horizon == 1.25  # the frame covers the run
+    shorter = sc.replace(simulation={"duration": 0.5})
+    assert shorter.settings.run.duration == 0.5 and sc.settings.run.duration == 1.25
+    with pytest.raises(UnknownNameError, match="scenario section"):
+        sc.replace(simulations={"duration": 0.5})
+    with pytest.raises(InvalidParameterError, match=r"\[simulation\] duration"):
+        Scenario.load("default", values={"simulation": {"duration": -1.0}})

@@ -13,7 +13,7 @@ import pytest
 import pathctl
 from pathctl import ConstantPace, Helix, PathFollower, Robot, WaypointSpline
 from pathctl.exceptions import InvalidParameterError, PathctlError, UnknownNameError
-from pathctl.sim import PinocchioPlant, simulate
+from pathctl.sim import IntegratorConfig, PinocchioPlant, RunConfig, simulate
 from tests.helpers import write_scenario
 
 Q0 = np.array([0.0, -0.8, 1.8])
@@ -41,7 +41,7 @@ def stepped(follower: PathFollower, rate: float, duration: float) -> tuple[np.nd
 
 def test_stepping_converges_to_the_continuous_loop_at_first_order():
     follower = pathctl.Scenario.load("default").follower()
-    exact = simulate(follower, duration=2.0, rtol=1e-11, atol=1e-13)
+    exact = simulate(follower, RunConfig(duration=2.0), IntegratorConfig(rtol=1e-11, atol=1e-13))
     q_ref, s_ref = exact["q"][-1], exact["s"][-1]
     errors = []
     for rate in (250.0, 1000.0, 4000.0):
@@ -98,11 +98,10 @@ def test_a_robot_no_scenario_names_on_a_waypoint_path():
     f = PathFollower(
         robot,
         path,
-        "bishop-sf-init",
         pace=ConstantPace(0.02),
-        Kd=20.0 * np.diag(robot.mass_matrix(q0)),
+        dynamic=pathctl.ComputedTorqueConfig(Kd=20.0 * np.diag(robot.mass_matrix(q0))),
+        kinematic=pathctl.KinematicConfig(q_rest=q0),
         q0=q0,
-        q_rest=q0,
     )
     q, s = stepped(f, 1000.0, 6.0)
     cmd = f.rates(6.0, q, np.zeros(robot.nv), s)
@@ -126,7 +125,7 @@ def test_misuse_is_a_clear_error(rtr):
     with pytest.raises(InvalidParameterError, match="t must be a finite time"):
         f.step(math.nan, Q0, np.zeros(3))
     with pytest.raises(InvalidParameterError, match=r"start = 'closest'.*'projection', 'nearest'"):
-        PathFollower(rtr, Helix(), start="closest")
+        PathFollower(rtr, Helix(), config=pathctl.FollowerConfig(start="closest"))
     with pytest.raises(InvalidParameterError, match="a0 must hold 0"):
         PathFollower(rtr, Helix(), a0=[1.0])
     with pytest.raises(InvalidParameterError, match="pace must be a Pace"):

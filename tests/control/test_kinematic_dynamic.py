@@ -6,7 +6,15 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from pathctl.control import AdaptiveController, ComputedTorque, KinematicController, gain_matrix
+from pathctl.control import (
+    AdaptiveConfig,
+    AdaptiveController,
+    ComputedTorque,
+    ComputedTorqueConfig,
+    KinematicConfig,
+    KinematicController,
+    gain_matrix,
+)
 from pathctl.control.pace import ConstantPace
 from pathctl.exceptions import InvalidParameterError
 from pathctl.frames import make_frame
@@ -33,9 +41,8 @@ def rtr_controller(rtr, variant="bishop-sf-init", formulation="off-path", **kw):
     helix = Helix(1.0, 0.1)
     s0 = helix.project(rtr.position(RTR_Q0), window=(0.0, 5.0))
     frame = make_frame(variant, helix, s0=s0, span=(s0 - 3, s0 + 10))
-    return KinematicController(
-        rtr, frame, ConstantPace(0.2, s0), formulation=formulation, Kk=[0.5, 0.7, 0.9], **kw
-    ), s0
+    config = KinematicConfig(formulation=formulation, Kk=[0.5, 0.7, 0.9], **kw)
+    return KinematicController(rtr, frame, ConstantPace(0.2, s0), config=config), s0
 
 
 def fd_rate(kin, t, q, qdot, s, h=1e-6):
@@ -69,7 +76,8 @@ def test_qddot_ref_panda_null_space(panda):
     helix = Shifted(Helix(0.1, 0.02), [0.25, 0.0, 0.45])
     s0 = helix.project(panda.position(PANDA_Q0), window=(0.0, 0.6))
     frame = make_frame("bishop-sf-init", helix, s0=s0, span=(s0 - 1, s0 + 2))
-    kin = KinematicController(panda, frame, ConstantPace(0.05, s0), Kk=0.5, q_rest=PANDA_Q0)
+    config = KinematicConfig(q_rest=PANDA_Q0)
+    kin = KinematicController(panda, frame, ConstantPace(0.05, s0), config=config)
     q = panda.integrate(PANDA_Q0, RNG.uniform(-0.1, 0.1, 7))
     qdot = RNG.normal(scale=0.2, size=7)
     out, fd = fd_rate(kin, 0.5, q, qdot, s0)
@@ -93,7 +101,7 @@ def test_kinematic_level_closes_eq_43(rtr):
 
 def test_computed_torque_gives_eq_48(rtr):
     """u of eq. (42) in the plant gives M ë_q + C ė_q + K_d ė_q = 0."""
-    ctl = ComputedTorque(rtr, Kd=[100.0, 80.0, 60.0])
+    ctl = ComputedTorque(rtr, ComputedTorqueConfig(Kd=[100.0, 80.0, 60.0]))
     q, qdot = RTR_Q0 + 0.1, RNG.normal(size=3)
     qdot_ref, qddot_ref = RNG.normal(size=3), RNG.normal(size=3)
     u, _ = ctl(q, qdot, qdot_ref, qddot_ref, np.empty(0))
@@ -105,8 +113,8 @@ def test_computed_torque_gives_eq_48(rtr):
 
 def test_adaptive_law_eqs_51_52(rtr):
     unknown = UnknownParameters.select(rtr, ["q3.mcx"])
-    adaptive = AdaptiveController(unknown, Kd=100.0, Gamma=50.0)
-    plain = ComputedTorque(rtr, Kd=100.0)
+    adaptive = AdaptiveController(unknown, AdaptiveConfig(Kd=100.0, Gamma=50.0))
+    plain = ComputedTorque(rtr, ComputedTorqueConfig(Kd=100.0))
     q, qdot = RTR_Q0, RNG.normal(size=3)
     qdot_ref, qddot_ref = RNG.normal(size=3), RNG.normal(size=3)
     u_true, a_dot = adaptive(q, qdot, qdot_ref, qddot_ref, unknown.a_true)
@@ -131,10 +139,10 @@ def test_gains_must_be_positive_definite():
 
 
 def test_inverse3_against_numpy():
-    from pathctl.control.linalg import _inverse3
+    from pathctl.control.linalg import inverse3
 
     for _ in range(20):
         A = RNG.normal(size=(3, 3))
-        det, inv = _inverse3(A)
+        det, inv = inverse3(A)
         assert det == pytest.approx(np.linalg.det(A), rel=1e-12)
         np.testing.assert_allclose(inv @ A, np.eye(3), atol=1e-10)

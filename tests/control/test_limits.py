@@ -10,7 +10,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from pathctl import PathFollower, Scenario
+from pathctl import KinematicConfig, PathFollower, Scenario
 from pathctl.exceptions import PathctlError
 from pathctl.paths import Helix
 from pathctl.robot import Robot
@@ -79,7 +79,9 @@ def test_scaling_the_pace_and_the_gains_scales_the_reference():
     ref = kin.evaluate(q, v, s, desired)
     for alpha in (0.25, 0.5, 0.9):
         scaled = kin.evaluate(q, v, s, (desired[0], alpha * 0.1, alpha**2 * 0.02), alpha)
-        by_hand = PathFollower(rtr, helix, q0=Q0, limits=None, Kk=alpha * 0.5)
+        by_hand = PathFollower(
+            rtr, helix, q0=Q0, limits=None, kinematic=KinematicConfig(Kk=alpha * 0.5)
+        )
         _state(by_hand, q, v)
         manual = by_hand.kinematic.evaluate(q, v, s, (desired[0], alpha * 0.1, alpha**2 * 0.02))
         np.testing.assert_allclose(scaled.qdot_ref, manual.qdot_ref, rtol=0, atol=1e-14)

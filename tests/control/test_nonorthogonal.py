@@ -10,6 +10,7 @@ from pathctl.app.scenario import Scenario
 from pathctl.exceptions import InvalidParameterError, ProjectionError, SmoothnessError
 from pathctl.frames import Bishop, SerretFrenet
 from pathctl.paths.splines import BSplinePath
+from pathctl.sim import RunConfig
 from pathctl.sim.continuous import simulate
 
 RNG = np.random.default_rng(9)
@@ -61,7 +62,8 @@ def test_on_the_path_the_formulations_agree():
         ).build()
         robot = b.robot
         qdot0 = np.linalg.solve(robot.jacobian(q0), b.frame.at(0.0).T * 0.2)  # moving at the pace
-        runs[form] = simulate(b.follower, qdot0=qdot0, s0=0.0, duration=5.0)
+        b.follower.reset(b.follower.q0, qdot0, s=0.0)
+        runs[form] = simulate(b.follower, RunConfig(duration=5.0))
     a, c = runs["off-path"], runs["non-orthogonal"]
     np.testing.assert_allclose(a["q"], c["q"], atol=1e-7)
     assert np.abs(a["e_xi"]).max() < 1e-7 and np.abs(c["d"]).max() < 1e-7

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from scipy.optimize import minimize
 
-from pathctl import PathFollower, Scenario
+from pathctl import FRAMES, PathFollower, Scenario
 from pathctl.control.redundancy import BoundedRedundancy
 from pathctl.paths import Line
 from pathctl.robot import Robot
@@ -128,8 +128,7 @@ def test_a_hand_written_arm_in_a_users_loop_keeps_the_bounds_from_any_start():
     follower = PathFollower(
         robot,
         line,
-        "bishop-arbitrary",
-        frame_options={"n1_0": [1.0, 0.0, 0.0]},
+        FRAMES.choose("bishop-arbitrary", n1_0=[1.0, 0.0, 0.0]),
         q0=q0,
         limits=limits,
     )

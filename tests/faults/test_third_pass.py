@@ -23,7 +23,7 @@ import pytest
 from pathctl.app.scenario import Scenario
 from pathctl.exceptions import PathctlError, RobotModelError
 from pathctl.robot import Robot
-from pathctl.sim import RunInterrupted, simulate
+from pathctl.sim import IntegratorConfig, RunConfig, RunInterrupted, simulate
 from pathctl.sim.results import Results
 from tests.conftest import ARM4
 from tests.faults.procs import alive, children
@@ -142,7 +142,9 @@ def test_a_python_loop_of_runs_ends_on_ctrl_c_with_the_partial_record():
     try:
         with pytest.raises(RunInterrupted) as caught:
             for _ in range(100):  # a user's loop of runs: the first Ctrl-C ends it
-                simulate(follower, duration=30.0, rtol=1e-12, atol=1e-14)
+                simulate(
+                    follower, RunConfig(duration=30.0), IntegratorConfig(rtol=1e-12, atol=1e-14)
+                )
     finally:
         signal.setitimer(signal.ITIMER_REAL, 0)
         signal.signal(signal.SIGALRM, previous)
@@ -472,20 +474,22 @@ def test_bad_arguments_from_python_are_clear_errors():
         follower.step(0.0, q + 1j, np.zeros(3))
     with pytest.raises(PathctlError, match="t must be a finite time"):
         follower.step(None, q, np.zeros(3))
-    for kw, what in (
-        ({"rtol": -1}, "rtol"),
-        ({"atol": 0.0}, "atol"),
-        ({"duration": 1e300}, "duration"),
-        ({"method": "Euler"}, "method"),
+    for make, what in (
+        (lambda: IntegratorConfig(rtol=-1), "rtol"),
+        (lambda: IntegratorConfig(atol=0.0), "atol"),
+        (lambda: RunConfig(duration=1e300), "duration"),
+        (lambda: IntegratorConfig(method="Euler"), "method"),
     ):
         with pytest.raises(PathctlError, match=what):
-            simulate(follower, **kw)
+            make()
+    with pytest.raises(PathctlError, match="RunConfig or None"):
+        simulate(follower, {"duration": 1.0})
 
 
 def test_an_absurd_recording_rate_is_thinned_at_the_source():
     follower = Scenario.load("default").follower()
-    res = simulate(follower, duration=0.2, output_rate=1e12, max_records=1000)
+    res = simulate(follower, RunConfig(duration=0.2, output_rate=1e12, max_records=1000))
     assert res.status == "completed" and len(res["t"]) <= 1001
     assert res.meta["recording_decimated"] >= 2**20
-    ref = simulate(follower, duration=0.2, output_rate=100.0)
+    ref = simulate(follower, RunConfig(duration=0.2))
     np.testing.assert_allclose(res["q"][-1], ref["q"][-1], atol=1e-9)

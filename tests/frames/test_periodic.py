@@ -12,6 +12,7 @@ from pathctl.frames.base import FrameSample
 from pathctl.frames.periodic import Periodic
 from pathctl.paths import PATHS
 from pathctl.robot import Robot
+from pathctl.sim import RunConfig
 
 CIRCLE = {"center": [1.5, 0.0, 0.3], "radius": 0.5}
 
@@ -69,7 +70,7 @@ def test_twenty_laps_of_a_circle_end_without_an_error():
     follower = PathFollower(robot, circle, "bishop-sf-init", q0=q0, limits=None)
     laps = 20
     duration = laps * circle.period / 0.2  # the default pace, 0.2 m/s
-    run = simulate(follower, duration=duration, output_rate=10.0)
+    run = simulate(follower, RunConfig(duration=duration, output_rate=10.0))
     assert run.status == "completed", run.reason
     assert run["s"][-1] > laps * circle.period
     assert np.linalg.norm(run["e_xi"][-1]) < 1e-8

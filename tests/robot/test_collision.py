@@ -295,6 +295,7 @@ def test_a_wrist_folded_onto_the_upper_arm_is_refused(tmp_path):
 
 def test_a_start_in_contact_is_refused(two_link):
     from pathctl.control import PathFollower
+    from pathctl.frames import FRAMES
     from pathctl.paths import PATHS
 
     q = np.array([0.0, 0.3, 0.4])
@@ -302,8 +303,7 @@ def test_a_start_in_contact_is_refused(two_link):
     follower = PathFollower(
         two_link,
         PATHS.build("line", origin=[0.5, 0.3, 0.0], direction=[0.0, 1.0, 0.0]),
-        "bishop-arbitrary",
-        frame_options={"n1_0": [1.0, 0.0, 0.0]},
+        FRAMES.choose("bishop-arbitrary", n1_0=[1.0, 0.0, 0.0]),
         q0=q,
         collisions=Collisions(two_link, [ball]),
     )

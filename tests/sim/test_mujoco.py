@@ -8,7 +8,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from pathctl import MujocoPlant, NonIdeal, PinocchioPlant, Robot, simulate_sampled
+from pathctl import MujocoPlant, NonIdeal, PinocchioPlant, Robot, RunConfig, simulate_sampled
 from pathctl.app.scenario import Scenario
 from pathctl.exceptions import InvalidParameterError
 from tests.conftest import ARM4
@@ -99,7 +99,7 @@ def test_same_controller_same_motion_on_both_engines(name, tol):
     gives 1e-9 kg·m²), 1.6e-14 rad (panda)."""
     built = Scenario.load(name).build()
     runs = [
-        simulate_sampled(built.follower, NonIdeal(rate=1000.0), plant=plant, duration=2.0)
+        simulate_sampled(built.follower, NonIdeal(rate=1000.0), plant, RunConfig(duration=2.0))
         for plant in (
             PinocchioPlant(built.robot, substeps=10),
             MujocoPlant(built.robot, timestep=1e-4, frictionloss=0.0),

@@ -7,7 +7,7 @@ import pytest
 
 from pathctl.app.scenario import Scenario
 from pathctl.exceptions import InvalidParameterError
-from pathctl.sim import NonIdeal, scaled_model, simulate_sampled
+from pathctl.sim import NonIdeal, RunConfig, scaled_model, simulate_sampled
 
 SHORT = ["nonideal.enabled=true", "simulation.duration=2.0"]
 
@@ -95,4 +95,4 @@ def test_singularity_guard_slows_the_pace():
 def test_direct_sampled_call_validates():
     b = Scenario.load("default").build()
     with pytest.raises(InvalidParameterError, match="torque_limit"):
-        simulate_sampled(b.follower, NonIdeal(torque_limit=(1.0, 2.0)), s0=b.s0, duration=0.1)
+        simulate_sampled(b.follower, NonIdeal(torque_limit=(1.0, 2.0)), run=RunConfig(duration=0.1))

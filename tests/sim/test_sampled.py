@@ -7,6 +7,7 @@ import pytest
 
 from pathctl.app.scenario import Scenario
 from pathctl.exceptions import InvalidParameterError
+from pathctl.sim import IntegratorConfig, RunConfig
 from pathctl.sim.continuous import simulate
 from pathctl.sim.sampled import NonIdeal, simulate_sampled
 
@@ -17,10 +18,12 @@ def built():
 
 
 def test_high_rate_sampling_matches_the_continuous_loop(built):
-    cont = simulate(built.follower, s0=built.s0, duration=5.0, rtol=1e-10, atol=1e-12)
+    cont = simulate(
+        built.follower, RunConfig(duration=5.0), IntegratorConfig(rtol=1e-10, atol=1e-12)
+    )
     errors = {}
     for rate in (200.0, 1000.0):
-        samp = simulate_sampled(built.follower, NonIdeal(rate=rate), s0=built.s0, duration=5.0)
+        samp = simulate_sampled(built.follower, NonIdeal(rate=rate), run=RunConfig(duration=5.0))
         assert samp.status == "completed"
         np.testing.assert_allclose(samp["t"], cont["t"], atol=1e-12)
         errors[rate] = np.abs(samp["e_xi"] - cont["e_xi"]).max()
