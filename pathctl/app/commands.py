@@ -181,11 +181,11 @@ def cmd_robot(args: argparse.Namespace) -> int:
     """``pathctl robot``: a robot's card (joints, limits, masses, frames, suggestions)."""
     from pathctl.robot import load_robot
     from pathctl.robot.describe import BranchingModelError
-    from pathctl.robot.loading import _mimic_joints
+    from pathctl.robot.loading import mimic_joints
 
     lock = list(args.lock or [])
     source = Path(args.robot)
-    mimic = _mimic_joints(source.resolve()) if source.suffix == ".urdf" and source.is_file() else []
+    mimic = mimic_joints(source.resolve()) if source.suffix == ".urdf" and source.is_file() else []
     extra = [j for j in mimic if j not in lock]  # pathctl does not model mimic joints: locked
     settings = {"name": args.robot, "lock": (lock + extra) or None}
     try:

@@ -180,12 +180,12 @@ def _worker_init() -> None:
     queue for ever, holding the table's lock."""
     import signal
 
-    from pathctl.viz.meshcat_server import _die_with_parent
+    from pathctl.viz.meshcat_server import die_with_parent
 
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
     signal.signal(signal.SIGHUP, signal.SIG_DFL)
-    _die_with_parent()
+    die_with_parent()
 
 
 def sweep(

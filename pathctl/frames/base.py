@@ -194,9 +194,11 @@ class Frame(ABC):
         """(r, S, c1, c2, w) at the checked 1-D array s."""
 
 
-def _dot(a: list[float], b: list[float]) -> float:
+def dot3(a: list[float], b: list[float]) -> float:
+    """<a, b> of two 3-vectors given as lists of floats (cheaper than numpy on three numbers)."""
     return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 
 
-def _cross(a: list[float], b: list[float]) -> list[float]:
+def cross3(a: list[float], b: list[float]) -> list[float]:
+    """a × b of two 3-vectors given as lists of floats."""
     return [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]

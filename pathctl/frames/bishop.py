@@ -20,9 +20,9 @@ from pathctl.exceptions import (
     UnknownNameError,
     ZeroCurvatureError,
 )
-from pathctl.frames.base import Frame, FrameSample, _cross, _dot
+from pathctl.frames.base import Frame, FrameSample, cross3, dot3
 from pathctl.frames.chebyshev import cut
-from pathctl.frames.serret_frenet import SerretFrenet, _serret_frenet
+from pathctl.frames.serret_frenet import SerretFrenet, serret_frenet_axes
 from pathctl.paths.base import Curve, FloatArray, as_vector3
 
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(12)
@@ -233,7 +233,7 @@ class Bishop(Frame):
     ) -> tuple[FloatArray, FloatArray, FloatArray]:
         """Reference normals F1, F2 and twist rate w_F at s (jet of order 3 or 2)."""
         if self.reference == "serret-frenet":
-            S, _, tau, _ = _serret_frenet(jet, s, self.kappa_tol)
+            S, _, tau, _ = serret_frenet_axes(jet, s, self.kappa_tol)
             return S[..., 1], S[..., 2], tau
         return _axis_reference(jet[1], jet[2], axis)
 
@@ -374,7 +374,7 @@ class Bishop(Frame):
         phi = _clenshaw((2.0 * s - x[i] - x[i + 1]) / (x[i + 1] - x[i]), self._cheb_lists[i])
         (r, t, dt, ddt) = self.curve.jet_at(s, 3).tolist()
         if self.reference == "serret-frenet":
-            kappa = math.sqrt(_dot(dt, dt))
+            kappa = math.sqrt(dot3(dt, dt))
             if not kappa > self.kappa_tol:
                 raise ZeroCurvatureError(s, kappa, self.kappa_tol)
             f1 = [v / kappa for v in dt]
@@ -383,15 +383,15 @@ class Bishop(Frame):
             at = t[a]
             m = [-at * t[0], -at * t[1], -at * t[2]]
             m[a] += 1.0
-            norm = math.sqrt(_dot(m, m))
+            norm = math.sqrt(dot3(m, m))
             f1 = [v / norm for v in m]
-        f2 = _cross(t, f1)
+        f2 = cross3(t, f1)
         cp, sp = math.cos(phi), math.sin(phi)
         n1 = [cp * f1[k] + sp * f2[k] for k in range(3)]
         n2 = [cp * f2[k] - sp * f1[k] for k in range(3)]
         S = np.array([[t[0], n1[0], n2[0]], [t[1], n1[1], n2[1]], [t[2], n1[2], n2[2]]])
         return FrameSample(
-            s, np.array(r), S, _dot(dt, n1), _dot(dt, n2), 0.0, _dot(ddt, n1), _dot(ddt, n2), 0.0
+            s, np.array(r), S, dot3(dt, n1), dot3(dt, n2), 0.0, dot3(ddt, n1), dot3(ddt, n2), 0.0
         )
 
     def _evaluate(self, s: FloatArray) -> tuple[FloatArray, ...]:

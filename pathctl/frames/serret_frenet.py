@@ -9,11 +9,11 @@ import numpy as np
 from pathctl.exceptions import (
     ZeroCurvatureError,
 )
-from pathctl.frames.base import Frame, FrameSample, _cross, _dot
+from pathctl.frames.base import Frame, FrameSample, cross3, dot3
 from pathctl.paths.base import Curve, FloatArray
 
 
-def _serret_frenet(
+def serret_frenet_axes(
     jet: FloatArray, s: FloatArray, kappa_tol: float
 ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
     """T, N, B, κ, τ of eqs. (1)-(3) from the jet (r, r', r'', r''') of an arc-length curve."""
@@ -53,17 +53,17 @@ class SerretFrenet(Frame):
         if not kappa > self.kappa_tol:
             raise ZeroCurvatureError(s, kappa, self.kappa_tol)
         n = [x / kappa for x in dt]
-        b = _cross(t, n)
-        txdt = _cross(t, dt)
-        tau = _dot(txdt, ddt) / kappa**2
-        dkappa = _dot(ddt, n)
-        dtau = _dot(txdt, dddt) / kappa**2 - 2.0 * tau * dkappa / kappa
+        b = cross3(t, n)
+        txdt = cross3(t, dt)
+        tau = dot3(txdt, ddt) / kappa**2
+        dkappa = dot3(ddt, n)
+        dtau = dot3(txdt, dddt) / kappa**2 - 2.0 * tau * dkappa / kappa
         S = np.array([[t[0], n[0], b[0]], [t[1], n[1], b[1]], [t[2], n[2], b[2]]])
         return FrameSample(s, np.array(r), S, kappa, 0.0, tau, dkappa, 0.0, dtau)
 
     def _evaluate(self, s: FloatArray) -> tuple[FloatArray, ...]:
         jet = self.curve.jet(s, 4)
-        S, kappa, tau, zero = _serret_frenet(jet, s, self.kappa_tol)
+        S, kappa, tau, zero = serret_frenet_axes(jet, s, self.kappa_tol)
         # Differentiating eq. (3): κ' = <r''', N> and τ' = <T x r'', r''''>/κ² - 2 τ κ'/κ.
         dkappa = np.einsum("ij,ij->i", jet[3], S[..., 1])
         cross = np.cross(jet[1], jet[2])

@@ -34,7 +34,7 @@ import numpy as np
 
 from pathctl.config import REQUIRED, Choice, Text, setting
 from pathctl.exceptions import InvalidParameterError
-from pathctl.paths.segments import TANGENT_TOL, ImportConfig, Piece, Segments, _cross, bridge
+from pathctl.paths.segments import TANGENT_TOL, ImportConfig, Piece, Segments, bridge, cross_vectors
 
 #: What G0 becomes.
 RAPIDS = ("skip", "follow", "refuse")
@@ -169,7 +169,7 @@ def read_gcode(
         raise InvalidParameterError("the G-code program has no cutting move (G1, G2, G3)")
     if stop_at_corners:  # kept: a C0 path that a rest-to-rest pace stops on at each corner
         return Segments(pieces)
-    return Segments(_corners(pieces, corner_radius, "G-code lines"))
+    return Segments(blend_corners(pieces, corner_radius, "G-code lines"))
 
 
 def _arc(
@@ -229,7 +229,7 @@ def _arc(
     )
 
 
-def _corners(pieces: list[Any], radius: float, where_word: str = "lines") -> list[Any]:
+def blend_corners(pieces: list[Any], radius: float, where_word: str = "lines") -> list[Any]:
     """The pieces with their corners blended, or the first corner refused (``radius`` = 0): between
     two lines by the arc of ``radius`` (m) tangent to both (G1); where an arc meets, by cutting
     ``radius`` (at most half of either piece) off both sides and joining them with a G2 bridge
@@ -239,7 +239,7 @@ def _corners(pieces: list[Any], radius: float, where_word: str = "lines") -> lis
         prev = out[-1]
         t0 = prev.jet(np.array([prev.length]), 1)[1, 0]
         t1 = nxt.jet(np.array([0.0]), 1)[1, 0]
-        turn = math.atan2(float(np.linalg.norm(_cross(t0, t1))), float(t0 @ t1))
+        turn = math.atan2(float(np.linalg.norm(cross_vectors(t0, t1))), float(t0 @ t1))
         if turn <= TANGENT_TOL:
             out.append(nxt)
             continue
@@ -265,7 +265,7 @@ def _corners(pieces: list[Any], radius: float, where_word: str = "lines") -> lis
         a = corner - cut * t0
         normal = t1 - (t1 @ t0) * t0
         normal /= np.linalg.norm(normal)
-        axis = _cross(t0, normal)  # the arc turns counter-clockwise about t0 × normal
+        axis = cross_vectors(t0, normal)  # the arc turns counter-clockwise about t0 × normal
         centre = a + radius * normal
         e1 = -normal
         out.pop()

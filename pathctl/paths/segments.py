@@ -53,7 +53,7 @@ class Piece:
 
     def __post_init__(self) -> None:
         if self.axis is not None and self.e1 is not None:  # e2 = n × e1, once
-            object.__setattr__(self, "_e2", _cross(self.axis, self.e1))
+            object.__setattr__(self, "_e2", cross_vectors(self.axis, self.e1))
 
     @staticmethod
     def line_from(a: FloatArray, b: FloatArray, feed: float | None = None, line: int = 0) -> Piece:
@@ -213,7 +213,7 @@ def bridge(a: Any, b: Any, line: int) -> Bridge:
     return Bridge(a, b, line)
 
 
-def _cross(a: FloatArray, b: FloatArray) -> FloatArray:
+def cross_vectors(a: FloatArray, b: FloatArray) -> FloatArray:
     """a × b for two 3-vectors (numpy's cross costs ~10 µs a call)."""
     (a0, a1, a2), (b0, b1, b2) = a.tolist(), b.tolist()
     return np.array([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0])
@@ -303,7 +303,7 @@ class Segments(Curve):
         b = first.jet(np.array([0.0]), 2)[:, 0]
         if np.linalg.norm(a[0] - b[0]) > 1e-9:
             return None
-        turn = math.atan2(float(np.linalg.norm(_cross(a[1], b[1]))), float(a[1] @ b[1]))
+        turn = math.atan2(float(np.linalg.norm(cross_vectors(a[1], b[1]))), float(a[1] @ b[1]))
         jump = float(np.linalg.norm(a[2] - b[2]))
         level = 0 if turn > TANGENT_TOL else (1 if jump > CURVATURE_TOL else 2)
         return 0.0, level, turn, jump
@@ -347,7 +347,7 @@ class Segments(Curve):
         for k in range(1, len(self.pieces)):
             a = self.pieces[k - 1].jet(np.array([self.pieces[k - 1].length]), 2)[:, 0]
             b = self.pieces[k].jet(np.array([0.0]), 2)[:, 0]
-            turn = math.atan2(float(np.linalg.norm(_cross(a[1], b[1]))), float(a[1] @ b[1]))
+            turn = math.atan2(float(np.linalg.norm(cross_vectors(a[1], b[1]))), float(a[1] @ b[1]))
             jump = float(np.linalg.norm(a[2] - b[2]))
             level = 0 if turn > TANGENT_TOL else (1 if jump > CURVATURE_TOL else 2)
             out.append((float(self._starts[k]), level, turn, jump))

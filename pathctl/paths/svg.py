@@ -30,7 +30,7 @@ import numpy as np
 
 from pathctl.config import POSITIVE, REQUIRED, Choice, Text, setting
 from pathctl.exceptions import InvalidParameterError
-from pathctl.paths.gcode import _corners
+from pathctl.paths.gcode import blend_corners
 from pathctl.paths.segments import ImportConfig, Piece, Segments, SplinePiece
 
 #: Metres per CSS pixel as svgelements counts them: 96 per inch, and 0.0393701 inch per mm, so
@@ -149,7 +149,7 @@ def read_svg(
             pieces.append(SplinePiece(_sampled(seg, spacing / max(scale, 1e-300)), k))
     if not pieces:
         raise InvalidParameterError(f"the path {path.id!r} of {file.name} draws nothing")
-    pieces = _corners(pieces, corner_radius / scale, f"segments of {file.name}")
+    pieces = blend_corners(pieces, corner_radius / scale, f"segments of {file.name}")
     R = np.eye(3) if R is None else R
     origin = np.zeros(3) if origin is None else origin
     return Segments([p.placed(R, origin, scale) for p in pieces])

@@ -7,7 +7,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import ArrayLike
 
-from pathctl.robot.loading import FloatArray, _vector
+from pathctl.robot.loading import FloatArray, vector_of
 
 if TYPE_CHECKING:
     from pathctl.robot.robot import Robot
@@ -25,7 +25,7 @@ def inverse_kinematics(
 ) -> tuple[FloatArray, float]:
     """(q, miss): damped least squares from q0 towards the guidance point at ``target`` (m);
     ``miss`` is the remaining distance. ``within_limits`` clips q to the position limits."""
-    target = _vector(target, 3, "target")
+    target = vector_of(target, 3, "target")
     q = robot.check_q(q0).copy()
     lo, hi = robot.lower_limits, robot.upper_limits
     clip = within_limits and robot.nq == robot.nv

@@ -158,7 +158,8 @@ def load_robot(config: RobotConfig | None = None, **settings) -> Robot:
     )
 
 
-def _vector(value: ArrayLike, size: int, name: str) -> FloatArray:
+def vector_of(value: ArrayLike, size: int, name: str) -> FloatArray:
+    """``value`` as ``size`` floats, or a one-line refusal naming ``name``."""
     v = np.asarray(value, dtype=float)
     if v.shape != (size,):
         raise InvalidParameterError(f"{name} must have shape ({size},), got {v.shape}")
@@ -167,7 +168,7 @@ def _vector(value: ArrayLike, size: int, name: str) -> FloatArray:
     return v
 
 
-def _mimic_joints(path: Path) -> list[str]:
+def mimic_joints(path: Path) -> list[str]:
     """Names of the joints of a URDF that carry a <mimic> tag."""
     try:
         root = ET.parse(path).getroot()
@@ -180,7 +181,7 @@ def _mimic_joints(path: Path) -> list[str]:
     return [j.get("name", "?") for j in root.iter("joint") if j.find("mimic") is not None]
 
 
-def _lock_values(
+def lock_values(
     model: pin.Model, lock: Sequence[str], q_lock: ArrayLike | None
 ) -> list[tuple[str, float]]:
     """(name, position) of each locked joint, from the full model's q_lock (default neutral)."""
@@ -190,7 +191,7 @@ def _lock_values(
     unknown = [j for j in lock if j not in names]
     if unknown:
         raise UnknownNameError("joint", unknown[0], names)
-    q_ref = pin.neutral(model) if q_lock is None else _vector(q_lock, model.nq, "q_lock")
+    q_ref = pin.neutral(model) if q_lock is None else vector_of(q_lock, model.nq, "q_lock")
     out = []
     for name in lock:
         joint = model.joints[model.getJointId(name)]
@@ -200,7 +201,7 @@ def _lock_values(
     return out
 
 
-def _locked(
+def locked_model(
     model: pin.Model,
     visual: pin.GeometryModel | None,
     lock: Sequence[str],
@@ -213,7 +214,7 @@ def _locked(
     unknown = [j for j in lock if j not in names]
     if unknown:
         raise UnknownNameError("joint", unknown[0], names)
-    q_ref = pin.neutral(model) if q_lock is None else _vector(q_lock, model.nq, "q_lock")
+    q_ref = pin.neutral(model) if q_lock is None else vector_of(q_lock, model.nq, "q_lock")
     ids = [model.getJointId(j) for j in lock]
     if visual is None:
         return pin.buildReducedModel(model, ids, q_ref), None

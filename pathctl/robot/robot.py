@@ -27,13 +27,13 @@ from pathctl.robot.describe import RobotCard, default_frame, describe
 from pathctl.robot.loading import (
     DEFAULT_FRAME,
     DEFAULT_LOCKED,
-    _lock_values,
-    _locked,
-    _mimic_joints,
-    _vector,
     default_package_dirs,
     example_robot_names,
+    lock_values,
+    locked_model,
+    mimic_joints,
     shipped_robots,
+    vector_of,
 )
 from pathctl.robot.physics import check_model, check_urdf
 
@@ -115,7 +115,7 @@ class Robot:
         if missing:
             raise RobotModelError(f"package_dirs: no folder at {', '.join(missing)}")
         dirs = [str(d) for d in given + [d for d in default_package_dirs(path) if d not in given]]
-        mimic = _mimic_joints(path)
+        mimic = mimic_joints(path)
         bad = sorted(set(mimic) - set(lock))
         if bad:
             raise RobotModelError(
@@ -127,8 +127,8 @@ class Robot:
             model = pin.buildModelFromUrdf(str(path))
         except (ValueError, RuntimeError) as exc:
             raise RobotModelError(f"{path} is not a valid URDF: {exc}") from exc
-        values = _lock_values(model, lock, q_lock)
-        model, _ = _locked(model, None, lock, q_lock)
+        values = lock_values(model, lock, q_lock)
+        model, _ = locked_model(model, None, lock, q_lock)
         robot = cls(
             model, frame, name=model.name, urdf=path, package_dirs=dirs, lock=lock, q_lock=q_lock
         )
@@ -156,8 +156,8 @@ class Robot:
             )
         wrapper = example_robot_data.load(name)
         lock = DEFAULT_LOCKED.get(name, ()) if lock is None else lock
-        values = _lock_values(wrapper.model, lock, q_lock)
-        model, visual = _locked(wrapper.model, wrapper.visual_model, lock, q_lock)
+        values = lock_values(wrapper.model, lock, q_lock)
+        model, visual = locked_model(wrapper.model, wrapper.visual_model, lock, q_lock)
         urdf = Path(wrapper.urdf).resolve() if getattr(wrapper, "urdf", None) else None
         frame = DEFAULT_FRAME.get(name) if frame is None else frame
         robot = cls(model, frame, name=name, urdf=urdf, visual_model=visual)
@@ -264,11 +264,11 @@ class Robot:
 
     def check_q(self, q: ArrayLike) -> FloatArray:
         """q as a finite vector of size nq, or a clear error."""
-        return _vector(q, self.nq, "q")
+        return vector_of(q, self.nq, "q")
 
     def check_v(self, v: ArrayLike, name: str = "v") -> FloatArray:
         """A velocity-like vector of size nv, or a clear error."""
-        return _vector(v, self.nv, name)
+        return vector_of(v, self.nv, name)
 
     def normalize(self, q: ArrayLike) -> FloatArray:
         """q projected on the configuration manifold ((cos, sin) pairs of continuous joints made
@@ -462,7 +462,7 @@ class Robot:
                     f"the visual geometry of {self.urdf} does not load (meshes are looked up in"
                     f" {self.package_dirs}): {exc}"
                 ) from exc
-            self._visual_model = _locked(full, visual, *self._lock)[1]
+            self._visual_model = locked_model(full, visual, *self._lock)[1]
         return self._visual_model
 
     @property

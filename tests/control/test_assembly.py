@@ -98,7 +98,7 @@ def test_the_parts_are_chosen_by_name_config_or_choice(rtr):
     assert DYNAMICS.choose(ComputedTorqueConfig(Kd=5.0)).kind == "computed-torque"
     with pytest.raises(InvalidParameterError, match="does not name one frame"):
         FRAMES.choose(pathctl.config.NoSettings())
-    with pytest.raises(UnknownNameError, match="'trapezoid'"):
+    with pytest.raises(UnknownNameError, match="'trapez'; valid: constant, trapezoid"):
         CascadeConfig(pace="trapez")
     with pytest.raises(InvalidParameterError, match="kinematic must be a KinematicConfig"):
         CascadeConfig(kinematic={"Kk": 1.0})
@@ -126,7 +126,7 @@ def test_the_keyword_forms_of_the_last_release_still_work_with_a_warning(rtr):
     with pytest.warns(DeprecationWarning, match="simulation's settings by keyword"):
         by_keyword = simulate(old, duration=0.5, rtol=1e-8)
     assert by_keyword.meta["rtol"] == 1e-8 and by_keyword["t"][-1] == 0.5
-    with pytest.warns(DeprecationWarning), pytest.raises(UnknownNameError, match="duration"):
+    with pytest.raises(UnknownNameError, match="durration.*duration"):
         simulate(old, durration=0.5)
     with pytest.warns(DeprecationWarning, match="ComputedTorqueConfig"):
         law = pathctl.ComputedTorque(rtr, Kd=50.0)

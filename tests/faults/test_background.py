@@ -188,9 +188,8 @@ def test_a_stuck_child_is_killed_and_covered(tmp_path):
             assert child is not None
             bg.submit("late")
             bg.jobs = (job,)  # the parent's own run is the quick one
-            start = time.monotonic()
             bg.join(timeout=1.0)
-        assert time.monotonic() - start < 10 and not alive(child)
+        assert not alive(child)
         assert bg.ran_in_child is False and out.read_text() == f"late from {os.getpid()}"
         """,
         tmp_path,

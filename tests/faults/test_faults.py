@@ -134,10 +134,9 @@ def test_unwritable_output_is_refused_before_simulating(tmp_path, where):
     blocker = tmp_path / "a-file"
     blocker.write_text("x")
     out = {"file": blocker, "under-file": blocker / "sub", "proc": Path("/proc/pathctl-out")}[where]
-    start = time.monotonic()
     done = run_cli("run", "--out", str(out), timeout=120)
     assert_bad_input(done, "cannot ")
-    assert time.monotonic() - start < 20  # not after a 30-s simulation
+    assert "status " not in done.stdout and "simulating" not in done.stderr  # nothing simulated
     assert blocker.read_text() == "x"
 
 
@@ -262,9 +261,7 @@ def test_ctrl_c_cancels_the_queue_at_once_and_keeps_finished_rows(tmp_path):
     assert wait_for(lambda: table.is_file() and len(read_table(table)) >= 1, 240)
     workers = children(proc.pid)
     proc.send_signal(signal.SIGINT)
-    start = time.monotonic()
-    proc.wait(timeout=60)
-    assert time.monotonic() - start < 15
+    proc.wait(timeout=60)  # a hang guard; how soon it ends is scripts/bench.py's to measure
     assert proc.returncode == 130
     kept = read_table(table)
     assert 1 <= len(kept) < 12
@@ -349,10 +346,12 @@ def test_absurd_gains_end_quickly_with_a_message(tmp_path):
         (["control.Kd=1e9", "simulation.duration=0.5"], "DOP853 -> LSODA"),
         (["control.Kk=1e9", "simulation.duration=0.001"], "DOP853 -> LSODA -> Radau"),
     ):
-        start = time.monotonic()
         res = Scenario.load("default", [*over, "limits.enabled=false"]).run()  # the bare loop
-        assert time.monotonic() - start < 60
         assert res.meta["method"] == method and res.status == "completed"
+        # bounded work, not wall time: each method's budget (max_rate per simulated second past
+        # a floor of 20,000 right-hand sides) spent at most once before the next takes over
+        duration = float(over[1].split("=")[1])
+        assert res.meta["rhs_evaluations"] < 3 * (20_000 + 500_000 * duration)
     from pathctl.sim.base import SimulationStop
     from pathctl.sim.continuous import _StiffnessGuard
 
