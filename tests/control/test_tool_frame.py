@@ -109,9 +109,7 @@ def _axis_scenario(extra=()):
     from pathctl.app.scenario import Scenario as S
 
     sc = S.load("ur5-gcode-engrave", list(extra))
-    sc.config["control"]["tool_rotation"] = None
-    sc.config["control"]["tool_axis"] = [0.0, 0.0, -1.0]
-    return sc
+    return sc.replace(control={"tool_rotation": None, "tool_axis": [0.0, 0.0, -1.0]})
 
 
 def test_qddot_ref_of_the_axis_task_is_exact():
