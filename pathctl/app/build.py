@@ -156,6 +156,8 @@ def build(scenario: Scenario) -> Built:
         robot, curve, settings.cascade, q0=q0, v0=qdot0, collisions=collisions, frames=frames
     )
     q0, s0 = follower.reset_state[0], follower.s0
+    duration = settings.run.duration
+    follower.check_run(duration)  # a pace that leaves an open path: said before the reach
     if settings.sampled:  # a plant stepped at the control rate: its own bound on the period
         check = getattr(settings.plant.config, "check_period", None)
         if check is not None:
@@ -163,7 +165,6 @@ def build(scenario: Scenario) -> Built:
                 check(1.0 / settings.nonideal.rate)
             except InvalidParameterError as exc:
                 raise InvalidParameterError(f"[plant] {exc}") from None
-    duration = settings.run.duration
     if settings.check_reach:  # a verdict that passed holds for the same run again
         verdict = (arm, path, touch, q0.tolist(), s0, scenario["pace"], scenario["frame"])
         shared(

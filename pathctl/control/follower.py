@@ -57,7 +57,6 @@ from pathctl.control.avoidance import damper_rows
 from pathctl.control.command import Command, checked_params, checked_vector, finite_time, smoothstep
 from pathctl.control.dynamic import DYNAMICS, DynamicController
 from pathctl.control.kinematic import (
-    HOLD_INITIAL,
     KinematicConfig,
     KinematicController,
     KinematicOutput,
@@ -316,6 +315,12 @@ class PathFollower:
         return self._q0.copy()
 
     @property
+    def redundancy(self) -> BoundedRedundancy | None:
+        """The QP that keeps a redundant arm's null-space motion within the joint velocity bounds
+        (:mod:`pathctl.control.redundancy`; stepped loops with limits), or None."""
+        return self._redundancy
+
+    @property
     def ready(self) -> bool:
         """Whether the follower has been reset (and so can step)."""
         return self._ready
@@ -415,21 +420,19 @@ class PathFollower:
             raise InvalidParameterError(f"s must be a finite arc length (m), got {s!r}")
         s = float(self.path.check_s(float(s)))
         self._pace = self.pace.starting_at(s)
-        self.kinematic.stops = tuple(getattr(self._pace, "stops", ()))
+        frame = self.frame
         if self._variant is not None:
             span = frame_span(self.path, s, self._pace, self.config.horizon)
-            self.kinematic.frame = make_frame(self._variant, self.path, s0=s, span=span)
-        check_start_margin(self.frame(s), p, self.kinematic.formulation, self.config.margin_start)
-        kin = self.kinematic
-        if kin.config.q_rest is None and robot.nv > 3:
-            kin.q_rest = q.copy()  # a redundant arm keeps the posture it starts in
-        if kin.config.tool_rotation == HOLD_INITIAL:
-            kin.hold_tool(q, s)
+            frame = make_frame(self._variant, self.path, s0=s, span=span)
+        check_start_margin(frame(s), p, self.kinematic.formulation, self.config.margin_start)
+        stops = tuple(getattr(self._pace, "stops", ()))
+        self.kinematic.plan = self.kinematic.planned(frame, stops, q, s)  # fixed until the next
         self._q_start, self._v_start = q.copy(), v.copy()
         self._t = self._t0 = float(t)
         self._s = self._s_start = s
         self._a = self.a0.copy() if a0 is None else self._params(a0, "a0")
         self._a_start = self._a.copy()
+        self._checked: float | None = None  # the duration check_run passed since this reset
         self._tau, self._phi = 0.0, 1.0
         self._last: Command | None = None
         self._recovery = self._limiter.recovery_profile() if self._limiter is not None else None
@@ -561,17 +564,19 @@ class PathFollower:
             u, a_dot = self.dynamic(q, v, kin.qdot_ref, kin.qddot_ref, a)
         else:
             s_d, v_d, a_d = self._desired(t, tau)
-
-            def at(alpha: float) -> tuple[KinematicOutput, FloatArray, FloatArray]:
-                k = self.kinematic.evaluate(q, v, s, (s_d, alpha * v_d, alpha**2 * a_d), alpha)
-                return (k, *self.dynamic(q, v, k.qdot_ref, k.qddot_ref, a))
-
             x = pin.difference(self.robot.model, self._neutral, q)
             # a continuous integrator (α a state) needs a smooth right-hand side: the QP's
             # active-set changes and the bisection are not (LSODA stalls), so there the limits
             # are kept by the time scale alone
             stepped = alpha is None
-            self.kinematic.redundancy = self._redundancy if stepped else None
+            redundancy = self._redundancy if stepped else None
+
+            def at(alpha: float) -> tuple[KinematicOutput, FloatArray, FloatArray]:
+                k = self.kinematic.evaluate(
+                    q, v, s, (s_d, alpha * v_d, alpha**2 * a_d), alpha, redundancy
+                )
+                return (k, *self.dynamic(q, v, k.qdot_ref, k.qddot_ref, a))
+
             self._limiter.rows = rows = damper_rows(self.collisions, q)
             if self._redundancy is not None:
                 self._redundancy.rows = None if rows is None else (rows.G, rows.h, rows.rate)
@@ -640,10 +645,14 @@ class PathFollower:
 
     def check_run(self, duration: float) -> None:
         """Refuse a run of ``duration`` s (from the last reset) whose pace takes s_d off an open
-        path, saying when and what to do instead; call after :meth:`reset`."""
+        path or through a corner, saying when and what to do instead; call after :meth:`reset`.
+        A run already checked since the last reset is not checked again."""
         self._require_reset()
+        if self._checked == duration:
+            return
         check_run_on_path(self._pace, self.path, self._s_start, duration)
         check_corners(self._pace, self.path, duration)
+        self._checked = duration
 
     def _start_s(self, p: FloatArray) -> float:
         return start_arc_length(self.path, p, self.config.start, self.window)

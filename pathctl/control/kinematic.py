@@ -18,6 +18,7 @@ from __future__ import annotations
 import bisect
 import math
 import warnings
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -46,6 +47,25 @@ from pathctl.robot import Robot
 
 #: The world as a "frame" for the tool rotation: S = I, no invariants (18 numbers, as a frame's).
 _WORLD_FRAME = [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0] + [0.0] * 6
+
+
+@dataclass(frozen=True)
+class Plan:
+    """What one reset fixes for the kinematic level until the next, immutable: the frame along
+    the path, the pace's exact stops (m, ascending), the rest posture a redundant arm's null space
+    keeps (nq; None: none) and the tool's rotation R_rel held relative to the path frame or the
+    world (a pose task's; None: a position task, or ``tool_rotation = "initial"`` before its
+    start is known). :meth:`KinematicController.planned` makes one for a start."""
+
+    frame: Frame
+    stops: tuple[float, ...] = ()
+    q_rest: FloatArray | None = None
+    R_rel: FloatArray | None = None
+    R_rel_T: FloatArray | None = field(default=None, init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        if self.R_rel is not None:
+            object.__setattr__(self, "R_rel_T", self.R_rel.T.copy())
 
 
 class KinematicController:
@@ -79,28 +99,20 @@ class KinematicController:
         config = KinematicConfig() if config is None else config
         self.config = config
         self.robot = robot
-        self.frame = frame
         self.pace = pace
         #: K_k as a 3 x 3 matrix (1/s)
         self.Kk = gain_matrix(config.Kk, 3, "Kk")
         self._K = self.Kk.tolist()
         self._g, self._Kg = 1.0, self._K  # the gain scale of the current evaluation (limits)
-        #: the rest posture of the null space: the config's, or the start's (set at reset)
-        self.q_rest = robot.check_q(config.q_rest) if config.q_rest is not None else None
         self._barrier = LimitBarrier(*robot.position_bounds()) if config.k_limits > 0 else None
         self._neutral = robot.neutral()
-        self.redundancy: BoundedRedundancy | None = None  #: set by a follower with limits
-        self.stops: tuple[float, ...] = ()  #: the pace's exact stops (m), set by a follower
         self._shortfall = 0.0
-        self.R_rel: FloatArray | None = None
-        self._R_rel_T: FloatArray | None = None
         tool = config.tool_rotation
         if tool is not None and robot.nv < 6:
             raise InvalidParameterError(
                 f"a pose task (position and orientation, 6-D) needs at least 6 joints; {robot.name}"
                 f" has {robot.nv}: follow the path with the position task (no tool_rotation)"
             )
-        self._hold_pending = tool == HOLD_INITIAL
         axis = config.tool_axis
         #: the axis task's world direction for the tool's z axis (unit), or None
         self._axis = None if axis is None else np.asarray(axis, float) / np.linalg.norm(axis)
@@ -111,10 +123,48 @@ class KinematicController:
             )
         #: the frame R_d is held in: the path's (its 18 numbers at s), or the world's (fixed)
         self._world = config.tool_frame == "world"
+        R_rel = None
         if tool == TANGENT:
-            self.set_tool_rotation(tangent_rotation(config.tool_lead, config.tool_tilt))
+            R_rel = tangent_rotation(config.tool_lead, config.tool_tilt)
         elif tool is not None and tool != HOLD_INITIAL:
-            self.set_tool_rotation(tool)
+            R_rel = rotation_of(tool)
+        q_rest = robot.check_q(config.q_rest) if config.q_rest is not None else None
+        #: what the last reset fixed (:class:`Plan`): the frame, the stops, q_rest, R_rel
+        self.plan = Plan(frame, (), q_rest, R_rel)
+
+    def planned(self, frame: Frame, stops: tuple[float, ...], q: FloatArray, s: float) -> Plan:
+        """The plan of a start at (q, s) on ``frame`` with the pace's ``stops``: the config's
+        rest posture or, for a redundant arm without one, the start's; the tool rotation the
+        config fixes or, with ``tool_rotation = "initial"``, the one at the start (R_rel = S(s)ᵀ
+        R(q), or R(q) in the world)."""
+        q_rest = self.plan.q_rest
+        if self.config.q_rest is None and self.robot.nv > 3:
+            q_rest = q.copy()  # a redundant arm keeps the posture it starts in
+        R_rel = self.plan.R_rel
+        if self.config.tool_rotation == HOLD_INITIAL:
+            R = self.robot.placement(q).rotation
+            R_rel = R if self._world else frame.at(s).S.T @ R
+        return Plan(frame, tuple(stops), q_rest, R_rel)
+
+    @property
+    def frame(self) -> Frame:
+        """The local frame along the path (the plan's)."""
+        return self.plan.frame
+
+    @property
+    def stops(self) -> tuple[float, ...]:
+        """The pace's exact stops (m; the plan's)."""
+        return self.plan.stops
+
+    @property
+    def q_rest(self) -> FloatArray | None:
+        """The rest posture of the null space (the plan's)."""
+        return self.plan.q_rest
+
+    @property
+    def R_rel(self) -> FloatArray | None:
+        """The tool's held rotation (the plan's), or None."""
+        return self.plan.R_rel
 
     @property
     def formulation(self) -> str:
@@ -128,10 +178,8 @@ class KinematicController:
 
     def set_tool_rotation(self, value: ArrayLike) -> None:
         """The tool's rotation relative to the path frame: R_d = S(s) R_rel (a rotation vector in
-        rad, or a 3 x 3 rotation matrix)."""
-        self.R_rel = rotation_of(value)
-        self._R_rel_T = self.R_rel.T.copy()
-        self._hold_pending = False
+        rad, or a 3 x 3 rotation matrix): a new :attr:`plan` with that R_rel."""
+        self.plan = replace(self.plan, R_rel=rotation_of(value))
 
     def tool_targets(self, s: ArrayLike) -> FloatArray | None:
         """R_d at the arc lengths s (k,), (k, 3, 3): S(s) R_rel, or R_rel with ``tool_frame =
@@ -149,6 +197,10 @@ class KinematicController:
         R = self.robot.placement(q).rotation
         self.set_tool_rotation(R if self._world else self.frame.at(s).S.T @ R)
 
+    @property
+    def _hold_pending(self) -> bool:
+        return self.plan.R_rel is None and self.config.tool_rotation == HOLD_INITIAL
+
     def __call__(self, t: float, q: FloatArray, qdot: FloatArray, s: float) -> KinematicOutput:
         """:meth:`evaluate` with the desired motion read from ``pace`` at t (s)."""
         if self.pace is None:
@@ -165,6 +217,7 @@ class KinematicController:
         s: float,
         desired: tuple[float, float, float],
         gain_scale: float = 1.0,
+        redundancy: BoundedRedundancy | None = None,
     ) -> KinematicOutput:
         """q̇_ref (eq. 41), its exact rate q̈_ref, and what was computed on the way, at the joint
         state (q, q̇), the virtual object's arc length s (m) and the desired motion
@@ -173,7 +226,10 @@ class KinematicController:
         ``gain_scale`` α multiplies every gain of the law (K_k, k_s, K_o, k_null, k_limits): with
         the pace slowed by the same α (ṡ_d → α ṡ_d, s̈_d → α² s̈_d) this is the nominal law on a
         clock running α times slower, so ė = −α K_k e and q̇_ref ≈ α q̇_ref(1)
-        (:mod:`pathctl.control.limiting`).
+        (:mod:`pathctl.control.limiting`). ``redundancy`` (a redundant arm under limits): the
+        joint velocity bounds the null-space motion is kept within
+        (:mod:`pathctl.control.redundancy`). The frame, stops, rest posture and tool rotation
+        are the :attr:`plan`'s.
 
         The task-space part is :meth:`PathState.pdot_for` written out on Python floats, the frame
         read as 18 floats (:meth:`~pathctl.frames.Frame.values_at`): the projection's tests check
@@ -182,7 +238,8 @@ class KinematicController:
         if gain_scale != self._g:
             self._g = float(gain_scale)
             self._Kg = self._K if self._g == 1.0 else [[self._g * k for k in r] for r in self._K]
-        pose = self.R_rel is not None
+        plan = self.plan
+        pose = plan.R_rel is not None
         self._shortfall = 0.0
         if not pose and self._hold_pending:
             raise InvalidParameterError(
@@ -200,7 +257,7 @@ class KinematicController:
         s_d, sdot_d, sddot_d = desired
         lo, hi = self._stretch(s_d)  # an integrator's s may overshoot an end by rounding
         s = min(max(s, lo), hi)
-        fv = self.frame.values_at(s)
+        fv = plan.frame.values_at(s)
         r0, r1, r2, S00, S01, S02, S10, S11, S12, S20, S21, S22 = fv[:12]
         px, py, pz = p.tolist()
         ex, ey, ez = px - r0, py - r1, pz - r2
@@ -241,7 +298,9 @@ class KinematicController:
             w_ref, w_ref_dot, e_o = self._orientation(held, R_tool, omega, sdot, b0, bd0)
             v += w_ref
             v_dot += w_ref_dot
-            qdot_ref, qddot_ref, mu, lam2 = self._joint_level(q, qdot, J6, J6dot, v, v_dot)
+            qdot_ref, qddot_ref, mu, lam2 = self._joint_level(
+                q, qdot, J6, J6dot, v, v_dot, redundancy
+            )
         elif axis and R_tool is not None and self._axis is not None:
             omega = J6[3:] @ qdot
             J5, J5dot, w, w_dot, e_o = axis_task(
@@ -249,10 +308,14 @@ class KinematicController:
             )
             v += w
             v_dot += w_dot
-            qdot_ref, qddot_ref, mu, lam2 = self._joint_level(q, qdot, J5, J5dot, v, v_dot)
+            qdot_ref, qddot_ref, mu, lam2 = self._joint_level(
+                q, qdot, J5, J5dot, v, v_dot, redundancy
+            )
         else:
             R_tool = None
-            qdot_ref, qddot_ref, mu, lam2 = self._joint_level(q, qdot, J, Jdot, v, v_dot)
+            qdot_ref, qddot_ref, mu, lam2 = self._joint_level(
+                q, qdot, J, Jdot, v, v_dot, redundancy
+            )
         out = KinematicOutput(
             qdot_ref, qddot_ref, p, pdot, sdot, mu, math.sqrt(lam2), s, s_d, d, fv, rho,
             self.formulation, e_o, R_tool, omega,
@@ -360,7 +423,7 @@ class KinematicController:
         """
         S = np.array(fv[3:12]).reshape(3, 3)
         c1, c2, w, dc1, dc2, dw = fv[12:]
-        E = (R_tool @ self._R_rel_T) @ S.T
+        E = (R_tool @ self.plan.R_rel_T) @ S.T
         e_o = pin.log3(E)
         (l00, l01, l02), (l10, l11, l12), (l20, l21, l22) = pin.Jlog3(E).tolist()
         (e00, e01, e02), (e10, e11, e12), (e20, e21, e22) = El = E.tolist()
@@ -414,6 +477,7 @@ class KinematicController:
         Jdot: FloatArray,
         v: list[float],
         v_dot: list[float],
+        redundancy: BoundedRedundancy | None = None,
     ) -> tuple[FloatArray, FloatArray, float, float]:
         """q̇_ref = J⁺ v + (I - J⁺J) z and its time derivative (J⁺ damped near singularities)."""
         m, n = J.shape
@@ -445,7 +509,9 @@ class KinematicController:
                 X = _potrs(chol, J)[0]  # A0⁻¹ J = (J⁺)ᵀ
                 JdJt = Jdot @ J.T
                 Y = _potrs(chol, Jdot - (JdJt + JdJt.T) @ X)[0]  # (d/dt J⁺)ᵀ
-                return self._null_space(q, qdot, J, Jdot, X.T, Y.T, v_arr, v_dot_arr, mu2, 0.0)
+                return self._null_space(
+                    q, qdot, J, Jdot, X.T, Y.T, v_arr, v_dot_arr, mu2, 0.0, redundancy
+                )
         mu2 = max(float(np.linalg.det(A0)), 0.0)
         lam2, lam2_dot = 0.0, 0.0
         JdJt = Jdot @ J.T
@@ -459,9 +525,11 @@ class KinematicController:
         Ainv = np.linalg.inv(A)
         Jp = J.T @ Ainv  # A symmetric
         Jp_dot = (Jdot.T - Jp @ A_dot) @ Ainv
-        return self._null_space(q, qdot, J, Jdot, Jp, Jp_dot, v_arr, v_dot_arr, mu2, lam2)
+        return self._null_space(
+            q, qdot, J, Jdot, Jp, Jp_dot, v_arr, v_dot_arr, mu2, lam2, redundancy
+        )
 
-    def _null_space(self, q, qdot, J, Jdot, Jp, Jp_dot, v, v_dot, mu2, lam2):
+    def _null_space(self, q, qdot, J, Jdot, Jp, Jp_dot, v, v_dot, mu2, lam2, redundancy=None):
         """q̇_ref = J⁺ v + (I - J⁺J) z and its rate, given J⁺ and its time derivative.
 
         With the null-space motion z (rest posture, limit barrier): q̇_ref = J⁺ (v - J z) + z and
@@ -469,11 +537,12 @@ class KinematicController:
         within the joint velocity bounds (:mod:`pathctl.control.redundancy`).
         """
         n = J.shape[1]
-        if n > J.shape[0] and (self.q_rest is not None or self._barrier is not None):
+        q_rest = self.plan.q_rest
+        if n > J.shape[0] and (q_rest is not None or self._barrier is not None):
             z, z_dot = np.zeros(n), np.zeros(n)
-            if self.q_rest is not None:
+            if q_rest is not None:
                 k_null = self.config.k_null * self._g
-                z = -k_null * pin.difference(self.robot.model, self.q_rest, q)
+                z = -k_null * pin.difference(self.robot.model, q_rest, q)
                 z_dot = -k_null * qdot
             if self._barrier is not None:
                 x = pin.difference(self.robot.model, self._neutral, q)
@@ -486,7 +555,7 @@ class KinematicController:
             qd, qdd = Jp @ w + z, Jp_dot @ w + Jp @ w_dot + z_dot
         else:
             qd, qdd = Jp @ v, Jp_dot @ v + Jp @ v_dot
-        if self.redundancy is not None and n > J.shape[0]:
+        if redundancy is not None and n > J.shape[0]:
             x = pin.difference(self.robot.model, self._neutral, q)
-            qd, qdd, self._shortfall = self.redundancy.project(x, qdot, J, Jdot, qd, qdd)
+            qd, qdd, self._shortfall = redundancy.project(x, qdot, J, Jdot, qd, qdd)
         return qd, qdd, math.sqrt(mu2), lam2

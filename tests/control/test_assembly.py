@@ -143,3 +143,22 @@ def test_a_tagged_choice_is_checked_once_and_carried_whole(rtr):
     s0 = follower.s0
     by_hand = pathctl.make_frame("bishop-arbitrary", Helix(), s0=s0, span=(s0, s0 + 1.0), angle=0.7)
     np.testing.assert_allclose(follower.frame.at(s0).S, by_hand.at(s0).S, atol=1e-12)
+
+
+def test_a_reset_fixes_an_immutable_plan_for_the_kinematic_level():
+    """The frame, the stops, the rest posture and the held tool rotation are one frozen object,
+    replaced whole at each reset (no attribute of the kinematic level is set from outside)."""
+    import dataclasses
+
+    follower = Scenario.load("panda-helix-pose").follower()
+    plan = follower.kinematic.plan
+    q0 = follower.reset_state[0]
+    np.testing.assert_array_equal(plan.q_rest, q0)  # a redundant arm keeps its start posture
+    assert plan.frame is follower.frame and plan.R_rel is not None
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        plan.q_rest = None
+    moved = q0 + 0.01
+    follower.reset(moved)
+    assert follower.kinematic.plan is not plan
+    np.testing.assert_array_equal(plan.q_rest, q0)  # the old plan is untouched
+    np.testing.assert_array_equal(follower.kinematic.plan.q_rest, moved)

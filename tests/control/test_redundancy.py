@@ -142,5 +142,5 @@ def test_a_hand_written_arm_in_a_users_loop_keeps_the_bounds_from_any_start():
         errors.append(np.linalg.norm(cmd.e_xi[1:]))
         bound.append(cmd.binding)
         q, v = robot.integrate(q, cmd.qdot_ref * dt), cmd.qdot_ref
-    assert any(bound) and follower.kinematic.redundancy.solves > 0
+    assert any(bound) and follower.redundancy.solves > 0
     assert np.all(np.diff(errors) <= 1e-9) and errors[-1] < 0.7 * errors[0]
