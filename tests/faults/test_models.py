@@ -1,0 +1,92 @@
+"""A robot's impossible physics refused at load, naming the part, and paths that cannot be
+followed (a B-spline that turns back) refused with the way out.
+
+From the third fault pass; each case runs what a user runs (the installed CLI, or pathctl's
+functions) and checks what is left behind.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from pathctl.exceptions import PathctlError, RobotModelError
+from pathctl.robot import Robot
+from tests.conftest import ARM4
+from tests.helpers import (
+    assert_bad_input,
+    run_cli,
+    write_scenario,
+)
+
+# -- 6. a robot's physics ----------------------------------------------------------------------
+
+_HAND = '<inertia ixx="0.001" iyy="0.001" izz="0.0002" ixy="0" ixz="0" iyz="0"/>'
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "what"),
+    [
+        ('<mass value="0.5"/>', '<mass value="-0.5"/>', "link 'hand' has negative mass"),
+        (
+            _HAND,
+            _HAND.replace('ixx="0.001"', 'ixx="nan"'),
+            "link 'hand' has an inertia that is not",
+        ),
+        (_HAND, _HAND.replace('ixy="0"', 'ixy="0.01"'), "link 'hand' has an inertia that is not"),
+        (_HAND, _HAND.replace('izz="0.0002"', 'izz="0.01"'), "triangle inequality"),
+        (
+            '<axis xyz="0 1 0"/>\n    <limit lower="-2.0"',
+            '<axis xyz="0 0 0"/>\n    <limit lower="-2.0"',
+            "joint 'wrist' has the axis",
+        ),
+        ('lower="-2.5" upper="2.5"', 'lower="2.5" upper="-2.5"', "joint 'elbow' has lower = 2.5"),
+        ('effort="10" velocity="3.0"', 'effort="-10" velocity="3.0"', "negative effort"),
+    ],
+)
+def test_impossible_physics_is_refused_at_load_naming_the_part(tmp_path, old, new, what):
+    text = ARM4.read_text()
+    assert old in text
+    (tmp_path / "arm.urdf").write_text(text.replace(old, new, 1))
+    with pytest.raises(RobotModelError, match=what.replace("(", r"\(")):
+        Robot.from_urdf(tmp_path / "arm.urdf", "tip")
+    write_scenario(
+        tmp_path / "s.toml",
+        robot={"name": "arm.urdf", "frame": "tip"},
+        path={"type": "circle", "center": [0.3, 0.0, 0.7], "radius": 0.15},
+    )
+    assert_bad_input(run_cli("run", "s.toml", cwd=tmp_path, timeout=60), what)
+
+
+def test_every_shipped_and_example_robot_passes_the_physics_check():
+    for name in ("rtr", "ur3", "ur5", "panda", "kinova", "talos_arm"):
+        Robot.load(name)
+    Robot.load("baxter", frame="left_gripper")  # two arms and a head: the frame is not implied
+
+
+# -- 7. paths ----------------------------------------------------------------------------------
+
+
+def test_a_b_spline_that_turns_back_is_refused(tmp_path):
+    write_scenario(
+        tmp_path / "s.toml",
+        extends="default",
+        path={
+            "type": "bspline",
+            "points": [[1, 0, 0], [1.2, 0, 0], [1.4, 0, 0], [1.2, 0, 0], [1, 0, 0]],
+        },
+    )
+    assert_bad_input(run_cli("run", "s.toml", cwd=tmp_path, timeout=60), "cusp")
+
+
+def test_the_suggested_n1_0_is_accepted(tmp_path):
+    from pathctl.frames import make_frame
+    from pathctl.paths import Line
+
+    line = Line([1.2, -1.0, 0.3], [0.3, 1.0, 0.2], s_min=0.0, s_max=2.0)
+    with pytest.raises(PathctlError, match="n1_0 = ") as caught:
+        make_frame("bishop-from-sf", line)
+    text = str(caught.value).split("n1_0 = ")[1].split("]")[0] + "]"
+    n1 = [float(x) for x in text.strip("[]").split(",")]
+    frame = make_frame("bishop-arbitrary", line, n1_0=n1)
+    assert abs(np.linalg.norm(frame(0.5).S[:, 1]) - 1) < 1e-12

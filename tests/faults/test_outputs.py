@@ -1,0 +1,126 @@
+"""A run is kept once simulated, and outputs never mix: a missing mesh, a terminal that cannot
+print, two runs into one folder, the umask, stale staging and dangling links.
+
+From the third fault pass; each case runs what a user runs (the installed CLI, or pathctl's
+functions) and checks what is left behind.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import stat
+
+import pytest
+
+from pathctl.sim.results import Results
+from tests.conftest import ARM4
+from tests.helpers import (
+    MINUTES_LONG,
+    assert_bad_input,
+    run_cli,
+    start_cli,
+    wait_for,
+    write_scenario,
+)
+
+SHORT = ["--set", "simulation.duration=0.5", "--no-progress"]
+
+
+# -- 4. a run is kept once simulated ---------------------------------------------------------
+
+
+def test_a_missing_mesh_keeps_the_run(tmp_path):
+    urdf = ARM4.read_text().replace(
+        '<geometry><cylinder radius="0.02" length="0.15"/></geometry>',
+        '<geometry><mesh filename="package://nowhere/hand.stl"/></geometry>',
+    )
+    (tmp_path / "arm.urdf").write_text(urdf)
+    write_scenario(
+        tmp_path / "s.toml",
+        robot={"name": "arm.urdf", "frame": "tip"},
+        path={"type": "circle", "center": [0.3, 0.0, 0.7], "radius": 0.15},
+        initial={"q": [0.0, 0.5, 1.0, 0.5]},
+        simulation={"duration": 0.5},
+    )
+    done = run_cli("run", "s.toml", "--out", "out", "--no-plots", "--no-progress", cwd=tmp_path)
+    assert_bad_input(done, "the run is saved", "animation.html")
+    assert Results.load(tmp_path / "out" / "results.npz")["t"][-1] == pytest.approx(0.5)
+    assert (tmp_path / "out" / "summary.json").is_file()
+
+
+def test_a_terminal_that_cannot_print_the_summary_does_not_lose_the_run(tmp_path):
+    write_scenario(tmp_path / "s.toml", extends="default", description="Bahn für κ = 1")
+    env = {**os.environ, "PYTHONIOENCODING": "ascii"}
+    args = ["run", "s.toml", *SHORT, "--out", "out", "--no-html", "--no-plots"]
+    proc = start_cli(args, tmp_path, env=env)
+    out, err = proc.communicate(timeout=300)
+    assert proc.returncode == 0, err
+    assert "Bahn f\\xfcr \\u03ba = 1" in out  # escaped, not a UnicodeEncodeError
+    assert (tmp_path / "out" / "results.npz").is_file()
+
+
+def test_view_html_never_overwrites_the_results(tmp_path):
+    run_cli("run", *SHORT, "--out", "out", "--no-html", "--no-plots", cwd=tmp_path)
+    results = tmp_path / "out" / "results.npz"
+    before = results.read_bytes()
+    assert_bad_input(run_cli("view", str(results), "--html", str(results)), "does not end in .html")
+    link = tmp_path / "same.html"
+    link.symlink_to(results)
+    assert_bad_input(run_cli("view", str(results), "--html", str(link)), "results file itself")
+    assert results.read_bytes() == before
+
+
+# -- 8. outputs -------------------------------------------------------------------------------
+
+
+LONG = [*MINUTES_LONG, "--no-progress"]
+
+
+def test_two_runs_into_one_folder_do_not_mix(tmp_path):
+    first = start_cli(["run", *LONG, "--out", "out"], tmp_path)
+    assert wait_for(lambda: (tmp_path / "out" / ".pathctl.lock").exists(), 60)
+    second = run_cli("run", *SHORT, "--out", "out", cwd=tmp_path, timeout=120)
+    assert_bad_input(second, "another pathctl process", "is writing into")
+    first.send_signal(signal.SIGTERM)
+    _, err = first.communicate(timeout=60)
+    assert first.returncode == 128 + signal.SIGTERM, err
+    assert not (tmp_path / "out" / ".pathctl.lock").exists()
+    assert not (tmp_path / "out" / "results.npz").exists()  # nothing of the second run either
+
+
+def test_outputs_follow_the_umask_and_stale_staging_is_cleared(tmp_path):
+    out = tmp_path / "out"
+    stale = out / ".out.staging.killed"
+    stale.mkdir(parents=True)
+    (stale / "results.npz").write_bytes(b"half")
+    old = os.umask(0o022)
+    try:
+        done = run_cli("run", *SHORT, "--out", str(out), "--no-html", "--no-plots")
+    finally:
+        os.umask(old)
+    assert done.returncode == 0, done.stderr
+    assert not stale.exists()
+    for name in ("results.npz", "summary.json"):
+        assert stat.S_IMODE((out / name).stat().st_mode) == 0o644
+
+
+def test_a_dangling_output_link_is_named(tmp_path):
+    (tmp_path / "link").symlink_to(tmp_path / "gone")
+    assert_bad_input(run_cli("run", *SHORT, "--out", str(tmp_path / "link")), "symbolic link")
+
+
+def test_the_plot_worker_leaves_no_matplotlib_folder(tmp_path):
+    home, tmp = tmp_path / "home", tmp_path / "tmp"
+    home.mkdir(mode=0o500)
+    tmp.mkdir()
+    env = {**os.environ, "HOME": str(home), "TMPDIR": str(tmp)}
+    env.pop("MPLCONFIGDIR", None)
+    env.pop("XDG_CONFIG_HOME", None)
+    proc = start_cli(
+        ["run", *SHORT, "--out", str(tmp_path / "out"), "--no-html"], tmp_path, env=env
+    )
+    _, err = proc.communicate(timeout=300)
+    assert proc.returncode == 0, err
+    assert (tmp_path / "out" / "convergence.png").is_file()
+    assert not list(tmp.glob("*matplotlib*")), list(tmp.iterdir())
