@@ -52,3 +52,27 @@ def arm4():
     from pathctl.robot import Robot
 
     return Robot.from_urdf(ARM4, "tip")
+
+
+#: Test files that are end-to-end by nature (the installed CLI, signals and processes, sweeps, the
+#: docs build, the examples, the wheel, a browser): every test in them is ``slow``. Elsewhere a
+#: test that runs whole scenarios carries ``@pytest.mark.slow`` itself.
+END_TO_END = (
+    "faults/",
+    "viz/",
+    "app/test_cli.py",
+    "app/test_sweep.py",
+    "app/test_reproduce.py",
+    "app/test_notebook.py",
+    "test_docs.py",
+    "test_examples.py",
+    "test_packaging.py",
+)
+
+
+def pytest_collection_modifyitems(config, items):
+    root = Path(__file__).resolve().parent
+    for item in items:
+        where = Path(str(item.fspath)).resolve().relative_to(root).as_posix()
+        if where.startswith(END_TO_END):
+            item.add_marker(pytest.mark.slow)

@@ -160,6 +160,7 @@ def test_package_dirs_key_and_ros_package_path(tmp_path, monkeypatch):
 # -- gains and stiffness ----------------------------------------------------------------------
 
 
+@pytest.mark.slow
 def test_auto_damping_is_bandwidth_times_the_inertia_diagonal():
     panda = Robot.load("panda")
     q0 = np.array([0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785])
@@ -174,6 +175,7 @@ def test_auto_damping_is_bandwidth_times_the_inertia_diagonal():
         ComputedTorque(panda, ComputedTorqueConfig(Kd="auto", bandwidth=-1.0))
 
 
+@pytest.mark.slow
 def test_stiff_run_switches_to_an_implicit_method_and_agrees():
     over = ["control.Kd=20.0", "simulation.duration=1.5"]
     guarded = Scenario.load("panda-helix", over).run()
@@ -225,6 +227,7 @@ def _line_run(robot: Robot, k_limits: float, limits=None, **run) -> Results:
     return simulate(follower, RunConfig(duration=8.0, **run), IntegratorConfig(method="LSODA"))
 
 
+@pytest.mark.slow
 def test_limits_are_flagged_or_stop_the_run_and_the_barrier_keeps_them(tmp_path):
     robot = _tight_elbow(tmp_path)
     plain = _line_run(robot, 0.0)
@@ -297,6 +300,7 @@ def test_sampled_rate_too_slow_for_the_damping_says_why():
 # -- messages -------------------------------------------------------------------------------
 
 
+@pytest.mark.slow
 def test_messages_read_right():
     with pytest.raises(UnknownNameError) as exc:
         Scenario.load("default", ["control.nope=1"])
@@ -384,6 +388,7 @@ def test_view_results_of_a_run_made_from_python(tmp_path, monkeypatch, arm4):
     assert json.loads(json.dumps(res.meta))["guidance_frame"] == "tip"
 
 
+@pytest.mark.slow
 def test_plots_of_a_run(tmp_path):
     from pathctl.viz.plots import plot_run
 
@@ -393,6 +398,7 @@ def test_plots_of_a_run(tmp_path):
     assert all((tmp_path / f).stat().st_size > 5_000 for f in files)
 
 
+@pytest.mark.slow
 def test_readme_refusal_cells_are_whole_and_current():
     """The docs' formulation table holds each refusal as compare prints it now: the first
     sentence, whole (no reason cut mid-word)."""

@@ -39,6 +39,7 @@ def stepped(follower: PathFollower, rate: float, duration: float) -> tuple[np.nd
     return q, follower.s + dt * cmd.sdot
 
 
+@pytest.mark.slow
 def test_stepping_converges_to_the_continuous_loop_at_first_order():
     follower = pathctl.Scenario.load("default").follower()
     exact = simulate(follower, RunConfig(duration=2.0), IntegratorConfig(rtol=1e-11, atol=1e-13))
@@ -67,6 +68,7 @@ def test_rates_matches_step_and_leaves_the_state_alone():
         later.u = np.zeros(3)
 
 
+@pytest.mark.slow
 def test_a_velocity_controlled_arm_converges_at_the_kinematic_rate():
     """Ideal joint-velocity interface: the arm moves at qdot_ref held over each 2 ms period (and
     reports that velocity). Then ė_ξ = -K_k e_ξ (eq. 43 with ė_q = 0): |e_ξ| decays like
@@ -86,6 +88,7 @@ def test_a_velocity_controlled_arm_converges_at_the_kinematic_rate():
     assert rate == pytest.approx(0.5, rel=0.02)
 
 
+@pytest.mark.slow
 def test_a_robot_no_scenario_names_on_a_waypoint_path():
     """ur10 from example-robot-data (no scenario uses it), a quintic spline through waypoints
     around its start, the follower built from objects and stepped at 1 kHz."""

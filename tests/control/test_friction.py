@@ -48,6 +48,7 @@ def test_the_friction_torque_is_the_urdfs(tmp_path):
     assert f.active and not JointFriction(Robot.from_urdf(ARM4, "tip").model).active
 
 
+@pytest.mark.slow
 def test_compensated_friction_cancels_exactly(tmp_path):
     clean = _run(tmp_path, str(ARM4))
     rough = _arm(tmp_path, 0.7, 0.3)
@@ -63,6 +64,7 @@ def test_compensated_friction_cancels_exactly(tmp_path):
     assert np.linalg.norm(over["e_xi"][-1]) > 10 * max(e_clean, 1e-9)
 
 
+@pytest.mark.slow
 def test_mujoco_with_the_urdfs_damping_is_followed_as_closely_as_without(tmp_path):
     damped = _arm(tmp_path, 0.7, 0.0)
     plant = {"engine": "mujoco"}

@@ -95,6 +95,7 @@ def test_scaling_the_pace_and_the_gains_scales_the_reference():
     assert np.abs(third).max() < 1e-12 * max(np.abs(values[3]).max(), 1.0)
 
 
+@pytest.mark.slow
 def test_the_default_runs_do_not_change_when_no_limit_binds():
     on = Scenario.load("default").run()
     off = Scenario.load("default", ["limits.enabled=false"]).run()
@@ -107,6 +108,7 @@ def _gravity(robot, q):
     return np.array([pin.computeGeneralizedGravity(robot.model, robot.data, x) for x in q])
 
 
+@pytest.mark.slow
 def test_an_effort_limit_slows_the_pace_and_the_run_converges_within_it():
     """The issue asks for 60 % of the default run's peak |u|; on the RTR that peak is the static
     load of the vertical joint (392.4 N of 392.9 N), which no controller can go under. The limit
@@ -124,6 +126,7 @@ def test_an_effort_limit_slows_the_pace_and_the_run_converges_within_it():
     assert res.summary()["limit_violations"] == {}
 
 
+@pytest.mark.slow
 def test_a_velocity_limit_keeps_the_arm_under_it_and_the_error_decreasing():
     base = Scenario.load("default").run()
     limit = 0.5 * np.abs(base["qdot"]).max(axis=0)
@@ -136,6 +139,7 @@ def test_a_velocity_limit_keeps_the_arm_under_it_and_the_error_decreasing():
     assert e[-1] < 1e-3 and res["scale"].min() < 0.5
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["panda-helix", "ur5-helix-pose"])
 def test_a_velocity_level_user_never_gets_a_reference_beyond_the_limits(name):
     """From a start 0.3 m off the path, at twice the shipped pace: every q̇_ref of every step is
@@ -164,6 +168,7 @@ def test_a_velocity_level_user_never_gets_a_reference_beyond_the_limits(name):
     assert np.linalg.norm(cmd.e_xi) < 0.1 * e0
 
 
+@pytest.mark.slow
 def test_with_the_limits_off_an_absurd_gain_is_flagged_and_with_them_on_it_is_bounded(tmp_path):
     off = Scenario.load(
         "default", ["control.Kk=1e4", "limits.enabled=false", "simulation.duration=0.2"]
@@ -191,6 +196,7 @@ def test_joint_limits_stop_extends_to_velocity_and_effort():
     assert "velocity" in res.reason or "effort" in res.reason
 
 
+@pytest.mark.slow
 def test_a_sweep_row_that_broke_a_limit_is_not_a_success(tmp_path):
     from pathctl.app.sweep import read_table
 
@@ -236,6 +242,7 @@ def test_a_scenario_section_and_python_give_the_same_limits(tmp_path):
 # -- 4. the start knows the limits -----------------------------------------------------------
 
 
+@pytest.mark.slow
 def test_place_finds_a_start_inside_the_limits_or_names_the_gap(tmp_path):
     text = ARM4.read_text().replace('lower="-2.5" upper="2.5"', 'lower="0.3" upper="2.5"')
     (tmp_path / "arm.urdf").write_text(text)
@@ -261,6 +268,7 @@ def test_place_finds_a_start_inside_the_limits_or_names_the_gap(tmp_path):
         Scenario.load(tmp_path / "far.toml").build()
 
 
+@pytest.mark.slow
 def test_the_reach_check_of_a_pose_task_includes_the_orientation():
     """Panda can put its hand 0.7 m in front of the shoulder, but not pointing back at its base:
     the position-only check passed such a path; the pose task's check refuses it."""

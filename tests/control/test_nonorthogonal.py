@@ -35,6 +35,7 @@ def test_converges_from_a_start_the_orthogonal_formulations_refuse():
     assert np.all(np.isnan(r["margin"]))  # no orthogonal singularity to measure
 
 
+@pytest.mark.slow
 def test_beyond_the_orthogonal_bound():
     over = ["initial.q=[0.0, -0.6601, 1.8]", "initial.start=3.1573"]
     with pytest.raises(InvalidParameterError, match="orthogonal singularity"):
@@ -121,6 +122,7 @@ def test_bspline_bad_input():
         BSplinePath(POINTS[:3], 3)
 
 
+@pytest.mark.slow
 def test_higher_degree_smooths_the_forces():
     from pathctl.app.compare import degree_table
 

@@ -49,6 +49,7 @@ def test_trapezoid_limits_and_rest(pace):
     assert values[:, 0].min() >= lo - 1e-12 and values[:, 0].max() <= hi + 1e-12
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("pace", PACES[5:], ids=["s-curve", "s-curve-back"])
 def test_s_curve_limits_jerk_speed_and_acceleration(pace):
     base = pace.base
@@ -74,6 +75,7 @@ def test_bad_paces():
         ).build()
 
 
+@pytest.mark.slow
 def test_the_arm_ends_at_rest_on_the_path():
     r = Scenario.load("rtr-helix-trapezoid").run()
     assert r.status == "completed"
@@ -82,6 +84,7 @@ def test_the_arm_ends_at_rest_on_the_path():
     assert r["xi_d"][-1, 0] == pytest.approx(r["xi_d"][0, 0] + 6.0, abs=1e-12)
 
 
+@pytest.mark.slow
 def test_toppra_pace_respects_the_limits():
     sc = Scenario.load("rtr-helix-toppra")
     built = sc.build()
@@ -96,6 +99,7 @@ def test_toppra_pace_respects_the_limits():
     assert np.linalg.norm(r["e_xi"][-1]) < 1e-3 and np.abs(r["qdot"][-1]).max() < 1e-3
 
 
+@pytest.mark.slow
 def test_panda_rest_to_rest_on_a_toppra_pace():
     sc = Scenario.load("panda-linearc-toppra", ["simulation.duration=2.0"])
     r = sc.run()

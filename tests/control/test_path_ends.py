@@ -19,6 +19,7 @@ TRAPEZOID = [
 ]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("s0", ["0.0", "1e-9"])
 def test_a_rest_to_rest_run_from_the_first_point_completes(s0):
     """On main this stopped at t = 8.5 ms: "s = -7.3e-08 m lies outside the domain [0, 4] m"."""

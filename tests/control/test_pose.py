@@ -24,6 +24,7 @@ def run(name: str, *overrides: str) -> Results:
     return Scenario.load(name, list(overrides)).run()
 
 
+@pytest.mark.slow
 def test_orientation_error_decays_at_ko():
     r = run(
         "panda-helix-pose", "simulation.duration=10.0", "control.Ko=0.8", "limits.enabled=false"
@@ -59,6 +60,7 @@ def test_log_rate_by_finite_differences():
     np.testing.assert_allclose(pin.Jlog3(E) @ (E.T @ w), fd, atol=1e-8)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["ur5-helix-pose", "kinova-helix-pose"])
 def test_six_joint_arms_hold_the_pose(name):
     r = run(name, "simulation.duration=6.0")
@@ -116,6 +118,7 @@ def test_bishop_has_no_orientation_jump_where_the_curvature_vanishes():
     assert np.linalg.norm(np.diff(f.S, axis=0), axis=(1, 2)).max() < 0.02
 
 
+@pytest.mark.slow
 def test_linearc_scenario_and_compare_metrics():
     r = run("panda-linearc-pose", "simulation.duration=3.0")
     assert r.status == "completed"

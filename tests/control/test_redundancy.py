@@ -93,6 +93,7 @@ def test_an_infeasible_task_gives_the_closest_velocity_and_its_shortfall():
     assert shortfall == pytest.approx(expected) and shortfall > 0.5
 
 
+@pytest.mark.slow
 def test_a_redundant_arm_keeps_the_pace_when_one_joint_limit_binds():
     """panda-helix (the digital controller, stepped at 1 kHz) with joint 6's velocity limit at
     half its peak: without the QP the pace halves; with it the null space absorbs the bound, the
@@ -116,6 +117,7 @@ def test_a_redundant_arm_keeps_the_pace_when_one_joint_limit_binds():
     assert e[-1] < 0.2 * e[0]
 
 
+@pytest.mark.slow
 def test_a_hand_written_arm_in_a_users_loop_keeps_the_bounds_from_any_start():
     """A hand-written 4-joint arm (redundant for the position task) stepped from a user's loop,
     0.1 m off a line, with velocity limits low enough to bind: each q̇_ref within them, and the

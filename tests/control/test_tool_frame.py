@@ -33,6 +33,7 @@ def test_qddot_ref_with_the_tool_held_in_the_world_is_exact(name):
     _assert_exact_rate(Scenario.load(name, WORLD).build())
 
 
+@pytest.mark.slow
 def test_the_tool_keeps_its_start_rotation_in_the_world():
     run = Scenario.load("ur5-helix-pose", [*WORLD, "simulation.duration=8.0"]).run()
     R = run["R_tool"]
@@ -44,6 +45,7 @@ def test_the_tool_keeps_its_start_rotation_in_the_world():
     assert np.linalg.norm(run["e_xi"][-1]) < 0.1 * np.linalg.norm(run["e_xi"]).max()
 
 
+@pytest.mark.slow
 def test_a_world_rotation_given_as_a_matrix_is_held():
     down = [[1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, -1.0]]  # tool z pointing down
     over = [*WORLD, f"control.tool_rotation={down}", "simulation.duration=6.0"]
@@ -85,6 +87,7 @@ G1 X0
 """
 
 
+@pytest.mark.slow
 def test_a_tangent_tool_leads_and_tilts_as_asked(tmp_path):
     from pathctl.control.kinematic_config import tangent_rotation
 
@@ -116,6 +119,7 @@ def test_qddot_ref_of_the_axis_task_is_exact():
     _assert_exact_rate(_axis_scenario().build(), ds=0.05)
 
 
+@pytest.mark.slow
 def test_the_axis_task_holds_the_tool_down_and_leaves_its_spin_free():
     run = _axis_scenario().run()
     assert run.status == "completed"
@@ -136,6 +140,7 @@ def test_tool_axis_and_tool_rotation_together_are_refused():
         KinematicConfig(tool_rotation="initial", tool_axis=[0.0, 0.0, 1.0])
 
 
+@pytest.mark.slow
 def test_a_104_degree_turn_is_no_wrist_flip_with_the_tool_held_in_the_world():
     """A line-arc path that turns by 104°: a tool held in the path frame turns with it (UR5's
     wrist 3 sweeps 2.85 rad); held in the world it stays down and the wrist barely moves."""

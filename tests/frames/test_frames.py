@@ -136,6 +136,7 @@ def test_bishop_transport_against_ode_integration():
     assert np.abs(sol.y.T - frame(s_eval).M1).max() < 1e-9
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     "name, tol",
     [("quintic spline through waypoints", 1e-11), ("line-arc, 2-cm corners", 1e-11)],

@@ -59,6 +59,7 @@ def test_the_closing_twist_keeps_the_frame_equations():
     )
 
 
+@pytest.mark.slow
 def test_twenty_laps_of_a_circle_end_without_an_error():
     """On main a PathFollower given its frame by name died after 8 laps: "s = 5.00000634 m lies
     outside the span [-2, 5] m"."""
@@ -95,6 +96,7 @@ def test_a_closed_point_list_is_a_periodic_spline_without_a_seam():
         assert np.allclose(spline(np.array([0.37 + 20 * L])), spline(np.array([0.37])), atol=1e-12)
 
 
+@pytest.mark.slow
 def test_three_laps_of_a_closed_csv_track_at_rest_to_rest():
     from pathctl.app.scenario import Scenario
 

@@ -126,6 +126,7 @@ def test_what_cannot_be_read_is_refused_with_its_line(program, fragment):
         read_gcode(program)
 
 
+@pytest.mark.slow
 def test_the_engraving_scenario_holds_the_tool_down_on_the_part():
     run = Scenario.load("ur5-gcode-engrave").run()
     assert run.status == "completed"
@@ -224,6 +225,7 @@ def _square(tmp_path, extra: str = "") -> Scenario:
     return Scenario.load(file)
 
 
+@pytest.mark.slow
 def test_an_exact_stop_at_each_corner(tmp_path):
     run = _square(tmp_path, "[simulation]\nduration = 12.0\n").run()
     assert run.status == "completed", run.reason

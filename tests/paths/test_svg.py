@@ -108,6 +108,7 @@ def test_a_missing_or_broken_document_is_one_line(tmp_path):
         read_svg(broken)
 
 
+@pytest.mark.slow
 def test_panda_draws_the_shipped_stroke_on_a_tilted_board():
     run = Scenario.load("panda-svg-board").run()
     assert run.status == "completed"

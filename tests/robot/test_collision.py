@@ -192,6 +192,7 @@ def test_a_table_through_the_forearm_is_refused_before_the_run(tmp_path):
     assert "at s = 0.2" in message and "panda_link4 – table" in message and "mm" in message
 
 
+@pytest.mark.slow
 def test_the_table_moved_clear_keeps_the_margin_and_the_path(tmp_path):
     stepped = """
         [nonideal]
@@ -212,6 +213,7 @@ def test_the_table_moved_clear_keeps_the_margin_and_the_path(tmp_path):
     assert e[-1] < 1e-3  # while the damper holds the forearm off the table
 
 
+@pytest.mark.slow
 def test_the_continuous_run_stops_the_pace_at_the_margin(tmp_path):
     run = _panda_table(tmp_path, -0.42, "[simulation]\nduration = 8.0\n").run()
     s = run.summary()
@@ -219,6 +221,7 @@ def test_the_continuous_run_stops_the_pace_at_the_margin(tmp_path):
     assert s["min_scale"] < 1e-6  # the pace yields to zero rather than cutting through
 
 
+@pytest.mark.slow
 def test_collisions_stop_ends_the_run_at_the_contact(tmp_path):
     extra = """
         [collisions]
@@ -234,6 +237,7 @@ def test_collisions_stop_ends_the_run_at_the_contact(tmp_path):
     assert 3.5 < run["t"][-1] < 4.5
 
 
+@pytest.mark.slow
 def test_mujoco_shows_the_contact_force_where_pathctl_flags_contact(tmp_path):
     extra = """
         [collisions]
@@ -319,6 +323,7 @@ def test_placement_is_the_urdf_convention():
     assert box.geometry().halfSide.tolist() == [0.5, 1.0, 1.5]
 
 
+@pytest.mark.slow
 def test_the_viewer_draws_the_obstacles_and_marks_the_closest_pair(tmp_path):
     import msgpack
 

@@ -116,6 +116,7 @@ def test_a_branching_model_names_its_candidates(tmp_path):
     assert card["suggested_frame"] is None and card["candidates"] == ["l_hand", "r_hand"]
 
 
+@pytest.mark.slow
 def test_the_command_locks_mimic_joints_and_refuses_what_it_cannot_read(tmp_path):
     mimic = GRIPPER.replace(
         '<joint name="right_finger_joint" type="prismatic">',

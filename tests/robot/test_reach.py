@@ -43,6 +43,7 @@ def test_small_circle_is_reachable_from_a_start_near_the_limits(arm4):
     assert np.allclose(arm4.positions(found.q), found.points, atol=1e-6)
 
 
+@pytest.mark.slow
 def test_gap_is_the_true_distance(arm4):
     pts = _circle_points(0.6)
     found = reach(arm4, pts, [0.0, 0.5, 1.0, 0.5])

@@ -181,6 +181,7 @@ def test_custom_linear_map(rtr):
         UnknownParameters.select(rtr, ["q3.mass"])
 
 
+@pytest.mark.slow
 def test_panda_fingers_locked_by_default():
     panda = Robot.load("panda")
     assert panda.nv == 7 and panda.frame == "panda_hand_tcp"

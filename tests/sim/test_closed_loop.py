@@ -43,6 +43,7 @@ def test_default_run_decays_at_kk():
     assert np.diff(r["V"]).max() < 1e-9 * r["V"][0]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["paper-adaptive-sf", "paper-adaptive-bishop"])
 def test_adaptive_runs_converge_with_bounded_estimates(name):
     r = run(name)
@@ -55,6 +56,7 @@ def test_adaptive_runs_converge_with_bounded_estimates(name):
     assert r["a_hat"].shape == (len(r["t"]), 1)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("variant", ["sf", "bishop-sf-init"])
 def test_on_path_formulation_approaches_its_singularity(variant):
     on = run(f"paper-on-{variant}")
@@ -87,6 +89,7 @@ def test_on_path_from_the_default_start_stops_cleanly(tmp_path):
     assert meta["status"] == "stopped"
 
 
+@pytest.mark.slow
 def test_frames_share_e_xi1_and_differ_in_e_xi2_e_xi3():
     runs = {
         v: run(f"paper-off-{v}")
@@ -106,6 +109,7 @@ def test_frames_share_e_xi1_and_differ_in_e_xi2_e_xi3():
     assert np.abs(runs["bishop-from-sf"]["e_xi"][:, 1:] - ref[:, 1:]).max() < 1e-8
 
 
+@pytest.mark.slow
 def test_straight_line_bishop_follows_serret_frenet_refuses():
     r = run("rtr-line-bishop")
     assert r.status == "completed"
@@ -122,6 +126,7 @@ def test_straight_line_bishop_follows_serret_frenet_refuses():
     assert fixed.status == "completed"
 
 
+@pytest.mark.slow
 def test_panda_follows_a_small_helix():
     r = run("panda-helix", "simulation.duration=8.0")
     assert r.status == "completed"
@@ -131,6 +136,7 @@ def test_panda_follows_a_small_helix():
     assert r["q"].shape == (len(r["t"]), 7)
 
 
+@pytest.mark.slow
 def test_every_shipped_scenario_builds():
     for name in scenario_names():
         Scenario.load(name).build()

@@ -72,6 +72,7 @@ def test_a_continuous_joints_position_is_its_unwrapped_angle():
         joint_positions(stale)
 
 
+@pytest.mark.slow
 def test_the_command_writes_beside_the_results_and_refuses_bad_input(tmp_path):
     out = tmp_path / "run"
     assert run_cli("run", "--out", str(out), "--no-plots", "--no-html",

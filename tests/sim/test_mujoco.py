@@ -34,6 +34,7 @@ def _random_states(robot: Robot, n: int, seed: int):
         yield q, rng.normal(size=robot.nv)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["rtr", "panda", "ur5", "kinova", "z1", "finger_edu"])
 def test_inertia_and_bias_forces_match_pinocchio(name):
     robot = Robot.load(name)  # z1 and finger_edu: example-robot-data arms no scenario names
@@ -91,6 +92,7 @@ def test_massless_frame_between_moving_joints(tmp_path):
         assert np.abs(plant.bias(q, v) - bias).max() <= REL_DYNAMICS * np.abs(bias).max()
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(("name", "tol"), [("default", 1e-10), ("panda-helix", 1e-12)])
 def test_same_controller_same_motion_on_both_engines(name, tol):
     """2 s at 1 kHz, MuJoCo RK4 at 0.1 ms against Pinocchio's plant with 10 RK4 substeps (the same
@@ -126,6 +128,7 @@ def test_joints_are_matched_by_name_not_order(tmp_path):
     assert np.allclose(q_back, q) and np.allclose(v_back, [0.1, 0.2, 0.3, 0.4])
 
 
+@pytest.mark.slow
 def test_locked_fingers_continuous_joints_and_point_masses():
     panda = Robot.from_example_robot_data("panda", q_lock=np.r_[np.zeros(7), 0.03, 0.03])
     plant = MujocoPlant(panda, joint_damping=0.0)
@@ -164,6 +167,7 @@ def test_bad_plant_settings_are_refused():
         Scenario.load("default", ["plant.timestep=1e-4"])
 
 
+@pytest.mark.slow
 def test_scenarios_converge_on_mujoco_and_play_back(tmp_path):
     from pathctl.app.scene import write_html
 

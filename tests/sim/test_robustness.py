@@ -24,6 +24,7 @@ def test_saturation_respects_the_limits_exactly():
     assert np.any(np.isclose(u, np.array(limit), rtol=0, atol=0))  # and the limits were reached
 
 
+@pytest.mark.slow
 def test_the_same_seed_reproduces_the_run_bit_for_bit():
     over = ("nonideal.noise_q=1e-3", "nonideal.noise_v=1e-2", "nonideal.seed=7")
     a, b = run(*over), run(*over)
@@ -41,6 +42,7 @@ def test_noise_quantisation_and_delay_degrade_gracefully():
     assert 0 < gap < 0.02
 
 
+@pytest.mark.slow
 def test_model_mismatch_and_the_adaptive_scale():
     """The plant 20 % heavier: the computed-torque cascade keeps a large error; the adaptive law
     with the scale of every inertial parameter unknown finds 1.2 and converges."""
@@ -71,6 +73,7 @@ def test_scaled_model():
     np.testing.assert_allclose(pi, 1.5 * robot.parameters, atol=1e-12)
 
 
+@pytest.mark.slow
 def test_singularity_guard_slows_the_pace():
     """On-path formulation near the path: the guard scales the pace down as |δ| falls."""
     r = Scenario.load(

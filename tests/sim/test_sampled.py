@@ -17,6 +17,7 @@ def built():
     return Scenario.load("default", ["simulation.duration=5.0"]).build()
 
 
+@pytest.mark.slow
 def test_high_rate_sampling_matches_the_continuous_loop(built):
     cont = simulate(
         built.follower, RunConfig(duration=5.0), IntegratorConfig(rtol=1e-10, atol=1e-12)

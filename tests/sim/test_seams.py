@@ -50,6 +50,7 @@ BACKWARD = [  # the arm starts near the path's end and s_d runs back towards its
 ]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("overrides", [[], BACKWARD], ids=["forward", "backward"])
 def test_a_run_meets_every_join_it_passes_and_keeps_its_accuracy(tmp_path, monkeypatch, overrides):
     shutil.copy(ARM4, tmp_path / "arm4.urdf")
@@ -78,6 +79,7 @@ def test_a_smooth_path_has_no_seams():
     assert Scenario.load("default").run().meta["breakpoints_met"] == 0
 
 
+@pytest.mark.slow
 def test_restarts_only_where_the_right_hand_side_loses_smoothness():
     """A quintic spline is C4: under Bishop (which reads r''') the right-hand side stays C1 at
     its knots, so the integrator does not restart there; a cubic spline's knots (C2) and a
@@ -95,6 +97,7 @@ def test_restarts_only_where_the_right_hand_side_loses_smoothness():
     assert run.meta["breakpoints_met"] == 0
 
 
+@pytest.mark.slow
 def test_long_steps_end_just_past_a_smooth_knot(monkeypatch):
     """The default helix as 81 quintic waypoints: once the steps grow to half a knot interval
     (0.5 s at 0.2 m/s), each ends just past the knot ahead instead of straddling it. The run
