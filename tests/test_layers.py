@@ -102,8 +102,10 @@ def _messages(tree: ast.AST) -> list[tuple[int, str]]:
 def test_no_message_below_the_app_names_a_scenario_section():
     """Errors below the app name settings as a Python user writes them ("Kk = ..."); the app adds
     the section ("[control] Kk = ...") when it reads a file."""
-    sections = "robot|path|frame|control|pace|initial|nonideal|plant|simulation"
-    pattern = re.compile(rf"\[({sections})\] ")
+    from pathctl.app.schema import LISTS, SECTIONS
+
+    sections = "|".join([*SECTIONS, *LISTS])  # every section a scenario has, read off the schema
+    pattern = re.compile(rf"\[\[?({sections})\]\]?")
     hits = []
     for path in sorted(PACKAGE.rglob("*.py")):
         if path.relative_to(PACKAGE).parts[0] == "app":

@@ -42,7 +42,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike
 
-from pathctl.config import POSITIVE, Config, Flag, Number, Text, setting
+from pathctl.config import POSITIVE, Config, Flag, Number, SettingError, Text, setting
 from pathctl.exceptions import InvalidParameterError
 from pathctl.robot.geometry import lever_arms, robot_geometry, srdf_beside
 from pathctl.robot.obstacles import obstacles_from
@@ -106,8 +106,8 @@ class CollisionConfig(Config):
     def validate(self) -> None:
         """The influence distance must exceed the margin."""
         if self.influence <= self.margin:
-            raise InvalidParameterError(
-                f"[collisions] influence = {self.influence} m must exceed margin = {self.margin} m"
+            raise SettingError(
+                f"{{where}}influence = {self.influence} m must exceed margin = {self.margin} m"
             )
 
 
@@ -248,12 +248,12 @@ class Collisions:
         import xml.etree.ElementTree as ET
 
         if not srdf.is_file():
-            raise InvalidParameterError(f"[collisions] srdf: no file at {srdf.resolve()}")
+            raise InvalidParameterError(f"srdf: no file at {srdf.resolve()}")
         try:
             root = ET.parse(srdf).getroot()
         except ET.ParseError as exc:
             raise InvalidParameterError(
-                f"[collisions] srdf: {srdf} is not valid XML ({exc})"
+                f"srdf: {srdf} is not valid XML ({exc})"
             ) from None
         off = {frozenset((e.get("link1"), e.get("link2"))) for e in root.iter("disable_collisions")}
         return [p for p in pairs if frozenset(self._names(p)) not in off]

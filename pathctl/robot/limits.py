@@ -135,7 +135,7 @@ class LimitsConfig(Config):
             if joints and not given[kind]:
                 warnings.warn(
                     f"{robot.name}: no {kind} limit in the URDF for {', '.join(joints)};"
-                    f" give [limits] {kind} to bound {'them' if len(joints) > 1 else 'it'}",
+                    f" give the limits' {kind} to bound {'them' if len(joints) > 1 else 'it'}",
                     LimitsWarning,
                     stacklevel=2,
                 )

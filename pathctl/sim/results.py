@@ -363,7 +363,7 @@ class Results:
                 + (
                     ""
                     if self.meta.get("limits_kept")
-                    else ". The loop did not keep them: [limits] enabled = true slows the pace"
+                    else ". The loop did not keep them: with the limits enabled it slows the pace"
                 )
             )
         elif self.meta.get("limits"):
