@@ -123,6 +123,7 @@ class KinematicController:
             )
         #: the frame R_d is held in: the path's (its 18 numbers at s), or the world's (fixed)
         self._world = config.tool_frame == "world"
+        self._hold_initial = tool == HOLD_INITIAL  # R_rel comes from the start (planned)
         R_rel = None
         if tool == TANGENT:
             R_rel = tangent_rotation(config.tool_lead, config.tool_tilt)
@@ -197,10 +198,6 @@ class KinematicController:
         R = self.robot.placement(q).rotation
         self.set_tool_rotation(R if self._world else self.frame.at(s).S.T @ R)
 
-    @property
-    def _hold_pending(self) -> bool:
-        return self.plan.R_rel is None and self.config.tool_rotation == HOLD_INITIAL
-
     def __call__(self, t: float, q: FloatArray, qdot: FloatArray, s: float) -> KinematicOutput:
         """:meth:`evaluate` with the desired motion read from ``pace`` at t (s)."""
         if self.pace is None:
@@ -241,7 +238,7 @@ class KinematicController:
         plan = self.plan
         pose = plan.R_rel is not None
         self._shortfall = 0.0
-        if not pose and self._hold_pending:
+        if not pose and self._hold_initial:
             raise InvalidParameterError(
                 'tool_rotation = "initial" is resolved at the start: call hold_tool(q, s) first'
                 " (a PathFollower does it at reset)"
@@ -255,7 +252,7 @@ class KinematicController:
             p, J, Jdot = self.robot.point_kinematics(q, qdot)
         pdot = (J @ qdot).tolist()
         s_d, sdot_d, sddot_d = desired
-        lo, hi = self._stretch(s_d)  # an integrator's s may overshoot an end by rounding
+        lo, hi = self._stretch(s_d, plan)  # an integrator's s may overshoot an end by rounding
         s = min(max(s, lo), hi)
         fv = plan.frame.values_at(s)
         r0, r1, r2, S00, S01, S02, S10, S11, S12, S20, S21, S22 = fv[:12]
@@ -323,18 +320,18 @@ class KinematicController:
         out.shortfall = self._shortfall
         return out
 
-    def _stretch(self, s_d: float) -> tuple[float, float]:
+    def _stretch(self, s_d: float, plan: Plan) -> tuple[float, float]:
         """Where the virtual object may be: the path's domain, or, with :attr:`stops` (a pace's
         exact stops at corners), the stretch between the stops that holds s_d (a stop belongs to
         the stretch that ends there until the pace leaves it): the frame on either side of a
         corner is then read from the side the pace is on."""
-        curve = self.frame.curve
-        if not self.stops:
+        curve, stops = plan.frame.curve, plan.stops
+        if not stops:
             return curve.s_min, curve.s_max
-        k = bisect.bisect_left(self.stops, s_d)
-        lo = self.stops[k - 1] if k > 0 else curve.s_min
+        k = bisect.bisect_left(stops, s_d)
+        lo = stops[k - 1] if k > 0 else curve.s_min
         # just short of the stop ahead: the frame of the piece that ends there, not the next one's
-        hi = self.stops[k] - 1e-12 if k < len(self.stops) else curve.s_max
+        hi = stops[k] - 1e-12 if k < len(stops) else curve.s_max
         return lo, hi
 
     def _orthogonal(self, e_s, sdot_d, sddot_d, fv, d, sp):

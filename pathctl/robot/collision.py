@@ -252,9 +252,7 @@ class Collisions:
         try:
             root = ET.parse(srdf).getroot()
         except ET.ParseError as exc:
-            raise InvalidParameterError(
-                f"srdf: {srdf} is not valid XML ({exc})"
-            ) from None
+            raise InvalidParameterError(f"srdf: {srdf} is not valid XML ({exc})") from None
         off = {frozenset((e.get("link1"), e.get("link2"))) for e in root.iter("disable_collisions")}
         return [p for p in pairs if frozenset(self._names(p)) not in off]
 
