@@ -25,7 +25,8 @@ from pathctl.control.dynamic import (
     ComputedTorqueConfig,
     DynamicController,
 )
-from pathctl.control.follower import FollowerConfig, PathFollower, frame_span
+from pathctl.control.follower import PathFollower, frame_span
+from pathctl.control.follower_config import FollowerConfig
 from pathctl.control.gains import gain_matrix
 from pathctl.control.kinematic import KinematicConfig, KinematicController, KinematicOutput
 from pathctl.control.pace import (

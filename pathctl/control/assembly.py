@@ -30,6 +30,7 @@ from numpy.typing import ArrayLike
 
 from pathctl.config import Config, Registry, Tagged
 from pathctl.control.dynamic import DYNAMICS
+from pathctl.control.follower_config import FollowerConfig
 from pathctl.control.kinematic_config import KinematicConfig
 from pathctl.control.paces import PACES
 from pathctl.control.start import check_start_limits, frame_span, search_window, start_arc_length
@@ -40,17 +41,11 @@ from pathctl.robot import Robot
 from pathctl.robot.limits import LimitsConfig
 
 if TYPE_CHECKING:
-    from pathctl.control.follower import FollowerConfig, PathFollower
+    from pathctl.control.follower import PathFollower
 
 #: Builds the frame of a run from (the chosen variant, the start s0 in m, the s-range its table
 #: covers): :func:`~pathctl.frames.make_frame` on the path, or a cache of its results.
 FrameSource = Callable[[Tagged, float, tuple[float, float]], Frame]
-
-
-def _follower_config() -> FollowerConfig:
-    from pathctl.control.follower import FollowerConfig
-
-    return FollowerConfig()
 
 
 def _chosen(registry: Registry) -> Callable[[], Tagged]:
@@ -66,12 +61,10 @@ class CascadeConfig:
     kinematic: KinematicConfig = field(default_factory=KinematicConfig)
     dynamic: Tagged = field(default_factory=_chosen(DYNAMICS))
     pace: Tagged = field(default_factory=_chosen(PACES))
-    follower: FollowerConfig = field(default_factory=_follower_config)
+    follower: FollowerConfig = field(default_factory=FollowerConfig)
     limits: LimitsConfig | None = field(default_factory=LimitsConfig)
 
     def __post_init__(self) -> None:
-        from pathctl.control.follower import FollowerConfig
-
         for name, registry in (("frame", FRAMES), ("dynamic", DYNAMICS), ("pace", PACES)):
             value: Any = getattr(self, name)
             if not isinstance(value, (str, Config, Tagged)):

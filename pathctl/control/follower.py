@@ -33,29 +33,17 @@ from __future__ import annotations
 import math
 import threading
 import warnings
-from collections.abc import Mapping
-from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike
 
-from pathctl.config import (
-    FINITE,
-    NONNEGATIVE,
-    POSITIVE,
-    Choice,
-    Config,
-    SettingError,
-    Tagged,
-    Vector,
-    either,
-    setting,
-)
+from pathctl.config import Config, Tagged
 from pathctl.control.avoidance import damper_rows
 from pathctl.control.command import Command, checked_params, checked_vector, finite_time, smoothstep
 from pathctl.control.dynamic import DYNAMICS, DynamicController
+from pathctl.control.follower_config import FollowerConfig, from_keywords
 from pathctl.control.kinematic import (
     KinematicConfig,
     KinematicController,
@@ -65,7 +53,6 @@ from pathctl.control.limiting import limiter_for
 from pathctl.control.pace import ConstantConfig, ConstantPace, Pace
 from pathctl.control.redundancy import BoundedRedundancy
 from pathctl.control.start import (
-    START_RULES,
     check_corners,
     check_run_on_path,
     check_start_clear,
@@ -86,78 +73,6 @@ if TYPE_CHECKING:
 
 #: The default of ``PathFollower(limits=...)``: the URDF's limits, kept by the loop.
 DEFAULT_LIMITS = LimitsConfig()
-
-
-@dataclass(frozen=True)
-class FollowerConfig(Config):
-    """The follower's own settings: its start rule and checks, and the singularity guard."""
-
-    what = "the path follower"
-    start: Any = setting(
-        "projection",
-        unit="m",
-        doc='s(0): "projection" (the orthogonal projection nearest the window\'s start),'
-        ' "nearest" (the nearest point of the window) or a number',
-        check=either(FINITE, Choice(START_RULES)),
-    )
-    window: list[float] | None = setting(
-        None,
-        unit="m",
-        doc="(s_lo, s_hi) where the start rule searches (default: the path's bounded domain, or"
-        " 5 m from its start)",
-        check=Vector(2, increasing=True),
-    )
-    margin_start: float = setting(
-        1e-3, doc="refuse a start whose singularity margin is under this", check=NONNEGATIVE
-    )
-    mu_start: float = setting(
-        1e-6, unit="SI", doc="refuse a start whose manipulability is under this", check=NONNEGATIVE
-    )
-    horizon: float = setting(
-        60.0, unit="s", doc="seconds of pace that a frame built by name covers", check=POSITIVE
-    )
-    guard_margin: float = setting(
-        0.0, doc="slow the pace below this singularity margin (0: no guard)", check=NONNEGATIVE
-    )
-    guard_stop: float = setting(
-        0.0, doc="margin at which the guarded pace stops", check=NONNEGATIVE
-    )
-
-    def validate(self) -> None:
-        """Checks that span settings: the guard margin against the start margin."""
-        if self.guard_margin and not self.guard_margin > self.guard_stop:
-            raise SettingError(
-                f"{{where}}guard_margin = {self.guard_margin!r} must exceed guard_stop ="
-                f" {self.guard_stop!r} (the guard slows the pace between the two; 0: no guard)"
-            )
-
-
-def _from_keywords(
-    settings: Mapping[str, Any], dynamic: Any
-) -> tuple[dict[str, Any], dict[str, Any], dict[str, Any]]:
-    """The settings once given to ``PathFollower(**settings)``, split into the follower's, the
-    kinematic law's and the dynamic law's (deprecated in 0.9: give the configs)."""
-    law = DYNAMICS[dynamic].config if isinstance(dynamic, str) else None
-    configs: list[type[Config]] = [FollowerConfig, KinematicConfig, *([law] if law else [])]
-    parts: list[dict[str, Any]] = [{}, {}, {}]
-    for key, value in settings.items():
-        for part, config in zip(parts, configs, strict=False):
-            if key in config.names():
-                part[key] = value
-                break
-        else:
-            from pathctl.exceptions import UnknownNameError
-
-            valid = [n for config in configs for n in config.names()]
-            raise UnknownNameError("setting", key, valid)
-    warnings.warn(
-        "PathFollower(**settings) is deprecated: give config=FollowerConfig(...),"
-        " kinematic=KinematicConfig(...) and dynamic=DYNAMICS.choose(name, ...) (read until the"
-        " next release)",
-        DeprecationWarning,
-        stacklevel=3,
-    )
-    return parts[0], parts[1], parts[2]
 
 
 class PathFollower:
@@ -216,7 +131,7 @@ class PathFollower:
             )
         options = deprecated.pop("frame_options", None)
         if deprecated:
-            own, kin, law = _from_keywords(deprecated, dynamic)
+            own, kin, law = from_keywords(deprecated, dynamic)
             config = (config or FollowerConfig()).replace(**own)
             kinematic = (kinematic or KinematicConfig()).replace(**kin)
             if isinstance(dynamic, str) and law:
