@@ -26,7 +26,7 @@ class Command(NamedTuple):
     :mod:`pathctl.control.follower`); ``e_o`` the orientation error (rad, pose tasks; None
     otherwise); ``kinematic`` everything the kinematic level computed (p, ṗ, d, the frame at s,
     μ, λ...); ``scale`` α in [0, 1], the time scale the arm's limits allowed (1: the nominal
-    pace; :mod:`pathctl.control.limiting`) and ``binding`` the limit that set it ("velocity
+    pace; :mod:`pathctl.control.time_scaling`) and ``binding`` the limit that set it ("velocity
     joint2", "effort joint1", "saturated" or ""); ``scale_dot`` α̇ where α is an integrator's
     state (:meth:`PathFollower.rates`). The pace's own clock runs at τ̇ = φ α
     (:attr:`tau_dot`). Built by keyword.

@@ -40,8 +40,8 @@ import pinocchio as pin
 from numpy.typing import ArrayLike
 
 from pathctl.config import Config, Tagged
-from pathctl.control.avoidance import damper_rows
 from pathctl.control.command import Command, checked_params, checked_vector, finite_time, smoothstep
+from pathctl.control.constraints import CollisionDamper
 from pathctl.control.dynamic import DYNAMICS, DynamicController
 from pathctl.control.follower_config import FollowerConfig, from_keywords
 from pathctl.control.kinematic import (
@@ -49,7 +49,6 @@ from pathctl.control.kinematic import (
     KinematicController,
     KinematicOutput,
 )
-from pathctl.control.limiting import limiter_for
 from pathctl.control.pace import ConstantConfig, ConstantPace, Pace
 from pathctl.control.redundancy import BoundedRedundancy
 from pathctl.control.start import (
@@ -62,6 +61,7 @@ from pathctl.control.start import (
     search_window,
     start_arc_length,
 )
+from pathctl.control.time_scaling import limiter_for
 from pathctl.exceptions import InvalidParameterError, PathctlError
 from pathctl.frames import FRAMES, Frame, make_frame
 from pathctl.paths import Curve, FloatArray
@@ -93,7 +93,7 @@ class PathFollower:
         config: the follower's own settings (:class:`FollowerConfig`: start rule, start checks,
             guard).
         kinematic: the kinematic law's settings (:class:`~pathctl.control.KinematicConfig`).
-        limits: the arm's limits kept by the loop (:mod:`pathctl.control.limiting`): a
+        limits: the arm's limits kept by the loop (:mod:`pathctl.control.time_scaling`): a
             :class:`~pathctl.robot.limits.LimitsConfig` (default: the URDF's, on), explicit
             :class:`~pathctl.robot.limits.JointLimits`, or None to ignore them.
         collisions: a :class:`~pathctl.robot.collision.Collisions` whose margin the loop keeps
@@ -184,9 +184,10 @@ class PathFollower:
         self._neutral = robot.neutral()
         self.limits, self._limiter = limiter_for(robot, limits)
         self.collisions = collisions
+        self._damper = CollisionDamper(collisions)
         self._redundancy = None
         if self._limiter is not None and self._limiter.redundancy and robot.nv > 3:
-            self._redundancy = BoundedRedundancy(self._limiter)
+            self._redundancy = BoundedRedundancy(self._limiter.velocity)
 
     @classmethod
     def from_config(
@@ -484,7 +485,10 @@ class PathFollower:
             # active-set changes and the bisection are not (LSODA stalls), so there the limits
             # are kept by the time scale alone
             stepped = alpha is None
-            redundancy = self._redundancy if stepped else None
+            rows = self._damper.rows(q)
+            redundancy = None
+            if stepped and self._redundancy is not None:
+                redundancy = self._redundancy.with_rows(rows)
 
             def at(alpha: float) -> tuple[KinematicOutput, FloatArray, FloatArray]:
                 k = self.kinematic.evaluate(
@@ -492,10 +496,8 @@ class PathFollower:
                 )
                 return (k, *self.dynamic(q, v, k.qdot_ref, k.qddot_ref, a))
 
-            self._limiter.rows = rows = damper_rows(self.collisions, q)
-            if self._redundancy is not None:
-                self._redundancy.rows = None if rows is None else (rows.G, rows.h, rows.rate)
-            scale, kin, u, a_dot, binding, unit = self._limiter.scale(at, alpha_max, x, stepped)
+            limiter = self._limiter
+            scale, kin, u, a_dot, binding, unit = limiter.scale(at, alpha_max, x, stepped, rows)
             if alpha is not None and alpha != scale:  # a continuous run, α lagging its target
                 alpha_dot = (scale - alpha) / self._limiter.settle
                 kin = self.kinematic.evaluate(q, v, s, (s_d, alpha * v_d, alpha**2 * a_d), alpha)

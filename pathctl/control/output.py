@@ -42,6 +42,7 @@ class KinematicOutput:
 
     def __init__(
         self,
+        *,
         qdot_ref: FloatArray,
         qddot_ref: FloatArray,
         p: FloatArray,
@@ -58,6 +59,7 @@ class KinematicOutput:
         e_o: FloatArray | None = None,
         R_tool: FloatArray | None = None,
         omega: FloatArray | None = None,
+        shortfall: float = 0.0,
     ) -> None:
         self.qdot_ref, self.qddot_ref, self.p, self._pdot = qdot_ref, qddot_ref, p, pdot
         self.sdot, self.manipulability, self.damping = sdot, manipulability, damping
@@ -67,7 +69,7 @@ class KinematicOutput:
         self._state: PathState | None = None
         #: the part of J q̇_n, relative, that the joint velocity bounds did not let a redundant
         #: arm deliver (:mod:`pathctl.control.redundancy`; 0: the task is met)
-        self.shortfall = 0.0
+        self.shortfall = shortfall
 
     @property
     def pdot(self) -> FloatArray:

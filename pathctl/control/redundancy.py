@@ -3,8 +3,8 @@
 For an arm with more joints than its task (n > m), eq. (41) picks q̇_n = J⁺ v + (I − J⁺J) z: the
 task velocity v and, in the null space, the rest posture and the limit barrier. When q̇_n breaks a
 joint's velocity bound (its velocity limit, or the position limit's velocity damper k (q_hi − q)
-of :meth:`~pathctl.control.limiting.Limiter.velocity_bounds`), the redundancy can often absorb it
-without touching the task. :class:`BoundedRedundancy` solves
+of :meth:`~pathctl.control.constraints.VelocityLimit.velocity_bounds`), the redundancy can often
+absorb it without touching the task. :class:`BoundedRedundancy` solves
 
     min ½ ‖q̇ − q̇_n‖²   subject to   J q̇ = J q̇_n,   lo <= q̇ <= hi,
 
@@ -14,7 +14,7 @@ guidance point (and the tool, in a pose task) moves exactly as eq. (41) asks, so
 ė = −K_k e is unchanged, and only the null-space motion yields. When no joint velocity within
 the bounds gives J q̇_n, the joint velocity within them that comes closest (min ‖J (q̇ − q̇_n)‖²
 + ε ‖q̇ − q̇_n‖², continuous with the exact solution where that exists) is returned with its
-shortfall ‖J (q̇ − q̇_n)‖ / ‖J q̇_n‖, and the limiter of :mod:`pathctl.control.limiting` slows the
+shortfall ‖J (q̇ − q̇_n)‖ / ‖J q̇_n‖, and the limiter of :mod:`pathctl.control.time_scaling` slows the
 pace until the shortfall is gone (the bounds hold at α = 0 inside the limits).
 
 The dynamic law needs q̈_ref = d/dt q̇_ref. With the active set A (joints held at a bound b_A) and
@@ -35,11 +35,12 @@ exhausted there, the shortfall is 1, and the pace yields as when the QP is infea
 
 from __future__ import annotations
 
-from typing import Protocol
+from typing import NamedTuple, Protocol
 
 import numpy as np
 from qpsolvers import Problem, solve_problem
 
+from pathctl.control.constraints import Rows
 from pathctl.paths import FloatArray
 
 #: The QP solver (any of qpsolvers' dense solvers would do; DAQP is quick on problems this small).
@@ -69,18 +70,8 @@ class VelocityBounds(Protocol):
         q̇."""
 
 
-class BoundedRedundancy:
-    """Projects a redundant arm's q̇_n (and its rate) onto the joint velocity bounds of
-    ``bounds`` and the linear rows G q̇ <= h of :attr:`rows` (the collision damper of
-    :meth:`pathctl.robot.collision.Collisions.damper`, set per evaluation), with the task velocity
-    J q̇_n kept (see the module's docstring)."""
-
-    def __init__(self, bounds: VelocityBounds, solver: str = SOLVER) -> None:
-        self.bounds = bounds
-        self.solver = solver
-        self.solves = 0  #: QPs solved (the nominal was outside the bounds)
-        #: (G, h, ḣ per unit q̇ as a matrix H: ḣ = H q̇), or None: no rows
-        self.rows: tuple[FloatArray, FloatArray, FloatArray] | None = None
+class Projection(Protocol):
+    """What the kinematic level calls to bound a redundant arm's null-space motion."""
 
     def project(
         self,
@@ -91,12 +82,56 @@ class BoundedRedundancy:
         qd: FloatArray,
         qdd: FloatArray,
     ) -> tuple[FloatArray, FloatArray, float]:
-        """(q̇_ref, q̈_ref, shortfall): within the bounds at (x, q̇) with J q̇_ref = J q̇_n and
+        """(q̇_ref, q̈_ref, shortfall) within the bounds, the task J q̇_n kept."""
+
+
+class BoundedRedundancy:
+    """Projects a redundant arm's q̇_n (and its rate) onto the joint velocity bounds of
+    ``bounds`` and an evaluation's linear rows G q̇ <= h (the collision damper's
+    :class:`~pathctl.control.constraints.Rows`), with the task velocity J q̇_n kept (see the
+    module's docstring)."""
+
+    def __init__(self, bounds: VelocityBounds, solver: str = SOLVER) -> None:
+        self.bounds = bounds
+        self.solver = solver
+        self.solves = 0  #: QPs solved (the nominal was outside the bounds)
+
+    def project(
+        self,
+        x: FloatArray,
+        qdot: FloatArray,
+        J: FloatArray,
+        Jdot: FloatArray,
+        qd: FloatArray,
+        qdd: FloatArray,
+    ) -> tuple[FloatArray, FloatArray, float]:
+        """:meth:`project_within` without extra rows."""
+        return self.project_within(None, x, qdot, (J, Jdot), qd, qdd)
+
+    def with_rows(self, rows: Rows | None) -> RowsProjection:
+        """This projection with an evaluation's ``rows`` (G q̇ <= h, ḣ = rate q̇) kept as well."""
+        return RowsProjection(self, rows)
+
+    def project_within(
+        self,
+        rows: Rows | None,
+        x: FloatArray,
+        qdot: FloatArray,
+        jacobian: tuple[FloatArray, FloatArray],
+        qd: FloatArray,
+        qdd: FloatArray,
+    ) -> tuple[FloatArray, FloatArray, float]:
+        """(q̇_ref, q̈_ref, shortfall): within the bounds at (x, q̇) and ``rows`` with
+        J q̇_ref = J q̇_n (``jacobian`` = (J, J̇)) and
         shortfall 0, (q̇_n, q̈_n, 0) when they are within already, or the closest within the
         bounds and its shortfall when no q̇_ref keeps the task (1 when the redundancy is
         exhausted: see the module's docstring)."""
+        J, Jdot = jacobian
         n, m = qd.size, J.shape[0]
-        G, h, H = self.rows if self.rows is not None else (np.zeros((0, n)), np.zeros(0), None)
+        if rows is None:
+            G, h, H = np.zeros((0, n)), np.zeros(0), None
+        else:
+            G, h, H = rows.G, rows.h, rows.rate
         rows_ok = not len(h) or bool(np.all(G @ qd <= h + ACTIVE_TOL))
         if rows_ok and self.bounds.velocity_within(x, qd):
             return qd, qdd, 0.0
@@ -109,7 +144,7 @@ class BoundedRedundancy:
         )
         solution = solve_problem(problem, solver=self.solver)
         if not solution.found or solution.x is None:
-            return self._closest(J, qd, qdd, lo, hi)
+            return self._closest(J, qd, qdd, lo, hi, rows)
         y = solution.x
         at_hi = y >= hi - ACTIVE_TOL
         at_lo = (y <= lo + ACTIVE_TOL) & ~at_hi
@@ -160,17 +195,42 @@ class BoundedRedundancy:
         return y, y_dot
 
     def _closest(
-        self, J: FloatArray, qd: FloatArray, qdd: FloatArray, lo: FloatArray, hi: FloatArray
+        self,
+        J: FloatArray,
+        qd: FloatArray,
+        qdd: FloatArray,
+        lo: FloatArray,
+        hi: FloatArray,
+        rows: Rows | None,
     ) -> tuple[FloatArray, FloatArray, float]:
         """The joint velocity within [lo, hi] (and the damper rows) closest to delivering J q̇_n,
         and its shortfall; the rate is the nominal one clipped (the limiter does not keep a
         command with a shortfall: it is only what a continuous run's lagging scale meets on the
         way)."""
         n = qd.size
-        G, h = (self.rows[0], self.rows[1]) if self.rows is not None else (None, None)
+        G, h = (None, None) if rows is None else (rows.G, rows.h)
         P = J.T @ J + EPSILON * np.eye(n)
         solution = solve_problem(Problem(P, -P @ qd, G, h, None, None, lo, hi), self.solver)
         y = np.clip(qd, lo, hi) if not solution.found or solution.x is None else solution.x
         task = float(np.linalg.norm(J @ qd))
         gap = float(np.linalg.norm(J @ (y - qd)))
         return y, qdd, gap / task if task > 0 else 0.0
+
+
+class RowsProjection(NamedTuple):
+    """A :class:`BoundedRedundancy` with one evaluation's rows: what the kinematic level calls."""
+
+    redundancy: BoundedRedundancy
+    rows: Rows | None
+
+    def project(
+        self,
+        x: FloatArray,
+        qdot: FloatArray,
+        J: FloatArray,
+        Jdot: FloatArray,
+        qd: FloatArray,
+        qdd: FloatArray,
+    ) -> tuple[FloatArray, FloatArray, float]:
+        """:meth:`BoundedRedundancy.project_within` with :attr:`rows`."""
+        return self.redundancy.project_within(self.rows, x, qdot, (J, Jdot), qd, qdd)

@@ -25,7 +25,7 @@ turns each pair closer than ``influence`` into the velocity damper
     ḋ >= −k (d − d_s),   k = ``gain`` (1/s), d_s = ``margin`` (m),
 
 as the rows G q̇ <= h of a linear constraint (Faverjon and Tournassoud's damper, the form of mink's
-collision avoidance limit), which the loop keeps (:mod:`pathctl.control.limiting`).
+collision avoidance limit), which the loop keeps (:mod:`pathctl.control.time_scaling`).
 """
 
 from __future__ import annotations

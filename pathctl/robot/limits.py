@@ -40,7 +40,7 @@ class LimitsConfig(Config):
 
     With ``enabled`` (the default, as on a real arm) the follower slows the pace, and scales the
     correction with it, so that its references and commands stay within the velocity,
-    acceleration and effort limits (:mod:`pathctl.control.limiting`).
+    acceleration and effort limits (:mod:`pathctl.control.time_scaling`).
     """
 
     what = "the limits"

@@ -23,7 +23,7 @@ from pathctl.app.scenario import Scenario
 from pathctl.app.schema import RenamedKeyWarning
 from pathctl.control import ComputedTorque, ComputedTorqueConfig, ConstantPace, KinematicConfig
 from pathctl.control.gains import auto_damping, velocity_loop_rate
-from pathctl.control.joint_limits import LimitBarrier
+from pathctl.control.tasks import LimitBarrier
 from pathctl.exceptions import InvalidParameterError, ProjectionError, UnknownNameError
 from pathctl.frames import Bishop
 from pathctl.paths import Line

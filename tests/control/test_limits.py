@@ -322,7 +322,7 @@ def test_the_pose_reach_jacobian_by_finite_differences():
 def test_the_pace_recovers_jerk_limited_and_is_cut_at_once():
     """The time scale's way back to 1 after a cut keeps |α̇|, |α̈| and the jerk within their
     bounds (finite differences of the committed α), and a cut is taken at once."""
-    from pathctl.control.limiting import Recovery
+    from pathctl.control.time_scaling import Recovery
 
     rate, acc, jerk, dt = 2.0, 8.0, 64.0, 1e-3
     rec = Recovery(rate, acc, jerk)

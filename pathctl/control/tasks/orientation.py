@@ -1,8 +1,8 @@
-"""The orientation rows of the 6-D pose task (``tool_rotation``;
-:class:`~pathctl.control.kinematic.KinematicController`): the tool's rotation R held at
+"""The orientation task of the 6-D pose law (``tool_rotation``): the tool's rotation R held at
 R_d = S(s) R_rel relative to the path frame (or at R_rel in the world, the frame then the
 identity), with the exact rate of its reference so that q̈_ref stays exact (the tests check it by
-finite differences).
+finite differences). :class:`OrientationTask` is the task; :func:`orientation_task` its
+arithmetic.
 """
 
 from __future__ import annotations
@@ -10,7 +10,41 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
+from pathctl.control.plan import Plan
+from pathctl.control.tasks.path import PathVelocity
+from pathctl.control.tasks.tool import ToolMotion
 from pathctl.paths import FloatArray
+
+#: The world as a "frame" for the tool rotation: S = I, no invariants (18 numbers, as a frame's).
+WORLD_FRAME = [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0] + [0.0] * 6
+
+
+class OrientationTask:
+    """The tool's rotation R held at R_d = S(s) R_rel (``world``: at R_rel) with gain K_o
+    (``Ko``, 1/s): ω_ref = E ω_d* − K_o e_o, so that e_o = log(R R_dᵀ) decays as exp(−K_o t)
+    (see :func:`orientation_task`). R_rel is the plan's."""
+
+    def __init__(self, Ko: float, world: bool = False) -> None:
+        self.Ko = float(Ko)
+        self.world = bool(world)
+
+    def rows(
+        self,
+        plan: Plan,
+        frame_values: list[float],
+        tool: ToolMotion,
+        path: PathVelocity,
+        gain_scale: float,
+    ) -> tuple[FloatArray, FloatArray, list[float], list[float], FloatArray]:
+        """(J6, J̇6, ω_ref, ω̇_ref, e_o) (:class:`~pathctl.control.tasks.ToolTask`)."""
+        if plan.R_rel_T is None:
+            raise ValueError("the plan holds no tool rotation")
+        held = WORLD_FRAME if self.world else frame_values  # R_d = S R_rel, or S = I
+        w, w_dot, e_o = orientation_task(
+            held, tool.R, plan.R_rel_T, tool.omega, path.sdot, path.sdot_ref, path.sdot_ref_dot,
+            self.Ko * gain_scale,
+        )  # fmt: skip
+        return tool.J6, tool.J6dot, w, w_dot, e_o
 
 
 def orientation_task(

@@ -1,0 +1,150 @@
+"""The joint box: each joint's velocity, acceleration and effort within its limits.
+
+Three :class:`~pathctl.control.constraints.Constraint` objects, one per output of the cascade,
+from the arm's :class:`~pathctl.robot.limits.JointLimits` (already shrunk by the limits'
+``margin``):
+
+- :class:`VelocityLimit` bounds q̇_ref by |q̇_i| <= v_i, tightened near a position limit to the
+  velocity damper k (q_hi − x) >= q̇ >= −k (x − q_lo) (k: ``position_gain``, 1/s), which brings a
+  joint to rest at its limit (so the position limit is kept through the velocity);
+- :class:`AccelerationLimit` bounds q̈_ref by |q̈_i| <= a_i;
+- :class:`EffortLimit` bounds the dynamic law's u by |u_i| <= τ_i.
+
+Their fast checks run on Python floats (a few µs less than numpy on arrays this small: nothing
+binds at most evaluations).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+from pathctl.paths import FloatArray
+from pathctl.robot.limits import JointLimits
+
+
+def _unit(limit: FloatArray) -> FloatArray:
+    return np.where(np.isfinite(limit), np.maximum(limit, 1e-12), 1.0)
+
+
+class _Box:
+    """|y_i| <= limit_i for one output y of the cascade (rad/s, rad/s², N·m or their linear
+    units), the joints named ``names``."""
+
+    kind = ""
+
+    def __init__(self, limit: FloatArray, names: Sequence[str]) -> None:
+        self.limit = np.asarray(limit, dtype=float)
+        self.names = list(names)
+        self._floats = self.limit.tolist()
+        self._lo, self._hi = -self.limit, self.limit
+
+    def bounds(self, x: FloatArray | None) -> tuple[FloatArray, FloatArray]:
+        """(−limit, limit)."""
+        return self._lo, self._hi
+
+    def unit(self) -> FloatArray:
+        """The limits (1 where a joint has none)."""
+        return _unit(self.limit)
+
+    def name(self, i: int, lo: FloatArray, hi: FloatArray) -> str:
+        """The kind and the joint."""
+        return f"{self.kind} {self.names[i]}"
+
+    def _floats_within(self, y: list[float]) -> bool:
+        return all(abs(v) <= lim for v, lim in zip(y, self._floats, strict=True))
+
+
+class AccelerationLimit(_Box):
+    """|q̈_ref,i| <= a_i (rad/s² or m/s²)."""
+
+    kind = "acceleration"
+
+    def values(self, kin: Any, u: FloatArray) -> FloatArray:
+        """q̈_ref."""
+        return np.asarray(kin.qddot_ref)
+
+    def within(self, kin: Any, u: FloatArray, xs: list[float] | None) -> bool:
+        """Whether q̈_ref is within the box."""
+        return self._floats_within(kin.qddot_ref.tolist())
+
+
+class EffortLimit(_Box):
+    """|u_i| <= τ_i (N·m or N)."""
+
+    kind = "effort"
+
+    def values(self, kin: Any, u: FloatArray) -> FloatArray:
+        """u."""
+        return np.asarray(u)
+
+    def within(self, kin: Any, u: FloatArray, xs: list[float] | None) -> bool:
+        """Whether u is within the box."""
+        return self._floats_within(u.tolist())
+
+
+class VelocityLimit(_Box):
+    """|q̇_ref,i| <= v_i (rad/s or m/s), and the position limits kept by the velocity damper of
+    gain ``position_gain`` (1/s; 0: off). Also the joint velocity bounds the redundancy's QP
+    keeps (:class:`~pathctl.control.redundancy.VelocityBounds`)."""
+
+    kind = "velocity"
+
+    def __init__(self, limits: JointLimits, position_gain: float) -> None:
+        super().__init__(limits.velocity, limits.names)
+        self.lower, self.upper = limits.lower, limits.upper
+        self.position_gain = float(position_gain)
+        self._up, self._down = limits.upper.tolist(), limits.lower.tolist()
+
+    def values(self, kin: Any, u: FloatArray) -> FloatArray:
+        """q̇_ref."""
+        return np.asarray(kin.qdot_ref)
+
+    def within(self, kin: Any, u: FloatArray, xs: list[float] | None) -> bool:
+        """Whether q̇_ref is within the velocity limits and, at x, the position damper."""
+        k = self.position_gain if xs is not None else 0.0
+        up, down, lim = self._up, self._down, self._floats
+        for i, qd in enumerate(kin.qdot_ref.tolist()):
+            if abs(qd) > lim[i]:
+                return False
+            if k and xs is not None and (qd > k * (up[i] - xs[i]) or qd < -k * (xs[i] - down[i])):
+                return False
+        return True
+
+    def bounds(self, x: FloatArray | None) -> tuple[FloatArray, FloatArray]:
+        """The velocity limits, tightened at x near a position limit by the damper."""
+        lo, hi = self._lo, self._hi
+        if x is None or self.position_gain <= 0:
+            return lo, hi
+        k = self.position_gain
+        with np.errstate(invalid="ignore"):
+            hi = np.minimum(hi, np.where(np.isfinite(self.upper), k * (self.upper - x), np.inf))
+            lo = np.maximum(lo, np.where(np.isfinite(self.lower), -k * (x - self.lower), -np.inf))
+        return lo, hi
+
+    def name(self, i: int, lo: FloatArray, hi: FloatArray) -> str:
+        """``position joint`` where the damper is the tighter bound, else ``velocity joint``."""
+        damped = hi[i] < self._hi[i] or lo[i] > self._lo[i]
+        return f"{'position' if damped else 'velocity'} {self.names[i]}"
+
+    def velocity_within(self, x: FloatArray, qd: FloatArray) -> bool:
+        """Whether q̇_ref = ``qd`` is within the bounds at x (the redundancy's fast path)."""
+        k = self.position_gain
+        up, down, lim = self._up, self._down, self._floats
+        for i, (v, xi) in enumerate(zip(qd.tolist(), x.tolist(), strict=True)):
+            if abs(v) > lim[i] or (k and (v > k * (up[i] - xi) or v < -k * (xi - down[i]))):
+                return False
+        return True
+
+    def velocity_bounds(
+        self, x: FloatArray, qdot: FloatArray
+    ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+        """(lo, hi) at x and their time derivatives as the joints move at q̇ (the damper's −k q̇
+        where it is the tighter bound, 0 where the velocity limit is)."""
+        lo, hi = self.bounds(x)
+        k = self.position_gain
+        damped_hi = hi < self._hi
+        damped_lo = lo > self._lo
+        return lo, hi, np.where(damped_lo, -k * qdot, 0.0), np.where(damped_hi, -k * qdot, 0.0)

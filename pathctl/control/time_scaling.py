@@ -1,0 +1,347 @@
+"""Limits kept by time scaling: the pace yields, the path stays.
+
+(The limits themselves, each an object giving its bounds, are :mod:`pathctl.control.constraints`;
+this module chooses the time scale that keeps them.)
+
+Path following is time-free: the law of eq. (41) run on a clock that goes α times slower
+(ṡ_d → α ṡ_d, s̈_d → α² s̈_d, every gain → α times itself) moves the arm along the same curves of
+state space, only slower, and the path error obeys ė = −α K_k e: it still decreases monotonically,
+at a rate scaled by α, in the same task-space direction. The references scale with it (q̇_ref ≈
+α q̇_ref(1), q̈_ref ≈ α² q̈_ref(1)) and the torque follows.
+
+:class:`Limiter` chooses, at each evaluation, the largest α in [0, α_max] at which q̇_ref, q̈_ref and
+the dynamic law's u are within the arm's limits (:class:`~pathctl.robot.limits.JointLimits`, as
+the joint box of :mod:`~pathctl.control.constraints.joint_box`) and the collision damper's rows: the
+nominal evaluation first (one cascade evaluation when nothing binds), then evaluations at 0 and
+α_max/2, the quadratic in α through the three solved for the largest admissible α, and the cascade
+evaluated there (what the quadratic misses, the damped inverse or the orientation task, is
+clipped). In :meth:`~pathctl.control.PathFollower.step`, α_max is where :class:`Recovery` takes α
+after the step's dt: back toward 1 on a jerk-limited profile (ruckig, with |α̇| <= ``recovery``,
+|α̈| <= ``recovery_acceleration``, |d³α/dt³| <= ``recovery_jerk``), so the pace grows back
+smoothly once a limit no longer binds; it is cut at once when one binds (safety first: a limit is
+never exceeded to keep the pace smooth; a smooth slowdown ahead of a limit is what the "toppra"
+pace plans along the path). When even
+α = 0 breaks a limit (gravity beyond the effort limit, a start moving faster than allowed), the
+command is saturated joint by joint at the limit and :attr:`Scaled.binding` says "saturated".
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any, NamedTuple
+
+import numpy as np
+from ruckig import InputParameter, Result, Ruckig, Trajectory
+
+from pathctl.control.constraints import (
+    AccelerationLimit,
+    Constraint,
+    EffortLimit,
+    Rows,
+    VelocityLimit,
+)
+from pathctl.exceptions import InvalidParameterError
+from pathctl.paths import FloatArray
+from pathctl.robot.limits import JointLimits, LimitsConfig
+
+#: Relative slack under which a command counts as within its limits (model and rounding error).
+TOL = 1e-9
+
+#: The relative shortfall of a redundant arm's task velocity that counts as the task kept.
+SHORTFALL_TOL = 1e-6
+
+#: Halvings of α when the quadratic's choice still breaks a limit (the redundancy's QP and the
+#: damped inverse are not quadratic in α).
+BISECTIONS = 12
+
+
+class Scaled(NamedTuple):
+    """The cascade at the chosen time scale: α, the kinematic output, u, â̇, and what bound it
+    ("" when nothing did; else ``kind joint``, ``collision pair``, or ``"saturated"``)."""
+
+    alpha: float
+    kinematic: Any
+    u: FloatArray
+    a_hat_dot: FloatArray
+    binding: str
+    unit: FloatArray | None = None  #: q̇_ref per unit of α (its derivative in α)
+
+
+def _largest_feasible(
+    c0: FloatArray,
+    c1: FloatArray,
+    c2: FloatArray,
+    lo: FloatArray,
+    hi: FloatArray,
+    alpha_max: float,
+) -> tuple[float, bool]:
+    """The largest α in [0, α_max] with lo <= c0 + c1 α + c2 α² <= hi for every component, and
+    True; or the α of the smallest worst excess among the candidates, and False."""
+    candidates = [alpha_max, 0.0]
+    for bound in (lo, hi):
+        use = np.isfinite(bound)
+        a, b, c = c2[use], c1[use], c0[use] - bound[use]  # roots of c(α) = bound
+        lin = np.abs(a) <= 1e-14 * (np.abs(b) + np.abs(c) + 1e-300)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            r_lin = np.where(lin & (b != 0), -c / b, np.nan)
+            disc = b * b - 4 * a * c
+            sq = np.sqrt(np.where(disc >= 0, disc, np.nan))
+            r1 = np.where(~lin, (-b + sq) / (2 * a), np.nan)
+            r2 = np.where(~lin, (-b - sq) / (2 * a), np.nan)
+        for r in (r_lin, r1, r2):
+            candidates += [float(x) for x in r if 0.0 <= x <= alpha_max]
+    cand = np.unique(np.array(candidates))[::-1]  # largest first
+    values = c0[None, :] + cand[:, None] * c1[None, :] + cand[:, None] ** 2 * c2[None, :]
+    scale = np.maximum(
+        np.where(np.isfinite(hi), np.abs(hi), 0.0), np.where(np.isfinite(lo), np.abs(lo), 0.0)
+    )
+    scale = np.maximum(scale, 1e-12)
+    excess = np.maximum(values - hi[None, :], lo[None, :] - values) / scale[None, :]
+    worst = excess.max(axis=1) if excess.shape[1] else np.zeros(len(cand))
+    ok = np.flatnonzero(worst <= 1e-9)
+    if ok.size:
+        return float(cand[ok[0]]), True
+    return float(cand[int(np.argmin(worst))]), False
+
+
+class Limiter:
+    """Chooses the time scale α of each evaluation (see the module's docstring) that keeps the
+    joint box (:attr:`velocity`, :attr:`acceleration`, :attr:`effort`: the
+    :mod:`~pathctl.control.constraints.joint_box` of ``limits``) and an evaluation's extra rows
+    (the collision damper's :class:`~pathctl.control.constraints.Rows`)."""
+
+    def __init__(self, limits: JointLimits, config: LimitsConfig | None = None) -> None:
+        config = LimitsConfig() if config is None else config
+        self.limits = limits
+        self.config = config
+        self.redundancy = config.redundancy  #: whether a redundant arm's null space is bounded
+        self.settle = config.settle  #: α's time constant where α is a state (s)
+        #: q̇_ref within the velocity limits and the position limits' damper
+        self.velocity = VelocityLimit(limits, config.position_gain)
+        self.acceleration = AccelerationLimit(limits.acceleration, limits.names)  #: q̈_ref
+        self.effort = EffortLimit(limits.effort, limits.names)  #: u
+        self.box: tuple[Constraint, ...] = (self.velocity, self.acceleration, self.effort)
+        self._nv = len(limits.names)
+
+    def constraints(self, rows: Rows | None = None) -> tuple[Constraint, ...]:
+        """The joint box, and ``rows`` when given."""
+        return self.box if rows is None else (*self.box, rows)
+
+    def recovery_profile(self) -> Recovery:
+        """A fresh :class:`Recovery` with this limiter's bounds on α's rates."""
+        c = self.config
+        return Recovery(c.recovery, c.recovery_acceleration, c.recovery_jerk)
+
+    def within(
+        self, kin: Any, u: FloatArray, x: FloatArray | None, rows: Rows | None = None
+    ) -> bool:
+        """Whether the command is within every constraint (the fast path of :meth:`scale`:
+        nothing binds, most of the time) and a redundant arm's task is kept."""
+        if kin.shortfall > SHORTFALL_TOL:
+            return False
+        xs = x.tolist() if x is not None else None
+        return all(c.within(kin, u, xs) for c in self.constraints(rows))
+
+    def bounds(
+        self, x: FloatArray | None, rows: Rows | None = None
+    ) -> tuple[FloatArray, FloatArray]:
+        """Lower and upper bounds of (q̇_ref, q̈_ref, u[, G q̇_ref]) at the joint positions x
+        (nv; None: no position limit), one constraint after the other."""
+        pairs = [c.bounds(x) for c in self.constraints(rows)]
+        return np.concatenate([p[0] for p in pairs]), np.concatenate([p[1] for p in pairs])
+
+    @staticmethod
+    def _outputs(kin: Any, u: FloatArray, constraints: tuple[Constraint, ...]) -> FloatArray:
+        """What :meth:`bounds` applies to, in the same order."""
+        return np.concatenate([c.values(kin, u) for c in constraints])
+
+    def _worst(
+        self,
+        kin: Any,
+        u: FloatArray,
+        lo: FloatArray,
+        hi: FloatArray,
+        constraints: tuple[Constraint, ...],
+    ) -> tuple[float, str]:
+        """The largest excess over a bound, relative to the limit (<= 0: within), and which."""
+        y = self._outputs(kin, u, constraints)
+        unit = np.concatenate([c.unit() for c in constraints])
+        excess = np.maximum(y - hi, lo - y) / unit
+        i = int(np.argmax(excess))
+        start = 0
+        for c in constraints:
+            n = len(unit) if c is constraints[-1] else len(c.unit())
+            if i < start + n:
+                break
+            start += n
+        in_box = i < 3 * self._nv
+        if in_box and kin.shortfall > SHORTFALL_TOL and kin.shortfall > excess[i]:
+            return float(
+                kin.shortfall
+            ), "velocity (no joint velocity within the bounds keeps the task)"
+        return float(excess[i]), c.name(i - start, lo[start:], hi[start:])
+
+    def scale(
+        self,
+        evaluate: Callable[[float], tuple[Any, FloatArray, FloatArray]],
+        alpha_max: float = 1.0,
+        x: FloatArray | None = None,
+        bisect: bool = True,
+        rows: Rows | None = None,
+    ) -> Scaled:
+        """The largest α in [0, ``alpha_max``] within the limits; ``evaluate(α)`` gives
+        (kinematic output, u, â̇) of the cascade at that time scale.
+
+        q̇_ref, q̈_ref and u are (nearly) quadratic in α at a given state: u = M q̈_ref + C q̇_ref +
+        g − K_d (q̇ − q̇_ref) with q̇_ref ∝ α and q̈_ref ∝ α² plus a term ∝ α. When the nominal
+        command breaks a limit, the cascade is evaluated at 0 and α_max / 2 as well, the
+        quadratic through the three is solved for the largest α that keeps every output within
+        its limit, and the cascade is evaluated there; what is left over (the damped inverse's
+        or the orientation task's departure from the quadratic, rounding) is clipped. ``rows``:
+        this evaluation's linear rows (the collision damper's), kept with the joint box.
+        """
+        cons = self.constraints(rows)
+        kin1, u1, a1 = evaluate(alpha_max)
+        unit = kin1.qdot_ref / alpha_max if alpha_max > 0 else None
+        if self.within(kin1, u1, x, rows):
+            return Scaled(alpha_max, kin1, u1, a1, "", unit)
+        lo, hi = self.bounds(x, rows)
+        worst, binding = self._worst(kin1, u1, lo, hi, cons)
+        if worst <= TOL:
+            return Scaled(alpha_max, kin1, u1, a1, "", unit)
+        if alpha_max <= 0.0:
+            return self._clipped(0.0, kin1, u1, a1, lo, hi, "saturated")
+        kin0, u0, a0 = evaluate(0.0)
+        half = 0.5 * alpha_max
+        kinh, uh, _ = evaluate(half)
+        y0, yh, y1 = (
+            self._outputs(kin0, u0, cons),
+            self._outputs(kinh, uh, cons),
+            self._outputs(kin1, u1, cons),
+        )
+        # y(α) = c0 + c1 α + c2 α² through (0, y0), (α_max/2, yh), (α_max, y1)
+        c0 = y0
+        c2 = 2.0 * (y1 - 2.0 * yh + y0) / alpha_max**2
+        c1 = (y1 - y0) / alpha_max - c2 * alpha_max
+        alpha, feasible = _largest_feasible(c0, c1, c2, lo, hi, alpha_max)
+        kin, u, a_dot = evaluate(alpha)
+        if self._worst(kin, u, lo, hi, cons)[0] <= TOL:
+            return Scaled(alpha, kin, u, a_dot, binding, unit)
+        if bisect and self._worst(kin0, u0, lo, hi, cons)[0] <= TOL:  # α = 0 is within: bisect
+            good, bad, best = 0.0, alpha, (kin0, u0, a0)
+            for _ in range(BISECTIONS):
+                mid = 0.5 * (good + bad)
+                kin, u, a_dot = evaluate(mid)
+                if self._worst(kin, u, lo, hi, cons)[0] <= TOL:
+                    good, best = mid, (kin, u, a_dot)
+                else:
+                    bad = mid
+            return Scaled(good, *best, binding, unit)
+        worst0, binding0 = self._worst(kin0, u0, lo, hi, cons)
+        if binding0.startswith("collision"):  # the margin cannot be kept on the path: stop
+            return Scaled(0.0, kin0, self._clip(kin0, u0, lo, hi), a0, binding0, unit)
+        clipped = self._clipped(alpha, kin, u, a_dot, lo, hi, binding if feasible else "saturated")
+        return clipped._replace(unit=unit)
+
+    def clip(self, kin: Any, x: FloatArray, qdot: FloatArray) -> None:
+        """The references at a given α clipped to the bounds at x, in place, consistently: a
+        joint whose q̇_ref is held at a bound gets the bound's rate as q̈_ref (else the arm,
+        tracking q̈_ref, would run past the bound). Continuous in the state, for an integrator
+        whose α lags the target; the torque is clipped by :meth:`clip_effort`."""
+        lo, hi, lo_dot, hi_dot = self.velocity.velocity_bounds(x, qdot)
+        qd, qdd = kin.qdot_ref, kin.qddot_ref
+        above, below = qd > hi, qd < lo
+        qdd = np.where(
+            above, np.minimum(qdd, hi_dot), np.where(below, np.maximum(qdd, lo_dot), qdd)
+        )
+        kin.qdot_ref = np.clip(qd, lo, hi)
+        kin.qddot_ref = np.clip(qdd, -self.acceleration.limit, self.acceleration.limit)
+
+    def clip_effort(self, u: FloatArray) -> FloatArray:
+        """u clipped to the effort limits."""
+        return np.clip(u, -self.effort.limit, self.effort.limit)
+
+    def _clip(self, kin: Any, u: FloatArray, lo: FloatArray, hi: FloatArray) -> FloatArray:
+        """The box part of (lo, hi) applied to q̇_ref, q̈_ref (in place) and u."""
+        nv = self._nv
+        kin.qdot_ref = np.clip(kin.qdot_ref, lo[:nv], hi[:nv])
+        kin.qddot_ref = np.clip(kin.qddot_ref, lo[nv : 2 * nv], hi[nv : 2 * nv])
+        return np.clip(u, lo[2 * nv : 3 * nv], hi[2 * nv : 3 * nv])
+
+    def _clipped(
+        self,
+        alpha: float,
+        kin: Any,
+        u: FloatArray,
+        a_dot: FloatArray,
+        lo: FloatArray,
+        hi: FloatArray,
+        binding: str,
+    ) -> Scaled:
+        return Scaled(alpha, kin, self._clip(kin, u, lo, hi), a_dot, binding)
+
+
+class Recovery:
+    """The time scale α's way back to 1 after a limit bound: a jerk-limited profile from the
+    current (α, α̇, α̈) to (1, 0, 0) by ruckig (an online trajectory generator made for this),
+    cut to the admissible α, at rest, whenever a limit binds."""
+
+    def __init__(self, rate: float, acceleration: float, jerk: float) -> None:
+        self._otg = Ruckig(1)
+        self._in = InputParameter(1)
+        self._in.max_velocity = [float(rate)]
+        self._in.max_acceleration = [float(acceleration)]
+        self._in.max_jerk = [float(jerk)]
+        self._in.target_position, self._in.target_velocity = [1.0], [0.0]
+        self._in.target_acceleration = [0.0]
+        self._trajectory = Trajectory(1)
+        self.reset()
+
+    def reset(self) -> None:
+        """Back at the nominal pace, at rest."""
+        self.state = (1.0, 0.0, 0.0)
+        self._next = self.state
+
+    def ceiling(self, dt: float) -> float:
+        """The largest α the profile allows dt (s) after the last :meth:`commit`."""
+        alpha, rate, acc = self.state
+        if alpha >= 1.0 or dt <= 0.0:
+            self._next = self.state if dt <= 0.0 else (1.0, 0.0, 0.0)
+            return min(alpha, 1.0) if dt <= 0.0 else 1.0
+        inp = self._in
+        inp.current_position, inp.current_velocity = [alpha], [rate]
+        inp.current_acceleration = [acc]
+        if self._otg.calculate(inp, self._trajectory) not in (Result.Working, Result.Finished):
+            self._next = (min(1.0, alpha + inp.max_velocity[0] * dt), 0.0, 0.0)
+            return self._next[0]
+        if dt >= self._trajectory.duration:
+            self._next = (1.0, 0.0, 0.0)
+        else:
+            p, v, a = self._trajectory.at_time(dt)
+            self._next = (min(1.0, p[0]), v[0], a[0])
+        return self._next[0]
+
+    def commit(self, alpha: float) -> None:
+        """The α the step used: the profile's (it goes on) or below it (a cut: at rest there)."""
+        self.state = self._next if alpha >= self._next[0] - 1e-12 else (alpha, 0.0, 0.0)
+
+
+def limiter_for(
+    robot: Any, limits: LimitsConfig | JointLimits | None
+) -> tuple[JointLimits | None, Limiter | None]:
+    """(the arm's limits, the limiter that keeps them) for ``PathFollower(limits=...)``: from a
+    :class:`~pathctl.robot.limits.LimitsConfig` (the URDF's; no limiter when not ``enabled``),
+    explicit :class:`~pathctl.robot.limits.JointLimits`, or None (neither)."""
+    config = limits if isinstance(limits, LimitsConfig) else LimitsConfig()
+    if isinstance(limits, LimitsConfig):
+        if not limits.enabled:
+            return limits.joint_limits(robot), None
+        limits = limits.joint_limits(robot)
+    if limits is None:
+        return None, None
+    if not isinstance(limits, JointLimits) or len(limits.names) != robot.nv:
+        raise InvalidParameterError(
+            "limits must be a LimitsConfig, JointLimits for the robot's"
+            f" {robot.nv} joints, or None; got {limits!r}"
+        )
+    return limits, Limiter(limits.scaled(1.0 - config.margin), config)
