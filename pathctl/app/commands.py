@@ -30,6 +30,7 @@ from pathctl.frames import FRAME_LABELS, FRAME_VARIANTS, make_frame
 from pathctl.frames.orientation import frame_quaternions, trajectory_length
 from pathctl.interrupts import last_signal
 from pathctl.paths import Helix
+from pathctl.sim.summary_text import summary_text
 
 
 @contextlib.contextmanager
@@ -117,7 +118,7 @@ def cmd_run(args: argparse.Namespace) -> int:
                 f"cannot write the run's files into {out}: {exc.strerror or exc}; the folder's"
                 " previous results are untouched"
             ) from exc
-        print(results.format_summary())
+        print(summary_text(results))
         if plots is not None:
             plots.submit(str(saved))
         if not args.no_html:
@@ -171,7 +172,7 @@ def cmd_plot(args: argparse.Namespace) -> int:
 
     results = Results.load(args.result)
     out = check_writable(Path(args.out) if args.out else Path(args.result).parent)
-    print(results.format_summary())
+    print(summary_text(results))
     files = plot_run(results, out)
     print("plots written to " + ", ".join(str(f) for f in files))
     return 0

@@ -1,7 +1,8 @@
 """How a run and a scenario show themselves in Jupyter (IPython's ``_repr_html_``): no server.
 
-A :class:`~pathctl.sim.Results` shows its summary table (:meth:`Results.summary_html`), then the views
-registered in :data:`pathctl.sim.results.HTML_VIEWS`; this module adds two: the standard figures
+A :class:`~pathctl.sim.Results` shows its summary (:func:`pathctl.sim.summary_text.summary_html`),
+then the views registered in :data:`pathctl.sim.summary_text.HTML_VIEWS`; this module adds two: the
+standard figures
 (inline PNG) and the 3-D playback, the self-contained ``animation.html`` in an ``<iframe srcdoc>``
 (it needs the arm and the path, rebuilt from the results' metadata, hence the app layer). A
 :class:`~pathctl.app.scenario.Scenario` shows its sections and settings. Matplotlib and meshcat are
@@ -16,7 +17,8 @@ import tempfile
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from pathctl.sim.results import HTML_VIEWS, Results
+from pathctl.sim.results import Results
+from pathctl.sim.summary_text import HTML_VIEWS
 
 if TYPE_CHECKING:
     from pathctl.app.scenario import Scenario

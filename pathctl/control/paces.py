@@ -8,14 +8,12 @@ length=1.0, v_max=0.2, a_max=0.5)`` builds one in Python with the same defaults 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
-from pathctl.config import Config, Number, Registry, setting
+from pathctl.config import Registry
 from pathctl.control.pace import (
-    LENGTH,
     ConstantConfig,
     ConstantPace,
     Pace,
@@ -24,23 +22,13 @@ from pathctl.control.pace import (
     TrapezoidConfig,
     TrapezoidPace,
 )
+from pathctl.control.toppra_pace import ToppraConfig, time_optimal_pace
 from pathctl.exceptions import InvalidParameterError
 from pathctl.paths import Curve
 from pathctl.robot import Robot
 
 #: Pace kinds by name; builders take (config, robot, path, s0, q0) -> (pace, report).
 PACES: Registry[tuple[Pace, dict[str, Any]]] = Registry("pace type", "type", "constant")
-
-
-@dataclass(frozen=True)
-class ToppraConfig(Config):
-    """Time-optimal under the URDF's velocity and effort limits (:mod:`pathctl.control.toppra_pace`)."""
-
-    what = "a toppra pace"
-    length: float | None = LENGTH
-    factor: float = setting(
-        0.9, doc="fraction of the limits used", check=Number(0, 1, open_lo=True)
-    )
 
 
 def make_pace(kind: str, robot: Robot, path: Curve, s0: float, q0: Any, **settings: Any) -> Pace:
@@ -117,7 +105,6 @@ def _trapezoid(
     "toppra", "time-optimal under the URDF's velocity and effort limits (toppra)", ToppraConfig
 )
 def _toppra(c: ToppraConfig, robot: Robot, path: Curve, s0: float, q0: Any) -> tuple[Pace, dict]:
-    from pathctl.control.toppra_pace import time_optimal_pace
 
     s_end = _end(c.length, path, s0)
     pace, report = time_optimal_pace(robot, path, s0, s_end, q0, factor=float(c.factor))

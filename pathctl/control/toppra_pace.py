@@ -9,13 +9,27 @@ where τ = M q̈ + C q̇ + D along the path (Pinocchio's RNEA). The result is a
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 import pinocchio as pin
 
-from pathctl.control.pace import TabulatedPace
+from pathctl.config import Config, Number, setting
+from pathctl.control.pace import LENGTH, TabulatedPace
 from pathctl.exceptions import InvalidParameterError
 from pathctl.paths import Curve, FloatArray
 from pathctl.robot import Robot
+
+
+@dataclass(frozen=True)
+class ToppraConfig(Config):
+    """Time-optimal under the URDF's velocity and effort limits (:func:`time_optimal_pace`)."""
+
+    what = "a toppra pace"
+    length: float | None = LENGTH
+    factor: float = setting(
+        0.9, doc="fraction of the limits used", check=Number(0, 1, open_lo=True)
+    )
 
 
 def path_ik(
@@ -57,8 +71,6 @@ def time_optimal_pace(
 
     if robot.nq != robot.nv:
         raise InvalidParameterError("the toppra pace needs nq = nv (no continuous joints)")
-    from pathctl.control.paces import ToppraConfig
-
     ToppraConfig.check("factor", factor)
     if not s_end > s_start:
         raise InvalidParameterError(f"need s_end > s_start, got {s_start} and {s_end}")

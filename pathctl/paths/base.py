@@ -16,11 +16,10 @@ from abc import ABC, abstractmethod
 from typing import Any
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
+from pathctl.arrays import FloatArray
 from pathctl.exceptions import DomainError, InvalidParameterError, ProjectionError
-
-FloatArray = NDArray[np.float64]
 
 #: Smoothness class of an analytic curve (C-infinity).
 C_INFINITY = math.inf

@@ -13,15 +13,15 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 import pinocchio as pin
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
+from pathctl.arrays import FloatArray
 from pathctl.config import Config, Text, Texts, Vector, setting
 from pathctl.exceptions import InvalidParameterError, RobotModelError, UnknownNameError
 
 if TYPE_CHECKING:
     from pathctl.robot.robot import Robot
 
-FloatArray = NDArray[np.float64]
 
 #: Joints locked by default when an example-robot-data arm is loaded by name (gripper fingers).
 DEFAULT_LOCKED = {"panda": ("panda_finger_joint1", "panda_finger_joint2")}

@@ -20,8 +20,9 @@ from typing import NamedTuple
 
 import numpy as np
 import pinocchio as pin
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
+from pathctl.arrays import FloatArray
 from pathctl.exceptions import InvalidParameterError, RobotModelError, UnknownNameError
 from pathctl.robot.describe import RobotCard, default_frame, describe
 from pathctl.robot.loading import (
@@ -36,8 +37,6 @@ from pathctl.robot.loading import (
     vector_of,
 )
 from pathctl.robot.physics import check_model, check_urdf
-
-FloatArray = NDArray[np.float64]
 
 _LOCAL_WORLD_ALIGNED = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 

@@ -1,8 +1,9 @@
 """Plants that drive a :class:`~pathctl.control.PathFollower`, and the record of a run.
 
 - :mod:`~pathctl.sim.plant`: the :class:`Plant` protocol and :class:`PinocchioPlant` (eq. 10);
-- :mod:`~pathctl.sim.mujoco_plant`: :class:`MujocoPlant`, the same URDF on MuJoCo (a second engine);
-- :mod:`~pathctl.sim.plants`: the plants by name (:data:`PLANTS`) with their configs;
+- :mod:`~pathctl.sim.mujoco_plant`: :class:`MujocoPlant`, the same URDF on MuJoCo (a second engine),
+  and its :class:`MujocoPlantConfig`;
+- :mod:`~pathctl.sim.plants`: the plants by name (:data:`PLANTS`);
 - :mod:`~pathctl.sim.continuous`: :func:`simulate`, the continuous loop (adaptive step, the
   follower's ``rates``);
 - :mod:`~pathctl.sim.sampled`: :func:`simulate_sampled`, the digital loop (the follower's ``step``;

@@ -44,7 +44,8 @@ from pathctl.sim.base import (
     start_of_run,
 )
 from pathctl.sim.plant import PinocchioPlant
-from pathctl.sim.results import Recorder, Results
+from pathctl.sim.recorder import Recorder
+from pathctl.sim.results import Results
 from pathctl.sim.seams import Seams
 
 METHODS = {"DOP853": DOP853, "RK45": RK45, "Radau": Radau, "LSODA": LSODA}

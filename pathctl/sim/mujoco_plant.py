@@ -30,22 +30,90 @@ from __future__ import annotations
 
 import math
 import xml.etree.ElementTree as ET
-from typing import Any
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any, ClassVar
 
-import mujoco
 import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike
 
+from pathctl.config import (
+    NONNEGATIVE,
+    POSITIVE,
+    Choice,
+    Config,
+    SettingError,
+    Vector,
+    either,
+    setting,
+)
 from pathctl.exceptions import InvalidParameterError, RobotModelError
 from pathctl.paths import FloatArray
 from pathctl.robot import Robot
-from pathctl.sim.plants import MUJOCO_INTEGRATORS, MujocoPlantConfig
 
-#: MuJoCo's integrators by the names a scenario uses.
-INTEGRATORS = {
-    name: getattr(mujoco.mjtIntegrator, member) for name, member in MUJOCO_INTEGRATORS.items()
+if TYPE_CHECKING:
+    import mujoco
+#: MuJoCo's integrators by the names a scenario uses (``mujoco.mjtIntegrator`` members).
+MUJOCO_INTEGRATORS = {
+    "RK4": "mjINT_RK4",
+    "implicitfast": "mjINT_IMPLICITFAST",
+    "Euler": "mjINT_EULER",
 }
+
+_PER_JOINT = either(NONNEGATIVE, Vector())
+
+
+@dataclass(frozen=True)
+class MujocoPlantConfig(Config):
+    """The same URDF on MuJoCo, an independent engine (:class:`~pathctl.sim.MujocoPlant`)."""
+
+    what = "the mujoco plant"
+    #: A plant that simulates contact: its builder takes the arm's collision geometry and the
+    #: obstacles (a :class:`~pathctl.robot.collision.Collisions`) as a fifth argument.
+    contact: ClassVar[bool] = True
+    timestep: float = setting(
+        1e-3, unit="s", doc="MuJoCo's timestep (a divisor of the control period)", check=POSITIVE
+    )
+    integrator: str = setting(
+        "RK4",
+        doc="MuJoCo's integrator: " + ", ".join(MUJOCO_INTEGRATORS),
+        check=Choice(tuple(MUJOCO_INTEGRATORS)),
+    )
+    joint_damping: Any = setting(
+        None,
+        unit="N·m·s/rad | N·s/m",
+        doc="joint damping: one value or one per joint (default: the URDF's <dynamics>)",
+        check=_PER_JOINT,
+    )
+    frictionloss: Any = setting(
+        None,
+        unit="N·m | N",
+        doc="joint friction loss: one value or one per joint (default: the URDF's)",
+        check=_PER_JOINT,
+    )
+    armature: Any = setting(
+        None,
+        unit="kg·m² | kg",
+        doc="joint armature: one value or one per joint (default: the URDF's, 0)",
+        check=_PER_JOINT,
+    )
+    min_mass: float = setting(
+        1e-6, unit="kg", doc="bodies lighter than this are raised to it", check=POSITIVE
+    )
+    min_inertia: float = setting(
+        1e-9, unit="kg·m²", doc="principal inertias under this are raised to it", check=POSITIVE
+    )
+
+    def check_period(self, period: float) -> None:
+        """Refuse a control period (s) that is not a whole number of timesteps."""
+        steps = period / self.timestep
+        n = round(steps)
+        if n < 1 or abs(steps - n) > 1e-6 * max(1.0, steps):
+            k = max(1, round(steps))
+            raise SettingError(
+                f"{{where}}timestep = {self.timestep:g} s does not divide the control period"
+                f" {period:g} s: give a divisor such as {period / k:g} or {period / (2 * k):g} s"
+            )
 
 
 def _child(element: ET.Element, tag: str) -> ET.Element:
@@ -217,6 +285,7 @@ def _mj_body(spec: mujoco.MjSpec, robot: Robot, joint: int) -> Any:
 def _add_geom(spec: mujoco.MjSpec, body: Any, name: str, shape: Any, placement: pin.SE3) -> Any:
     """A MuJoCo geom for a coal shape at ``placement`` in ``body``'s frame."""
     import coal
+    import mujoco
 
     geom = body.add_geom()
     geom.name = name
@@ -276,6 +345,8 @@ class MujocoPlant:
         collisions: Any = None,
         **settings: Any,
     ) -> None:
+        import mujoco
+
         if config is None:
             config = MujocoPlantConfig.from_mapping(settings)
         elif settings:
@@ -289,7 +360,7 @@ class MujocoPlant:
         self.robot = robot
         spec = mujoco.MjSpec.from_string(mujoco_urdf(robot))
         spec.option.timestep = float(timestep)
-        spec.option.integrator = INTEGRATORS[integrator]
+        spec.option.integrator = getattr(mujoco.mjtIntegrator, MUJOCO_INTEGRATORS[integrator])
         spec.option.gravity = np.array(robot.model.gravity.linear)
         if collisions is None:
             spec.option.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONTACT
@@ -370,6 +441,8 @@ class MujocoPlant:
 
     def contact_force(self) -> float:
         """The largest normal force among MuJoCo's contacts now (N; 0 without contact)."""
+        import mujoco
+
         force, largest = np.zeros(6), 0.0
         for i in range(self.data.ncon):
             mujoco.mj_contactForce(self.model, self.data, i, force)
@@ -411,6 +484,8 @@ class MujocoPlant:
     # -- the Plant protocol ------------------------------------------------------------------------
 
     def reset(self, q: ArrayLike, v: ArrayLike, t: float = 0.0) -> None:
+        import mujoco
+
         mujoco.mj_resetData(self.model, self.data)
         self.data.qpos[:] = self.qpos(self.robot.check_q(q))
         self.data.qvel[:] = self._to_mj_v(self.robot.check_v(v))
@@ -429,6 +504,8 @@ class MujocoPlant:
         self.config.check_period(period)
 
     def advance(self, dt: float) -> None:
+        import mujoco
+
         n = int(round(dt / self.model.opt.timestep))
         if n < 1 or abs(dt / self.model.opt.timestep - n) > 1e-6 * max(1.0, n):
             self.check_period(dt)
@@ -440,6 +517,8 @@ class MujocoPlant:
 
     def mass_matrix(self, q: ArrayLike) -> FloatArray:
         """MuJoCo's joint-space inertia M(q) (``mj_fullM``), in Pinocchio's joint order."""
+        import mujoco
+
         self.reset(q, np.zeros(self.robot.nv))
         full = np.zeros((self.model.nv, self.model.nv))
         try:

@@ -6,18 +6,16 @@ The file opens with plain numpy: ``np.load("run.npz")`` gives the arrays by name
 
 from __future__ import annotations
 
-import html
 import json
 import zipfile
 import zlib
-from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from pathctl.exceptions import InvalidParameterError, PathctlError
+from pathctl.exceptions import PathctlError
 from pathctl.files import atomic_path
 from pathctl.paths import FloatArray
 from pathctl.robot.limits import JointLimits
@@ -58,10 +56,6 @@ SIGNALS: dict[str, tuple[str, str]] = {
 #: The most bytes a results file may hold once decompressed (1 GiB: a default record of a 7-joint
 #: arm holds at most ~0.2 GB); :meth:`Results.load` takes another bound.
 MAX_BYTES = 1 << 30
-
-#: What a :class:`Results` shows in Jupyter after its summary, by name: each view takes the results
-#: and gives HTML (:mod:`pathctl.app.notebook` adds the figures and the 3-D playback).
-HTML_VIEWS: dict[str, Callable[[Results], str]] = {}
 
 
 def inspect_archive(path: Path, max_bytes: int) -> None:
@@ -297,198 +291,43 @@ class Results:
         return out
 
     def _repr_html_(self) -> str:
-        """Jupyter's rich display: the summary's table, then each of :data:`HTML_VIEWS`."""
-        views = "".join(view(self) for view in HTML_VIEWS.values())
-        return f"<pre>{html.escape(self.format_summary())}</pre>{views}"
+        """Jupyter's rich display (:func:`pathctl.sim.summary_text.summary_html`)."""
+        from pathctl.sim.summary_text import summary_html
+
+        return summary_html(self)
 
     def format_summary(self) -> str:
-        """The summary as the lines ``pathctl run`` prints."""
-        s = self.summary()
-        joints = self.meta.get("joint_names") or [f"u{i + 1}" for i in range(len(s["peak_abs_u"]))]
-        units = self.meta.get("joint_units") or ["rad"] * len(joints)
-        force = ["N" if unit == "m" else "N·m" for unit in units]
-        lines = [
-            f"status            {s['status']}" + (f" ({s['reason']})" if s["reason"] else ""),
-            f"simulated time    {s['t_final']:.3f} s",
-            f"|e_xi| final      {s['final_error']:.3e} m   e_xi = "
-            + ", ".join(f"{x:+.3e}" for x in s["final_e_xi"])
-            + " m",
-            f"|e_xi| peak       {s['peak_error']:.3e} m",
-            "peak |u|          "
-            + ", ".join(
-                f"{j}: {u:.3g} {f}" for j, u, f in zip(joints, s["peak_abs_u"], force, strict=True)
-            ),
-            (
-                f"smallest margin   {s['min_margin']:.4f} (distance to the orthogonal singularity)"
-                if np.isfinite(s["min_margin"])
-                else "smallest margin   none (the non-orthogonal formulation has no singularity)"
-            ),
-            f"peak |d1|         {s['peak_abs_d1']:.3e} m (orthogonality residual)",
-        ]
-        if "final_orientation_error" in s:
-            lines.append(
-                f"|e_o| final/peak  {s['final_orientation_error']:.3e} /"
-                f" {s['peak_orientation_error']:.3e} rad (tool orientation error)"
-            )
-        unit_of = dict(zip(joints, units, strict=False))
-        violations = s["joint_limit_violations"]
-        if violations:
-            lines.append(
-                "joint limits      EXCEEDED: "
-                + "; ".join(
-                    f"{j} reached {v['worst']:.4g} {unit_of.get(j, '')} (limit {v['limit']:.4g},"
-                    f" from t = {v['first_t']:.3g} s)"
-                    for j, v in violations.items()
-                )
-                + ". The path or the posture asks for these; move the path, change"
-                " q(0)/q_rest, or (redundant arm) "
-                + (
-                    f"raise k_limits (now {self.meta['k_limits']:g})"
-                    if self.meta.get("k_limits")
-                    else "set k_limits (the joint-limit barrier)"
-                )
-            )
-        elif self.meta.get("position_limits"):
-            lines.append("joint limits      respected throughout")
-        broken = s["limit_violations"]
-        if broken:
-            lines.append(
-                "arm limits        EXCEEDED: "
-                + "; ".join(
-                    f"{kind} of {j} reached {v['worst']:.4g} (limit {v['limit']:.4g}, from"
-                    f" t = {v['first_t']:.3g} s)"
-                    for kind, joints_ in broken.items()
-                    for j, v in joints_.items()
-                )
-                + (
-                    ""
-                    if self.meta.get("limits_kept")
-                    else ". The loop did not keep them: with the limits enabled it slows the pace"
-                )
-            )
-        elif self.meta.get("limits"):
-            kept = "velocity, effort" + (
-                ", acceleration"
-                if any(x is not None for x in self.meta["limits"].get("acceleration", []))
-                else ""
-            )
-            slowed = (
-                f"; the pace slowed to {s['min_scale']:.3g} of nominal at the least"
-                if s["min_scale"] < 1.0
-                else ""
-            )
-            lines.append(f"arm limits        {kept} within the limits throughout{slowed}")
-        joins = self.meta.get("path_continuity") or {}
-        if joins.get("joins"):
-            kinds = ", ".join(f"G{k} at {joins[f'G{k}']}" for k in (0, 1, 2) if joins.get(f"G{k}"))
-            jump = joins["largest_curvature_jump"]
-            lines.append(
-                f"path joins        {joins['joins']}: {kinds}"
-                + (f" (the curvature jumps by up to {jump:.3g} 1/m)" if joins.get("G1") else "")
-            )
-        if "min_clearance" in s:
-            where = (
-                f"{s['min_clearance_pair']} at t = {s['min_clearance_t']:.3g} s"
-                f" (s = {s['min_clearance_s']:.4g} m)"
-            )
-            contact = s["contact"]
-            margin = (self.meta.get("collisions") or {}).get("config", {}).get("margin")
-            lines.append(
-                f"clearance         CONTACT from t = {contact['t']:.3g} s ({contact['pair']}, s ="
-                f" {contact['s']:.4g} m); deepest {-s['min_clearance'] * 1000:.3g} mm, {where}"
-                if contact
-                else f"clearance         {s['min_clearance'] * 1000:.3g} mm at the least, {where}"
-                + (
-                    f"; margin {margin * 1000:.3g} mm kept"
-                    if margin is not None and s["min_clearance"] >= margin - 1e-4
-                    else ""
-                )
-            )
-        unmodelled = self.unmodelled()
-        if unmodelled:
-            lines.append(
-                "plant             models what the controller does not: " + "; ".join(unmodelled)
-            )
-        switch = s.get("method_switch")
-        if switch:
-            hint = (
-                "a large Kk or bandwidth; lower them"
-                if self.meta.get("Kd_rule") == "auto"
-                else 'a scalar Kd on light distal links, or a large Kk; try Kd = "auto"'
-            )
-            lines.append(
-                f"integrator        {s['method']}: switched at t = {switch['t']:.3g} s, {switch['why']}"
-                f" (a gain that makes the loop far faster than the path does this: {hint})"
-            )
-        return "\n".join(lines)
+        """Deprecated: :func:`pathctl.sim.summary_text.summary_text` (the lines ``pathctl run``
+        prints); read until the next release."""
+        import warnings
+
+        from pathctl.sim.summary_text import summary_text
+
+        warnings.warn(
+            "Results.format_summary() is deprecated: use pathctl.sim.summary_text.summary_text"
+            "(results)",
+            DeprecationWarning,
+            stacklevel=2,
+        )
+        return summary_text(self)
 
 
-class Recorder:
-    """Per-instant records kept as rows of preallocated arrays (not a list of small dicts), with a
-    bound on the rows: when ``max_rows`` are held, every other row is dropped and from then on only
-    every other offered record is kept (the recording rate halves, again at each doubling). Memory is
-    then bounded by ``max_rows`` rows whatever the run's length; :attr:`decimation` (1, 2, 4...)
-    says by how much the recording rate was cut, and the run's metadata records it."""
-
-    def __init__(self, max_rows: int = 200_000, chunk: int = 4096, thinned: int = 1) -> None:
-        if max_rows < 2:
-            raise InvalidParameterError(f"max_rows must be >= 2, got {max_rows}")
-        self.max_rows, self.chunk = int(max_rows), int(chunk)
-        self.thinned = int(thinned)  # the offered records were already every thinned-th instant
-        self.arrays: dict[str, np.ndarray] = {}
-        self.n = 0
-        self.decimation = 1
-        self._offered = 0
-
-    def __len__(self) -> int:
-        return self.n
-
-    def append(self, record: Mapping[str, Any], force: bool = False) -> None:
-        """Keep ``record`` (unless decimated away; ``force`` keeps it anyway: the last instant)."""
-        self._offered += 1
-        if not force and (self._offered - 1) % self.decimation:
-            return
-        if not self.arrays:
-            for key, value in record.items():
-                v = np.asarray(value, dtype=float)  # every signal is real: no int columns
-                self.arrays[key] = np.empty((min(self.chunk, self.max_rows), *v.shape), v.dtype)
-        if self.n == self.max_rows:
-            for key in self.arrays:  # halve: keep rows 0, 2, 4, ...
-                kept = self.arrays[key][: self.n : 2].copy()
-                self.arrays[key][: len(kept)] = kept
-            self.n = (self.n + 1) // 2
-            self.decimation *= 2
-        cap = len(next(iter(self.arrays.values())))
-        if self.n == cap:
-            grow = min(cap * 2, self.max_rows)
-            for key, arr in self.arrays.items():
-                bigger = np.empty((grow, *arr.shape[1:]), arr.dtype)
-                bigger[: self.n] = arr[: self.n]
-                self.arrays[key] = bigger
-        for key, value in record.items():
-            self.arrays[key][self.n] = value
-        self.n += 1
-
-    @property
-    def last(self) -> dict[str, Any] | None:
-        """The last record appended, or None before the first."""
-        if not self.n:
-            return None
-        return {k: v[self.n - 1] for k, v in self.arrays.items()}
-
-    def stacked(self) -> dict[str, FloatArray]:
-        """Every signal as one array over the records (first axis: time)."""
-        return {k: v[: self.n].copy() for k, v in self.arrays.items()}
-
-    def results(self, meta: dict[str, Any]) -> Results:
-        """The run's :class:`Results`; ``meta`` gains ``recording_decimated`` if it applied."""
-        if self.decimation * self.thinned > 1:
-            meta = {**meta, "recording_decimated": self.decimation * self.thinned}
-        return Results(self.stacked(), meta)
+#: Names that moved out of this module (read from here until the next release).
+_MOVED = {
+    "Recorder": "pathctl.sim.recorder",
+    "stack_records": "pathctl.sim.recorder",
+    "HTML_VIEWS": "pathctl.sim.summary_text",
+}
 
 
-def stack_records(records: list[Mapping[str, Any]]) -> dict[str, FloatArray]:
-    """Stack per-instant records (dicts of arrays) into arrays over time."""
-    if not records:
-        return {}
-    return {k: np.array([r[k] for r in records]) for k in records[0]}
+def __getattr__(name: str) -> Any:
+    """A moved name, with a :class:`DeprecationWarning` naming its new module."""
+    if name not in _MOVED:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    import importlib
+    import warnings
+
+    warnings.warn(
+        f"pathctl.sim.results.{name} moved to {_MOVED[name]}", DeprecationWarning, stacklevel=2
+    )
+    return getattr(importlib.import_module(_MOVED[name]), name)

@@ -47,7 +47,8 @@ from pathctl.sim.base import (
     start_of_run,
 )
 from pathctl.sim.plant import PinocchioPlant, Plant
-from pathctl.sim.results import Recorder, Results
+from pathctl.sim.recorder import Recorder
+from pathctl.sim.results import Results
 
 
 @dataclass(frozen=True)

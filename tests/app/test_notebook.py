@@ -9,14 +9,15 @@ import numpy as np
 
 import pathctl
 from pathctl.app.scenario import Scenario
-from pathctl.sim.results import HTML_VIEWS, Results
+from pathctl.sim.results import Results
+from pathctl.sim.summary_text import HTML_VIEWS, summary_text
 
 
 def test_a_run_shows_its_summary_figures_and_playback_inline():
     results = Scenario.load("default", ["simulation.duration=1.0"]).run()
     page = results._repr_html_()
     summary = re.search(r"<pre>(.*?)</pre>", page, re.S)
-    assert summary and html.unescape(summary.group(1)) == results.format_summary()
+    assert summary and html.unescape(summary.group(1)) == summary_text(results)
     assert page.count('src="data:image/png;base64,') == 3  # errors, controls, path
     frame = re.search(r'<iframe srcdoc="(.*?)"', page, re.S)
     assert frame, "no playback"

@@ -31,6 +31,7 @@ from pathctl.robot.limits import LimitsConfig
 from pathctl.sim import IntegratorConfig, RunConfig
 from pathctl.sim.continuous import ProgressLines
 from pathctl.sim.results import Results
+from pathctl.sim.summary_text import summary_text
 from tests.conftest import ARM4
 from tests.helpers import write_scenario
 
@@ -181,7 +182,7 @@ def test_stiff_run_switches_to_an_implicit_method_and_agrees():
     guarded = Scenario.load("panda-helix", over).run()
     assert guarded.meta["method"] == "DOP853 -> LSODA"
     assert guarded.meta["method_switch"]["rhs_per_second"] > 5000
-    assert "switched at t = " in guarded.format_summary()
+    assert "switched at t = " in summary_text(guarded)
     built = Scenario.load("panda-helix", over).build()
     plain = simulate(built.follower, built.run, built.integrator.replace(stiff_rate=None))
     assert plain.meta["rhs_evaluations"] > 2 * guarded.meta["rhs_evaluations"]
@@ -233,7 +234,7 @@ def test_limits_are_flagged_or_stop_the_run_and_the_barrier_keeps_them(tmp_path)
     plain = _line_run(robot, 0.0)
     flagged = plain.summary()["joint_limit_violations"]
     assert set(flagged) == {"elbow"} and flagged["elbow"]["worst"] > 1.9
-    assert "EXCEEDED: elbow reached" in plain.format_summary()
+    assert "EXCEEDED: elbow reached" in summary_text(plain)
     stopped = _line_run(robot, 0.0, joint_limits="stop")
     assert stopped.status == "stopped" and "joint elbow reached" in stopped.reason
     assert stopped["q"][:, 2].max() < 1.71
@@ -247,7 +248,7 @@ def test_limits_are_flagged_or_stop_the_run_and_the_barrier_keeps_them(tmp_path)
     held = _line_run(robot, 0.0, limits=LimitsConfig())
     assert held["q"][:, 2].max() < 1.7 + 0.01
     assert held["scale"].min() < 0.05
-    assert "the pace slowed to" in held.format_summary()
+    assert "the pace slowed to" in summary_text(held)
 
 
 def test_barrier_gradient_and_curvature_by_finite_differences():

@@ -10,6 +10,7 @@ import pytest
 from pathctl import Scenario
 from pathctl.robot import Robot
 from pathctl.robot.friction import SMOOTHING, JointFriction
+from pathctl.sim.summary_text import summary_text
 from tests.conftest import ARM4
 from tests.helpers import write_scenario
 
@@ -84,6 +85,6 @@ def test_a_plant_that_models_more_than_the_controller_is_named(tmp_path):
     damped = _arm(tmp_path, 0.7, 0.0)
     plant = {"engine": "mujoco"}
     raw = _run(tmp_path, damped, "control.friction=false", "simulation.duration=0.5", plant=plant)
-    assert "models what the controller does not: joint damping [0.7" in raw.format_summary()
+    assert "models what the controller does not: joint damping [0.7" in summary_text(raw)
     comp = _run(tmp_path, damped, "simulation.duration=0.5", plant=plant)
-    assert "models what the controller does not" not in comp.format_summary()
+    assert "models what the controller does not" not in summary_text(comp)

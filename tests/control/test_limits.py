@@ -15,6 +15,7 @@ from pathctl.exceptions import PathctlError
 from pathctl.paths import Helix
 from pathctl.robot import Robot
 from pathctl.robot.limits import JointLimits, LimitsConfig, LimitsWarning
+from pathctl.sim.summary_text import summary_text
 from tests.conftest import ARM4
 from tests.helpers import run_cli, write_scenario
 
@@ -175,7 +176,7 @@ def test_with_the_limits_off_an_absurd_gain_is_flagged_and_with_them_on_it_is_bo
     ).run()
     broken = off.summary()["limit_violations"]
     assert "effort" in broken
-    assert "EXCEEDED" in off.format_summary()
+    assert "EXCEEDED" in summary_text(off)
     on = Scenario.load("default", ["control.Kk=1e4", "simulation.duration=0.2"]).run()
     limits = on.meta["limits"]
     assert np.all(np.abs(on["qdot_ref"]) <= np.array(limits["velocity"]) * (1 + 1e-9))

@@ -327,7 +327,7 @@ def test_a_dead_worker_becomes_a_failed_row_and_the_sweep_goes_on(tmp_path, monk
 
 
 def test_the_record_is_bounded_by_decimation():
-    from pathctl.sim.results import Recorder
+    from pathctl.sim.recorder import Recorder
 
     rec = Recorder(max_rows=100, chunk=16)
     for i in range(1000):

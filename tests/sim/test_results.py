@@ -8,7 +8,9 @@ import numpy as np
 import pytest
 
 from pathctl.exceptions import PathctlError
-from pathctl.sim.results import Results, stack_records
+from pathctl.sim.recorder import stack_records
+from pathctl.sim.results import Results
+from pathctl.sim.summary_text import summary_text
 
 
 def _results() -> Results:
@@ -50,7 +52,7 @@ def test_summary_reads_the_signals():
     assert s["peak_abs_u"] == pytest.approx([1.0, 4.0])
     assert s["min_margin"] == pytest.approx(0.9)
     assert s["peak_abs_d1"] == pytest.approx(1e-9)
-    assert "a: 1 N·m, b: 4 N·m" in _results().format_summary()
+    assert "a: 1 N·m, b: 4 N·m" in summary_text(_results())
 
 
 def test_missing_signal_and_missing_file_name_the_problem(tmp_path):

@@ -7,6 +7,7 @@ import pytest
 
 from pathctl.app.scenario import Scenario
 from pathctl.sim.results import Results
+from pathctl.sim.summary_text import summary_text
 
 
 @pytest.fixture(scope="module")
@@ -15,7 +16,7 @@ def run():
 
 
 def _with(run: Results, **meta) -> str:
-    return Results(run.arrays, {**run.meta, **meta}).format_summary()
+    return summary_text(Results(run.arrays, {**run.meta, **meta}))
 
 
 def test_the_stiffness_hint_fits_the_damping_rule(run):
