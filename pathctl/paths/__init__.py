@@ -17,7 +17,7 @@ from pathctl.paths.analytic import (
 )
 from pathctl.paths.base import C_INFINITY, MAX_ORDER, Curve, FloatArray, as_vector3
 from pathctl.paths.linearc import BlendedPolyline, PolylineConfig
-from pathctl.paths.registry import PATHS, Placement, load_points, make_path
+from pathctl.paths.registry import PATHS, Placement, load_points, make_path, read_points
 from pathctl.paths.splines import (
     ArcLengthSpline,
     BSplineConfig,
@@ -40,6 +40,7 @@ __all__ = [
     "PolylineConfig",
     "WaypointsConfig",
     "load_points",
+    "read_points",
     "make_path",
     "C_INFINITY",
     "MAX_ORDER",

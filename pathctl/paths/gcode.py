@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import math
 import re
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, NoReturn
@@ -35,6 +36,7 @@ import numpy as np
 from pathctl.config import REQUIRED, Choice, Text, setting
 from pathctl.exceptions import InvalidParameterError
 from pathctl.paths.segments import TANGENT_TOL, ImportConfig, Piece, Segments, bridge, cross_vectors
+from pathctl.paths.source import source_text
 
 #: What G0 becomes.
 RAPIDS = ("skip", "follow", "refuse")
@@ -69,12 +71,13 @@ class GcodeConfig(ImportConfig):
     )
 
     def build(self) -> Segments:
-        """The program's path in the world."""
-        path = read_gcode_file(
-            self.file,
+        """The program's path in the world (``corner_radius`` is the world's, m: the program is
+        blended at corner_radius / scale, then placed)."""
+        path = read_gcode(
+            Path(self.file),
             rapids=self.rapids,
-            corner_radius=self.corner_radius,
-            stop_at_corners=self.corners == "stop",
+            corners=self.corners,
+            corner_radius=self.corner_radius / self.scale,
         )
         return self.place(path)
 
@@ -102,17 +105,37 @@ def _words(text: str, line: int) -> list[tuple[str, float]]:
 
 
 def read_gcode(
-    text: str,
+    source: str | Path,
     *,
-    rapids: str = "skip",
-    corner_radius: float = 0.0,
+    rapids: str = GcodeConfig.rapids,
+    corners: str = GcodeConfig.corners,
+    corner_radius: float = GcodeConfig.corner_radius,
     start: tuple[float, float, float] = (0.0, 0.0, 0.0),
-    stop_at_corners: bool = False,
+    **deprecated: Any,
 ) -> Segments:
-    """The tool path of a G-code program (see the module's docstring); ``start`` is where the
-    tool is before the first move (m); ``stop_at_corners`` keeps the corners (an exact stop)."""
-    if rapids not in RAPIDS:
-        raise InvalidParameterError(f"rapids = {rapids!r}: use one of {', '.join(RAPIDS)}")
+    """The tool path of a G-code program, in the program's coordinates (m; place it with a
+    :class:`~pathctl.paths.segments.WorkFrame`), see the module's docstring. ``source``: a file
+    or the program's text (:func:`~pathctl.paths.source.source_text`); the keywords are
+    :class:`GcodeConfig`'s (``corners = "stop"`` keeps the corners, an exact stop); ``start`` is
+    where the tool is before the first move (m)."""
+    if "stop_at_corners" in deprecated:
+        warnings.warn(
+            'read_gcode(stop_at_corners=True) is deprecated: give corners="stop" (read until'
+            " the next release)",
+            DeprecationWarning,
+            stacklevel=2,
+        )
+        corners = "stop" if deprecated.pop("stop_at_corners") else corners
+    if deprecated:
+        raise InvalidParameterError(
+            f"read_gcode has no setting {', '.join(sorted(deprecated))}; its settings: rapids,"
+            " corners, corner_radius, start"
+        )
+    GcodeConfig.check("rapids", rapids)
+    GcodeConfig.check("corners", corners)
+    GcodeConfig.check("corner_radius", corner_radius)
+    stop_at_corners = corners == "stop"
+    text, _ = source_text(source, "G-code")
     pos = np.array(start, dtype=float)
     unit, absolute, absolute_centre, plane, motion, feed = 1e-3, True, False, 17, None, None
     pieces: list[Piece] = []
@@ -283,13 +306,12 @@ def blend_corners(pieces: list[Any], radius: float, where_word: str = "lines") -
     return out
 
 
-def read_gcode_file(path: str | Path, **options) -> Segments:
-    """:func:`read_gcode` on a file."""
-    path = Path(path)
-    if not path.is_file():
-        raise InvalidParameterError(f"no G-code file at {path}")
-    try:
-        text = path.read_text()
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InvalidParameterError(f"cannot read the G-code file {path}: {exc}") from exc
-    return read_gcode(text, **options)
+def read_gcode_file(path: str | Path, **options: Any) -> Segments:
+    """Deprecated: :func:`read_gcode` takes a file as it takes text (read until the next
+    release)."""
+    warnings.warn(
+        "read_gcode_file(path) is deprecated: read_gcode(Path(path)) reads a file",
+        DeprecationWarning,
+        stacklevel=2,
+    )
+    return read_gcode(Path(path), **options)

@@ -54,6 +54,15 @@ def make_path(kind: str = PATHS.default, **settings: Any) -> Curve:
     return Placement(offset).place(PATHS.build(kind, **settings))
 
 
+def read_points(source: str | Path | Any) -> FloatArray:
+    """Waypoints (k, 3) from a data file (``.npy``, or a text table: see :func:`load_points`), or
+    given inline (an array-like of points, returned as a float array)."""
+    if isinstance(source, Path):
+        source = str(source)
+    points = load_points(source)
+    return np.asarray(points, dtype=float)
+
+
 def load_points(value: Any) -> FloatArray | Any:
     """Waypoints given inline (returned as given), or read from a data file: a ``.npy`` array, or
     text (CSV, TXT) with three columns separated by commas, semicolons, tabs or blanks, ``#``
@@ -185,4 +194,4 @@ def _svg(c: SvgConfig) -> Curve:
     return c.build()
 
 
-__all__ = ["PATHS", "Placement", "load_points", "make_path"]
+__all__ = ["PATHS", "Placement", "load_points", "make_path", "read_points"]

@@ -21,7 +21,9 @@ several.
 
 from __future__ import annotations
 
+import io
 import math
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -32,6 +34,7 @@ from pathctl.config import POSITIVE, REQUIRED, Choice, Text, setting
 from pathctl.exceptions import InvalidParameterError
 from pathctl.paths.gcode import blend_corners
 from pathctl.paths.segments import ImportConfig, Piece, Segments, SplinePiece
+from pathctl.paths.source import source_text
 
 #: Metres per CSS pixel as svgelements counts them: 96 per inch, and 0.0393701 inch per mm, so
 #: that a document in mm comes out exact (one in inches 5e-7 small: that constant is rounded).
@@ -60,17 +63,16 @@ class SvgConfig(ImportConfig):
     )
 
     def build(self) -> Segments:
-        """The drawing's path in the world."""
-        return read_svg(
-            self.file,
-            path_id=self.path,
-            spacing=self.spacing,
-            corner_radius=self.corner_radius,
-            R=self.rotation,
-            origin=np.array(self.origin, dtype=float),
-            scale=float(self.scale),
-            join=self.subpaths == "join",
+        """The drawing's path in the world (``spacing`` and ``corner_radius`` are the world's,
+        m: the drawing is read at those over ``scale``, then placed)."""
+        path = read_svg(
+            Path(self.file),
+            path=self.path,
+            spacing=self.spacing / self.scale,
+            subpaths=self.subpaths,
+            corner_radius=self.corner_radius / self.scale,
         )
+        return self.place(path)
 
 
 def _plane(z: Any) -> np.ndarray:
@@ -85,27 +87,56 @@ def _sampled(seg: Any, spacing: float) -> np.ndarray:
 
 
 def read_svg(
-    file: str | Path,
+    source: str | Path,
     *,
-    path_id: str | None = None,
-    spacing: float = 0.5e-3,
-    corner_radius: float = 0.0,
-    R: np.ndarray | None = None,
-    origin: np.ndarray | None = None,
-    scale: float = 1.0,
-    join: bool = False,
+    path: str | None = SvgConfig.path,
+    spacing: float = SvgConfig.spacing,
+    subpaths: str = SvgConfig.subpaths,
+    corner_radius: float = SvgConfig.corner_radius,
+    **deprecated: Any,
 ) -> Segments:
-    """The path ``path_id`` (or the only path) of the SVG document ``file`` as exact pieces (see
-    the module's docstring), moved by the work frame (R, origin, scale)."""
+    """The path ``path`` (its id; default: the only one) of an SVG document as exact pieces, in
+    the drawing's coordinates (m, y up; place it with a
+    :class:`~pathctl.paths.segments.WorkFrame`), see the module's docstring. ``source``: a file or
+    the document's text (:func:`~pathctl.paths.source.source_text`); the keywords are
+    :class:`SvgConfig`'s."""
+    old = {
+        k: deprecated.pop(k) for k in ("path_id", "join", "R", "origin", "scale") if k in deprecated
+    }
+    if deprecated:
+        raise InvalidParameterError(
+            f"read_svg has no setting {', '.join(sorted(deprecated))}; its settings: path,"
+            " spacing, subpaths, corner_radius"
+        )
+    if old:
+        warnings.warn(
+            "read_svg(path_id=, join=, R=, origin=, scale=) is deprecated: give path=, subpaths="
+            '"join" and place the result with WorkFrame(origin=, rpy=, scale=).place(path)'
+            " (read until the next release)",
+            DeprecationWarning,
+            stacklevel=2,
+        )
+        path = old.get("path_id", path)
+        subpaths = "join" if old.get("join") else subpaths
+        scale = float(old.get("scale", 1.0))
+        unplaced = read_svg(
+            source, path=path, spacing=spacing / scale, subpaths=subpaths,
+            corner_radius=corner_radius / scale,
+        )  # fmt: skip
+        R = np.eye(3) if old.get("R") is None else np.asarray(old["R"], dtype=float)
+        origin = np.zeros(3) if old.get("origin") is None else np.asarray(old["origin"], float)
+        return unplaced.placed(R, origin, scale)
+    for name, value in (("path", path), ("spacing", spacing), ("subpaths", subpaths)):
+        SvgConfig.check(name, value)
+    SvgConfig.check("corner_radius", corner_radius)
+    path_id, join = path, subpaths == "join"
     import svgelements as se
 
-    file = Path(file)
-    if not file.is_file():
-        raise InvalidParameterError(f"no SVG file at {file}")
+    text, name = source_text(source, "SVG")
     try:
-        svg = se.SVG.parse(str(file))
+        svg = se.SVG.parse(io.StringIO(text))
     except Exception as exc:  # svgelements raises what its XML parser raises
-        raise InvalidParameterError(f"{file} is not an SVG document: {exc}") from exc
+        raise InvalidParameterError(f"{name} is not an SVG document: {exc}") from exc
     shapes = [e for e in svg.elements() if isinstance(e, se.Shape) and not isinstance(e, se.Text)]
     paths = [se.Path(e) if not isinstance(e, se.Path) else e for e in shapes]
     paths = [p for p in paths if len(p) > 1]
@@ -113,24 +144,24 @@ def read_svg(
     if path_id is not None:
         if path_id not in ids:
             raise InvalidParameterError(
-                f"{file.name} has no path with id {path_id!r}; its paths: {', '.join(ids) or 'none'}"
+                f"{name} has no path with id {path_id!r}; its paths: {', '.join(ids) or 'none'}"
             )
-        path = paths[ids.index(path_id)]
+        chosen = paths[ids.index(path_id)]
     elif len(paths) != 1:
         raise InvalidParameterError(
-            f"{file.name} holds {len(paths)} paths: pick one with path = ..., among"
+            f"{name} holds {len(paths)} paths: pick one with path = ..., among"
             f" {', '.join(ids) or 'none'}"
         )
     else:
-        path = paths[0]
-    subpaths = list(path.as_subpaths())
-    if len(subpaths) > 1 and not join:
+        chosen = paths[0]
+    strokes = list(chosen.as_subpaths())
+    if len(strokes) > 1 and not join:
         raise InvalidParameterError(
-            f"the path {path.id!r} of {file.name} has {len(subpaths)} subpaths (pen lifts): a"
+            f"the path {chosen.id!r} of {name} has {len(strokes)} subpaths (pen lifts): a"
             ' tool path is one stroke; split the drawing, or join them (subpaths = "join")'
         )
     pieces: list[Any] = []
-    segments = [seg for sub in subpaths for seg in se.Path(sub)]
+    segments = [seg for sub in strokes for seg in se.Path(sub)]
     for k, seg in enumerate(segments):
         if isinstance(seg, se.Move) or seg.start is None:
             if pieces and seg.end is not None:  # a pen lift: a straight move to the next stroke
@@ -146,13 +177,11 @@ def read_svg(
         elif isinstance(seg, se.Arc) and abs(seg.rx - seg.ry) <= 1e-9 * max(seg.rx, 1e-300):
             pieces.append(_circular(seg, a, b, k))
         else:
-            pieces.append(SplinePiece(_sampled(seg, spacing / max(scale, 1e-300)), k))
+            pieces.append(SplinePiece(_sampled(seg, spacing), k))
     if not pieces:
-        raise InvalidParameterError(f"the path {path.id!r} of {file.name} draws nothing")
-    pieces = blend_corners(pieces, corner_radius / scale, f"segments of {file.name}")
-    R = np.eye(3) if R is None else R
-    origin = np.zeros(3) if origin is None else origin
-    return Segments([p.placed(R, origin, scale) for p in pieces])
+        raise InvalidParameterError(f"the path {chosen.id!r} of {name} draws nothing")
+    pieces = blend_corners(pieces, corner_radius, f"segments of {name}")
+    return Segments(pieces)
 
 
 def _circular(seg: Any, a: np.ndarray, b: np.ndarray, line: int) -> Piece:

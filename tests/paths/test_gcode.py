@@ -241,3 +241,40 @@ def test_a_pace_through_a_corner_is_refused(tmp_path):
     sc = _square(tmp_path, '[pace]\ntype = "constant"\nsdot = 0.01\n[simulation]\nduration = 5.0\n')
     with pytest.raises(InvalidParameterError, match="corner at s = 0.04 m .G0. and the pace goes"):
         sc.build()
+
+
+def test_a_program_is_read_the_same_from_its_file_or_its_text(tmp_path):
+    from pathlib import Path
+
+    file = tmp_path / "part.nc"
+    file.write_text(PART)
+    from_file, from_text = read_gcode(file), read_gcode(PART)
+    assert read_gcode(str(file)).s_max == from_file.s_max  # a str naming a file is the file
+    s = np.linspace(0.0, from_file.s_max, 7)
+    assert np.array_equal(from_file(s), from_text(s))
+    with pytest.raises(InvalidParameterError, match="no G-code file at nowhere.nc"):
+        read_gcode(Path("nowhere.nc"))
+    with pytest.raises(InvalidParameterError, match="read_gcode has no setting feed"):
+        read_gcode(PART, feed=1.0)
+    with pytest.raises(InvalidParameterError, match="corners"):
+        read_gcode(PART, corners="round")
+
+
+def test_stop_at_corners_of_the_last_release_is_corners_stop():
+    square = "G21 G90\nG0 X0 Y0\nG1 X10 F100\nG1 Y10\n"
+    with pytest.deprecated_call():
+        old = read_gcode(square, stop_at_corners=True)
+    new = read_gcode(square, corners="stop")
+    assert old.s_max == new.s_max and len(old.pieces) == len(new.pieces)
+
+
+def test_a_scaled_program_keeps_its_corner_radius_in_world_metres(tmp_path):
+    """Before, a program placed with scale = 2 had its corners blended at twice corner_radius."""
+    from pathctl.paths.gcode import GcodeConfig
+
+    file = tmp_path / "square.nc"
+    file.write_text("G21 G90\nG0 X0 Y0\nG1 X10 F100\nG1 Y10\n")
+    for scale in (1.0, 2.0):
+        path = GcodeConfig(file=str(file), corner_radius=0.002, scale=scale).build()
+        radii = [p.radius for p in path.pieces if p.radius > 0]
+        assert radii == [pytest.approx(0.002, rel=1e-12)]

@@ -54,15 +54,19 @@ def test_beziers_follow_svgelements_points(tmp_path):
 
 
 def test_a_work_frame_places_the_drawing_on_a_tilted_board(tmp_path):
-    from pathctl.paths.segments import rpy_matrix
+    from pathctl.paths.segments import WorkFrame, rpy_matrix
 
     file = _doc(tmp_path, '<path d="M 0 0 L 40 0 A 10 10 0 0 0 50 -10"/>')
     R = rpy_matrix(0.0, -0.5, 0.0)
     origin = np.array([0.3, 0.0, 0.55])
-    flat, board = read_svg(file), read_svg(file, R=R, origin=origin, scale=2.0)
+    flat = read_svg(file)
+    board = WorkFrame(origin=tuple(origin), rpy=(0.0, -0.5, 0.0), scale=2.0).place(flat)
     assert board.s_max == pytest.approx(2 * flat.s_max)
     s = np.linspace(0.0, flat.s_max, 9)
     assert np.allclose(board(2 * s), (2 * flat(s)) @ R.T + origin, atol=1e-12)
+    with pytest.deprecated_call():  # the placing keywords of the last release
+        old = read_svg(file, R=R, origin=origin, scale=2.0)
+    assert np.allclose(old(2 * s), board(2 * s), atol=1e-12)
 
 
 def test_corners_blend_between_lines_and_are_refused_elsewhere(tmp_path):
@@ -81,7 +85,7 @@ def test_strokes_are_joined_by_straight_moves_when_asked(tmp_path):
     file = _doc(tmp_path, '<path d="M 10 50 C 10 20 40 20 50 30 M 60 30 L 90 30"/>')
     with pytest.raises(InvalidParameterError, match='2 subpaths .pen lifts.*subpaths = "join"'):
         read_svg(file)
-    joined = read_svg(file, join=True, corner_radius=0.002)
+    joined = read_svg(file, subpaths="join", corner_radius=0.002)
     assert joined.smoothness >= 1
     assert np.allclose(joined(np.array([joined.s_max])), [[0.090, -0.030, 0.0]], atol=1e-9)
 
@@ -90,7 +94,7 @@ def test_strokes_are_joined_by_straight_moves_when_asked(tmp_path):
     ("body", "kwargs", "fragment"),
     [
         ('<path id="a" d="M 0 0 L 1 0"/><path id="b" d="M 0 5 L 1 5"/>', {}, "holds 2 paths"),
-        ('<path id="a" d="M 0 0 L 1 0"/>', {"path_id": "c"}, "no path with id 'c'; its paths: a"),
+        ('<path id="a" d="M 0 0 L 1 0"/>', {"path": "c"}, "no path with id 'c'; its paths: a"),
         ('<path d="M 0 0 L 10 0 M 0 5 L 10 5"/>', {}, "2 subpaths"),
     ],
 )
@@ -118,3 +122,23 @@ def test_panda_draws_the_shipped_stroke_on_a_tilted_board():
     normal = np.array([-np.sin(0.5), 0.0, np.cos(0.5)])  # the board's normal
     offsets = (run["p"] - np.array([0.30, 0.0, 0.55])) @ normal
     assert np.abs(offsets).max() < 1e-6  # the pen stays on the board
+
+
+def test_a_document_is_read_the_same_from_its_file_or_its_text(tmp_path):
+    file = _doc(tmp_path, '<path d="M 0 0 L 40 0 A 10 10 0 0 0 50 -10"/>')
+    from_file, from_text = read_svg(file), read_svg(file.read_text())
+    s = np.linspace(0.0, from_file.s_max, 7)
+    assert np.array_equal(from_file(s), from_text(s))
+    with pytest.raises(InvalidParameterError, match="read_svg has no setting colour"):
+        read_svg(file, colour="red")
+
+
+def test_a_scaled_drawing_keeps_its_corner_radius_and_spacing_in_world_metres(tmp_path):
+    """The scenario's corner_radius (m) is the world's whatever the work frame's scale."""
+    from pathctl.paths.svg import SvgConfig
+
+    file = _doc(tmp_path, '<path d="M 10 10 L 50 10 L 50 50"/>')
+    for scale in (1.0, 3.0):
+        path = SvgConfig(file=str(file), corner_radius=0.002, scale=scale).build()
+        radii = [p.radius for p in path.pieces if p.radius > 0]
+        assert radii == [pytest.approx(0.002, rel=1e-12)]
