@@ -60,9 +60,10 @@ class ComputedTorqueConfig(Config):
         20.0, unit="1/s", doc=f'the rate ω_d of Kd = "{AUTO}"', check=POSITIVE
     )
     friction: bool = setting(
-        True,
-        doc="compensate the URDF's joint damping and friction, D q̇ + F tanh(q̇/ε)"
-        " (pathctl.robot.friction)",
+        False,
+        doc="add the URDF's joint damping and friction along the reference, D q̇_ref +"
+        " F tanh(q̇_ref/ε) (a feedforward: it never acts as negative damping on a plant with"
+        " less friction; pathctl.robot.friction)",
         check=Flag(),
     )
 
@@ -198,7 +199,7 @@ class ComputedTorque(DynamicController):
             - (pin.computeCoriolisMatrix(m, d, q, qdot) + self.Kd) @ e
         )
         if self.friction is not None and self.friction.active:
-            u = u + self.friction.torque(qdot)
+            u = u + self.friction.torque(qdot_ref)  # feedforward: never negative damping
         return u, np.empty(0)
 
 
@@ -241,7 +242,7 @@ class AdaptiveController(DynamicController):
         e_qdot = qdot - qdot_ref
         u = known + Ya @ a_hat - self.Kd @ e_qdot
         if self.friction is not None and self.friction.active:
-            u = u + self.friction.torque(qdot)
+            u = u + self.friction.torque(qdot_ref)  # feedforward: never negative damping
         return u, -self.Gamma @ (Ya.T @ e_qdot)
 
     def check_estimates(self, a: ArrayLike | None) -> FloatArray:

@@ -3,10 +3,13 @@
 Pinocchio's model holds both per degree of freedom (``model.damping``, N·m·s/rad or N·s/m, and
 ``model.friction``, N·m or N). :class:`JointFriction` turns them into the torque the joints lose,
 D q̇ + F tanh(q̇ / ε): viscous damping, and Coulomb friction smoothed over ``ε`` (rad/s or m/s) so
-that the closed loop's right-hand side stays Lipschitz. The Pinocchio plant applies it and the
-dynamic laws compensate it with the same expression, so a model that matches the plant cancels it
-exactly; MuJoCo applies the URDF's damping natively (its friction loss is a dry-friction
-constraint, which the smooth term only approximates).
+that the closed loop's right-hand side stays Lipschitz. The Pinocchio plant applies it; MuJoCo
+applies the URDF's damping natively (its friction loss is a dry-friction constraint, which the
+smooth term only approximates). The dynamic laws, with ``friction = true``, add the same expression
+at the reference velocity q̇_ref (a feedforward): where the arm tracks its reference it cancels the
+plant's friction, and the rest, D (q̇_ref − q̇), damps the velocity error. Computed from the
+measured q̇ instead, it would be negative damping wherever the plant has less friction than the URDF
+claims (a user's frictionless loop on xarm7, whose URDF declares 10 N·m·s/rad, diverged in 9 ms).
 """
 
 from __future__ import annotations

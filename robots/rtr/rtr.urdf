@@ -9,6 +9,12 @@
   Collision geometry: the visual shapes.
 -->
 <robot name="rtr">
+  <!-- Read by MuJoCo when it loads this file (Pinocchio passes it over): the point masses have no
+       rotational inertia, which MuJoCo refuses for a moving body, so its inertias are bounded
+       below by 1e-9 kg·m² (what pathctl's own MuJoCo plant does); visuals carry no mass. -->
+  <mujoco>
+    <compiler boundmass="1e-9" boundinertia="1e-9" discardvisual="true"/>
+  </mujoco>
   <material name="base_grey"><color rgba="0.55 0.57 0.60 1"/></material>
   <material name="link_blue"><color rgba="0.20 0.45 0.80 1"/></material>
   <material name="link_orange"><color rgba="0.95 0.55 0.15 1"/></material>
@@ -127,6 +133,12 @@
     <origin xyz="1.0 0 0" rpy="0 0 0"/>
   </joint>
   <link name="tip">
+    <!-- A token mass: a link that carries geometry needs its own inertial, or an engine that
+         derives one from the geometry (MuJoCo) gives this sphere 0.52 kg. -->
+    <inertial>
+      <mass value="1e-9"/>
+      <inertia ixx="1e-12" ixy="0" ixz="0" iyy="1e-12" iyz="0" izz="1e-12"/>
+    </inertial>
     <visual>
       <geometry><sphere radius="0.05"/></geometry>
       <material name="tip_red"/>

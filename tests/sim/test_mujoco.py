@@ -196,3 +196,56 @@ def test_compare_plants_table():
     assert rows[1]["method"].startswith("sampled 1000 Hz, ZOH, MuJoCo")
     text = plant_markdown(rows)
     assert text.count("\n") == 5 and "| default | mujoco | completed |" in text
+
+
+ROBOTS = __import__("pathlib").Path(__file__).resolve().parents[2] / "robots"
+
+
+@pytest.mark.parametrize("urdf", sorted(ROBOTS.glob("*/*.urdf")), ids=lambda p: p.stem)
+def test_a_shipped_urdf_is_the_same_arm_in_mujoco_loaded_directly(urdf):
+    """MuJoCo reading the file itself (no pathctl in between) gets Pinocchio's masses: every link
+    that carries geometry has its inertial (MuJoCo would derive one from the geometry: the RTR's
+    tip sphere weighed 0.52 kg that way), and the file's <mujoco> block bounds the point masses'
+    rotational inertia, which MuJoCo refuses at zero."""
+    import mujoco
+
+    mj = mujoco.MjModel.from_xml_path(str(urdf))
+    model = pin.buildModelFromUrdf(str(urdf))
+    moving = sorted(float(m) for m in mj.body_mass[1:])
+    expected = sorted(float(model.inertias[j].mass) for j in range(1, model.njoints))
+    np.testing.assert_allclose(moving, expected, rtol=0, atol=1e-9)
+    assert mj.nv == model.nv
+
+
+def test_a_users_own_mujoco_loop_on_the_shipped_urdf_follows_the_path():
+    """A user loads the shipped URDF into MuJoCo directly and closes a 1-kHz torque loop around
+    pathctl's follower on the default scenario's helix: it follows as the same loop on Pinocchio's
+    ABA does (before, the tip's collision sphere gave MuJoCo a 0.52-kg tip, and MuJoCo refused the
+    point masses' zero inertia)."""
+    import mujoco
+
+    scenario = Scenario.load("default")
+    mj = mujoco.MjModel.from_xml_path(str(ROBOTS / "rtr" / "rtr.urdf"))
+    mj.opt.timestep = 1e-3
+    mj.opt.integrator = mujoco.mjtIntegrator.mjINT_RK4
+    data = mujoco.MjData(mj)
+    errors = {}
+    for engine in ("mujoco", "pinocchio"):
+        follower = scenario.follower()
+        q, v = follower.reset_state
+        robot = follower.robot
+        data.qpos[:], data.qvel[:] = q, v
+        for k in range(6000):
+            cmd = follower.step(k * 1e-3, q, v)
+            if engine == "mujoco":
+                data.qfrc_applied[:] = cmd.u
+                mujoco.mj_step(mj, data)
+                q, v = data.qpos.copy(), data.qvel.copy()
+            else:  # RK4 would match better; semi-implicit Euler is what a user writes
+                v = v + 1e-3 * pin.aba(robot.model, robot.data, q, v, cmd.u)
+                q = pin.integrate(robot.model, q, 1e-3 * v)
+        errors[engine] = np.linalg.norm(cmd.e_xi)
+    start = scenario.follower()
+    e0 = np.linalg.norm(start.rates(0.0, *start.reset_state, start.s0).e_xi)
+    assert errors["mujoco"] < 0.2 * e0, (errors, e0)  # converging
+    assert errors["mujoco"] == pytest.approx(errors["pinocchio"], rel=0.05, abs=1e-5), errors
