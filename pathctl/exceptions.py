@@ -57,3 +57,10 @@ class UnknownNameError(PathctlError, KeyError):
 class RobotModelError(PathctlError, ValueError):
     """A robot description cannot be used: missing or malformed URDF, floating base, mimic joints,
     too few degrees of freedom for a 3-D path."""
+
+
+class DivergedError(PathctlError):
+    """The closed loop ran away (the virtual object's ṡ far beyond what the pace asks, or a
+    non-finite command): a control loop stops here; a simulated run ends as ``"diverged"``."""
+
+    status = "diverged"

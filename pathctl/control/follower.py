@@ -62,7 +62,7 @@ from pathctl.control.start import (
     start_arc_length,
 )
 from pathctl.control.time_scaling import limiter_for
-from pathctl.exceptions import InvalidParameterError, PathctlError
+from pathctl.exceptions import DivergedError, InvalidParameterError, PathctlError
 from pathctl.frames import FRAMES, Frame, make_frame
 from pathctl.paths import Curve, FloatArray
 from pathctl.robot import Robot
@@ -73,6 +73,15 @@ if TYPE_CHECKING:
 
 #: The default of ``PathFollower(limits=...)``: the URDF's limits, kept by the loop.
 DEFAULT_LIMITS = LimitsConfig()
+
+#: The smallest top speed the runaway bound is measured against (m/s): a pace at rest still lets
+#: the virtual object follow an arm that corrects its start error.
+RUNAWAY_FLOOR = 0.05
+
+
+def top_speed(pace: Pace, horizon: float, samples: int = 257) -> float:
+    """The largest |ṡ_d| (m/s) of ``pace`` over [0, ``horizon``] s, sampled."""
+    return max(abs(pace(float(t))[1]) for t in np.linspace(0.0, horizon, samples))
 
 
 class PathFollower:
@@ -341,6 +350,10 @@ class PathFollower:
             span = frame_span(self.path, s, self._pace, self.config.horizon)
             frame = make_frame(self._variant, self.path, s0=s, span=span)
         check_start_margin(frame(s), p, self.kinematic.formulation, self.config.margin_start)
+        #: |ṡ| beyond this is a runaway (m/s): ``runaway`` times the pace's top speed ahead
+        self._sdot_bound = self.config.runaway * max(
+            top_speed(self._pace, self.config.horizon), RUNAWAY_FLOOR
+        )
         stops = tuple(getattr(self._pace, "stops", ()))
         self.kinematic.plan = self.kinematic.planned(frame, stops, q, s)  # fixed until the next
         self._q_start, self._v_start = q.copy(), v.copy()
@@ -408,8 +421,23 @@ class PathFollower:
             self._phi = smoothstep((cmd.margin - guard.guard_stop) / span)
         if self._recovery is not None:
             self._recovery.commit(cmd.scale)
+        self.check_runaway(cmd.t, cmd.s, cmd.sdot)
         self._last = cmd
         return cmd
+
+    def check_runaway(self, t: float, s: float, sdot: float) -> None:
+        """Raise :class:`~pathctl.exceptions.DivergedError` when ṡ (m/s) at (t, s) is beyond what
+        the pace allows (``runaway`` times its top speed): the loop has diverged, and the virtual
+        object would run off along the path. :meth:`step` checks every command; a continuous
+        integrator checks the instants it records (its trial stages may stray)."""
+        if abs(sdot) > self._sdot_bound:
+            raise DivergedError(
+                f"the loop diverged at t = {t:.6g} s (s = {s:.6g} m): the virtual object"
+                f" runs along the path at ṡ = {sdot:.3g} m/s, beyond {self._sdot_bound:.3g}"
+                f" m/s ({self.config.runaway:g} times the pace's top speed); the arm is not"
+                " tracking its references: look for gains the plant cannot follow (Kk, Kd), a"
+                " plant with less friction or mass than the model, or torques cut by the plant"
+            )
 
     def rates(
         self,
@@ -511,7 +539,7 @@ class PathFollower:
                 u = self._limiter.clip_effort(u)
                 scale = alpha
         if not math.isfinite(kin.sdot + sum(u.tolist()) + sum(a_dot.tolist())):
-            raise PathctlError(
+            raise DivergedError(
                 f"the cascade gave a non-finite command at t = {t:.6g} s (s = {s:.6g} m): the loop"
                 " diverged or met a singularity"
             )

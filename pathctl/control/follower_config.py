@@ -15,6 +15,7 @@ from pathctl.config import (
     POSITIVE,
     Choice,
     Config,
+    Number,
     SettingError,
     Vector,
     either,
@@ -56,6 +57,12 @@ class FollowerConfig(Config):
     )
     guard_margin: float = setting(
         0.0, doc="slow the pace below this singularity margin (0: no guard)", check=NONNEGATIVE
+    )
+    runaway: float = setting(
+        20.0,
+        doc="the loop has diverged when |ṡ| exceeds this many times the pace's top speed over"
+        " the horizon (at least 0.05 m/s): the follower raises DivergedError",
+        check=Number(1.0, None, open_lo=True),
     )
     guard_stop: float = setting(
         0.0, doc="margin at which the guarded pace stops", check=NONNEGATIVE

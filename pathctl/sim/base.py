@@ -20,7 +20,9 @@ from pathctl.paths import FloatArray
 
 
 class SimulationStop(PathctlError):
-    """Raised inside a run to end it; the run keeps what it recorded."""
+    """Raised inside a run to end it; the run keeps what it recorded, with this :attr:`status`."""
+
+    status = "stopped"
 
 
 class RunInterrupted(KeyboardInterrupt):
@@ -108,6 +110,18 @@ class RunConfig(Config):
         doc='"flag": report contact (the arm with itself or an obstacle) in the summary; "stop":'
         " end the run there",
         check=Choice(JOINT_LIMIT_MODES),
+    )
+    stall_time: float = setting(
+        2.0,
+        unit="s",
+        doc="end the run as stalled when the pace is held under stall_scale of nominal for this"
+        " long (0: never)",
+        check=NONNEGATIVE,
+    )
+    stall_scale: float = setting(
+        1e-3,
+        doc="the fraction of the nominal pace (α φ) under which the pace counts as held",
+        check=Number(0, 1, open_lo=True, open_hi=True),
     )
 
     def record_times(self) -> tuple[FloatArray, int]:

@@ -28,7 +28,7 @@ from scipy.integrate import DOP853, LSODA, RK45, Radau
 
 from pathctl.config import POSITIVE, Choice, Config, Number, given, setting
 from pathctl.control import Command, PathFollower
-from pathctl.exceptions import PathctlError
+from pathctl.exceptions import DivergedError, PathctlError
 from pathctl.interrupts import received
 from pathctl.paths import FloatArray
 from pathctl.sim.base import (
@@ -47,6 +47,7 @@ from pathctl.sim.plant import PinocchioPlant
 from pathctl.sim.recorder import Recorder
 from pathctl.sim.results import Results
 from pathctl.sim.seams import Seams
+from pathctl.sim.stall import StallWatch
 
 METHODS = {"DOP853": DOP853, "RK45": RK45, "Radau": Radau, "LSODA": LSODA}
 
@@ -146,9 +147,11 @@ class ContinuousLoop:
         return xdot
 
     def record(self, t: float, x: FloatArray) -> dict:
-        """The recorded signals at (t, x): the cascade evaluated once (see :func:`record`)."""
+        """The recorded signals at (t, x): the cascade evaluated once (see :func:`record`); the
+        command is kept as :attr:`last`."""
         q, v, s, a, tau, scale = self.unpack(x)
-        return record(self.follower, q, v, self.follower.rates(t, q, v, s, a, tau, scale))
+        self.last = self.follower.rates(t, q, v, s, a, tau, scale)
+        return record(self.follower, q, v, self.last)
 
     def check_limits(self, t: float, x: FloatArray, margin_stop: float, mu_stop: float) -> None:
         """Stop if the margin or the manipulability at (t, x) is under its threshold; only the
@@ -211,6 +214,7 @@ def simulate(
     x0 = loop.pack(q, v, follower.s, follower.a_hat, 0.0, alpha0)
     t_out, thin = run.record_times()
     records = Recorder(run.max_records, thinned=thin)
+    watch = StallWatch(follower, run)
     rec0 = loop.record(0.0, x0)
     records.append(rec0)
     k = 1
@@ -263,6 +267,10 @@ def simulate(
                 rec = loop.record(float(t_out[k]), states[:, k - first])
                 records.append(rec, force=k == len(t_out) - 1)
                 k += 1
+                follower.check_runaway(rec["t"], float(rec["s"]), float(rec["sdot"]))
+                watch.update(
+                    rec["t"], float(rec["s"]), float(rec["scale"]), loop.last.binding, rec["q"]
+                )
                 check_limits(rec["t"], rec["margin"], rec["manipulability"], margin_stop, mu_stop)
                 check_joint_limits(
                     follower, rec["t"], rec["q"], joint_limits, rec["qdot"], rec["u"]
@@ -277,8 +285,8 @@ def simulate(
     except KeyboardInterrupt:
         received()  # the run stops here, with its record
         status, reason = "interrupted", f"interrupted at t = {solver.t:.6g} s"
-    except SimulationStop as exc:
-        status, reason = "stopped", str(exc)
+    except (SimulationStop, DivergedError) as exc:
+        status, reason = exc.status, str(exc)
         last = records.last
         if last is not None and last["t"] < solver.t and np.all(np.isfinite(solver.y)):
             try:

@@ -248,7 +248,10 @@ class Results:
             "peak_abs_d1": float(np.abs(self["d"][:, 0]).max()),
             "joint_limit_violations": self.joint_limit_violations(),
             "limit_violations": self.limit_violations(),
-            "min_scale": float(self["scale"].min()) if "scale" in self.arrays else 1.0,
+            # α in [0, 1]: an integrator's state may undershoot 0 by rounding (-2.9e-12 was shown)
+            "min_scale": float(np.clip(self["scale"].min(), 0.0, 1.0))
+            if "scale" in self.arrays
+            else 1.0,
             "method": self.meta.get("method"),
             "method_switch": self.meta.get("method_switch"),
             **self.clearance(),

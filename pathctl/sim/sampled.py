@@ -49,6 +49,7 @@ from pathctl.sim.base import (
 from pathctl.sim.plant import PinocchioPlant, Plant
 from pathctl.sim.recorder import Recorder
 from pathctl.sim.results import Results
+from pathctl.sim.stall import StallWatch
 
 
 @dataclass(frozen=True)
@@ -189,6 +190,7 @@ def simulate_sampled(
     n_samples = int(round(duration * cfg.rate))
     every = max(1, int(round(cfg.rate / output_rate)))
     records, status, reason = Recorder(run.max_records), "completed", ""
+    watch = StallWatch(follower, run)
     queue: list[FloatArray] = []
     wall = time.perf_counter()
     try:
@@ -196,6 +198,7 @@ def simulate_sampled(
             t = k * T
             _, q, v = plant.state()
             cmd = follower.step(t, *sensors(q, v))
+            watch.update(t, cmd.s, cmd.scale * cmd.guard, cmd.binding, q)
             queue.append(cmd.u)
             applied = queue.pop(0) if len(queue) > cfg.delay else queue[0]
             if limit is not None:
@@ -224,7 +227,7 @@ def simulate_sampled(
         last = records.last
         status, reason = "interrupted", f"interrupted at t = {last['t'] if last else 0:.6g} s"
     except (SimulationStop, PathctlError) as exc:
-        status, reason = "stopped", str(exc)
+        status, reason = getattr(exc, "status", "stopped"), str(exc)
     report = getattr(plant, "report", None)
     info = run_info(
         follower,

@@ -20,6 +20,11 @@ from pathctl.sim.results import Results
 HTML_VIEWS: dict[str, Callable[[Results], str]] = {}
 
 
+def _fraction(x: float) -> str:
+    """A fraction of nominal as a person writes it: 3 figures, and 0 under a thousandth."""
+    return "0" if abs(x) < 5e-4 else f"{x:.3g}"
+
+
 def summary_html(results: Results) -> str:
     """The summary's lines as preformatted HTML, then each of :data:`HTML_VIEWS`."""
     views = "".join(view(results) for view in HTML_VIEWS.values())
@@ -99,7 +104,7 @@ def summary_text(results: Results) -> str:
             else ""
         )
         slowed = (
-            f"; the pace slowed to {s['min_scale']:.3g} of nominal at the least"
+            f"; the pace slowed to {_fraction(s['min_scale'])} of nominal at the least"
             if s["min_scale"] < 1.0
             else ""
         )

@@ -13,7 +13,7 @@
        rotational inertia, which MuJoCo refuses for a moving body, so its inertias are bounded
        below by 1e-9 kg·m² (what pathctl's own MuJoCo plant does); visuals carry no mass. -->
   <mujoco>
-    <compiler boundmass="1e-9" boundinertia="1e-9" discardvisual="true"/>
+    <compiler boundinertia="1e-9" discardvisual="true"/>
   </mujoco>
   <material name="base_grey"><color rgba="0.55 0.57 0.60 1"/></material>
   <material name="link_blue"><color rgba="0.20 0.45 0.80 1"/></material>
@@ -124,6 +124,15 @@
       <origin xyz="0.5 0 0" rpy="0 1.57079633 0"/>
       <geometry><cylinder radius="0.035" length="1.0"/></geometry>
     </collision>
+    <visual>
+      <origin xyz="1.0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.05"/></geometry>
+      <material name="tip_red"/>
+    </visual>
+    <collision>
+      <origin xyz="1.0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.05"/></geometry>
+    </collision>
   </link>
 
   <!-- The guidance point: the distal end of link 3. -->
@@ -132,19 +141,7 @@
     <child link="tip"/>
     <origin xyz="1.0 0 0" rpy="0 0 0"/>
   </joint>
-  <link name="tip">
-    <!-- A token mass: a link that carries geometry needs its own inertial, or an engine that
-         derives one from the geometry (MuJoCo) gives this sphere 0.52 kg. -->
-    <inertial>
-      <mass value="1e-9"/>
-      <inertia ixx="1e-12" ixy="0" ixz="0" iyy="1e-12" iyz="0" izz="1e-12"/>
-    </inertial>
-    <visual>
-      <geometry><sphere radius="0.05"/></geometry>
-      <material name="tip_red"/>
-    </visual>
-    <collision>
-      <geometry><sphere radius="0.05"/></geometry>
-    </collision>
-  </link>
+  <!-- The tip carries no geometry of its own (its sphere is link 3's, at the same place): a link
+       with geometry but no inertial would get one derived from the geometry in MuJoCo. -->
+  <link name="tip"/>
 </robot>

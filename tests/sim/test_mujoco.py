@@ -204,9 +204,10 @@ ROBOTS = __import__("pathlib").Path(__file__).resolve().parents[2] / "robots"
 @pytest.mark.parametrize("urdf", sorted(ROBOTS.glob("*/*.urdf")), ids=lambda p: p.stem)
 def test_a_shipped_urdf_is_the_same_arm_in_mujoco_loaded_directly(urdf):
     """MuJoCo reading the file itself (no pathctl in between) gets Pinocchio's masses: every link
-    that carries geometry has its inertial (MuJoCo would derive one from the geometry: the RTR's
-    tip sphere weighed 0.52 kg that way), and the file's <mujoco> block bounds the point masses'
-    rotational inertia, which MuJoCo refuses at zero."""
+    that carries geometry has its inertial (MuJoCo derives one from the geometry otherwise: the
+    RTR's tip sphere, on a link of its own, weighed 0.52 kg that way; it is link 3's now), and the
+    file's <mujoco> block bounds the point masses' rotational inertia, which MuJoCo refuses at
+    zero."""
     import mujoco
 
     mj = mujoco.MjModel.from_xml_path(str(urdf))

@@ -1,0 +1,113 @@
+"""A run's status tells the truth: a loop that runs away ends as "diverged" at the first sign, a
+pace held at rest ends as "stalled" with what holds it, and neither says "completed"."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import pathctl
+from pathctl.control import KinematicConfig
+from pathctl.exceptions import DivergedError, InvalidParameterError
+from pathctl.paths import Circle
+from pathctl.sim.stall import Stalled, StallWatch
+from pathctl.sim.summary_text import summary_text
+
+
+@pytest.fixture(scope="module")
+def default():
+    return pathctl.Scenario.load("default")
+
+
+def test_a_diverging_users_loop_is_stopped_at_the_first_sign(default):
+    """A velocity loop at 1 kHz with Kk = 3000 1/s (Kk T = 3: the sampled error grows): the
+    follower refuses to go on after the first wild step, naming the divergence, not a frame's
+    span (which is where the virtual object used to end up, at s = 485 m)."""
+    robot = default.make_robot()
+    follower = pathctl.PathFollower(
+        robot,
+        default.make_curve(),
+        kinematic=KinematicConfig(Kk=3000.0),
+        q0=default.settings.posture.q,
+        limits=None,
+    ).reset()
+    q, v = follower.reset_state
+    with pytest.raises(DivergedError, match="the loop diverged at t = 0.001 s") as caught:
+        for k in range(1000):
+            cmd = follower.step(k * 1e-3, q, v)
+            q, v = robot.integrate(q, cmd.qdot_ref * 1e-3), cmd.qdot_ref
+    assert k == 1 and "span" not in str(caught.value)
+    assert caught.value.status == "diverged"
+
+
+class SignFlipped(pathctl.PinocchioPlant):
+    """A user's plant wired with the torque's sign the wrong way round."""
+
+    def apply(self, u):
+        super().apply(-np.asarray(u))
+
+
+def test_a_run_that_diverges_ends_as_diverged_and_keeps_its_record(default):
+    follower = default.follower()
+    run = pathctl.RunConfig(duration=5.0)
+    results = pathctl.simulate_sampled(
+        follower, pathctl.NonIdeal(), SignFlipped(follower.robot), run
+    )
+    assert results.status == "diverged", results.reason
+    assert "the loop diverged" in results.reason
+    assert 0.0 < results["t"][-1] < 1.0 and len(results["t"]) > 2  # what it computed is kept
+    assert summary_text(results).startswith("status            diverged")
+
+
+def test_runaway_is_a_checked_setting():
+    with pytest.raises(InvalidParameterError, match="runaway"):
+        pathctl.FollowerConfig(runaway=0.5)
+
+
+@pytest.fixture(scope="module")
+def ur10_in_its_margin():
+    """ur10 at its card's start: base_link – upper_arm_link at 18.7 mm, inside the 20-mm margin;
+    a 4-cm circle 1 cm from the tool."""
+    robot = pathctl.load_robot(pathctl.RobotConfig(name="ur10"))
+    q = np.array(robot.describe().start)
+    world = pathctl.Collisions(robot)
+    assert world.closest(q).distance < world.config.margin
+    path = Circle(robot.position(q) + [0.05, 0.0, 0.0], 0.04)
+    return robot, q, world, path
+
+
+@pytest.mark.parametrize("loop", ["continuous", "sampled"])
+def test_an_arm_held_at_its_margin_ends_as_stalled_naming_the_pair(ur10_in_its_margin, loop):
+    """It used to run its whole duration and say "completed" (the pace at 0 from t = 0)."""
+    robot, q, world, path = ur10_in_its_margin
+    follower = pathctl.PathFollower(robot, path, q0=q, collisions=world).reset(q)
+    run = pathctl.RunConfig(duration=6.0, stall_time=1.0)
+    if loop == "continuous":
+        results = pathctl.simulate(follower, run)
+    else:
+        results = pathctl.simulate_sampled(
+            follower, pathctl.NonIdeal(), pathctl.PinocchioPlant(robot), run
+        )
+    assert results.status == "stalled", results.reason
+    assert "the pair base_link – upper_arm_link at 18.7 mm (margin 20 mm)" in results.reason
+    assert "for 1 s" in results.reason and "from t = 0" in results.reason
+    assert results["t"][-1] < 1.5
+    text = summary_text(results)
+    assert "slowed to 0 of nominal" in text and "e-1" not in text.split("slowed to")[1][:20]
+
+
+def test_the_watch_names_a_joint_at_its_limit_and_forgets_a_pace_that_recovers(default):
+    follower = default.follower()
+    run = pathctl.RunConfig(stall_time=1.0)
+    watch = StallWatch(follower, run)
+    q = follower.reset_state[0]
+    name = follower.limits.names[2]
+    watch.update(0.0, 0.1, 0.0, f"position {name}", q)
+    watch.update(0.9, 0.1, 1e-4, f"position {name}", q)
+    watch.update(1.0, 0.1, 0.5, "", q)  # the pace came back: the clock starts again
+    watch.update(1.5, 0.1, 0.0, f"position {name}", q)
+    with pytest.raises(Stalled, match=f"from t = 1.5 s .* joint {name} at its position limit"):
+        watch.update(2.5, 0.1, 0.0, f"position {name}", q)
+    never = StallWatch(follower, pathctl.RunConfig(stall_time=0.0))
+    never.update(0.0, 0.1, 0.0, "saturated", q)
+    never.update(100.0, 0.1, 0.0, "saturated", q)  # stall_time = 0: never stalls
