@@ -28,7 +28,8 @@ from scipy.integrate import DOP853, LSODA, RK45, Radau
 
 from pathctl.config import POSITIVE, Choice, Config, Number, given, setting
 from pathctl.control import Command, PathFollower
-from pathctl.exceptions import DivergedError, PathctlError
+from pathctl.control.gains import velocity_loop_rate
+from pathctl.exceptions import DivergedError, InvalidParameterError, PathctlError
 from pathctl.interrupts import received
 from pathctl.paths import FloatArray
 from pathctl.sim.base import (
@@ -86,6 +87,25 @@ class IntegratorConfig(Config):
         doc="right-hand sides per simulated second past which LSODA moves to Radau, then stops",
         check=POSITIVE,
     )
+
+
+def check_gains(follower: PathFollower, integrator: IntegratorConfig) -> None:
+    """Refuse, before integrating, a loop faster than the integrator's work cap can follow: its
+    fastest rate λ (the largest eigenvalue of K_k, or of M⁻¹ K_d at the start) against
+    ``max_rate`` right-hand sides per simulated second (an implicit method still needs about one
+    per 1/λ where the loop moves; ``Kk = 1e9`` once ran a minute, then failed in the
+    integrator)."""
+    kk = float(np.abs(np.linalg.eigvals(follower.kinematic.Kk)).max())
+    Kd = follower.dynamic.damping
+    lam = 0.0 if Kd is None else velocity_loop_rate(follower.robot, follower.reset_state[0], Kd)
+    fastest, which = max((kk, "the kinematic gain Kk"), (lam, "Kd (the velocity loop, M⁻¹ Kd)"))
+    if fastest > integrator.max_rate:
+        raise InvalidParameterError(
+            f"{which} makes the loop converge at {fastest:.3g} 1/s, faster than the integrator"
+            f" can follow within max_rate = {integrator.max_rate:g} right-hand sides per second:"
+            ' lower the gain (the paper\'s Kk is about 1 1/s; Kd = "auto" gives a bandwidth of'
+            " 20 1/s)"
+        )
 
 
 class ContinuousLoop:
@@ -206,6 +226,7 @@ def simulate(
     rtol, atol, method = integrator.rtol, integrator.atol, integrator.method
     max_step = integrator.max_step
     follower.check_run(duration)
+    check_gains(follower, integrator)
     plant = PinocchioPlant(follower.robot)
     plant.reset(*follower.reset_state)
     loop = ContinuousLoop(follower, plant)

@@ -111,3 +111,11 @@ def test_the_watch_names_a_joint_at_its_limit_and_forgets_a_pace_that_recovers(d
     never = StallWatch(follower, pathctl.RunConfig(stall_time=0.0))
     never.update(0.0, 0.1, 0.0, "saturated", q)
     never.update(100.0, 0.1, 0.0, "saturated", q)  # stall_time = 0: never stalls
+
+
+def test_a_gain_no_integrator_can_follow_is_refused_before_integrating(default):
+    """Kk = 1e9 once ran a minute of wall time, then failed with the integrator's message."""
+    follower = default.replace(control={"Kk": 1e9}).follower()
+    with pytest.raises(InvalidParameterError, match="the kinematic gain Kk makes the loop conv"):
+        pathctl.simulate(follower, pathctl.RunConfig(duration=1.0))
+    pathctl.simulate(default.follower(), pathctl.RunConfig(duration=0.05))  # the default passes
