@@ -101,7 +101,8 @@ def test_toppra_pace_respects_the_limits():
 
 @pytest.mark.slow
 def test_panda_rest_to_rest_on_a_toppra_pace():
-    sc = Scenario.load("panda-linearc-toppra", ["simulation.duration=2.0"])
+    # the plant applies the URDF's joint damping: the law feeds it forward
+    sc = Scenario.load("panda-linearc-toppra", ["simulation.duration=2.0", "control.friction=true"])
     r = sc.run()
     assert r.status == "completed"
     limits = sc.make_robot().effort_limits

@@ -27,7 +27,11 @@ def run(name: str, *overrides: str) -> Results:
 @pytest.mark.slow
 def test_orientation_error_decays_at_ko():
     r = run(
-        "panda-helix-pose", "simulation.duration=10.0", "control.Ko=0.8", "limits.enabled=false"
+        "panda-helix-pose",
+        "simulation.duration=10.0",
+        "control.Ko=0.8",
+        "limits.enabled=false",
+        "control.friction=true",  # the plant applies the URDF's damping: the law feeds it forward
     )
     t, e = r["t"], np.linalg.norm(r["e_o"], axis=1)
     m = t > 5.0
