@@ -1,7 +1,8 @@
 """Plants that drive a :class:`~pathctl.control.PathFollower`, and the record of a run.
 
 - :mod:`~pathctl.sim.plant`: the :class:`Plant` protocol and :class:`PinocchioPlant` (eq. 10);
-- :mod:`~pathctl.sim.mujoco_plant`: :class:`MujocoPlant`, the same URDF on MuJoCo (a second engine),
+- :mod:`~pathctl.sim.mujoco_plant`: :class:`MujocoPlant`, the same URDF on MuJoCo (a second engine; the
+  URDF as MuJoCo reads it in :mod:`~pathctl.sim.mujoco_model`),
   and its :class:`MujocoPlantConfig`;
 - :mod:`~pathctl.sim.plants`: the plants by name (:data:`PLANTS`);
 - :mod:`~pathctl.sim.continuous`: :func:`simulate`, the continuous loop (adaptive step, the
