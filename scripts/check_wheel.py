@@ -1,5 +1,6 @@
-"""Check a built wheel: it holds every file pathctl needs at run time (the shipped URDFs and meshes,
-the scenarios and their data files, the HTML templates, py.typed) and the license.
+"""Check a built wheel: it holds every file pathctl needs at run time (every module of every
+subpackage, the shipped URDFs and meshes, the scenarios and their data files, the HTML templates,
+py.typed) and the license.
 
 Usage: python scripts/check_wheel.py dist/pathctl-*.whl
 """
@@ -22,6 +23,9 @@ SHIPPED = (
 
 def expected() -> set[str]:
     names = {"pathctl/py.typed"}
+    for path in (ROOT / "pathctl").rglob("*.py"):  # a subpackage left out of pyproject's list
+        if "__pycache__" not in path.parts:
+            names.add(path.relative_to(ROOT).as_posix())
     for folder, target in SHIPPED:
         for path in (ROOT / folder).rglob("*"):
             if path.is_file() and "__pycache__" not in path.parts:

@@ -32,18 +32,16 @@ from __future__ import annotations
 
 import math
 import threading
-import warnings
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import pinocchio as pin
 from numpy.typing import ArrayLike
 
 from pathctl.config import Config, Tagged
+from pathctl.control.cascade import Cascade
 from pathctl.control.command import Command, checked_params, checked_vector, finite_time, smoothstep
-from pathctl.control.constraints import CollisionDamper
 from pathctl.control.dynamic import DYNAMICS, DynamicController
-from pathctl.control.follower_config import FollowerConfig, from_keywords
+from pathctl.control.follower_config import FollowerConfig, read_deprecated
 from pathctl.control.kinematic import (
     KinematicConfig,
     KinematicController,
@@ -129,23 +127,10 @@ class PathFollower:
                 f"pace must be a Pace (callable at t, with span and starting_at), got"
                 f" {type(pace).__name__}"
             )
-        options = deprecated.pop("frame_options", None)
         if deprecated:
-            own, kin, law = from_keywords(deprecated, dynamic)
-            config = (config or FollowerConfig()).replace(**own)
-            kinematic = (kinematic or KinematicConfig()).replace(**kin)
-            if isinstance(dynamic, str) and law:
-                dynamic = DYNAMICS.choose(dynamic, **law)
-        if options is not None:
-            warnings.warn(
-                "PathFollower(frame_options=...) is deprecated: give frame=FRAMES.choose(name,"
-                " ...) (read until the next release)",
-                DeprecationWarning,
-                stacklevel=2,
+            config, kinematic, dynamic, frame = read_deprecated(
+                deprecated, config, kinematic, dynamic, frame
             )
-            if not isinstance(frame, str):
-                raise InvalidParameterError("frame_options go with a frame variant's name")
-            frame = FRAMES.choose(frame, **options)
         self.config = config = FollowerConfig() if config is None else config
         if not isinstance(config, FollowerConfig):
             raise InvalidParameterError(
@@ -181,13 +166,10 @@ class PathFollower:
         self.pace_report: dict[str, Any] = {}
         self._ready = False
         self._busy = threading.Lock()
-        self._neutral = robot.neutral()
         self.limits, self._limiter = limiter_for(robot, limits)
         self.collisions = collisions
-        self._damper = CollisionDamper(collisions)
-        self._redundancy = None
-        if self._limiter is not None and self._limiter.redundancy and robot.nv > 3:
-            self._redundancy = BoundedRedundancy(self._limiter.velocity)
+        #: the laws under the limits: one evaluation at an instant (:mod:`pathctl.control.cascade`)
+        self.cascade = Cascade(self.kinematic, self.dynamic, self._limiter, collisions)
 
     @classmethod
     def from_config(
@@ -234,7 +216,7 @@ class PathFollower:
     def redundancy(self) -> BoundedRedundancy | None:
         """The QP that keeps a redundant arm's null-space motion within the joint velocity bounds
         (:mod:`pathctl.control.redundancy`; stepped loops with limits), or None."""
-        return self._redundancy
+        return self.cascade.redundancy
 
     @property
     def ready(self) -> bool:
@@ -474,42 +456,8 @@ class PathFollower:
         alpha_max: float = 1.0,
         alpha: float | None = None,
     ) -> Command:
-        scale, binding, alpha_dot = 1.0, "", 0.0
-        if self._limiter is None:
-            kin = self.kinematic.evaluate(q, v, s, self._desired(t, tau))
-            u, a_dot = self.dynamic(q, v, kin.qdot_ref, kin.qddot_ref, a)
-        else:
-            s_d, v_d, a_d = self._desired(t, tau)
-            x = pin.difference(self.robot.model, self._neutral, q)
-            # a continuous integrator (α a state) needs a smooth right-hand side: the QP's
-            # active-set changes and the bisection are not (LSODA stalls), so there the limits
-            # are kept by the time scale alone
-            stepped = alpha is None
-            rows = self._damper.rows(q)
-            redundancy = None
-            if stepped and self._redundancy is not None:
-                redundancy = self._redundancy.with_rows(rows)
-
-            def at(alpha: float) -> tuple[KinematicOutput, FloatArray, FloatArray]:
-                k = self.kinematic.evaluate(
-                    q, v, s, (s_d, alpha * v_d, alpha**2 * a_d), alpha, redundancy
-                )
-                return (k, *self.dynamic(q, v, k.qdot_ref, k.qddot_ref, a))
-
-            limiter = self._limiter
-            scale, kin, u, a_dot, binding, unit = limiter.scale(at, alpha_max, x, stepped, rows)
-            if alpha is not None and alpha != scale:  # a continuous run, α lagging its target
-                alpha_dot = (scale - alpha) / self._limiter.settle
-                kin = self.kinematic.evaluate(q, v, s, (s_d, alpha * v_d, alpha**2 * a_d), alpha)
-                if unit is not None:  # q̈_ref gains α̇ ∂q̇_ref/∂α = α̇ q̇_ref(1)
-                    kin.qddot_ref = kin.qddot_ref + alpha_dot * unit
-                # u from the references before the clip keeps the task's direction while α
-                # catches up (clipping first distorted a pose task: |e_o| at 6 s 4x larger); the
-                # clipped references are what a velocity-level interface gets
-                u, a_dot = self.dynamic(q, v, kin.qdot_ref, kin.qddot_ref, a)
-                self._limiter.clip(kin, x, v)
-                u = self._limiter.clip_effort(u)
-                scale = alpha
+        out = self.cascade.evaluate(q, v, s, a, self._desired(t, tau), alpha_max, alpha)
+        kin, u, a_dot = out.kinematic, out.u, out.a_hat_dot
         if not math.isfinite(kin.sdot + sum(u.tolist()) + sum(a_dot.tolist())):
             raise PathctlError(
                 f"the cascade gave a non-finite command at t = {t:.6g} s (s = {s:.6g} m): the loop"
@@ -529,9 +477,9 @@ class PathFollower:
             guard=self._phi,
             e_o=kin.e_o,
             kinematic=kin,
-            scale=scale,
-            binding=binding,
-            scale_dot=alpha_dot,
+            scale=out.scale,
+            binding=out.binding,
+            scale_dot=out.scale_dot,
         )
 
     def _desired(self, t: float, tau: float | None = None) -> tuple[float, float, float]:

@@ -1,6 +1,6 @@
 """The settings of a :class:`~pathctl.control.PathFollower` of its own (:class:`FollowerConfig`:
 the start rule and its window, the start's checks, the frame's horizon, the singularity guard),
-and the keyword form the last release took them in (:func:`from_keywords`, deprecated)."""
+and the keyword form the last release took them in (:func:`read_deprecated`)."""
 
 from __future__ import annotations
 
@@ -23,7 +23,8 @@ from pathctl.config import (
 from pathctl.control.dynamic import DYNAMICS
 from pathctl.control.kinematic_config import KinematicConfig
 from pathctl.control.start import START_RULES
-from pathctl.exceptions import UnknownNameError
+from pathctl.exceptions import InvalidParameterError, UnknownNameError
+from pathctl.frames import FRAMES
 
 
 @dataclass(frozen=True)
@@ -92,6 +93,31 @@ def from_keywords(
         " kinematic=KinematicConfig(...) and dynamic=DYNAMICS.choose(name, ...) (read until the"
         " next release)",
         DeprecationWarning,
-        stacklevel=3,
+        stacklevel=4,
     )
     return parts[0], parts[1], parts[2]
+
+
+def read_deprecated(
+    deprecated: dict[str, Any], config: Any, kinematic: Any, dynamic: Any, frame: Any
+) -> tuple[Any, Any, Any, Any]:
+    """(config, kinematic, dynamic, frame) of a ``PathFollower`` given the last release's
+    keywords (``**settings`` and ``frame_options``), each with a :class:`DeprecationWarning`."""
+    options = deprecated.pop("frame_options", None)
+    if deprecated:
+        own, kin, law = from_keywords(deprecated, dynamic)
+        config = (config or FollowerConfig()).replace(**own)
+        kinematic = (kinematic or KinematicConfig()).replace(**kin)
+        if isinstance(dynamic, str) and law:
+            dynamic = DYNAMICS.choose(dynamic, **law)
+    if options is not None:
+        warnings.warn(
+            "PathFollower(frame_options=...) is deprecated: give frame=FRAMES.choose(name,"
+            " ...) (read until the next release)",
+            DeprecationWarning,
+            stacklevel=3,
+        )
+        if not isinstance(frame, str):
+            raise InvalidParameterError("frame_options go with a frame variant's name")
+        frame = FRAMES.choose(frame, **options)
+    return config, kinematic, dynamic, frame

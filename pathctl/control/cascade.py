@@ -1,0 +1,107 @@
+"""One evaluation of the cascade at an instant: :class:`Cascade`.
+
+The kinematic law (41) gives q̇_ref and q̈_ref; the dynamic law (42) or (51)-(52) gives u and d â/dt;
+under the arm's limits (:mod:`pathctl.control.time_scaling`) the time scale α is chosen so that all
+of them, and the collision damper's rows (:mod:`pathctl.control.constraints`), stay within bounds.
+An evaluation reads no clock and keeps no state: it takes the joint state, the virtual object's s,
+the estimates â and the desired motion (s_d, ṡ_d, s̈_d) at nominal pace, and returns what the
+:class:`~pathctl.control.PathFollower` turns into a :class:`~pathctl.control.Command`. The follower
+holds the states and the clocks.
+"""
+
+from __future__ import annotations
+
+from typing import Any, NamedTuple
+
+import pinocchio as pin
+
+from pathctl.control.constraints import CollisionDamper
+from pathctl.control.dynamic import DynamicController
+from pathctl.control.kinematic import KinematicController, KinematicOutput
+from pathctl.control.redundancy import BoundedRedundancy
+from pathctl.control.time_scaling import Limiter
+from pathctl.paths import FloatArray
+
+
+class Evaluated(NamedTuple):
+    """What one evaluation gives: the kinematic output, u (N·m or N), d â/dt, the time scale α
+    used, what bound it ("" when nothing did) and α̇ (a continuous run's α lagging its target)."""
+
+    kinematic: KinematicOutput
+    u: FloatArray
+    a_hat_dot: FloatArray
+    scale: float = 1.0
+    binding: str = ""
+    scale_dot: float = 0.0
+
+
+class Cascade:
+    """The kinematic and dynamic laws on one arm, under ``limiter`` (None: no limits kept) and
+    the collision damper of ``collisions`` (None: none); a redundant arm's null space is bounded
+    by the QP of :mod:`pathctl.control.redundancy` when the limits ask for it."""
+
+    def __init__(
+        self,
+        kinematic: KinematicController,
+        dynamic: DynamicController,
+        limiter: Limiter | None = None,
+        collisions: Any = None,
+    ) -> None:
+        self.kinematic, self.dynamic, self.limiter = kinematic, dynamic, limiter
+        self.damper = CollisionDamper(collisions)
+        robot = kinematic.robot
+        #: the QP that keeps a redundant arm's null-space motion within the velocity bounds
+        self.redundancy: BoundedRedundancy | None = None
+        if limiter is not None and limiter.redundancy and robot.nv > 3:
+            self.redundancy = BoundedRedundancy(limiter.velocity)
+        self._model, self._neutral = robot.model, robot.neutral()
+
+    def evaluate(
+        self,
+        q: FloatArray,
+        v: FloatArray,
+        s: float,
+        a: FloatArray,
+        desired: tuple[float, float, float],
+        alpha_max: float = 1.0,
+        alpha: float | None = None,
+    ) -> Evaluated:
+        """The cascade at (q, v), the virtual object at s (m), estimates â and the desired motion
+        at nominal pace; ``alpha_max``: the largest α allowed (a stepped loop's recovery);
+        ``alpha``: α as a continuous integrator's state, which then follows the largest α the
+        limits allow at the rate ``scale_dot`` (without it α is chosen afresh)."""
+        limiter = self.limiter
+        if limiter is None:
+            kin = self.kinematic.evaluate(q, v, s, desired)
+            return Evaluated(kin, *self.dynamic(q, v, kin.qdot_ref, kin.qddot_ref, a))
+        s_d, v_d, a_d = desired
+        x = pin.difference(self._model, self._neutral, q)
+        # a continuous integrator (α a state) needs a smooth right-hand side: the QP's active-set
+        # changes and the bisection are not (LSODA stalls), so there the limits are kept by the
+        # time scale alone
+        stepped = alpha is None
+        rows = self.damper.rows(q)
+        redundancy = None
+        if stepped and self.redundancy is not None:
+            redundancy = self.redundancy.with_rows(rows)
+
+        def at(alpha: float) -> tuple[KinematicOutput, FloatArray, FloatArray]:
+            k = self.kinematic.evaluate(
+                q, v, s, (s_d, alpha * v_d, alpha**2 * a_d), alpha, redundancy
+            )
+            return (k, *self.dynamic(q, v, k.qdot_ref, k.qddot_ref, a))
+
+        scale, kin, u, a_dot, binding, unit = limiter.scale(at, alpha_max, x, stepped, rows)
+        if alpha is None or alpha == scale:
+            return Evaluated(kin, u, a_dot, scale, binding)
+        # a continuous run, α lagging its target
+        alpha_dot = (scale - alpha) / limiter.settle
+        kin = self.kinematic.evaluate(q, v, s, (s_d, alpha * v_d, alpha**2 * a_d), alpha)
+        if unit is not None:  # q̈_ref gains α̇ ∂q̇_ref/∂α = α̇ q̇_ref(1)
+            kin.qddot_ref = kin.qddot_ref + alpha_dot * unit
+        # u from the references before the clip keeps the task's direction while α catches up
+        # (clipping first distorted a pose task: |e_o| at 6 s 4x larger); the clipped references
+        # are what a velocity-level interface gets
+        u, a_dot = self.dynamic(q, v, kin.qdot_ref, kin.qddot_ref, a)
+        limiter.clip(kin, x, v)
+        return Evaluated(kin, limiter.clip_effort(u), a_dot, alpha, binding, alpha_dot)
