@@ -15,7 +15,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
-from pathctl.config import REQUIRED, Config, Flag, Registry, Setting, Tagged, Text, Vector, setting
+from pathctl.config import REQUIRED, Choice, Config, Flag, Registry, Setting, Tagged, Text, Vector, setting
 from pathctl.control import DYNAMICS, PACES, FollowerConfig, KinematicConfig
 from pathctl.control.assembly import CascadeConfig
 from pathctl.exceptions import InvalidParameterError, UnknownNameError
@@ -45,6 +45,10 @@ class StartPosture(Config):
     )
 
 
+#: The runs ``[simulation] loop`` chooses between.
+LOOPS = ("sampled", "continuous")
+
+
 @dataclass(frozen=True)
 class Switches(Config):
     """What the application does around a run."""
@@ -52,8 +56,18 @@ class Switches(Config):
     what = "the run"
     enabled: bool = setting(
         False,
-        doc="run the digital controller (sampled) instead of the continuous one",
+        doc="apply the effects below (delay, noise, quantisation, saturation, mass) to the digital"
+        " controller's run",
         check=Flag(),
+    )
+    loop: str = setting(
+        "sampled",
+        doc='"sampled": the digital controller that would run on the arm (the follower stepped at'
+        " [nonideal] rate, the redundancy QP, the collision rows and the limits, the plant"
+        ' integrated between samples); "continuous": the paper\'s idealized continuous-time'
+        " laws, integrated (no QP: the limits slow the pace only); [nonideal] effects and a [plant]"
+        " other than the model's own are always sampled",
+        check=Choice(LOOPS),
     )
     check_reach: bool = setting(
         True, doc="refuse a path that leaves the arm's reach (before running)", check=Flag()
@@ -162,7 +176,7 @@ SECTIONS: dict[str, Section] = {
                 Part(RunConfig),
                 Part(IntegratorConfig),
                 _FOLLOWER_CHECKS,
-                Part(Switches, ("check_reach",)),
+                Part(Switches, ("check_reach", "loop")),
             ),
         ),
     )
@@ -269,10 +283,13 @@ class ScenarioConfig:
     integrator: IntegratorConfig
     check_reach: bool
 
+    loop: str
+
     @property
     def sampled(self) -> bool:
-        """Whether the run is stepped (effects on, or a plant other than the model's own)."""
-        return self.effects is not None or self.plant.kind != PLANTS.default
+        """Whether the run is stepped: the digital controller (``[simulation] loop``, the default),
+        which effects and any plant but the model's own need."""
+        return self.loop == "sampled"
 
     @classmethod
     def from_sections(cls, config: Mapping[str, Any], name: str) -> ScenarioConfig:
@@ -281,7 +298,11 @@ class ScenarioConfig:
         run = of(sim, RunConfig)
         enabled = bool(noisy["enabled"])
         follower = of({**ini, **sim, **noisy}, FollowerConfig).replace(horizon=run.duration)
-        if not enabled:  # the guard acts in stepped loops only
+        loop = str(of(sim, Switches).loop)
+        plant = _tagged(PLANTS, config["plant"])
+        if enabled or plant.kind != PLANTS.default:  # effects and another plant are sampled
+            loop = "sampled"
+        if loop == "continuous":  # the guard acts in stepped loops only
             follower = follower.replace(guard_margin=0.0, guard_stop=0.0)
         limits = of(config["limits"], LimitsConfig)
         cascade = CascadeConfig(
@@ -304,8 +325,9 @@ class ScenarioConfig:
             effects=effects if enabled else None,
             collisions=of(config["collisions"], CollisionConfig),
             obstacles=tuple(obstacles_from(config.get("obstacles", []))),
-            plant=_tagged(PLANTS, config["plant"]),
+            plant=plant,
             run=run,
             integrator=of(sim, IntegratorConfig),
             check_reach=bool(of(sim, Switches).check_reach),
+            loop=loop,
         )

@@ -344,8 +344,9 @@ class _StiffnessGuard:
     noticed after ``count`` evaluations, not after 0.1 s)."""
 
     hint = (
-        "a gain far too high (Kk, Kd, Gamma) or a diverging loop is the likely cause: lower the"
-        ' gains (Kd = "auto" suits the arm\'s inertia) or shorten the run'
+        "a gain far too high (Kk, Kd, Gamma), a diverging loop, or a limit switching on and off at"
+        ' its edge is the likely cause: lower the gains (Kd = "auto" suits the arm\'s inertia) or'
+        ' run the digital controller ([simulation] loop = "sampled")'
     )
 
     def __init__(
@@ -354,6 +355,7 @@ class _StiffnessGuard:
         self.rate, self.max_rate, self.window, self.count = rate, max_rate, window, count
         self.t0, self.n0 = 0.0, 0
         self.budget_t0, self.budget_n0 = 0.0, 0
+        self.window_t0, self.window_n0 = 0.0, 0
         self.escalated = False
         self.over, self.sustain = 0, 3
         self.switched: dict | None = None
@@ -377,12 +379,19 @@ class _StiffnessGuard:
             return True
         return False
 
-    def over_budget(self, t: float, nfev: int, floor: int = 20_000) -> bool:
-        """Whether the work since the last escalation exceeds ``max_rate`` right-hand sides per
-        simulated second (past ``floor``): the total is then bounded by about
-        2 floor + max_rate x t."""
-        n, t0 = nfev - self.budget_n0, self.budget_t0
-        return n > floor and n > self.max_rate * (t - t0)
+    def over_budget(self, t: float, nfev: int, floor: int = 20_000, span: float = 1.0) -> bool:
+        """Whether the work since the last escalation, or within the last ``span`` simulated
+        seconds, exceeds ``max_rate`` right-hand sides per simulated second (past ``floor``): the
+        total is then bounded by about 2 floor + max_rate x t, and an integrator stuck at one
+        instant (a law switching back and forth there) is noticed after ``floor`` evaluations,
+        not after max_rate x t."""
+        if t - self.window_t0 >= span:
+            self.window_t0, self.window_n0 = t, nfev
+        for t0, n0 in ((self.budget_t0, self.budget_n0), (self.window_t0, self.window_n0)):
+            n = nfev - n0
+            if n > floor and n > self.max_rate * (t - t0):
+                return True
+        return False
 
     def escalate(self, t: float, nfev: int) -> None:
         """Record the hand-over from LSODA to Radau and start a fresh budget."""
@@ -390,6 +399,7 @@ class _StiffnessGuard:
         if self.switched is not None:
             self.switched["then"] = {"t": float(t), "to": "Radau"}
         self.budget_t0, self.budget_n0 = t, nfev
+        self.window_t0, self.window_n0 = t, nfev
 
     def stop(self, t: float, nfev: int) -> None:
         raise SimulationStop(
