@@ -250,7 +250,7 @@ def simulate(
 
     solver = start(METHODS[method], 0.0, x0)
     stiff_rate = integrator.stiff_rate if method in ("DOP853", "RK45") else None
-    guard = _StiffnessGuard(stiff_rate, integrator.max_rate)
+    guard = StiffnessGuard(stiff_rate, integrator.max_rate)
     nfev = 0
     rough, smooth = joins(follower)
     seams = Seams(rough, 2 * follower.robot.nv, reach=atol, smooth=smooth)
@@ -338,7 +338,7 @@ def simulate(
     return results
 
 
-class _StiffnessGuard:
+class StiffnessGuard:
     """Watches the integrator's work per simulated second, over stretches of ``window`` s or of
     ``count`` right-hand sides, whichever comes first (a loop stiff enough to take 10⁻⁹ s steps is
     noticed after ``count`` evaluations, not after 0.1 s)."""

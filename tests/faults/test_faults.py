@@ -353,9 +353,9 @@ def test_absurd_gains_end_quickly_with_a_message(tmp_path):
         duration = float(over[1].split("=")[1])
         assert res.meta["rhs_evaluations"] < 3 * (20_000 + 500_000 * duration)
     from pathctl.sim.base import SimulationStop
-    from pathctl.sim.continuous import _StiffnessGuard
+    from pathctl.sim.continuous import StiffnessGuard
 
-    guard = _StiffnessGuard(None, max_rate=1000.0)  # an implicit method the user chose
+    guard = StiffnessGuard(None, max_rate=1000.0)  # an implicit method the user chose
     assert not guard.over_budget(5.0, 19_000) and not guard.over_budget(30.0, 25_000)
     assert guard.over_budget(10.0, 25_000)  # 2500 per simulated second, past the floor
     with pytest.raises(SimulationStop, match="cap 1000.*gain far too high"):

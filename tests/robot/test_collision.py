@@ -194,13 +194,10 @@ def test_a_table_through_the_forearm_is_refused_before_the_run(tmp_path):
 
 @pytest.mark.slow
 def test_the_table_moved_clear_keeps_the_margin_and_the_path(tmp_path):
-    stepped = """
-        [nonideal]
-        enabled = true
-        """
-    moved = _panda_table(tmp_path, -0.42, stepped)
+    moved = _panda_table(tmp_path, -0.42)  # the default run: the digital controller, its QP
     kept = moved.run()
-    blind = _panda_table(tmp_path, -0.42, stepped + "[collisions]\navoid = false\n").run()
+    assert kept.meta["method"].startswith("sampled 1000 Hz")
+    blind = _panda_table(tmp_path, -0.42, "[collisions]\navoid = false\n").run()
     margin = CollisionConfig().margin
     assert blind.summary()["min_clearance"] < margin - 0.01  # unavoided, it comes within 1 cm
     s = kept.summary()
@@ -215,7 +212,10 @@ def test_the_table_moved_clear_keeps_the_margin_and_the_path(tmp_path):
 
 @pytest.mark.slow
 def test_the_continuous_run_stops_the_pace_at_the_margin(tmp_path):
-    run = _panda_table(tmp_path, -0.42, "[simulation]\nduration = 8.0\n").run()
+    # the idealized run on the model's own plant, which applies the URDF's damping: compensated
+    idealized = '[simulation]\nduration = 8.0\nloop = "continuous"\n[control]\nfriction = true\n'
+    run = _panda_table(tmp_path, -0.42, idealized).run()
+    assert run.status == "completed"
     s = run.summary()
     assert s["min_clearance"] >= CollisionConfig().margin - 2e-4
     assert s["min_scale"] < 1e-6  # the pace yields to zero rather than cutting through

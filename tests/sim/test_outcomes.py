@@ -119,3 +119,17 @@ def test_a_gain_no_integrator_can_follow_is_refused_before_integrating(default):
     with pytest.raises(InvalidParameterError, match="the kinematic gain Kk makes the loop conv"):
         pathctl.simulate(follower, pathctl.RunConfig(duration=1.0))
     pathctl.simulate(default.follower(), pathctl.RunConfig(duration=0.05))  # the default passes
+
+
+def test_an_integrator_stuck_at_one_instant_is_stopped_after_the_floor():
+    """The work cap counts the last simulated second too: 5 s of a run within its budget, then an
+    integrator that no longer advances (a law switching on and off at one instant) is over budget
+    after the 20,000-evaluation floor, not after max_rate x 5 s = 2.5 million."""
+    from pathctl.sim.continuous import StiffnessGuard
+
+    guard = StiffnessGuard(None, max_rate=500_000.0)
+    for k in range(1, 51):  # 0.1 s per step, 2000 evaluations each: 20,000 per simulated second
+        assert not guard.over_budget(0.1 * k, 2000 * k)
+    assert not guard.over_budget(5.0 + 1e-6, 100_000 + 15_000)
+    assert guard.over_budget(5.0 + 2e-6, 100_000 + 25_000)
+    assert not StiffnessGuard(None, max_rate=500_000.0).over_budget(5.0, 125_000)  # spread out
