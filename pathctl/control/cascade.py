@@ -15,7 +15,7 @@ from typing import Any, NamedTuple
 
 import pinocchio as pin
 
-from pathctl.control.constraints import CollisionDamper
+from pathctl.control.constraints import ArmGuard, CollisionDamper
 from pathctl.control.dynamic import DynamicController
 from pathctl.control.kinematic import KinematicController, KinematicOutput
 from pathctl.control.redundancy import BoundedRedundancy
@@ -46,8 +46,11 @@ class Cascade:
         dynamic: DynamicController,
         limiter: Limiter | None = None,
         collisions: Any = None,
+        guard: ArmGuard | None = None,
     ) -> None:
         self.kinematic, self.dynamic, self.limiter = kinematic, dynamic, limiter
+        #: the last word on u: the arm's own velocity and effort limits (None: not kept)
+        self.guard = guard
         self.damper = CollisionDamper(collisions)
         robot = kinematic.robot
         #: the QP that keeps a redundant arm's null-space motion within the velocity bounds
@@ -93,6 +96,7 @@ class Cascade:
 
         scale, kin, u, a_dot, binding, unit = limiter.scale(at, alpha_max, x, stepped, rows)
         if alpha is None or alpha == scale:
+            u, binding = self.kept(q, v, u, x, binding)
             return Evaluated(kin, u, a_dot, scale, binding)
         # a continuous run, α lagging its target
         alpha_dot = (scale - alpha) / limiter.settle
@@ -104,4 +108,15 @@ class Cascade:
         # are what a velocity-level interface gets
         u, a_dot = self.dynamic(q, v, kin.qdot_ref, kin.qddot_ref, a)
         limiter.clip(kin, x, v)
-        return Evaluated(kin, limiter.clip_effort(u), a_dot, alpha, binding, alpha_dot)
+        u, binding = self.kept(q, v, limiter.clip_effort(u), x, binding)
+        return Evaluated(kin, u, a_dot, alpha, binding, alpha_dot)
+
+    def kept(
+        self, q: FloatArray, v: FloatArray, u: FloatArray, x: FloatArray, binding: str
+    ) -> tuple[FloatArray, str]:
+        """u through the :attr:`guard` (unchanged without one), and what bound: the limiter's
+        binding, else what the guard changed."""
+        if self.guard is None:
+            return u, binding
+        u, changed = self.guard(q, v, u, x)
+        return u, binding or changed

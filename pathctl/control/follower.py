@@ -59,6 +59,7 @@ from pathctl.control.start import (
     search_window,
     start_arc_length,
 )
+from pathctl.control.constraints import ArmGuard
 from pathctl.control.time_scaling import limiter_for
 from pathctl.exceptions import DivergedError, InvalidParameterError, PathctlError
 from pathctl.frames import FRAMES, Frame, make_frame
@@ -178,7 +179,11 @@ class PathFollower:
         self.limits, self._limiter = limiter_for(robot, limits)
         self.collisions = collisions
         #: the laws under the limits: one evaluation at an instant (:mod:`pathctl.control.cascade`)
-        self.cascade = Cascade(self.kinematic, self.dynamic, self._limiter, collisions)
+        guard = None
+        if self._limiter is not None and self.limits is not None:
+            c = self._limiter.config
+            guard = ArmGuard(robot, self.limits, c.position_gain, c.settle)
+        self.cascade = Cascade(self.kinematic, self.dynamic, self._limiter, collisions, guard)
 
     @classmethod
     def from_config(

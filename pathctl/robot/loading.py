@@ -133,11 +133,17 @@ def is_example_robot_data(name: str | Path) -> bool:
     )
 
 
-def load_robot(config: RobotConfig | None = None, **settings) -> Robot:
+def load_robot(config: RobotConfig | str | Path | None = None, **settings) -> Robot:
     """The robot ``config`` (or its settings by keyword) names: a URDF path, a shipped name
-    (``rtr``), or an example-robot-data name."""
+    (``rtr``), or an example-robot-data name; a bare name or path is ``RobotConfig(name=...)``."""
     from pathctl.robot.robot import Robot
 
+    if isinstance(config, (str, Path)):
+        config = RobotConfig.from_mapping({**settings, "name": str(config)})
+    elif config is not None and not isinstance(config, RobotConfig):
+        raise InvalidParameterError(
+            f"load_robot takes a RobotConfig, a robot's name or a URDF path; got {config!r}"
+        )
     c = config if config is not None else RobotConfig.from_mapping(settings)
     kwargs: dict = {}
     if c.lock is not None:

@@ -12,13 +12,15 @@ A :class:`Constraint` bounds one output of the cascade at an instant, lo <= y <=
 
 The :class:`~pathctl.control.time_scaling.Limiter` chooses the time scale α that keeps them all; the
 redundancy's QP (:mod:`pathctl.control.redundancy`) keeps the velocity limit and the rows in the null
-space first.
+space first. The :class:`~pathctl.control.constraints.arm_guard.ArmGuard` has the last word on u: it
+keeps the arm itself, not only its references, within the velocity and effort limits.
 """
 
 from __future__ import annotations
 
 from typing import Any, Protocol
 
+from pathctl.control.constraints.arm_guard import ArmGuard
 from pathctl.control.constraints.collision_damper import CollisionDamper
 from pathctl.control.constraints.joint_box import AccelerationLimit, EffortLimit, VelocityLimit
 from pathctl.control.constraints.rows import ROW_TOL, Rows
@@ -48,6 +50,7 @@ class Constraint(Protocol):
 __all__ = [
     "ROW_TOL",
     "AccelerationLimit",
+    "ArmGuard",
     "CollisionDamper",
     "Constraint",
     "EffortLimit",

@@ -1,0 +1,90 @@
+"""The arm within its own limits: the guard on the command u (pathctl.control.constraints.arm_guard)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from pathctl import Scenario
+from pathctl.control.constraints import ArmGuard
+from pathctl.robot import load_robot
+from pathctl.robot.limits import LimitsConfig
+
+H = 0.01  # s
+
+
+@pytest.fixture(scope="module")
+def panda():
+    robot = load_robot("panda")
+    return robot, LimitsConfig().joint_limits(robot)
+
+
+def _state(robot, limits, rng):
+    lo, hi = robot.position_bounds()
+    q = robot.normalize(np.clip(robot.neutral() + 0.3 * rng.standard_normal(robot.nq), lo, hi))
+    v = 0.99 * limits.velocity * rng.choice([-1.0, 1.0], robot.nv)  # every joint near its bound
+    return q, v
+
+
+def test_a_command_within_everything_passes_unchanged(panda):
+    robot, limits = panda
+    guard = ArmGuard(robot, limits, 0.0, H)
+    q = robot.normalize(robot.neutral())
+    v = np.zeros(robot.nv)
+    u = pin.rnea(robot.model, robot.data, q, v, np.zeros(robot.nv))  # holding against gravity
+    kept, changed = guard(q, v, u, pin.difference(robot.model, robot.neutral(), q))
+    assert changed == "" and kept is u
+
+
+def test_the_kept_command_cannot_carry_a_joint_past_its_velocity_limit(panda):
+    """Checked by the plant's own route: ABA of the kept u gives accelerations that reach at most
+    the bound within the horizon, and u is within the effort limits; the kept u is the nearest
+    such command (no joint changed more than needed: a command already safe is not moved)."""
+    robot, limits = panda
+    guard = ArmGuard(robot, limits, 0.0, H)
+    rng = np.random.default_rng(3)
+    data = robot.model.createData()
+    for _ in range(20):
+        q, v = _state(robot, limits, rng)
+        push = 0.8 * limits.effort * np.sign(v)  # every joint pushed on past its bound
+        x = pin.difference(robot.model, robot.neutral(), q)
+        kept, changed = guard(q, v, push, x)
+        assert changed.startswith("arm velocity ")
+        qdd = pin.aba(robot.model, data, q, v, kept)
+        reach = v + H * qdd
+        assert np.all(np.abs(reach) <= limits.velocity * (1 + 1e-6))
+        assert np.all(np.abs(kept) <= limits.effort * (1 + 1e-9))
+        braking = 0.8 * limits.effort * -np.sign(v)
+        safe, why = guard(q, v, braking, x)
+        qdd_b = pin.aba(robot.model, data, q, v, braking)
+        if np.all(np.abs(v + H * qdd_b) <= limits.velocity):
+            assert why == "" and np.array_equal(safe, braking)
+
+
+def test_an_effort_past_the_limit_is_brought_within_it(panda):
+    robot, limits = panda
+    guard = ArmGuard(robot, limits, 0.0, H)
+    q = robot.normalize(robot.neutral())
+    u = 2.0 * limits.effort
+    kept, changed = guard(q, np.zeros(robot.nv), u, pin.difference(robot.model, q, q))
+    assert changed.startswith("arm ")
+    assert np.all(np.abs(kept) <= limits.effort * (1 + 1e-9))
+
+
+@pytest.mark.slow
+def test_panda_at_twenty_times_its_pace_stays_within_its_velocity_limits():
+    """panda-helix at 1 m/s (20x): the references stay at 0.98 of the limits; the arm's recorded
+    |q̇| reached 1.06x its limit on joint 1 before the guard, and 1.03x on joint 6 when u was
+    clipped joint by joint."""
+    scenario = Scenario.load("panda-helix").replace(
+        initial={"place": True, "start": 0.0},
+        pace={"sdot": 1.0},
+        simulation={"duration": 3.9, "output_rate": 1000.0},
+    )
+    run = scenario.run()
+    robot = scenario.build().robot
+    assert run.status == "completed"
+    assert np.max(np.abs(run["qdot"]) / robot.velocity_limits) <= 1.0 + 1e-3
+    assert np.max(np.abs(run["u"]) / robot.effort_limits) <= 1.0 + 1e-3
+    assert np.max(np.abs(run["qdot_ref"]) / robot.velocity_limits) > 0.97  # the pace asked
