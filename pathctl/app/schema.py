@@ -61,12 +61,12 @@ class Switches(Config):
         check=Flag(),
     )
     loop: str = setting(
-        "sampled",
-        doc='"sampled": the digital controller that would run on the arm (the follower stepped at'
-        " [nonideal] rate, the redundancy QP, the collision rows and the limits, the plant"
-        ' integrated between samples); "continuous": the paper\'s idealized continuous-time'
-        " laws, integrated (no QP: the limits slow the pace only); [nonideal] effects and a [plant]"
-        " other than the model's own are always sampled",
+        "continuous",
+        doc='"continuous": the paper\'s idealized continuous-time laws, integrated (no QP: the'
+        ' limits slow the pace only); "sampled": the digital controller that would run on the'
+        " arm (the follower stepped at [nonideal] rate with the redundancy QP, the collision rows"
+        " and the limits, the plant integrated between samples); [nonideal] effects and a"
+        " [plant] other than the model's own are always sampled",
         check=Choice(LOOPS),
     )
     check_reach: bool = setting(
@@ -287,8 +287,8 @@ class ScenarioConfig:
 
     @property
     def sampled(self) -> bool:
-        """Whether the run is stepped: the digital controller (``[simulation] loop``, the default),
-        which effects and any plant but the model's own need."""
+        """Whether the run is stepped: the digital controller (``[simulation] loop``), which
+        effects and any plant but the model's own need."""
         return self.loop == "sampled"
 
     @classmethod

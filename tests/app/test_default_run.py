@@ -1,4 +1,4 @@
-"""The default run is the digital controller; the paper's case is the idealized continuous one."""
+"""Which run a scenario asks for: the idealized continuous one, or the digital controller."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ from pathctl import Scenario
 from pathctl.exceptions import PathctlError
 
 
-def test_a_scenario_written_from_scratch_runs_the_digital_controller(tmp_path):
+def test_a_scenario_written_from_scratch_runs_the_loop_it_names(tmp_path):
     file = tmp_path / "mine.toml"
     file.write_text(
         textwrap.dedent(
@@ -29,6 +29,7 @@ def test_a_scenario_written_from_scratch_runs_the_digital_controller(tmp_path):
             q = [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785]
             [simulation]
             duration = 0.05
+            loop = "sampled"
             """
         )
     )
@@ -39,15 +40,16 @@ def test_a_scenario_written_from_scratch_runs_the_digital_controller(tmp_path):
     assert run["t"][-1] == pytest.approx(0.05)
     again = scenario.replace(simulation={"loop": "continuous"}).run()
     assert not again.meta["method"].startswith("sampled")
+    assert again["t"][-1] == pytest.approx(0.05)
 
 
-def test_the_papers_case_is_continuous_unless_effects_or_a_plant_need_samples():
+def test_effects_or_another_plant_need_the_digital_controller():
     paper = Scenario.load("default")
     assert paper.settings.loop == "continuous" and not paper.settings.sampled
-    assert Scenario.load("paper-on-sf").settings.loop == "continuous"
     assert paper.replace(nonideal={"enabled": True}).settings.sampled
     assert paper.replace(plant={"engine": "mujoco"}).settings.sampled
     assert paper.replace(simulation={"loop": "sampled"}).settings.sampled
+    assert Scenario.load("panda-helix-table").settings.sampled
 
 
 def test_an_unknown_loop_is_refused_with_the_choices():

@@ -112,7 +112,8 @@ def test_a_redundant_arm_keeps_the_pace_when_one_joint_limit_binds():
     assert np.all(np.abs(kept["qdot"]) <= limit)
     # the task-space closed loop is the unlimited run's: same path error, same arc length
     e, e_base = (np.linalg.norm(r["e_xi"], axis=1) for r in (kept, base))
-    np.testing.assert_allclose(e[-1], e_base[-1], rtol=2e-3)
+    # (to 0.5 %: the arm guard trims u while joint 6 rides its bound)
+    np.testing.assert_allclose(e[-1], e_base[-1], rtol=5e-3)
     assert kept["s"][-1] == pytest.approx(base["s"][-1], abs=1e-4)
     assert e[-1] < 0.2 * e[0]
 

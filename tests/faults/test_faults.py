@@ -341,17 +341,16 @@ def test_the_record_is_bounded_by_decimation():
 def test_absurd_gains_end_quickly_with_a_message(tmp_path):
     from pathctl.app.scenario import Scenario
 
-    for over, method in (
-        (["control.Kk=1e9", "simulation.duration=0.5"], "DOP853 -> LSODA"),
-        (["control.Kd=1e9", "simulation.duration=0.5"], "DOP853 -> LSODA"),
-        (["control.Kk=1e9", "simulation.duration=0.001"], "DOP853 -> LSODA -> Radau"),
-    ):
-        res = Scenario.load("default", [*over, "limits.enabled=false"]).run()  # the bare loop
-        assert res.meta["method"] == method and res.status == "completed"
-        # bounded work, not wall time: each method's budget (max_rate per simulated second past
-        # a floor of 20,000 right-hand sides) spent at most once before the next takes over
-        duration = float(over[1].split("=")[1])
-        assert res.meta["rhs_evaluations"] < 3 * (20_000 + 500_000 * duration)
+    over = ["control.Kk=2e5", "simulation.duration=0.5", "limits.enabled=false"]  # the bare loop
+    res = Scenario.load("default", over).run()
+    assert res.meta["method"] == "DOP853 -> LSODA" and res.status == "completed"
+    # bounded work, not wall time: each method's budget (max_rate per simulated second past a
+    # floor of 20,000 right-hand sides) spent at most once before the next takes over
+    assert res.meta["rhs_evaluations"] < 3 * (20_000 + 500_000 * 0.5)
+    for gain, named in (("Kk", "the kinematic gain Kk"), ("Kd", "Kd (the velocity loop")):
+        with pytest.raises(PathctlError) as info:  # no integrator follows: refused before
+            Scenario.load("default", [f"control.{gain}=1e9", "simulation.duration=0.5"]).run()
+        assert named in str(info.value) and "\n" not in str(info.value)
     from pathctl.sim.base import SimulationStop
     from pathctl.sim.continuous import StiffnessGuard
 

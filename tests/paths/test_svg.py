@@ -114,7 +114,8 @@ def test_a_missing_or_broken_document_is_one_line(tmp_path):
 
 @pytest.mark.slow
 def test_panda_draws_the_shipped_stroke_on_a_tilted_board():
-    run = Scenario.load("panda-svg-board").run()
+    # the idealized run on a plant with the URDF's damping, which the law feeds forward
+    run = Scenario.load("panda-svg-board", ["control.friction=true"]).run()
     assert run.status == "completed"
     assert np.linalg.norm(run["e_xi"], axis=1).max() < 1e-6
     path = Scenario.load("panda-svg-board").make_curve()

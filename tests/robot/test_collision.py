@@ -194,10 +194,10 @@ def test_a_table_through_the_forearm_is_refused_before_the_run(tmp_path):
 
 @pytest.mark.slow
 def test_the_table_moved_clear_keeps_the_margin_and_the_path(tmp_path):
-    moved = _panda_table(tmp_path, -0.42)  # the default run: the digital controller, its QP
-    kept = moved.run()
+    stepped = '[simulation]\nloop = "sampled"\n'  # the digital controller: its QP
+    kept = _panda_table(tmp_path, -0.42, stepped).run()
     assert kept.meta["method"].startswith("sampled 1000 Hz")
-    blind = _panda_table(tmp_path, -0.42, "[collisions]\navoid = false\n").run()
+    blind = _panda_table(tmp_path, -0.42, stepped + "[collisions]\navoid = false\n").run()
     margin = CollisionConfig().margin
     assert blind.summary()["min_clearance"] < margin - 0.01  # unavoided, it comes within 1 cm
     s = kept.summary()
@@ -213,7 +213,7 @@ def test_the_table_moved_clear_keeps_the_margin_and_the_path(tmp_path):
 @pytest.mark.slow
 def test_the_continuous_run_stops_the_pace_at_the_margin(tmp_path):
     # the idealized run on the model's own plant, which applies the URDF's damping: compensated
-    idealized = '[simulation]\nduration = 8.0\nloop = "continuous"\n[control]\nfriction = true\n'
+    idealized = "[simulation]\nduration = 8.0\n[control]\nfriction = true\n"
     run = _panda_table(tmp_path, -0.42, idealized).run()
     assert run.status == "completed"
     s = run.summary()
