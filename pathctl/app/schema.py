@@ -298,7 +298,8 @@ class ScenarioConfig:
         run = of(sim, RunConfig)
         enabled = bool(noisy["enabled"])
         follower = of({**ini, **sim, **noisy}, FollowerConfig).replace(horizon=run.duration)
-        loop = str(of(sim, Switches).loop)
+        switches = of(sim, Switches)
+        loop = str(switches.loop)
         plant = _tagged(PLANTS, config["plant"])
         if enabled or plant.kind != PLANTS.default:  # effects and another plant are sampled
             loop = "sampled"
@@ -328,6 +329,6 @@ class ScenarioConfig:
             plant=plant,
             run=run,
             integrator=of(sim, IntegratorConfig),
-            check_reach=bool(of(sim, Switches).check_reach),
+            check_reach=bool(switches.check_reach),
             loop=loop,
         )

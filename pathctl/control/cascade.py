@@ -21,6 +21,7 @@ from pathctl.control.kinematic import KinematicController, KinematicOutput
 from pathctl.control.redundancy import BoundedRedundancy
 from pathctl.control.time_scaling import Limiter
 from pathctl.paths import FloatArray
+from pathctl.robot.limits import JointLimits
 
 
 class Evaluated(NamedTuple):
@@ -46,11 +47,15 @@ class Cascade:
         dynamic: DynamicController,
         limiter: Limiter | None = None,
         collisions: Any = None,
-        guard: ArmGuard | None = None,
+        limits: JointLimits | None = None,
     ) -> None:
         self.kinematic, self.dynamic, self.limiter = kinematic, dynamic, limiter
-        #: the last word on u: the arm's own velocity and effort limits (None: not kept)
-        self.guard = guard
+        #: the last word on u: the arm's own ``limits`` (no margin), kept wherever the limiter
+        #: keeps the references (None: not kept)
+        self.guard: ArmGuard | None = None
+        if limiter is not None and limits is not None:
+            c = limiter.config
+            self.guard = ArmGuard(kinematic.robot, limits, c.position_gain, c.settle)
         self.damper = CollisionDamper(collisions)
         robot = kinematic.robot
         #: the QP that keeps a redundant arm's null-space motion within the velocity bounds

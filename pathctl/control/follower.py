@@ -59,7 +59,7 @@ from pathctl.control.start import (
     search_window,
     start_arc_length,
 )
-from pathctl.control.constraints import ArmGuard
+from pathctl.control.runaway import RunawayBound
 from pathctl.control.time_scaling import limiter_for
 from pathctl.exceptions import DivergedError, InvalidParameterError, PathctlError
 from pathctl.frames import FRAMES, Frame, make_frame
@@ -72,16 +72,6 @@ if TYPE_CHECKING:
 
 #: The default of ``PathFollower(limits=...)``: the URDF's limits, kept by the loop.
 DEFAULT_LIMITS = LimitsConfig()
-
-#: The smallest top speed the runaway bound is measured against (m/s): a pace at rest still lets
-#: the virtual object follow an arm that corrects its start error.
-RUNAWAY_FLOOR = 0.05
-
-
-def top_speed(pace: Pace, horizon: float, samples: int = 257) -> float:
-    """The largest |ṡ_d| (m/s) of ``pace`` over [0, ``horizon``] s, sampled."""
-    return max(abs(pace(float(t))[1]) for t in np.linspace(0.0, horizon, samples))
-
 
 class PathFollower:
     """The cascade of Section 4 for ``robot`` on ``path``, as a component with its own states.
@@ -179,11 +169,9 @@ class PathFollower:
         self.limits, self._limiter = limiter_for(robot, limits)
         self.collisions = collisions
         #: the laws under the limits: one evaluation at an instant (:mod:`pathctl.control.cascade`)
-        guard = None
-        if self._limiter is not None and self.limits is not None:
-            c = self._limiter.config
-            guard = ArmGuard(robot, self.limits, c.position_gain, c.settle)
-        self.cascade = Cascade(self.kinematic, self.dynamic, self._limiter, collisions, guard)
+        self.cascade = Cascade(
+            self.kinematic, self.dynamic, self._limiter, collisions, self.limits
+        )
 
     @classmethod
     def from_config(
@@ -337,10 +325,8 @@ class PathFollower:
             span = frame_span(self.path, s, self._pace, self.config.horizon)
             frame = make_frame(self._variant, self.path, s0=s, span=span)
         check_start_margin(frame(s), p, self.kinematic.formulation, self.config.margin_start)
-        #: |ṡ| beyond this is a runaway (m/s): ``runaway`` times the pace's top speed ahead
-        self._sdot_bound = self.config.runaway * max(
-            top_speed(self._pace, self.config.horizon), RUNAWAY_FLOOR
-        )
+        #: |ṡ| beyond ``runaway`` times the pace's top speed ahead is a runaway
+        self._runaway = RunawayBound(self._pace, self.config.horizon, self.config.runaway)
         stops = tuple(getattr(self._pace, "stops", ()))
         self.kinematic.plan = self.kinematic.planned(frame, stops, q, s)  # fixed until the next
         self._q_start, self._v_start = q.copy(), v.copy()
@@ -417,14 +403,7 @@ class PathFollower:
         the pace allows (``runaway`` times its top speed): the loop has diverged, and the virtual
         object would run off along the path. :meth:`step` checks every command; a continuous
         integrator checks the instants it records (its trial stages may stray)."""
-        if abs(sdot) > self._sdot_bound:
-            raise DivergedError(
-                f"the loop diverged at t = {t:.6g} s (s = {s:.6g} m): the virtual object"
-                f" runs along the path at ṡ = {sdot:.3g} m/s, beyond {self._sdot_bound:.3g}"
-                f" m/s ({self.config.runaway:g} times the pace's top speed); the arm is not"
-                " tracking its references: look for gains the plant cannot follow (Kk, Kd), a"
-                " plant with less friction or mass than the model, or torques cut by the plant"
-            )
+        self._runaway.check(t, s, sdot)
 
     def rates(
         self,

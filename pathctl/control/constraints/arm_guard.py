@@ -80,7 +80,6 @@ class ArmGuard:
         M = pin.crba(m, d, q)
         M = np.triu(M) + np.triu(M, 1).T
         b = pin.nonLinearEffects(m, d, q, v)
-        floor, ceiling = np.minimum(floor, ceiling), np.maximum(floor, ceiling)
         G = np.vstack([M, -M])
         limit = np.concatenate([self.effort - b, self.effort + b])
         problem = Problem(M, -M @ qdd, G, limit, None, None, floor, ceiling)
