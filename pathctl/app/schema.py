@@ -15,7 +15,18 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
-from pathctl.config import REQUIRED, Choice, Config, Flag, Registry, Setting, Tagged, Text, Vector, setting
+from pathctl.config import (
+    REQUIRED,
+    Choice,
+    Config,
+    Flag,
+    Registry,
+    Setting,
+    Tagged,
+    Text,
+    Vector,
+    setting,
+)
 from pathctl.control import DYNAMICS, PACES, FollowerConfig, KinematicConfig
 from pathctl.control.assembly import CascadeConfig
 from pathctl.exceptions import InvalidParameterError, UnknownNameError

@@ -49,6 +49,7 @@ from pathctl.control.kinematic import (
 )
 from pathctl.control.pace import ConstantConfig, ConstantPace, Pace
 from pathctl.control.redundancy import BoundedRedundancy
+from pathctl.control.runaway import RunawayBound
 from pathctl.control.start import (
     check_corners,
     check_run_on_path,
@@ -59,7 +60,6 @@ from pathctl.control.start import (
     search_window,
     start_arc_length,
 )
-from pathctl.control.runaway import RunawayBound
 from pathctl.control.time_scaling import limiter_for
 from pathctl.exceptions import DivergedError, InvalidParameterError, PathctlError
 from pathctl.frames import FRAMES, Frame, make_frame
@@ -72,6 +72,7 @@ if TYPE_CHECKING:
 
 #: The default of ``PathFollower(limits=...)``: the URDF's limits, kept by the loop.
 DEFAULT_LIMITS = LimitsConfig()
+
 
 class PathFollower:
     """The cascade of Section 4 for ``robot`` on ``path``, as a component with its own states.
@@ -169,9 +170,7 @@ class PathFollower:
         self.limits, self._limiter = limiter_for(robot, limits)
         self.collisions = collisions
         #: the laws under the limits: one evaluation at an instant (:mod:`pathctl.control.cascade`)
-        self.cascade = Cascade(
-            self.kinematic, self.dynamic, self._limiter, collisions, self.limits
-        )
+        self.cascade = Cascade(self.kinematic, self.dynamic, self._limiter, collisions, self.limits)
 
     @classmethod
     def from_config(

@@ -402,6 +402,7 @@ class StiffnessGuard:
         self.window_t0, self.window_n0 = t, nfev
 
     def stop(self, t: float, nfev: int) -> None:
+        """End the run: the integrator spent its budget of right-hand sides at time t (s)."""
         raise SimulationStop(
             f"at t = {t:.6g} s the integrator had used {nfev} right-hand sides,"
             f" {nfev / max(t, 1e-300):.3g} per simulated second (cap {self.max_rate:g});"

@@ -54,7 +54,7 @@ def test_effects_or_another_plant_need_the_digital_controller():
 
 def test_an_unknown_loop_is_refused_with_the_choices():
     with pytest.raises(PathctlError) as info:
-        Scenario.load("default").replace(simulation={"loop": "stepped"}).settings
+        _ = Scenario.load("default").replace(simulation={"loop": "stepped"}).settings
     message = str(info.value)
     assert "loop" in message and "sampled" in message and "continuous" in message
     assert "\n" not in message

@@ -1,6 +1,6 @@
 """Joint damping and friction from the URDF: applied by the Pinocchio plant, fed forward along the
-reference by the dynamic laws when asked, and the MuJoCo plant (which applies the URDF's damping itself) followed as closely
-as the undamped arm."""
+reference by the dynamic laws when asked, and the MuJoCo plant (which applies the URDF's damping
+itself) followed as closely as the undamped arm."""
 
 from __future__ import annotations
 

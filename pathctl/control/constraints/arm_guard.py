@@ -55,9 +55,9 @@ class ArmGuard:
         self.horizon = float(horizon)
         self._model, self._data = robot.model, robot.model.createData()
 
-    def __call__(self, q: FloatArray, v: FloatArray, u: FloatArray, x: FloatArray) -> tuple[
-        FloatArray, str
-    ]:
+    def __call__(
+        self, q: FloatArray, v: FloatArray, u: FloatArray, x: FloatArray
+    ) -> tuple[FloatArray, str]:
         """(u kept, what the guard changed: ``arm velocity joint`` / ``arm effort joint``, or "")
         at the configuration q (x its tangent coordinates) and velocity v."""
         m, d = self._model, self._data
