@@ -335,6 +335,7 @@ class PathFollower:
         self._a_start = self._a.copy()
         self._checked: float | None = None  # the duration check_run passed since this reset
         self._tau, self._phi = 0.0, 1.0
+        self._ahead = 0.0  # the coming sample period on the pace's clock (s): the last one's
         self._last: Command | None = None
         self._recovery = self._limiter.recovery_profile() if self._limiter is not None else None
         self._ready = True
@@ -348,7 +349,7 @@ class PathFollower:
             self._require_reset()
             self._t, self._s = self._t0, self._s_start
             self._a = self._a_start.copy()
-            self._tau, self._phi = 0.0, 1.0
+            self._tau, self._phi, self._ahead = 0.0, 1.0, 0.0
             self._last = None
             self._recovery = self._limiter.recovery_profile() if self._limiter is not None else None
             return self
@@ -358,7 +359,11 @@ class PathFollower:
     def step(self, t: float, q: ArrayLike, v: ArrayLike) -> Command:
         """The command for the measured joint state (q: nq, on the configuration manifold; v: nv)
         at time t (s, never before the previous call's). s and â first advance from the previous
-        call's t by the rates computed there (held over the interval)."""
+        call's t by the rates computed there (held over the interval); in the off-path
+        formulation s is then re-read as the projection of the measured guidance point
+        (:meth:`KinematicController.projected`), and the pace's acceleration is its mean over a
+        period as long as the last one (:meth:`_desired`): the command a torque held until the
+        next call should be."""
         self._enter()
         try:
             return self._step(finite_time(t), q, v)
@@ -387,7 +392,12 @@ class PathFollower:
         guard = self.config
         clocked = guard.guard_margin or self._limiter is not None
         tau = self._tau if clocked else None  # the pace's own clock, slowed by φ and α
-        cmd = self._evaluate(t, q, v, self._s, self._a, tau, alpha_max=alpha_max)
+        if dt > 0.0:  # the coming sample period, on the pace's clock: the last one's
+            self._ahead = dt * (self._phi * last.scale if last is not None and clocked else 1.0)
+        desired = self._desired(t, tau, self._ahead)
+        if last is not None and dt > 0.0:  # s advanced: re-read where the arm now is
+            self._s = self.kinematic.projected(q, self._s, desired[0])
+        cmd = self._evaluate(t, q, v, self._s, self._a, desired, alpha_max=alpha_max)
         if guard.guard_margin:
             span = guard.guard_margin - guard.guard_stop
             self._phi = smoothstep((cmd.margin - guard.guard_stop) / span)
@@ -439,7 +449,7 @@ class PathFollower:
                 v,
                 float(s),
                 a,
-                None if tau is None else float(tau),
+                self._desired(t, None if tau is None else float(tau)),
                 alpha=None if scale is None else float(scale),
             )
         finally:
@@ -463,11 +473,11 @@ class PathFollower:
         v: FloatArray,
         s: float,
         a: FloatArray,
-        tau: float | None = None,
+        desired: tuple[float, float, float],
         alpha_max: float = 1.0,
         alpha: float | None = None,
     ) -> Command:
-        out = self.cascade.evaluate(q, v, s, a, self._desired(t, tau), alpha_max, alpha)
+        out = self.cascade.evaluate(q, v, s, a, desired, alpha_max, alpha)
         kin, u, a_dot = out.kinematic, out.u, out.a_hat_dot
         if not math.isfinite(kin.sdot + sum(u.tolist()) + sum(a_dot.tolist())):
             raise DivergedError(
@@ -493,15 +503,26 @@ class PathFollower:
             scale_dot=out.scale_dot,
         )
 
-    def _desired(self, t: float, tau: float | None = None) -> tuple[float, float, float]:
+    def _desired(
+        self, t: float, tau: float | None = None, ahead: float = 0.0
+    ) -> tuple[float, float, float]:
         """(s_d, ṡ_d, s̈_d) at t: the pace at the time since reset, or on the pace's own clock τ
-        (the guard's and the limits', given by a continuous integrator or kept by :meth:`step`)."""
+        (the guard's and the limits', given by a continuous integrator or kept by :meth:`step`).
+
+        ``ahead`` > 0 (s, on the pace's clock: a digital loop's coming sample period h): s̈_d is
+        the pace's mean acceleration over it, (ṡ_d(τ + h) − ṡ_d(τ)) / h, the one a torque held
+        over the period must carry. The pace's s̈_d jumps (a time-optimal pace's switches, a stop
+        at a corner) then fall where the samples do: read at τ alone, a jump inside a period
+        left a velocity error of up to |Δs̈_d| h, which the kinematic gain then took seconds to
+        remove (panda on its toppra pace at 1 kHz: 1.2 mm behind)."""
         if tau is None:
             tau = self._tau if self.config.guard_margin else t - self._t0
-        if not self.config.guard_margin:
-            return self._pace(tau)
-        phi = self._phi
         s_d, v_d, a_d = self._pace(tau)
+        if ahead > 0.0:
+            a_d = (self._pace(tau + ahead)[1] - v_d) / ahead
+        if not self.config.guard_margin:
+            return s_d, v_d, a_d
+        phi = self._phi
         return s_d, phi * v_d, phi * phi * a_d
 
     def _enter(self) -> None:

@@ -202,6 +202,33 @@ class KinematicController:
             )
         return self.evaluate(q, qdot, s, self.pace(t))
 
+    def projected(self, q: FloatArray, s: float, s_d: float) -> float:
+        """The virtual object's s re-read at the measured q, for a digital loop: in the off-path
+        formulation s is the orthogonal projection of the guidance point p (d1 = ⟨T, p − r(s)⟩ = 0,
+        eq. 17), which ṡ = ⟨T, ṗ⟩ / (1 − δ) keeps only in continuous time; held over a sample
+        period, ṡ lets d1 drift by ½ s̈ T² a sample, which nothing in the law corrects (d1 has no
+        gain), a lag of about ṡ T / 2. One Newton step from the predicted s, Δs = d1 / (1 − δ)
+        (d d1/ds = −(1 − δ)), removes it to second order. The on-path and non-orthogonal
+        formulations integrate s by their own law and get s back unchanged; so does a point
+        near the off-path singularity (1 − δ < 1/4), where the step is not to be trusted."""
+        if self.path_task.formulation != "off-path":
+            return s
+        plan = self.plan
+        lo, hi = plan.stretch(s_d)
+        s = min(max(s, lo), hi)
+        fv = plan.frame.values_at(s)
+        robot = self.robot
+        pin.forwardKinematics(robot.model, robot.data, q)  # q is checked by the caller
+        p = pin.updateFramePlacement(robot.model, robot.data, robot.frame_id).translation
+        ex, ey, ez = float(p[0]) - fv[0], float(p[1]) - fv[1], float(p[2]) - fv[2]
+        d1 = fv[3] * ex + fv[6] * ey + fv[9] * ez
+        d2 = fv[4] * ex + fv[7] * ey + fv[10] * ez
+        d3 = fv[5] * ex + fv[8] * ey + fv[11] * ez
+        g = 1.0 - (fv[12] * d2 + fv[13] * d3)
+        if g < 0.25:
+            return s
+        return min(max(s + d1 / g, lo), hi)
+
     def evaluate(
         self,
         q: FloatArray,

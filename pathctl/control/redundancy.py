@@ -156,22 +156,24 @@ class BoundedRedundancy:
             return y, qdd, 0.0
         b = np.concatenate([np.where(at_hi, hi, lo)[held], h[active]])
         rate = H[active] @ qdot if H is not None else np.zeros(0)
+        B_dot = np.zeros_like(B)  # joint bounds stand still; a damper row turns as the arm moves
+        if rows is not None and rows.turn is not None and np.any(active):
+            B_dot[int(held.sum()) :] = rows.turn(qdot)[active]
         b_dot = np.concatenate([np.where(at_hi, hi_dot, lo_dot)[held], rate])
         # the task's room in the null space of B: J N Jᵀ against J Jᵀ (J_F J_Fᵀ for bounds alone)
         N = np.eye(n) - np.linalg.pinv(B) @ B if len(B) else np.eye(n)
         spread = np.linalg.eigvalsh(J @ N @ J.T)[0] / np.linalg.eigvalsh(J @ J.T)[0]
         if not spread >= CONDITION**2:  # the free directions barely span the task: exhausted
             return y, qdd, 1.0
-        out, out_dot = self._closed_form(J, Jdot, B, b, b_dot, qd, qdd)
+        out, out_dot = self._closed_form((J, Jdot), (B, B_dot), b, b_dot, qd, qdd)
         if np.any(out > hi + 1e-7 * (1 + np.abs(hi))) or np.any(out < lo - 1e-7 * (1 + np.abs(lo))):
             return y, qdd, 0.0  # the solver's active set was off: its solution, the nominal rate
         return out, out_dot, 0.0
 
     @staticmethod
     def _closed_form(
-        J: FloatArray,
-        Jdot: FloatArray,
-        B: FloatArray,
+        task: tuple[FloatArray, FloatArray],
+        held: tuple[FloatArray, FloatArray],
         b: FloatArray,
         b_dot: FloatArray,
         qd: FloatArray,
@@ -179,14 +181,16 @@ class BoundedRedundancy:
     ) -> tuple[FloatArray, FloatArray]:
         """The QP's solution at its active set and its rate: the least change of q̇_n that meets
         C y = c, C = [J; B], c = [J q̇_n; b], is y = q̇_n − Cᵀ K r with K = (C Cᵀ)⁻¹ and r = C q̇_n − c;
-        its derivative, with Ċ = [J̇; 0] (B's rows are constant for joint bounds; a damper row's
-        direction is taken as constant over the step), is
+        its derivative, with Ċ = [J̇; Ḃ] (``task`` = (J, J̇), ``held`` = (B, Ḃ): Ḃ is 0 on joint
+        bounds, Ġ on damper rows), is
         ẏ = q̈_n − Ċᵀ K r − Cᵀ K̇ r − Cᵀ K ṙ, K̇ = −K (Ċ Cᵀ + C Ċᵀ) K, ṙ = Ċ q̇_n + C q̈_n − ċ."""
+        J, Jdot = task
+        B, B_dot = held
         m = J.shape[0]
         C = np.vstack([J, B])
-        Cd = np.vstack([Jdot, np.zeros_like(B)])
+        Cd = np.vstack([Jdot, B_dot])
         r = np.concatenate([np.zeros(m), B @ qd - b])
-        r_dot = np.concatenate([np.zeros(m), B @ qdd - b_dot])
+        r_dot = np.concatenate([np.zeros(m), B_dot @ qd + B @ qdd - b_dot])
         K = np.linalg.inv(C @ C.T)
         K_dot = -K @ (Cd @ C.T + C @ Cd.T) @ K
         Kr = K @ r

@@ -53,6 +53,15 @@ _WORLD = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 #: What two GJK runs on the same pair may differ by (m): a bound is lowered by it.
 GJK_TOL = 1e-6
 
+#: The step along the joint velocity (rad of joint motion) over which the damper rows' rate of
+#: turn is taken by a difference: large against GJK's tolerance on the witness points, small
+#: against the curvature of the distance.
+TURN_STEP = 1e-5
+
+#: The forward and backward differences of a damper row's turn agree to this fraction, or the
+#: row's nearest features changed within the step.
+TURN_AGREE = 0.01
+
 #: A pair "always" touches when it does in more than this fraction of the samples.
 ALWAYS = 0.95
 
@@ -350,19 +359,58 @@ class Collisions:
         close, d = self._within(q, c.influence) if self.pairs else ([], np.zeros(0))
         if not close:
             return np.zeros((0, nv)), np.zeros(0), []
+        G = self._gradients(q, close)
+        h = c.gain * (d[close] - c.margin)
+        return G, h, close
+
+    def damper_turn(self, q: FloatArray, v: FloatArray, which: Sequence[int]) -> FloatArray:
+        """Ġ, the rate at which the damper's rows G (of the pairs ``which``, as :meth:`damper`
+        returned them at q) turn while the arm moves at the joint velocity v: the witness points
+        slide and the normal turns. By a directional difference over a step of
+        :data:`TURN_STEP` rad along v, centred: (G(q ⊕ ε v) − G(q ⊖ ε v)) / 2ε; a row whose two
+        one-sided differences disagree (the nearest features changed: G jumps) turns at 0. A row
+        held with equality in a QP (G q̇ = h) then has the exact rate G q̈ = ḣ − Ġ q̇; without Ġ,
+        panda's forearm held at the margin beside a table got a q̈_ref 0.05-0.16 rad/s² off its
+        reference's rate, and a velocity error of 2-8e-3 rad/s."""
+        which = list(which)
+        nv = self.robot.nv
+        speed = float(np.linalg.norm(v))
+        if not which or speed == 0.0:
+            return np.zeros((len(which), nv))
+        eps = TURN_STEP / speed
+        step = eps * np.asarray(v, dtype=float)
+        model = self.robot.model
+        ahead = self._gradients(pin.integrate(model, q, step), which, update=True)
+        behind = self._gradients(pin.integrate(model, q, -step), which, update=True)
+        G0 = self._gradients(q, which, update=True)  # and the pairs' results as they were at q
+        forward, backward = (ahead - G0) / eps, (G0 - behind) / eps
+        turn = 0.5 * (forward + backward)
+        # where the nearest features change within the step (a hull's face to its edge), G jumps
+        # and a difference across it is no rate: such a row is taken as not turning
+        size = np.linalg.norm(turn, axis=1) + speed * np.linalg.norm(G0, axis=1)
+        jumps = np.linalg.norm(forward - backward, axis=1) > TURN_AGREE * size
+        turn[jumps] = 0.0
+        return turn
+
+    def _gradients(self, q: FloatArray, which: Sequence[int], update: bool = False) -> FloatArray:
+        """The damper's rows −∂d/∂q = nᵀ (J_a(p_a) − J_b(p_b)) of the pairs ``which`` at q, from
+        their distance results (computed afresh with ``update``)."""
         model, kin = self.robot.model, self._kin
+        if update:
+            pin.updateGeometryPlacements(model, kin, self.model, self.data, q)
+            for k in which:
+                pin.computeDistance(self.model, self.data, k)
         pin.computeJointJacobians(model, kin, q)
         joints: dict[int, tuple[FloatArray, list[float]]] = {}  # this call's joint Jacobians
-        G = np.zeros((len(close), nv))
-        for row, k in enumerate(close):
+        G = np.zeros((len(which), self.robot.nv))
+        for row, k in enumerate(which):
             result = self._results[k]
             a, b = self.pairs[k]
             n = np.asarray(result.normal).tolist()
             G[row] = self._along(a, result.getNearestPoint1(), n, joints) - self._along(
                 b, result.getNearestPoint2(), n, joints
             )
-        h = c.gain * (d[close] - c.margin)
-        return G, h, close
+        return G
 
     def _along(
         self, geom: int, p: Any, n: list[float], joints: dict[int, tuple[FloatArray, list[float]]]

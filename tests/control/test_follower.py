@@ -62,10 +62,39 @@ def test_rates_matches_step_and_leaves_the_state_alone():
     np.testing.assert_array_equal(first.u, again.u)
     assert f.s == s and np.array_equal(f.a_hat, a)
     later = f.step(0.01, q, v)  # forward Euler on the held rates
-    assert later.s == pytest.approx(s + 0.01 * first.sdot, abs=1e-15)
+    # off the path, s is then re-read as the projection of the measured point: q has not moved
+    assert f.kinematic.formulation == "off-path" and first.sdot != 0.0
+    assert later.s == pytest.approx(s, abs=1e-7)  # one Newton step from 0.01 ṡ away
     np.testing.assert_allclose(later.a_hat, a + 0.01 * first.a_hat_dot, atol=1e-15)
     with pytest.raises(AttributeError):  # a command is immutable
         later.u = np.zeros(3)
+
+
+def test_a_stepped_s_is_the_projection_of_the_measured_point(rtr):
+    """The digital loop's s (off-path formulation) against the curve's own Newton projection, one
+    period after the arm moved along and off the path; the non-orthogonal s integrates its law."""
+    path = Helix()
+    kinematic = pathctl.KinematicConfig()
+    f = PathFollower(rtr, path, "bishop-arbitrary", kinematic=kinematic, q0=Q0)
+    f.reset()
+    v = np.array([0.3, -0.2, 0.1])
+    first = f.step(0.0, Q0, v)
+    q1 = rtr.integrate(Q0, 0.05 * v)
+    later = f.step(0.05, q1, v)
+    exact = path.project(rtr.position(q1), s_guess=first.s)
+    euler = first.s + 0.05 * first.sdot
+    assert abs(euler - exact) > 1e-6  # what forward Euler alone would leave
+    assert later.s == pytest.approx(exact, abs=1e-9)
+    g = PathFollower(
+        rtr,
+        path,
+        "bishop-arbitrary",
+        kinematic=pathctl.KinematicConfig(formulation="non-orthogonal"),
+        q0=Q0,
+    )
+    g.reset()
+    first = g.step(0.0, Q0, v)
+    assert g.step(0.05, q1, v).s == pytest.approx(first.s + 0.05 * first.sdot, abs=1e-15)
 
 
 @pytest.mark.slow

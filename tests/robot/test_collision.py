@@ -85,6 +85,51 @@ def test_sphere_distance_and_its_rate_match_closed_form_and_finite_differences(t
             assert h[row] == pytest.approx(col.config.gain * (d - col.config.margin))
 
 
+def _tip_jacobian_and_hessians(q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """∂tip/∂q (3 x 3) and the Hessian of each component (3 x 3 x 3), by hand."""
+    _, a, b = q
+    c1, s1, c12, s12 = np.cos(a), np.sin(a), np.cos(a + b), np.sin(a + b)
+    J = np.array(
+        [
+            [0.0, -0.4 * s1 - 0.35 * s12, -0.35 * s12],
+            [0.0, 0.4 * c1 + 0.35 * c12, 0.35 * c12],
+            [1.0, 0.0, 0.0],
+        ]
+    )
+    H = np.zeros((3, 3, 3))
+    H[0, 1:, 1:] = [[-0.4 * c1 - 0.35 * c12, -0.35 * c12], [-0.35 * c12, -0.35 * c12]]
+    H[1, 1:, 1:] = [[-0.4 * s1 - 0.35 * s12, -0.35 * s12], [-0.35 * s12, -0.35 * s12]]
+    return J, H
+
+
+def test_the_damper_rows_turn_as_the_closed_form_hessian_says(two_link):
+    """Ġ = −(∇²d q̇)ᵀ for the tip's sphere against a ball: ∇²d = J_cᵀ (I − n nᵀ) J_c / ρ +
+    Σ_i n_i ∇²c_i, c the sphere's centre and ρ = |c − o|."""
+    ball = Obstacle(name="ball", shape="sphere", size=0.1, position=[0.5, 0.4, 0.0])
+    col = Collisions(two_link, [ball])
+    k = col.names.index("fore – ball")
+    o = np.array(ball.position)
+    rng = np.random.default_rng(5)
+    checked = 0
+    for _ in range(20):
+        q = rng.uniform([-0.02, -0.5, -1.0], [0.02, 0.8, 1.0])
+        G, h, which = col.damper(q)
+        if k not in which:
+            continue
+        v = rng.normal(size=3)
+        c = _tip(q)
+        rho = np.linalg.norm(c - o)
+        n = (c - o) / rho
+        J, H = _tip_jacobian_and_hessians(q)
+        hessian = J.T @ (np.eye(3) - np.outer(n, n)) @ J / rho + np.einsum("i,ijk->jk", n, H)
+        turn = col.damper_turn(q, v, which)[which.index(k)]
+        np.testing.assert_allclose(turn, -(hessian @ v), rtol=1e-6, atol=1e-8)
+        # the pairs' results are left as they were at q
+        np.testing.assert_allclose(col.damper(q)[0], G, atol=1e-12)
+        checked += 1
+    assert checked >= 3
+
+
 def test_penetration_is_a_negative_depth(two_link):
     q = np.array([0.0, 0.3, 0.4])
     centre = _tip(q) + np.array([0.0, 0.0, 0.12])  # 12 cm above the tip's sphere: 3 cm deep
@@ -207,7 +252,7 @@ def test_the_table_moved_clear_keeps_the_margin_and_the_path(tmp_path):
     e = np.linalg.norm(kept["e_xi"], axis=1)
     t = kept["t"]
     assert e[np.searchsorted(t, 14.0)] < 1e-4 and e.max() == pytest.approx(e[0], rel=0.2)
-    assert e[-1] < 1e-3  # while the damper holds the forearm off the table
+    assert e[-1] < 2e-4  # while the damper holds the forearm off the table (9.8e-5 measured)
 
 
 @pytest.mark.slow

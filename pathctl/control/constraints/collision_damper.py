@@ -6,7 +6,8 @@ distance, the row of G q̇ <= h that keeps ḋ >= −k (d − d_s) (k: ``gain``,
 evaluation, for the :class:`~pathctl.control.time_scaling.Limiter` (the pace yields when they bind,
 down to zero when not even a standing virtual object keeps them) and for the redundancy's QP
 (:class:`~pathctl.control.redundancy.BoundedRedundancy`: the null space moves first). Their rate, for
-q̈_ref, is ḣ = k ḋ = −k G q̇.
+q̈_ref, is ḣ = k ḋ = −k G q̇, and a row held with equality also turns: G q̈ = ḣ − Ġ q̇, with Ġ
+from :meth:`~pathctl.robot.collision.Collisions.damper_turn` when the redundancy asks.
 """
 
 from __future__ import annotations
@@ -39,4 +40,8 @@ class CollisionDamper:
             return None
         c = collisions.config
         names = [collisions.names[k] for k in which]
-        return Rows(G, h, names, c.gain * max(c.margin, 0.1 * c.influence), -c.gain * G)
+
+        def turn(v: FloatArray) -> FloatArray:
+            return collisions.damper_turn(q, v, which)
+
+        return Rows(G, h, names, c.gain * max(c.margin, 0.1 * c.influence), -c.gain * G, turn)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -23,6 +24,9 @@ class Rows(NamedTuple):
     names: list[str]
     scale: float
     rate: FloatArray  #: ḣ = rate @ q̇ (the rows' time derivative along the joint velocity)
+    #: Ġ along a joint velocity (the rows turning as the arm moves), when they can say: what a
+    #: row held with equality needs for its exact rate G q̈ = ḣ − Ġ q̇
+    turn: Callable[[FloatArray], FloatArray] | None = None
 
     def values(self, kin: Any, u: FloatArray) -> FloatArray:
         """G q̇_ref (m/s)."""
