@@ -72,12 +72,12 @@ class Switches(Config):
         check=Flag(),
     )
     loop: str = setting(
-        "continuous",
-        doc='"continuous": the paper\'s idealized continuous-time laws, integrated (no QP: the'
-        ' limits slow the pace only); "sampled": the digital controller that would run on the'
-        " arm (the follower stepped at [nonideal] rate with the redundancy QP, the collision rows"
-        " and the limits, the plant integrated between samples); [nonideal] effects and a"
-        " [plant] other than the model's own are always sampled",
+        "sampled",
+        doc='"sampled": the digital controller that would run on the arm (the follower stepped at'
+        " [nonideal] rate with the redundancy QP, the collision rows and the limits, the plant"
+        ' integrated between samples); "continuous": the paper\'s idealized continuous-time'
+        " laws, integrated (no QP: the limits slow the pace only; the paper-* scenarios);"
+        " [nonideal] effects and a [plant] other than the model's own are always sampled",
         check=Choice(LOOPS),
     )
     check_reach: bool = setting(

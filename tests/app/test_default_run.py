@@ -44,7 +44,8 @@ def test_a_scenario_written_from_scratch_runs_the_loop_it_names(tmp_path):
 
 
 def test_effects_or_another_plant_need_the_digital_controller():
-    paper = Scenario.load("default")
+    assert Scenario.load("default").settings.sampled  # the default run is the digital one
+    paper = Scenario.load("paper-off-bishop-sf-init")  # the paper's case, idealized
     assert paper.settings.loop == "continuous" and not paper.settings.sampled
     assert paper.replace(nonideal={"enabled": True}).settings.sampled
     assert paper.replace(plant={"engine": "mujoco"}).settings.sampled

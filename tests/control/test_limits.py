@@ -187,7 +187,8 @@ def test_joint_limits_stop_extends_to_velocity_and_effort():
     res = Scenario.load(
         "default",
         [
-            "control.Kk=1e4",
+            "control.Kk=1e4",  # too fast for a 1-kHz controller: the idealized run
+            "simulation.loop=continuous",
             "limits.enabled=false",
             'simulation.joint_limits="stop"',
             "simulation.duration=0.2",

@@ -76,7 +76,7 @@ def test_a_run_meets_every_join_it_passes_and_keeps_its_accuracy(tmp_path, monke
 
 
 def test_a_smooth_path_has_no_seams():
-    assert Scenario.load("default").run().meta["breakpoints_met"] == 0
+    assert Scenario.load("paper-off-bishop-sf-init").run().meta["breakpoints_met"] == 0
 
 
 @pytest.mark.slow
