@@ -25,7 +25,12 @@ turns each pair closer than ``influence`` into the velocity damper
     ḋ >= −k (d − d_s),   k = ``gain`` (1/s), d_s = ``margin`` (m),
 
 as the rows G q̇ <= h of a linear constraint (Faverjon and Tournassoud's damper, the form of mink's
-collision avoidance limit), which the loop keeps (:mod:`pathctl.control.time_scaling`).
+collision avoidance limit), which the loop keeps (:mod:`pathctl.control.time_scaling`). d_s is the
+security distance, ``influence`` the distance where the damper starts to act. A pair closer than
+d_s (one that starts there) keeps ḋ >= 0: it may not come closer, and is not forced apart. Pairs of
+links nearer than the margin in most of the arm's configurations (UR's forearm and wrist_2, its
+base and upper arm: 19 mm apart wherever the arm is) are found by sampling and keep a quarter of
+the margin (:attr:`Collisions.close_pairs`).
 """
 
 from __future__ import annotations
@@ -61,6 +66,17 @@ TURN_STEP = 1e-5
 #: The forward and backward differences of a damper row's turn agree to this fraction, or the
 #: row's nearest features changed within the step.
 TURN_AGREE = 0.01
+
+#: A pair sits close by construction when it is nearer than the margin in more than this fraction
+#: of the random configurations (UR's forearm and wrist_2, base and upper arm): it keeps only
+#: :data:`CLOSE_MARGIN` of the margin, or its rows would hold the arm wherever it starts.
+CLOSE = 0.5
+
+#: The fraction of the margin a pair close by construction keeps (its security distance).
+CLOSE_MARGIN = 0.25
+
+#: Random configurations over which the pairs' distances are sampled to find the close ones.
+CLOSE_SAMPLES = 400
 
 #: A pair "always" touches when it does in more than this fraction of the samples.
 ALWAYS = 0.95
@@ -169,6 +185,12 @@ class Collisions:
         self.pairs = pairs
         self.names = [self.label(a, b) for a, b in pairs]
         self._neutral = robot.neutral()
+        #: each pair's security distance (m): the margin, or a fraction of it for the pairs of
+        #: links that sit closer than the margin in most of the arm's configurations
+        self.margins = np.full(len(pairs), self.config.margin)
+        #: the pairs close by construction, by name, and the security distance each keeps (m)
+        self.close_pairs: dict[str, float] = {}
+        self._find_close(cache)
         levers = lever_arms(robot, self.model)
         #: per pair, a bound on |∂d/∂x_j| (m per rad or m): the lever arms of its two bodies
         self._lipschitz = np.array([levers[a] + levers[b] for a, b in pairs]).reshape(-1, robot.nv)
@@ -235,6 +257,68 @@ class Collisions:
             except OSError:
                 pass  # a cache that cannot be written is only slower next time
         return out
+
+    def _find_close(self, cache: str | Path | None) -> None:
+        """Mark the link pairs nearer than the margin in more than :data:`CLOSE` of
+        :data:`CLOSE_SAMPLES` random configurations inside the joint limits (cached beside the
+        pairs' cache, keyed by the pairs and the margin): their security distance becomes
+        :data:`CLOSE_MARGIN` of the margin."""
+        links = [k for k, (a, b) in enumerate(self.pairs) if b < self.n_links]
+        margin = self.config.margin
+        if not links or margin <= 0.0 or self.config.samples == 0:
+            return
+        key = hashlib.sha256(
+            json.dumps(
+                [self.robot.urdf_sha256, self.robot.locked_joints, margin, CLOSE, CLOSE_SAMPLES]
+                + [self.names[k] for k in links],
+                default=str,
+            ).encode()
+        ).hexdigest()
+        path = Path(cache) / f"close-pairs-{key[:16]}.json" if cache is not None else None
+        close: list[str] | None = None
+        if path is not None and path.is_file():
+            try:
+                stored = json.loads(path.read_text())
+                if stored.get("key") == key and isinstance(stored.get("close"), list):
+                    close = [str(n) for n in stored["close"] if n in self.names]
+            except (OSError, ValueError, TypeError):
+                close = None  # a damaged cache is computed again
+        if close is None:
+            close = self._sample_close(links, margin)
+            if path is not None:
+                from pathctl.files import write_text_atomic
+
+                try:
+                    path.parent.mkdir(parents=True, exist_ok=True)
+                    write_text_atomic(path, json.dumps({"key": key, "close": close}))
+                except OSError:
+                    pass  # a cache that cannot be written is only slower next time
+        for name in close:
+            k = self.names.index(name)
+            self.margins[k] = CLOSE_MARGIN * margin
+            self.close_pairs[name] = float(self.margins[k])
+
+    def _sample_close(self, links: list[int], margin: float) -> list[str]:
+        """The names of the pairs ``links`` nearer than ``margin`` in more than :data:`CLOSE` of
+        the random configurations."""
+        geoms = self.model.copy()
+        geoms.removeAllCollisionPairs()
+        for k in links:
+            geoms.addCollisionPair(pin.CollisionPair(*self.pairs[k]))
+        data = pin.GeometryData(geoms)
+        model, kin = self.robot.model, self.robot.model.createData()
+        lo, hi = self.robot.position_bounds()
+        lo = np.where(np.isfinite(lo), lo, -math.pi)
+        hi = np.where(np.isfinite(hi), hi, math.pi)
+        rng = np.random.default_rng(1)
+        near = np.zeros(len(links))
+        for _ in range(CLOSE_SAMPLES):
+            q = pin.integrate(model, self._neutral, rng.uniform(lo, hi))
+            pin.computeDistances(model, kin, geoms, data, q)
+            near += [r.min_distance < margin for r in data.distanceResults]
+        return [
+            self.names[k] for k, n in zip(links, near, strict=True) if n > CLOSE * CLOSE_SAMPLES
+        ]
 
     def _names(self, pair: tuple[int, int]) -> tuple[str, str]:
         geoms = self.model.geometryObjects
@@ -360,7 +444,10 @@ class Collisions:
         if not close:
             return np.zeros((0, nv)), np.zeros(0), []
         G = self._gradients(q, close)
-        h = c.gain * (d[close] - c.margin)
+        # inside the margin (a start there, a sample's overshoot) a pair may not come closer but
+        # is not pushed apart: a push the arm cannot give (ur10's forearm and wrist 18.9 mm apart
+        # in an ordinary posture) held the pace at 0 and with it every correction
+        h = c.gain * np.maximum(d[close] - self.margins[close], 0.0)
         return G, h, close
 
     def damper_turn(self, q: FloatArray, v: FloatArray, which: Sequence[int]) -> FloatArray:
@@ -435,6 +522,7 @@ class Collisions:
         """What a run's results record about the checks."""
         return {
             "pairs": list(self.names),
+            "close_pairs": dict(self.close_pairs),
             "obstacles": [o.as_dict() for o in self.obstacles],
             "config": self.config.as_dict(),
         }

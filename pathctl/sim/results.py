@@ -283,6 +283,15 @@ class Results:
             "min_clearance_s": float(self["s"][i]),
             "contact": None,
         }
+        collisions = self.meta.get("collisions") or {}
+        margin = collisions.get("config", {}).get("margin")
+        if margin is not None and len(pairs) == d.shape[1]:
+            # each pair against its own security distance: the margin, or less for the pairs
+            # close by construction (:attr:`~pathctl.robot.collision.Collisions.close_pairs`)
+            close = collisions.get("close_pairs") or {}
+            own = np.array([float(close.get(p, margin)) for p in pairs])
+            out["margin_kept"] = bool(np.all(d >= own - 1e-4))
+            out["close_pairs"] = dict(close)
         touching = np.flatnonzero(d.min(axis=1) < 0.0)
         if touching.size:
             j = int(touching[0])

@@ -131,7 +131,15 @@ def summary_text(results: Results) -> str:
             else f"clearance         {s['min_clearance'] * 1000:.3g} mm at the least, {where}"
             + (
                 f"; margin {margin * 1000:.3g} mm kept"
-                if margin is not None and s["min_clearance"] >= margin - 1e-4
+                if margin is not None and s.get("margin_kept", s["min_clearance"] >= margin - 1e-4)
+                else ""
+            )
+            + (
+                f" ({len(s['close_pairs'])} pairs close by construction keep"
+                f" {min(s['close_pairs'].values()) * 1000:.3g} mm: "
+                + ", ".join(s["close_pairs"])
+                + ")"
+                if s.get("close_pairs")
                 else ""
             )
         )

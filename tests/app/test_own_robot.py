@@ -178,7 +178,8 @@ def test_auto_damping_is_bandwidth_times_the_inertia_diagonal():
 
 @pytest.mark.slow
 def test_stiff_run_switches_to_an_implicit_method_and_agrees():
-    over = ["control.Kd=20.0", "simulation.duration=1.5"]
+    # the idealized continuous run's integrator (a 1-kHz controller refuses this Kd)
+    over = ["control.Kd=20.0", "simulation.duration=1.5", "simulation.loop=continuous"]
     guarded = Scenario.load("panda-helix", over).run()
     assert guarded.meta["method"] == "DOP853 -> LSODA"
     assert guarded.meta["method_switch"]["rhs_per_second"] > 5000

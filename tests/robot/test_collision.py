@@ -82,7 +82,7 @@ def test_sphere_distance_and_its_rate_match_closed_form_and_finite_differences(t
             eps = 1e-6
             fd = (col.distances(q + eps * v)[k] - col.distances(q - eps * v)[k]) / (2 * eps)
             assert -G[row] @ v == pytest.approx(fd, rel=1e-5, abs=1e-8)
-            assert h[row] == pytest.approx(col.config.gain * (d - col.config.margin))
+            assert h[row] == pytest.approx(col.config.gain * max(d - col.config.margin, 0.0))
 
 
 def _tip_jacobian_and_hessians(q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -128,6 +128,33 @@ def test_the_damper_rows_turn_as_the_closed_form_hessian_says(two_link):
         np.testing.assert_allclose(col.damper(q)[0], G, atol=1e-12)
         checked += 1
     assert checked >= 3
+
+
+def test_a_pair_inside_the_margin_may_not_close_in_but_is_not_pushed_apart(two_link):
+    q = np.array([0.0, 0.3, 0.4])
+    centre = _tip(q) + np.array([0.0, 0.0, 0.16])  # 1 cm from the tip's sphere: inside 2 cm
+    col = Collisions(two_link, [Obstacle(name="ball", shape="sphere", size=0.1, position=centre)])
+    k = col.names.index("fore – ball")
+    assert col.distances(q)[k] == pytest.approx(0.01, abs=1e-6)
+    G, h, which = col.damper(q)
+    row = which.index(k)
+    assert h[row] == 0.0  # ḋ >= 0: at rest the arm is within it, no push it may not give
+
+
+def test_pairs_close_by_construction_keep_a_quarter_of_the_margin(tmp_path):
+    """UR's base and upper arm, forearm and wrist_2 sit 19 mm apart wherever the arm is; z1's
+    link04 and link06 likewise: found by sampling (and cached), they keep 5 mm, not 20."""
+    ur10 = Collisions(Robot.load("ur10"), cache=tmp_path)
+    assert set(ur10.close_pairs) == {"base_link – upper_arm_link", "forearm_link – wrist_2_link"}
+    assert all(m == pytest.approx(0.25 * ur10.config.margin) for m in ur10.close_pairs.values())
+    k = ur10.names.index("forearm_link – wrist_2_link")
+    assert ur10.margins[k] == pytest.approx(0.005)
+    assert list(tmp_path.glob("close-pairs-*.json"))  # cached: the next arm reads it
+    again = Collisions(Robot.load("ur10"), cache=tmp_path)
+    assert again.close_pairs == ur10.close_pairs
+    assert Collisions(Robot.load("panda")).close_pairs == {}
+    assert "link04 – link06" in Collisions(Robot.load("z1")).close_pairs
+    assert ur10.metadata()["close_pairs"] == ur10.close_pairs
 
 
 def test_penetration_is_a_negative_depth(two_link):
