@@ -438,3 +438,41 @@ def test_the_skipped_pairs_never_hide_one_within_the_influence_distance():
         assert np.all(d <= exact + 2e-6)  # the others: lower bounds (GJK agrees to ~1e-7 m)
         seen += len(close)
     assert seen > 50  # the walk came near the table
+
+
+@pytest.mark.slow
+def test_a_ur10_from_an_ordinary_posture_follows_at_full_pace(tmp_path):
+    """A scenario written from scratch: ur10 in a common working posture (its forearm and wrist_2
+    18.9 mm apart, inside the 20-mm margin) follows a 5-cm circle from 4.7 cm off it. Before, the
+    damper asked for a push apart the arm could not give: the pace held at 0 from t = 0 and the
+    start error stayed."""
+    file = tmp_path / "elsewhere" / "ur10.toml"
+    file.parent.mkdir()
+    file.write_text(
+        textwrap.dedent(
+            """
+            name = "ur10-circle"
+            [robot]
+            name = "ur10"
+            frame = "tool0"
+            [path]
+            type = "circle"
+            radius = 0.05
+            center = [0.86, 0.16, 0.40]
+            [pace]
+            sdot = 0.05
+            [initial]
+            q = [0.0, -1.2, 1.6, -1.97, -1.57, 0.0]
+            window = [0.0, 0.32]
+            [simulation]
+            duration = 6.0
+            """
+        )
+    )
+    run = Scenario.load(file).run()
+    s = run.summary()
+    assert run.status == "completed" and s["min_scale"] > 0.9
+    e = np.linalg.norm(run["e_xi"], axis=1)
+    assert e[0] > 0.04 and e[-1] < 0.06 * e[0]  # ė = −K_k e at K_k = 0.5 1/s: e^-3 = 0.05
+    assert s["contact"] is None and s["margin_kept"]
+    assert "forearm_link – wrist_2_link" in s["close_pairs"]
