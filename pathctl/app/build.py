@@ -122,7 +122,7 @@ def start_posture(
     ``place = true`` the configuration that puts the guidance point on r(start) (and a tool held
     in the world, or along an axis, at that rotation) by inverse kinematics from there."""
     posture, follow = settings.posture, settings.cascade.follower
-    q0 = robot.normalize(posture.q if posture.q is not None else robot.neutral())
+    q0 = robot.normalize(posture.q if posture.q is not None else robot.default_start())
     qdot0 = robot.check_v(posture.v if posture.v is not None else np.zeros(robot.nv), "v")
     if posture.place:  # start on the path: inverse kinematics from q0 to r(s0), s0 a number
         if isinstance(follow.start, str):

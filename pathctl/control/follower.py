@@ -97,7 +97,7 @@ class PathFollower:
             :class:`~pathctl.robot.limits.JointLimits`, or None to ignore them.
         collisions: a :class:`~pathctl.robot.collision.Collisions` whose margin the loop keeps
             (with the limits: the damper's rows join them) and whose start is checked; or None.
-        q0: the default start configuration (default: the robot's neutral one).
+        q0: the default start configuration (default: :meth:`~pathctl.robot.Robot.default_start`).
         a0: initial estimates â(0) (default zeros, or the adaptive law's ``a0``).
 
     The settings once given by keyword (``Kk=...``, ``start=...``) and ``frame_options`` are
@@ -140,7 +140,7 @@ class PathFollower:
         self.robot = robot
         self.path = path
         self.pace = pace
-        self._q0 = robot.normalize(robot.neutral() if q0 is None else q0)
+        self._q0 = robot.normalize(robot.default_start() if q0 is None else q0)
         self._variant: Tagged | None = None
         if not isinstance(frame, Frame):
             self._variant = FRAMES.choose(frame)

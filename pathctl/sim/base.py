@@ -119,8 +119,9 @@ class RunConfig(Config):
         check=NONNEGATIVE,
     )
     stall_scale: float = setting(
-        1e-3,
-        doc="the fraction of the nominal pace (α φ) under which the pace counts as held",
+        0.01,
+        doc="the fraction of the nominal pace (α φ) under which the pace counts as held (a ur10"
+        " whose limits held it at 0.0015 for 6 s had barely moved)",
         check=Number(0, 1, open_lo=True, open_hi=True),
     )
 

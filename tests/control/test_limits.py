@@ -171,13 +171,13 @@ def test_a_velocity_level_user_never_gets_a_reference_beyond_the_limits(name):
 
 @pytest.mark.slow
 def test_with_the_limits_off_an_absurd_gain_is_flagged_and_with_them_on_it_is_bounded(tmp_path):
-    off = Scenario.load(
-        "default", ["control.Kk=1e4", "limits.enabled=false", "simulation.duration=0.2"]
-    ).run()
+    # Kk = 1e4 1/s is beyond a 1-kHz controller (refused there): the idealized continuous run
+    idealized = ["control.Kk=1e4", "simulation.duration=0.2", "simulation.loop=continuous"]
+    off = Scenario.load("default", [*idealized, "limits.enabled=false"]).run()
     broken = off.summary()["limit_violations"]
     assert "effort" in broken
     assert "EXCEEDED" in summary_text(off)
-    on = Scenario.load("default", ["control.Kk=1e4", "simulation.duration=0.2"]).run()
+    on = Scenario.load("default", idealized).run()
     limits = on.meta["limits"]
     assert np.all(np.abs(on["qdot_ref"]) <= np.array(limits["velocity"]) * (1 + 1e-9))
     assert np.all(np.abs(on["u"]) <= np.array(limits["effort"]) * (1 + 1e-9))
@@ -210,6 +210,8 @@ def test_a_sweep_row_that_broke_a_limit_is_not_a_success(tmp_path):
         "simulation.duration=0.5",
         "--set",
         "limits.enabled=false",
+        "--set",
+        'simulation.loop="continuous"',  # Kk = 1e4 is refused by a 1-kHz controller
         "--param",
         "control.Kk=0.5,1e4",
         "--out",

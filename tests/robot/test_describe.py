@@ -7,6 +7,7 @@ import json
 import math
 import xml.etree.ElementTree as ET
 
+import numpy as np
 import pytest
 
 from pathctl.exceptions import InvalidParameterError
@@ -130,3 +131,26 @@ def test_the_command_locks_mimic_joints_and_refuses_what_it_cannot_read(tmp_path
     assert "j1" in done.stdout and "left_finger_joint" in done.stdout
     assert_bad_input(run_cli("robot", "no-such-robot"), "unknown robot", "panda")
     assert_bad_input(run_cli("robot", "panda", "--frame", "nowhere"), "nowhere")
+
+
+def test_a_run_without_a_start_begins_inside_the_joint_limits(tmp_path):
+    """Panda's neutral q4 = 0 lies outside its limits: without [initial] q the run starts at the
+    card's suggestion (the middle of each range) and runs; ur10's neutral is inside: kept."""
+    panda = Robot.load("panda")
+    q = panda.default_start()
+    lo, hi = panda.position_bounds()
+    assert not np.all((0.0 >= lo) & (0.0 <= hi))  # the neutral configuration is outside
+    assert np.all((q >= lo) & (q <= hi))
+    np.testing.assert_allclose(q, panda.describe().start, atol=1e-12)
+    ur10 = Robot.load("ur10")
+    np.testing.assert_array_equal(ur10.default_start(), ur10.neutral())
+    file = tmp_path / "plain.toml"
+    file.write_text(
+        '[robot]\nname = "panda"\n[path]\ntype = "circle"\nradius = 0.05\n'
+        "center = [0.4, 0.0, 0.5]\n[simulation]\nduration = 0.1\n"
+    )
+    from pathctl import Scenario
+
+    run = Scenario.load(file).run()
+    assert run.status == "completed"
+    np.testing.assert_allclose(run["q"][0], q, atol=1e-12)
