@@ -40,8 +40,13 @@ def test_beyond_the_orthogonal_bound():
     over = ["initial.q=[0.0, -0.6601, 1.8]", "initial.start=3.1573"]
     with pytest.raises(InvalidParameterError, match="orthogonal singularity"):
         Scenario.load("default", over).build()  # κ d2 = 2.25 > 1
-    # the formulation's reach, with the arm's limits off as in the paper (it needs 7.7 kN on q2)
-    free = ['control.formulation="non-orthogonal"', "limits.enabled=false"]
+    # the formulation's reach, with the arm's limits off as in the paper (it needs 7.7 kN on q2),
+    # in the paper's idealized continuous loop (a 1-kHz controller diverges on such torques)
+    free = [
+        'control.formulation="non-orthogonal"',
+        "limits.enabled=false",
+        "simulation.loop=continuous",
+    ]
     r = Scenario.load("default", over + free).run()
     assert r.status == "completed" and np.linalg.norm(r["d"][-1]) < 1e-4
 
