@@ -108,4 +108,12 @@ def test_panda_rest_to_rest_on_a_toppra_pace():
     limits = sc.make_robot().effort_limits
     assert np.all(np.abs(r["u"]).max(axis=0) < limits)  # within the torque limits
     assert r.meta["pace"]["peak_feedforward_ratio"] <= 0.5 * 1.05
-    assert np.linalg.norm(r["e_xi"][-1]) < 1e-4
+    # the digital controller: 6.0e-4 m at the end, most of it from the curvature jumps at the
+    # line-arc joins, met inside a 1-ms period (1.6e-3 before the pace's acceleration was read
+    # as its mean over the period and s as the projection); the idealized run: 5e-10
+    assert np.linalg.norm(r["e_xi"][-1]) < 1e-3
+    ideal = Scenario.load(
+        "panda-linearc-toppra",
+        ["simulation.duration=2.0", "control.friction=true", "simulation.loop=continuous"],
+    ).run()
+    assert np.linalg.norm(ideal["e_xi"][-1]) < 1e-4

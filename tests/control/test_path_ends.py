@@ -23,12 +23,17 @@ TRAPEZOID = [
 @pytest.mark.parametrize("s0", ["0.0", "1e-9"])
 def test_a_rest_to_rest_run_from_the_first_point_completes(s0):
     """On main this stopped at t = 8.5 ms: "s = -7.3e-08 m lies outside the domain [0, 4] m"."""
-    run = Scenario.load("rtr-line-bishop", [f"initial.start={s0}", *TRAPEZOID]).run()
-    assert run.status == "completed", run.reason
-    assert run["s"].min() >= 0.0
-    assert np.linalg.norm(run["e_xi"][-1]) < 1e-8
-    assert np.abs(run["d"][:, 0]).max() < 1e-9  # the orthogonality is kept at the end too
-    assert run["s"][-1] == pytest.approx(3.0, abs=1e-6)  # 3 m of path, at rest
+    # the digital controller (the default run) and the idealized continuous one
+    for loop, error, end in (("sampled", 5e-4, 1e-4), ("continuous", 1e-8, 1e-6)):
+        over = [f"initial.start={s0}", *TRAPEZOID, f"simulation.loop={loop}"]
+        run = Scenario.load("rtr-line-bishop", over).run()
+        assert run.status == "completed", run.reason
+        assert run["s"].min() >= 0.0
+        # sampled: the torque held over 1 ms leaves a velocity error of first order in the
+        # period (2.8e-4 rad/s at 1 kHz, 7e-5 at 4 kHz), 9.8e-5 m at the end
+        assert np.linalg.norm(run["e_xi"][-1]) < error
+        assert np.abs(run["d"][:, 0]).max() < 1e-9  # the orthogonality is kept at the end too
+        assert run["s"][-1] == pytest.approx(3.0, abs=end)  # 3 m of path, at rest
 
 
 def test_a_constant_pace_from_the_first_point_completes():

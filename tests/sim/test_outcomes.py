@@ -9,7 +9,6 @@ import pytest
 import pathctl
 from pathctl.control import KinematicConfig
 from pathctl.exceptions import DivergedError, InvalidParameterError
-from pathctl.paths import Circle
 from pathctl.sim.stall import Stalled, StallWatch
 from pathctl.sim.summary_text import summary_text
 
@@ -65,23 +64,25 @@ def test_runaway_is_a_checked_setting():
 
 
 @pytest.fixture(scope="module")
-def ur10_in_its_margin():
-    """ur10 at its card's start: base_link – upper_arm_link at 18.7 mm, inside the 20-mm margin;
-    a 4-cm circle 1 cm from the tool."""
-    robot = pathctl.load_robot(pathctl.RobotConfig(name="ur10"))
-    q = np.array(robot.describe().start)
-    world = pathctl.Collisions(robot)
-    assert world.closest(q).distance < world.config.margin
-    path = Circle(robot.position(q) + [0.05, 0.0, 0.0], 0.04)
+def rtr_before_a_post(default):
+    """The paper's RTR on its helix, a 5-cm ball on the path 1 m ahead of the start: a 3-joint arm
+    has no null space to pass it by, so the pace must stop at the margin."""
+    follower = default.follower()
+    robot, path, q = follower.robot, follower.path, follower.q0
+    centre = path(np.array([follower.s0 + 1.0]))[0]
+    post = pathctl.Obstacle(name="post", shape="sphere", size=0.05, position=centre.tolist())
+    world = pathctl.Collisions(robot, [post])
+    assert world.closest(q).distance > world.config.influence  # far from it at the start
     return robot, q, world, path
 
 
 @pytest.mark.parametrize("loop", ["continuous", "sampled"])
-def test_an_arm_held_at_its_margin_ends_as_stalled_naming_the_pair(ur10_in_its_margin, loop):
-    """It used to run its whole duration and say "completed" (the pace at 0 from t = 0)."""
-    robot, q, world, path = ur10_in_its_margin
+def test_an_arm_held_at_its_margin_ends_as_stalled_naming_the_pair(rtr_before_a_post, loop):
+    """A run whose pace is held at the margin used to go on for its whole duration and say
+    "completed"; it ends as stalled, naming the pair, its distance and the margin."""
+    robot, q, world, path = rtr_before_a_post
     follower = pathctl.PathFollower(robot, path, q0=q, collisions=world).reset(q)
-    run = pathctl.RunConfig(duration=6.0, stall_time=1.0)
+    run = pathctl.RunConfig(duration=12.0, stall_time=1.0)
     if loop == "continuous":
         results = pathctl.simulate(follower, run)
     else:
@@ -89,11 +90,11 @@ def test_an_arm_held_at_its_margin_ends_as_stalled_naming_the_pair(ur10_in_its_m
             follower, pathctl.NonIdeal(), pathctl.PinocchioPlant(robot), run
         )
     assert results.status == "stalled", results.reason
-    assert "the pair base_link – upper_arm_link at 18.7 mm (margin 20 mm)" in results.reason
-    assert "for 1 s" in results.reason and "from t = 0" in results.reason
-    assert results["t"][-1] < 1.5
+    assert "the pair link3/2 – post at 20 mm (margin 20 mm)" in results.reason
+    assert "for 1 s" in results.reason and "s = 0.90" in results.reason
+    assert 5.0 < results["t"][-1] < 7.0  # it stops there, not at the duration
     text = summary_text(results)
-    assert "slowed to 0 of nominal" in text and "e-1" not in text.split("slowed to")[1][:20]
+    assert "slowed to" in text and "e-1" not in text.split("slowed to")[1][:20]
 
 
 def test_the_watch_names_a_joint_at_its_limit_and_forgets_a_pace_that_recovers(default):
