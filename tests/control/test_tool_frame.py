@@ -52,7 +52,11 @@ def test_a_world_rotation_given_as_a_matrix_is_held():
     over.append("control.friction=true")  # the plant applies the URDF's damping: fed forward
     run = Scenario.load("panda-helix-pose", over).run()
     e = np.linalg.norm(run["e_o"], axis=1)
-    assert e[0] > 1e-4 and e[-1] < 0.1 * e[0]
+    # the digital controller decays it to its floor (7.5e-5 rad at 6 s from 4e-4)
+    assert e[0] > 1e-4 and e[-1] < 2e-4
+    ideal = Scenario.load("panda-helix-pose", [*over, "simulation.loop=continuous"]).run()
+    e = np.linalg.norm(ideal["e_o"], axis=1)
+    assert e[-1] < 0.1 * e[0]  # the law's decay
     z = run["R_tool"][-1][:, 2]
     assert z @ np.array([0.0, 0.0, -1.0]) > np.cos(1e-3)
 
@@ -127,7 +131,8 @@ def test_the_axis_task_holds_the_tool_down_and_leaves_its_spin_free():
     z = run["R_tool"][:, :, 2]
     tilt = np.arccos(np.clip(-z[:, 2], -1.0, 1.0))
     assert tilt.max() < 1e-4  # placed with the tool down, it stays down
-    assert np.linalg.norm(run["e_xi"], axis=1).max() < 1e-6
+    # the digital controller: a torque held over 1 ms leaves errors of first order in T (5e-5 m)
+    assert np.linalg.norm(run["e_xi"], axis=1).max() < 1e-4
     x = run["R_tool"][:, :, 0]
     spin = np.arctan2(x[:, 1], x[:, 0])
     assert np.ptp(np.unwrap(spin)) > 1e-3  # the rotation about the axis is not held

@@ -342,12 +342,14 @@ def test_absurd_gains_end_quickly_with_a_message(tmp_path):
     from pathctl.app.scenario import Scenario
 
     over = ["control.Kk=2e5", "simulation.duration=0.5", "limits.enabled=false"]  # the bare loop
-    res = Scenario.load("default", over).run()
+    with pytest.raises(PathctlError, match="the digital controller is unstable at 1000 Hz"):
+        Scenario.load("default", over).run()  # refused by a 1-kHz controller, before it runs
+    res = Scenario.load("default", [*over, "simulation.loop=continuous"]).run()
     assert res.meta["method"] == "DOP853 -> LSODA" and res.status == "completed"
     # bounded work, not wall time: each method's budget (max_rate per simulated second past a
     # floor of 20,000 right-hand sides) spent at most once before the next takes over
     assert res.meta["rhs_evaluations"] < 3 * (20_000 + 500_000 * 0.5)
-    for gain, named in (("Kk", "the kinematic gain Kk"), ("Kd", "Kd (the velocity loop")):
+    for gain, named in (("Kk", "the kinematic gain Kk"), ("Kd", "Kd gives the velocity loop")):
         with pytest.raises(PathctlError) as info:  # no integrator follows: refused before
             Scenario.load("default", [f"control.{gain}=1e9", "simulation.duration=0.5"]).run()
         assert named in str(info.value) and "\n" not in str(info.value)

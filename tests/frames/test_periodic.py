@@ -103,9 +103,11 @@ def test_three_laps_of_a_closed_csv_track_at_rest_to_rest():
     run = Scenario.load("rtr-track-laps").run()
     assert run.status == "completed", run.reason
     lap = Scenario.load("rtr-track-laps").make_curve().period
-    assert run["s"][-1] == pytest.approx(3 * lap, abs=1e-6)
-    assert np.abs(run["sdot"][-1]) < 1e-9  # at rest after the third lap
-    assert np.linalg.norm(run["e_xi"], axis=1).max() < 1e-6
+    # the digital controller: errors of first order in its 1-ms period (4.0e-4 m at the most,
+    # 5e-5 m at the end)
+    assert run["s"][-1] == pytest.approx(3 * lap, abs=1e-4)
+    assert np.abs(run["sdot"][-1]) < 1e-4  # at rest after the third lap
+    assert np.linalg.norm(run["e_xi"], axis=1).max() < 5e-4
 
 
 def test_laps_need_a_closed_path():

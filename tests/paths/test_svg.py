@@ -114,15 +114,16 @@ def test_a_missing_or_broken_document_is_one_line(tmp_path):
 
 @pytest.mark.slow
 def test_panda_draws_the_shipped_stroke_on_a_tilted_board():
-    # the idealized run on a plant with the URDF's damping, which the law feeds forward
+    # the digital controller on a plant with the URDF's damping, which the law feeds forward:
+    # errors of first order in its 1-ms period (2.4e-5 m at the most)
     run = Scenario.load("panda-svg-board", ["control.friction=true"]).run()
     assert run.status == "completed"
-    assert np.linalg.norm(run["e_xi"], axis=1).max() < 1e-6
+    assert np.linalg.norm(run["e_xi"], axis=1).max() < 1e-4
     path = Scenario.load("panda-svg-board").make_curve()
-    assert run["s"][-1] == pytest.approx(path.s_max, abs=1e-6)  # to the stroke's end, at rest
+    assert run["s"][-1] == pytest.approx(path.s_max, abs=1e-4)  # to the stroke's end, at rest
     normal = np.array([-np.sin(0.5), 0.0, np.cos(0.5)])  # the board's normal
     offsets = (run["p"] - np.array([0.30, 0.0, 0.55])) @ normal
-    assert np.abs(offsets).max() < 1e-6  # the pen stays on the board
+    assert np.abs(offsets).max() < 5e-5  # the pen stays on the board (2.1e-5 m, sampled)
 
 
 def test_a_document_is_read_the_same_from_its_file_or_its_text(tmp_path):

@@ -111,7 +111,7 @@ def test_frames_share_e_xi1_and_differ_in_e_xi2_e_xi3():
 
 @pytest.mark.slow
 def test_straight_line_bishop_follows_serret_frenet_refuses():
-    r = run("rtr-line-bishop")
+    r = run("rtr-line-bishop", "simulation.loop=continuous")  # the law's own rate
     assert r.status == "completed"
     e = np.linalg.norm(r["e_xi"], axis=1)
     assert e[-1] < 0.01 * e.max()

@@ -50,12 +50,17 @@ BACKWARD = [  # the arm starts near the path's end and s_d runs back towards its
 ]
 
 
+#: The integrator's seams are the continuous run's (the digital controller steps at its rate).
+IDEALIZED = "simulation.loop=continuous"
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("overrides", [[], BACKWARD], ids=["forward", "backward"])
 def test_a_run_meets_every_join_it_passes_and_keeps_its_accuracy(tmp_path, monkeypatch, overrides):
     shutil.copy(ARM4, tmp_path / "arm4.urdf")
     (tmp_path / "corners.toml").write_text(CORNERS)
     scenario = str(tmp_path / "corners.toml")
+    overrides = [*overrides, IDEALIZED]
     run = Scenario.load(scenario, overrides).run()
     breaks = Scenario.load(scenario).make_curve().breakpoints
     lo, hi = sorted((run["s"][0], run["s"][-1]))
@@ -93,7 +98,7 @@ def test_restarts_only_where_the_right_hand_side_loses_smoothness():
     assert quintic.path.breakpoints.size and not joins(quintic)[0].size
     assert np.array_equal(joins(cubic)[0], cubic.path.breakpoints)
     assert np.array_equal(joins(linearc)[0], linearc.path.breakpoints)
-    run = Scenario.load("rtr-bspline", ['path.type="waypoints"', "path.degree=5"]).run()
+    run = Scenario.load("rtr-bspline", ['path.type="waypoints"', "path.degree=5", IDEALIZED]).run()
     assert run.meta["breakpoints_met"] == 0
 
 
@@ -104,7 +109,7 @@ def test_long_steps_end_just_past_a_smooth_knot(monkeypatch):
     meets the same trajectory as straddling (to well under the tolerances' effect, 1e-8 rad), with
     no restart, and takes at least a tenth fewer right-hand sides (2252 -> 1901 when written)."""
     knots = Helix(1.0, 0.1).jet(np.linspace(0.0, 8.0, 81), 0)[0].tolist()
-    overrides = ['path.type="waypoints"', f"path.points={knots}", "path.degree=5"]
+    overrides = ['path.type="waypoints"', f"path.points={knots}", "path.degree=5", IDEALIZED]
     aimed = Scenario.load("default", overrides).run()
     rough_only = continuous.joins
 
