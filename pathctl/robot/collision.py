@@ -38,7 +38,7 @@ from __future__ import annotations
 import hashlib
 import json
 import math
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, NamedTuple
@@ -301,19 +301,10 @@ class Collisions:
     def _sample_close(self, links: list[int], margin: float) -> list[str]:
         """The names of the pairs ``links`` nearer than ``margin`` in more than :data:`CLOSE` of
         the random configurations."""
-        geoms = self.model.copy()
-        geoms.removeAllCollisionPairs()
-        for k in links:
-            geoms.addCollisionPair(pin.CollisionPair(*self.pairs[k]))
-        data = pin.GeometryData(geoms)
-        model, kin = self.robot.model, self.robot.model.createData()
-        lo, hi = self.robot.position_bounds()
-        lo = np.where(np.isfinite(lo), lo, -math.pi)
-        hi = np.where(np.isfinite(hi), hi, math.pi)
-        rng = np.random.default_rng(1)
+        geoms, data, kin = self._pair_sampler([self.pairs[k] for k in links])
+        model = self.robot.model
         near = np.zeros(len(links))
-        for _ in range(CLOSE_SAMPLES):
-            q = pin.integrate(model, self._neutral, rng.uniform(lo, hi))
+        for q in self._random_configurations(CLOSE_SAMPLES, seed=1):
             pin.computeDistances(model, kin, geoms, data, q)
             near += [r.min_distance < margin for r in data.distanceResults]
         return [
@@ -349,25 +340,33 @@ class Collisions:
         off = {frozenset((e.get("link1"), e.get("link2"))) for e in root.iter("disable_collisions")}
         return [p for p in pairs if frozenset(self._names(p)) not in off]
 
+    def _pair_sampler(self, pairs: list[tuple[int, int]]) -> tuple[Any, Any, Any]:
+        """A copy of the geometry that holds only ``pairs``, its data and kinematic data."""
+        geoms = self.model.copy()
+        geoms.removeAllCollisionPairs()
+        for a, b in pairs:
+            geoms.addCollisionPair(pin.CollisionPair(a, b))
+        return geoms, pin.GeometryData(geoms), self.robot.model.createData()
+
+    def _random_configurations(self, n: int, seed: int) -> Iterator[FloatArray]:
+        """``n`` configurations drawn uniformly inside the joint limits (±π where unbounded)."""
+        lo, hi = self.robot.position_bounds()
+        lo = np.where(np.isfinite(lo), lo, -math.pi)
+        hi = np.where(np.isfinite(hi), hi, math.pi)
+        rng = np.random.default_rng(seed)
+        neutral = self.robot.neutral()
+        for _ in range(n):
+            yield np.asarray(pin.integrate(self.robot.model, neutral, rng.uniform(lo, hi)))
+
     def _sampled(self, pairs: list[tuple[int, int]]) -> list[tuple[int, int]]:
         """The pairs that touch in some but not nearly all of the random configurations."""
         n = self.config.samples
         if n == 0:
             return pairs
-        geoms = self.model.copy()
-        geoms.removeAllCollisionPairs()
-        for a, b in pairs:
-            geoms.addCollisionPair(pin.CollisionPair(a, b))
-        data = pin.GeometryData(geoms)
-        model, kin = self.robot.model, self.robot.model.createData()
-        lo, hi = self.robot.position_bounds()
-        lo = np.where(np.isfinite(lo), lo, -math.pi)
-        hi = np.where(np.isfinite(hi), hi, math.pi)
-        rng = np.random.default_rng(0)
-        neutral = self.robot.neutral()
+        geoms, data, kin = self._pair_sampler(pairs)
+        model, neutral = self.robot.model, self.robot.neutral()
         hits = np.zeros(len(pairs))
-        for _ in range(n):
-            q = pin.integrate(model, neutral, rng.uniform(lo, hi))
+        for q in self._random_configurations(n, seed=0):
             pin.computeCollisions(model, kin, geoms, data, q, False)
             hits += [r.isCollision() for r in data.collisionResults]
         pin.computeCollisions(model, kin, geoms, data, neutral, False)
