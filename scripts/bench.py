@@ -205,9 +205,16 @@ def frame_rows(n: int) -> list[dict]:
 # -- target 3: whole runs --------------------------------------------------------------------------
 
 
+#: The paper's idealized continuous run (the default run is the digital controller).
+IDEALIZED = "simulation.loop=continuous"
+
+
 def run_rows(quick: bool) -> list[dict]:
     rows = []
-    ref = Scenario.load("default", ["simulation.rtol=1e-12", "simulation.atol=1e-14"]).run()
+    # the idealized continuous run (the default run is the digital controller: other_rows)
+    ref = Scenario.load(
+        "default", [IDEALIZED, "simulation.rtol=1e-12", "simulation.atol=1e-14"]
+    ).run()
     cases = [
         ("default, 30 s, 100 Hz record", "default", []),
         ("default, 30 s, 25 Hz record", "default", ["simulation.output_rate=25.0"]),
@@ -215,6 +222,7 @@ def run_rows(quick: bool) -> list[dict]:
         ("quintic waypoint spline, 20 s", "rtr-bspline", WAYPOINT_OVERRIDES),
         ("panda pose, line-arc, 8 s", "panda-linearc-pose", []),
     ]
+    cases = [(label, name, [IDEALIZED, *over]) for label, name, over in cases]
     for label, name, overrides in cases:
         wall, res = best_of(
             lambda n=name, o=overrides: Scenario.load(n, o).run(), 1 if quick else 3
@@ -254,7 +262,9 @@ def other_rows(quick: bool) -> list[dict]:
     from pathctl.sim import NonIdeal, simulate_sampled
 
     rows = []
-    wall, res = best_of(lambda: Scenario.load("panda-helix", ["control.Kd=20.0"]).run(), 1)
+    wall, res = best_of(
+        lambda: Scenario.load("panda-helix", [IDEALIZED, "control.Kd=20.0"]).run(), 1
+    )
     switch = res.meta.get("method_switch") or {}
     rows.append(
         {
@@ -265,7 +275,9 @@ def other_rows(quick: bool) -> list[dict]:
             + f", {res.meta['rhs_evaluations']} RHS",
         }
     )
-    wall, res = best_of(lambda: Scenario.load("panda-helix", ['control.Kd="auto"']).run(), 1)
+    wall, res = best_of(
+        lambda: Scenario.load("panda-helix", [IDEALIZED, 'control.Kd="auto"']).run(), 1
+    )
     rows.append(
         {
             "item": 'panda, Kd = "auto", 20 s',
@@ -289,9 +301,18 @@ def other_rows(quick: bool) -> list[dict]:
     gap = float(np.abs(samp["e_xi"] - cont["e_xi"]).max())
     rows.append(
         {
-            "item": "sampled controller, 1 kHz ZOH, 30 s (RK4 x 2 per period)",
+            "item": "the default run: the digital controller, 1 kHz ZOH, 30 s (RK4 x 2)",
             "wall_s": wall,
-            "detail": f"{30 / wall:.0f}x real time, max \\|e − e_continuous\\| = {gap:.1e} m",
+            "detail": f"{30 / wall:.1f}x real time, max \\|e − e_continuous\\| = {gap:.1e} m",
+        }
+    )
+    wall, table = best_of(lambda: Scenario.load("panda-helix-table").run(), 1)
+    rows.append(
+        {
+            "item": "panda beside a table, the default run, 20 s (QP, damper rows)",
+            "wall_s": wall,
+            "detail": f"final \\|e\\| = {np.linalg.norm(table['e_xi'][-1]):.1e} m, clearance"
+            f" {1000 * table.summary()['min_clearance']:.2f} mm",
         }
     )
     rows += collision_rows()
