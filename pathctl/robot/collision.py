@@ -2,16 +2,9 @@
 
 :class:`Collisions` holds the robot's collision geometry from its URDF (``<collision>``; its
 ``<visual>`` when there is none, said once), the :class:`~pathctl.robot.obstacles.Obstacle` s fixed in
-the world, and the *pairs of interest*: every link against every obstacle, and every two links
-except
-
-- adjacent links (one the other's parent after fixed joints are merged, or on the same joint):
-  they touch at their joint by design;
-- the pairs an SRDF disables (``<disable_collisions>``), when one is given (example-robot-data's
-  arms ship one);
-- otherwise, the pairs that never touch (or always do) over ``samples`` random configurations
-  inside the joint limits, as MoveIt's setup assistant computes them; the result is cached in a
-  JSON file keyed by the URDF's bytes, the locked joints and the sampling.
+the world, and the *pairs of interest* with each one's security distance
+(:func:`~pathctl.robot.pairs.pairs_of_interest`: every link against every obstacle, the link pairs
+an SRDF or a sampling leaves, a quarter of the margin for the link pairs close by construction).
 
 Meshes are used as their convex hulls, and a link's meshes and boxes merged into one hull (a
 conservative bound: GJK on a hull costs a microsecond, on the triangles far more). Distances are
@@ -35,10 +28,7 @@ the margin (:attr:`Collisions.close_pairs`).
 
 from __future__ import annotations
 
-import hashlib
-import json
-import math
-from collections.abc import Iterator, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, NamedTuple
@@ -49,8 +39,9 @@ from numpy.typing import ArrayLike
 
 from pathctl.config import POSITIVE, Config, Flag, Number, SettingError, Text, setting
 from pathctl.exceptions import InvalidParameterError
-from pathctl.robot.geometry import lever_arms, robot_geometry, srdf_beside
+from pathctl.robot.geometry import lever_arms, robot_geometry
 from pathctl.robot.obstacles import obstacles_from
+from pathctl.robot.pairs import label, pairs_of_interest
 from pathctl.robot.robot import FloatArray, Robot
 
 _WORLD = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
@@ -66,20 +57,6 @@ TURN_STEP = 1e-5
 #: The forward and backward differences of a damper row's turn agree to this fraction, or the
 #: row's nearest features changed within the step.
 TURN_AGREE = 0.01
-
-#: A pair sits close by construction when it is nearer than the margin in more than this fraction
-#: of the random configurations (UR's forearm and wrist_2, base and upper arm): it keeps only
-#: :data:`CLOSE_MARGIN` of the margin, or its rows would hold the arm wherever it starts.
-CLOSE = 0.5
-
-#: The fraction of the margin a pair close by construction keeps (its security distance).
-CLOSE_MARGIN = 0.25
-
-#: Random configurations over which the pairs' distances are sampled to find the close ones.
-CLOSE_SAMPLES = 400
-
-#: A pair "always" touches when it does in more than this fraction of the samples.
-ALWAYS = 0.95
 
 
 @dataclass(frozen=True)
@@ -174,23 +151,20 @@ class Collisions:
                 )
             obj = pin.GeometryObject(obstacle.name, 0, 0, obstacle.placement, obstacle.geometry())
             self.model.addGeometryObject(obj)
-        pairs = self._link_pairs(cache) if self.config.self_collision else []
-        for a in range(self.n_links):
-            if self.model.geometryObjects[a].parentJoint == 0:
-                continue  # the base does not move against the world
-            pairs += [(a, b) for b in range(self.n_links, self.model.ngeoms)]
+        chosen = pairs_of_interest(robot, self.model, self.n_links, self.config, cache)
+        pairs = chosen.pairs
         self.model.removeAllCollisionPairs()
         for a, b in pairs:
             self.model.addCollisionPair(pin.CollisionPair(a, b))
         self.pairs = pairs
         self.names = [self.label(a, b) for a, b in pairs]
+        self.srdf = chosen.srdf
         self._neutral = robot.neutral()
         #: each pair's security distance (m): the margin, or a fraction of it for the pairs of
         #: links that sit closer than the margin in most of the arm's configurations
-        self.margins = np.full(len(pairs), self.config.margin)
+        self.margins = chosen.margins
         #: the pairs close by construction, by name, and the security distance each keeps (m)
-        self.close_pairs: dict[str, float] = {}
-        self._find_close(cache)
+        self.close_pairs = chosen.close
         levers = lever_arms(robot, self.model)
         #: per pair, a bound on |∂d/∂x_j| (m per rad or m): the lever arms of its two bodies
         self._lipschitz = np.array([levers[a] + levers[b] for a, b in pairs]).reshape(-1, robot.nv)
@@ -216,164 +190,7 @@ class Collisions:
 
     def label(self, a: int, b: int) -> str:
         """The pair's name, "body_a – body_b"."""
-        geoms = self.model.geometryObjects
-        return f"{geoms[a].name} – {geoms[b].name}"
-
-    def _adjacent(self, a: int, b: int) -> bool:
-        parents = self.robot.model.parents
-        ja, jb = (self.model.geometryObjects[i].parentJoint for i in (a, b))
-        return ja == jb or parents[ja] == jb or parents[jb] == ja
-
-    def _link_pairs(self, cache: str | Path | None) -> list[tuple[int, int]]:
-        pairs = [
-            (a, b)
-            for a in range(self.n_links)
-            for b in range(a + 1, self.n_links)
-            if not self._adjacent(a, b)
-        ]
-        if not pairs:
-            return []
-        srdf = Path(self.config.srdf).expanduser() if self.config.srdf else srdf_beside(self.robot)
-        self.srdf = srdf
-        if srdf is not None:
-            return self._srdf_pairs(pairs, srdf)
-        key = self._cache_key()
-        path = Path(cache) / f"collision-pairs-{key[:16]}.json" if cache is not None else None
-        if path is not None and path.is_file():
-            try:
-                kept = {tuple(p) for p in json.loads(path.read_text())["pairs"]}
-                return [p for p in pairs if self._names(p) in kept]
-            except (OSError, ValueError, KeyError, TypeError):
-                pass  # a damaged cache is computed again
-        out = self._sampled(pairs)
-        if path is not None:
-            from pathctl.files import write_text_atomic
-
-            try:
-                path.parent.mkdir(parents=True, exist_ok=True)
-                write_text_atomic(
-                    path, json.dumps({"key": key, "pairs": [list(self._names(p)) for p in out]})
-                )
-            except OSError:
-                pass  # a cache that cannot be written is only slower next time
-        return out
-
-    def _find_close(self, cache: str | Path | None) -> None:
-        """Mark the link pairs nearer than the margin in more than :data:`CLOSE` of
-        :data:`CLOSE_SAMPLES` random configurations inside the joint limits (cached beside the
-        pairs' cache, keyed by the pairs and the margin): their security distance becomes
-        :data:`CLOSE_MARGIN` of the margin."""
-        links = [k for k, (a, b) in enumerate(self.pairs) if b < self.n_links]
-        margin = self.config.margin
-        if not links or margin <= 0.0 or self.config.samples == 0:
-            return
-        key = hashlib.sha256(
-            json.dumps(
-                [self.robot.urdf_sha256, self.robot.locked_joints, margin, CLOSE, CLOSE_SAMPLES]
-                + [self.names[k] for k in links],
-                default=str,
-            ).encode()
-        ).hexdigest()
-        path = Path(cache) / f"close-pairs-{key[:16]}.json" if cache is not None else None
-        close: list[str] | None = None
-        if path is not None and path.is_file():
-            try:
-                stored = json.loads(path.read_text())
-                if stored.get("key") == key and isinstance(stored.get("close"), list):
-                    close = [str(n) for n in stored["close"] if n in self.names]
-            except (OSError, ValueError, TypeError):
-                close = None  # a damaged cache is computed again
-        if close is None:
-            close = self._sample_close(links, margin)
-            if path is not None:
-                from pathctl.files import write_text_atomic
-
-                try:
-                    path.parent.mkdir(parents=True, exist_ok=True)
-                    write_text_atomic(path, json.dumps({"key": key, "close": close}))
-                except OSError:
-                    pass  # a cache that cannot be written is only slower next time
-        for name in close:
-            k = self.names.index(name)
-            self.margins[k] = CLOSE_MARGIN * margin
-            self.close_pairs[name] = float(self.margins[k])
-
-    def _sample_close(self, links: list[int], margin: float) -> list[str]:
-        """The names of the pairs ``links`` nearer than ``margin`` in more than :data:`CLOSE` of
-        the random configurations."""
-        geoms, data, kin = self._pair_sampler([self.pairs[k] for k in links])
-        model = self.robot.model
-        near = np.zeros(len(links))
-        for q in self._random_configurations(CLOSE_SAMPLES, seed=1):
-            pin.computeDistances(model, kin, geoms, data, q)
-            near += [r.min_distance < margin for r in data.distanceResults]
-        return [
-            self.names[k] for k, n in zip(links, near, strict=True) if n > CLOSE * CLOSE_SAMPLES
-        ]
-
-    def _names(self, pair: tuple[int, int]) -> tuple[str, str]:
-        geoms = self.model.geometryObjects
-        return geoms[pair[0]].name, geoms[pair[1]].name
-
-    def _cache_key(self) -> str:
-        robot = self.robot
-        text = json.dumps(
-            [
-                robot.urdf_sha256,
-                robot.locked_joints,
-                self.config.samples,
-                [g.name for g in self.model.geometryObjects[: self.n_links]],
-            ],
-            default=str,
-        )
-        return hashlib.sha256(text.encode()).hexdigest()
-
-    def _srdf_pairs(self, pairs: list[tuple[int, int]], srdf: Path) -> list[tuple[int, int]]:
-        import xml.etree.ElementTree as ET
-
-        if not srdf.is_file():
-            raise InvalidParameterError(f"srdf: no file at {srdf.resolve()}")
-        try:
-            root = ET.parse(srdf).getroot()
-        except ET.ParseError as exc:
-            raise InvalidParameterError(f"srdf: {srdf} is not valid XML ({exc})") from None
-        off = {frozenset((e.get("link1"), e.get("link2"))) for e in root.iter("disable_collisions")}
-        return [p for p in pairs if frozenset(self._names(p)) not in off]
-
-    def _pair_sampler(self, pairs: list[tuple[int, int]]) -> tuple[Any, Any, Any]:
-        """A copy of the geometry that holds only ``pairs``, its data and kinematic data."""
-        geoms = self.model.copy()
-        geoms.removeAllCollisionPairs()
-        for a, b in pairs:
-            geoms.addCollisionPair(pin.CollisionPair(a, b))
-        return geoms, pin.GeometryData(geoms), self.robot.model.createData()
-
-    def _random_configurations(self, n: int, seed: int) -> Iterator[FloatArray]:
-        """``n`` configurations drawn uniformly inside the joint limits (±π where unbounded)."""
-        lo, hi = self.robot.position_bounds()
-        lo = np.where(np.isfinite(lo), lo, -math.pi)
-        hi = np.where(np.isfinite(hi), hi, math.pi)
-        rng = np.random.default_rng(seed)
-        neutral = self.robot.neutral()
-        for _ in range(n):
-            yield np.asarray(pin.integrate(self.robot.model, neutral, rng.uniform(lo, hi)))
-
-    def _sampled(self, pairs: list[tuple[int, int]]) -> list[tuple[int, int]]:
-        """The pairs that touch in some but not nearly all of the random configurations."""
-        n = self.config.samples
-        if n == 0:
-            return pairs
-        geoms, data, kin = self._pair_sampler(pairs)
-        model, neutral = self.robot.model, self.robot.neutral()
-        hits = np.zeros(len(pairs))
-        for q in self._random_configurations(n, seed=0):
-            pin.computeCollisions(model, kin, geoms, data, q, False)
-            hits += [r.isCollision() for r in data.collisionResults]
-        pin.computeCollisions(model, kin, geoms, data, neutral, False)
-        default = [r.isCollision() for r in data.collisionResults]  # MoveIt's "Default"
-        return [
-            p for p, h, d in zip(pairs, hits, default, strict=True) if 0 < h <= ALWAYS * n and not d
-        ]
+        return label(self.model, (a, b))
 
     # -- queries ---------------------------------------------------------------------------------
 
