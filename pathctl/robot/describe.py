@@ -218,11 +218,7 @@ def describe(robot: Robot) -> RobotCard:
     ends = branch_ends(model)
     kinds = (pin.FrameType.BODY, pin.FrameType.OP_FRAME)
     chain = [f.name for f in model.frames if f.type in kinds and f.name != "universe"]
-    lo, hi = robot.position_bounds()
-    bounded = np.isfinite(lo) & np.isfinite(hi)
-    start = np.zeros(robot.nv)
-    start[bounded] = 0.5 * (lo[bounded] + hi[bounded])
-    q = _start(robot, start)
+    q = middle_start(robot)
     names, values = robot.locked_joints
     return RobotCard(
         name=robot.name,
@@ -242,6 +238,21 @@ def describe(robot: Robot) -> RobotCard:
     )
 
 
-def _start(robot: Robot, middle: np.ndarray) -> np.ndarray:
-    """q at the middle of each joint's range (``middle``, in tangent coordinates from neutral)."""
+def middle_start(robot: Robot) -> np.ndarray:
+    """q at the middle of each joint's position range (0 for an unbounded joint): the card's
+    suggested start."""
+    lo, hi = robot.position_bounds()
+    bounded = np.isfinite(lo) & np.isfinite(hi)
+    middle = np.zeros(robot.nv)
+    middle[bounded] = 0.5 * (lo[bounded] + hi[bounded])
     return robot.normalize(robot.integrate(robot.neutral(), middle))
+
+
+def default_start(robot: Robot) -> np.ndarray:
+    """Where a run starts when no q is given: the neutral configuration when it lies inside the
+    joint limits, else :func:`middle_start`. Panda's neutral q4 = 0 lies outside [-3.07, -0.07]
+    rad: a scenario without ``[initial] q`` was refused before it ran."""
+    lo, hi = robot.position_bounds()
+    if np.all((lo <= 0.0) & (hi >= 0.0)):  # the neutral configuration is x = 0
+        return robot.neutral()
+    return middle_start(robot)

@@ -24,7 +24,7 @@ from numpy.typing import ArrayLike
 
 from pathctl.arrays import FloatArray
 from pathctl.exceptions import InvalidParameterError, RobotModelError, UnknownNameError
-from pathctl.robot.describe import RobotCard, default_frame, describe
+from pathctl.robot.describe import RobotCard, default_frame, default_start, describe
 from pathctl.robot.loading import (
     DEFAULT_FRAME,
     DEFAULT_LOCKED,
@@ -262,18 +262,8 @@ class Robot:
         return np.array(pin.neutral(self.model))
 
     def default_start(self) -> FloatArray:
-        """Where a run starts when no q is given: the neutral configuration when it lies inside
-        the joint limits, else the middle of each joint's range (0 for an unbounded one; the
-        robot card's suggestion). Panda's neutral q4 = 0 lies outside [-3.07, -0.07] rad: a
-        scenario without ``[initial] q`` was refused before it ran."""
-        neutral = self.neutral()
-        lo, hi = self.position_bounds()
-        x = np.zeros(self.nv)
-        if np.all((x >= lo) & (x <= hi)):
-            return neutral
-        bounded = np.isfinite(lo) & np.isfinite(hi)
-        x[bounded] = 0.5 * (lo[bounded] + hi[bounded])
-        return self.normalize(np.array(pin.integrate(self.model, neutral, x)))
+        """Where a run starts when no q is given (:func:`~pathctl.robot.describe.default_start`)."""
+        return default_start(self)
 
     def check_q(self, q: ArrayLike) -> FloatArray:
         """q as a finite vector of size nq, or a clear error."""
