@@ -10,8 +10,10 @@ owns the plant: pathctl's simulators, another physics engine, or a real arm.
 - :meth:`PathFollower.step` takes the *measured* (t, q, v) of a sampled loop and returns a
   :class:`Command`. Between two calls the states advance by the rates computed at the earlier call,
   held over the interval (forward Euler, as a digital controller updates its states):
-  s_k = s_(k-1) + (t_k - t_(k-1)) ṡ_(k-1), and likewise â. The error of this rule against the
-  continuous loop is first order in the period.
+  s_k = s_(k-1) + (t_k - t_(k-1)) ṡ_(k-1), and likewise â. Off the path, s is then re-read as the
+  projection of the measured guidance point (one Newton step), and the pace's acceleration is
+  its mean over the coming period. The error of this rule against the continuous loop is first
+  order in the period.
 - :meth:`PathFollower.rates` is the same evaluation at a given (s, â) without touching the states:
   the right-hand side for a continuous-time integrator, which integrates ṡ and d â/dt itself.
 
