@@ -234,19 +234,42 @@ def check_reach(
             )
         )
     if collisions is not None and collisions.config.check_path:
-        hit = collisions.first_contact(found.q)
-        if hit is not None:  # on the branch the arm is on? a random restart may have left it
-            along = reach(robot, curve(s), q0, rotations=rotations, tol=1e-6, restarts=0)
-            hit = collisions.first_contact(along.q[along.gaps < 1e-6])
-            s = s[along.gaps < 1e-6]
-        if hit is not None:
-            k, contact = hit
-            raise InvalidParameterError(
-                f"the path makes {robot.name} touch: at s = {s[k]:.4g} m {contact.pair} overlap"
-                f" by {-contact.distance * 1000:.3g} mm (the arm's configuration there found by"
-                " inverse kinematics along the path); move the path or the obstacle, or skip"
-                " this check with [collisions] check_path = false"
-            )
+        if collisions.first_contact(found.q) is not None:  # one IK configuration touches
+            check_clear(robot, curve, s, q0, rotations, collisions)
+
+
+def check_clear(
+    robot: Robot,
+    curve: Curve,
+    s: FloatArray,
+    q0: Any,
+    rotations: FloatArray | None,
+    collisions: Collisions,
+) -> None:
+    """The arm clear of itself and the obstacles along r(s), once a configuration the reach
+    check found touches: the branch continued from q0 (a random
+    restart's configuration is another branch, which the arm does not jump to) with a redundant
+    arm's null space searched for configurations that keep every pair's security distance, as
+    the collision damper does while the arm runs
+    (:func:`pathctl.robot.reach.reach_clear`). Refused, with the deepest overlap left along the
+    path (where, the two bodies, how deep), only when that search leaves a contact."""
+    from pathctl.robot.reach import reach_clear
+
+    along = reach_clear(robot, curve(s), q0, collisions, rotations=rotations, tol=1e-6)
+    if not len(along.distance) or along.distance.min() >= 0.0:
+        return
+    k = along.deepest
+    where = float(s[along.index[k]])
+    touching = int((along.distance < 0.0).sum())
+    spare = robot.nv - (3 if rotations is None else 6)
+    how = "with its null space searched for a clear one" if spare > 0 else "with no spare joint"
+    raise InvalidParameterError(
+        f"the path makes {robot.name} touch: at s = {where:.4g} m {along.pair[k]} overlap by"
+        f" {-along.distance[k] * 1000:.3g} mm, the deepest of {touching} of {len(along.distance)}"
+        f" points in contact (the arm's configuration found by inverse kinematics along the path,"
+        f" {how}); move the path or the obstacle, or skip this check with"
+        " [collisions] check_path = false"
+    )
 
 
 def nonideal(scenario: Scenario) -> NonIdeal | None:

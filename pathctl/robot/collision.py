@@ -251,6 +251,15 @@ class Collisions:
                 return i, hit
         return None
 
+    def nearby(self, q: ArrayLike, reach: float) -> tuple[list[int], FloatArray, FloatArray]:
+        """The pairs closer than ``reach`` (m) at q, their signed distances (m) and their
+        gradients ∂d/∂q (k x nv, m per rad or per m)."""
+        if not self.pairs:
+            return [], np.zeros(0), np.zeros((0, self.robot.nv))
+        q = np.asarray(q, dtype=float)
+        close, d = self._within(q, reach)
+        return close, d[close], -self._gradients(q, close)
+
     def damper(self, q: FloatArray) -> tuple[FloatArray, FloatArray, list[int]]:
         """The velocity damper's rows G q̇ <= h (G: k x nv, h: k, 1/s·m and m/s) for the pairs
         closer than ``influence``, and which pairs they are (see the module's docstring)."""

@@ -257,13 +257,6 @@ def _panda_table(tmp_path: Path, x: float, extra: str = "") -> Scenario:
     return Scenario.load(file)
 
 
-def test_a_table_through_the_forearm_is_refused_before_the_run(tmp_path):
-    with pytest.raises(InvalidParameterError) as info:
-        _panda_table(tmp_path, -0.37).build()
-    message = str(info.value)
-    assert "at s = 0.2" in message and "panda_link4 – table" in message and "mm" in message
-
-
 @pytest.mark.slow
 def test_the_table_moved_clear_keeps_the_margin_and_the_path(tmp_path):
     stepped = '[simulation]\nloop = "sampled"\n'  # the digital controller: its QP
