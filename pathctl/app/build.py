@@ -116,13 +116,14 @@ def place_on_path(
 
 
 def start_posture(
-    settings: ScenarioConfig, robot: Robot, curve: Curve
+    settings: ScenarioConfig, robot: Robot, curve: Curve, collisions: Collisions | None = None
 ) -> tuple[FloatArray, FloatArray]:
-    """(q0, q̇0) of the ``[initial]`` section: its q (default: the neutral configuration), or with
+    """(q0, q̇0) of the ``[initial]`` section: its q (default: the card's checked start,
+    :meth:`~pathctl.robot.Robot.default_start`, clear of ``collisions``), or with
     ``place = true`` the configuration that puts the guidance point on r(start) (and a tool held
     in the world, or along an axis, at that rotation) by inverse kinematics from there."""
     posture, follow = settings.posture, settings.cascade.follower
-    q0 = robot.normalize(posture.q if posture.q is not None else robot.default_start())
+    q0 = robot.normalize(posture.q if posture.q is not None else robot.default_start(collisions))
     qdot0 = robot.check_v(posture.v if posture.v is not None else np.zeros(robot.nv), "v")
     if posture.place:  # start on the path: inverse kinematics from q0 to r(s0), s0 a number
         if isinstance(follow.start, str):
@@ -144,9 +145,9 @@ def build(scenario: Scenario) -> Built:
     arm, path = key_of(scenario["robot"]), key_of(scenario["path"])
     robot = shared("robot", arm, lambda: make_robot(scenario))
     curve = shared("curve", path, lambda: make_curve(scenario))
-    q0, qdot0 = start_posture(settings, robot, curve)
     touch = key_of(arm, scenario.config["obstacles"], scenario["collisions"])
     collisions = shared("collisions", touch, lambda: make_collisions(scenario, robot))
+    q0, qdot0 = start_posture(settings, robot, curve, collisions)
 
     def frames(variant: Tagged, s0: float, span: tuple[float, float]) -> Frame:
         key = key_of(path, scenario["frame"], s0, span)

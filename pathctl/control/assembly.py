@@ -106,7 +106,7 @@ def assemble(
     config = CascadeConfig() if config is None else config
     if not isinstance(config, CascadeConfig):
         raise InvalidParameterError(f"config must be a CascadeConfig, got {type(config).__name__}")
-    start = robot.normalize(robot.default_start() if q0 is None else q0)
+    start = robot.normalize(robot.default_start(collisions) if q0 is None else q0)
     check_start_limits(robot, start)
     own = config.follower
     window = search_window(path, own.window)

@@ -142,7 +142,7 @@ class PathFollower:
         self.robot = robot
         self.path = path
         self.pace = pace
-        self._q0 = robot.normalize(robot.default_start() if q0 is None else q0)
+        self._q0 = robot.normalize(robot.default_start(collisions) if q0 is None else q0)
         self._variant: Tagged | None = None
         if not isinstance(frame, Frame):
             self._variant = FRAMES.choose(frame)

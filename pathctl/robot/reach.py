@@ -32,8 +32,8 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
-import pinocchio as pin
 import numpy.typing as npt
+import pinocchio as pin
 from numpy.typing import ArrayLike
 from scipy.optimize import least_squares
 

@@ -16,7 +16,7 @@ import hashlib
 import math
 from collections.abc import Sequence
 from pathlib import Path
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 import pinocchio as pin
@@ -261,9 +261,9 @@ class Robot:
         """The neutral configuration (zero angles; cos/sin = (1, 0) for continuous joints)."""
         return np.array(pin.neutral(self.model))
 
-    def default_start(self) -> FloatArray:
-        """Where a run starts when no q is given (:func:`~pathctl.robot.describe.default_start`)."""
-        return default_start(self)
+    def default_start(self, collisions: Any = None) -> FloatArray:
+        """Where a run starts without a q (:func:`~pathctl.robot.describe.default_start`)."""
+        return default_start(self, collisions)
 
     def check_q(self, q: ArrayLike) -> FloatArray:
         """q as a finite vector of size nq, or a clear error."""
@@ -480,9 +480,9 @@ class Robot:
             return None
         return hashlib.sha256(Path(self.urdf).read_bytes()).hexdigest()
 
-    def describe(self) -> RobotCard:
-        """The arm's card: joints, limits, masses, frames, suggestions (:mod:`.describe`)."""
-        return describe(self)
+    def describe(self, collisions: Any = None) -> RobotCard:
+        """The arm's card: joints, limits, frames, a checked start (:mod:`.describe`)."""
+        return describe(self, collisions)
 
     def __repr__(self) -> str:
         return f"Robot({self.name!r}, frame={self.frame!r}, nq={self.nq}, nv={self.nv})"

@@ -154,3 +154,86 @@ def test_a_run_without_a_start_begins_inside_the_joint_limits(tmp_path):
     run = Scenario.load(file).run()
     assert run.status == "completed"
     np.testing.assert_allclose(run["q"][0], q, atol=1e-12)
+
+
+# -- the card's start: one a run can begin from ---------------------------------------------------
+
+
+def _position_jacobian_by_differences(robot: Robot, q: np.ndarray, h: float = 1e-6) -> np.ndarray:
+    """The guidance point's position Jacobian by central differences of its forward kinematics."""
+    columns = []
+    for j in range(robot.nv):
+        step = np.zeros(robot.nv)
+        step[j] = h
+        ahead, behind = robot.integrate(q, step), robot.integrate(q, -step)
+        columns.append((robot.position(ahead) - robot.position(behind)) / (2 * h))
+    return np.column_stack(columns)
+
+
+def _condition(robot: Robot, q: np.ndarray) -> float:
+    sigma = np.linalg.svd(_position_jacobian_by_differences(robot, q), compute_uv=False)
+    return float(sigma[-1] / sigma[0])
+
+
+def _gravity_share(robot: Robot, q: np.ndarray) -> float:
+    """max |g_i(q)| / effort_i, g by the recursive Newton-Euler algorithm at rest."""
+    import pinocchio as pin
+
+    data = robot.model.createData()
+    g = pin.rnea(robot.model, data, q, np.zeros(robot.nv), np.zeros(robot.nv))
+    return float(np.max(np.abs(g) / robot.effort_limits))
+
+
+def test_a_singular_middle_is_not_suggested():
+    # kinova's neutral and middle configurations are singular (σ_min 1e-13 m/rad)
+    kinova = Robot.load("kinova")
+    from pathctl.robot.describe import CONDITION_MIN, middle_start
+
+    assert _condition(kinova, middle_start(kinova)) < 1e-6
+    card = kinova.describe()
+    q = np.array(card.start)
+    assert card.start_check.ok and "draw" in card.start_check.source
+    assert _condition(kinova, q) == pytest.approx(card.start_check.condition, rel=1e-5)
+    assert card.start_check.condition >= CONDITION_MIN
+    np.testing.assert_allclose(kinova.default_start(), q, atol=1e-12)
+
+
+def test_a_start_the_effort_limits_cannot_hold_is_not_suggested():
+    # bravo7's middle needs 125 % of joint 2's effort limit against gravity
+    bravo = Robot.load("bravo7_no_ee")
+    from pathctl.robot.describe import EFFORT_SHARE, check_start, middle_start
+
+    middle = middle_start(bravo)
+    assert _gravity_share(bravo, middle) > 1.0
+    assert not check_start(bravo, middle).ok
+    card = bravo.describe()
+    q = np.array(card.start)
+    assert card.start_check.ok
+    assert _gravity_share(bravo, q) == pytest.approx(card.start_check.effort_share, rel=1e-9)
+    assert _gravity_share(bravo, q) <= EFFORT_SHARE
+
+
+def test_a_start_inside_a_security_distance_is_not_suggested():
+    # xarm7's neutral has link2 and link4 17.8 mm apart, inside their 20-mm security distance
+    xarm = Robot.load("xarm7")
+    from pathctl.robot.describe import own_collisions
+
+    collisions = own_collisions(xarm)
+    distances = collisions.distances(xarm.neutral()) - collisions.margins
+    assert distances.min() < 0.0
+    card = xarm.describe()
+    assert card.start_check.ok and card.start_check.source == "the middle of each range"
+    d = collisions.distances(np.array(card.start)) - collisions.margins
+    assert d.min() == pytest.approx(card.start_check.clearance, abs=1e-9) and d.min() >= 0.0
+    assert "checked (the middle of each range)" in card.text()
+
+
+def test_a_gripper_alone_is_its_own_chain_and_a_start_in_contact_says_why():
+    finger = Robot.load("finger_edu")
+    assert finger.frame == "finger_tip_link"  # every joint is a finger's: its tip
+    panda = Robot.load("panda_collision")  # its capsules overlap wherever the draws went
+    card = panda.describe()
+    assert not card.start_check.ok
+    assert (
+        "no start found that runs" in card.text() and "inside its security distance" in card.text()
+    )

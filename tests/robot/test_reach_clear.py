@@ -71,7 +71,12 @@ def _best_elbow_clearance(target: np.ndarray, centre: np.ndarray, radius: float)
 
 
 def _ball(centre, radius: float) -> dict:
-    return {"name": "ball", "shape": "sphere", "size": radius, "position": [float(c) for c in centre]}
+    return {
+        "name": "ball",
+        "shape": "sphere",
+        "size": radius,
+        "position": [float(c) for c in centre],
+    }
 
 
 def test_the_null_space_clears_a_ball_the_first_branch_touches(arm):
