@@ -152,7 +152,8 @@ def build_parser() -> argparse.ArgumentParser:
         " (position, velocity, effort; damping and friction), the bodies' masses, the joints"
         " locked at load (and a URDF's mimic joints, which pathctl does not model), the frames of"
         " the chain with a suggested guidance frame (the last one that is not a finger's, or the"
-        " candidates when the model branches), and a start posture (the middle of each range).",
+        " candidates when the model branches), and a start posture checked to run (not singular,"
+        " holdable against gravity, clear of self-contact).",
     )
     rob.add_argument(
         "robot", metavar="NAME_OR_URDF", help="a URDF path, a shipped or an example-robot-data name"

@@ -330,7 +330,12 @@ def test_mujoco_shows_the_contact_force_where_pathctl_flags_contact(tmp_path):
 # -- a 6-joint arm folding its wrist onto its upper arm ------------------------------------------
 
 
-def test_a_wrist_folded_onto_the_upper_arm_is_refused(tmp_path):
+@pytest.mark.slow
+def test_a_wrist_folded_onto_the_upper_arm_is_passed_by_the_null_space(tmp_path):
+    """A path whose joint-space original folds ur5's wrist onto its upper arm: one IK
+    configuration per sample touches, but a 6-joint arm on a position task has three spare
+    joints. The pre-run check finds clear configurations there, and the digital controller
+    follows with the margin kept (measured: 19.96 mm, full pace, |e| 9.5e-5 m at the end)."""
     ur5 = Robot.load("ur5")
     fold = np.linspace(1.5, 3.1, 40)
     qs = np.array([[0.0, -1.2, q3, -1.9, -1.57, 0.0] for q3 in fold])
@@ -357,9 +362,16 @@ def test_a_wrist_folded_onto_the_upper_arm_is_refused(tmp_path):
             """
         )
     )
-    with pytest.raises(InvalidParameterError) as info:
-        Scenario.load(file).build()
-    assert "upper_arm_link – wrist_1_link" in str(info.value)
+    scenario = Scenario.load(file)
+    built = scenario.build()
+    collisions = built.follower.collisions
+    first = collisions.first_contact(qs)  # the folding joint path itself touches
+    assert first is not None and first[1].pair == "upper_arm_link – wrist_1_link"
+    run = scenario.run()
+    s = run.summary()
+    assert run.status == "completed" and s["contact"] is None
+    assert s["min_clearance"] >= CollisionConfig().margin - 1e-3 and s["min_scale"] == 1.0
+    assert np.linalg.norm(run["e_xi"][-1]) < 2e-4
 
 
 def test_a_start_in_contact_is_refused(two_link):
