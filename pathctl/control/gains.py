@@ -48,6 +48,14 @@ def velocity_loop_rate(robot, q0: ArrayLike, Kd: FloatArray) -> float:
     times the control period decides whether the digital controller is stable (λ T < 2)."""
     M = robot.mass_matrix(q0)
     K = 0.5 * (Kd + Kd.T)
-    L = np.linalg.cholesky(M)
+    try:
+        L = np.linalg.cholesky(M)
+    except np.linalg.LinAlgError:
+        light = [robot.joint_names[i] for i in np.flatnonzero(np.diag(M) <= 1e-12)]
+        raise InvalidParameterError(
+            f"{robot.name}'s mass matrix at q0 is singular: the joints"
+            f" {', '.join(light) or '(coupled)'} move no mass or inertia; give their links an"
+            " <inertial> in the URDF, or lock them ([robot] lock)"
+        ) from None
     Li = np.linalg.inv(L)
     return float(np.linalg.eigvalsh(Li @ K @ Li.T).max())

@@ -237,3 +237,17 @@ def test_a_gripper_alone_is_its_own_chain_and_a_start_in_contact_says_why():
     assert (
         "no start found that runs" in card.text() and "inside its security distance" in card.text()
     )
+
+
+def test_massless_fingers_are_named_not_a_linear_algebra_error():
+    import pinocchio as pin
+
+    from pathctl.control.gains import velocity_loop_rate
+
+    bravo = Robot.load("bravo7_gripper")
+    q = bravo.default_start()
+    M = pin.crba(bravo.model, bravo.model.createData(), q)
+    light = [bravo.joint_names[i] for i in range(bravo.nv) if M[i, i] == 0.0]
+    assert light == ["bravo_finger1_joint", "bravo_finger2_joint"]
+    with pytest.raises(InvalidParameterError, match="bravo_finger1_joint, bravo_finger2_joint"):
+        velocity_loop_rate(bravo, q, np.eye(bravo.nv))
