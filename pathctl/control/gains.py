@@ -55,7 +55,7 @@ def velocity_loop_rate(robot, q0: ArrayLike, Kd: FloatArray) -> float:
         raise InvalidParameterError(
             f"{robot.name}'s mass matrix at q0 is singular: the joints"
             f" {', '.join(light) or '(coupled)'} move no mass or inertia; give their links an"
-            " <inertial> in the URDF, or lock them ([robot] lock)"
+            " <inertial> in the URDF, or lock them (the robot's lock setting)"
         ) from None
     Li = np.linalg.inv(L)
     return float(np.linalg.eigvalsh(Li @ K @ Li.T).max())

@@ -249,5 +249,7 @@ def test_massless_fingers_are_named_not_a_linear_algebra_error():
     M = pin.crba(bravo.model, bravo.model.createData(), q)
     light = [bravo.joint_names[i] for i in range(bravo.nv) if M[i, i] == 0.0]
     assert light == ["bravo_finger1_joint", "bravo_finger2_joint"]
-    with pytest.raises(InvalidParameterError, match="bravo_finger1_joint, bravo_finger2_joint"):
+    with pytest.raises(
+        InvalidParameterError, match="bravo_finger1_joint, bravo_finger2_joint move no mass"
+    ):
         velocity_loop_rate(bravo, q, np.eye(bravo.nv))
