@@ -275,7 +275,8 @@ def check_start(
 
 
 def suggested_start(robot: Robot, collisions: Any = None) -> StartCheck:
-    """The card's start: the first candidate that passes :func:`check_start` (see the module's
+    """The card's start: the neutral or the middle configuration when one passes
+    :func:`check_start`, else the best conditioned of the first passing draws (see the module's
     docstring), or the middle with its problems."""
     lo, hi = robot.position_bounds()
     candidates = []
