@@ -93,21 +93,35 @@ class Cascade:
         if stepped and self.redundancy is not None:
             redundancy = self.redundancy.with_rows(rows)
 
-        def at(alpha: float) -> tuple[KinematicOutput, FloatArray, FloatArray]:
+        def at(alpha: float, beta: float = 1.0) -> tuple[KinematicOutput, FloatArray, FloatArray]:
             k = self.kinematic.evaluate(
-                q, v, s, (s_d, alpha * v_d, alpha**2 * a_d), alpha, redundancy
+                q, v, s, (s_d, alpha * v_d, alpha**2 * a_d), alpha, redundancy, beta
             )
             return (k, *self.dynamic(q, v, k.qdot_ref, k.qddot_ref, a))
 
-        scale, kin, u, a_dot, binding, unit = limiter.scale(at, alpha_max, x, stepped, rows)
+        scale, kin, u, a_dot, binding, kept = limiter.scale(at, alpha_max, x, stepped, rows)
+        beta = 1.0
+        if not kept and scale == 0.0 and binding.startswith("collision"):
+            # even the standing pace breaks a collision row: the correction toward the path
+            # would take the arm into the margin, so it yields too, by the same rule (the
+            # largest β in [0, 1] within every limit, at α = 0)
+            held = limiter.scale(lambda b: at(0.0, b), 1.0, x, stepped, rows)
+            beta, kin, u, a_dot = held.alpha, held.kinematic, held.u, held.a_hat_dot
         if alpha is None or alpha == scale:
             u, binding = self.kept(q, v, u, x, binding)
             return Evaluated(kin, u, a_dot, scale, binding)
         # a continuous run, α lagging its target
         alpha_dot = (scale - alpha) / limiter.settle
-        kin = self.kinematic.evaluate(q, v, s, (s_d, alpha * v_d, alpha**2 * a_d), alpha)
-        if unit is not None:  # q̈_ref gains α̇ ∂q̇_ref/∂α = α̇ q̇_ref(1)
-            kin.qddot_ref = kin.qddot_ref + alpha_dot * unit
+        kin = self.kinematic.evaluate(
+            q, v, s, (s_d, alpha * v_d, alpha**2 * a_d), alpha, correction=beta
+        )
+        # q̈_ref gains α̇ ∂q̇_ref/∂α; without the QP q̇_ref is affine in α, a + α b, and b is
+        # q̇_ref(1) − q̇_ref(0) exactly
+        ends = [
+            self.kinematic.evaluate(q, v, s, (s_d, k * v_d, k * a_d), k, correction=beta)
+            for k in (0.0, 1.0)
+        ]
+        kin.qddot_ref = kin.qddot_ref + alpha_dot * (ends[1].qdot_ref - ends[0].qdot_ref)
         # u from the references before the clip keeps the task's direction while α catches up
         # (clipping first distorted a pose task: |e_o| at 6 s 4x larger); the clipped references
         # are what a velocity-level interface gets

@@ -41,7 +41,7 @@ from pathctl.paths import FloatArray
 from pathctl.robot import Robot, UnknownParameters
 from pathctl.robot.friction import JointFriction
 
-#: The gain that sets K_d from the arm's inertia: K_d,i = bandwidth x M_ii(q0).
+#: The gain that sets K_d from the arm's inertia: K_d = bandwidth x M(q0).
 AUTO = "auto"
 
 
@@ -53,7 +53,8 @@ class ComputedTorqueConfig(Config):
     Kd: Any = setting(
         AUTO,
         unit="N·m·s/rad | N·s/m",
-        doc=f'velocity-error gain K_d: scalar, per joint, matrix, or "{AUTO}" (K_d,i = bandwidth x M_ii(q0))',
+        doc=f'velocity-error gain K_d: scalar, per joint, matrix, or "{AUTO}"'
+        " (K_d = bandwidth x M(q0), the mass matrix at the start)",
         check=either(Gain(), Choice((AUTO,))),
     )
     bandwidth: float = setting(
@@ -71,7 +72,7 @@ class ComputedTorqueConfig(Config):
         """K_d (nv x nv) on ``robot``, "auto" evaluated at q0 (default: the neutral configuration)."""
         if isinstance(self.Kd, str):
             q = robot.neutral() if q0 is None else q0
-            return np.diag(auto_damping(robot, q, self.bandwidth))
+            return auto_damping(robot, q, self.bandwidth)
         return gain_matrix(self.Kd, robot.nv, "Kd")
 
 
@@ -158,8 +159,8 @@ class ComputedTorque(DynamicController):
     """The dynamic controller of eq. (42): u = M q̈_ref + C(q, q̇) q̇_ref + D - K_d (q̇ - q̇_ref).
 
     ``Kd``: a scalar, nv diagonal entries or an nv x nv positive-definite matrix (N·m·s/rad, N·s/m),
-    or "auto": K_d,i = ``bandwidth`` x M_ii(q0) (:func:`~pathctl.control.gains.auto_damping`, q0
-    the neutral configuration unless given).
+    or "auto": K_d = ``bandwidth`` x M(q0) (:func:`~pathctl.control.gains.auto_damping`, q0 the
+    neutral configuration unless given).
     """
 
     n_params = 0

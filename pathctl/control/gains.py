@@ -33,13 +33,17 @@ def gain_matrix(value: ArrayLike, size: int, name: str) -> FloatArray:
 
 
 def auto_damping(robot, q0: ArrayLike, bandwidth: float) -> FloatArray:
-    """Per-joint damping K_d,i = ω_d M_ii(q0) (N·m·s/rad or N·s/m) for the bandwidth ω_d (1/s).
+    """The damping K_d = ω_d M(q0) (nv x nv; N·m·s/rad or N·s/m) for the bandwidth ω_d (1/s).
 
-    The velocity error of eq. (42)'s closed loop obeys M ė = -(C + K_d) e; a K_d proportional to
-    M's diagonal gives every joint about the same rate ω_d, where one scalar K_d gives the light
-    distal joints rates K_d / M_ii orders of magnitude faster than the rest (a stiff system).
+    The velocity error of eq. (42)'s closed loop obeys M ė = -(C + K_d) e. With K_d = ω_d M(q0)
+    every mode of M⁻¹ K_d has the rate ω_d at q0 (M⁻¹ K_d = ω_d I there). A scalar K_d gives the
+    light distal joints rates K_d / M_ii orders of magnitude faster than the rest (a stiff
+    system), and even a diagonal ω_d diag(M) does on an arm whose joints are coupled: at xarm7's
+    middle configuration the largest rate of M⁻¹ ω_d diag(M) is about 100 ω_d, which a 1-kHz
+    controller cannot follow (λ T >= 2, :func:`velocity_loop_rate`).
     """
-    return float(bandwidth) * np.diag(robot.mass_matrix(q0)).copy()
+    M = robot.mass_matrix(q0)
+    return float(bandwidth) * 0.5 * (M + M.T)
 
 
 def velocity_loop_rate(robot, q0: ArrayLike, Kd: FloatArray) -> float:

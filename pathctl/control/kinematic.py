@@ -237,6 +237,7 @@ class KinematicController:
         desired: tuple[float, float, float],
         gain_scale: float = 1.0,
         redundancy: Projection | None = None,
+        correction: float = 1.0,
     ) -> KinematicOutput:
         """q̇_ref (eq. 41), its exact rate q̈_ref, and what was computed on the way, at the joint
         state (q, q̇), the virtual object's arc length s (m) and the desired motion
@@ -247,10 +248,15 @@ class KinematicController:
         tasks (:attr:`null_tasks`) a joint velocity z; the joint level solves J q̇_ref = v with
         (I − J⁺J) z in the null space.
 
-        ``gain_scale`` α multiplies every gain of the law (K_k, k_s, K_o, k_null, k_limits): with
-        the pace slowed by the same α (ṡ_d → α ṡ_d, s̈_d → α² s̈_d) this is the nominal law on a
-        clock running α times slower, so ė = −α K_k e and q̇_ref ≈ α q̇_ref(1)
-        (:mod:`pathctl.control.time_scaling`). ``redundancy`` (a redundant arm under limits): the
+        ``gain_scale`` α is the limits' time scale (:mod:`pathctl.control.time_scaling`), with
+        ``desired`` given at that pace (ṡ_d → α ṡ_d, s̈_d → α² s̈_d): it scales what moves the
+        virtual object along the path (K_k's tangential row, k_s) and the null-space tasks'
+        gains (k_null, k_limits), never the correction across the path or toward the held
+        orientation (K_k's normal rows, K_o): the pace yields, the path is kept, so q̇_ref is
+        affine in α (a + α b) and the normal error decays at the nominal rate at any α.
+        ``correction`` β scales that correction (K_k's normal rows, K_o) for the instants when
+        even α = 0 breaks a limit (:class:`~pathctl.control.cascade.Cascade`); 1 otherwise.
+        ``redundancy`` (a redundant arm under limits): the
         joint velocity bounds the null-space motion is kept within
         (:mod:`pathctl.control.redundancy`; ``BoundedRedundancy.with_rows(rows)`` adds the collision
         damper's rows). The frame, stops, rest posture and tool rotation are the :attr:`plan`'s.
@@ -274,7 +280,9 @@ class KinematicController:
         lo, hi = plan.stretch(s_d)  # an integrator's s may overshoot an end by rounding
         s = min(max(s, lo), hi)
         fv = plan.frame.values_at(s)
-        path = self.path_task.velocity(fv, p.tolist(), pdot, s - s_d, sdot_d, sddot_d, gain_scale)
+        path = self.path_task.velocity(
+            fv, p.tolist(), pdot, s - s_d, sdot_d, sddot_d, gain_scale, correction
+        )
         if (s <= lo and path.sdot < 0.0) or (s >= hi and path.sdot > 0.0):
             path = path._replace(sdot=0.0)  # the virtual object waits at the end (moved past it)
         v, v_dot = path.v, path.v_dot
@@ -282,7 +290,7 @@ class KinematicController:
         if tool is not None and R_tool is not None:
             omega = J6[3:] @ qdot
             motion = ToolMotion(R_tool, J6, J6dot, omega)
-            J, Jdot, w, w_dot, e_o = tool.rows(plan, fv, motion, path, gain_scale)
+            J, Jdot, w, w_dot, e_o = tool.rows(plan, fv, motion, path, correction)
             v, v_dot = v + w, v_dot + w_dot
         qdot_ref, qddot_ref, mu, lam2, shortfall = self._joint_level(
             q, qdot, J, Jdot, v, v_dot, gain_scale, redundancy

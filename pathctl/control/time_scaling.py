@@ -4,10 +4,12 @@
 this module chooses the time scale that keeps them.)
 
 Path following is time-free: the law of eq. (41) run on a clock that goes α times slower
-(ṡ_d → α ṡ_d, s̈_d → α² s̈_d, every gain → α times itself) moves the arm along the same curves of
-state space, only slower, and the path error obeys ė = −α K_k e: it still decreases monotonically,
-at a rate scaled by α, in the same task-space direction. The references scale with it (q̇_ref ≈
-α q̇_ref(1), q̈_ref ≈ α² q̈_ref(1)) and the torque follows.
+(ṡ_d → α ṡ_d, s̈_d → α² s̈_d, the tangential gains → α times themselves) moves the virtual object
+along the same path, only slower. The correction across the path is not slowed: K_k's normal rows
+and the orientation gain K_o act at full gain at any α (:meth:`~pathctl.control.KinematicController
+.evaluate`), so the normal error still decays as exp(−K_k t) while a limit holds the pace, and an
+arm held at α = 0 returns to its path instead of freezing where it is. The references then are
+affine and quadratic in α (q̇_ref = a + α b, q̈_ref and u quadratic) and the torque follows.
 
 :class:`Limiter` chooses, at each evaluation, the largest α in [0, α_max] at which q̇_ref, q̈_ref and
 the dynamic law's u are within the arm's limits (:class:`~pathctl.robot.limits.JointLimits`, as
@@ -64,7 +66,9 @@ class Scaled(NamedTuple):
     u: FloatArray
     a_hat_dot: FloatArray
     binding: str
-    unit: FloatArray | None = None  #: q̇_ref per unit of α (its derivative in α)
+    #: whether the command is within every limit as evaluated (False: even α = 0 broke one, and
+    #: the command was clipped or held)
+    kept: bool = True
 
 
 def _largest_feasible(
@@ -202,15 +206,14 @@ class Limiter:
         """
         cons = self.constraints(rows)
         kin1, u1, a1 = evaluate(alpha_max)
-        unit = kin1.qdot_ref / alpha_max if alpha_max > 0 else None
         if self.within(kin1, u1, x, rows):
-            return Scaled(alpha_max, kin1, u1, a1, "", unit)
+            return Scaled(alpha_max, kin1, u1, a1, "")
         lo, hi = self.bounds(x, rows)
         worst, binding = self._worst(kin1, u1, lo, hi, cons)
         if worst <= TOL:
-            return Scaled(alpha_max, kin1, u1, a1, "", unit)
+            return Scaled(alpha_max, kin1, u1, a1, "")
         if alpha_max <= 0.0:
-            return self._clipped(0.0, kin1, u1, a1, lo, hi, "saturated")
+            return self._clipped(0.0, kin1, u1, a1, lo, hi, "saturated")._replace(kept=False)
         kin0, u0, a0 = evaluate(0.0)
         half = 0.5 * alpha_max
         kinh, uh, _ = evaluate(half)
@@ -226,7 +229,7 @@ class Limiter:
         alpha, feasible = _largest_feasible(c0, c1, c2, lo, hi, alpha_max)
         kin, u, a_dot = evaluate(alpha)
         if self._worst(kin, u, lo, hi, cons)[0] <= TOL:
-            return Scaled(alpha, kin, u, a_dot, binding, unit)
+            return Scaled(alpha, kin, u, a_dot, binding)
         if bisect and self._worst(kin0, u0, lo, hi, cons)[0] <= TOL:  # α = 0 is within: bisect
             good, bad, best = 0.0, alpha, (kin0, u0, a0)
             for _ in range(BISECTIONS):
@@ -236,12 +239,12 @@ class Limiter:
                     good, best = mid, (kin, u, a_dot)
                 else:
                     bad = mid
-            return Scaled(good, *best, binding, unit)
+            return Scaled(good, *best, binding)
         worst0, binding0 = self._worst(kin0, u0, lo, hi, cons)
         if binding0.startswith("collision"):  # the margin cannot be kept on the path: stop
-            return Scaled(0.0, kin0, self._clip(kin0, u0, lo, hi), a0, binding0, unit)
+            return Scaled(0.0, kin0, self._clip(kin0, u0, lo, hi), a0, binding0, False)
         clipped = self._clipped(alpha, kin, u, a_dot, lo, hi, binding if feasible else "saturated")
-        return clipped._replace(unit=unit)
+        return clipped._replace(kept=False)
 
     def clip(self, kin: Any, x: FloatArray, qdot: FloatArray) -> None:
         """The references at a given α clipped to the bounds at x, in place, consistently: a

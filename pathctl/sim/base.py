@@ -118,6 +118,13 @@ class RunConfig(Config):
         " long (0: never)",
         check=NONNEGATIVE,
     )
+    path_tolerance: float = setting(
+        0.02,
+        unit="m",
+        doc="end the run as off-path when the guidance point strays farther than this from the"
+        " path and than twice its start's distance (0: never)",
+        check=NONNEGATIVE,
+    )
     stall_scale: float = setting(
         0.01,
         doc="the fraction of the nominal pace (α φ) under which the pace counts as held (a ur10"

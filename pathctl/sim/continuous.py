@@ -44,6 +44,7 @@ from pathctl.sim.base import (
     run_info,
     start_of_run,
 )
+from pathctl.sim.lost import PathWatch
 from pathctl.sim.plant import PinocchioPlant
 from pathctl.sim.recorder import Recorder
 from pathctl.sim.results import Results
@@ -235,7 +236,7 @@ def simulate(
     x0 = loop.pack(q, v, follower.s, follower.a_hat, 0.0, alpha0)
     t_out, thin = run.record_times()
     records = Recorder(run.max_records, thinned=thin)
-    watch = StallWatch(follower, run)
+    watch, lost = StallWatch(follower, run), PathWatch(follower, run)
     rec0 = loop.record(0.0, x0)
     records.append(rec0)
     k = 1
@@ -292,6 +293,7 @@ def simulate(
                 watch.update(
                     rec["t"], float(rec["s"]), float(rec["scale"]), loop.last.binding, rec["q"]
                 )
+                lost.update(rec["t"], float(rec["s"]), rec["d"])
                 check_limits(rec["t"], rec["margin"], rec["manipulability"], margin_stop, mu_stop)
                 check_joint_limits(
                     follower, rec["t"], rec["q"], joint_limits, rec["qdot"], rec["u"]

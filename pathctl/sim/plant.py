@@ -74,11 +74,27 @@ class PinocchioPlantConfig(Config):
     )
 
 
+#: The largest h λ at which the plant's RK4 step takes its friction explicitly (RK4 is stable on
+#: the negative real axis up to h λ = 2.785; the margin keeps its damping accurate).
+RK4_STABLE = 2.0
+
+
 class PinocchioPlant:
     """Eq. (10) on ``robot``'s model, its inertial parameters scaled by ``mass_factor`` (a plant
     that differs from the controller's model), integrated by ``substeps`` RK4 steps per
     :meth:`advance` with u held. The state is the displacement δq from the reset configuration and
-    v, so that q = q_reset ⊕ δq stays exact on the manifold (continuous joints included)."""
+    v, so that q = q_reset ⊕ δq stays exact on the manifold (continuous joints included).
+
+    The URDF's joint friction can be far stiffer than the rigid body: xarm7 declares 10 N·m·s/rad
+    of damping on joints whose inertia is 1e-4 kg·m², and the Coulomb term F tanh(q̇/ε) has the
+    slope F/ε; the rate of M⁻¹ (D + F/ε) reaches 7e5 1/s there, and RK4 at half a millisecond
+    oscillates or blows up (xarm7's first run diverged in 2 ms). Where h λ > :data:`RK4_STABLE`
+    at the reset configuration, each substep is linearly implicit in the friction instead (as
+    MuJoCo's implicit integrators treat joint damping): v⁺ = v + h (M + h ∂f/∂q̇)⁻¹ M q̈(q, v),
+    q⁺ = q ⊕ h v⁺, with q̈ from the articulated-body algorithm and f = D q̇ + F tanh(q̇/ε). It is
+    stable at any step and first order in h: on xarm7 at mid-range under a constant torque for
+    0.1 s, 1.6e-4 rad/s from Radau's solution (of 0.084) at 2 substeps a millisecond, 3.8e-5 at 8.
+    """
 
     def __init__(
         self,
@@ -93,14 +109,25 @@ class PinocchioPlant:
         PinocchioPlantConfig.check("substeps", substeps)
         self.robot = robot
         self.model = robot.model if mass_factor == 1.0 else scaled_model(robot.model, mass_factor)
-        #: How the plant integrates, for a run's metadata.
-        self.description = f"Pinocchio ABA, RK4 x {int(substeps)}"
         self.data = self.model.createData()
         self.nq, self.nv = robot.nq, robot.nv
         self.substeps = int(substeps)
         losses = JointFriction(self.model)
         self.friction = losses if friction and losses.active else None
+        #: the friction's fastest rate at the reset configuration (1/s) once it made the plant
+        #: integrate implicitly; 0 while RK4 integrates it
+        self.friction_rate = 0.0
         self.reset(robot.neutral(), np.zeros(self.nv))
+
+    @property
+    def description(self) -> str:
+        """How the plant integrates, for a run's metadata."""
+        if self.friction_rate:
+            return (
+                f"Pinocchio ABA, {self.substeps} steps implicit in the friction (its rate"
+                f" {self.friction_rate:.3g} 1/s is too stiff for RK4)"
+            )
+        return f"Pinocchio ABA, RK4 x {self.substeps}"
 
     def acceleration(self, q: FloatArray, v: FloatArray, u: FloatArray) -> FloatArray:
         """q̈ = M⁻¹ (u - C q̇ - D - the joint friction) by the articulated-body algorithm
@@ -114,6 +141,16 @@ class PinocchioPlant:
         self._y = np.concatenate([np.zeros(self.nv), self.robot.check_v(v)])
         self._u = np.zeros(self.nv)
         self._t = float(t)
+        self.friction_rate = 0.0
+        #: the largest rate of M⁻¹ (D + F/ε) at the reset configuration (1/s)
+        self._stiffness = 0.0
+        if self.friction is not None:
+            M = pin.crba(self.model, self.data, self._q_ref)
+            M = np.triu(M) + np.triu(M, 1).T
+            losses = self.friction
+            slope = losses.damping + losses.coulomb / losses.smoothing
+            Li = np.linalg.inv(np.linalg.cholesky(M))
+            self._stiffness = float(np.linalg.eigvalsh(Li @ np.diag(slope) @ Li.T).max())
 
     def state(self) -> tuple[float, FloatArray, FloatArray]:
         nv = self.nv
@@ -130,11 +167,30 @@ class PinocchioPlant:
             return np.concatenate([y[nv:], self.acceleration(q, y[nv:], u)])
 
         y = self._y
-        for _ in range(self.substeps):
-            k1 = f(y)
-            k2 = f(y + 0.5 * h * k1)
-            k3 = f(y + 0.5 * h * k2)
-            k4 = f(y + h * k3)
-            y = y + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+        if h * self._stiffness > RK4_STABLE:
+            self.friction_rate = self._stiffness
+            for _ in range(self.substeps):
+                y = self._implicit_step(y, h)
+        else:
+            for _ in range(self.substeps):
+                k1 = f(y)
+                k2 = f(y + 0.5 * h * k1)
+                k3 = f(y + 0.5 * h * k2)
+                k4 = f(y + h * k3)
+                y = y + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
         self._y = y
         self._t += dt
+
+    def _implicit_step(self, y: FloatArray, h: float) -> FloatArray:
+        """One step of h (s) linearly implicit in the friction (see the class's docstring)."""
+        nv, losses = self.nv, self.friction
+        assert losses is not None
+        x, v = y[:nv], y[nv:]
+        q = pin.integrate(self.model, self._q_ref, x)
+        a = self.acceleration(q, v, self._u)
+        M = pin.crba(self.model, self.data, q)
+        M = np.triu(M) + np.triu(M, 1).T
+        t = np.tanh(v / losses.smoothing)
+        slope = losses.damping + losses.coulomb * (1.0 - t * t) / losses.smoothing
+        v = v + h * np.linalg.solve(M + h * np.diag(slope), M @ a)
+        return np.concatenate([x + h * v, v])

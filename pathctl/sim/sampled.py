@@ -46,6 +46,7 @@ from pathctl.sim.base import (
     run_info,
     start_of_run,
 )
+from pathctl.sim.lost import PathWatch
 from pathctl.sim.plant import PinocchioPlant, Plant
 from pathctl.sim.recorder import Recorder
 from pathctl.sim.results import Results
@@ -144,7 +145,7 @@ def check_sampling(follower: PathFollower, rate: float) -> None:
             f"the digital controller is unstable at {rate:g} Hz: Kd gives the velocity loop a rate"
             f" λ = {lam:.4g} 1/s (largest eigenvalue of M⁻¹ Kd at q0), and λ T = {lam * T:.3g} >= 2"
             f' for T = {T:.3g} s; lower Kd (Kd = "auto" with bandwidth < {2 / T:.4g} 1/s sets'
-            f" K_d,i = bandwidth x M_ii) or raise the control rate above {lam / 2:.4g} Hz"
+            f" K_d = bandwidth x M(q0)) or raise the control rate above {lam / 2:.4g} Hz"
         )
 
 
@@ -190,7 +191,7 @@ def simulate_sampled(
     n_samples = int(round(duration * cfg.rate))
     every = max(1, int(round(cfg.rate / output_rate)))
     records, status, reason = Recorder(run.max_records), "completed", ""
-    watch = StallWatch(follower, run)
+    watch, lost = StallWatch(follower, run), PathWatch(follower, run)
     queue: list[FloatArray] = []
     wall = time.perf_counter()
     try:
@@ -213,6 +214,7 @@ def simulate_sampled(
                 if contact_force is not None:
                     rec["contact_force"] = contact_force()
                 records.append(rec, force=k == n_samples)
+                lost.update(t, float(rec["s"]), rec["d"])
                 check_command(true, margin_stop, mu_stop)
                 check_joint_limits(follower, t, q, joint_limits, v, applied)
                 check_contact(follower, t, q, collisions)

@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import scipy.linalg
 
 from pathctl import PathFollower, Robot, simulate
 from pathctl.app.build import make_plant
@@ -162,18 +163,33 @@ def test_package_dirs_key_and_ros_package_path(tmp_path, monkeypatch):
 
 
 @pytest.mark.slow
-def test_auto_damping_is_bandwidth_times_the_inertia_diagonal():
+def test_auto_damping_is_bandwidth_times_the_mass_matrix():
     panda = Robot.load("panda")
     q0 = np.array([0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785])
     Kd = auto_damping(panda, q0, 20.0)
-    assert np.allclose(Kd, 20.0 * np.diag(panda.mass_matrix(q0)))
+    M = panda.mass_matrix(q0)
+    assert np.allclose(Kd, 20.0 * M)
     built = Scenario.load("panda-helix", ['control.Kd="auto"', "control.bandwidth=20.0"]).build()
-    assert np.allclose(np.diag(built.follower.dynamic.Kd), Kd)
-    # the fastest rate of M ė = -Kd e: scalar Kd = 20 is three orders faster than "auto"
-    assert velocity_loop_rate(panda, q0, np.diag(Kd)) < 100.0
+    assert np.allclose(built.follower.dynamic.Kd, auto_damping(panda, built.follower.q0, 20.0))
+    # every mode of M ė = -Kd e has the rate 20/s at q0 (scipy's generalised eigensolver), where
+    # a scalar Kd = 20 is three orders of magnitude faster
+    assert np.allclose(scipy.linalg.eigh(Kd, M, eigvals_only=True), 20.0)
+    assert velocity_loop_rate(panda, q0, Kd) == pytest.approx(20.0)
     assert velocity_loop_rate(panda, q0, 20.0 * np.eye(7)) > 2000.0
     with pytest.raises(InvalidParameterError, match=r"bandwidth = -1.0 is out of range"):
         ComputedTorque(panda, ComputedTorqueConfig(Kd="auto", bandwidth=-1.0))
+
+
+def test_auto_damping_keeps_a_coupled_arm_at_its_bandwidth():
+    # xarm7 at the middle of its joint ranges (its card's start): its joints are so coupled that
+    # a diagonal Kd = 20 diag(M) gives the velocity loop a rate near 2000/s, which a 1-kHz
+    # controller cannot follow; 20 M gives 20/s in every mode
+    xarm = Robot.load("xarm7")
+    lo, hi = xarm.position_bounds()
+    q0 = 0.5 * (lo + hi)
+    M = xarm.mass_matrix(q0)
+    assert velocity_loop_rate(xarm, q0, 20.0 * np.diag(np.diag(M))) > 1000.0
+    assert velocity_loop_rate(xarm, q0, auto_damping(xarm, q0, 20.0)) == pytest.approx(20.0)
 
 
 @pytest.mark.slow

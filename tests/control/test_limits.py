@@ -67,9 +67,10 @@ def _state(follower, q, v):
     return follower.s
 
 
-def test_scaling_the_pace_and_the_gains_scales_the_reference():
-    """q̇_ref(α) = α q̇_ref(1) and q̈_ref quadratic in α, against the kinematic controller run with
-    gains and pace scaled by hand (an independent route: the config's own numbers)."""
+def test_scaling_the_pace_scales_the_tangential_gain_and_keeps_the_correction():
+    """q̇_ref(α) is the law with the pace and K_k's tangential row scaled by α, against the
+    kinematic controller built with those gains by hand (an independent route: the config's own
+    numbers); it is affine in α, and q̈_ref quadratic."""
     rtr = Robot.load("rtr")
     helix = Helix(1.0, 0.1)
     q, v = np.array(Q0), np.array([0.1, -0.05, 0.2])
@@ -77,23 +78,48 @@ def test_scaling_the_pace_and_the_gains_scales_the_reference():
     s = _state(follower, q, v)
     kin = follower.kinematic
     desired = (s + 0.01, 0.1, 0.02)
-    ref = kin.evaluate(q, v, s, desired)
+
+    def at(alpha):
+        return kin.evaluate(q, v, s, (desired[0], alpha * 0.1, alpha**2 * 0.02), alpha)
+
+    ref, rest = at(1.0), at(0.0)
     for alpha in (0.25, 0.5, 0.9):
-        scaled = kin.evaluate(q, v, s, (desired[0], alpha * 0.1, alpha**2 * 0.02), alpha)
+        scaled = at(alpha)
         by_hand = PathFollower(
-            rtr, helix, q0=Q0, limits=None, kinematic=KinematicConfig(Kk=alpha * 0.5)
+            rtr, helix, q0=Q0, limits=None, kinematic=KinematicConfig(Kk=[alpha * 0.5, 0.5, 0.5])
         )
         _state(by_hand, q, v)
         manual = by_hand.kinematic.evaluate(q, v, s, (desired[0], alpha * 0.1, alpha**2 * 0.02))
         np.testing.assert_allclose(scaled.qdot_ref, manual.qdot_ref, rtol=0, atol=1e-14)
-        np.testing.assert_allclose(scaled.qdot_ref, alpha * ref.qdot_ref, rtol=1e-12, atol=1e-15)
+        np.testing.assert_allclose(
+            scaled.qdot_ref, rest.qdot_ref + alpha * (ref.qdot_ref - rest.qdot_ref), atol=1e-14
+        )
     # q̈_ref(α) is quadratic: the third finite difference over equal steps vanishes
-    values = [
-        kin.evaluate(q, v, s, (desired[0], a * 0.1, a * a * 0.02), a).qddot_ref
-        for a in (0.2, 0.4, 0.6, 0.8)
-    ]
+    values = [at(a).qddot_ref for a in (0.2, 0.4, 0.6, 0.8)]
     third = values[3] - 3 * values[2] + 3 * values[1] - values[0]
     assert np.abs(third).max() < 1e-12 * max(np.abs(values[3]).max(), 1.0)
+
+
+def test_a_pace_held_at_zero_still_corrects_the_normal_error():
+    """At α = 0 the virtual object stands and the guidance point returns to the path at K_k:
+    moved along q̇_ref, its orthogonal projection on the curve (Newton's, an independent route)
+    stays at s and its distance to the curve shrinks at the nominal rate 0.5 1/s."""
+    rtr = Robot.load("rtr")
+    helix = Helix(1.0, 0.1)
+    q = np.array(Q0)
+    follower = PathFollower(rtr, helix, q0=Q0, limits=None)
+    s = _state(follower, q, np.zeros(3))
+    out = follower.kinematic.evaluate(q, np.zeros(3), s, (s, 0.0, 0.0), 0.0)
+    assert out.sdot == 0.0
+    dist = np.linalg.norm(rtr.position(q) - helix(s))
+    assert dist > 1e-3  # the start is off the path
+    h = 1e-6
+    q_next = q + h * out.qdot_ref
+    p_next = rtr.position(q_next)
+    s_next = helix.project(p_next, s)
+    assert abs(s_next - s) < 1e-10
+    rate = (np.linalg.norm(p_next - helix(s_next)) - dist) / (h * dist)
+    assert rate == pytest.approx(-0.5, rel=1e-4)
 
 
 @pytest.mark.slow

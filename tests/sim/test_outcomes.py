@@ -9,6 +9,7 @@ import pytest
 import pathctl
 from pathctl.control import KinematicConfig
 from pathctl.exceptions import DivergedError, InvalidParameterError
+from pathctl.sim.lost import OffPath, PathWatch
 from pathctl.sim.stall import Stalled, StallWatch
 from pathctl.sim.summary_text import summary_text
 
@@ -48,7 +49,7 @@ class SignFlipped(pathctl.PinocchioPlant):
 
 def test_a_run_that_diverges_ends_as_diverged_and_keeps_its_record(default):
     follower = default.follower()
-    run = pathctl.RunConfig(duration=5.0)
+    run = pathctl.RunConfig(duration=5.0, path_tolerance=0.0)  # the runaway bound alone
     results = pathctl.simulate_sampled(
         follower, pathctl.NonIdeal(), SignFlipped(follower.robot), run
     )
@@ -56,6 +57,11 @@ def test_a_run_that_diverges_ends_as_diverged_and_keeps_its_record(default):
     assert "the loop diverged" in results.reason
     assert 0.0 < results["t"][-1] < 1.0 and len(results["t"]) > 2  # what it computed is kept
     assert summary_text(results).startswith("status            diverged")
+    # with the path watch on (the default) the same run ends earlier, as off the path
+    watched = pathctl.simulate_sampled(
+        follower, pathctl.NonIdeal(), SignFlipped(follower.robot), run.replace(path_tolerance=0.02)
+    )
+    assert watched.status == "off-path" and watched["t"][-1] < results["t"][-1]
 
 
 def test_runaway_is_a_checked_setting():
@@ -91,8 +97,12 @@ def test_an_arm_held_at_its_margin_ends_as_stalled_naming_the_pair(rtr_before_a_
         )
     assert results.status == "stalled", results.reason
     assert "the pair link3/2 – post at 20 mm (margin 20 mm)" in results.reason
-    assert "for 1 s" in results.reason and "s = 0.90" in results.reason
+    assert "for 1 s" in results.reason
+    held_at = float(results.reason.split("(s = ")[1].split(" m)")[0])
+    assert 0.85 < held_at < 0.95  # the margin, about 0.1 m before the 1-m post
     assert 5.0 < results["t"][-1] < 7.0  # it stops there, not at the duration
+    # the correction toward the path never takes the arm into the margin
+    assert results["clearance"].min() > 0.02 - 2e-4
     text = summary_text(results)
     assert "slowed to" in text and "e-1" not in text.split("slowed to")[1][:20]
 
@@ -134,3 +144,52 @@ def test_an_integrator_stuck_at_one_instant_is_stopped_after_the_floor():
     assert not guard.over_budget(5.0 + 1e-6, 100_000 + 15_000)
     assert guard.over_budget(5.0 + 2e-6, 100_000 + 25_000)
     assert not StiffnessGuard(None, max_rate=500_000.0).over_budget(5.0, 125_000)  # spread out
+
+
+# -- an arm that leaves its path ----------------------------------------------------------------
+
+
+def _xarm7_circle(tmp_path, extra=""):
+    """A user's first scenario on xarm7: a 4-cm circle 2.4 mm from the card's start."""
+    xarm = pathctl.Robot.load("xarm7")
+    p0 = xarm.position(np.array(xarm.describe().start))
+    centre = (p0 + np.array([-0.02, 0.01, 0.0])).tolist()
+    path = tmp_path / "xarm7.toml"
+    path.write_text(
+        f'[robot]\nname = "xarm7"\n[path]\ntype = "circle"\nradius = 0.02\ncenter = {centre}\n'
+        f"[simulation]\nduration = 2.0\n{extra}"
+    )
+    return pathctl.Scenario.load(path)
+
+
+def test_an_arm_that_leaves_its_path_ends_as_off_path_with_its_cause(tmp_path):
+    """xarm7's URDF declares 10 N·m·s/rad of joint damping and 1 N·m of friction, which the
+    plant applies and the default law does not compensate: the arm lags, and the run once ended
+    "completed" 0.16 m from its path. It now ends off-path at the first sign, its record kept;
+    compensated (friction = true, along the reference), the same arm keeps to its path."""
+    lagging = _xarm7_circle(tmp_path).run()
+    assert lagging.status == "off-path"
+    assert "friction" in lagging.reason and "beyond path_tolerance = 20 mm" in lagging.reason
+    d = np.linalg.norm(lagging["d"], axis=1)
+    assert d[-1] > 0.02 and d[:-1].max() <= max(0.02, 2 * d[0])  # it stopped at the first sign
+    assert lagging["t"][-1] < 1.0
+    kept = _xarm7_circle(tmp_path, "[control]\nfriction = true\n").run()
+    assert kept.status == "completed"
+    assert np.linalg.norm(kept["d"], axis=1).max() < 0.01
+
+
+def test_the_path_watch_spares_a_run_that_converges_from_far_off(default):
+    follower = default.follower()
+    watch = PathWatch(follower, pathctl.RunConfig())
+    for t, dist in enumerate((0.08, 0.05, 0.01, 1e-4)):  # starts 8 cm off and converges
+        watch.update(float(t), 0.1, np.array([0.0, dist, 0.0]))
+    strays = PathWatch(follower, pathctl.RunConfig(path_tolerance=0.01))
+    strays.update(0.0, 0.1, np.array([0.0, 0.002, 0.0]))
+    strays.update(1.0, 0.1, np.array([0.0, 0.0, 0.0099]))
+    with pytest.raises(OffPath, match=r"at t = 2 s .* 10.5 mm from it, .* started 2 mm off"):
+        strays.update(2.0, 0.1, np.array([0.0, 0.0105, 0.0]))
+    never = PathWatch(follower, pathctl.RunConfig(path_tolerance=0.0))
+    never.update(0.0, 0.1, np.zeros(3))
+    never.update(1.0, 0.1, np.array([1.0, 0.0, 0.0]))
+    with pytest.raises(InvalidParameterError, match="path_tolerance"):
+        pathctl.RunConfig(path_tolerance=-1.0)

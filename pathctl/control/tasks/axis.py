@@ -33,11 +33,11 @@ class AxisTask:
         frame_values: list[float],
         tool: ToolMotion,
         path: PathVelocity,
-        gain_scale: float,
+        correction: float,
     ) -> tuple[FloatArray, FloatArray, list[float], list[float], FloatArray]:
         """(J5, J̇5, w, ẇ, a × a_d) (:class:`~pathctl.control.tasks.ToolTask`)."""
-        k = self.Ko * gain_scale
-        return axis_task(tool.R, tool.J6, tool.J6dot, tool.omega, self.axis, k)
+        # K_o scaled by the correction's β, not the limits' α: a correction, not the pace
+        return axis_task(tool.R, tool.J6, tool.J6dot, tool.omega, self.axis, self.Ko * correction)
 
 
 def axis_task(

@@ -34,16 +34,22 @@ class OrientationTask:
         frame_values: list[float],
         tool: ToolMotion,
         path: PathVelocity,
-        gain_scale: float,
+        correction: float,
     ) -> tuple[FloatArray, FloatArray, list[float], list[float], FloatArray]:
         """(J6, J̇6, ω_ref, ω̇_ref, e_o) (:class:`~pathctl.control.tasks.ToolTask`)."""
         if plan.R_rel_T is None:
             raise ValueError("the plan holds no tool rotation")
         held = WORLD_FRAME if self.world else frame_values  # R_d = S R_rel, or S = I
         w, w_dot, e_o = orientation_task(
-            held, tool.R, plan.R_rel_T, tool.omega, path.sdot, path.sdot_ref, path.sdot_ref_dot,
-            self.Ko * gain_scale,
-        )  # fmt: skip
+            held,
+            tool.R,
+            plan.R_rel_T,
+            tool.omega,
+            path.sdot,
+            path.sdot_ref,
+            path.sdot_ref_dot,
+            self.Ko * correction,
+        )  # fmt: skip  (the pace's part, ṡ_ref, carries the limits' α)
         return tool.J6, tool.J6dot, w, w_dot, e_o
 
 

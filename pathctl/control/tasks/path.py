@@ -45,7 +45,7 @@ class PathTask:
         self.Kk = gain_matrix(Kk, 3, "Kk")  #: K_k as a 3 x 3 matrix (1/s)
         self.ks = float(ks)
         self._K = self.Kk.tolist()
-        self._g, self._Kg = 1.0, self._K  # K_k at the last gain scale
+        self._g, self._c, self._Kg = 1.0, 1.0, self._K  # K_k at the last (α, β)
 
     def velocity(
         self,
@@ -56,13 +56,28 @@ class PathTask:
         sdot_d: float,
         sddot_d: float,
         gain_scale: float = 1.0,
+        correction: float = 1.0,
     ) -> PathVelocity:
         """v, v̇ and the path state for the guidance point at p (m) moving at ṗ (m/s), the
         frame's 18 numbers ``fv`` at the virtual object's s, e_s = s − s_d (m) and the desired
-        ṡ_d, s̈_d; every gain times ``gain_scale`` (the limits' α)."""
-        if gain_scale != self._g:
-            self._g = float(gain_scale)
-            self._Kg = self._K if self._g == 1.0 else [[self._g * k for k in r] for r in self._K]
+        ṡ_d, s̈_d, given at the limits' time scale α (ṡ_d = α ṡ_d,nominal, s̈_d = α² s̈_d,nominal).
+
+        ``gain_scale`` α scales the gains of the tangential row (K_k's first row, and k_s) and
+        no other: the pace along the path yields to a binding limit, the correction across it
+        does not. The normal rows −K_k e in (d2, d3) (all of −K_k d non-orthogonally) act at full
+        gain whatever α, so an arm held at α = 0 by a limit or a collision margin still returns
+        to the path, where every gain scaled by α froze it in place (ur10 starting 2 cm off its
+        path inside a margin stayed 2 cm off). ``correction`` β scales those normal rows, for
+        the rare instant when even the standing pace breaks a limit (the correction toward the
+        path would take the arm into a collision margin): 1 otherwise."""
+        if gain_scale != self._g or correction != self._c:
+            self._g, self._c = float(gain_scale), float(correction)
+            K, g, c = self._K, self._g, self._c
+            self._Kg = (
+                K
+                if g == 1.0 and c == 1.0
+                else [[g * k for k in K[0]], [c * k for k in K[1]], [c * k for k in K[2]]]
+            )
         r0, r1, r2, S00, S01, S02, S10, S11, S12, S20, S21, S22 = fv[:12]
         ex, ey, ez = p[0] - r0, p[1] - r1, p[2] - r2
         d = (
@@ -143,14 +158,15 @@ class PathTask:
         d1, d2, d3 = d
         sp0, sp1, sp2 = sp
         c1, c2, w, dc1, dc2, dw = fv[12:]
-        (k00, k01, k02), (k10, k11, k12), (k20, k21, k22) = self._Kg
-        ks = self.ks * self._g
-        sig = sdot_d - k00 * e_s + ks * d1
+        kd = self._K if self._c == 1.0 else [[self._c * k for k in r] for r in self._K]
+        (k00, k01, k02), (k10, k11, k12), (k20, k21, k22) = kd  # −K_k d: the correction, at β
+        ke, ks = self._g * self._K[0][0], self.ks * self._g  # the tangential rate: at α
+        sig = sdot_d - ke * e_s + ks * d1
         wd0, wd1, wd2 = -c1 * d2 - c2 * d3, c1 * d1 - w * d3, c2 * d1 + w * d2  # W d
         dd0 = sp0 - sig * (1.0 + wd0)  # ḋ = Sᵀṗ - σ (e1 + W d)
         dd1 = sp1 - sig * wd1
         dd2 = sp2 - sig * wd2
-        sig_dot = sddot_d - k00 * (sig - sdot_d) + ks * dd0
+        sig_dot = sddot_d - ke * (sig - sdot_d) + ks * dd0
         y0 = -(k00 * d1 + k01 * d2 + k02 * d3) + sig * (1.0 + wd0)
         y1 = -(k10 * d1 + k11 * d2 + k12 * d3) + sig * wd1
         y2 = -(k20 * d1 + k21 * d2 + k22 * d3) + sig * wd2

@@ -24,9 +24,11 @@ class ToolTask(Protocol):
 
     def rows(
         self, plan: Plan, frame_values: list[float], tool: ToolMotion, path: PathVelocity,
-        gain_scale: float,
+        correction: float,
     ) -> tuple[FloatArray, FloatArray, list[float], list[float], FloatArray]:  # fmt: skip
         """(J, J̇, w, ẇ, e_o): the whole task's Jacobian and its rate (the 3 position rows of J6
         first, then this task's), this task's velocities w (rad/s) and their rates, and its
-        error (rad, world axes), for the tool's motion ``tool`` and the path task's ``path``,
-        every gain times ``gain_scale``."""
+        error (rad, world axes), for the tool's motion ``tool`` and the path task's ``path``.
+        The pace's part (the path task's ṡ_ref) carries the limits' α already; the correction
+        toward the held orientation is scaled by ``correction`` β alone (1 unless even the
+        standing pace breaks a limit)."""
