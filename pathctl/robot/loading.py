@@ -23,8 +23,9 @@ if TYPE_CHECKING:
     from pathctl.robot.robot import Robot
 
 
-#: Joints locked by default when an example-robot-data arm is loaded by name (gripper fingers).
-DEFAULT_LOCKED = {"panda": ("panda_finger_joint1", "panda_finger_joint2")}
+#: Joints locked by default when an example-robot-data arm is loaded by name, beyond its
+#: :func:`gripper_joints` (none today: panda's fingers are found by the rule).
+DEFAULT_LOCKED: dict[str, tuple[str, ...]] = {}
 
 #: Guidance frames used by default where the model's last frame is not the tool.
 DEFAULT_FRAME = {"kinova": "j2s6s200_end_effector"}
@@ -102,7 +103,10 @@ class RobotConfig(Config):
         check=Text(),
     )
     lock: list[str] | None = setting(
-        None, doc="joints locked at q_lock (removed from the model)", check=Texts()
+        None,
+        doc="joints locked at q_lock (removed from the model); default: the gripper's joints"
+        " (names with finger or gripper), [] locks none",
+        check=Texts(),
     )
     q_lock: list[float] | None = setting(
         None,
@@ -185,6 +189,27 @@ def mimic_joints(path: Path) -> list[str]:
             f"{path} is not a URDF: its root element is <{root.tag}>, not <robot>"
         )
     return [j.get("name", "?") for j in root.iter("joint") if j.find("mimic") is not None]
+
+
+#: Words that name a gripper's joint (in the joint's name or its child link's, any case).
+GRIPPER_WORDS = ("finger", "gripper")
+
+
+def gripper_joints(model: pin.Model) -> list[str]:
+    """The joints of ``model`` that move a gripper's fingers, locked by default at load (a
+    gripper's joint moves no tool point a path follower should steer, and its light, often
+    massless or mimicked links make the arm's dynamics singular or stiff): the one-degree-of-freedom
+    joints whose name or child link's name holds a word of :data:`GRIPPER_WORDS`. z1's
+    ``jointGripper``, talos_arm's ``gripper_left_joint``, bravo7's ``bravo_finger1_joint``.
+    None when fewer than 3 joints would be left: then the "fingers" are the robot (finger_edu)."""
+    out = []
+    for j in range(1, model.njoints):
+        name = model.names[j]
+        child = next((f.name for f in model.frames if f.parentJoint == j), "")
+        words = f"{name} {child}".lower()
+        if model.joints[j].nq == 1 and any(w in words for w in GRIPPER_WORDS):
+            out.append(name)
+    return out if model.nv - len(out) >= 3 else []
 
 
 def lock_values(

@@ -30,6 +30,7 @@ from pathctl.robot.loading import (
     DEFAULT_LOCKED,
     default_package_dirs,
     example_robot_names,
+    gripper_joints,
     lock_values,
     locked_model,
     mimic_joints,
@@ -95,10 +96,12 @@ class Robot:
         frame: str | None = None,
         *,
         package_dirs: Sequence[str | Path] | None = None,
-        lock: Sequence[str] = (),
+        lock: Sequence[str] | None = None,
         q_lock: ArrayLike | None = None,
     ) -> Robot:
-        """Load a fixed-base arm from a URDF file.
+        """Load a fixed-base arm from a URDF file, its gripper's joints locked at q_lock unless
+        ``lock`` names the joints to lock (``[]``: none; :func:`~pathctl.robot.loading
+        .gripper_joints`).
 
         ``package_dirs`` are searched for ``package://`` meshes before the defaults of
         :func:`default_package_dirs` (the URDF's folder and two parents, example-robot-data's share
@@ -114,6 +117,12 @@ class Robot:
         if missing:
             raise RobotModelError(f"package_dirs: no folder at {', '.join(missing)}")
         dirs = [str(d) for d in given + [d for d in default_package_dirs(path) if d not in given]]
+        check_urdf(path)
+        try:
+            model = pin.buildModelFromUrdf(str(path))
+        except (ValueError, RuntimeError) as exc:
+            raise RobotModelError(f"{path} is not a valid URDF: {exc}") from exc
+        lock = gripper_joints(model) if lock is None else list(lock)
         mimic = mimic_joints(path)
         bad = sorted(set(mimic) - set(lock))
         if bad:
@@ -121,11 +130,6 @@ class Robot:
                 f"{path.name} has mimic joints ({', '.join(bad)}), which pathctl does not model:"
                 " lock them (lock=[...]) or remove the <mimic> tags"
             )
-        check_urdf(path)
-        try:
-            model = pin.buildModelFromUrdf(str(path))
-        except (ValueError, RuntimeError) as exc:
-            raise RobotModelError(f"{path} is not a valid URDF: {exc}") from exc
         values = lock_values(model, lock, q_lock)
         model, _ = locked_model(model, None, lock, q_lock)
         robot = cls(
@@ -145,7 +149,8 @@ class Robot:
     ) -> Robot:
         """Load an arm of example-robot-data by name (``panda``, ``ur5``, ``kinova``, ...).
 
-        ``lock`` defaults to :data:`DEFAULT_LOCKED` (panda's fingers).
+        ``lock`` defaults to the gripper's joints (:func:`~pathctl.robot.loading.gripper_joints`,
+        and :data:`~pathctl.robot.loading.DEFAULT_LOCKED`); ``[]`` locks none.
         """
         import example_robot_data
 
@@ -154,7 +159,8 @@ class Robot:
                 "example-robot-data robot (fixed base)", name, example_robot_names(fixed_base=True)
             )
         wrapper = example_robot_data.load(name)
-        lock = DEFAULT_LOCKED.get(name, ()) if lock is None else lock
+        if lock is None:
+            lock = [*gripper_joints(wrapper.model), *DEFAULT_LOCKED.get(name, ())]
         values = lock_values(wrapper.model, lock, q_lock)
         model, visual = locked_model(wrapper.model, wrapper.visual_model, lock, q_lock)
         urdf = Path(wrapper.urdf).resolve() if getattr(wrapper, "urdf", None) else None

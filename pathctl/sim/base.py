@@ -121,8 +121,9 @@ class RunConfig(Config):
     path_tolerance: float = setting(
         0.02,
         unit="m",
-        doc="end the run as off-path when the guidance point strays farther than this from the"
-        " path and than twice its start's distance (0: never)",
+        doc="end the run as off-path when the guidance point strays from the path farther than"
+        " twice its start's distance and than 5x this (at once) or this (at the run's end; 0:"
+        " never)",
         check=NONNEGATIVE,
     )
     stall_scale: float = setting(

@@ -293,7 +293,7 @@ def simulate(
                 watch.update(
                     rec["t"], float(rec["s"]), float(rec["scale"]), loop.last.binding, rec["q"]
                 )
-                lost.update(rec["t"], float(rec["s"]), rec["d"])
+                lost.update(rec["t"], float(rec["s"]), rec["d"], last=k == len(t_out))
                 check_limits(rec["t"], rec["margin"], rec["manipulability"], margin_stop, mu_stop)
                 check_joint_limits(
                     follower, rec["t"], rec["q"], joint_limits, rec["qdot"], rec["u"]

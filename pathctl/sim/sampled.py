@@ -214,7 +214,7 @@ def simulate_sampled(
                 if contact_force is not None:
                     rec["contact_force"] = contact_force()
                 records.append(rec, force=k == n_samples)
-                lost.update(t, float(rec["s"]), rec["d"])
+                lost.update(t, float(rec["s"]), rec["d"], last=k == n_samples)
                 check_command(true, margin_stop, mu_stop)
                 check_joint_limits(follower, t, q, joint_limits, v, applied)
                 check_contact(follower, t, q, collisions)

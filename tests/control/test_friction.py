@@ -118,7 +118,9 @@ def test_a_users_frictionless_loop_follows_on_every_damped_arm(name):
         v = v + dt * pin.aba(robot.model, robot.data, q, v, cmd.u)
         q = pin.integrate(robot.model, q, dt * v)
     assert cmd.s > 0.5  # it went round at the pace, not off
-    assert np.abs(cmd.e_xi[1:]).max() < 1e-3, cmd.e_xi
+    # the 1-cm start error decays at K_k = 0.5 1/s (the theory's rate, eq. 43) at least: under
+    # 1e-2 exp(-1.5) = 2.2e-3 m at 3 s (the velocity loop's lag at the start included)
+    assert np.abs(cmd.e_xi[1:]).max() < 0.01 * np.exp(-0.5 * 3.0), cmd.e_xi
 
 
 @pytest.mark.slow

@@ -189,6 +189,29 @@ def test_panda_fingers_locked_by_default():
     assert full.nv == 9
 
 
+def test_a_grippers_joints_are_locked_by_default_and_a_key_unlocks_them(tmp_path):
+    """z1's jointGripper and talos_arm's gripper_left_joint were free joints of the arm: the
+    follower moved the jaw (z1's frame sits on it) and the runs ended 0.13-0.16 m off their
+    circles. A hand-written arm with a finger is treated the same; a robot that is all fingers is
+    left whole."""
+    z1, talos = Robot.load("z1"), Robot.load("talos_arm")
+    assert z1.nv == 6 and z1.locked_joints[0] == ["jointGripper"]
+    assert talos.nv == 6 and talos.locked_joints[0] == ["gripper_left_joint"]
+    assert Robot.load("z1", lock=[]).nv == 7
+    assert Robot.load("finger_edu").nv == 3  # its three joints are the robot
+    arm = _chain(4).replace("</robot>", "") + (
+        '<joint name="finger_joint" type="prismatic"><parent link="l3"/><child link="jaw"/>'
+        '<axis xyz="1 0 0"/><limit lower="0" upper="0.04" effort="1" velocity="1"/></joint>\n'
+        '<link name="jaw"><inertial><mass value="0.1"/>'
+        '<inertia ixx="1e-4" ixy="0" ixz="0" iyy="1e-4" iyz="0" izz="1e-4"/></inertial></link>\n'
+        "</robot>\n"
+    )
+    path = tmp_path / "gripper_arm.urdf"
+    path.write_text(arm)
+    assert Robot.from_urdf(path, "l3").nv == 4
+    assert Robot.from_urdf(path, "l3", lock=[]).nv == 5
+
+
 def test_kinova_has_continuous_joints():
     kinova = Robot.load("kinova")
     assert (kinova.nq, kinova.nv) == (9, 6)

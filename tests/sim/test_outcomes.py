@@ -157,25 +157,26 @@ def _xarm7_circle(tmp_path, extra=""):
     path = tmp_path / "xarm7.toml"
     path.write_text(
         f'[robot]\nname = "xarm7"\n[path]\ntype = "circle"\nradius = 0.02\ncenter = {centre}\n'
-        f"[simulation]\nduration = 2.0\n{extra}"
+        f"[simulation]\nduration = 2.0\npath_tolerance = 0.005\n{extra}"
     )
     return pathctl.Scenario.load(path)
 
 
 def test_an_arm_that_leaves_its_path_ends_as_off_path_with_its_cause(tmp_path):
     """xarm7's URDF declares 10 N·m·s/rad of joint damping and 1 N·m of friction, which the
-    plant applies and the default law does not compensate: the arm lags, and the run once ended
-    "completed" 0.16 m from its path. It now ends off-path at the first sign, its record kept;
-    compensated (friction = true, along the reference), the same arm keeps to its path."""
+    plant applies and the default law does not compensate: the arm lags (2-3 cm off its circle),
+    and such a run once ended "completed". With a 5-mm process tolerance it ends off-path at the
+    first sign, its record kept; compensated (friction = true, along the reference), the same arm
+    keeps within it."""
     lagging = _xarm7_circle(tmp_path).run()
     assert lagging.status == "off-path"
-    assert "friction" in lagging.reason and "beyond path_tolerance = 20 mm" in lagging.reason
+    assert "friction" in lagging.reason and "beyond 5 x path_tolerance = 5 mm" in lagging.reason
     d = np.linalg.norm(lagging["d"], axis=1)
-    assert d[-1] > 0.02 and d[:-1].max() <= max(0.02, 2 * d[0])  # it stopped at the first sign
-    assert lagging["t"][-1] < 1.0
+    assert d[-1] > 0.025 and d[:-1].max() <= 0.025  # it stopped at the first sign
+    assert lagging["t"][-1] < 1.9
     kept = _xarm7_circle(tmp_path, "[control]\nfriction = true\n").run()
-    assert kept.status == "completed"
-    assert np.linalg.norm(kept["d"], axis=1).max() < 0.01
+    assert kept.status == "completed", kept.reason
+    assert np.linalg.norm(kept["d"], axis=1).max() < 0.005
 
 
 def test_the_path_watch_spares_a_run_that_converges_from_far_off(default):
@@ -185,9 +186,12 @@ def test_the_path_watch_spares_a_run_that_converges_from_far_off(default):
         watch.update(float(t), 0.1, np.array([0.0, dist, 0.0]))
     strays = PathWatch(follower, pathctl.RunConfig(path_tolerance=0.01))
     strays.update(0.0, 0.1, np.array([0.0, 0.002, 0.0]))
-    strays.update(1.0, 0.1, np.array([0.0, 0.0, 0.0099]))
-    with pytest.raises(OffPath, match=r"at t = 2 s .* 10.5 mm from it, .* started 2 mm off"):
-        strays.update(2.0, 0.1, np.array([0.0, 0.0105, 0.0]))
+    strays.update(1.0, 0.1, np.array([0.0, 0.0, 0.0499]))  # a transient, 5 x the tolerance
+    strays.update(2.0, 0.1, np.array([0.0, 0.0, 0.0099]), last=True)  # and it came back
+    with pytest.raises(OffPath, match=r"at t = 2 s .* 50.1 mm from it, beyond 5 x path_tol"):
+        strays.update(2.0, 0.1, np.array([0.0, 0.0501, 0.0]))
+    with pytest.raises(OffPath, match=r"10.5 mm from it, beyond path_tolerance = 10 mm .* end"):
+        strays.update(3.0, 0.1, np.array([0.0, 0.0105, 0.0]), last=True)
     never = PathWatch(follower, pathctl.RunConfig(path_tolerance=0.0))
     never.update(0.0, 0.1, np.zeros(3))
     never.update(1.0, 0.1, np.array([1.0, 0.0, 0.0]))
