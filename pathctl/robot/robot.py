@@ -117,13 +117,13 @@ class Robot:
         if missing:
             raise RobotModelError(f"package_dirs: no folder at {', '.join(missing)}")
         dirs = [str(d) for d in given + [d for d in default_package_dirs(path) if d not in given]]
+        mimic = mimic_joints(path)  # reads the XML: a file that is not well-formed stops here
         check_urdf(path)
         try:
             model = pin.buildModelFromUrdf(str(path))
         except (ValueError, RuntimeError) as exc:
             raise RobotModelError(f"{path} is not a valid URDF: {exc}") from exc
         lock = gripper_joints(model) if lock is None else list(lock)
-        mimic = mimic_joints(path)
         bad = sorted(set(mimic) - set(lock))
         if bad:
             raise RobotModelError(

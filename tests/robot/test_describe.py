@@ -244,7 +244,7 @@ def test_massless_fingers_are_named_not_a_linear_algebra_error():
 
     from pathctl.control.gains import velocity_loop_rate
 
-    bravo = Robot.load("bravo7_gripper")
+    bravo = Robot.load("bravo7_gripper", lock=[])  # its fingers free (locked by default)
     q = bravo.default_start()
     M = pin.crba(bravo.model, bravo.model.createData(), q)
     light = [bravo.joint_names[i] for i in range(bravo.nv) if M[i, i] == 0.0]
