@@ -280,7 +280,10 @@ def test_the_continuous_run_stops_the_pace_at_the_margin(tmp_path):
     # the idealized run on the model's own plant, which applies the URDF's damping: compensated
     idealized = '[simulation]\nduration = 8.0\nloop = "continuous"\n[control]\nfriction = true\n'
     run = _panda_table(tmp_path, -0.42, idealized).run()
-    assert run.status == "completed"
+    # the forearm reaches the margin at 5.9 s and the pace is held there: the run says so once
+    # held for stall_time (2 s), naming the pair (it had ended "completed" when held 1.9 s)
+    assert run.status == "stalled", run.reason
+    assert "table" in run.reason and "at 20 mm" in run.reason
     s = run.summary()
     assert s["min_clearance"] >= CollisionConfig().margin - 2e-4
     assert s["min_scale"] < 1e-4  # the pace yields to zero rather than cutting through
