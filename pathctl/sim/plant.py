@@ -187,10 +187,11 @@ class PinocchioPlant:
         assert losses is not None
         x, v = y[:nv], y[nv:]
         q = pin.integrate(self.model, self._q_ref, x)
-        a = self.acceleration(q, v, self._u)
         M = pin.crba(self.model, self.data, q)
         M = np.triu(M) + np.triu(M, 1).T
+        # M q̈ = u − C q̇ − D − f(q̇): the right-hand side by the nonlinear effects, no ABA and M q̈
+        force = self._u - losses.torque(v) - pin.nonLinearEffects(self.model, self.data, q, v)
         t = np.tanh(v / losses.smoothing)
         slope = losses.damping + losses.coulomb * (1.0 - t * t) / losses.smoothing
-        v = v + h * np.linalg.solve(M + h * np.diag(slope), M @ a)
+        v = v + h * np.linalg.solve(M + h * np.diag(slope), force)
         return np.concatenate([x + h * v, v])
