@@ -166,6 +166,7 @@ class Section:
 _FOLLOWER_START = Part(FollowerConfig, ("start", "window"))
 _FOLLOWER_CHECKS = Part(FollowerConfig, ("margin_start", "mu_start"))
 _FOLLOWER_GUARD = Part(FollowerConfig, ("guard_margin", "guard_stop"))
+_FOLLOWER_HOLD = Part(FollowerConfig, ("predict",))
 
 #: The sections of a scenario, in the order the reference lists them.
 SECTIONS: dict[str, Section] = {
@@ -177,7 +178,10 @@ SECTIONS: dict[str, Section] = {
         Section("control", (Part(KinematicConfig),), DYNAMICS),
         Section("pace", (), PACES),
         Section("initial", (Part(StartPosture), _FOLLOWER_START)),
-        Section("nonideal", (Part(Switches, ("enabled",)), Part(NonIdeal), _FOLLOWER_GUARD)),
+        Section(
+            "nonideal",
+            (Part(Switches, ("enabled",)), Part(NonIdeal), _FOLLOWER_HOLD, _FOLLOWER_GUARD),
+        ),
         Section("limits", (Part(LimitsConfig),)),
         Section("collisions", (Part(CollisionConfig),)),
         Section("plant", (), PLANTS),

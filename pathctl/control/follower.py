@@ -12,8 +12,10 @@ owns the plant: pathctl's simulators, another physics engine, or a real arm.
   held over the interval (forward Euler, as a digital controller updates its states):
   s_k = s_(k-1) + (t_k - t_(k-1)) ṡ_(k-1), and likewise â. Off the path, s is then re-read as the
   projection of the measured guidance point (one Newton step), and the pace's acceleration is
-  its mean over the coming period. The error of this rule against the continuous loop is first
-  order in the period.
+  its mean over the coming period. The command is evaluated at the state predicted half a
+  period ahead (``predict``, :mod:`pathctl.control.hold`), where a command held over the period
+  equals the continuous law's mean: the error against the continuous loop is second order in
+  the period.
 - :meth:`PathFollower.rates` is the same evaluation at a given (s, â) without touching the states:
   the right-hand side for a continuous-time integrator, which integrates ṡ and d â/dt itself.
 
@@ -44,6 +46,7 @@ from pathctl.control.cascade import Cascade
 from pathctl.control.command import Command, checked_params, checked_vector, finite_time, smoothstep
 from pathctl.control.dynamic import DYNAMICS, DynamicController
 from pathctl.control.follower_config import FollowerConfig, read_deprecated
+from pathctl.control.hold import Hold
 from pathctl.control.kinematic import (
     KinematicConfig,
     KinematicController,
@@ -173,6 +176,7 @@ class PathFollower:
         self.collisions = collisions
         #: the laws under the limits: one evaluation at an instant (:mod:`pathctl.control.cascade`)
         self.cascade = Cascade(self.kinematic, self.dynamic, self._limiter, collisions, self.limits)
+        self._hold = Hold(robot)  #: the half-period prediction of a step (config.predict)
 
     @classmethod
     def from_config(
@@ -397,9 +401,16 @@ class PathFollower:
         if dt > 0.0:  # the coming sample period, on the pace's clock: the last one's
             self._ahead = dt * (self._phi * last.scale if last is not None and clocked else 1.0)
         desired = self._desired(t, tau, self._ahead)
+        s = self._s
         if last is not None and dt > 0.0:  # s advanced: re-read where the arm now is
-            self._s = self.kinematic.projected(q, self._s, desired[0])
-        cmd = self._evaluate(t, q, v, self._s, self._a, desired, alpha_max=alpha_max)
+            s = self._s = self.kinematic.projected(q, s, desired[0])
+            if guard.predict:  # at the middle of the period the command is held over
+                q, v = self._hold.midpoint(q, v, last.u, dt)
+                mid = None if tau is None else tau + 0.5 * self._ahead
+                s_d, v_d, _ = self._desired(t + 0.5 * dt, mid)
+                desired = (s_d, v_d, desired[2])  # s̈_d: still the period's mean
+                s = self.kinematic.projected(q, s + 0.5 * dt * last.sdot, s_d)
+        cmd = self._evaluate(t, q, v, s, self._a, desired, alpha_max=alpha_max)
         if guard.guard_margin:
             span = guard.guard_margin - guard.guard_stop
             self._phi = smoothstep((cmd.margin - guard.guard_stop) / span)

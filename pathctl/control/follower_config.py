@@ -15,6 +15,7 @@ from pathctl.config import (
     POSITIVE,
     Choice,
     Config,
+    Flag,
     Number,
     SettingError,
     Vector,
@@ -64,6 +65,12 @@ class FollowerConfig(Config):
         doc="the loop has diverged when |ṡ| exceeds this many times the pace's top speed over"
         " the horizon (at least 0.05 m/s): the follower raises DivergedError",
         check=Number(1.0, None, open_lo=True),
+    )
+    predict: bool = setting(
+        True,
+        doc="evaluate a step's command at the middle of the period it is held over (the state"
+        " predicted half a period ahead: pathctl.control.hold); false: at the measured state",
+        check=Flag(),
     )
     guard_stop: float = setting(
         0.0, doc="margin at which the guarded pace stops", check=NONNEGATIVE

@@ -206,7 +206,7 @@ def simulate_sampled(
                 applied = np.clip(applied, -limit, limit)
             if k % every == 0 or k == n_samples:
                 # the true state's signals, with what was applied and the guard's scale
-                true = follower.rates(t, q, v, cmd.s, cmd.a_hat, follower.tau)
+                true = follower.rates(t, q, v, follower.s, cmd.a_hat, follower.tau)
                 rec = record(follower, q, v, true)
                 rec["u"] = applied.copy()
                 rec["guard"] = cmd.guard

@@ -40,7 +40,7 @@ def stepped(follower: PathFollower, rate: float, duration: float) -> tuple[np.nd
 
 
 @pytest.mark.slow
-def test_stepping_converges_to_the_continuous_loop_at_first_order():
+def test_stepping_converges_to_the_continuous_loop_at_second_order():
     follower = pathctl.Scenario.load("default").follower()
     exact = simulate(follower, RunConfig(duration=2.0), IntegratorConfig(rtol=1e-11, atol=1e-13))
     q_ref, s_ref = exact["q"][-1], exact["s"][-1]
@@ -49,6 +49,21 @@ def test_stepping_converges_to_the_continuous_loop_at_first_order():
         q, s = stepped(follower, rate, 2.0)
         errors.append(np.abs(q - q_ref).max() + abs(s - s_ref))
     assert errors[0] > errors[1] > errors[2]
+    for coarse, fine in zip(errors, errors[1:], strict=False):
+        assert 10.0 < coarse / fine < 25.0  # x4 the rate, /16 the error: second order
+
+
+@pytest.mark.slow
+def test_stepping_at_the_measured_state_converges_at_first_order():
+    """Without the half-period prediction (``predict = false``) a held command lags the
+    continuous law by h/2, and the error is first order in h."""
+    follower = pathctl.Scenario.load("default").replace(nonideal={"predict": False}).follower()
+    exact = simulate(follower, RunConfig(duration=2.0), IntegratorConfig(rtol=1e-11, atol=1e-13))
+    q_ref, s_ref = exact["q"][-1], exact["s"][-1]
+    errors = []
+    for rate in (250.0, 1000.0, 4000.0):
+        q, s = stepped(follower, rate, 2.0)
+        errors.append(np.abs(q - q_ref).max() + abs(s - s_ref))
     for coarse, fine in zip(errors, errors[1:], strict=False):
         assert 2.5 < coarse / fine < 6.0  # x4 the rate, /4 the error: first order
 
@@ -64,7 +79,10 @@ def test_rates_matches_step_and_leaves_the_state_alone():
     later = f.step(0.01, q, v)  # forward Euler on the held rates
     # off the path, s is then re-read as the projection of the measured point: q has not moved
     assert f.kinematic.formulation == "off-path" and first.sdot != 0.0
-    assert later.s == pytest.approx(s, abs=1e-7)  # one Newton step from 0.01 ṡ away
+    assert f.s == pytest.approx(s, abs=1e-7)  # one Newton step from 0.01 ṡ away
+    # the command is evaluated half a period ahead, where the point moving at v projects to
+    # s + 0.005 ṡ to first order in h (ṡ = <T, ṗ>/(1 − δ): the projection's own rate)
+    assert later.s - f.s == pytest.approx(0.005 * first.sdot, rel=1e-2)
     np.testing.assert_allclose(later.a_hat, a + 0.01 * first.a_hat_dot, atol=1e-15)
     with pytest.raises(AttributeError):  # a command is immutable
         later.u = np.zeros(3)
@@ -80,11 +98,11 @@ def test_a_stepped_s_is_the_projection_of_the_measured_point(rtr):
     v = np.array([0.3, -0.2, 0.1])
     first = f.step(0.0, Q0, v)
     q1 = rtr.integrate(Q0, 0.05 * v)
-    later = f.step(0.05, q1, v)
+    f.step(0.05, q1, v)
     exact = path.project(rtr.position(q1), s_guess=first.s)
     euler = first.s + 0.05 * first.sdot
     assert abs(euler - exact) > 1e-6  # what forward Euler alone would leave
-    assert later.s == pytest.approx(exact, abs=1e-9)
+    assert f.s == pytest.approx(exact, abs=1e-9)
     g = PathFollower(
         rtr,
         path,
@@ -94,7 +112,8 @@ def test_a_stepped_s_is_the_projection_of_the_measured_point(rtr):
     )
     g.reset()
     first = g.step(0.0, Q0, v)
-    assert g.step(0.05, q1, v).s == pytest.approx(first.s + 0.05 * first.sdot, abs=1e-15)
+    g.step(0.05, q1, v)
+    assert g.s == pytest.approx(first.s + 0.05 * first.sdot, abs=1e-15)
 
 
 @pytest.mark.slow
