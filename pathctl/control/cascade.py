@@ -11,6 +11,7 @@ holds the states and the clocks.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any, NamedTuple
 
 import pinocchio as pin
@@ -22,6 +23,9 @@ from pathctl.control.redundancy import BoundedRedundancy
 from pathctl.control.time_scaling import Limiter
 from pathctl.paths import FloatArray
 from pathctl.robot.limits import JointLimits
+
+#: The step in α of :meth:`Cascade.slope`'s difference (dimensionless).
+SLOPE_STEP = 1e-3
 
 
 class Evaluated(NamedTuple):
@@ -73,11 +77,14 @@ class Cascade:
         desired: tuple[float, float, float],
         alpha_max: float = 1.0,
         alpha: float | None = None,
+        last: tuple[float, float] | None = None,
     ) -> Evaluated:
         """The cascade at (q, v), the virtual object at s (m), estimates â and the desired motion
         at nominal pace; ``alpha_max``: the largest α allowed (a stepped loop's recovery);
         ``alpha``: α as a continuous integrator's state, which then follows the largest α the
-        limits allow at the rate ``scale_dot`` (without it α is chosen afresh)."""
+        limits allow at the rate ``scale_dot`` (without it α is chosen afresh); ``last``: (α, s
+        since) of a stepped loop's last command, whose change to this α q̈_ref then carries
+        (:meth:`carried`)."""
         limiter = self.limiter
         if limiter is None:
             kin = self.kinematic.evaluate(q, v, s, desired)
@@ -108,6 +115,11 @@ class Cascade:
             held = limiter.scale(lambda b: at(0.0, b), 1.0, x, stepped, rows)
             beta, kin, u, a_dot = held.alpha, held.kinematic, held.u, held.a_hat_dot
         if alpha is None or alpha == scale:
+            if last is not None and kept and last[1] > 0.0 and scale != last[0]:
+                rate = (scale - last[0]) / last[1]
+                slope = self.slope(lambda k: at(k)[0], kin, scale)
+                kin.qddot_ref = kin.qddot_ref + rate * slope
+                u, a_dot = self.dynamic(q, v, kin.qdot_ref, kin.qddot_ref, a)
             u, binding = self.kept(q, v, u, x, binding)
             return Evaluated(kin, u, a_dot, scale, binding)
         # a continuous run, α lagging its target
@@ -129,6 +141,24 @@ class Cascade:
         limiter.clip(kin, x, v)
         u, binding = self.kept(q, v, limiter.clip_effort(u), x, binding)
         return Evaluated(kin, u, a_dot, alpha, binding, alpha_dot)
+
+    @staticmethod
+    def slope(
+        evaluate: Callable[[float], KinematicOutput], kin: KinematicOutput, alpha: float
+    ) -> FloatArray:
+        """∂q̇_ref/∂α at α (``kin`` the kinematic output there, ``evaluate`` the kinematic level
+        at another α) by a one-sided difference of :data:`SLOPE_STEP`: exact where q̇_ref is
+        affine in α (a + α b, the law without the QP), the active set's slope with it.
+
+        A stepped loop chooses α afresh at each step; where a limit moves it, the reference
+        q̇_ref(α(t)) changes by ∂q̇_ref/∂α Δα besides its change at a fixed α, and q̈_ref at a
+        fixed α misses that term: the arm, tracking q̈_ref, then ran past the q̇_ref a binding
+        row held (panda at 20x its pace: joint 1 at 0.998 of its limit against q̇_ref's 0.98,
+        the arm guard then bending the path by 42 mm). With α̇ the backward difference of the
+        last two steps' α, q̈_ref + α̇ ∂q̇_ref/∂α is the rate of the reference the arm gets."""
+        step = SLOPE_STEP if alpha >= SLOPE_STEP else -SLOPE_STEP
+        other = evaluate(alpha - step)
+        return (kin.qdot_ref - other.qdot_ref) / step
 
     def kept(
         self, q: FloatArray, v: FloatArray, u: FloatArray, x: FloatArray, binding: str

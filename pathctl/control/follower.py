@@ -410,7 +410,8 @@ class PathFollower:
                 s_d, v_d, _ = self._desired(t + 0.5 * dt, mid)
                 desired = (s_d, v_d, desired[2])  # s̈_d: still the period's mean
                 s = self.kinematic.projected(q, s + 0.5 * dt * last.sdot, s_d)
-        cmd = self._evaluate(t, q, v, s, self._a, desired, alpha_max=alpha_max)
+        held = (last.scale, dt) if last is not None else None
+        cmd = self._evaluate(t, q, v, s, self._a, desired, alpha_max=alpha_max, last=held)
         if guard.guard_margin:
             span = guard.guard_margin - guard.guard_stop
             self._phi = smoothstep((cmd.margin - guard.guard_stop) / span)
@@ -489,8 +490,9 @@ class PathFollower:
         desired: tuple[float, float, float],
         alpha_max: float = 1.0,
         alpha: float | None = None,
+        last: tuple[float, float] | None = None,
     ) -> Command:
-        out = self.cascade.evaluate(q, v, s, a, desired, alpha_max, alpha)
+        out = self.cascade.evaluate(q, v, s, a, desired, alpha_max, alpha, last)
         kin, u, a_dot = out.kinematic, out.u, out.a_hat_dot
         if not math.isfinite(kin.sdot + sum(u.tolist()) + sum(a_dot.tolist())):
             raise DivergedError(

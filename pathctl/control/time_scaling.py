@@ -40,6 +40,7 @@ from pathctl.control.constraints import (
     Constraint,
     EffortLimit,
     Rows,
+    VelocityAhead,
     VelocityLimit,
 )
 from pathctl.exceptions import InvalidParameterError
@@ -125,6 +126,8 @@ class Limiter:
         self.acceleration = AccelerationLimit(limits.acceleration, limits.names)  #: q̈_ref
         self.effort = EffortLimit(limits.effort, limits.names)  #: u
         self.box: tuple[Constraint, ...] = (self.velocity, self.acceleration, self.effort)
+        if config.lookahead > 0.0:  # q̇_ref + τ q̈_ref: the velocity limits τ s ahead
+            self.box = (*self.box, VelocityAhead(limits, config.lookahead))
         self._nv = len(limits.names)
 
     def constraints(self, rows: Rows | None = None) -> tuple[Constraint, ...]:
@@ -178,7 +181,7 @@ class Limiter:
             if i < start + n:
                 break
             start += n
-        in_box = i < 3 * self._nv
+        in_box = i < len(self.box) * self._nv
         if in_box and kin.shortfall > SHORTFALL_TOL and kin.shortfall > excess[i]:
             return float(
                 kin.shortfall

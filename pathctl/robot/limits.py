@@ -89,6 +89,13 @@ class LimitsConfig(Config):
         doc="the largest jerk of the pace's scale on its way back",
         check=POSITIVE,
     )
+    lookahead: float = setting(
+        0.05,
+        unit="s",
+        doc="keep q̇_ref + lookahead·q̈_ref within the velocity limits as well: the pace yields"
+        " before a velocity limit binds, at a rate the arm can follow (0: off)",
+        check=Number(0, 10.0),
+    )
     position_gain: float = setting(
         10.0,
         unit="1/s",

@@ -73,21 +73,21 @@ def test_an_effort_past_the_limit_is_brought_within_it(panda):
 
 
 @pytest.mark.slow
-def test_panda_at_twenty_times_its_pace_stays_within_its_velocity_limits():
-    """panda-helix at 1 m/s (20x): the references stay at 0.98 of the limits; the arm's recorded
-    |q̇| reached 1.06x its limit on joint 1 before the guard, and 1.03x on joint 6 when u was
-    clipped joint by joint. (The path is not kept there: when joint 2's bound binds at 3.8 s, α
-    is cut from 1 to 0.76 in one step and the arm, unable to follow the step in q̇_ref, is 42 mm
-    off at 3.9 s; the path watch says so, and it is switched off here, where the limits alone
-    are checked.)"""
+def test_panda_at_twenty_times_its_pace_keeps_its_limits_and_its_path():
+    """panda-helix at 1 m/s (20x; a trapezoid, 2 m/s²): near the helix's top joint 1 would need
+    113 rad/s² and its velocity limit binds. The recorded |q̇| and |u| stay within the URDF's
+    limits and the path within 1 mm: the look-ahead row makes the pace yield before the limit
+    binds, and q̈_ref carries α's change (before both, α was cut 1 -> 0.76 within a few steps,
+    the arm ran 2 % past q̇_ref, and the guard bent the path by 42 mm)."""
     scenario = Scenario.load("panda-helix").replace(
         initial={"place": True, "start": 0.0},
-        pace={"sdot": 1.0},
-        simulation={"duration": 3.9, "output_rate": 1000.0, "path_tolerance": 0.0},
+        pace={"type": "trapezoid", "v_max": 1.0, "a_max": 2.0, "length": 4.0},
+        simulation={"duration": 4.8, "output_rate": 1000.0},
     )
     run = scenario.run()
     robot = scenario.build().robot
     assert run.status == "completed"
     assert np.max(np.abs(run["qdot"]) / robot.velocity_limits) <= 1.0 + 1e-3
     assert np.max(np.abs(run["u"]) / robot.effort_limits) <= 1.0 + 1e-3
-    assert np.max(np.abs(run["qdot_ref"]) / robot.velocity_limits) > 0.97  # the pace asked
+    assert np.max(np.linalg.norm(run["d"], axis=1)) < 1e-3
+    assert run["scale"].min() < 0.9  # the pace asked for more: a limit bound

@@ -379,3 +379,22 @@ def test_the_pace_recovers_jerk_limited_and_is_cut_at_once():
     # a cut mid-way is immediate
     rec.commit(0.5)
     assert rec.ceiling(dt) < 0.5 + rate * dt
+
+
+def test_the_slope_of_the_reference_in_the_time_scale_is_the_affine_part():
+    """Without the QP q̇_ref(α) = a + α b, b = q̇_ref(1) − q̇_ref(0): the one-sided difference of
+    :meth:`Cascade.slope` gives b at any α (both sides of α = SLOPE_STEP)."""
+    f = Scenario.load("default").follower()
+    f.reset()
+    q, v = f.q0, np.array([0.05, -0.1, 0.02])
+    kin = f.cascade.kinematic
+    desired = (f.s, 0.2, 0.0)
+
+    def at(alpha: float):
+        return kin.evaluate(q, v, f.s, (desired[0], alpha * desired[1], 0.0), alpha)
+
+    b = at(1.0).qdot_ref - at(0.0).qdot_ref
+    assert np.linalg.norm(b) > 1e-3
+    for alpha in (0.0, 5e-4, 0.4, 1.0):
+        slope = f.cascade.slope(at, at(alpha), alpha)
+        np.testing.assert_allclose(slope, b, rtol=1e-7, atol=1e-12)

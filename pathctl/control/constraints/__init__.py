@@ -4,6 +4,8 @@ A :class:`Constraint` bounds one output of the cascade at an instant, lo <= y <=
 
 - :class:`~pathctl.control.constraints.joint_box.VelocityLimit`: q̇_ref within the velocity
   limits, tightened near a position limit by the velocity damper k (q_hi − q) >= q̇ >= −k (q − q_lo);
+- :class:`~pathctl.control.constraints.joint_box.VelocityAhead`: q̇_ref + τ q̈_ref within the
+  velocity limits (the limits τ seconds ahead: the pace yields before one binds);
 - :class:`~pathctl.control.constraints.joint_box.AccelerationLimit`: q̈_ref;
 - :class:`~pathctl.control.constraints.joint_box.EffortLimit`: the dynamic law's u;
 - :class:`~pathctl.control.constraints.rows.Rows`: linear rows G q̇_ref <= h, as the
@@ -22,7 +24,12 @@ from typing import Any, Protocol
 
 from pathctl.control.constraints.arm_guard import ArmGuard
 from pathctl.control.constraints.collision_damper import CollisionDamper
-from pathctl.control.constraints.joint_box import AccelerationLimit, EffortLimit, VelocityLimit
+from pathctl.control.constraints.joint_box import (
+    AccelerationLimit,
+    EffortLimit,
+    VelocityAhead,
+    VelocityLimit,
+)
 from pathctl.control.constraints.rows import ROW_TOL, Rows
 from pathctl.paths import FloatArray
 
@@ -55,5 +62,6 @@ __all__ = [
     "Constraint",
     "EffortLimit",
     "Rows",
+    "VelocityAhead",
     "VelocityLimit",
 ]

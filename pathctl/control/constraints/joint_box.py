@@ -7,6 +7,9 @@ from the arm's :class:`~pathctl.robot.limits.JointLimits` (already shrunk by the
 - :class:`VelocityLimit` bounds q̇_ref by |q̇_i| <= v_i, tightened near a position limit to the
   velocity damper k (q_hi − x) >= q̇ >= −k (x − q_lo) (k: ``position_gain``, 1/s), which brings a
   joint to rest at its limit (so the position limit is kept through the velocity);
+- :class:`VelocityAhead` bounds q̇_ref + τ q̈_ref by the velocity limits, the velocity the
+  reference reaches τ seconds on (τ: ``lookahead``, s): a joint speeding toward its limit makes
+  the pace yield before the limit binds, gradually, instead of at once when it does;
 - :class:`AccelerationLimit` bounds q̈_ref by |q̈_i| <= a_i;
 - :class:`EffortLimit` bounds the dynamic law's u by |u_i| <= τ_i.
 
@@ -148,3 +151,37 @@ class VelocityLimit(_Box):
         damped_hi = hi < self._hi
         damped_lo = lo > self._lo
         return lo, hi, np.where(damped_lo, -k * qdot, 0.0), np.where(damped_hi, -k * qdot, 0.0)
+
+
+class VelocityAhead(_Box):
+    """|q̇_ref,i + τ q̈_ref,i| <= v_i: the velocity limits τ s ahead (``lookahead``, s).
+
+    Held at its bound, the row makes q̈_ref = (v − q̇_ref)/τ: q̇_ref comes to its limit as
+    1 − e^(−t/τ), and α, which the row then sets, changes continuously with the state. Without
+    it the velocity row binds only when q̇_ref reaches the limit, and α is cut there within one
+    step while q̈_ref still carries the joint on (panda at 20x its pace: α 1 → 0.76 in a few
+    steps, the arm 42 mm off its path). τ = 0.05 s is the velocity loop's time constant at the
+    default K_d = 20 M: the time the arm takes to follow a change of q̇_ref. A joint already
+    decelerating (q̈_ref against q̇_ref) is only tighter bound by the velocity row itself."""
+
+    kind = "velocity"
+
+    def __init__(self, limits: JointLimits, lookahead: float) -> None:
+        super().__init__(limits.velocity, limits.names)
+        self.lookahead = float(lookahead)
+
+    def values(self, kin: Any, u: FloatArray) -> FloatArray:
+        """q̇_ref + τ q̈_ref."""
+        return np.asarray(kin.qdot_ref) + self.lookahead * np.asarray(kin.qddot_ref)
+
+    def within(self, kin: Any, u: FloatArray, xs: list[float] | None) -> bool:
+        """Whether q̇_ref + τ q̈_ref is within the velocity limits."""
+        tau = self.lookahead
+        ahead = [
+            v + tau * a for v, a in zip(kin.qdot_ref.tolist(), kin.qddot_ref.tolist(), strict=True)
+        ]
+        return self._floats_within(ahead)
+
+    def name(self, i: int, lo: FloatArray, hi: FloatArray) -> str:
+        """``velocity joint (ahead)``."""
+        return f"velocity {self.names[i]} (ahead)"
