@@ -28,6 +28,20 @@ from pathctl.robot.limits import JointLimits
 SLOPE_STEP = 1e-3
 
 
+class TimeScale(NamedTuple):
+    """How an evaluation finds its time scale α (:mod:`pathctl.control.time_scaling`)."""
+
+    #: the largest α allowed (a stepped loop's recovery, :class:`~pathctl.control.time_scaling
+    #: .Recovery`)
+    ceiling: float = 1.0
+    #: α as a continuous integrator's state, which then follows the largest α the limits allow
+    #: at the rate ``scale_dot`` (None: α is chosen afresh)
+    state: float | None = None
+    #: (α, s since) of a stepped loop's last command, whose change to this α q̈_ref then
+    #: carries (:meth:`Cascade.slope`)
+    last: tuple[float, float] | None = None
+
+
 class Evaluated(NamedTuple):
     """What one evaluation gives: the kinematic output, u (N·m or N), d â/dt, the time scale α
     used, what bound it ("" when nothing did) and α̇ (a continuous run's α lagging its target)."""
@@ -75,16 +89,11 @@ class Cascade:
         s: float,
         a: FloatArray,
         desired: tuple[float, float, float],
-        alpha_max: float = 1.0,
-        alpha: float | None = None,
-        last: tuple[float, float] | None = None,
+        time_scale: TimeScale = TimeScale(),  # noqa: B008 (immutable)
     ) -> Evaluated:
         """The cascade at (q, v), the virtual object at s (m), estimates â and the desired motion
-        at nominal pace; ``alpha_max``: the largest α allowed (a stepped loop's recovery);
-        ``alpha``: α as a continuous integrator's state, which then follows the largest α the
-        limits allow at the rate ``scale_dot`` (without it α is chosen afresh); ``last``: (α, s
-        since) of a stepped loop's last command, whose change to this α q̈_ref then carries
-        (:meth:`carried`)."""
+        at nominal pace, the time scale α found as ``time_scale`` says."""
+        alpha_max, alpha, last = time_scale
         limiter = self.limiter
         if limiter is None:
             kin = self.kinematic.evaluate(q, v, s, desired)

@@ -42,7 +42,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from pathctl.config import Config, Tagged
-from pathctl.control.cascade import Cascade
+from pathctl.control.cascade import Cascade, TimeScale
 from pathctl.control.command import Command, checked_params, checked_vector, finite_time, smoothstep
 from pathctl.control.dynamic import DYNAMICS, DynamicController
 from pathctl.control.follower_config import FollowerConfig, read_deprecated
@@ -411,7 +411,7 @@ class PathFollower:
                 desired = (s_d, v_d, desired[2])  # s̈_d: still the period's mean
                 s = self.kinematic.projected(q, s + 0.5 * dt * last.sdot, s_d)
         held = (last.scale, dt) if last is not None else None
-        cmd = self._evaluate(t, q, v, s, self._a, desired, alpha_max=alpha_max, last=held)
+        cmd = self._evaluate(t, q, v, s, self._a, desired, TimeScale(alpha_max, None, held))
         if guard.guard_margin:
             span = guard.guard_margin - guard.guard_stop
             self._phi = smoothstep((cmd.margin - guard.guard_stop) / span)
@@ -464,7 +464,7 @@ class PathFollower:
                 float(s),
                 a,
                 self._desired(t, None if tau is None else float(tau)),
-                alpha=None if scale is None else float(scale),
+                TimeScale(state=None if scale is None else float(scale)),
             )
         finally:
             self._busy.release()
@@ -488,11 +488,9 @@ class PathFollower:
         s: float,
         a: FloatArray,
         desired: tuple[float, float, float],
-        alpha_max: float = 1.0,
-        alpha: float | None = None,
-        last: tuple[float, float] | None = None,
+        time_scale: TimeScale = TimeScale(),  # noqa: B008 (immutable)
     ) -> Command:
-        out = self.cascade.evaluate(q, v, s, a, desired, alpha_max, alpha, last)
+        out = self.cascade.evaluate(q, v, s, a, desired, time_scale)
         kin, u, a_dot = out.kinematic, out.u, out.a_hat_dot
         if not math.isfinite(kin.sdot + sum(u.tolist()) + sum(a_dot.tolist())):
             raise DivergedError(
