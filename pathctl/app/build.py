@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 import os
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -208,7 +209,7 @@ def check_reach(
     too: a path that makes the arm touch itself or an obstacle is refused with the arc length,
     the two bodies and the depth, when the contact is on the branch continued from q0 (a random
     restart's configuration is another branch, which the arm does not jump to)."""
-    from pathctl.robot.reach import reach
+    from pathctl.robot.reach import ReachWarning, reach, rotation_gap
 
     lo, hi = pace.span(duration)
     lo, hi = max(lo, curve.s_min), min(hi, curve.s_max)
@@ -221,6 +222,23 @@ def check_reach(
         rotations = kinematic.frame(s).S @ kinematic.R_rel  # R_d = S(s) R_rel
     found = reach(robot, curve(s), q0, rotations=rotations, tol=1e-6, first_gap=True)
     i = len(found.gaps) - 1
+    if found.gaps[i] >= 1e-6 and rotations is not None:
+        # the rotation yields before the position (the redundancy's tool rows): refuse only
+        # what the guidance point cannot reach, warn about what the tool cannot hold
+        placed = reach(robot, curve(s), q0, tol=1e-6, first_gap=True)
+        if placed.gaps[-1] < 1e-6:
+            angle, k = rotation_gap(robot, curve(s), q0, rotations)
+            warnings.warn(
+                f"the tool's held rotation is out of reach of {robot.name} along part of the"
+                f" path: at s = {s[k]:.4g} m the nearest pose misses it by"
+                f" {math.degrees(angle):.3g} deg (the position is reached there); the run keeps"
+                " the path and the rotation yields as far as the limits make it",
+                ReachWarning,
+                stacklevel=2,
+            )
+            found, rotations = placed, None
+        else:
+            found, rotations, i = placed, None, len(placed.gaps) - 1
     if found.gaps[i] >= 1e-6:
         raise InvalidParameterError(
             f"the path leaves the reach of {robot.name}: r(s) = "

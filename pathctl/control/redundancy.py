@@ -27,6 +27,18 @@ whose derivative at a fixed active set is exact:
     q̈_F = q̈_nF + (d/dt J_F⁺) J_A d + J_F⁺ (J̇_A d + J_A ḋ),   d = q̇_nA − b_A,
     d/dt J_F⁺ = (J̇_Fᵀ − J_F⁺ (J̇_F J_Fᵀ + J_F J̇_Fᵀ)) (J_F J_Fᵀ)⁻¹,   q̈_A = ḃ_A.
 
+A stacked task (a pose or axis task: the path task's :data:`PRIMARY_ROWS` rows of J first, the
+tool task's after them) whose rows cannot all be kept within the bounds lets the tool task yield
+first: the QP is solved again with the path task's rows as the equality and the tool task's as
+the objective,
+
+    min ½ ‖J_o (q̇ − q̇_n)‖² + ½ ε ‖q̇ − q̇_n‖²   subject to   J_p q̇ = J_p q̇_n,   lo <= q̇ <= hi,
+
+so the guidance point still moves exactly as eq. (41) asks (no shortfall: the pace does not
+yield) and the tool's rotation error grows only as far as the bounds force it; its rate comes
+from the same problem's KKT system at the active set. Only when the path task's rows alone cannot
+be kept does the closest joint velocity to the whole task come back with its shortfall.
+
 The solver finds A; the closed form then gives the solution (polished) and its rate. Where the
 free joints barely span the task (σ_min(J_F) < 0.1 σ_min(J)) that rate grows without bound (a
 panda's joints 2, 4, 6 nearly parallel gave q̈_ref ≈ 500 rad/s²): the redundancy counts as
@@ -52,6 +64,10 @@ EPSILON = 1e-6
 #: The redundancy counts as exhausted when the free joints' J_F has a smallest singular value
 #: under this fraction of J's: q̈_ref grows as its inverse there (dimensionless).
 CONDITION = 0.1
+
+#: The path task's rows, first in a stacked task's J (the guidance point's velocity); the rows
+#: after them (a pose or axis task's) yield first when the bounds cannot keep them all.
+PRIMARY_ROWS = 3
 
 #: A joint counts as held at a bound within this distance of it (rad/s or m/s).
 ACTIVE_TOL = 1e-9
@@ -143,6 +159,10 @@ class BoundedRedundancy:
             np.eye(n), -qd, G if len(h) else None, h if len(h) else None, J, J @ qd, lo, hi
         )
         solution = solve_problem(problem, solver=self.solver)
+        if (not solution.found or solution.x is None) and m > PRIMARY_ROWS:
+            yielded = self._tool_yields(rows, (J, Jdot), qdot, qd, qdd, (lo, hi, lo_dot, hi_dot))
+            if yielded is not None:
+                return yielded
         if not solution.found or solution.x is None:
             return self._closest(J, qd, qdd, lo, hi, rows)
         y = solution.x
@@ -198,6 +218,59 @@ class BoundedRedundancy:
         y_dot = qdd - Cd.T @ Kr - C.T @ (K_dot @ r) - C.T @ (K @ r_dot)
         return y, y_dot
 
+    def _tool_yields(
+        self,
+        rows: Rows | None,
+        task: tuple[FloatArray, FloatArray],
+        qdot: FloatArray,
+        qd: FloatArray,
+        qdd: FloatArray,
+        bounds: tuple[FloatArray, FloatArray, FloatArray, FloatArray],
+    ) -> tuple[FloatArray, FloatArray, float] | None:
+        """The tool task yields to the path task (see the module's docstring): the joint velocity
+        within the bounds that keeps the path task's rows exactly and comes closest to the tool
+        task's, and its rate at the active set; None when the path task alone cannot be kept."""
+        J, Jdot = task
+        lo, hi, lo_dot, hi_dot = bounds
+        n = qd.size
+        Jp, Jo = J[:PRIMARY_ROWS], J[PRIMARY_ROWS:]
+        P = Jo.T @ Jo + EPSILON * np.eye(n)
+        G, h = (None, None) if rows is None or not len(rows.h) else (rows.G, rows.h)
+        problem = Problem(P, -P @ qd, G, h, Jp, Jp @ qd, lo, hi)
+        solution = solve_problem(problem, solver=self.solver)
+        if not solution.found or solution.x is None:
+            return None
+        y = solution.x
+        at_hi = y >= hi - ACTIVE_TOL
+        at_lo = (y <= lo + ACTIVE_TOL) & ~at_hi
+        held = at_hi | at_lo
+        B = np.eye(n)[held]
+        b = np.where(at_hi, hi, lo)[held]
+        b_dot = np.where(at_hi, hi_dot, lo_dot)[held]
+        B_dot = np.zeros_like(B)
+        if G is not None and rows is not None and h is not None:
+            active = G @ y >= h - ACTIVE_TOL
+            B = np.vstack([B, G[active]])
+            b = np.concatenate([b, h[active]])
+            rate = (
+                rows.rate[active] @ qdot if rows.rate is not None else np.zeros(int(active.sum()))
+            )
+            b_dot = np.concatenate([b_dot, rate])
+            turn = rows.turn(qdot)[active] if rows.turn is not None and active.any() else None
+            B_dot = np.vstack(
+                [B_dot, turn if turn is not None else np.zeros((int(active.sum()), n))]
+            )
+        if len(B) + PRIMARY_ROWS > n:
+            return y, qdd, 0.0
+        Jod = Jdot[PRIMARY_ROWS:]
+        metric = (P, Jod.T @ Jo + Jo.T @ Jod)
+        out, out_dot = _weighted_closed_form(
+            metric, (Jp, Jdot[:PRIMARY_ROWS]), (B, B_dot), b, b_dot, qd, qdd
+        )
+        if np.any(out > hi + 1e-7 * (1 + np.abs(hi))) or np.any(out < lo - 1e-7 * (1 + np.abs(lo))):
+            return y, qdd, 0.0  # the solver's active set was off: its solution, the nominal rate
+        return out, out_dot, 0.0
+
     def _closest(
         self,
         J: FloatArray,
@@ -219,6 +292,42 @@ class BoundedRedundancy:
         task = float(np.linalg.norm(J @ qd))
         gap = float(np.linalg.norm(J @ (y - qd)))
         return y, qdd, gap / task if task > 0 else 0.0
+
+
+def _weighted_closed_form(
+    metric: tuple[FloatArray, FloatArray],
+    task: tuple[FloatArray, FloatArray],
+    held: tuple[FloatArray, FloatArray],
+    b: FloatArray,
+    b_dot: FloatArray,
+    qd: FloatArray,
+    qdd: FloatArray,
+) -> tuple[FloatArray, FloatArray]:
+    """The least change δ = y − q̇_n in the metric P that meets C y = c, and its rate.
+
+    ``metric`` = (P, Ṗ); C = [J_p; B], c = [J_p q̇_n; b], ``task`` = (J_p, J̇_p), ``held`` =
+    (B, Ḃ). The KKT system and its time derivative at the fixed active set give both:
+
+        [P  Cᵀ] [δ]   [ 0]        [P  Cᵀ] [δ̇]     [Ṗ  Ċᵀ] [δ]   [ 0]
+        [C  0 ] [λ] = [−r],       [C  0 ] [λ̇] = − [Ċ  0 ] [λ] + [−ṙ],
+
+    r = C q̇_n − c = [0; B q̇_n − b], ṙ = [0; Ḃ q̇_n + B q̈_n − ḃ], y = q̇_n + δ, ẏ = q̈_n + δ̇.
+    (The KKT form, not P⁻¹: the small regularisation of P makes P⁻¹ ill-conditioned.)"""
+    P, P_dot = metric
+    Jp, Jp_dot = task
+    B, B_dot = held
+    m, n = Jp.shape[0], qd.size
+    C = np.vstack([Jp, B])
+    Cd = np.vstack([Jp_dot, B_dot])
+    k = C.shape[0]
+    r = np.concatenate([np.zeros(m), B @ qd - b])
+    r_dot = np.concatenate([np.zeros(m), B_dot @ qd + B @ qdd - b_dot])
+    kkt = np.block([[P, C.T], [C, np.zeros((k, k))]])
+    sol = np.linalg.solve(kkt, np.concatenate([np.zeros(n), -r]))
+    delta, lam = sol[:n], sol[n:]
+    rhs = -np.concatenate([P_dot @ delta + Cd.T @ lam, Cd @ delta + r_dot])
+    delta_dot = np.linalg.solve(kkt, rhs)[:n]
+    return qd + delta, qdd + delta_dot
 
 
 class RowsProjection(NamedTuple):

@@ -44,6 +44,11 @@ if TYPE_CHECKING:
     from pathctl.robot.collision import Collisions
 
 
+class ReachWarning(UserWarning):
+    """A path whose points the guidance point reaches, but not with the tool at its held
+    rotation everywhere: the run keeps the path, and the rotation yields."""
+
+
 @dataclass(frozen=True)
 class Reach:
     """The result of :func:`reach`: per target point the gap (m) and the best configuration."""
@@ -305,3 +310,20 @@ def reach_clear(
         tuple(k[4] for k in kept),
         np.array([k[5] for k in kept], dtype=int),
     )
+
+
+def rotation_gap(
+    robot: Robot, points: ArrayLike, q_seed: ArrayLike, rotations: ArrayLike
+) -> tuple[float, int]:
+    """The largest angle (rad) by which the nearest pose found along the branch continued from
+    ``q_seed`` (:func:`reach` with ``rotations``, no random restarts: the arm stays on its
+    branch) misses the held rotation along ``points``, and the point's index: what a pose task
+    whose positions are all reachable cannot hold."""
+    rots = np.asarray(rotations, dtype=float)
+    found = reach(robot, points, q_seed, rotations=rots, restarts=0)
+    angles = [
+        float(np.linalg.norm(pin.log3(R.T @ robot.snapshot(q).R)))
+        for R, q in zip(rots, found.q, strict=True)
+    ]
+    i = int(np.argmax(angles))
+    return angles[i], i

@@ -259,11 +259,19 @@ class Results:
                 {
                     "final_orientation_error": float(np.linalg.norm(self["e_o"][-1])),
                     "peak_orientation_error": float(np.linalg.norm(self["e_o"], axis=1).max()),
+                    # where the held rotation was missed the most: (t, s)
+                    "peak_orientation_at": self._at(
+                        int(np.argmax(np.linalg.norm(self["e_o"], axis=1)))
+                    ),
                 }
                 if "e_o" in self.arrays
                 else {}
             ),
         }
+
+    def _at(self, i: int) -> list[float]:
+        """(t, s) of record i (s, m)."""
+        return [float(self["t"][i]), float(self["s"][i])]
 
     def clearance(self) -> dict[str, Any]:
         """The smallest distance between the arm and itself or an obstacle over the run (m,

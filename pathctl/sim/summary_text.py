@@ -57,9 +57,11 @@ def summary_text(results: Results) -> str:
         f"peak |d1|         {s['peak_abs_d1']:.3e} m (orthogonality residual)",
     ]
     if "final_orientation_error" in s:
+        where = s.get("peak_orientation_at")
         lines.append(
             f"|e_o| final/peak  {s['final_orientation_error']:.3e} /"
-            f" {s['peak_orientation_error']:.3e} rad (tool orientation error)"
+            f" {s['peak_orientation_error']:.3e} rad (tool orientation error"
+            + (f"; the peak at t = {where[0]:.3g} s, s = {where[1]:.4g} m)" if where else ")")
         )
     unit_of = dict(zip(joints, units, strict=False))
     violations = s["joint_limit_violations"]

@@ -303,14 +303,15 @@ def test_place_finds_a_start_inside_the_limits_or_names_the_gap(tmp_path):
 @pytest.mark.slow
 def test_the_reach_check_of_a_pose_task_includes_the_orientation():
     """Panda can put its hand 0.7 m in front of the shoulder, but not pointing back at its base:
-    the position-only check passed such a path; the pose task's check refuses it."""
+    the pose task's check warns (the rotation yields to the path) and names the worst gap; a
+    path the hand cannot reach at all is refused with the position's gap."""
     from types import SimpleNamespace
 
     from pathctl.app.build import check_reach
     from pathctl.control import ConstantPace
     from pathctl.frames import Bishop
     from pathctl.paths import Line
-    from pathctl.robot.reach import reach
+    from pathctl.robot.reach import ReachWarning, reach
 
     panda = Robot.load("panda")
     back = np.column_stack([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]])  # tool z = −x
@@ -322,8 +323,16 @@ def test_the_reach_check_of_a_pose_task_includes_the_orientation():
     task = SimpleNamespace(R_rel=frame.at(0.0).S.T @ back, frame=frame)
     pace = ConstantPace(0.01)
     check_reach(panda, line, panda.neutral(), pace, 5.0)  # position only: passes
-    with pytest.raises(PathctlError, match="held orientation"):
+    # the position is reached: the rotation yields (a warning naming the worst gap and where)
+    with pytest.warns(ReachWarning, match=r"misses it by [0-9.]+ deg") as caught:
         check_reach(panda, line, panda.neutral(), pace, 5.0, task)
+    angle = float(str(caught[0].message).split("misses it by ")[1].split(" deg")[0])
+    assert angle > 0.05 / 0.1 * 180 / np.pi * 0.5  # the pose gap above, in degrees (rad x 0.1 m)
+    far = Line([1.2, -0.05, 0.333], [0.0, 1.0, 0.0], s_min=0.0, s_max=0.1)  # out of reach
+    far_task = SimpleNamespace(R_rel=Bishop(far).at(0.0).S.T @ back, frame=Bishop(far))
+    with pytest.raises(PathctlError, match="leaves the reach") as refused:
+        check_reach(panda, far, panda.neutral(), pace, 5.0, far_task)
+    assert "held orientation" not in str(refused.value)  # the position's own gap
 
 
 def test_the_pose_reach_jacobian_by_finite_differences():

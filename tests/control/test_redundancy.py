@@ -93,6 +93,62 @@ def test_an_infeasible_task_gives_the_closest_velocity_and_its_shortfall():
     assert shortfall == pytest.approx(expected) and shortfall > 0.5
 
 
+def _pose_family(t):
+    """A smooth stacked J(t) (6 x 7: 3 path rows, then 3 tool rows), q̇_n(t), x(t), their rates."""
+    base = np.arange(42, dtype=float).reshape(6, 7) / 11.0
+    J = np.sin(base + 0.3 * t) + np.eye(6, 7)
+    Jd = 0.3 * np.cos(base + 0.3 * t)
+    c = np.array([0.5, -0.4, 0.3, 0.9, -0.2, 0.6, 0.4])
+    return J, Jd, c * (1 + 0.2 * t), 0.2 * c, 0.1 * t * np.ones(7), 0.1 * np.ones(7)
+
+
+def test_the_tool_rows_yield_before_the_path_rows():
+    """Bounds that no joint velocity keeping all six rows meets, but some keeping the path's
+    three do: the path rows are kept exactly (shortfall 0), the tool rows come as close as the
+    bounds allow (scipy's SLSQP on the same lexicographic problem), and the rate is the time
+    derivative at the fixed active set (central differences)."""
+    bounds = Box(7, 0.6, k=1.0)
+    qp = BoundedRedundancy(bounds)
+    J, Jd, qd, qdd, x, xd = _pose_family(0.2)
+    lo, hi, _, _ = bounds.velocity_bounds(x, xd)
+    full = minimize(  # all six rows: no solution within the bounds
+        lambda z: 0.5 * np.sum((J @ (z - qd)) ** 2),
+        np.clip(qd, lo, hi),
+        bounds=list(zip(lo, hi, strict=True)),
+        method="L-BFGS-B",
+    )
+    assert np.linalg.norm(J @ (full.x - qd)) > 0.1
+    y, ydot, shortfall = qp.project(x, xd, J, Jd, qd, qdd)
+    assert shortfall == 0.0
+    np.testing.assert_allclose(J[:3] @ y, J[:3] @ qd, atol=1e-9)
+    ref = minimize(
+        lambda z: 0.5 * np.sum((J[3:] @ (z - qd)) ** 2) + 0.5e-6 * np.sum((z - qd) ** 2),
+        np.clip(qd, lo, hi),
+        constraints=[{"type": "eq", "fun": lambda z: J[:3] @ (z - qd), "jac": lambda z: J[:3]}],
+        bounds=list(zip(lo, hi, strict=True)),
+        method="SLSQP",
+        options={"ftol": 1e-15, "maxiter": 1000},
+    )
+    assert ref.success
+    np.testing.assert_allclose(y, ref.x, atol=1e-6)
+
+    def at(t):
+        J, Jd, qd, qdd, x, xd = _pose_family(t)
+        return qp.project(x, xd, J, Jd, qd, qdd)[0]
+
+    h = 1e-6
+    np.testing.assert_allclose(ydot, (at(0.2 + h) - at(0.2 - h)) / (2 * h), atol=1e-6)
+    assert np.abs(ydot - qdd).max() > 1e-3  # differs from the nominal rate
+
+
+def test_when_the_path_rows_cannot_be_kept_the_shortfall_is_theirs_and_all_rows():
+    """Tighter bounds: the path's rows cannot be kept either; the closest velocity to the whole
+    task comes back with its shortfall, and the pace yields as before."""
+    J, Jd, qd, qdd, x, xd = _pose_family(0.2)
+    y, _, shortfall = BoundedRedundancy(Box(7, 0.3, k=1.0)).project(x, xd, J, Jd, qd, qdd)
+    assert shortfall > 0.2 and np.all(np.abs(y) <= 0.3 + 1e-9)
+
+
 @pytest.mark.slow
 def test_a_redundant_arm_keeps_the_pace_when_one_joint_limit_binds():
     """panda-helix (the digital controller, stepped at 1 kHz) with joint 6's velocity limit at
@@ -147,3 +203,20 @@ def test_a_hand_written_arm_in_a_users_loop_keeps_the_bounds_from_any_start():
         q, v = robot.integrate(q, cmd.qdot_ref * dt), cmd.qdot_ref
     assert any(bound) and follower.redundancy.solves > 0
     assert np.all(np.diff(errors) <= 1e-9) and errors[-1] < 0.7 * errors[0]
+
+
+@pytest.mark.slow
+def test_a_pose_task_whose_rotation_cannot_be_held_keeps_the_path():
+    """panda-helix-pose run past 9.35 s, where holding the tool's rotation drives panda_joint5 to
+    its limit: the tool rows yield, the guidance point stays on the path at the full pace, and
+    the rotation error grows only there (the summary names its peak). Before, the closest
+    velocity weighed both alike: |d| grew from 0.6 mm to 75 mm and the pace was held at 0.007."""
+    run = Scenario.load("panda-helix-pose", ["simulation.duration=14"]).run()
+    t, d = run["t"], np.linalg.norm(run["d"], axis=1)
+    e_o = np.linalg.norm(run["e_o"], axis=1)
+    assert run.status == "completed"
+    late = t >= 9.0
+    assert d[late].max() < 1e-3 and d[-1] < 2e-4
+    assert e_o[t <= 9.0][-1] < 0.02 and e_o[-1] > 0.3  # held until the limit, then yields
+    assert run["scale"][late].min() > 0.3
+    assert run.summary()["peak_orientation_at"][0] == pytest.approx(t[np.argmax(e_o)])
