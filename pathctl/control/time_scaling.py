@@ -111,11 +111,14 @@ def _largest_feasible(
 
 class Limiter:
     """Chooses the time scale α of each evaluation (see the module's docstring) that keeps the
-    joint box (:attr:`velocity`, :attr:`acceleration`, :attr:`effort`: the
+    joint box (with the look-ahead row unless ``redundant``: an arm whose null space the
+    redundancy's QP bounds) (:attr:`velocity`, :attr:`acceleration`, :attr:`effort`: the
     :mod:`~pathctl.control.constraints.joint_box` of ``limits``) and an evaluation's extra rows
     (the collision damper's :class:`~pathctl.control.constraints.Rows`)."""
 
-    def __init__(self, limits: JointLimits, config: LimitsConfig | None = None) -> None:
+    def __init__(
+        self, limits: JointLimits, config: LimitsConfig | None = None, redundant: bool = False
+    ) -> None:
         config = LimitsConfig() if config is None else config
         self.limits = limits
         self.config = config
@@ -126,7 +129,11 @@ class Limiter:
         self.acceleration = AccelerationLimit(limits.acceleration, limits.names)  #: q̈_ref
         self.effort = EffortLimit(limits.effort, limits.names)  #: u
         self.box: tuple[Constraint, ...] = (self.velocity, self.acceleration, self.effort)
-        if config.lookahead > 0.0:  # q̇_ref + τ q̈_ref: the velocity limits τ s ahead
+        if config.lookahead > 0.0 and not (redundant and config.redundancy):
+            # q̇_ref + τ q̈_ref: the velocity limits τ s ahead. Not where the redundancy's QP
+            # bounds the null space (``redundant``): there a joint reaching its bound is held at
+            # it with the bound's own rate, the task kept, and the row would slow the pace where
+            # the null space absorbs the bound (panda with joint 6 at half its peak: α 0.51)
             self.box = (*self.box, VelocityAhead(limits, config.lookahead))
         self._nv = len(limits.names)
 
@@ -350,4 +357,4 @@ def limiter_for(
             "limits must be a LimitsConfig, JointLimits for the robot's"
             f" {robot.nv} joints, or None; got {limits!r}"
         )
-    return limits, Limiter(limits.scaled(1.0 - config.margin), config)
+    return limits, Limiter(limits.scaled(1.0 - config.margin), config, robot.nv > 3)
