@@ -39,15 +39,21 @@ def stepped(follower: PathFollower, rate: float, duration: float) -> tuple[np.nd
     return q, follower.s + dt * cmd.sdot
 
 
-@pytest.mark.slow
-def test_stepping_converges_to_the_continuous_loop_at_second_order():
-    follower = pathctl.Scenario.load("default").follower()
+def stepping_errors(follower: PathFollower) -> list[float]:
+    """|q − q_exact| + |s − s_exact| after 2 s of a loop at 250, 1000 and 4000 Hz, against the
+    continuous loop integrated at rtol 1e-11."""
     exact = simulate(follower, RunConfig(duration=2.0), IntegratorConfig(rtol=1e-11, atol=1e-13))
     q_ref, s_ref = exact["q"][-1], exact["s"][-1]
     errors = []
     for rate in (250.0, 1000.0, 4000.0):
         q, s = stepped(follower, rate, 2.0)
         errors.append(np.abs(q - q_ref).max() + abs(s - s_ref))
+    return errors
+
+
+@pytest.mark.slow
+def test_stepping_converges_to_the_continuous_loop_at_second_order():
+    errors = stepping_errors(pathctl.Scenario.load("default").follower())
     assert errors[0] > errors[1] > errors[2]
     for coarse, fine in zip(errors, errors[1:], strict=False):
         assert 10.0 < coarse / fine < 25.0  # x4 the rate, /16 the error: second order
@@ -57,13 +63,8 @@ def test_stepping_converges_to_the_continuous_loop_at_second_order():
 def test_stepping_at_the_measured_state_converges_at_first_order():
     """Without the half-period prediction (``predict = false``) a held command lags the
     continuous law by h/2, and the error is first order in h."""
-    follower = pathctl.Scenario.load("default").replace(nonideal={"predict": False}).follower()
-    exact = simulate(follower, RunConfig(duration=2.0), IntegratorConfig(rtol=1e-11, atol=1e-13))
-    q_ref, s_ref = exact["q"][-1], exact["s"][-1]
-    errors = []
-    for rate in (250.0, 1000.0, 4000.0):
-        q, s = stepped(follower, rate, 2.0)
-        errors.append(np.abs(q - q_ref).max() + abs(s - s_ref))
+    scenario = pathctl.Scenario.load("default").replace(nonideal={"predict": False})
+    errors = stepping_errors(scenario.follower())
     for coarse, fine in zip(errors, errors[1:], strict=False):
         assert 2.5 < coarse / fine < 6.0  # x4 the rate, /4 the error: first order
 
