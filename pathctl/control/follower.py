@@ -402,10 +402,12 @@ class PathFollower:
             self._ahead = dt * (self._phi * last.scale if last is not None and clocked else 1.0)
         desired = self._desired(t, tau, self._ahead)
         s = self._s
+        if last is None:  # the first measurement: the hold's start
+            self._hold.reset(v)
         if last is not None and dt > 0.0:  # s advanced: re-read where the arm now is
             s = self._s = self.kinematic.projected(q, s, desired[0])
             if guard.predict:  # at the middle of the period the command is held over
-                q, v = self._hold.midpoint(q, v, last.u, dt)
+                q, v = self._hold.midpoint(q, v, dt)
                 mid = None if tau is None else tau + 0.5 * self._ahead
                 s_d, v_d, _ = self._desired(t + 0.5 * dt, mid)
                 desired = (s_d, v_d, desired[2])  # s̈_d: still the period's mean

@@ -271,8 +271,10 @@ def test_the_table_moved_clear_keeps_the_margin_and_the_path(tmp_path):
     assert s["min_scale"] == 1.0  # the null space moved, the pace never yielded
     e = np.linalg.norm(kept["e_xi"], axis=1)
     t = kept["t"]
-    assert e[np.searchsorted(t, 14.0)] < 1e-4 and e.max() == pytest.approx(e[0], rel=0.2)
-    assert e[-1] < 2e-4  # while the damper holds the forearm off the table (9.8e-5 measured)
+    # 1.04e-4 at 14 s with the half-period prediction (under 1e-4 before; K_k's decay alone from
+    # 5.6 cm would leave 5.1e-5: the damper's null-space motion costs the rest)
+    assert e[np.searchsorted(t, 14.0)] < 1.1e-4 and e.max() == pytest.approx(e[0], rel=0.2)
+    assert e[-1] < 2e-4  # while the damper holds the forearm off the table (7.4e-5 measured)
 
 
 @pytest.mark.slow

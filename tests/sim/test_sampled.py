@@ -28,9 +28,10 @@ def test_high_rate_sampling_matches_the_continuous_loop(built):
         assert samp.status == "completed"
         np.testing.assert_allclose(samp["t"], cont["t"], atol=1e-12)
         errors[rate] = np.abs(samp["e_xi"] - cont["e_xi"]).max()
-    # ZOH error is first order in the period: 5x the rate, about 5x smaller.
-    assert errors[1000.0] < 2e-4
-    assert 3.0 < errors[200.0] / errors[1000.0] < 8.0
+    # the command evaluated half a period ahead (pathctl.control.hold): the hold's error is
+    # second order in the period, 5x the rate about 25x smaller
+    assert errors[1000.0] < 1e-6
+    assert 15.0 < errors[200.0] / errors[1000.0] < 40.0
 
 
 def test_sampled_arguments_are_checked(built):
