@@ -109,10 +109,12 @@ class Cascade:
         if stepped and self.redundancy is not None:
             redundancy = self.redundancy.with_rows(rows)
 
+        def kinematic_at(alpha: float, beta: float = 1.0) -> KinematicOutput:
+            desired_at = (s_d, alpha * v_d, alpha**2 * a_d)
+            return self.kinematic.evaluate(q, v, s, desired_at, alpha, redundancy, beta)
+
         def at(alpha: float, beta: float = 1.0) -> tuple[KinematicOutput, FloatArray, FloatArray]:
-            k = self.kinematic.evaluate(
-                q, v, s, (s_d, alpha * v_d, alpha**2 * a_d), alpha, redundancy, beta
-            )
+            k = kinematic_at(alpha, beta)
             return (k, *self.dynamic(q, v, k.qdot_ref, k.qddot_ref, a))
 
         scale, kin, u, a_dot, binding, kept = limiter.scale(at, alpha_max, x, stepped, rows)
@@ -126,7 +128,7 @@ class Cascade:
         if alpha is None or alpha == scale:
             if last is not None and kept and last[1] > 0.0 and scale != last[0]:
                 rate = (scale - last[0]) / last[1]
-                slope = self.slope(lambda k: at(k)[0], kin, scale)
+                slope = self.slope(kinematic_at, kin, scale)
                 kin.qddot_ref = kin.qddot_ref + rate * slope
                 u, a_dot = self.dynamic(q, v, kin.qdot_ref, kin.qddot_ref, a)
             u, binding = self.kept(q, v, u, x, binding)
