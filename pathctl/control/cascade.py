@@ -128,9 +128,15 @@ class Cascade:
         if alpha is None or alpha == scale:
             if last is not None and kept and last[1] > 0.0 and scale != last[0]:
                 rate = (scale - last[0]) / last[1]
-                slope = self.slope(kinematic_at, kin, scale)
-                kin.qddot_ref = kin.qddot_ref + rate * slope
-                u, a_dot = self.dynamic(q, v, kin.qdot_ref, kin.qddot_ref, a)
+                # q̈_ref carries α's change as far as the acceleration and effort limits admit:
+                # a cut (α 1 -> 0.6 within a step) asks a rate no arm has, and taken whole it
+                # drove bravo7's joint 2 past its limit and the arm 14 mm off its circle
+                extra = rate * self.slope(kinematic_at, kin, scale)
+                ahead = self.dynamic(q, v, kin.qdot_ref, kin.qddot_ref + extra, a)[0]
+                share = limiter.share_within(kin.qddot_ref, extra, u, ahead - u)
+                if share > 0.0:
+                    kin.qddot_ref = kin.qddot_ref + share * extra
+                    u, a_dot = self.dynamic(q, v, kin.qdot_ref, kin.qddot_ref, a)
             u, binding = self.kept(q, v, u, x, binding)
             return Evaluated(kin, u, a_dot, scale, binding)
         # a continuous run, α lagging its target

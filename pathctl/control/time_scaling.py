@@ -256,6 +256,21 @@ class Limiter:
         clipped = self._clipped(alpha, kin, u, a_dot, lo, hi, binding if feasible else "saturated")
         return clipped._replace(kept=False)
 
+    def share_within(
+        self, qddot: FloatArray, dqddot: FloatArray, u: FloatArray, du: FloatArray
+    ) -> float:
+        """The largest c in [0, 1] at which q̈_ref + c Δq̈ and u + c Δu (u is affine in q̈_ref)
+        are within the acceleration and effort limits: how much of a feedforward term the
+        limits admit (0 where the command without it is already at a bound)."""
+        share = 1.0
+        for y, dy, limit in ((qddot, dqddot, self.acceleration.limit), (u, du, self.effort.limit)):
+            with np.errstate(divide="ignore", invalid="ignore"):
+                room = np.where(
+                    dy > 0.0, (limit - y) / dy, np.where(dy < 0.0, (-limit - y) / dy, np.inf)
+                )
+            share = min(share, float(np.min(room, initial=np.inf)))
+        return max(share, 0.0)
+
     def clip(self, kin: Any, x: FloatArray, qdot: FloatArray) -> None:
         """The references at a given α clipped to the bounds at x, in place, consistently: a
         joint whose q̇_ref is held at a bound gets the bound's rate as q̈_ref (else the arm,

@@ -142,7 +142,13 @@ class _Chooser:
         except ET.ParseError as exc:
             raise InvalidParameterError(f"srdf: {srdf} is not valid XML ({exc})") from None
         off = {frozenset((e.get("link1"), e.get("link2"))) for e in root.iter("disable_collisions")}
-        return [p for p in pairs if frozenset(self.names(p)) not in off]
+        return [p for p in pairs if frozenset(self.links(p)) not in off]
+
+    def links(self, pair: Pair) -> tuple[str, str]:
+        """The links (frames) the pair's two geometries are fixed to: what an SRDF names (a link
+        of several collision shapes, as panda_collision's "panda_link1/1", is one link there)."""
+        objects, frames = self.geometry.geometryObjects, self.robot.model.frames
+        return frames[objects[pair[0]].parentFrame].name, frames[objects[pair[1]].parentFrame].name
 
     def sampled(self, pairs: list[Pair]) -> list[Pair]:
         """The pairs that touch in some but not nearly all of the random configurations."""

@@ -228,7 +228,11 @@ def simulate(
     max_step = integrator.max_step
     follower.check_run(duration)
     check_gains(follower, integrator)
-    plant = PinocchioPlant(follower.robot)
+    # the idealized run: the plant is the laws' own model, the URDF's friction in it as far as
+    # the dynamic law compensates it
+    plant = PinocchioPlant(
+        follower.robot, friction=getattr(follower.dynamic, "friction", None) is not None
+    )
     plant.reset(*follower.reset_state)
     loop = ContinuousLoop(follower, plant)
     _, q, v = plant.state()

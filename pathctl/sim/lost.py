@@ -67,7 +67,7 @@ class PathWatch:
                 causes.append(
                     "the URDF's joint friction, which a plant may apply and the controller does"
                     " not compensate (the dynamic law's friction = true adds it along the"
-                    " reference; the pinocchio plant's friction = false leaves it out)"
+                    " reference)"
                 )
         causes.append("gains the plant cannot follow (Kk, Kd), or a plant unlike the model")
         return "likely causes: " + "; else ".join(causes)

@@ -67,9 +67,10 @@ class PinocchioPlantConfig(Config):
         2, doc="RK4 steps of the plant per control period", check=Number(1, integer=True)
     )
     friction: bool = setting(
-        True,
+        False,
         doc="apply the URDF's joint damping and friction, D q̇ + F tanh(q̇/ε)"
-        " (pathctl.robot.friction)",
+        " (pathctl.robot.friction): a plant with friction the default law does not model"
+        " (its friction = true compensates it); off, the plant is the laws' own model",
         check=Flag(),
     )
 
@@ -118,6 +119,16 @@ class PinocchioPlant:
         #: integrate implicitly; 0 while RK4 integrates it
         self.friction_rate = 0.0
         self.reset(robot.neutral(), np.zeros(self.nv))
+
+    @property
+    def report(self) -> dict[str, list[float]]:
+        """The joint damping and Coulomb friction the plant applies (zeros when it applies
+        none), for a run's metadata: the summary names what differs from the controller's."""
+        f = self.friction
+        zeros = [0.0] * self.nv
+        if f is None:
+            return {"damping": zeros, "frictionloss": zeros}
+        return {"damping": f.damping.tolist(), "frictionloss": f.coulomb.tolist()}
 
     @property
     def description(self) -> str:

@@ -195,9 +195,10 @@ class Results:
             }
         return out
 
-    def unmodelled(self) -> list[str]:
+    def unmodelled(self, missing: bool = False) -> list[str]:
         """What the run's plant applied that the controller's model does not hold: joint damping
-        or friction other than what the dynamic law compensates, armature (MuJoCo)."""
+        or friction beyond what the dynamic law compensates, armature (MuJoCo); ``missing``:
+        what the law compensates that the plant did not apply (a bias, not a model of more)."""
         plant, mine = self.meta.get("plant"), self.meta.get("controller_friction")
         if not isinstance(plant, dict) or not isinstance(mine, dict):
             return []
@@ -211,8 +212,11 @@ class Results:
             model = np.asarray(
                 mine.get(ours, np.zeros_like(theirs)) if ours else np.zeros_like(theirs)
             )
-            if theirs.size and model.shape == theirs.shape and np.abs(theirs - model).max() > 1e-12:
-                out.append(f"{what} {np.round(theirs, 4).tolist()}")
+            if not theirs.size or model.shape != theirs.shape:
+                continue
+            more = (model - theirs) if missing else (theirs - model)
+            if more.max() > 1e-12:
+                out.append(f"{what} {np.round(model if missing else theirs, 4).tolist()}")
         return out
 
     def limit_violations(self) -> dict[str, dict[str, dict[str, float]]]:

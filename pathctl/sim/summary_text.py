@@ -150,6 +150,12 @@ def summary_text(results: Results) -> str:
         lines.append(
             "plant             models what the controller does not: " + "; ".join(unmodelled)
         )
+    missing = results.unmodelled(missing=True)
+    if missing:
+        lines.append(
+            "plant             lacks what the controller compensates (a bias): "
+            + "; ".join(missing)
+        )
     switch = s.get("method_switch")
     if switch:
         hint = (

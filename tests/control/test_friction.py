@@ -53,8 +53,8 @@ def test_the_friction_torque_is_the_urdfs(tmp_path):
 def test_friction_feedforward_tracks_as_a_frictionless_arm_and_is_off_by_default(tmp_path):
     clean = _run(tmp_path, str(ARM4))
     rough = _arm(tmp_path, 0.7, 0.3)
-    ignored = _run(tmp_path, rough)  # the default: the law adds no friction of its own
-    compensated = _run(tmp_path, rough, "control.friction=true")
+    ignored = _run(tmp_path, rough, "plant.friction=true")  # the law adds none by default
+    compensated = _run(tmp_path, rough, "control.friction=true", "plant.friction=true")
     e = {
         k: np.linalg.norm(r["e_xi"][-1])
         for k, r in (("clean", clean), ("ignored", ignored), ("compensated", compensated))
@@ -62,16 +62,18 @@ def test_friction_feedforward_tracks_as_a_frictionless_arm_and_is_off_by_default
     # along the reference the feedforward cancels the plant's friction where the arm tracks it
     assert e["compensated"] < 2 * e["clean"] + 1e-6, e
     assert e["ignored"] > 10 * max(e["compensated"], 1e-9), e
-    # a plant without the friction the law feeds forward: a bounded bias, not a divergence, in
-    # the idealized run (the digital controller ends 0.136 m off: an open defect, issue 39)
-    over = _run(
-        tmp_path,
-        rough,
-        "control.friction=true",
-        "plant.friction=false",
-        "simulation.loop=continuous",
+    # a plant without the friction the law feeds forward (the default plant, [plant] friction
+    # off): a bounded bias, not a divergence, and the summary says so
+    over = _run(tmp_path, rough, "control.friction=true")
+    assert over.status == "completed", over.reason
+    assert 1e-3 < np.linalg.norm(over["e_xi"][-1]) < 0.3
+    assert "lacks what the controller compensates (a bias): joint damping [0.7" in summary_text(
+        over
     )
-    assert np.linalg.norm(over["e_xi"][-1]) < 1e-2
+    # the idealized run's plant is the laws' own model: the friction in it as the law has it
+    ideal = _run(tmp_path, rough, "control.friction=true", "simulation.loop=continuous")
+    assert np.linalg.norm(ideal["e_xi"][-1]) < 2 * e["clean"] + 1e-6
+    assert "plant " not in summary_text(ideal)
 
 
 def test_the_feedforward_is_the_friction_at_the_reference_velocity(tmp_path):

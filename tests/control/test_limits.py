@@ -407,3 +407,52 @@ def test_the_slope_of_the_reference_in_the_time_scale_is_the_affine_part():
     for alpha in (0.0, 5e-4, 0.4, 1.0):
         slope = f.cascade.slope(at, at(alpha), alpha)
         np.testing.assert_allclose(slope, b, rtol=1e-7, atol=1e-12)
+
+
+def test_the_share_of_a_feedforward_the_limits_admit_is_the_largest_within_them():
+    """:meth:`Limiter.share_within` against a bisection on the box itself: the share c keeps
+    q̈_ref + c Δq̈ and u + c Δu within the acceleration and effort limits, and any larger share
+    breaks one (a stepped loop's α-rate term on a cut: bravo7's joint 2 was driven past its 9 N·m
+    by it, and the arm knocked 14 mm off its circle)."""
+    from pathctl.control.time_scaling import Limiter
+
+    names = [f"j{i}" for i in range(4)]
+    limits = JointLimits(
+        names,
+        lower=np.full(4, -3.0),
+        upper=np.full(4, 3.0),
+        velocity=np.full(4, 2.0),
+        effort=np.array([9.0, np.inf, 30.0, 5.0]),
+        acceleration=np.array([10.0, 20.0, np.inf, 15.0]),
+    )
+    limiter = Limiter(limits)
+    rng = np.random.default_rng(7)
+
+    def within(c, qdd, dqdd, u, du):
+        y, w = qdd + c * dqdd, u + c * du
+        return np.all(np.abs(y) <= limits.acceleration) and np.all(np.abs(w) <= limits.effort)
+
+    shares = []
+    for _ in range(200):
+        qdd = rng.uniform(-1, 1, 4) * np.where(
+            np.isfinite(limits.acceleration), 0.9 * limits.acceleration, 50.0
+        )
+        u = rng.uniform(-1, 1, 4) * np.where(np.isfinite(limits.effort), 0.9 * limits.effort, 50.0)
+        dqdd, du = rng.normal(scale=8.0, size=4), rng.normal(scale=6.0, size=4)
+        c = limiter.share_within(qdd, dqdd, u, du)
+        good, bad = 0.0, 1.0
+        if within(1.0, qdd, dqdd, u, du):
+            good = bad = 1.0
+        for _ in range(60):  # the feasible set in c is an interval from 0: bisect its end
+            mid = 0.5 * (good + bad)
+            good, bad = (mid, bad) if within(mid, qdd, dqdd, u, du) else (good, mid)
+        assert c == pytest.approx(good, abs=1e-12)
+        assert within(c * (1 - 1e-12), qdd, dqdd, u, du)
+        shares.append(c)
+    assert 0.0 < np.mean(np.array(shares) == 1.0) < 1.0  # both cases met
+    assert (
+        limiter.share_within(
+            np.array([10.0, 0, 0, 0]), np.array([1.0, 0, 0, 0]), np.zeros(4), np.zeros(4)
+        )
+        == 0.0
+    )

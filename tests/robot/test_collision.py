@@ -188,6 +188,26 @@ def test_srdf_disables_its_pairs():
     assert "panda_link1 – panda_link6" in col.names
 
 
+def test_srdf_pairs_are_links_whatever_shapes_each_link_has():
+    """panda_collision gives each link several collision shapes ("panda_link1/1"); the SRDF names
+    links, so it disables every shape pair of a disabled link pair (link1 – link3 overlap by 34 mm
+    at the neutral posture, by design, and once kept the arm from ever starting), and keeps every
+    shape pair of an enabled one."""
+    arm = Robot.load("panda_collision")
+    col = Collisions(arm)
+    assert col.srdf is not None and col.srdf.name == "panda.srdf"
+    links = {tuple(sorted(name.split("/")[0] for name in pair.split(" – "))) for pair in col.names}
+    assert ("panda_link1", "panda_link3") not in links
+    assert ("panda_link1", "panda_link6") in links
+    shapes = [
+        p
+        for p in col.names
+        if {n.split("/")[0] for n in p.split(" – ")} == {"panda_link1", "panda_link6"}
+    ]
+    assert len(shapes) > 1  # every shape of each
+    assert col.distances(arm.default_start()).min() > 0  # the neutral posture is clear
+
+
 def test_visuals_stand_in_with_a_warning():
     from tests.conftest import ARM4
 

@@ -163,20 +163,25 @@ def _xarm7_circle(tmp_path, extra=""):
 
 
 def test_an_arm_that_leaves_its_path_ends_as_off_path_with_its_cause(tmp_path):
-    """xarm7's URDF declares 10 N·m·s/rad of joint damping and 1 N·m of friction, which the
-    plant applies and the default law does not compensate: the arm lags (2-3 cm off its circle),
-    and such a run once ended "completed". With a 5-mm process tolerance it ends off-path at the
-    first sign, its record kept; compensated (friction = true, along the reference), the same arm
-    keeps within it."""
-    lagging = _xarm7_circle(tmp_path).run()
+    """xarm7's URDF declares 10 N·m·s/rad of joint damping and 1 N·m of friction; a plant that
+    applies them under a law that does not compensate them makes the arm lag (2-3 cm off its
+    circle), and such a run once ended "completed". With a 5-mm process tolerance it ends
+    off-path at the first sign, its record kept; compensated (friction = true, along the
+    reference), the same arm keeps within it, and so does the default (neither models it)."""
+    rough = "[plant]\nfriction = true\n"
+    lagging = _xarm7_circle(tmp_path, rough).run()
     assert lagging.status == "off-path"
     assert "friction" in lagging.reason and "beyond 5 x path_tolerance = 5 mm" in lagging.reason
     d = np.linalg.norm(lagging["d"], axis=1)
     assert d[-1] > 0.025 and d[:-1].max() <= 0.025  # it stopped at the first sign
     assert lagging["t"][-1] < 1.9
-    kept = _xarm7_circle(tmp_path, "[control]\nfriction = true\n").run()
+    kept = _xarm7_circle(tmp_path, rough + "[control]\nfriction = true\n").run()
     assert kept.status == "completed", kept.reason
     assert np.linalg.norm(kept["d"], axis=1).max() < 0.005
+    default = _xarm7_circle(tmp_path).run()
+    assert default.status == "completed", default.reason
+    settled = default["t"] > 0.5
+    assert np.linalg.norm(default["d"][settled], axis=1).max() < 1e-3
 
 
 def test_the_path_watch_spares_a_run_that_converges_from_far_off(default):

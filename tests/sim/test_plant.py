@@ -48,7 +48,7 @@ def test_a_plant_whose_friction_is_stiff_is_integrated_implicitly_and_agrees():
     q_ref, v_ref = _reference(xarm, q0, u, 0.1)
     errors = []
     for substeps in (2, 8):
-        plant = PinocchioPlant(xarm, substeps=substeps)
+        plant = PinocchioPlant(xarm, substeps=substeps, friction=True)
         q, v = _run(plant, q0, u, 100)
         assert "implicit in the friction" in plant.description
         assert plant.friction_rate > 1e5
@@ -64,7 +64,7 @@ def test_a_plant_with_mild_friction_keeps_rk4_and_agrees_closely():
     q0 = panda.default_start()
     u = pin.computeGeneralizedGravity(panda.model, panda.data, q0) + 0.5
     q_ref, v_ref = _reference(panda, q0, u, 0.1)
-    plant = PinocchioPlant(panda)
+    plant = PinocchioPlant(panda, friction=True)
     q, v = _run(plant, q0, u, 100)
     assert plant.description == "Pinocchio ABA, RK4 x 2"
     assert np.abs(v - v_ref).max() < 1e-7
