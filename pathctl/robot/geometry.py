@@ -71,7 +71,7 @@ def robot_geometry(robot: Robot) -> pin.GeometryModel:
     warning), one convex piece per link."""
     if robot.urdf is None:
         raise RobotModelError(f"{robot.name} was built without a URDF: no collision geometry")
-    from pathctl.robot.loading import default_package_dirs
+    from pathctl.robot.loading import default_package_dirs, distinct_locked_names
 
     dirs = robot.package_dirs or [str(d) for d in default_package_dirs(Path(robot.urdf))]
     try:
@@ -88,6 +88,7 @@ def robot_geometry(robot: Robot) -> pin.GeometryModel:
         q = pin.neutral(full)
         for name, value in zip(names, values, strict=True):
             q[full.joints[full.getJointId(name)].idx_q] = value
+        full = distinct_locked_names(full, names)
         _, reduced = pin.buildReducedModel(full, [geoms], [full.getJointId(n) for n in names], q)
         geoms = reduced[0]
     if geoms.ngeoms == 0:

@@ -9,7 +9,7 @@ import xml.etree.ElementTree as ET
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pinocchio as pin
@@ -29,6 +29,11 @@ DEFAULT_LOCKED: dict[str, tuple[str, ...]] = {}
 
 #: Guidance frames used by default where the model's last frame is not the tool.
 DEFAULT_FRAME = {"kinova": "j2s6s200_end_effector"}
+
+#: Arms bolted to a table whose example-robot-data loader mounts them on a free-flyer joint all
+#: the same (its flags copied from a humanoid's: ``ref_posture = "half_sitting"``); pathctl loads
+#: them fixed to the world, as their URDFs describe them.
+FIXED_BASE = frozenset({"so100", "so101"})
 
 
 def robots_dir() -> Path:
@@ -84,8 +89,23 @@ def example_robot_names(fixed_base: bool = False) -> list[str]:
     from example_robot_data.robots_loader import ROBOTS
 
     if fixed_base:
-        return sorted(n for n, loader in ROBOTS.items() if not getattr(loader, "free_flyer", False))
+        return sorted(
+            n
+            for n, loader in ROBOTS.items()
+            if n in FIXED_BASE or not getattr(loader, "free_flyer", False)
+        )
     return sorted(ROBOTS)
+
+
+def example_robot_wrapper(name: str) -> Any:
+    """example-robot-data's RobotWrapper of ``name``, fixed to the world where
+    :data:`FIXED_BASE` says its loader's free flyer is wrong."""
+    from example_robot_data.robots_loader import ROBOTS
+
+    loader = ROBOTS[name]
+    if name in FIXED_BASE:
+        loader = type(f"Fixed{loader.__name__}", (loader,), {"free_flyer": False})
+    return loader().robot
 
 
 @dataclass(frozen=True)
@@ -247,7 +267,27 @@ def locked_model(
         raise UnknownNameError("joint", unknown[0], names)
     q_ref = pin.neutral(model) if q_lock is None else vector_of(q_lock, model.nq, "q_lock")
     ids = [model.getJointId(j) for j in lock]
+    model = distinct_locked_names(model, lock)
     if visual is None:
         return pin.buildReducedModel(model, ids, q_ref), None
     reduced, geoms = pin.buildReducedModel(model, [visual], ids, q_ref)
     return reduced, geoms[0]
+
+
+def distinct_locked_names(model: pin.Model, lock: Sequence[str]) -> pin.Model:
+    """``model``, or a copy whose links named as a locked joint is are renamed ``NAME_link``:
+    Pinocchio's reduction looks the joint's frame up by name and refuses a name two frames share
+    (so100's gripper joint and its gripper link)."""
+    clashes = [
+        i
+        for i, frame in enumerate(model.frames)
+        if frame.name in lock and frame.type != pin.FrameType.JOINT
+    ]
+    if not clashes:
+        return model
+    model = model.copy()
+    for i in clashes:
+        frame = model.frames[i]
+        frame.name = f"{frame.name}_link"
+        model.frames[i] = frame
+    return model

@@ -8,7 +8,11 @@ link against every obstacle, and every two links except
 - the pairs an SRDF disables (``<disable_collisions>``), when one is given (example-robot-data's
   arms ship one);
 - otherwise, the pairs that never touch (or always do) over ``samples`` random configurations
-  inside the joint limits, as MoveIt's setup assistant computes them.
+  inside the joint limits, as MoveIt's setup assistant computes them;
+- in either case, the pairs no joint moves: in contact in nearly all of :data:`CLOSE_SAMPLES`
+  random configurations (a hand-written SRDF may list only the adjacent pairs: finger_edu's base
+  and middle link overlap by design), or at a distance that does not change (:data:`RIGID`:
+  z1's base and the hub of its link02).
 
 Each pair keeps the ``margin`` as its security distance, except the link pairs that sit close by
 construction: nearer than the margin in more than :data:`CLOSE` of :data:`CLOSE_SAMPLES` random
@@ -42,6 +46,11 @@ ALWAYS = 0.95
 #: A link pair sits close by construction when it is nearer than the margin in more than this
 #: fraction of the random configurations.
 CLOSE = 0.5
+
+#: A link pair whose distance changes by less than this over the random configurations is rigid
+#: (m): no joint moves one body against the other (z1's base and the hub of link02 stay 20 mm
+#: apart whatever the joints do); its damper row would have a gradient of rounding noise.
+RIGID = 1e-5
 
 #: The fraction of the margin a pair close by construction keeps (its security distance).
 CLOSE_MARGIN = 0.25
@@ -77,10 +86,13 @@ def pairs_of_interest(
         if geometry.geometryObjects[a].parentJoint != 0  # the base does not move against the world
         for b in range(n_links, geometry.ngeoms)
     ]
+    near, touching = chooser.close_pairs(links, cache)
+    links = [p for k, p in enumerate(links) if k not in touching]
+    near = [links.index(p) for p in near if p in links]
     pairs = links + obstacles
     margins = np.full(len(pairs), float(config.margin))
     close: dict[str, float] = {}
-    for k in chooser.close_pairs(links, cache):
+    for k in near:
         margins[k] = CLOSE_MARGIN * config.margin
         close[chooser.label(pairs[k])] = float(margins[k])
     return PairsOfInterest(pairs, margins, close, srdf)
@@ -131,7 +143,7 @@ class _Chooser:
             kept = {tuple(p) for p in stored if isinstance(p, list)}
             return [p for p in pairs if self.names(p) in kept], None
         out = self.sampled(pairs)
-        _write(cache, "collision-pairs", key, "pairs", [list(self.names(p)) for p in out])
+        _write(cache, "collision-pairs", key, {"pairs": [list(self.names(p)) for p in out]})
         return out, None
 
     def srdf_pairs(self, pairs: list[Pair], srdf: Path) -> list[Pair]:
@@ -167,26 +179,46 @@ class _Chooser:
             p for p, h, d in zip(pairs, hits, default, strict=True) if 0 < h <= ALWAYS * n and not d
         ]
 
-    def close_pairs(self, links: list[Pair], cache: str | Path | None) -> list[int]:
-        """The indices among ``links`` of the pairs close by construction (cached)."""
+    def close_pairs(
+        self, links: list[Pair], cache: str | Path | None
+    ) -> tuple[list[Pair], list[int]]:
+        """The pairs among ``links`` close by construction, and the indices of those the arm
+        cannot move apart or together: in contact in more than :data:`ALWAYS` of the samples
+        (MoveIt's "Always", which a hand-written SRDF may not list, as finger_edu's base and
+        middle link) or :data:`RIGID`; sampled once and cached."""
         margin = float(self.config.margin)
-        if not links or margin <= 0.0 or self.config.samples == 0:
-            return []
+        if not links or self.config.samples == 0:
+            return [], []
         names = [self.label(p) for p in links]
         key = _key(
-            self.robot.urdf_sha256, self.robot.locked_joints, margin, CLOSE, CLOSE_SAMPLES, names
+            self.robot.urdf_sha256,
+            self.robot.locked_joints,
+            margin,
+            CLOSE,
+            ALWAYS,
+            RIGID,
+            CLOSE_SAMPLES,
+            names,
         )
         close = _read(cache, "close-pairs", key, "close")
-        if close is None:
+        touching = _read(cache, "close-pairs", key, "touching")
+        if close is None or touching is None:
             geoms, data, kin = self.sampler(links)
             model = self.robot.model
-            near = np.zeros(len(links))
+            samples = []
             for q in self.random_configurations(CLOSE_SAMPLES, seed=1):
                 pin.computeDistances(model, kin, geoms, data, q)
-                near += [r.min_distance < margin for r in data.distanceResults]
+                samples.append([r.min_distance for r in data.distanceResults])
+            d = np.array(samples)
+            near, inside = (d < margin).sum(axis=0), (d < 0.0).sum(axis=0)
+            fixed = (inside > ALWAYS * CLOSE_SAMPLES) | (np.ptp(d, axis=0) < RIGID)
             close = [name for name, k in zip(names, near, strict=True) if k > CLOSE * CLOSE_SAMPLES]
-            _write(cache, "close-pairs", key, "close", close)
-        return [names.index(str(name)) for name in close if name in names]
+            touching = [n for n, f in zip(names, fixed, strict=True) if f]
+            _write(cache, "close-pairs", key, {"close": close, "touching": touching})
+        near_pairs = (
+            [] if margin <= 0.0 else [links[names.index(str(n))] for n in close if n in names]
+        )
+        return near_pairs, [names.index(str(n)) for n in touching if n in names]
 
     def sampler(self, pairs: list[Pair]) -> tuple[Any, Any, Any]:
         """A copy of the geometry that holds only ``pairs``, its data and kinematic data."""
@@ -233,7 +265,7 @@ def _read(
     return value if isinstance(value, list) else None
 
 
-def _write(cache: str | Path | None, kind: str, key: str, field: str, value: list[Any]) -> None:
+def _write(cache: str | Path | None, kind: str, key: str, fields: dict[str, list[Any]]) -> None:
     path = _path(cache, kind, key)
     if path is None:
         return
@@ -241,6 +273,6 @@ def _write(cache: str | Path | None, kind: str, key: str, field: str, value: lis
 
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
-        write_text_atomic(path, json.dumps({"key": key, field: value}))
+        write_text_atomic(path, json.dumps({"key": key, **fields}))
     except OSError:
         pass  # a cache that cannot be written is only slower next time

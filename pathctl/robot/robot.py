@@ -30,6 +30,7 @@ from pathctl.robot.loading import (
     DEFAULT_LOCKED,
     default_package_dirs,
     example_robot_names,
+    example_robot_wrapper,
     gripper_joints,
     lock_values,
     locked_model,
@@ -152,13 +153,11 @@ class Robot:
         ``lock`` defaults to the gripper's joints (:func:`~pathctl.robot.loading.gripper_joints`,
         and :data:`~pathctl.robot.loading.DEFAULT_LOCKED`); ``[]`` locks none.
         """
-        import example_robot_data
-
         if name not in example_robot_names():
             raise UnknownNameError(
                 "example-robot-data robot (fixed base)", name, example_robot_names(fixed_base=True)
             )
-        wrapper = example_robot_data.load(name)
+        wrapper = example_robot_wrapper(name)
         if lock is None:
             lock = [*gripper_joints(wrapper.model), *DEFAULT_LOCKED.get(name, ())]
         values = lock_values(wrapper.model, lock, q_lock)

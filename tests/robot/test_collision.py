@@ -9,6 +9,7 @@ import textwrap
 from pathlib import Path
 
 import numpy as np
+import pinocchio as pin
 import pytest
 
 from pathctl.app.scenario import Scenario
@@ -206,6 +207,55 @@ def test_srdf_pairs_are_links_whatever_shapes_each_link_has():
     ]
     assert len(shapes) > 1  # every shape of each
     assert col.distances(arm.default_start()).min() > 0  # the neutral posture is clear
+
+
+def _pair_distances(robot, first, second, n=200):
+    """The distance between two of the robot's collision shapes over n random configurations,
+    from Pinocchio's own geometry model (not through :class:`Collisions`)."""
+    from pathctl.robot.geometry import robot_geometry
+
+    geoms = robot_geometry(robot)
+    names = [g.name for g in geoms.geometryObjects]
+    geoms.removeAllCollisionPairs()
+    geoms.addCollisionPair(pin.CollisionPair(names.index(first), names.index(second)))
+    data, kin = pin.GeometryData(geoms), robot.model.createData()
+    lo, hi = robot.position_bounds()
+    rng = np.random.default_rng(5)
+    out = []
+    for _ in range(n):
+        q = pin.integrate(
+            robot.model, robot.neutral(), rng.uniform(np.maximum(lo, -3), np.minimum(hi, 3))
+        )
+        pin.computeDistances(robot.model, kin, geoms, data, q)
+        out.append(data.distanceResults[0].min_distance)
+    return np.array(out)
+
+
+@pytest.mark.parametrize(
+    ("name", "pair", "why"),
+    [
+        ("z1", ("link00", "link02/0"), "rigid"),  # 20 mm apart whatever the joints do
+        ("finger_edu", ("finger_base_link", "finger_middle_link"), "touching"),  # by design
+    ],
+)
+def test_pairs_no_joint_moves_are_not_watched(name, pair, why):
+    """A pair at a constant distance has a damper row of rounding noise (z1's, at exactly its
+    20-mm margin, made the QP flip between two solutions each step and held the pace at 0.05);
+    a pair in contact in every posture holds the arm wherever it starts (finger_edu's, which its
+    SRDF does not disable). Neither is watched; the pairs the joints do move still are."""
+    robot = Robot.load(name)
+    col = Collisions(robot)
+    assert " – ".join(pair) not in col.names
+    d = _pair_distances(robot, *pair)
+    if why == "rigid":
+        assert np.ptp(d) < 1e-5 and d.min() > 0
+    else:
+        assert np.mean(d < 0) > 0.95
+    assert col.names  # the rest are watched
+    moving = [n for n in col.names if "/" not in n][:3]
+    for other in moving:
+        a, b = other.split(" – ")
+        assert np.ptp(_pair_distances(robot, a, b, 50)) > 1e-3
 
 
 def test_visuals_stand_in_with_a_warning():
