@@ -86,9 +86,9 @@ def pairs_of_interest(
         if geometry.geometryObjects[a].parentJoint != 0  # the base does not move against the world
         for b in range(n_links, geometry.ngeoms)
     ]
-    near, touching = chooser.close_pairs(links, cache)
-    links = [p for k, p in enumerate(links) if k not in touching]
-    near = [links.index(p) for p in near if p in links]
+    near_pairs, fixed = chooser.close_pairs(links, cache)
+    links = [p for k, p in enumerate(links) if k not in fixed]
+    near = [links.index(p) for p in near_pairs if p in links]
     pairs = links + obstacles
     margins = np.full(len(pairs), float(config.margin))
     close: dict[str, float] = {}
