@@ -17,9 +17,10 @@ from typing import Any, NamedTuple
 import pinocchio as pin
 
 from pathctl.control.constraints import ArmGuard, CollisionDamper
+from pathctl.control.constraints.joint_box import VelocityAhead
 from pathctl.control.dynamic import DynamicController
 from pathctl.control.kinematic import KinematicController, KinematicOutput
-from pathctl.control.redundancy import BoundedRedundancy
+from pathctl.control.redundancy import Ahead, BoundedRedundancy
 from pathctl.control.time_scaling import Limiter
 from pathctl.paths import FloatArray
 from pathctl.robot.limits import JointLimits
@@ -40,6 +41,9 @@ class TimeScale(NamedTuple):
     #: (α, s since) of a stepped loop's last command, whose change to this α q̈_ref then
     #: carries (:meth:`Cascade.slope`)
     last: tuple[float, float] | None = None
+    #: the last command's q̇_ref, from which the redundancy's QP keeps its look-ahead (None:
+    #: not kept)
+    previous: FloatArray | None = None
 
 
 class Evaluated(NamedTuple):
@@ -78,8 +82,12 @@ class Cascade:
         robot = kinematic.robot
         #: the QP that keeps a redundant arm's null-space motion within the velocity bounds
         self.redundancy: BoundedRedundancy | None = None
+        #: the QP's look-ahead: q̇_ref + H q̈_ref within the velocity limits, H the guard's
+        #: horizon, so that the reference never asks the arm what the guard would then refuse
+        self.ahead: VelocityAhead | None = None
         if limiter is not None and limiter.redundancy and robot.nv > 3:
             self.redundancy = BoundedRedundancy(limiter.velocity)
+            self.ahead = VelocityAhead(limiter.limits, limiter.config.settle)
         self._model, self._neutral = robot.model, robot.neutral()
 
     def evaluate(
@@ -93,7 +101,7 @@ class Cascade:
     ) -> Evaluated:
         """The cascade at (q, v), the virtual object at s (m), estimates â and the desired motion
         at nominal pace, the time scale α found as ``time_scale`` says."""
-        alpha_max, alpha, last = time_scale
+        alpha_max, alpha, last, previous = time_scale
         limiter = self.limiter
         if limiter is None:
             kin = self.kinematic.evaluate(q, v, s, desired)
@@ -107,7 +115,10 @@ class Cascade:
         rows = self.damper.rows(q)
         redundancy = None
         if stepped and self.redundancy is not None:
-            redundancy = self.redundancy.with_rows(rows)
+            ahead = None
+            if self.ahead is not None and previous is not None and last is not None and last[1] > 0:
+                ahead = Ahead(self.ahead, previous, last[1])
+            redundancy = self.redundancy.with_rows(rows, ahead)
 
         def kinematic_at(alpha: float, beta: float = 1.0) -> KinematicOutput:
             desired_at = (s_d, alpha * v_d, alpha**2 * a_d)
@@ -132,8 +143,8 @@ class Cascade:
                 # a cut (α 1 -> 0.6 within a step) asks a rate no arm has, and taken whole it
                 # drove bravo7's joint 2 past its limit and the arm 14 mm off its circle
                 extra = rate * self.slope(kinematic_at, kin, scale)
-                ahead = self.dynamic(q, v, kin.qdot_ref, kin.qddot_ref + extra, a)[0]
-                share = limiter.share_within(kin.qddot_ref, extra, u, ahead - u)
+                u_whole = self.dynamic(q, v, kin.qdot_ref, kin.qddot_ref + extra, a)[0]
+                share = limiter.share_within(kin.qddot_ref, extra, u, u_whole - u)
                 if share > 0.0:
                     kin.qddot_ref = kin.qddot_ref + share * extra
                     u, a_dot = self.dynamic(q, v, kin.qdot_ref, kin.qddot_ref, a)

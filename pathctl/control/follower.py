@@ -412,8 +412,9 @@ class PathFollower:
                 s_d, v_d, _ = self._desired(t + 0.5 * dt, mid)
                 desired = (s_d, v_d, desired[2])  # s̈_d: still the period's mean
                 s = self.kinematic.projected(q, s + 0.5 * dt * last.sdot, s_d)
-        held = (last.scale, dt) if last is not None else None
-        cmd = self._evaluate(t, q, v, s, self._a, desired, TimeScale(alpha_max, None, held))
+        held, previous = ((last.scale, dt), last.qdot_ref) if last is not None else (None, None)
+        time_scale = TimeScale(alpha_max, None, held, previous)
+        cmd = self._evaluate(t, q, v, s, self._a, desired, time_scale)
         if guard.guard_margin:
             span = guard.guard_margin - guard.guard_stop
             self._phi = smoothstep((cmd.margin - guard.guard_stop) / span)

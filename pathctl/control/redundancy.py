@@ -47,7 +47,7 @@ exhausted there, the shortfall is 1, and the pace yields as when the QP is infea
 
 from __future__ import annotations
 
-from typing import NamedTuple, Protocol
+from typing import Any, NamedTuple, Protocol
 
 import numpy as np
 from qpsolvers import Problem, solve_problem
@@ -124,9 +124,10 @@ class BoundedRedundancy:
         """:meth:`project_within` without extra rows."""
         return self.project_within(None, x, qdot, (J, Jdot), qd, qdd)
 
-    def with_rows(self, rows: Rows | None) -> RowsProjection:
-        """This projection with an evaluation's ``rows`` (G q̇ <= h, ḣ = rate q̇) kept as well."""
-        return RowsProjection(self, rows)
+    def with_rows(self, rows: Rows | None, ahead: Ahead | None = None) -> RowsProjection:
+        """This projection with an evaluation's ``rows`` (G q̇ <= h, ḣ = rate q̇) kept as well,
+        and the bounds tightened by ``ahead`` (the look-ahead from the last step)."""
+        return RowsProjection(self, rows, ahead)
 
     def project_within(
         self,
@@ -136,8 +137,10 @@ class BoundedRedundancy:
         jacobian: tuple[FloatArray, FloatArray],
         qd: FloatArray,
         qdd: FloatArray,
+        ahead: Ahead | None = None,
     ) -> tuple[FloatArray, FloatArray, float]:
-        """(q̇_ref, q̈_ref, shortfall): within the bounds at (x, q̇) and ``rows`` with
+        """(q̇_ref, q̈_ref, shortfall): within the bounds at (x, q̇) (tightened by ``ahead``) and
+        ``rows`` with
         J q̇_ref = J q̇_n (``jacobian`` = (J, J̇)) and
         shortfall 0, (q̇_n, q̈_n, 0) when they are within already, or the closest within the
         bounds and its shortfall when no q̇_ref keeps the task (1 when the redundancy is
@@ -149,9 +152,14 @@ class BoundedRedundancy:
         else:
             G, h, H = rows.G, rows.h, rows.rate
         rows_ok = not len(h) or bool(np.all(G @ qd <= h + ACTIVE_TOL))
-        if rows_ok and self.bounds.velocity_within(x, qd):
-            return qd, qdd, 0.0
-        lo, hi, lo_dot, hi_dot = self.bounds.velocity_bounds(x, qdot)
+        if ahead is None:
+            if rows_ok and self.bounds.velocity_within(x, qd):
+                return qd, qdd, 0.0
+            lo, hi, lo_dot, hi_dot = self.bounds.velocity_bounds(x, qdot)
+        else:
+            lo, hi, lo_dot, hi_dot = ahead.tighten(self.bounds.velocity_bounds(x, qdot))
+            if rows_ok and bool(np.all(qd <= hi) and np.all(qd >= lo)):
+                return qd, qdd, 0.0
         if m >= n or np.any(lo > hi):
             return qd, qdd, 0.0
         self.solves += 1
@@ -330,11 +338,29 @@ def _weighted_closed_form(
     return qd + delta, qdd + delta_dot
 
 
+class Ahead(NamedTuple):
+    """The look-ahead the QP keeps in a stepped loop: ``row`` (a
+    :class:`~pathctl.control.constraints.VelocityAhead`) from the ``previous`` step's q̇_ref,
+    ``period`` s ago."""
+
+    row: Any
+    previous: FloatArray
+    period: float
+
+    def tighten(
+        self, bounds: tuple[FloatArray, FloatArray, FloatArray, FloatArray]
+    ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+        """``bounds`` (lo, hi and their rates) with the look-ahead kept."""
+        return self.row.tighten(bounds, self.previous, self.period)
+
+
 class RowsProjection(NamedTuple):
-    """A :class:`BoundedRedundancy` with one evaluation's rows: what the kinematic level calls."""
+    """A :class:`BoundedRedundancy` with one evaluation's rows (and look-ahead): what the
+    kinematic level calls."""
 
     redundancy: BoundedRedundancy
     rows: Rows | None
+    ahead: Ahead | None = None
 
     def project(
         self,
@@ -345,5 +371,5 @@ class RowsProjection(NamedTuple):
         qd: FloatArray,
         qdd: FloatArray,
     ) -> tuple[FloatArray, FloatArray, float]:
-        """:meth:`BoundedRedundancy.project_within` with :attr:`rows`."""
-        return self.redundancy.project_within(self.rows, x, qdot, (J, Jdot), qd, qdd)
+        """:meth:`BoundedRedundancy.project_within` with :attr:`rows` and :attr:`ahead`."""
+        return self.redundancy.project_within(self.rows, x, qdot, (J, Jdot), qd, qdd, self.ahead)

@@ -73,14 +73,17 @@ def test_an_effort_past_the_limit_is_brought_within_it(panda):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize(("redundancy", "path"), [(True, 2.5e-3), (False, 1e-3)])
-def test_panda_at_twenty_times_its_pace_keeps_its_limits_and_its_path(redundancy, path):
+@pytest.mark.parametrize("redundancy", [True, False])
+def test_panda_at_twenty_times_its_pace_keeps_its_limits_and_its_path(redundancy):
     """panda-helix at 1 m/s (20x; a trapezoid, 2 m/s²): near the helix's top joint 1 would need
     113 rad/s² and its velocity limit binds. The recorded |q̇| and |u| stay within the URDF's
-    limits, and q̈_ref carries α's change: the path within 2.0 mm (measured 1.97; before, α
-    was cut 1 -> 0.74 within 150 ms, the arm ran 2 % past q̇_ref, and the guard bent the path
-    by 45 mm). Without the redundancy's QP the look-ahead row acts as well and makes the pace
-    yield before the limit binds: 0.40 mm."""
+    limits, q̈_ref carries α's change, and the references keep q̇_ref + H q̈_ref within the
+    velocity limits: through α (the look-ahead row, without the QP: 0.25 mm) or through the
+    joint velocities (the QP's bounds, H the guard's horizon: 0.38 mm). Before, α was cut
+    1 -> 0.74 within 150 ms and the guard bent the path by 45 mm; with the QP holding a joint
+    only at its bound, joint 1 still rushed to it at 60 rad/s², the guard held the arm back
+    0.33 rad/s behind q̇_ref, and the path was 2.0 mm off."""
+    path = 1e-3
     scenario = Scenario.load("panda-helix").replace(
         initial={"place": True, "start": 0.0},
         pace={"type": "trapezoid", "v_max": 1.0, "a_max": 2.0, "length": 4.0},
@@ -94,3 +97,41 @@ def test_panda_at_twenty_times_its_pace_keeps_its_limits_and_its_path(redundancy
     assert np.max(np.abs(run["u"]) / robot.effort_limits) <= 1.0 + 1e-3
     assert np.max(np.linalg.norm(run["d"], axis=1)) < path
     assert run["scale"].min() < 0.9  # the pace asked for more: a limit bound
+
+
+@pytest.mark.slow
+def test_the_qps_references_speed_up_no_faster_than_the_guard_lets_the_arm_follow():
+    """Stepped by hand at 1 kHz through panda's 20x helix until joint 2 has twice come to its
+    velocity limit: every command's q̇_ref, where it speeds a joint up toward a limit, keeps
+    q̇ + H (q̇ − q̇_prev)/h <= v (H the guard's horizon, v the limit less the margin); a joint
+    held on that approach has the bound's rate as q̈_ref. (The record's q̇_ref is the true
+    state's continuous evaluation, not the command: hence a loop of its own.)"""
+    from pathctl.sim import PinocchioPlant
+
+    scenario = Scenario.load("panda-helix").replace(
+        initial={"place": True, "start": 0.0},
+        pace={"type": "trapezoid", "v_max": 1.0, "a_max": 2.0, "length": 4.0},
+    )
+    follower = scenario.follower().reset()
+    robot = follower.robot
+    plant = PinocchioPlant(robot)
+    plant.reset(*follower.reset_state)
+    v_max, H, h = 0.98 * robot.velocity_limits, 0.01, 1e-3
+    prev, held, last_scale = None, 0, 1.0
+    for k in range(1400):
+        _, q, v = plant.state()
+        cmd = follower.step(k * h, q, v)
+        if prev is not None:
+            now, side = cmd.qdot_ref, np.sign(prev)
+            speeding = (np.abs(now) > np.abs(prev)) & (now * prev > 0)
+            ahead = (now + H * (now - prev) / h) * side
+            assert np.all(np.where(speeding, ahead, 0.0) <= v_max * (1 + 1e-7)), k
+            at = speeding & (ahead > v_max * (1 - 1e-9))
+            held += int(at.sum())
+            if at.any() and cmd.scale == last_scale:  # (α's change adds its own term)
+                rate = side * (v_max - np.abs(now)) / (h + H)
+                np.testing.assert_allclose(cmd.qddot_ref[at], rate[at], rtol=1e-6)
+        prev, last_scale = cmd.qdot_ref, cmd.scale
+        plant.apply(np.clip(cmd.u, -robot.effort_limits, robot.effort_limits))
+        plant.advance(h)
+    assert held > 10  # the bound was met, not only respected from afar

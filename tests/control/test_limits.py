@@ -456,3 +456,42 @@ def test_the_share_of_a_feedforward_the_limits_admit_is_the_largest_within_them(
         )
         == 0.0
     )
+
+
+def test_the_qps_look_ahead_bounds_speeding_up_only_and_is_met_at_its_bound():
+    """:meth:`VelocityAhead.tighten` against the row it keeps: at the tightened bound a joint
+    speeding up meets q̇ + H (q̇ − q̇_prev)/h = v exactly, and the bound's rate is the next
+    step's bound's change over h; a joint slowing down (or moving away from that side) keeps
+    the plain bound, so α = 0's references stay feasible."""
+    from pathctl.control.constraints import VelocityAhead
+
+    v = np.array([2.0, 2.0, 2.0, np.inf])
+    limits = JointLimits(
+        tuple("abcd"), np.full(4, -3.0), np.full(4, 3.0), v, np.full(4, np.inf), np.full(4, 9.0)
+    )
+    H, h = 0.01, 1e-3
+    row = VelocityAhead(limits, H)
+    plain = (-v, v, np.zeros(4), np.zeros(4))
+    previous = np.array([1.5, -1.5, 0.0, 5.0])
+    lo, hi, lo_dot, hi_dot = row.tighten(plain, previous, h)
+    # a: speeding up toward +2: the bound is where the row is met with equality
+    assert hi[0] + H * (hi[0] - previous[0]) / h == pytest.approx(v[0], rel=1e-12)
+    assert lo[0] == -v[0]  # slowing down (even through zero) is never bounded
+    # b: the mirror image
+    assert lo[1] + H * (lo[1] - previous[1]) / h == pytest.approx(-v[1], rel=1e-12)
+    assert hi[1] == v[1]
+    # c: at rest both sides, the acceleration v/(h + H) either way
+    assert hi[2] == pytest.approx(v[2] * h / (h + H)) and lo[2] == pytest.approx(-hi[2])
+    # d: no limit, nothing bounded
+    assert hi[3] == np.inf and lo[3] == -np.inf
+    # the rate of a bound held: one more step of the same rule, over h
+    nxt = row.tighten(plain, hi, h)[1]
+    assert hi_dot[0] == pytest.approx((nxt[0] - hi[0]) / h, rel=1e-12)
+    assert np.all(lo <= previous) and np.all(hi >= np.minimum(previous, v))
+    # the plain bound stays where it is the tighter one (the position damper near a limit)
+    damped = (-v, np.array([1.0, 2.0, 2.0, np.inf]), np.zeros(4), np.array([-0.5, 0, 0, 0]))
+    _, hi_d, _, _ = row.tighten(damped, np.array([0.5, 0, 0, 0]), h)
+    assert hi_d[0] == pytest.approx(0.5 + 1.5 * h / (h + H)) and hi_d[0] < 1.0
+    previous_near = np.array([0.999, 0.0, 0.0, 0.0])
+    _, hi_n, _, hi_dot_n = row.tighten(damped, previous_near, h)
+    assert hi_n[0] == 1.0 and hi_dot_n[0] == -0.5

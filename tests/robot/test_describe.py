@@ -229,10 +229,18 @@ def test_a_start_inside_a_security_distance_is_not_suggested():
 
 
 def test_a_gripper_alone_is_its_own_chain_and_a_start_in_contact_says_why():
+    """finger_edu's tip is its frame and it has a start; an arm inside an obstacle has none,
+    and its card says why."""
     finger = Robot.load("finger_edu")
     assert finger.frame == "finger_tip_link"  # every joint is a finger's: its tip
-    panda = Robot.load("panda_collision")  # its capsules overlap wherever the draws went
-    card = panda.describe()
+    assert finger.describe().start_check.ok  # its base and middle link touch by design only
+    from pathctl.robot.collision import Collisions
+    from pathctl.robot.describe import describe
+    from pathctl.robot.obstacles import Obstacle
+
+    panda = Robot.load("panda")  # a ball round its shoulder: link1 is inside it in any posture
+    ball = Obstacle(name="ball", shape="sphere", size=0.25, position=[0.0, 0.0, 0.33])
+    card = describe(panda, Collisions(panda, [ball]))
     assert not card.start_check.ok
     assert (
         "no start found that runs" in card.text() and "inside its security distance" in card.text()

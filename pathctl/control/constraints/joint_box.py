@@ -185,3 +185,31 @@ class VelocityAhead(_Box):
     def name(self, i: int, lo: FloatArray, hi: FloatArray) -> str:
         """``velocity joint (ahead)``."""
         return f"velocity {self.names[i]} (ahead)"
+
+    def tighten(
+        self,
+        bounds: tuple[FloatArray, FloatArray, FloatArray, FloatArray],
+        previous: FloatArray,
+        period: float,
+    ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+        """The redundancy QP's bounds (lo, hi and their rates) with this row kept through the
+        joint velocity: with q̈ the backward difference (q̇ − q̇_prev)/h over the ``period`` h
+        since the ``previous`` step's q̇_ref, q̇ + τ q̈ <= v is q̇ <= q̇_prev + (v − q̇_prev)
+        h/(h + τ). A joint speeding up toward its limit is held on that approach (its rate
+        (v − b)/(h + τ), the next step's bound), and the null space keeps the task. Only speeding
+        up is bounded: a joint may always slow down, so the bounds hold at any α."""
+        lo, hi, lo_dot, hi_dot = bounds
+        v, tau = self.limit, self.lookahead
+        share = period / (period + tau)
+        limited = np.isfinite(v)
+        with np.errstate(invalid="ignore"):
+            up = previous + (v - previous) * share
+            down = previous - (v + previous) * share
+            use_up = limited & (previous >= 0.0) & (up < hi)
+            use_down = limited & (previous <= 0.0) & (down > lo)
+            return (
+                np.where(use_down, down, lo),
+                np.where(use_up, up, hi),
+                np.where(use_down, (-v - down) / (period + tau), lo_dot),
+                np.where(use_up, (v - up) / (period + tau), hi_dot),
+            )
