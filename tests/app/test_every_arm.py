@@ -35,8 +35,9 @@ ARMS = [
 
 #: The largest distance from the circle after the first second (m). bravo7's joints 2, 3, 5 have
 #: velocity limits of 0.5 rad/s and its joint 2 an effort limit of 9 N·m, which the circle's pace
-#: reaches once a lap: its QP hands the motion to the unlimited joints 1, 4, 6, and a cut of the
-#: pace leaves it 4-9 mm off (measured 5.8 and 9.2); every other arm stays within 1.3 mm.
+#: reaches once a lap: its QP hands the motion to joints 1, 4, 6, which have no limits at all,
+#: and each cut of the pace then leaves it a few mm further off (8.3 and 8.0 mm in these 3 s;
+#: 16 mm by 5 s). Every other arm stays within 1.3 mm.
 BOUND = {"bravo7_gripper": 1.2e-2, "bravo7_no_ee": 1.2e-2}
 
 
