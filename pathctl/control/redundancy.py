@@ -122,7 +122,7 @@ class BoundedRedundancy:
         qdd: FloatArray,
     ) -> tuple[FloatArray, FloatArray, float]:
         """:meth:`project_within` without extra rows."""
-        return self.project_within(None, x, qdot, (J, Jdot), qd, qdd)
+        return self.project_within(None, x, qdot, (J, Jdot), (qd, qdd))
 
     def with_rows(self, rows: Rows | None, ahead: Ahead | None = None) -> RowsProjection:
         """This projection with an evaluation's ``rows`` (G q̇ <= h, ḣ = rate q̇) kept as well,
@@ -135,17 +135,16 @@ class BoundedRedundancy:
         x: FloatArray,
         qdot: FloatArray,
         jacobian: tuple[FloatArray, FloatArray],
-        qd: FloatArray,
-        qdd: FloatArray,
+        nominal: tuple[FloatArray, FloatArray],
         ahead: Ahead | None = None,
     ) -> tuple[FloatArray, FloatArray, float]:
-        """(q̇_ref, q̈_ref, shortfall): within the bounds at (x, q̇) (tightened by ``ahead``) and
-        ``rows`` with
-        J q̇_ref = J q̇_n (``jacobian`` = (J, J̇)) and
-        shortfall 0, (q̇_n, q̈_n, 0) when they are within already, or the closest within the
-        bounds and its shortfall when no q̇_ref keeps the task (1 when the redundancy is
-        exhausted: see the module's docstring)."""
+        """(q̇_ref, q̈_ref, shortfall) from ``nominal`` = (q̇_n, q̈_n): within the bounds at
+        (x, q̇) (tightened by ``ahead``) and ``rows`` with J q̇_ref = J q̇_n (``jacobian`` =
+        (J, J̇)) and shortfall 0, (q̇_n, q̈_n, 0) when they are within already, or the closest
+        within the bounds and its shortfall when no q̇_ref keeps the task (1 when the redundancy
+        is exhausted: see the module's docstring)."""
         J, Jdot = jacobian
+        qd, qdd = nominal
         n, m = qd.size, J.shape[0]
         if rows is None:
             G, h, H = np.zeros((0, n)), np.zeros(0), None
@@ -372,4 +371,4 @@ class RowsProjection(NamedTuple):
         qdd: FloatArray,
     ) -> tuple[FloatArray, FloatArray, float]:
         """:meth:`BoundedRedundancy.project_within` with :attr:`rows` and :attr:`ahead`."""
-        return self.redundancy.project_within(self.rows, x, qdot, (J, Jdot), qd, qdd, self.ahead)
+        return self.redundancy.project_within(self.rows, x, qdot, (J, Jdot), (qd, qdd), self.ahead)
