@@ -49,7 +49,6 @@ def test_the_tool_keeps_its_start_rotation_in_the_world():
 def test_a_world_rotation_given_as_a_matrix_is_held():
     down = [[1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, -1.0]]  # tool z pointing down
     over = [*WORLD, f"control.tool_rotation={down}", "simulation.duration=6.0"]
-    over.append("control.friction=true")  # the plant applies the URDF's damping: fed forward
     run = Scenario.load("panda-helix-pose", over).run()
     e = np.linalg.norm(run["e_o"], axis=1)
     # the digital controller decays it to its floor (7.5e-5 rad at 6 s from 4e-4)

@@ -96,14 +96,14 @@ def test_massless_frame_between_moving_joints(tmp_path):
 @pytest.mark.parametrize(("name", "tol"), [("default", 1e-10), ("panda-helix", 1e-12)])
 def test_same_controller_same_motion_on_both_engines(name, tol):
     """2 s at 1 kHz, MuJoCo RK4 at 0.1 ms against Pinocchio's plant with 10 RK4 substeps (the same
-    steps), both applying the URDF's joint damping (panda's 0.003 N·m·s/rad, which the controller
-    compensates): max |q_mujoco - q_pinocchio| measured 3.5e-12 (RTR, whose point masses MuJoCo
-    gives 1e-9 kg·m²), 1.6e-14 rad (panda)."""
+    steps), both applying the URDF's joint damping (panda's 0.003 N·m·s/rad): max |q_mujoco −
+    q_pinocchio| measured 3.5e-12 (RTR, whose point masses MuJoCo gives 1e-9 kg·m²), 1.6e-14 rad
+    (panda)."""
     built = Scenario.load(name).build()
     runs = [
         simulate_sampled(built.follower, NonIdeal(rate=1000.0), plant, RunConfig(duration=2.0))
         for plant in (
-            PinocchioPlant(built.robot, substeps=10),
+            PinocchioPlant(built.robot, substeps=10, friction=True),
             MujocoPlant(built.robot, timestep=1e-4, frictionloss=0.0),
         )
     ]
@@ -175,7 +175,9 @@ def test_scenarios_converge_on_mujoco_and_play_back(tmp_path):
     assert rtr.status == "completed" and np.linalg.norm(rtr["e_xi"][-1]) < 1e-6
     assert rtr.meta["plant"]["engine"] == "mujoco"
     pose_mj = Scenario.load("panda-helix-pose", ['plant.engine="mujoco"']).run()
-    pose_pin = Scenario.load("panda-helix-pose", ["nonideal.enabled=true"]).run()
+    pose_pin = Scenario.load(  # the URDF's damping on both plants (MuJoCo applies it by default)
+        "panda-helix-pose", ["nonideal.enabled=true", "plant.friction=true"]
+    ).run()
     e_mj, e_pin = (np.linalg.norm(r["e_xi"][-1]) for r in (pose_mj, pose_pin))
     assert e_mj == pytest.approx(e_pin, rel=0.05)  # the same controller, the same plant physics
     assert np.linalg.norm(pose_mj["e_xi"][0]) > 20 * e_mj
