@@ -8,7 +8,7 @@ import pytest
 
 from pathctl import Scenario
 from pathctl.control.constraints import ArmGuard
-from pathctl.robot import load_robot
+from pathctl.robot import Robot, load_robot
 from pathctl.robot.limits import LimitsConfig
 
 H = 0.01  # s
@@ -135,3 +135,33 @@ def test_the_qps_references_speed_up_no_faster_than_the_guard_lets_the_arm_follo
         plant.apply(np.clip(cmd.u, -robot.effort_limits, robot.effort_limits))
         plant.advance(h)
     assert held > 10  # the bound was met, not only respected from afar
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("redundancy", [True, False])
+def test_a_scara_limited_to_one_radian_per_second_keeps_its_limits_and_its_path(
+    redundancy, tmp_path
+):
+    """A SCARA written by hand (tests/data/scara.urdf: four joints, the revolute ones limited to
+    1 rad/s) on a 12-cm circle at a pace that asks 0.8 m/s: the pace yields (to 0.35 of it), the
+    recorded |q̇| stays within the limits (0.987 of them with the QP, 0.980 without) and the tool
+    within 0.11 mm of its circle (0.01 mm without the QP). The issue's figure: 1.10x."""
+    from tests.conftest import DATA
+
+    urdf = DATA / "scara.urdf"
+    robot = Robot.from_urdf(urdf, "tool")
+    q0 = np.array([0.3, 1.2, -0.1, 0.4])
+    centre = robot.position(q0) + np.array([-0.12, 0.0, 0.0])
+    (tmp_path / "scara.toml").write_text(
+        f'[robot]\nname = "{urdf}"\nframe = "tool"\n[initial]\nq = {q0.tolist()}\n'
+        f'[path]\ntype = "circle"\nradius = 0.12\ncenter = {centre.tolist()}\n'
+        '[pace]\ntype = "trapezoid"\nv_max = 0.8\na_max = 2.0\nlength = 3.0\n'
+        f"[limits]\nredundancy = {str(redundancy).lower()}\n"
+        "[simulation]\nduration = 5.0\noutput_rate = 1000.0\n"
+    )
+    run = Scenario.load(tmp_path / "scara.toml").run()
+    assert run.status == "completed", run.reason
+    assert np.max(np.abs(run["qdot"]) / robot.velocity_limits) <= 1.0 + 1e-3
+    assert np.max(np.abs(run["u"]) / robot.effort_limits) <= 1.0 + 1e-3
+    assert np.max(np.linalg.norm(run["d"], axis=1)) < 1e-3
+    assert run["scale"].min() < 0.5  # the pace asked for far more than the joints give
