@@ -151,14 +151,11 @@ class BoundedRedundancy:
         else:
             G, h, H = rows.G, rows.h, rows.rate
         rows_ok = not len(h) or bool(np.all(G @ qd <= h + ACTIVE_TOL))
-        if ahead is None:
-            if rows_ok and self.bounds.velocity_within(x, qd):
-                return qd, qdd, 0.0
-            lo, hi, lo_dot, hi_dot = self.bounds.velocity_bounds(x, qdot)
-        else:
-            lo, hi, lo_dot, hi_dot = ahead.tighten(self.bounds.velocity_bounds(x, qdot))
-            if rows_ok and bool(np.all(qd <= hi) and np.all(qd >= lo)):
-                return qd, qdd, 0.0
+        if rows_ok and self.bounds.velocity_within(x, qd) and (ahead is None or ahead.within(qd)):
+            return qd, qdd, 0.0
+        lo, hi, lo_dot, hi_dot = self.bounds.velocity_bounds(x, qdot)
+        if ahead is not None:
+            lo, hi, lo_dot, hi_dot = ahead.tighten((lo, hi, lo_dot, hi_dot))
         if m >= n or np.any(lo > hi):
             return qd, qdd, 0.0
         self.solves += 1
@@ -351,6 +348,10 @@ class Ahead(NamedTuple):
     ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
         """``bounds`` (lo, hi and their rates) with the look-ahead kept."""
         return self.row.tighten(bounds, self.previous, self.period)
+
+    def within(self, qd: FloatArray) -> bool:
+        """Whether ``qd`` keeps the look-ahead (a fast check)."""
+        return bool(self.row.approach_within(qd, self.previous, self.period))
 
 
 class RowsProjection(NamedTuple):

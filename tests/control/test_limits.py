@@ -495,3 +495,26 @@ def test_the_qps_look_ahead_bounds_speeding_up_only_and_is_met_at_its_bound():
     previous_near = np.array([0.999, 0.0, 0.0, 0.0])
     _, hi_n, _, hi_dot_n = row.tighten(damped, previous_near, h)
     assert hi_n[0] == 1.0 and hi_dot_n[0] == -0.5
+
+
+def test_the_look_aheads_fast_check_agrees_with_its_bounds():
+    """:meth:`VelocityAhead.approach_within` (floats, the QP's fast path) says within exactly
+    where q̇ lies inside :meth:`VelocityAhead.tighten`'s bounds from the plain limits."""
+    from pathctl.control.constraints import VelocityAhead
+
+    v = np.array([2.0, 1.0, 3.0, np.inf])
+    limits = JointLimits(
+        tuple("abcd"), np.full(4, -3.0), np.full(4, 3.0), v, np.full(4, np.inf), np.full(4, 9.0)
+    )
+    row, h = VelocityAhead(limits, 0.01), 1e-3
+    rng = np.random.default_rng(11)
+    agree, outcomes = [], set()
+    for _ in range(2000):
+        previous = rng.uniform(-1, 1, 4) * np.where(np.isfinite(v), v, 5.0)
+        qd = previous + rng.normal(scale=0.05, size=4)
+        lo, hi, _, _ = row.tighten((-v, v, np.zeros(4), np.zeros(4)), previous, h)
+        inside = bool(np.all(qd <= hi) and np.all(qd >= lo))
+        fast = row.approach_within(qd, previous, h) and bool(np.all(np.abs(qd) <= v))
+        agree.append(inside == fast)
+        outcomes.add(inside)
+    assert all(agree) and outcomes == {True, False}

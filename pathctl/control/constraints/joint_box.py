@@ -186,6 +186,17 @@ class VelocityAhead(_Box):
         """``velocity joint (ahead)``."""
         return f"velocity {self.names[i]} (ahead)"
 
+    def approach_within(self, qd: FloatArray, previous: FloatArray, period: float) -> bool:
+        """Whether ``qd`` keeps :meth:`tighten`'s bounds on speeding up (a fast check on floats:
+        nothing speeds up toward a limit at most steps)."""
+        share = period / (period + self.lookahead)
+        for v, p, lim in zip(qd.tolist(), previous.tolist(), self._floats, strict=True):
+            if p >= 0.0 and v > p + (lim - p) * share:
+                return False
+            if p <= 0.0 and v < p - (lim + p) * share:
+                return False
+        return True
+
     def tighten(
         self,
         bounds: tuple[FloatArray, FloatArray, FloatArray, FloatArray],
