@@ -8,7 +8,7 @@ absorb it without touching the task. :class:`BoundedRedundancy` solves
 
     min ½ ‖q̇ − q̇_n‖²   subject to   J q̇ = J q̇_n,   lo <= q̇ <= hi,
 
-with a dense active-set solver (DAQP, through qpsolvers), the same kind of velocity-level QP with
+with a dense active-set solver (DAQP, :mod:`pathctl.control.qp`), the same kind of velocity-level QP with
 joint bounds as pink's and mink's differential IK, here with the task as an equality: the
 guidance point (and the tool, in a pose task) moves exactly as eq. (41) asks, so the closed loop
 ė = −K_k e is unchanged, and only the null-space motion yields. When no joint velocity within
@@ -50,13 +50,10 @@ from __future__ import annotations
 from typing import Any, NamedTuple, Protocol
 
 import numpy as np
-from qpsolvers import Problem, solve_problem
 
 from pathctl.control.constraints import Rows
+from pathctl.control.qp import solve_qp
 from pathctl.paths import FloatArray
-
-#: The QP solver (any of qpsolvers' dense solvers would do; DAQP is quick on problems this small).
-SOLVER = "daqp"
 
 #: Weight of the distance to q̇_n when the task cannot be met within the bounds (dimensionless).
 EPSILON = 1e-6
@@ -107,9 +104,8 @@ class BoundedRedundancy:
     :class:`~pathctl.control.constraints.Rows`), with the task velocity J q̇_n kept (see the
     module's docstring)."""
 
-    def __init__(self, bounds: VelocityBounds, solver: str = SOLVER) -> None:
+    def __init__(self, bounds: VelocityBounds) -> None:
         self.bounds = bounds
-        self.solver = solver
         self.solves = 0  #: QPs solved (the nominal was outside the bounds)
 
     def project(
@@ -159,17 +155,13 @@ class BoundedRedundancy:
         if m >= n or np.any(lo > hi):
             return qd, qdd, 0.0
         self.solves += 1
-        problem = Problem(
-            np.eye(n), -qd, G if len(h) else None, h if len(h) else None, J, J @ qd, lo, hi
-        )
-        solution = solve_problem(problem, solver=self.solver)
-        if (not solution.found or solution.x is None) and m > PRIMARY_ROWS:
+        y = solve_qp(np.eye(n), -qd, (J, J @ qd), (G, h), (lo, hi))
+        if y is None and m > PRIMARY_ROWS:
             yielded = self._tool_yields(rows, (J, Jdot), qdot, qd, qdd, (lo, hi, lo_dot, hi_dot))
             if yielded is not None:
                 return yielded
-        if not solution.found or solution.x is None:
+        if y is None:
             return self._closest(J, qd, qdd, lo, hi, rows)
-        y = solution.x
         at_hi = y >= hi - ACTIVE_TOL
         at_lo = (y <= lo + ACTIVE_TOL) & ~at_hi
         held = at_hi | at_lo
@@ -240,11 +232,10 @@ class BoundedRedundancy:
         Jp, Jo = J[:PRIMARY_ROWS], J[PRIMARY_ROWS:]
         P = Jo.T @ Jo + EPSILON * np.eye(n)
         G, h = (None, None) if rows is None or not len(rows.h) else (rows.G, rows.h)
-        problem = Problem(P, -P @ qd, G, h, Jp, Jp @ qd, lo, hi)
-        solution = solve_problem(problem, solver=self.solver)
-        if not solution.found or solution.x is None:
+        damper = None if rows is None or not len(rows.h) else (rows.G, rows.h)
+        y = solve_qp(P, -P @ qd, (Jp, Jp @ qd), damper, (lo, hi))
+        if y is None:
             return None
-        y = solution.x
         at_hi = y >= hi - ACTIVE_TOL
         at_lo = (y <= lo + ACTIVE_TOL) & ~at_hi
         held = at_hi | at_lo
@@ -289,10 +280,9 @@ class BoundedRedundancy:
         command with a shortfall: it is only what a continuous run's lagging scale meets on the
         way)."""
         n = qd.size
-        G, h = (None, None) if rows is None else (rows.G, rows.h)
         P = J.T @ J + EPSILON * np.eye(n)
-        solution = solve_problem(Problem(P, -P @ qd, G, h, None, None, lo, hi), self.solver)
-        y = np.clip(qd, lo, hi) if not solution.found or solution.x is None else solution.x
+        found = solve_qp(P, -P @ qd, None, None if rows is None else (rows.G, rows.h), (lo, hi))
+        y = np.clip(qd, lo, hi) if found is None else found
         task = float(np.linalg.norm(J @ qd))
         gap = float(np.linalg.norm(J @ (y - qd)))
         return y, qdd, gap / task if task > 0 else 0.0

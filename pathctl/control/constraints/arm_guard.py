@@ -31,7 +31,6 @@ from __future__ import annotations
 
 import numpy as np
 import pinocchio as pin
-from qpsolvers import Problem, solve_problem
 
 from pathctl.control.constraints.joint_box import VelocityLimit
 from pathctl.paths import FloatArray
@@ -75,15 +74,14 @@ class ArmGuard:
             if fast[i]
             else f"arm effort {self.velocity.names[i]}"
         )
-        from pathctl.control.redundancy import SOLVER  # (it imports this package)
+        from pathctl.control.qp import solve_qp  # (the control package imports this one)
 
         M = pin.crba(m, d, q)
         M = np.triu(M) + np.triu(M, 1).T
         b = pin.nonLinearEffects(m, d, q, v)
         G = np.vstack([M, -M])
         limit = np.concatenate([self.effort - b, self.effort + b])
-        problem = Problem(M, -M @ qdd, G, limit, None, None, floor, ceiling)
-        solution = solve_problem(problem, solver=SOLVER)
-        if not solution.found or solution.x is None:  # too weak to brake in h: the actuators clip
+        kept = solve_qp(M, -M @ qdd, None, (G, limit), (floor, ceiling))
+        if kept is None:  # too weak to brake in h: the actuators clip
             return np.clip(u, -self.effort, self.effort), changed
-        return np.clip(M @ solution.x + b, -self.effort, self.effort), changed
+        return np.clip(M @ kept + b, -self.effort, self.effort), changed

@@ -1,0 +1,58 @@
+"""pathctl.control.qp against an independent route: scipy's SLSQP on the same problems."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.optimize import minimize
+
+from pathctl.control.qp import solve_qp
+
+
+def _slsqp(P, q, A, b, G, h, lo, hi):
+    cons = [{"type": "eq", "fun": lambda x: A @ x - b, "jac": lambda x: A}]
+    if G is not None:
+        cons.append({"type": "ineq", "fun": lambda x: h - G @ x, "jac": lambda x: -G})
+    x0 = np.clip(np.zeros(q.size), lo, hi)
+    res = minimize(
+        lambda x: 0.5 * x @ P @ x + q @ x,
+        x0,
+        jac=lambda x: P @ x + q,
+        bounds=list(zip(lo, hi, strict=True)),
+        constraints=cons,
+        method="SLSQP",
+        options={"ftol": 1e-14, "maxiter": 500},
+    )
+    return res.x if res.success else None
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_the_qp_is_the_minimiser_scipy_finds(seed):
+    rng = np.random.default_rng(seed)
+    n, m, k = 7, 3, 2
+    L = rng.normal(size=(n, n))
+    P = L @ L.T + 0.1 * np.eye(n)
+    q = rng.normal(size=n)
+    A, G = rng.normal(size=(m, n)), rng.normal(size=(k, n))
+    inside = rng.uniform(-0.3, 0.3, n)  # a point that keeps everything: feasible by construction
+    b, h = A @ inside, G @ inside + rng.uniform(0.0, 0.2, k)
+    lo, hi = np.full(n, -0.5), np.full(n, 0.5)
+    x = solve_qp(P, q, (A, b), (G, h), (lo, hi))
+    ref = _slsqp(P, q, A, b, G, h, lo, hi)
+    assert x is not None and ref is not None
+    np.testing.assert_allclose(x, ref, atol=1e-6)
+    assert np.abs(A @ x - b).max() < 1e-9 and np.all(G @ x <= h + 1e-9)
+    assert np.all(x >= lo - 1e-12) and np.all(x <= hi + 1e-12)
+    warm = solve_qp(P, q, (A, b), (G, h), (lo, hi), start=x)
+    np.testing.assert_allclose(warm, x, atol=1e-10)  # warm-started from it: the same point
+    free = solve_qp(P, q)  # no constraint at all: −P⁻¹ q
+    np.testing.assert_allclose(free, -np.linalg.solve(P, q), atol=1e-9)
+
+
+def test_an_infeasible_qp_is_none_not_a_point():
+    n = 4
+    A = np.ones((1, n))
+    assert (
+        solve_qp(np.eye(n), np.zeros(n), (A, np.array([10.0])), None, (-np.ones(n), np.ones(n)))
+        is None
+    )
