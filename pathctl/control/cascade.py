@@ -21,7 +21,7 @@ from pathctl.control.constraints.joint_box import VelocityAhead
 from pathctl.control.dynamic import DynamicController
 from pathctl.control.kinematic import KinematicController, KinematicOutput
 from pathctl.control.redundancy import Ahead, BoundedRedundancy
-from pathctl.control.time_scaling import Limiter
+from pathctl.control.time_scaling import Limiter, Search
 from pathctl.paths import FloatArray
 from pathctl.robot.limits import JointLimits
 
@@ -56,6 +56,8 @@ class Evaluated(NamedTuple):
     scale: float = 1.0
     binding: str = ""
     scale_dot: float = 0.0
+    #: the evaluations of the cascade this one took (the limiter's search, the slope in α)
+    evaluations: int = 1
 
 
 class Cascade:
@@ -124,17 +126,31 @@ class Cascade:
             desired_at = (s_d, alpha * v_d, alpha**2 * a_d)
             return self.kinematic.evaluate(q, v, s, desired_at, alpha, redundancy, beta)
 
+        nominals: dict[float, FloatArray] = {}  # q̇_n at each α tried, for the QP's largest α
+
         def at(alpha: float, beta: float = 1.0) -> tuple[KinematicOutput, FloatArray, FloatArray]:
             k = kinematic_at(alpha, beta)
+            if redundancy is not None and self.redundancy is not None:
+                nominal = self.redundancy.nominal
+                if nominal is not None:
+                    nominals[alpha] = nominal
             return (k, *self.dynamic(q, v, k.qdot_ref, k.qddot_ref, a))
 
-        scale, kin, u, a_dot, binding, kept = limiter.scale(at, alpha_max, x, stepped, rows)
+        def largest(top: float) -> float | None:
+            if self.redundancy is None or 0.0 not in nominals or top not in nominals:
+                return None
+            return self.redundancy.largest_scale(nominals[0.0], nominals[top], top)
+
+        search = Search(stepped, largest if redundancy is not None else None)
+        scaled = limiter.scale(at, alpha_max, x, search, rows)
+        scale, kin, u, a_dot, binding, kept = scaled[:6]
+        evaluations = scaled.evaluations
         beta = 1.0
         if not kept and scale == 0.0 and binding.startswith("collision"):
             # even the standing pace breaks a collision row: the correction toward the path
             # would take the arm into the margin, so it yields too, by the same rule (the
             # largest β in [0, 1] within every limit, at α = 0)
-            held = limiter.scale(lambda b: at(0.0, b), 1.0, x, stepped, rows)
+            held = limiter.scale(lambda b: at(0.0, b), 1.0, x, Search(stepped), rows)
             beta, kin, u, a_dot = held.alpha, held.kinematic, held.u, held.a_hat_dot
         if alpha is None or alpha == scale:
             if last is not None and kept and last[1] > 0.0 and scale != last[0]:
@@ -143,13 +159,14 @@ class Cascade:
                 # a cut (α 1 -> 0.6 within a step) asks a rate no arm has, and taken whole it
                 # drove bravo7's joint 2 past its limit and the arm 14 mm off its circle
                 extra = rate * self.slope(kinematic_at, kin, scale)
+                evaluations += 1
                 u_whole = self.dynamic(q, v, kin.qdot_ref, kin.qddot_ref + extra, a)[0]
                 share = limiter.share_within(kin.qddot_ref, extra, u, u_whole - u)
                 if share > 0.0:
                     kin.qddot_ref = kin.qddot_ref + share * extra
                     u, a_dot = self.dynamic(q, v, kin.qdot_ref, kin.qddot_ref, a)
             u, binding = self.kept(q, v, u, x, binding)
-            return Evaluated(kin, u, a_dot, scale, binding)
+            return Evaluated(kin, u, a_dot, scale, binding, 0.0, evaluations)
         # a continuous run, α lagging its target
         alpha_dot = (scale - alpha) / limiter.settle
         kin = self.kinematic.evaluate(

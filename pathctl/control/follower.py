@@ -517,6 +517,7 @@ class PathFollower:
             scale=out.scale,
             binding=out.binding,
             scale_dot=out.scale_dot,
+            evaluations=out.evaluations,
         )
 
     def _desired(

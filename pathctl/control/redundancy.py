@@ -66,6 +66,10 @@ CONDITION = 0.1
 #: after them (a pose or axis task's) yield first when the bounds cannot keep them all.
 PRIMARY_ROWS = 3
 
+#: The proximal weight that makes :meth:`BoundedRedundancy.largest_scale`'s LP a strictly convex
+#: QP for DAQP (dimensionless against the unit weight on α).
+LP_WEIGHT = 1e-9
+
 #: A joint counts as held at a bound within this distance of it (rad/s or m/s).
 ACTIVE_TOL = 1e-9
 
@@ -106,6 +110,10 @@ class BoundedRedundancy:
 
     def __init__(self, bounds: VelocityBounds) -> None:
         self.bounds = bounds
+        #: the last projection's nominal q̇_n, and its problem (J, lo, hi, rows) once the
+        #: nominal broke a bound: what :meth:`largest_scale` reads
+        self.nominal: FloatArray | None = None
+        self.problem: tuple[FloatArray, FloatArray, FloatArray, Rows | None] | None = None
         self.solves = 0  #: QPs solved (the nominal was outside the bounds)
 
     def project(
@@ -141,6 +149,7 @@ class BoundedRedundancy:
         is exhausted: see the module's docstring)."""
         J, Jdot = jacobian
         qd, qdd = nominal
+        self.nominal = qd
         n, m = qd.size, J.shape[0]
         if rows is None:
             G, h, H = np.zeros((0, n)), np.zeros(0), None
@@ -152,6 +161,7 @@ class BoundedRedundancy:
         lo, hi, lo_dot, hi_dot = self.bounds.velocity_bounds(x, qdot)
         if ahead is not None:
             lo, hi, lo_dot, hi_dot = ahead.tighten((lo, hi, lo_dot, hi_dot))
+        self.problem = (J, lo, hi, rows)
         if m >= n or np.any(lo > hi):
             return qd, qdd, 0.0
         self.solves += 1
@@ -185,6 +195,35 @@ class BoundedRedundancy:
         if np.any(out > hi + 1e-7 * (1 + np.abs(hi))) or np.any(out < lo - 1e-7 * (1 + np.abs(lo))):
             return y, qdd, 0.0  # the solver's active set was off: its solution, the nominal rate
         return out, out_dot, 0.0
+
+    def largest_scale(self, low: FloatArray, high: FloatArray, alpha_max: float) -> float | None:
+        """The largest α in [0, α_max] at which the last problem's bounds can keep the path task.
+
+        A joint velocity within the bounds (and rows) must keep it, the nominal being affine in
+        α: q̇_n(α) = ``low`` + α (``high`` − ``low``)/α_max (the nominals at 0 and α_max). One LP
+        in (q̇, α):
+
+            max α   subject to   J_p q̇ − α J_p d = J_p q̇_n(0),   lo <= q̇ <= hi,   G q̇ <= h,
+
+        d = (high − low)/α_max, J_p the path task's rows (a tool task's yield first), solved as
+        DAQP's QP with a proximal weight of 1e-9 (the maximiser of α is unchanged by it). None
+        when even α = 0 is infeasible or nothing was recorded."""
+        if self.problem is None:
+            return None
+        J, lo, hi, rows = self.problem
+        Jp = J[:PRIMARY_ROWS]
+        n = low.size
+        slope = Jp @ ((high - low) / alpha_max)
+        A = np.hstack([Jp, -slope[:, None]])
+        P = LP_WEIGHT * np.eye(n + 1)
+        q = np.zeros(n + 1)
+        q[-1] = -1.0
+        damper = None
+        if rows is not None and len(rows.h):
+            damper = (np.hstack([rows.G, np.zeros((len(rows.h), 1))]), rows.h)
+        box = (np.append(lo, 0.0), np.append(hi, alpha_max))
+        y = solve_qp(P, q, (A, Jp @ low), damper, box)
+        return None if y is None else float(min(max(y[-1], 0.0), alpha_max))
 
     @staticmethod
     def _closed_form(

@@ -53,9 +53,27 @@ TOL = 1e-9
 #: The relative shortfall of a redundant arm's task velocity that counts as the task kept.
 SHORTFALL_TOL = 1e-6
 
+#: How far inside the largest α at which the redundancy's QP can keep the task (its LP's) the
+#: pace is set, relative, tried in turn: on the edge itself the feasible joint velocities are a
+#: vertex, where the free joints barely span the task (the redundancy counts as exhausted) and
+#: whose rate the active set gives badly; a step back frees a held joint. The first is the
+#: bisection's own resolution, 2⁻¹².
+BACK_OFF = (2.5e-4, 2e-3, 1.6e-2)
+
 #: Halvings of α when the quadratic's choice still breaks a limit (the redundancy's QP and the
 #: damped inverse are not quadratic in α).
 BISECTIONS = 12
+
+
+class Search(NamedTuple):
+    """How :meth:`Limiter.scale` looks for α where the quadratic's choice still breaks a limit:
+    ``largest(α_max)``, when given, is the largest α at which the redundancy's QP keeps the task
+    (:meth:`~pathctl.control.redundancy.BoundedRedundancy.largest_scale`: one LP for what
+    bisection took twelve evaluations to find); ``bisect`` allows the bisection after it (a
+    continuous integrator's smooth right-hand side does not)."""
+
+    bisect: bool = True
+    largest: Callable[[float], float | None] | None = None
 
 
 class Scaled(NamedTuple):
@@ -70,6 +88,9 @@ class Scaled(NamedTuple):
     #: whether the command is within every limit as evaluated (False: even α = 0 broke one, and
     #: the command was clipped or held)
     kept: bool = True
+    #: the cascade's evaluations this choice took (1 when nothing binds, 4 with the quadratic, up
+    #: to 7 with the QP's LP, 12 more with the bisection)
+    evaluations: int = 1
 
 
 def _largest_feasible(
@@ -200,7 +221,7 @@ class Limiter:
         evaluate: Callable[[float], tuple[Any, FloatArray, FloatArray]],
         alpha_max: float = 1.0,
         x: FloatArray | None = None,
-        bisect: bool = True,
+        search: Search = Search(),  # noqa: B008 (immutable)
         rows: Rows | None = None,
     ) -> Scaled:
         """The largest α in [0, ``alpha_max``] within the limits; ``evaluate(α)`` gives
@@ -210,9 +231,12 @@ class Limiter:
         g − K_d (q̇ − q̇_ref) with q̇_ref ∝ α and q̈_ref ∝ α² plus a term ∝ α. When the nominal
         command breaks a limit, the cascade is evaluated at 0 and α_max / 2 as well, the
         quadratic through the three is solved for the largest α that keeps every output within
-        its limit, and the cascade is evaluated there; what is left over (the damped inverse's
-        or the orientation task's departure from the quadratic, rounding) is clipped. ``rows``:
-        this evaluation's linear rows (the collision damper's), kept with the joint box.
+        its limit, and the cascade is evaluated there. Where the redundancy's QP cannot keep the
+        task there, ``search.largest`` gives the largest α at which it can, and the cascade is
+        evaluated once more. Only what is still left over (the damped inverse's or the
+        orientation task's departure from the quadratic, an exhausted redundancy) is bisected,
+        or clipped. ``rows``: this evaluation's linear rows (the collision damper's), kept with
+        the joint box.
         """
         cons = self.constraints(rows)
         kin1, u1, a1 = evaluate(alpha_max)
@@ -238,9 +262,23 @@ class Limiter:
         c1 = (y1 - y0) / alpha_max - c2 * alpha_max
         alpha, feasible = _largest_feasible(c0, c1, c2, lo, hi, alpha_max)
         kin, u, a_dot = evaluate(alpha)
+        count = 4
         if self._worst(kin, u, lo, hi, cons)[0] <= TOL:
-            return Scaled(alpha, kin, u, a_dot, binding)
-        if bisect and self._worst(kin0, u0, lo, hi, cons)[0] <= TOL:  # α = 0 is within: bisect
+            return Scaled(alpha, kin, u, a_dot, binding, True, count)
+        if kin.shortfall > SHORTFALL_TOL and search.largest is not None:
+            reach = search.largest(alpha_max)
+            if reach is not None and 0.0 <= reach < alpha:
+                # inside the edge the LP found, by BACK_OFF, then further where the redundancy is
+                # exhausted there (the free joints barely span the task: a held joint must go)
+                for back in BACK_OFF:
+                    alpha = reach * (1.0 - back)
+                    kin, u, a_dot = evaluate(alpha)
+                    count += 1
+                    if self._worst(kin, u, lo, hi, cons)[0] <= TOL:
+                        return Scaled(alpha, kin, u, a_dot, binding, True, count)
+                    if kin.shortfall < 1.0:  # not the exhaustion: backing off will not help
+                        break
+        if search.bisect and self._worst(kin0, u0, lo, hi, cons)[0] <= TOL:  # α = 0 is within
             good, bad, best = 0.0, alpha, (kin0, u0, a0)
             for _ in range(BISECTIONS):
                 mid = 0.5 * (good + bad)
@@ -249,12 +287,12 @@ class Limiter:
                     good, best = mid, (kin, u, a_dot)
                 else:
                     bad = mid
-            return Scaled(good, *best, binding)
+            return Scaled(good, *best, binding, True, count + BISECTIONS)
         worst0, binding0 = self._worst(kin0, u0, lo, hi, cons)
         if binding0.startswith("collision"):  # the margin cannot be kept on the path: stop
-            return Scaled(0.0, kin0, self._clip(kin0, u0, lo, hi), a0, binding0, False)
+            return Scaled(0.0, kin0, self._clip(kin0, u0, lo, hi), a0, binding0, False, count)
         clipped = self._clipped(alpha, kin, u, a_dot, lo, hi, binding if feasible else "saturated")
-        return clipped._replace(kept=False)
+        return clipped._replace(kept=False, evaluations=count)
 
     def share_within(
         self, qddot: FloatArray, dqddot: FloatArray, u: FloatArray, du: FloatArray

@@ -518,3 +518,65 @@ def test_the_look_aheads_fast_check_agrees_with_its_bounds():
         agree.append(inside == fast)
         outcomes.add(inside)
     assert all(agree) and outcomes == {True, False}
+
+
+def test_a_binding_qp_sets_the_pace_in_a_bounded_number_of_evaluations():
+    """A user's 250-Hz velocity loop on panda, a circle at 0.8 m/s with the velocity limits at
+    half the URDF's: while the redundancy cannot keep the task, α came from 12 bisections (17
+    evaluations of the cascade a step); the QP's LP gives it in at most 7, and the pace it sets
+    is the bisection's (within its 2⁻¹² resolution and the LP's step back)."""
+    import pinocchio as pin
+
+    from pathctl.control.paces import ConstantPace
+    from pathctl.control.time_scaling import Search
+    from pathctl.paths import Circle
+
+    robot = Robot.load("panda")
+    q = np.array(robot.describe().start)
+    path = Circle(robot.position(q) + [0.05, 0.0, 0.0], 0.05)
+    limits = LimitsConfig(velocity=(0.5 * robot.velocity_limits).tolist())
+    follower = PathFollower(robot, path, q0=q, pace=ConstantPace(0.8), limits=limits).reset(q)
+    v, dt, counts = np.zeros(robot.nv), 1 / 250, []
+    limiter, cascade = follower.cascade.limiter, follower.cascade
+    for k in range(300):
+        cmd = follower.step(k * dt, q, v)
+        if cmd.binding.startswith("velocity (no joint velocity"):
+            counts.append(cmd.evaluations)
+        v = cmd.qdot_ref
+        q = pin.integrate(robot.model, q, dt * v)
+    counts = np.array(counts)
+    assert len(counts) > 50
+    assert np.mean(counts <= 8) > 0.9  # 7, and the slope in α
+    # the same state, α by bisection alone: the LP's α is at most 2 % below, never above it
+    x = pin.difference(robot.model, robot.neutral(), q)
+    kin = cascade.kinematic
+    s_d, v_d, a_d = follower._desired(follower.t)  # noqa: SLF001 (the test reads the pace)
+    rows = cascade.damper.rows(q)
+    redundancy = cascade.redundancy.with_rows(rows)
+
+    def at(alpha, beta=1.0):
+        k_out = kin.evaluate(
+            q, v, follower.s, (s_d, alpha * v_d, alpha**2 * a_d), alpha, redundancy, beta
+        )
+        return (k_out, *cascade.dynamic(q, v, k_out.qdot_ref, k_out.qddot_ref, follower.a_hat))
+
+    nominals = {}
+
+    def tracked(alpha):
+        out = at(alpha)
+        nominals[alpha] = cascade.redundancy.nominal
+        return out
+
+    by_lp = limiter.scale(
+        tracked,
+        1.0,
+        x,
+        Search(
+            True, lambda top: cascade.redundancy.largest_scale(nominals[0.0], nominals[top], top)
+        ),
+        rows,
+    )
+    by_bisection = limiter.scale(at, 1.0, x, Search(True, None), rows)
+    assert by_bisection.evaluations == 16
+    assert by_lp.evaluations <= 7
+    assert by_bisection.alpha * 0.98 <= by_lp.alpha <= by_bisection.alpha * (1 + 2.5e-4)

@@ -220,3 +220,38 @@ def test_a_pose_task_whose_rotation_cannot_be_held_keeps_the_path():
     assert e_o[t <= 9.0][-1] < 0.02 and e_o[-1] > 0.3  # held until the limit, then yields
     assert run["scale"][late].min() > 0.3
     assert run.summary()["peak_orientation_at"][0] == pytest.approx(t[np.argmax(e_o)])
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_the_largest_scale_the_qp_allows_is_the_lps_optimum(seed):
+    """:meth:`BoundedRedundancy.largest_scale` (DAQP, a proximal weight) against scipy's HiGHS on
+    the same LP: max α with J_p q̇ = J_p (q̇_n(0) + α d), lo <= q̇ <= hi, 0 <= α <= 1."""
+    from scipy.optimize import linprog
+
+    from pathctl.control.constraints import VelocityLimit
+    from pathctl.robot.limits import JointLimits
+
+    rng = np.random.default_rng(seed)
+    n = 7
+    v = rng.uniform(0.5, 1.5, n)
+    limits = JointLimits(
+        tuple(f"j{i}" for i in range(n)),
+        -np.full(n, 9.0),
+        np.full(n, 9.0),
+        v,
+        np.full(n, np.inf),
+        np.full(n, np.inf),
+    )
+    qp = BoundedRedundancy(VelocityLimit(limits, 0.0))
+    J = rng.normal(size=(3, n))
+    low = rng.uniform(-0.2, 0.2, n) * v  # within the bounds at α = 0
+    high = low + rng.normal(scale=2.0, size=n)  # far beyond them at α = 1
+    qp.project_within(None, np.zeros(n), np.zeros(n), (J, np.zeros_like(J)), (high, high))
+    got = qp.largest_scale(low, high, 1.0)
+    c = np.zeros(n + 1)
+    c[-1] = -1.0
+    A = np.hstack([J, -(J @ (high - low))[:, None]])
+    ref = linprog(c, A_eq=A, b_eq=J @ low, bounds=[*zip(-v, v, strict=True), (0.0, 1.0)])
+    assert ref.status == 0 and got is not None
+    assert got == pytest.approx(-ref.fun, abs=1e-6)  # DAQP's primal tolerance, 1e-6
+    assert 0.0 <= got < 1.0
