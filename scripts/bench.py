@@ -160,6 +160,65 @@ def limit_rows(n: int) -> list[dict]:
     return rows
 
 
+def mode_rows(steps: int) -> list[dict]:
+    """The step's time per mode, along a closed loop (an ideal velocity-controlled arm, q̇ =
+    q̇_ref, at 250 Hz for ``steps`` steps, every step timed): its p50, p99 and max, and the mean
+    and largest number of cascade evaluations a step took (`Command.evaluations`). The limits
+    of a binding mode are set from the free loop's peak |q̇_ref| per joint: all at 30 % ("all"),
+    or the fastest joint at 50 % and the others at 3x ("one": a redundant arm's QP absorbs it)."""
+    cases = [
+        ("RTR, nothing binding", "default", "free"),
+        ("RTR, velocity limits binding", "default", "all"),
+        ("ur5, pose task, nothing binding", "ur5-helix-pose", "free"),
+        ("ur5, pose task, velocity limits binding", "ur5-helix-pose", "all"),
+        ("panda, nothing binding", "panda-helix", "free"),
+        ("panda, one joint bound: the QP active", "panda-helix", "one"),
+        ("panda, all bound: the QP infeasible, the pace yields", "panda-helix", "all"),
+        ("panda, a table within the influence distance", "panda-helix-table", "free"),
+    ]
+
+    def loop(follower, robot, n):
+        follower.reset()
+        q, v = follower.reset_state
+        dt, times, counts, binding, peak = 1 / 250, [], [], 0, np.zeros(robot.nv)
+        for k in range(n):
+            t0 = time.perf_counter()
+            cmd = follower.step(k * dt, q, v)
+            times.append(time.perf_counter() - t0)
+            counts.append(cmd.evaluations)
+            binding += bool(cmd.binding)
+            peak = np.maximum(peak, np.abs(cmd.qdot_ref))
+            v = cmd.qdot_ref
+            q = pin.integrate(robot.model, q, dt * v)
+        return np.array(times) * 1e6, counts, binding, peak
+
+    rows = []
+    for label, name, mode in cases:
+        built = Scenario.load(name).build()
+        follower, robot = built.follower, built.robot
+        if mode != "free":
+            peak = loop(follower, robot, steps)[3]
+            limit = 0.3 * peak + 1e-6
+            if mode == "one":
+                limit = 3.0 * peak + 1e-6
+                limit[int(np.argmax(peak))] = 0.5 * peak.max()
+            built = Scenario.load(name, [f"limits.velocity={limit.tolist()}"]).build()
+            follower = built.follower
+        us, counts, binding, _ = loop(follower, robot, steps)
+        rows.append(
+            {
+                "item": label,
+                "p50_us": float(np.median(us)),
+                "p99_us": float(np.percentile(us, 99)),
+                "max_us": float(us.max()),
+                "evaluations": float(np.mean(counts)),
+                "evaluations_max": int(max(counts)),
+                "binding": binding / steps,
+            }
+        )
+    return rows
+
+
 # -- target 2: frame evaluation --------------------------------------------------------------------
 
 
@@ -463,7 +522,7 @@ def cli_rows(repeats: int) -> list[dict]:
 # -- tables ------------------------------------------------------------------------------------------
 
 
-def markdown(machine: str, steps, frames, runs, cli, others, limits) -> tuple[str, str]:
+def markdown(machine: str, steps, frames, runs, cli, others, limits, modes) -> tuple[str, str]:
     """(the full tables for docs/benchmarks.md, the short one for the README)."""
     out = [f"Measured on {machine} with `python scripts/bench.py`.", ""]
     out += [
@@ -498,6 +557,7 @@ def markdown(machine: str, steps, frames, runs, cli, others, limits) -> tuple[st
             f" {r['binding_us'] / r['off_us']:.2f}x | {r['one_us']:.1f} µs |"
             f" {r['one_us'] / r['off_us']:.2f}x |"
         )
+    out += ["", *mode_table(modes)]
     out += [
         "",
         "**Frame evaluation** (`Frame.at`, Bishop frame, 997 values of s across the span; the table is",
@@ -565,6 +625,24 @@ def markdown(machine: str, steps, frames, runs, cli, others, limits) -> tuple[st
     return full, short
 
 
+def mode_table(modes: list[dict]) -> list[str]:
+    """The per-mode table of :func:`mode_rows`, as markdown lines."""
+    out = [
+        "**The step per mode**, along a closed loop at 250 Hz (an ideal velocity-controlled arm),",
+        "every step timed; the evaluations of the cascade a step took (`Command.evaluations`),",
+        "mean and largest, and the share of steps a limit bound:",
+        "",
+        "| case | p50 | p99 | max | evaluations (mean, max) | binding |",
+        "| --- | --- | --- | --- | --- | --- |",
+    ]
+    for r in modes:
+        out.append(
+            f"| {r['item']} | {r['p50_us']:.0f} µs | {r['p99_us']:.0f} µs | {r['max_us']:.0f} µs |"
+            f" {r['evaluations']:.1f}, {r['evaluations_max']} | {100 * r['binding']:.0f} % |"
+        )
+    return out
+
+
 def _step(r: dict) -> str:
     return f"{r['step_us']:.0f} µs ({r['step_us'] / r['floor_us']:.1f}x its Pinocchio floor)"
 
@@ -594,11 +672,12 @@ def main() -> None:
     )
     steps = step_rows(n)
     limits = limit_rows(n)
+    modes = mode_rows(500 if args.quick else 2500)
     frames = frame_rows(n)
     runs = run_rows(args.quick)
     cli = cli_rows(1 if args.quick else 5)
     others = other_rows(args.quick)
-    full, short = markdown(machine, steps, frames, runs, cli, others, limits)
+    full, short = markdown(machine, steps, frames, runs, cli, others, limits, modes)
     print(full)
     if args.json:
         with open(args.json, "w") as fh:
@@ -607,6 +686,7 @@ def main() -> None:
                     "machine": machine,
                     "steps": steps,
                     "limits": limits,
+                    "modes": modes,
                     "frames": frames,
                     "runs": runs,
                     "cli": cli,

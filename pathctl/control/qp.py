@@ -13,6 +13,8 @@ the bounds as the first rows of its constraint vector, the equalities marked by 
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import daqp
 import numpy as np
 
@@ -35,27 +37,38 @@ def solve_qp(
     primal point to warm-start from."""
     n = q.size
     lo, hi = bounds if bounds is not None else (np.full(n, -np.inf), np.full(n, np.inf))
-    rows, upper, lower, sense = [], [hi], [lo], [np.zeros(n, dtype=np.int32)]
-    if equality is not None and len(equality[1]):
-        A, b = equality
-        rows.append(A)
-        upper.append(b)
-        lower.append(b)
-        sense.append(np.full(len(b), EQUALITY, dtype=np.int32))
-    if inequality is not None and len(inequality[1]):
-        G, h = inequality
-        rows.append(G)
-        upper.append(h)
-        lower.append(np.full(len(h), -np.inf))
-        sense.append(np.full(len(h), INEQUALITY, dtype=np.int32))
-    A_all = np.ascontiguousarray(np.vstack(rows)) if rows else np.zeros((0, n))
+    A, b = equality if equality is not None else (None, None)
+    G, h = inequality if inequality is not None else (None, None)
+    m_eq = 0 if b is None else len(b)
+    m_in = 0 if h is None else len(h)
+    rows = [M for M, k in ((A, m_eq), (G, m_in)) if k and M is not None]
+    A_all = np.ascontiguousarray(np.vstack(rows) if len(rows) > 1 else rows[0]) if rows else _EMPTY
+    upper = np.concatenate([hi, *(v for v, k in ((b, m_eq), (h, m_in)) if k)])
+    lower = np.concatenate([lo, *(v for v, k in ((b, m_eq), (-np.inf * _ones(m_in), m_in)) if k)])
     x, _, flag, _ = daqp.solve(
         np.ascontiguousarray(P, dtype=float),
         np.ascontiguousarray(q, dtype=float),
-        A_all,
-        np.ascontiguousarray(np.concatenate(upper), dtype=float),
-        np.ascontiguousarray(np.concatenate(lower), dtype=float),
-        np.concatenate(sense),
+        A_all if rows else np.zeros((0, n)),
+        upper.astype(float, copy=False),
+        lower.astype(float, copy=False),
+        _sense(n, m_eq, m_in),
         **({} if start is None else {"primal_start": np.ascontiguousarray(start, dtype=float)}),
     )
     return np.asarray(x, dtype=float) if flag > 0 else None
+
+
+_EMPTY = np.zeros((0, 0))
+
+
+@lru_cache(maxsize=64)
+def _ones(m: int) -> FloatArray:
+    return np.ones(m)
+
+
+@lru_cache(maxsize=64)
+def _sense(n: int, m_eq: int, m_in: int) -> np.ndarray:
+    """DAQP's row types in :func:`solve_qp`'s order: the n bounds, the equalities, the
+    inequalities (cached: a step meets a few shapes only; not to be written to)."""
+    sense = np.zeros(n + m_eq + m_in, dtype=np.int32)
+    sense[n : n + m_eq] = EQUALITY
+    return sense

@@ -103,20 +103,20 @@ def _largest_feasible(
 ) -> tuple[float, bool]:
     """The largest α in [0, α_max] with lo <= c0 + c1 α + c2 α² <= hi for every component, and
     True; or the α of the smallest worst excess among the candidates, and False."""
-    candidates = [alpha_max, 0.0]
-    for bound in (lo, hi):
-        use = np.isfinite(bound)
-        a, b, c = c2[use], c1[use], c0[use] - bound[use]  # roots of c(α) = bound
-        lin = np.abs(a) <= 1e-14 * (np.abs(b) + np.abs(c) + 1e-300)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            r_lin = np.where(lin & (b != 0), -c / b, np.nan)
-            disc = b * b - 4 * a * c
-            sq = np.sqrt(np.where(disc >= 0, disc, np.nan))
-            r1 = np.where(~lin, (-b + sq) / (2 * a), np.nan)
-            r2 = np.where(~lin, (-b - sq) / (2 * a), np.nan)
-        for r in (r_lin, r1, r2):
-            candidates += [float(x) for x in r if 0.0 <= x <= alpha_max]
-    cand = np.unique(np.array(candidates))[::-1]  # largest first
+    use_lo, use_hi = np.isfinite(lo), np.isfinite(hi)
+    a = np.concatenate([c2[use_lo], c2[use_hi]])
+    b = np.concatenate([c1[use_lo], c1[use_hi]])
+    c = np.concatenate([c0[use_lo] - lo[use_lo], c0[use_hi] - hi[use_hi]])  # roots of c(α) = bound
+    lin = np.abs(a) <= 1e-14 * (np.abs(b) + np.abs(c) + 1e-300)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        r_lin = np.where(lin & (b != 0), -c / b, np.nan)
+        disc = b * b - 4 * a * c
+        sq = np.sqrt(np.where(disc >= 0, disc, np.nan))
+        r1 = np.where(~lin, (-b + sq) / (2 * a), np.nan)
+        r2 = np.where(~lin, (-b - sq) / (2 * a), np.nan)
+    roots = np.concatenate([r_lin, r1, r2, [alpha_max, 0.0]])
+    roots = roots[(roots >= 0.0) & (roots <= alpha_max)]  # (NaN fails both)
+    cand = np.unique(roots)[::-1]  # largest first
     values = c0[None, :] + cand[:, None] * c1[None, :] + cand[:, None] ** 2 * c2[None, :]
     scale = np.maximum(
         np.where(np.isfinite(hi), np.abs(hi), 0.0), np.where(np.isfinite(lo), np.abs(lo), 0.0)

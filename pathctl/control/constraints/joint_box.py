@@ -40,6 +40,7 @@ class _Box:
 
     def __init__(self, limit: FloatArray, names: Sequence[str]) -> None:
         self.limit = np.asarray(limit, dtype=float)
+        self._units = _unit(self.limit)
         self.names = list(names)
         self._floats = self.limit.tolist()
         self._lo, self._hi = -self.limit, self.limit
@@ -50,7 +51,7 @@ class _Box:
 
     def unit(self) -> FloatArray:
         """The limits (1 where a joint has none)."""
-        return _unit(self.limit)
+        return self._units
 
     def name(self, i: int, lo: FloatArray, hi: FloatArray) -> str:
         """The kind and the joint."""
@@ -100,6 +101,11 @@ class VelocityLimit(_Box):
         self.lower, self.upper = limits.lower, limits.upper
         self.position_gain = float(position_gain)
         self._up, self._down = limits.upper.tolist(), limits.lower.tolist()
+        # the damper's bounds without inf arithmetic: where a joint has no position limit its
+        # bound is the velocity limit itself
+        self._has_up, self._has_down = np.isfinite(limits.upper), np.isfinite(limits.lower)
+        self._upper0 = np.where(self._has_up, limits.upper, 0.0)
+        self._lower0 = np.where(self._has_down, limits.lower, 0.0)
 
     def values(self, kin: Any, u: FloatArray) -> FloatArray:
         """q̇_ref."""
@@ -122,9 +128,8 @@ class VelocityLimit(_Box):
         if x is None or self.position_gain <= 0:
             return lo, hi
         k = self.position_gain
-        with np.errstate(invalid="ignore"):
-            hi = np.minimum(hi, np.where(np.isfinite(self.upper), k * (self.upper - x), np.inf))
-            lo = np.maximum(lo, np.where(np.isfinite(self.lower), -k * (x - self.lower), -np.inf))
+        hi = np.where(self._has_up, np.minimum(hi, k * (self._upper0 - x)), hi)
+        lo = np.where(self._has_down, np.maximum(lo, -k * (x - self._lower0)), lo)
         return lo, hi
 
     def name(self, i: int, lo: FloatArray, hi: FloatArray) -> str:
@@ -169,6 +174,8 @@ class VelocityAhead(_Box):
     def __init__(self, limits: JointLimits, lookahead: float) -> None:
         super().__init__(limits.velocity, limits.names)
         self.lookahead = float(lookahead)
+        self._limited = np.isfinite(self.limit)
+        self._finite = np.where(self._limited, self.limit, 0.0)  # (no inf arithmetic below)
 
     def values(self, kin: Any, u: FloatArray) -> FloatArray:
         """q̇_ref + τ q̈_ref."""
@@ -210,17 +217,15 @@ class VelocityAhead(_Box):
         (v − b)/(h + τ), the next step's bound), and the null space keeps the task. Only speeding
         up is bounded: a joint may always slow down, so the bounds hold at any α."""
         lo, hi, lo_dot, hi_dot = bounds
-        v, tau = self.limit, self.lookahead
-        share = period / (period + tau)
-        limited = np.isfinite(v)
-        with np.errstate(invalid="ignore"):
-            up = previous + (v - previous) * share
-            down = previous - (v + previous) * share
-            use_up = limited & (previous >= 0.0) & (up < hi)
-            use_down = limited & (previous <= 0.0) & (down > lo)
-            return (
-                np.where(use_down, down, lo),
-                np.where(use_up, up, hi),
-                np.where(use_down, (-v - down) / (period + tau), lo_dot),
-                np.where(use_up, (v - up) / (period + tau), hi_dot),
-            )
+        v, span = self._finite, period + self.lookahead
+        share = period / span
+        up = previous + (v - previous) * share
+        down = previous - (v + previous) * share
+        use_up = self._limited & (previous >= 0.0) & (up < hi)
+        use_down = self._limited & (previous <= 0.0) & (down > lo)
+        return (
+            np.where(use_down, down, lo),
+            np.where(use_up, up, hi),
+            np.where(use_down, (-v - down) / span, lo_dot),
+            np.where(use_up, (v - up) / span, hi_dot),
+        )
