@@ -122,6 +122,23 @@ class KinematicController:
         q_rest = robot.check_q(config.q_rest) if config.q_rest is not None else None
         #: what the last reset fixed (:class:`Plan`): the frame, the stops, q_rest, R_rel
         self.plan = Plan(frame, (), q_rest, R_rel)
+        # the last joint state's kinematics and J⁺: a step evaluates the law at several time
+        # scales α on one state, and neither depends on α (read-only arrays, reused as they are)
+        self._kinematics_of: tuple[bytes, tuple[FloatArray, ...]] | None = None
+        self._inverse_of: tuple[FloatArray, FloatArray, tuple[Any, ...]] | None = None
+
+    def _kinematics(self, q: FloatArray, qdot: FloatArray, pose: bool) -> tuple[FloatArray, ...]:
+        """The guidance frame's (p, J, J̇) or, with ``pose``, (p, R, J6, J̇6) at (q, q̇): the
+        robot's own, kept for the next call at the same state."""
+        key = q.tobytes() + qdot.tobytes() + (b"p" if pose else b"t")
+        if self._kinematics_of is not None and self._kinematics_of[0] == key:
+            return self._kinematics_of[1]
+        robot = self.robot
+        value = robot.pose_kinematics(q, qdot) if pose else robot.point_kinematics(q, qdot)
+        for array in value:
+            array.flags.writeable = False
+        self._kinematics_of = (key, value)
+        return value
 
     def planned(self, frame: Frame, stops: tuple[float, ...], q: FloatArray, s: float) -> Plan:
         """The plan of a start at (q, s) on ``frame`` with the pace's ``stops``: the config's
@@ -271,10 +288,10 @@ class KinematicController:
         R_tool: FloatArray | None = None
         omega: FloatArray | None = None
         if tool is not None:
-            p, R_tool, J6, J6dot = self.robot.pose_kinematics(q, qdot)
+            p, R_tool, J6, J6dot = self._kinematics(q, qdot, True)
             J, Jdot = J6[:3], J6dot[:3]
         else:
-            p, J, Jdot = self.robot.point_kinematics(q, qdot)
+            p, J, Jdot = self._kinematics(q, qdot, False)
         pdot = (J @ qdot).tolist()
         s_d, sdot_d, sddot_d = desired
         lo, hi = plan.stretch(s_d)  # an integrator's s may overshoot an end by rounding
@@ -329,7 +346,7 @@ class KinematicController:
         """q̇_ref = J⁺ v + (I - J⁺J) z and its time derivative (J⁺ damped near singularities),
         μ, λ² and the redundancy's shortfall."""
         m, n = J.shape
-        mu0, lambda_max = self.config.mu0, self.config.lambda_max
+        mu0 = self.config.mu0
         if m == n == 3:
             det, Jinv = inverse3(J)
             if det * det >= mu0**2:  # away from singularities: plain J⁻¹, on floats
@@ -349,6 +366,26 @@ class KinematicController:
                 ]
                 return np.array([x0, x1, x2]), np.array(qddot_ref), abs(det), 0.0, 0.0
         v_arr, v_dot_arr = np.array(v), np.array(v_dot)
+        kept = self._inverse_of
+        if kept is not None and kept[0] is J and kept[1] is Jdot:  # this state's, once more
+            Jp, Jp_dot, mu2, lam2 = kept[2]
+            return self._null_space(
+                q, qdot, J, Jdot, Jp, Jp_dot, v_arr, v_dot_arr, mu2, lam2, gain_scale, redundancy
+            )
+        Jp, Jp_dot, mu2, lam2 = self._inverse(J, Jdot)
+        if not J.flags.writeable and not Jdot.flags.writeable:  # the kept kinematics' own
+            self._inverse_of = (J, Jdot, (Jp, Jp_dot, mu2, lam2))
+        return self._null_space(
+            q, qdot, J, Jdot, Jp, Jp_dot, v_arr, v_dot_arr, mu2, lam2, gain_scale, redundancy
+        )
+
+    def _inverse(
+        self, J: FloatArray, Jdot: FloatArray
+    ) -> tuple[FloatArray, FloatArray, float, float]:
+        """(J⁺, d/dt J⁺, μ², λ²): J⁺ = Jᵀ (J Jᵀ + λ² I)⁻¹, damped near singularities (λ² > 0
+        where μ² = det J Jᵀ < μ0²)."""
+        m = J.shape[0]
+        mu0, lambda_max = self.config.mu0, self.config.lambda_max
         A0 = J @ J.T
         chol, info = _potrf(A0)
         if info == 0:
@@ -357,9 +394,7 @@ class KinematicController:
                 X = _potrs(chol, J)[0]  # A0⁻¹ J = (J⁺)ᵀ
                 JdJt = Jdot @ J.T
                 Y = _potrs(chol, Jdot - (JdJt + JdJt.T) @ X)[0]  # (d/dt J⁺)ᵀ
-                return self._null_space(
-                    q, qdot, J, Jdot, X.T, Y.T, v_arr, v_dot_arr, mu2, 0.0, gain_scale, redundancy
-                )
+                return X.T, Y.T, mu2, 0.0
         mu2 = max(float(np.linalg.det(A0)), 0.0)
         lam2, lam2_dot = 0.0, 0.0
         JdJt = Jdot @ J.T
@@ -373,9 +408,7 @@ class KinematicController:
         Ainv = np.linalg.inv(A)
         Jp = J.T @ Ainv  # A symmetric
         Jp_dot = (Jdot.T - Jp @ A_dot) @ Ainv
-        return self._null_space(
-            q, qdot, J, Jdot, Jp, Jp_dot, v_arr, v_dot_arr, mu2, lam2, gain_scale, redundancy
-        )
+        return Jp, Jp_dot, mu2, lam2
 
     def _null_space(
         self, q, qdot, J, Jdot, Jp, Jp_dot, v, v_dot, mu2, lam2, gain_scale, redundancy

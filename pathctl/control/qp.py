@@ -42,22 +42,29 @@ def solve_qp(
     m_eq = 0 if b is None else len(b)
     m_in = 0 if h is None else len(h)
     rows = [M for M, k in ((A, m_eq), (G, m_in)) if k and M is not None]
-    A_all = np.ascontiguousarray(np.vstack(rows) if len(rows) > 1 else rows[0]) if rows else _EMPTY
+    A_all = (np.vstack(rows) if len(rows) > 1 else _own(rows[0])) if rows else _EMPTY
     upper = np.concatenate([hi, *(v for v, k in ((b, m_eq), (h, m_in)) if k)])
     lower = np.concatenate([lo, *(v for v, k in ((b, m_eq), (-np.inf * _ones(m_in), m_in)) if k)])
     x, _, flag, _ = daqp.solve(
-        np.ascontiguousarray(P, dtype=float),
-        np.ascontiguousarray(q, dtype=float),
+        _own(P),
+        _own(q),
         A_all if rows else np.zeros((0, n)),
         upper.astype(float, copy=False),
         lower.astype(float, copy=False),
         _sense(n, m_eq, m_in),
-        **({} if start is None else {"primal_start": np.ascontiguousarray(start, dtype=float)}),
+        **({} if start is None else {"primal_start": _own(start)}),
     )
     return np.asarray(x, dtype=float) if flag > 0 else None
 
 
 _EMPTY = np.zeros((0, 0))
+
+
+def _own(a: FloatArray) -> FloatArray:
+    """``a`` as DAQP takes it: contiguous, float, writeable (a read-only array is copied)."""
+    if a.flags.writeable and a.flags.c_contiguous and a.dtype == np.float64:
+        return a
+    return np.array(a, dtype=float, order="C")
 
 
 @lru_cache(maxsize=64)
