@@ -126,6 +126,7 @@ class KinematicController:
         # scales α on one state, and neither depends on α (read-only arrays, reused as they are)
         self._kinematics_of: tuple[bytes, tuple[FloatArray, ...]] | None = None
         self._inverse_of: tuple[FloatArray, FloatArray, tuple[Any, ...]] | None = None
+        self._frame_of: tuple[Any, float, list[float]] | None = None  # (frame, s, its values)
 
     def _kinematics(self, q: FloatArray, qdot: FloatArray, pose: bool) -> tuple[FloatArray, ...]:
         """The guidance frame's (p, J, J̇) or, with ``pose``, (p, R, J6, J̇6) at (q, q̇): the
@@ -233,7 +234,12 @@ class KinematicController:
         plan = self.plan
         lo, hi = plan.stretch(s_d)
         s = min(max(s, lo), hi)
-        fv = plan.frame.values_at(s)
+        kept = self._frame_of
+        if kept is not None and kept[0] is plan.frame and kept[1] == s:
+            fv = kept[2]  # the same s as the last evaluation's (another α of one step)
+        else:
+            fv = plan.frame.values_at(s)
+            self._frame_of = (plan.frame, s, fv)
         robot = self.robot
         pin.forwardKinematics(robot.model, robot.data, q)  # q is checked by the caller
         p = pin.updateFramePlacement(robot.model, robot.data, robot.frame_id).translation
@@ -296,7 +302,12 @@ class KinematicController:
         s_d, sdot_d, sddot_d = desired
         lo, hi = plan.stretch(s_d)  # an integrator's s may overshoot an end by rounding
         s = min(max(s, lo), hi)
-        fv = plan.frame.values_at(s)
+        kept = self._frame_of
+        if kept is not None and kept[0] is plan.frame and kept[1] == s:
+            fv = kept[2]  # the same s as the last evaluation's (another α of one step)
+        else:
+            fv = plan.frame.values_at(s)
+            self._frame_of = (plan.frame, s, fv)
         path = self.path_task.velocity(
             fv, p.tolist(), pdot, s - s_d, sdot_d, sddot_d, gain_scale, correction
         )
