@@ -178,10 +178,20 @@ class ComputedTorque(DynamicController):
         self.Kd = config.damping(robot, q0)
         self.Kd_rule = "auto" if isinstance(config.Kd, str) else "given"  #: how Kd was chosen
         self.friction = JointFriction(robot.model) if config.friction else None
+        self._damping_of: tuple[bytes, Any, FloatArray] | None = None  # C(q, q̇) + K_d, one state
 
     def metadata(self) -> dict[str, Any]:
         """How K_d was chosen ("auto": from the arm's inertia, or "given")."""
         return {"Kd_rule": self.Kd_rule}
+
+    def _damping(self, q: FloatArray, qdot: FloatArray) -> FloatArray:
+        """C(q, q̇) + K_d, kept for the next call at the same state (a step's several α)."""
+        key, kept = q.tobytes() + qdot.tobytes(), self._damping_of
+        if kept is None or kept[0] != key or kept[1] is not self.Kd:  # (a K_d set anew too)
+            m, d = self.robot.model, self.robot.data
+            kept = (key, self.Kd, pin.computeCoriolisMatrix(m, d, q, qdot) + self.Kd)
+            self._damping_of = kept
+        return kept[2]
 
     def __call__(
         self,
@@ -195,10 +205,7 @@ class ComputedTorque(DynamicController):
         m, d = self.robot.model, self.robot.data
         e = qdot - qdot_ref
         # rnea gives M q̈_ref + C(q, q̇) q̇ + D; correct the velocity the Coriolis term multiplies.
-        u = (
-            pin.rnea(m, d, q, qdot, qddot_ref)
-            - (pin.computeCoriolisMatrix(m, d, q, qdot) + self.Kd) @ e
-        )
+        u = pin.rnea(m, d, q, qdot, qddot_ref) - self._damping(q, qdot) @ e
         if self.friction is not None and self.friction.active:
             u = u + self.friction.torque(qdot_ref)  # feedforward: never negative damping
         return u, np.empty(0)
