@@ -630,7 +630,8 @@ def mode_table(modes: list[dict]) -> list[str]:
     out = [
         "**The step per mode**, along a closed loop at 250 Hz (an ideal velocity-controlled arm),",
         "every step timed; the evaluations of the cascade a step took (`Command.evaluations`),",
-        "mean and largest, and the share of steps a limit bound:",
+        "mean and largest, and the share of steps a limit bound. Compare within a row's arm: on",
+        "a shared VM the whole table's speed varies by up to 2x from one run to the next.",
         "",
         "| case | p50 | p99 | max | evaluations (mean, max) | binding |",
         "| --- | --- | --- | --- | --- | --- |",
