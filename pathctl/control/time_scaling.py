@@ -29,6 +29,7 @@ command is saturated joint by joint at the limit and :attr:`Scaled.binding` says
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from typing import Any, NamedTuple
 
@@ -102,32 +103,50 @@ def _largest_feasible(
     alpha_max: float,
 ) -> tuple[float, bool]:
     """The largest α in [0, α_max] with lo <= c0 + c1 α + c2 α² <= hi for every component, and
-    True; or the α of the smallest worst excess among the candidates, and False."""
-    use_lo, use_hi = np.isfinite(lo), np.isfinite(hi)
-    a = np.concatenate([c2[use_lo], c2[use_hi]])
-    b = np.concatenate([c1[use_lo], c1[use_hi]])
-    c = np.concatenate([c0[use_lo] - lo[use_lo], c0[use_hi] - hi[use_hi]])  # roots of c(α) = bound
-    lin = np.abs(a) <= 1e-14 * (np.abs(b) + np.abs(c) + 1e-300)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        r_lin = np.where(lin & (b != 0), -c / b, np.nan)
-        disc = b * b - 4 * a * c
-        sq = np.sqrt(np.where(disc >= 0, disc, np.nan))
-        r1 = np.where(~lin, (-b + sq) / (2 * a), np.nan)
-        r2 = np.where(~lin, (-b - sq) / (2 * a), np.nan)
-    roots = np.concatenate([r_lin, r1, r2, [alpha_max, 0.0]])
-    roots = roots[(roots >= 0.0) & (roots <= alpha_max)]  # (NaN fails both)
-    cand = np.unique(roots)[::-1]  # largest first
-    values = c0[None, :] + cand[:, None] * c1[None, :] + cand[:, None] ** 2 * c2[None, :]
-    scale = np.maximum(
-        np.where(np.isfinite(hi), np.abs(hi), 0.0), np.where(np.isfinite(lo), np.abs(lo), 0.0)
+    True; or the α of the smallest worst excess among the candidates, and False.
+
+    The candidates are α_max, 0 and every root of a component meeting a bound inside [0, α_max];
+    they are tried from the largest down. On Python floats: a step's few dozen components cost
+    less so than as numpy arrays (about 30 array operations, some 140 µs here)."""
+    roots = {alpha_max, 0.0}
+    scales = []
+    for a, b, base, low, high in zip(
+        c2.tolist(), c1.tolist(), c0.tolist(), lo.tolist(), hi.tolist(), strict=True
+    ):
+        scales.append(
+            max(
+                abs(high) if math.isfinite(high) else 0.0,
+                abs(low) if math.isfinite(low) else 0.0,
+                1e-12,
+            )
+        )
+        for bound in (low, high):
+            if not math.isfinite(bound):
+                continue
+            c = base - bound  # roots of c(α) = bound
+            if abs(a) <= 1e-14 * (abs(b) + abs(c) + 1e-300):
+                candidates: tuple[float, ...] = (-c / b,) if b != 0 else ()
+            else:
+                disc = b * b - 4.0 * a * c
+                if disc < 0.0:
+                    continue
+                sq = math.sqrt(disc)
+                candidates = ((-b + sq) / (2.0 * a), (-b - sq) / (2.0 * a))
+            roots.update(r for r in candidates if 0.0 <= r <= alpha_max)
+    rows = list(
+        zip(c0.tolist(), c1.tolist(), c2.tolist(), lo.tolist(), hi.tolist(), scales, strict=True)
     )
-    scale = np.maximum(scale, 1e-12)
-    excess = np.maximum(values - hi[None, :], lo[None, :] - values) / scale[None, :]
-    worst = excess.max(axis=1) if excess.shape[1] else np.zeros(len(cand))
-    ok = np.flatnonzero(worst <= 1e-9)
-    if ok.size:
-        return float(cand[ok[0]]), True
-    return float(cand[int(np.argmin(worst))]), False
+    best, best_worst = alpha_max, math.inf
+    for alpha in sorted(roots, reverse=True):
+        worst = -math.inf
+        for base, lin, quad, low, high, scale in rows:
+            y = base + alpha * lin + alpha * alpha * quad
+            worst = max(worst, (y - high) / scale, (low - y) / scale)
+        if worst <= 1e-9:
+            return alpha, True
+        if worst < best_worst:
+            best, best_worst = alpha, worst
+    return best, False
 
 
 class Limiter:

@@ -580,3 +580,34 @@ def test_a_binding_qp_sets_the_pace_in_a_bounded_number_of_evaluations():
     assert by_bisection.evaluations == 16
     assert by_lp.evaluations <= 7
     assert by_bisection.alpha * 0.98 <= by_lp.alpha <= by_bisection.alpha * (1 + 2.5e-4)
+
+
+def test_the_largest_feasible_time_scale_is_what_a_dense_scan_finds():
+    """The quadratic's largest α within every component's bounds (the limiter's closed form)
+    against a scan of 20,001 values of α: the scan's largest feasible α lies within one grid
+    step below it, and nothing feasible lies above it; where none is feasible, it says so."""
+    from pathctl.control.time_scaling import _largest_feasible
+
+    rng = np.random.default_rng(4)
+    grid = np.linspace(0.0, 1.0, 20_001)
+    for _ in range(300):
+        n = int(rng.integers(1, 12))
+        c0 = rng.uniform(-0.9, 0.9, n)  # within at α = 0
+        c1, c2 = rng.normal(size=n), rng.normal(size=n) * rng.choice([0.0, 1.0], size=n)
+        lo, hi = -np.ones(n), np.ones(n)
+        hi[rng.random(n) < 0.2] = np.inf
+        alpha, ok = _largest_feasible(c0, c1, c2, lo, hi, 1.0)
+        y = c0[None, :] + grid[:, None] * c1[None, :] + grid[:, None] ** 2 * c2[None, :]
+        feasible = np.all((y >= lo - 1e-12) & (y <= hi + 1e-12), axis=1)
+        assert ok  # α = 0 is within
+        largest = grid[feasible].max()
+        assert alpha >= largest - 1e-12  # nothing the scan finds lies above it
+        y_at = c0 + alpha * c1 + alpha**2 * c2
+        assert np.all(y_at >= lo - 1e-8) and np.all(y_at <= hi + 1e-8)
+        # and the interval just below it, down to the scan's point, is feasible
+        assert alpha - largest < 5e-5 or not feasible[grid > alpha].any()
+    # nothing feasible even at α = 0: the least excess, and False
+    alpha, ok = _largest_feasible(
+        np.array([2.0]), np.array([-1.0]), np.array([0.0]), -np.ones(1), np.ones(1), 0.5
+    )
+    assert not ok and alpha == 0.5
