@@ -128,6 +128,16 @@ class KinematicController:
         self._inverse_of: tuple[FloatArray, FloatArray, tuple[Any, ...]] | None = None
         self._frame_of: tuple[Any, float, list[float]] | None = None  # (frame, s, its values)
 
+    def _frame_values(self, frame: Frame, s: float) -> list[float]:
+        """``frame``'s values at s, kept for the next call at the same s (a step's several α,
+        and the projection before them, read the frame at one s)."""
+        kept = self._frame_of
+        if kept is not None and kept[0] is frame and kept[1] == s:
+            return kept[2]
+        values = frame.values_at(s)
+        self._frame_of = (frame, s, values)
+        return values
+
     def _kinematics(self, q: FloatArray, qdot: FloatArray, pose: bool) -> tuple[FloatArray, ...]:
         """The guidance frame's (p, J, J̇) or, with ``pose``, (p, R, J6, J̇6) at (q, q̇): the
         robot's own, kept for the next call at the same state."""
@@ -234,12 +244,7 @@ class KinematicController:
         plan = self.plan
         lo, hi = plan.stretch(s_d)
         s = min(max(s, lo), hi)
-        kept = self._frame_of
-        if kept is not None and kept[0] is plan.frame and kept[1] == s:
-            fv = kept[2]  # the same s as the last evaluation's (another α of one step)
-        else:
-            fv = plan.frame.values_at(s)
-            self._frame_of = (plan.frame, s, fv)
+        fv = self._frame_values(plan.frame, s)
         robot = self.robot
         pin.forwardKinematics(robot.model, robot.data, q)  # q is checked by the caller
         p = pin.updateFramePlacement(robot.model, robot.data, robot.frame_id).translation
@@ -302,12 +307,7 @@ class KinematicController:
         s_d, sdot_d, sddot_d = desired
         lo, hi = plan.stretch(s_d)  # an integrator's s may overshoot an end by rounding
         s = min(max(s, lo), hi)
-        kept = self._frame_of
-        if kept is not None and kept[0] is plan.frame and kept[1] == s:
-            fv = kept[2]  # the same s as the last evaluation's (another α of one step)
-        else:
-            fv = plan.frame.values_at(s)
-            self._frame_of = (plan.frame, s, fv)
+        fv = self._frame_values(plan.frame, s)
         path = self.path_task.velocity(
             fv, p.tolist(), pdot, s - s_d, sdot_d, sddot_d, gain_scale, correction
         )
