@@ -16,9 +16,10 @@ the dynamic law's u are within the arm's limits (:class:`~pathctl.robot.limits.J
 the joint box of :mod:`~pathctl.control.constraints.joint_box`) and the collision damper's rows: the
 nominal evaluation first (one cascade evaluation when nothing binds), then evaluations at 0 and
 α_max/2, the quadratic in α through the three solved for the largest admissible α, and the cascade
-evaluated there (what the quadratic misses, the damped inverse or the orientation task, is
-clipped). In :meth:`~pathctl.control.PathFollower.step`, α_max is where :class:`Recovery` takes α
-after the step's dt: back toward 1 on a jerk-limited profile (ruckig, with |α̇| <= ``recovery``,
+evaluated there; where the redundancy's QP still cannot keep the task, its LP gives the largest α
+at which it can (:class:`Search`), and only what neither route sees is bisected or clipped. In
+:meth:`~pathctl.control.PathFollower.step`, α_max is where :class:`Recovery` takes α after the
+step's dt: back toward 1 on a jerk-limited profile (ruckig, with |α̇| <= ``recovery``,
 |α̈| <= ``recovery_acceleration``, |d³α/dt³| <= ``recovery_jerk``), so the pace grows back
 smoothly once a limit no longer binds; it is cut at once when one binds (safety first: a limit is
 never exceeded to keep the pace smooth; a smooth slowdown ahead of a limit is what the "toppra"
