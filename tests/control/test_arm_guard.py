@@ -79,7 +79,7 @@ def test_panda_at_twenty_times_its_pace_keeps_its_limits_and_its_path(redundancy
     113 rad/s² and its velocity limit binds. The recorded |q̇| and |u| stay within the URDF's
     limits, q̈_ref carries α's change, and the references keep q̇_ref + H q̈_ref within the
     velocity limits: through α (the look-ahead row, without the QP: 0.25 mm) or through the
-    joint velocities (the QP's bounds, H the guard's horizon: 0.38 mm). Before, α was cut
+    joint velocities (the QP's bounds, H the guard's horizon: 0.25 mm). Before, α was cut
     1 -> 0.74 within 150 ms and the guard bent the path by 45 mm; with the QP holding a joint
     only at its bound, joint 1 still rushed to it at 60 rad/s², the guard held the arm back
     0.33 rad/s behind q̇_ref, and the path was 2.0 mm off."""
