@@ -379,13 +379,12 @@ class KinematicController:
         v_arr, v_dot_arr = np.array(v), np.array(v_dot)
         kept = self._inverse_of
         if kept is not None and kept[0] is J and kept[1] is Jdot:  # this state's, once more
-            Jp, Jp_dot, mu2, lam2 = kept[2]
-            return self._null_space(
-                q, qdot, J, Jdot, Jp, Jp_dot, v_arr, v_dot_arr, mu2, lam2, gain_scale, redundancy
-            )
-        Jp, Jp_dot, mu2, lam2 = self._inverse(J, Jdot)
-        if not J.flags.writeable and not Jdot.flags.writeable:  # the kept kinematics' own
-            self._inverse_of = (J, Jdot, (Jp, Jp_dot, mu2, lam2))
+            inverse = kept[2]
+        else:
+            inverse = self._inverse(J, Jdot)
+            if not J.flags.writeable and not Jdot.flags.writeable:  # the kept kinematics' own
+                self._inverse_of = (J, Jdot, inverse)
+        Jp, Jp_dot, mu2, lam2 = inverse
         return self._null_space(
             q, qdot, J, Jdot, Jp, Jp_dot, v_arr, v_dot_arr, mu2, lam2, gain_scale, redundancy
         )

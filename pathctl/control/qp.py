@@ -20,8 +20,8 @@ import numpy as np
 
 from pathctl.paths import FloatArray
 
-#: DAQP's sense of an equality row (its documentation's 5), and of an inequality (0).
-EQUALITY, INEQUALITY = 5, 0
+#: DAQP's sense of an equality row (its documentation's 5; an inequality's is 0).
+EQUALITY = 5
 
 
 def solve_qp(
@@ -41,23 +41,26 @@ def solve_qp(
     G, h = inequality if inequality is not None else (None, None)
     m_eq = 0 if b is None else len(b)
     m_in = 0 if h is None else len(h)
-    rows = [M for M, k in ((A, m_eq), (G, m_in)) if k and M is not None]
-    A_all = (np.vstack(rows) if len(rows) > 1 else _own(rows[0])) if rows else _EMPTY
-    upper = np.concatenate([hi, *(v for v, k in ((b, m_eq), (h, m_in)) if k)])
-    lower = np.concatenate([lo, *(v for v, k in ((b, m_eq), (-np.inf * _ones(m_in), m_in)) if k)])
+    rows, upper, lower = [], [hi], [lo]
+    if A is not None and b is not None and m_eq:
+        rows.append(A)
+        upper.append(b)
+        lower.append(b)
+    if G is not None and h is not None and m_in:
+        rows.append(G)
+        upper.append(h)
+        lower.append(np.full(m_in, -np.inf))
+    A_all = np.vstack(rows) if len(rows) > 1 else _own(rows[0]) if rows else np.zeros((0, n))
     x, _, flag, _ = daqp.solve(
         _own(P),
         _own(q),
-        A_all if rows else np.zeros((0, n)),
-        upper.astype(float, copy=False),
-        lower.astype(float, copy=False),
+        A_all,
+        np.concatenate(upper),
+        np.concatenate(lower),
         _sense(n, m_eq, m_in),
         **({} if start is None else {"primal_start": _own(start)}),
     )
     return np.asarray(x, dtype=float) if flag > 0 else None
-
-
-_EMPTY = np.zeros((0, 0))
 
 
 def _own(a: FloatArray) -> FloatArray:
@@ -65,11 +68,6 @@ def _own(a: FloatArray) -> FloatArray:
     if a.flags.writeable and a.flags.c_contiguous and a.dtype == np.float64:
         return a
     return np.array(a, dtype=float, order="C")
-
-
-@lru_cache(maxsize=64)
-def _ones(m: int) -> FloatArray:
-    return np.ones(m)
 
 
 @lru_cache(maxsize=64)

@@ -109,18 +109,17 @@ def _largest_feasible(
     The candidates are α_max, 0 and every root of a component meeting a bound inside [0, α_max];
     they are tried from the largest down. On Python floats: a step's few dozen components cost
     less so than as numpy arrays (about 30 array operations, some 140 µs here)."""
+    rows = []  # (c0, c1, c2, lo, hi, the excess's scale) per component
     roots = {alpha_max, 0.0}
-    scales = []
-    for a, b, base, low, high in zip(
-        c2.tolist(), c1.tolist(), c0.tolist(), lo.tolist(), hi.tolist(), strict=True
+    for base, b, a, low, high in zip(
+        c0.tolist(), c1.tolist(), c2.tolist(), lo.tolist(), hi.tolist(), strict=True
     ):
-        scales.append(
-            max(
-                abs(high) if math.isfinite(high) else 0.0,
-                abs(low) if math.isfinite(low) else 0.0,
-                1e-12,
-            )
+        scale = max(
+            abs(high) if math.isfinite(high) else 0.0,
+            abs(low) if math.isfinite(low) else 0.0,
+            1e-12,
         )
+        rows.append((base, b, a, low, high, scale))
         for bound in (low, high):
             if not math.isfinite(bound):
                 continue
@@ -134,9 +133,6 @@ def _largest_feasible(
                 sq = math.sqrt(disc)
                 candidates = ((-b + sq) / (2.0 * a), (-b - sq) / (2.0 * a))
             roots.update(r for r in candidates if 0.0 <= r <= alpha_max)
-    rows = list(
-        zip(c0.tolist(), c1.tolist(), c2.tolist(), lo.tolist(), hi.tolist(), scales, strict=True)
-    )
     best, best_worst = alpha_max, math.inf
     for alpha in sorted(roots, reverse=True):
         worst = -math.inf

@@ -275,9 +275,9 @@ def locked_model(
 
 
 def distinct_locked_names(model: pin.Model, lock: Sequence[str]) -> pin.Model:
-    """``model``, or a copy whose links named as a locked joint is are renamed ``NAME_link``:
-    Pinocchio's reduction looks the joint's frame up by name and refuses a name two frames share
-    (so100's gripper joint and its gripper link)."""
+    """``model``, or a copy in which each link that shares a locked joint's name is renamed
+    ``NAME_link``: Pinocchio's reduction looks the joint's frame up by name and refuses a name
+    two frames share (so100's gripper joint and its gripper link)."""
     clashes = [
         i
         for i, frame in enumerate(model.frames)

@@ -201,8 +201,8 @@ class _Chooser:
             names,
         )
         close = _read(cache, "close-pairs", key, "close")
-        touching = _read(cache, "close-pairs", key, "touching")
-        if close is None or touching is None:
+        fixed = _read(cache, "close-pairs", key, "fixed")
+        if close is None or fixed is None:
             geoms, data, kin = self.sampler(links)
             model = self.robot.model
             samples = []
@@ -211,14 +211,14 @@ class _Chooser:
                 samples.append([r.min_distance for r in data.distanceResults])
             d = np.array(samples)
             near, inside = (d < margin).sum(axis=0), (d < 0.0).sum(axis=0)
-            fixed = (inside > ALWAYS * CLOSE_SAMPLES) | (np.ptp(d, axis=0) < RIGID)
+            unmoved = (inside > ALWAYS * CLOSE_SAMPLES) | (np.ptp(d, axis=0) < RIGID)
             close = [name for name, k in zip(names, near, strict=True) if k > CLOSE * CLOSE_SAMPLES]
-            touching = [n for n, f in zip(names, fixed, strict=True) if f]
-            _write(cache, "close-pairs", key, {"close": close, "touching": touching})
+            fixed = [n for n, f in zip(names, unmoved, strict=True) if f]
+            _write(cache, "close-pairs", key, {"close": close, "fixed": fixed})
         near_pairs = (
             [] if margin <= 0.0 else [links[names.index(str(n))] for n in close if n in names]
         )
-        return near_pairs, [names.index(str(n)) for n in touching if n in names]
+        return near_pairs, [names.index(str(n)) for n in fixed if n in names]
 
     def sampler(self, pairs: list[Pair]) -> tuple[Any, Any, Any]:
         """A copy of the geometry that holds only ``pairs``, its data and kinematic data."""
