@@ -5,7 +5,7 @@ import warnings
 
 from pathctl.control.constraints import ROW_TOL, Rows
 from pathctl.control.time_scaling import (
-    BISECTIONS,
+    MAX_EVALUATIONS,
     SHORTFALL_TOL,
     TOL,
     Limiter,
@@ -22,7 +22,7 @@ warnings.warn(
 )
 
 __all__ = [
-    "BISECTIONS",
+    "MAX_EVALUATIONS",
     "ROW_TOL",
     "SHORTFALL_TOL",
     "TOL",

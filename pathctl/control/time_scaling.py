@@ -62,9 +62,12 @@ SHORTFALL_TOL = 1e-6
 #: bisection's own resolution, 2⁻¹².
 BACK_OFF = (2.5e-4, 2e-3, 1.6e-2)
 
-#: Halvings of α when the quadratic's choice still breaks a limit (the redundancy's QP and the
-#: damped inverse are not quadratic in α).
-BISECTIONS = 12
+#: The most evaluations of the cascade :meth:`Limiter.scale` makes in one choice of α: where the
+#: closed forms still leave a limit broken (the redundancy's QP and the damped inverse are not
+#: quadratic in α), α is halved until this many are spent (with the LP's three steps back, at
+#: least 6 halvings: α within 1/64 of the bracket; 14 kept panda at 20x its pace within
+#: 0.255 mm of its path, against 0.246 mm with 12 halvings always).
+MAX_EVALUATIONS = 14
 
 
 class Search(NamedTuple):
@@ -296,14 +299,15 @@ class Limiter:
                         break
         if search.bisect and self._worst(kin0, u0, lo, hi, cons)[0] <= TOL:  # α = 0 is within
             good, bad, best = 0.0, alpha, (kin0, u0, a0)
-            for _ in range(BISECTIONS):
+            for _ in range(max(MAX_EVALUATIONS - count, 0)):
                 mid = 0.5 * (good + bad)
                 kin, u, a_dot = evaluate(mid)
+                count += 1
                 if self._worst(kin, u, lo, hi, cons)[0] <= TOL:
                     good, best = mid, (kin, u, a_dot)
                 else:
                     bad = mid
-            return Scaled(good, *best, binding, True, count + BISECTIONS)
+            return Scaled(good, *best, binding, True, count)
         worst0, binding0 = self._worst(kin0, u0, lo, hi, cons)
         if binding0.startswith("collision"):  # the margin cannot be kept on the path: stop
             return Scaled(0.0, kin0, self._clip(kin0, u0, lo, hi), a0, binding0, False, count)

@@ -528,7 +528,7 @@ def test_a_binding_qp_sets_the_pace_in_a_bounded_number_of_evaluations():
     import pinocchio as pin
 
     from pathctl.control.paces import ConstantPace
-    from pathctl.control.time_scaling import Search
+    from pathctl.control.time_scaling import MAX_EVALUATIONS, Search
     from pathctl.paths import Circle
 
     robot = Robot.load("panda")
@@ -577,7 +577,7 @@ def test_a_binding_qp_sets_the_pace_in_a_bounded_number_of_evaluations():
         rows,
     )
     by_bisection = limiter.scale(at, 1.0, x, Search(True, None), rows)
-    assert by_bisection.evaluations == 16
+    assert by_bisection.evaluations == MAX_EVALUATIONS
     assert by_lp.evaluations <= 7
     assert by_bisection.alpha * 0.98 <= by_lp.alpha <= by_bisection.alpha * (1 + 2.5e-4)
 
