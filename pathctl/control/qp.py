@@ -31,10 +31,12 @@ def solve_qp(
     inequality: tuple[FloatArray, FloatArray] | None = None,
     bounds: tuple[FloatArray, FloatArray] | None = None,
     start: FloatArray | None = None,
+    ranges: tuple[FloatArray, FloatArray, FloatArray] | None = None,
 ) -> FloatArray | None:
     """The minimiser of the QP above (``equality`` = (A, b), ``inequality`` = (G, h), ``bounds``
     = (lo, hi), each optional), or None when DAQP finds it infeasible or fails. ``start``: a
-    primal point to warm-start from."""
+    primal point to warm-start from. ``ranges`` = (R, l, u): two-sided rows l <= R x <= u, one
+    DAQP row each (not the two of G = [R; −R])."""
     n = q.size
     lo, hi = bounds if bounds is not None else (np.full(n, -np.inf), np.full(n, np.inf))
     A, b = equality if equality is not None else (None, None)
@@ -50,6 +52,11 @@ def solve_qp(
         rows.append(G)
         upper.append(h)
         lower.append(np.full(m_in, -np.inf))
+    if ranges is not None and len(ranges[1]):
+        rows.append(ranges[0])
+        lower.append(ranges[1])
+        upper.append(ranges[2])
+        m_in += len(ranges[1])
     A_all = np.vstack(rows) if len(rows) > 1 else _own(rows[0]) if rows else np.zeros((0, n))
     x, _, flag, _ = daqp.solve(
         _own(P),

@@ -44,8 +44,6 @@ from pathctl.robot.obstacles import obstacles_from
 from pathctl.robot.pairs import label, pairs_of_interest
 from pathctl.robot.robot import FloatArray, Robot
 
-_WORLD = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
-
 #: What two GJK runs on the same pair may differ by (m): a bound is lowered by it.
 GJK_TOL = 1e-6
 
@@ -182,6 +180,13 @@ class Collisions:
         # them through data.distanceResults builds the list's wrappers again, 7 µs for one pair)
         self._results = list(self.data.distanceResults)
         self._kin = self.robot.model.createData()
+        #: each pair's two bodies' joints, and each joint's support: the joint velocities that
+        #: move it (a row of 0/1 over nv; the world's all 0)
+        self._joint_of = np.array(
+            [[self.model.geometryObjects[g].parentJoint for g in pair] for pair in self.pairs],
+            dtype=int,
+        ).reshape(-1, 2)
+        self._support = _supports(self.robot.model)
         self._key = b""
         self._d0 = np.full(len(self.pairs), -np.inf)  # each pair's distance where last computed
         self._x0 = np.zeros((len(self.pairs), self.robot.nv))  # ... and the joint coordinates there
@@ -312,36 +317,33 @@ class Collisions:
             pin.updateGeometryPlacements(model, kin, self.model, self.data, q)
             for k in which:
                 pin.computeDistance(self.model, self.data, k)
-        pin.computeJointJacobians(model, kin, q)
-        joints: dict[int, tuple[FloatArray, list[float]]] = {}  # this call's joint Jacobians
-        G = np.zeros((len(which), self.robot.nv))
-        for row, k in enumerate(which):
-            result = self._results[k]
-            a, b = self.pairs[k]
-            n = np.asarray(result.normal).tolist()
-            G[row] = self._along(a, result.getNearestPoint1(), n, joints) - self._along(
-                b, result.getNearestPoint2(), n, joints
-            )
-        return G
-
-    def _along(
-        self, geom: int, p: Any, n: list[float], joints: dict[int, tuple[FloatArray, list[float]]]
-    ) -> FloatArray | float:
-        """nᵀ J_p (nv): the velocity along n of the point p (world, m) fixed to the body of
-        geometry ``geom`` per unit q̇, from the joint Jacobians computed last (0 on the world).
-        With v_p = v_o + ω × (p − o), nᵀ v_p = [n; (p − o) × n]ᵀ [v_o; ω]."""
-        joint = self.model.geometryObjects[geom].parentJoint
-        if joint == 0:
-            return 0.0
-        if joint not in joints:
-            J = pin.getJointJacobian(self.robot.model, self._kin, joint, _WORLD)
-            joints[joint] = (J, self._kin.oMi[joint].translation.tolist())
-        J, (ox, oy, oz) = joints[joint]
-        px, py, pz = np.asarray(p).tolist()
-        rx, ry, rz = px - ox, py - oy, pz - oz
-        nx, ny, nz = n
-        w = np.array([nx, ny, nz, ry * nz - rz * ny, rz * nx - rx * nz, rx * ny - ry * nx])
-        return w @ J
+        J = pin.computeJointJacobians(model, kin, q)  # every joint's columns, in the world
+        results = self._results
+        # per pair: the normal n and the witness points p_a, p_b, read once into one array
+        read = np.array(
+            [
+                np.concatenate(
+                    (
+                        results[k].normal,
+                        results[k].getNearestPoint1(),
+                        results[k].getNearestPoint2(),
+                    )
+                )
+                for k in which
+            ]
+        )
+        n, pa, pb = read[:, 0:3], read[:, 3:6], read[:, 6:9]
+        # nᵀ v_p = nᵀ v + (p × n)ᵀ ω for the point p on a body whose spatial velocity is (v, ω) at
+        # the world's origin: against the world Jacobian, n's part is shared by both points and
+        # the (p_a − p_b) × n part and p_b × n part follow; each body keeps its own columns (its
+        # joint's support, none on the world)
+        joints = self._joint_of[which]
+        support_a, support_b = self._support[joints[:, 0]], self._support[joints[:, 1]]
+        linear = n @ J[:3]
+        Ja = J[3:]
+        side_a = (linear + _cross(pa, n) @ Ja) * support_a
+        side_b = (linear + _cross(pb, n) @ Ja) * support_b
+        return side_a - side_b
 
     def metadata(self) -> dict[str, Any]:
         """What a run's results record about the checks."""
@@ -357,3 +359,22 @@ class Collisions:
             f"Collisions({self.robot.name!r}, links={self.n_links},"
             f" obstacles={len(self.obstacles)}, pairs={len(self.pairs)})"
         )
+
+
+def _supports(model: pin.Model) -> FloatArray:
+    """(njoints, nv): 1 where joint j's velocity moves the body of joint i (i's support), else 0;
+    the universe's row is all 0."""
+    support = np.zeros((model.njoints, model.nv))
+    for i in range(1, model.njoints):
+        for j in model.supports[i]:
+            if j > 0:
+                start, width = model.idx_vs[j], model.nvs[j]
+                support[i, start : start + width] = 1.0
+    return support
+
+
+def _cross(p: FloatArray, n: FloatArray) -> FloatArray:
+    """Row-wise p × n of two (k, 3) arrays (numpy's cross costs several times this here)."""
+    px, py, pz = p[:, 0], p[:, 1], p[:, 2]
+    nx, ny, nz = n[:, 0], n[:, 1], n[:, 2]
+    return np.stack((py * nz - pz * ny, pz * nx - px * nz, px * ny - py * nx), axis=1)

@@ -10,7 +10,7 @@ from pathctl.control.qp import solve_qp
 
 
 def _slsqp(P, q, A, b, G, h, lo, hi):
-    cons = [{"type": "eq", "fun": lambda x: A @ x - b, "jac": lambda x: A}]
+    cons = [{"type": "eq", "fun": lambda x: A @ x - b, "jac": lambda x: A}] if len(b) else []
     if G is not None:
         cons.append({"type": "ineq", "fun": lambda x: h - G @ x, "jac": lambda x: -G})
     x0 = np.clip(np.zeros(q.size), lo, hi)
@@ -56,3 +56,39 @@ def test_an_infeasible_qp_is_none_not_a_point():
         solve_qp(np.eye(n), np.zeros(n), (A, np.array([10.0])), None, (-np.ones(n), np.ones(n)))
         is None
     )
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_two_sided_rows_are_the_stacked_rows_solution(seed):
+    """l <= R x <= u as ``ranges`` (one DAQP row each) against the same rows stacked as
+    G = [R; −R], h = [u; −l], and against SLSQP: the same minimiser."""
+    rng = np.random.default_rng(100 + seed)
+    n = 7
+    L = rng.normal(size=(n, n))
+    P = L @ L.T + 0.1 * np.eye(n)
+    q = rng.normal(size=n) * 5.0
+    R = rng.normal(size=(n, n))
+    inside = rng.uniform(-0.3, 0.3, n)
+    l, u = R @ inside - rng.uniform(0.0, 0.3, n), R @ inside + rng.uniform(0.0, 0.3, n)
+    lo, hi = np.full(n, -0.5), np.full(n, 0.5)
+    ranged = solve_qp(P, q, bounds=(lo, hi), ranges=(R, l, u))
+    stacked = solve_qp(P, q, None, (np.vstack([R, -R]), np.concatenate([u, -l])), (lo, hi))
+    G, h = np.vstack([R, -R]), np.concatenate([u, -l])
+    ref = minimize(
+        lambda x: 0.5 * x @ P @ x + q @ x,
+        inside,  # feasible: SLSQP starts inside the ranges
+        jac=lambda x: P @ x + q,
+        bounds=list(zip(lo, hi, strict=True)),
+        constraints=[{"type": "ineq", "fun": lambda x: h - G @ x, "jac": lambda x: -G}],
+        method="SLSQP",
+        options={"ftol": 1e-14, "maxiter": 500},
+    )
+    assert ranged is not None and stacked is not None
+    assert np.allclose(ranged, stacked, atol=1e-9)
+    assert np.all(R @ ranged <= u + 1e-9) and np.all(R @ ranged >= l - 1e-9)
+    assert np.all(ranged <= hi + 1e-9) and np.all(ranged >= lo - 1e-9)
+    # no feasible point SLSQP reached is better (its line search may stop short of the optimum)
+    assert np.all(G @ ref.x <= h + 1e-7) and np.all(np.abs(ref.x) <= 0.5 + 1e-7)
+    objective = lambda x: 0.5 * x @ P @ x + q @ x  # noqa: E731
+    assert objective(ranged) <= objective(ref.x) + 1e-9
+    assert np.linalg.norm(ranged - ref.x) < 1e-3 or not ref.success

@@ -556,3 +556,29 @@ def test_a_ur10_from_an_ordinary_posture_follows_at_full_pace(tmp_path):
     assert e[0] > 0.04 and e[-1] < 0.06 * e[0]  # ė = −K_k e at K_k = 0.5 1/s: e^-3 = 0.05
     assert s["contact"] is None and s["margin_kept"]
     assert "forearm_link – wrist_2_link" in s["close_pairs"]
+
+
+def test_the_damper_rows_of_an_arms_own_pairs_are_the_distances_rate():
+    """panda's own pairs (both bodies move) and a table, with a wide influence distance: each
+    row of G, read from the world Jacobian with each body's support (one product for all pairs),
+    is −∂d/∂q along a random q̇, against a centred difference of coal's distances."""
+    from pathctl.robot.collision import CollisionConfig
+
+    robot = Robot.load("panda")
+    table = Obstacle(name="table", shape="box", size=[1.0, 1.0, 0.05], position=[0.5, 0.0, 0.1])
+    col = Collisions(robot, [table], CollisionConfig(influence=0.3))
+    rng = np.random.default_rng(11)
+    q0 = np.array(robot.describe().start)
+    checked = 0
+    for _ in range(6):
+        q = q0 + rng.uniform(-0.3, 0.3, robot.nv)
+        G, _, which = col.damper(q)
+        v = rng.normal(size=robot.nv)
+        eps = 1e-4  # coal's GJK rounds a distance near 1e-7 m: a smaller step differences noise
+        ahead = col.distances(pin.integrate(robot.model, q, eps * v))
+        behind = col.distances(pin.integrate(robot.model, q, -eps * v))
+        for row, k in enumerate(which):
+            fd = (ahead[k] - behind[k]) / (2 * eps)
+            assert -G[row] @ v == pytest.approx(fd, rel=1e-3, abs=1e-5), col.names[k]
+            checked += 1
+    assert checked > 10

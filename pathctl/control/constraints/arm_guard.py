@@ -79,9 +79,8 @@ class ArmGuard:
         M = pin.crba(m, d, q)
         M = np.triu(M) + np.triu(M, 1).T
         b = pin.nonLinearEffects(m, d, q, v)
-        G = np.vstack([M, -M])
-        limit = np.concatenate([self.effort - b, self.effort + b])
-        kept = solve_qp(M, -M @ qdd, None, (G, limit), (floor, ceiling))
+        effort = self.effort
+        kept = solve_qp(M, -M @ qdd, bounds=(floor, ceiling), ranges=(M, -effort - b, effort - b))
         if kept is None:  # too weak to brake in h: the actuators clip
             return np.clip(u, -self.effort, self.effort), changed
         return np.clip(M @ kept + b, -self.effort, self.effort), changed
