@@ -24,6 +24,52 @@ from pathctl.paths import FloatArray
 EQUALITY = 5
 
 
+Problem = tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray, np.ndarray]
+
+
+def daqp_form(
+    P: FloatArray,
+    q: FloatArray,
+    equality: tuple[FloatArray, FloatArray] | None = None,
+    inequality: tuple[FloatArray, FloatArray] | None = None,
+    bounds: tuple[FloatArray, FloatArray] | None = None,
+    ranges: tuple[FloatArray, FloatArray, FloatArray] | None = None,
+) -> Problem:
+    """(H, f, A, upper, lower, sense): the QP of :func:`solve_qp` in DAQP's own form, the n
+    bounds first in ``upper``/``lower``, then the equalities (sense 5), the one-sided rows and
+    the two-sided ``ranges``."""
+    n = q.size
+    lo, hi = bounds if bounds is not None else (np.full(n, -np.inf), np.full(n, np.inf))
+    A, b = equality if equality is not None else (None, None)
+    G, h = inequality if inequality is not None else (None, None)
+    m_eq = 0 if b is None else len(b)
+    m_in = 0
+    rows, upper, lower = [], [hi], [lo]
+    if A is not None and b is not None and m_eq:
+        rows.append(A)
+        upper.append(b)
+        lower.append(b)
+    if G is not None and h is not None and len(h):
+        rows.append(G)
+        upper.append(h)
+        lower.append(np.full(len(h), -np.inf))
+        m_in += len(h)
+    if ranges is not None and len(ranges[1]):
+        rows.append(ranges[0])
+        lower.append(ranges[1])
+        upper.append(ranges[2])
+        m_in += len(ranges[1])
+    A_all = np.vstack(rows) if len(rows) > 1 else _own(rows[0]) if rows else np.zeros((0, n))
+    return (
+        _own(P),
+        _own(q),
+        A_all,
+        np.concatenate(upper),
+        np.concatenate(lower),
+        _sense(n, m_eq, m_in),
+    )
+
+
 def solve_qp(
     P: FloatArray,
     q: FloatArray,
@@ -37,37 +83,52 @@ def solve_qp(
     = (lo, hi), each optional), or None when DAQP finds it infeasible or fails. ``start``: a
     primal point to warm-start from. ``ranges`` = (R, l, u): two-sided rows l <= R x <= u, one
     DAQP row each (not the two of G = [R; −R])."""
-    n = q.size
-    lo, hi = bounds if bounds is not None else (np.full(n, -np.inf), np.full(n, np.inf))
-    A, b = equality if equality is not None else (None, None)
-    G, h = inequality if inequality is not None else (None, None)
-    m_eq = 0 if b is None else len(b)
-    m_in = 0 if h is None else len(h)
-    rows, upper, lower = [], [hi], [lo]
-    if A is not None and b is not None and m_eq:
-        rows.append(A)
-        upper.append(b)
-        lower.append(b)
-    if G is not None and h is not None and m_in:
-        rows.append(G)
-        upper.append(h)
-        lower.append(np.full(m_in, -np.inf))
-    if ranges is not None and len(ranges[1]):
-        rows.append(ranges[0])
-        lower.append(ranges[1])
-        upper.append(ranges[2])
-        m_in += len(ranges[1])
-    A_all = np.vstack(rows) if len(rows) > 1 else _own(rows[0]) if rows else np.zeros((0, n))
-    x, _, flag, _ = daqp.solve(
-        _own(P),
-        _own(q),
-        A_all,
-        np.concatenate(upper),
-        np.concatenate(lower),
-        _sense(n, m_eq, m_in),
-        **({} if start is None else {"primal_start": _own(start)}),
-    )
+    form = daqp_form(P, q, equality, inequality, bounds, ranges)
+    extra = {} if start is None else {"primal_start": _own(start)}
+    x, _, flag, _ = daqp.solve(*form, **extra)
     return np.asarray(x, dtype=float) if flag > 0 else None
+
+
+class Workspace:
+    """One DAQP model kept from solve to solve (``daqp.Model``: its memory allocated once per
+    problem shape) and warm-started from the last solve's active set: a loop's QP changes little
+    from one step (or one time scale) to the next. :meth:`solve` takes :func:`solve_qp`'s
+    arguments and gives its answer; a new shape sets the model up afresh."""
+
+    def __init__(self) -> None:
+        self._model = daqp.Model()
+        self._shape: tuple[int, int, int] | None = None
+        self.solves = 0  #: problems solved
+        self.iterations = 0  #: DAQP's active-set iterations over them
+
+    def solve(
+        self,
+        P: FloatArray,
+        q: FloatArray,
+        equality: tuple[FloatArray, FloatArray] | None = None,
+        inequality: tuple[FloatArray, FloatArray] | None = None,
+        bounds: tuple[FloatArray, FloatArray] | None = None,
+        ranges: tuple[FloatArray, FloatArray, FloatArray] | None = None,
+    ) -> FloatArray | None:
+        """:func:`solve_qp`'s minimiser, or None; warm-started where the shape is the last's."""
+        H, f, A, upper, lower, sense = daqp_form(P, q, equality, inequality, bounds, ranges)
+        shape = (f.size, A.shape[0], int(np.count_nonzero(sense)))
+        model = self._model
+        if shape == self._shape:
+            flag = model.update(H=H, f=f, A=A, bupper=upper, blower=lower)
+        else:
+            flag = model.setup(H, f, A, upper, lower, sense)[0]
+            self._shape = shape if flag >= 0 else None
+        if flag < 0:
+            self._shape = None
+            return None
+        x, _, flag, info = model.solve()
+        self.solves += 1
+        self.iterations += int(info["iterations"])
+        if flag <= 0:
+            self._shape = None  # an infeasible problem's active set is no start for the next
+            return None
+        return np.array(x, dtype=float)
 
 
 def _own(a: FloatArray) -> FloatArray:

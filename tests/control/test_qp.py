@@ -92,3 +92,33 @@ def test_two_sided_rows_are_the_stacked_rows_solution(seed):
     objective = lambda x: 0.5 * x @ P @ x + q @ x  # noqa: E731
     assert objective(ranged) <= objective(ref.x) + 1e-9
     assert np.linalg.norm(ranged - ref.x) < 1e-3 or not ref.success
+
+
+def test_a_warm_started_workspace_gives_the_cold_solvers_answers():
+    """A loop's QPs through one :class:`~pathctl.control.qp.Workspace` (a drifting projection,
+    an infeasible one among them, a change of shape) against a fresh DAQP solve each: the same
+    minimisers, None where the cold solve finds none, fewer iterations than cold solves."""
+    import daqp
+
+    from pathctl.control.qp import Workspace, daqp_form
+
+    rng = np.random.default_rng(7)
+    n = 7
+    J = rng.normal(size=(3, n))
+    qd = rng.uniform(-1.1, 1.1, n)
+    lo, hi = -np.ones(n), np.ones(n)
+    ws, cold_iterations, answered = Workspace(), 0, 0
+    for k in range(60):
+        scale = 4.0 if k == 20 else 1.0 + 0.002 * k  # one infeasible task at k = 20
+        target = scale * qd + 0.02 * np.sin(k) * rng.normal(size=n)
+        rows = (rng.normal(size=(2, n)), np.full(2, 3.0)) if k >= 40 else None  # a new shape
+        args = (np.eye(n), -target, (J, J @ target), rows, (lo, hi))
+        warm, cold = ws.solve(*args), solve_qp(*args)
+        _, _, _, info = daqp.solve(*daqp_form(*args))
+        cold_iterations += info["iterations"]
+        assert (warm is None) == (cold is None), k
+        if cold is not None:
+            assert np.allclose(warm, cold, atol=1e-10), k
+            answered += 1
+    assert answered >= 50 and solve_qp(np.eye(n), -4 * qd, (J, 4 * J @ qd), None, (lo, hi)) is None
+    assert ws.solves == 60 and ws.iterations < cold_iterations

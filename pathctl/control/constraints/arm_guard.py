@@ -33,6 +33,7 @@ import numpy as np
 import pinocchio as pin
 
 from pathctl.control.constraints.joint_box import VelocityLimit
+from pathctl.control.qp import Workspace
 from pathctl.paths import FloatArray
 from pathctl.robot import Robot
 from pathctl.robot.limits import JointLimits
@@ -53,6 +54,7 @@ class ArmGuard:
         self.effort = np.asarray(limits.effort, dtype=float)
         self.horizon = float(horizon)
         self._model, self._data = robot.model, robot.model.createData()
+        self._qp = Workspace()  #: DAQP's model, warm-started from the last command kept
 
     def __call__(
         self, q: FloatArray, v: FloatArray, u: FloatArray, x: FloatArray
@@ -74,13 +76,13 @@ class ArmGuard:
             if fast[i]
             else f"arm effort {self.velocity.names[i]}"
         )
-        from pathctl.control.qp import solve_qp  # (the control package imports this one)
-
         M = pin.crba(m, d, q)
         M = np.triu(M) + np.triu(M, 1).T
         b = pin.nonLinearEffects(m, d, q, v)
         effort = self.effort
-        kept = solve_qp(M, -M @ qdd, bounds=(floor, ceiling), ranges=(M, -effort - b, effort - b))
+        kept = self._qp.solve(
+            M, -M @ qdd, bounds=(floor, ceiling), ranges=(M, -effort - b, effort - b)
+        )
         if kept is None:  # too weak to brake in h: the actuators clip
             return np.clip(u, -self.effort, self.effort), changed
         return np.clip(M @ kept + b, -self.effort, self.effort), changed
