@@ -317,6 +317,8 @@ class Collisions:
             pin.updateGeometryPlacements(model, kin, self.model, self.data, q)
             for k in which:
                 pin.computeDistance(self.model, self.data, k)
+        if not len(which):
+            return np.zeros((0, self.robot.nv))
         J = pin.computeJointJacobians(model, kin, q)  # every joint's columns, in the world
         results = self._results
         # per pair: the normal n and the witness points p_a, p_b, read once into one array
@@ -334,9 +336,9 @@ class Collisions:
         )
         n, pa, pb = read[:, 0:3], read[:, 3:6], read[:, 6:9]
         # nᵀ v_p = nᵀ v + (p × n)ᵀ ω for the point p on a body whose spatial velocity is (v, ω) at
-        # the world's origin: against the world Jacobian, n's part is shared by both points and
-        # the (p_a − p_b) × n part and p_b × n part follow; each body keeps its own columns (its
-        # joint's support, none on the world)
+        # the world's origin: the rows [n, p × n] against the world Jacobian (n's part shared by
+        # both witness points), each body keeping its own columns (its joint's support; none on
+        # the world)
         joints = self._joint_of[which]
         support_a, support_b = self._support[joints[:, 0]], self._support[joints[:, 1]]
         linear = n @ J[:3]

@@ -21,6 +21,7 @@ from pathctl.exceptions import InvalidParameterError
 from pathctl.paths import FloatArray
 from pathctl.robot import Robot
 from pathctl.robot.friction import JointFriction
+from pathctl.robot.robot import mass_matrix_of
 
 
 @runtime_checkable
@@ -156,8 +157,7 @@ class PinocchioPlant:
         #: the largest rate of M⁻¹ (D + F/ε) at the reset configuration (1/s)
         self._stiffness = 0.0
         if self.friction is not None:
-            M = pin.crba(self.model, self.data, self._q_ref)
-            M = np.triu(M) + np.triu(M, 1).T
+            M = mass_matrix_of(self.model, self.data, self._q_ref)
             losses = self.friction
             slope = losses.damping + losses.coulomb / losses.smoothing
             Li = np.linalg.inv(np.linalg.cholesky(M))
@@ -198,8 +198,7 @@ class PinocchioPlant:
         assert losses is not None
         x, v = y[:nv], y[nv:]
         q = pin.integrate(self.model, self._q_ref, x)
-        M = pin.crba(self.model, self.data, q)
-        M = np.triu(M) + np.triu(M, 1).T
+        M = mass_matrix_of(self.model, self.data, q)
         # M q̈ = u − C q̇ − D − f(q̇): the right-hand side by the nonlinear effects, no ABA and M q̈
         force = self._u - losses.torque(v) - pin.nonLinearEffects(self.model, self.data, q, v)
         t = np.tanh(v / losses.smoothing)

@@ -37,6 +37,7 @@ from pathctl.control.qp import Workspace
 from pathctl.paths import FloatArray
 from pathctl.robot import Robot
 from pathctl.robot.limits import JointLimits
+from pathctl.robot.robot import mass_matrix_of
 
 
 class ArmGuard:
@@ -76,8 +77,7 @@ class ArmGuard:
             if fast[i]
             else f"arm effort {self.velocity.names[i]}"
         )
-        M = pin.crba(m, d, q)
-        M = np.triu(M) + np.triu(M, 1).T
+        M = mass_matrix_of(m, d, q)
         b = pin.nonLinearEffects(m, d, q, v)
         effort = self.effort
         kept = self._qp.solve(
