@@ -160,6 +160,10 @@ def limit_rows(n: int) -> list[dict]:
     return rows
 
 
+#: panda's 5-D task: the tool's z axis held down (``control.tool_axis``)
+AXIS = ("control.tool_axis=[0.0, 0.0, -1.0]",)
+
+
 def mode_rows(steps: int) -> list[dict]:
     """The step's time per mode, along a closed loop (an ideal velocity-controlled arm, q̇ =
     q̇_ref, at 250 Hz for ``steps`` steps, every step timed): its p50, p99 and max, and the mean
@@ -174,7 +178,9 @@ def mode_rows(steps: int) -> list[dict]:
         ("panda, nothing binding", "panda-helix", "free"),
         ("panda, one joint bound: the QP active", "panda-helix", "one"),
         ("panda, all bound: the QP infeasible, the pace yields", "panda-helix", "all"),
-        ("panda, a table within the influence distance", "panda-helix-table", "free"),
+        ("panda, a table within the influence distance", "panda-helix-table", "near"),
+        ("panda, axis task, nothing binding", "panda-helix", "free", AXIS),
+        ("panda, axis task, velocity limits binding", "panda-helix", "all", AXIS),
     ]
 
     def loop(follower, robot, n):
@@ -192,22 +198,27 @@ def mode_rows(steps: int) -> list[dict]:
             q = pin.integrate(robot.model, q, dt * v)
         return np.array(times) * 1e6, counts, binding, peak
 
-    rows = []
-    for label, name, mode in cases:
-        built = Scenario.load(name).build()
+    rows, free = [], {}  # free: the p50 with nothing binding, per scenario and overrides
+    for label, name, mode, *more in cases:
+        extra = list(more[0]) if more else []
+        built = Scenario.load(name, extra).build()
         follower, robot = built.follower, built.robot
-        if mode != "free":
+        if mode not in ("free", "near"):
             peak = loop(follower, robot, steps)[3]
             limit = 0.3 * peak + 1e-6
             if mode == "one":
                 limit = 3.0 * peak + 1e-6
                 limit[int(np.argmax(peak))] = 0.5 * peak.max()
-            built = Scenario.load(name, [f"limits.velocity={limit.tolist()}"]).build()
+            built = Scenario.load(name, [*extra, f"limits.velocity={limit.tolist()}"]).build()
             follower = built.follower
         us, counts, binding, _ = loop(follower, robot, steps)
+        key = ("panda-helix", ()) if mode == "near" else (name, tuple(extra))
+        if mode == "free":
+            free[key] = float(np.median(us))
         rows.append(
             {
                 "item": label,
+                "free_p50_us": free.get(key, float(np.median(us))),
                 "p50_us": float(np.median(us)),
                 "p99_us": float(np.percentile(us, 99)),
                 "max_us": float(us.max()),
@@ -616,6 +627,14 @@ def markdown(machine: str, steps, frames, runs, cli, others, limits, modes) -> t
             "frame at s, on splines and line-arc paths",
             f"at most {worst:.2f}x the helix's ({frames[0]['at_us']:.1f} µs)",
         ),
+        *(
+            (
+                f"control step while a limit binds: {r['item']}",
+                f"p50 {r['p50_us']:.0f} µs, {r['p50_us'] / free:.1f}x the same task free;"
+                f" p99 {r['p99_us']:.0f} µs",
+            )
+            for r, free in _binding_rows(modes)
+        ),
         ("the paper's 30-s scenario", f"{runs[0]['wall_s']:.2f} s"),
         ("`pathctl run`, end to end with plots and animation.html", f"{c['wall_s']:.1f} s"),
     ]
@@ -625,20 +644,35 @@ def markdown(machine: str, steps, frames, runs, cli, others, limits, modes) -> t
     return full, short
 
 
+def _binding_rows(modes: list[dict]) -> list[tuple[dict, float]]:
+    """Per arm (the RTR, panda), the binding mode with the largest p50 against the same
+    scenario's with nothing binding, and that p50."""
+    out = []
+    for arm in ("RTR", "panda"):
+        bound = [r for r in modes if r["item"].startswith(arm + ",") and r["binding"] > 0.5]
+        if bound:
+            worst = max(bound, key=lambda r: r["p50_us"] / r["free_p50_us"])
+            out.append((worst, worst["free_p50_us"]))
+    return out
+
+
 def mode_table(modes: list[dict]) -> list[str]:
     """The per-mode table of :func:`mode_rows`, as markdown lines."""
     out = [
         "**The step per mode**, along a closed loop at 250 Hz (an ideal velocity-controlled arm),",
-        "every step timed; the evaluations of the cascade a step took (`Command.evaluations`),",
-        "mean and largest, and the share of steps a limit bound. Compare within a row's arm: on",
+        "every step timed; the p50 against the same scenario's with nothing binding; the",
+        "evaluations of the cascade a step took (`Command.evaluations`, at most 15: the",
+        "time scale's `MAX_EVALUATIONS` and the slope in α), mean and largest, and the share of",
+        "steps a limit bound. Compare within a row's arm: on",
         "a shared VM the whole table's speed varies by up to 2x from one run to the next.",
         "",
-        "| case | p50 | p99 | max | evaluations (mean, max) | binding |",
-        "| --- | --- | --- | --- | --- | --- |",
+        "| case | p50 | vs free | p99 | max | evaluations (mean, max) | binding |",
+        "| --- | --- | --- | --- | --- | --- | --- |",
     ]
     for r in modes:
         out.append(
-            f"| {r['item']} | {r['p50_us']:.0f} µs | {r['p99_us']:.0f} µs | {r['max_us']:.0f} µs |"
+            f"| {r['item']} | {r['p50_us']:.0f} µs | {r['p50_us'] / r['free_p50_us']:.1f}x |"
+            f" {r['p99_us']:.0f} µs | {r['max_us']:.0f} µs |"
             f" {r['evaluations']:.1f}, {r['evaluations_max']} | {100 * r['binding']:.0f} % |"
         )
     return out

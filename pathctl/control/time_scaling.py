@@ -17,7 +17,8 @@ the joint box of :mod:`~pathctl.control.constraints.joint_box`) and the collisio
 nominal evaluation first (one cascade evaluation when nothing binds), then evaluations at 0 and
 α_max/2, the quadratic in α through the three solved for the largest admissible α, and the cascade
 evaluated there; where the redundancy's QP still cannot keep the task, its LP gives the largest α
-at which it can (:class:`Search`), and only what neither route sees is bisected or clipped. In
+at which it can (:class:`Search`), and only what neither route sees is bisected (within
+:data:`MAX_EVALUATIONS` evaluations in all) or clipped. In
 :meth:`~pathctl.control.PathFollower.step`, α_max is where :class:`Recovery` takes α after the
 step's dt: back toward 1 on a jerk-limited profile (ruckig, with |α̇| <= ``recovery``,
 |α̈| <= ``recovery_acceleration``, |d³α/dt³| <= ``recovery_jerk``), so the pace grows back
@@ -94,7 +95,7 @@ class Scaled(NamedTuple):
     #: the command was clipped or held)
     kept: bool = True
     #: the cascade's evaluations this choice took (1 when nothing binds, 4 with the quadratic, up
-    #: to 7 with the QP's LP, 12 more with the bisection)
+    #: to 7 with the QP's LP, at most :data:`MAX_EVALUATIONS` with the bisection)
     evaluations: int = 1
 
 
