@@ -119,6 +119,7 @@ class BoundedRedundancy:
         #: the projection's DAQP model, warm-started from the last solve (the step's other α,
         #: the last step)
         self.workspace = Workspace()
+        self._smallest_of: tuple[FloatArray, float] | None = None
 
     def project(
         self,
@@ -190,15 +191,41 @@ class BoundedRedundancy:
         if rows is not None and rows.turn is not None and np.any(active):
             B_dot[int(held.sum()) :] = rows.turn(qdot)[active]
         b_dot = np.concatenate([np.where(at_hi, hi_dot, lo_dot)[held], rate])
-        # the task's room in the null space of B: J N Jᵀ against J Jᵀ (J_F J_Fᵀ for bounds alone)
-        N = np.eye(n) - np.linalg.pinv(B) @ B if len(B) else np.eye(n)
-        spread = np.linalg.eigvalsh(J @ N @ J.T)[0] / np.linalg.eigvalsh(J @ J.T)[0]
-        if not spread >= CONDITION**2:  # the free directions barely span the task: exhausted
+        if not self._spans(J, held, B, bool(active.any())):  # exhausted (the module's docstring)
             return y, qdd, 1.0
-        out, out_dot = self._closed_form((J, Jdot), (B, B_dot), b, b_dot, qd, qdd)
+        try:
+            out, out_dot = self._closed_form((J, Jdot), (B, B_dot), b, b_dot, qd, qdd)
+        except np.linalg.LinAlgError:  # singular within rounding past the check: exhausted
+            return y, qdd, 1.0
         if np.any(out > hi + 1e-7 * (1 + np.abs(hi))) or np.any(out < lo - 1e-7 * (1 + np.abs(lo))):
             return y, qdd, 0.0  # the solver's active set was off: its solution, the nominal rate
         return out, out_dot, 0.0
+
+    def _spans(self, J: FloatArray, held: np.ndarray, B: FloatArray, rows: bool) -> bool:
+        """Whether the directions the held constraints B leave free span the task J well: the
+        task's room in B's null space, λ_min(J N Jᵀ), at least :data:`CONDITION`² of λ_min(J Jᵀ)
+        (N the free joints' diagonal where B holds joints only, J N Jᵀ = J_F J_Fᵀ; ``rows``:
+        B also holds damper rows). Where it does not, the active set's rate grows without bound
+        and its KKT system nears singular."""
+        if rows:
+            N = np.eye(J.shape[1]) - np.linalg.pinv(B) @ B
+            room = J @ N @ J.T
+        else:
+            free = J[:, ~held]
+            room = free @ free.T
+        smallest = self._smallest(J)
+        return smallest > 0.0 and bool(np.linalg.eigvalsh(room)[0] >= CONDITION**2 * smallest)
+
+    def _smallest(self, J: FloatArray) -> float:
+        """The smallest eigenvalue of J Jᵀ, kept for the next call with the same (read-only) J:
+        a step's several α share the state's Jacobian."""
+        kept = self._smallest_of
+        if kept is not None and kept[0] is J:
+            return kept[1]
+        value = float(np.linalg.eigvalsh(J @ J.T)[0])
+        if not J.flags.writeable:
+            self._smallest_of = (J, value)
+        return value
 
     def state_bounds(
         self, x: FloatArray, qdot: FloatArray, ahead: Ahead | None = None
@@ -308,11 +335,16 @@ class BoundedRedundancy:
             )
         if len(B) + PRIMARY_ROWS > n:
             return y, qdd, 0.0
+        if not self._spans(Jp, held, B, len(B) > int(held.sum())):
+            return y, qdd, 1.0  # the path task's rows barely spanned: exhausted, the pace yields
         Jod = Jdot[PRIMARY_ROWS:]
         metric = (P, Jod.T @ Jo + Jo.T @ Jod)
-        out, out_dot = _weighted_closed_form(
-            metric, (Jp, Jdot[:PRIMARY_ROWS]), (B, B_dot), b, b_dot, qd, qdd
-        )
+        try:
+            out, out_dot = _weighted_closed_form(
+                metric, (Jp, Jdot[:PRIMARY_ROWS]), (B, B_dot), b, b_dot, qd, qdd
+            )
+        except np.linalg.LinAlgError:  # singular within rounding past the check: exhausted
+            return y, qdd, 1.0
         if np.any(out > hi + 1e-7 * (1 + np.abs(hi))) or np.any(out < lo - 1e-7 * (1 + np.abs(lo))):
             return y, qdd, 0.0  # the solver's active set was off: its solution, the nominal rate
         return out, out_dot, 0.0

@@ -255,3 +255,74 @@ def test_the_largest_scale_the_qp_allows_is_the_lps_optimum(seed):
     assert ref.status == 0 and got is not None
     assert got == pytest.approx(-ref.fun, abs=1e-6)  # DAQP's primal tolerance, 1e-6
     assert 0.0 <= got < 1.0
+
+
+def test_a_tool_task_yielding_where_the_free_joints_barely_span_the_path_counts_as_exhausted():
+    """panda's axis task with joint 7 limited to 1e-6 rad/s (a limit set from a loop where it did
+    not move) and the others at 30 % of their peak: the QP cannot keep the whole task, the tool
+    task yields, and the joints it holds leave the path task's rows barely spanned. Its KKT
+    system was singular there and the step raised numpy's LinAlgError (the bench's axis mode at
+    this state); now the redundancy counts as exhausted there: a finite command within the
+    limits (less the margin)."""
+    from pathctl.app.scenario import Scenario
+    from pathctl.control.cascade import TimeScale
+
+    limits = [
+        0.02758540442434801,
+        0.04633813228023805,
+        0.02259443850860563,
+        0.029314243467590886,
+        0.022582803623582285,
+        0.032187029732368345,
+        1.0000000000171191e-06,
+    ]
+    follower = (
+        Scenario.load(
+            "panda-helix", ["control.tool_axis=[0.0, 0.0, -1.0]", f"limits.velocity={limits}"]
+        )
+        .build()
+        .follower
+    )
+    follower.reset()
+    q = np.array(
+        [
+            0.030980616000896983,
+            -0.7582008514154439,
+            0.025375362000244858,
+            -2.3577692446663545,
+            0.021151908094404002,
+            1.5991132418756326,
+            0.7849999999984661,
+        ]
+    )
+    v = np.array(
+        [
+            0.027033696335861047,
+            0.02388606838124139,
+            0.022142549738433517,
+            -0.007112962048898342,
+            0.021402919604976763,
+            0.031538350086354514,
+            8.843722935414602e-13,
+        ]
+    )
+    previous = np.array(
+        [
+            0.027033696335861047,
+            0.024024823960864382,
+            0.022142549738433517,
+            -0.00705967823042122,
+            0.021292998301326256,
+            0.031537115323512895,
+            6.92353493663551e-13,
+        ]
+    )
+    time_scale = TimeScale(
+        0.3162554512100073, None, (0.31502596854334064, 0.0040000000000000036), previous
+    )
+    out = follower.cascade.evaluate(
+        q, v, 0.04011297437734374, np.zeros(0), (0.06612375874333999, 0.05, 0.0), time_scale
+    )
+    assert np.all(np.isfinite(out.u)) and np.all(np.isfinite(out.kinematic.qdot_ref))
+    assert 0.0 <= out.scale <= time_scale.ceiling
+    assert np.all(np.abs(out.kinematic.qdot_ref) <= 0.98 * np.array(limits) + 1e-9)
