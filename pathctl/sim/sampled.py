@@ -205,9 +205,11 @@ def simulate_sampled(
             if limit is not None:
                 applied = np.clip(applied, -limit, limit)
             if k % every == 0 or k == n_samples:
-                # the true state's signals, with what was applied and the guard's scale
+                # the true state's signals, with what was commanded (the references the step
+                # sent, the torque applied) and the guard's scale
                 true = follower.rates(t, q, v, follower.s, cmd.a_hat, follower.tau)
                 rec = record(follower, q, v, true)
+                rec["qdot_ref"], rec["qddot_ref"] = cmd.qdot_ref.copy(), cmd.qddot_ref.copy()
                 rec["u"] = applied.copy()
                 rec["guard"] = cmd.guard
                 rec["scale"] = cmd.scale

@@ -39,3 +39,36 @@ def test_sampled_arguments_are_checked(built):
         NonIdeal(rate=0.0)
     with pytest.raises(InvalidParameterError, match="delay"):
         NonIdeal(delay=-1)
+
+
+def test_the_record_holds_the_references_the_step_sent():
+    """A stepped run under binding velocity limits records q̇_ref and q̈_ref as the step sent
+    them: a user's own loop (the same plant, the same follower stepped by hand) gets the same
+    commands at the recorded samples, to rounding, and every recorded q̇_ref is within the
+    limits the limiter keeps (the true state's re-evaluation, recorded before, was not the
+    command)."""
+    from pathctl.sim.plant import PinocchioPlant
+
+    built = Scenario.load(
+        "default", ["simulation.duration=0.5", "limits.velocity=[0.1, 0.1, 0.1]"]
+    ).build()
+    follower, robot = built.follower, built.robot
+    run = RunConfig(duration=0.5, output_rate=100.0)
+    res = simulate_sampled(follower, NonIdeal(rate=500.0), PinocchioPlant(robot), run)
+    assert res.status == "completed"
+    follower.reset()
+    plant = PinocchioPlant(robot)
+    plant.reset(*follower.reset_state)
+    sent = {}
+    for k in range(251):
+        _, q, v = plant.state()
+        cmd = follower.step(k / 500.0, q, v)
+        if k % 5 == 0:
+            sent[k // 5] = (cmd.qdot_ref, cmd.qddot_ref)
+        plant.apply(cmd.u)
+        plant.advance(1 / 500.0)
+    for i, (qd, qdd) in sent.items():
+        np.testing.assert_allclose(res["qdot_ref"][i], qd, rtol=1e-9, atol=1e-12)
+        np.testing.assert_allclose(res["qddot_ref"][i], qdd, rtol=1e-9, atol=1e-9)
+    assert np.all(np.abs(res["qdot_ref"]) <= 0.98 * 0.1 * (1 + 1e-9))
+    assert np.any(res["scale"] < 1.0)  # the limits bound
