@@ -61,7 +61,8 @@ def spline_rows(repeats: int = 5) -> list[dict]:
         for label, overrides in (("analytic", []), ("quintic", QUINTIC_HELIX)):
             clear()  # each run builds its own robot, path and frame
             t = time.perf_counter()
-            res = Scenario.load("default", overrides).run()
+            # the idealized continuous run, whose right-hand sides are counted
+            res = Scenario.load("default", ["simulation.loop=continuous", *overrides]).run()
             wall = time.perf_counter() - t
             b = best.setdefault(label, [np.inf, np.inf, 0])
             b[0], b[1] = min(b[0], wall), min(b[1], res.meta["wall_time"])

@@ -157,9 +157,11 @@ def start_of_run(
     follower: PathFollower, deprecated: dict[str, Any], *configs: Config
 ) -> list[Config]:
     """Get ``follower`` ready for a run and return ``configs``: a follower not yet reset is reset
-    at its defaults. Keywords once taken by a simulation (deprecated in 0.9) are still read, with
-    a :class:`DeprecationWarning`: the start (q0, qdot0, s0, a0) resets the follower there, and
-    a config's fields by name change that config."""
+    at its defaults, one reset before is taken back to that reset (:meth:`~pathctl.control
+    .PathFollower.restart`: a run stepped it, or a user's loop did). Keywords once taken by a
+    simulation (deprecated in 0.9) are still read, with a :class:`DeprecationWarning`: the start
+    (q0, qdot0, s0, a0) resets the follower there, and a config's fields by name change that
+    config."""
     out = list(configs)
     if deprecated:
         fields: dict[int, dict[str, Any]] = {}
@@ -185,8 +187,12 @@ def start_of_run(
         )
         if start or not follower.ready:
             follower.reset(**start)
+        else:
+            follower.restart()
     elif not follower.ready:
         follower.reset()
+    else:
+        follower.restart()  # whatever it stepped since its reset, the run starts there
     return out
 
 

@@ -35,7 +35,6 @@ from pathctl.exceptions import InvalidParameterError, PathctlError
 from pathctl.interrupts import received
 from pathctl.paths import FloatArray
 from pathctl.sim.base import (
-    START_KEYWORDS,
     RunConfig,
     RunInterrupted,
     SimulationStop,
@@ -166,14 +165,11 @@ def simulate_sampled(
     that reports contact (MuJoCo's, ``contact_force``) has its largest contact force recorded. The
     follower steps from its reset's state, a second run as the first (:meth:`PathFollower
     .restart`)."""
-    again = follower.ready and not any(k in deprecated for k in START_KEYWORDS)
     chosen = start_of_run(follower, deprecated, given(run, RunConfig, "run"))
     run = cast(RunConfig, chosen[0])
     duration, output_rate, max_wall = run.duration, run.output_rate, run.max_wall
     margin_stop, mu_stop = run.margin_stop, run.mu_stop
     joint_limits, collisions = run.joint_limits, run.collisions
-    if again:
-        follower.restart()  # whatever it stepped since its reset, this run starts there
     cfg = given(nonideal, NonIdeal, "nonideal")
     robot = follower.robot
     limit = cfg.limits(robot.effort_limits)
@@ -208,8 +204,8 @@ def simulate_sampled(
                 # the true state's signals, with what was commanded (the references the step
                 # sent, the torque applied) and the guard's scale
                 true = follower.rates(t, q, v, follower.s, cmd.a_hat, follower.tau)
-                rec = record(follower, q, v, true)
-                rec["qdot_ref"], rec["qddot_ref"] = cmd.qdot_ref.copy(), cmd.qddot_ref.copy()
+                sent = true._replace(qdot_ref=cmd.qdot_ref.copy(), qddot_ref=cmd.qddot_ref.copy())
+                rec = record(follower, q, v, sent)  # V's velocity error against what was sent
                 rec["u"] = applied.copy()
                 rec["guard"] = cmd.guard
                 rec["scale"] = cmd.scale

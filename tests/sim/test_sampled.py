@@ -72,3 +72,16 @@ def test_the_record_holds_the_references_the_step_sent():
         np.testing.assert_allclose(res["qddot_ref"][i], qdd, rtol=1e-9, atol=1e-9)
     assert np.all(np.abs(res["qdot_ref"]) <= 0.98 * 0.1 * (1 + 1e-9))
     assert np.any(res["scale"] < 1.0)  # the limits bound
+
+
+def test_a_continuous_run_after_a_stepped_one_starts_at_the_reset():
+    """One follower, a stepped run, then the idealized continuous run: the second starts where
+    the reset put the arm and the virtual object (it read the stepped run's last s, 6 m along,
+    and recorded e_ξ(0) = 6 m), and is the run a fresh follower gives."""
+    built = Scenario.load("default", ["simulation.duration=1.0"]).build()
+    run = RunConfig(duration=1.0)
+    simulate_sampled(built.follower, NonIdeal(rate=1000.0), run=run)
+    after = simulate(built.follower, run)
+    fresh = simulate(Scenario.load("default", ["simulation.duration=1.0"]).build().follower, run)
+    assert after["s"][0] == pytest.approx(fresh["s"][0], abs=1e-12)
+    np.testing.assert_allclose(after["e_xi"], fresh["e_xi"], atol=1e-12)
