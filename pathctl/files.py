@@ -17,6 +17,7 @@ import fcntl
 import os
 import re
 import shutil
+import stat
 import tempfile
 from collections.abc import Iterator
 from pathlib import Path
@@ -61,8 +62,23 @@ def _fsync_folder(folder: Path) -> None:
 def atomic_path(path: str | Path, suffix: str | None = None) -> Iterator[Path]:
     """A temporary path beside ``path`` to write to; renamed to ``path`` when the block ends
     without error (after fsync), deleted otherwise. ``suffix`` keeps an extension that a writer
-    needs (numpy's savez appends .npz to names without it)."""
+    needs (numpy's savez appends .npz to names without it).
+
+    A target that is not a regular file is never replaced: a character device or a FIFO (or a
+    symbolic link to one, as ``/dev/stdout`` is) gets the content written into it once the
+    block ends; a folder or a socket is refused. A symbolic link to a regular file has that file
+    replaced, the link kept."""
     path = Path(path)
+    try:
+        mode: int | None = os.stat(path).st_mode  # (through links: /dev/stdout's too)
+    except OSError:
+        mode = None
+    if mode is not None and not stat.S_ISREG(mode):
+        with _written_into(path, mode, suffix) as tmp:
+            yield tmp
+        return
+    if mode is not None and path.is_symlink():
+        path = Path(os.path.realpath(path))
     ensure_folder(path.parent)
     fd, tmp = tempfile.mkstemp(
         prefix=f".{path.name}.",
@@ -82,6 +98,20 @@ def atomic_path(path: str | Path, suffix: str | None = None) -> Iterator[Path]:
     finally:
         with contextlib.suppress(FileNotFoundError):
             tmp_path.unlink()
+
+
+@contextlib.contextmanager
+def _written_into(target: Path, mode: int, suffix: str | None) -> Iterator[Path]:
+    """A temporary path whose content is copied into ``target`` (a device or a FIFO, of file
+    ``mode``, which cannot be renamed over) when the block ends without error."""
+    if not (stat.S_ISCHR(mode) or stat.S_ISFIFO(mode)):
+        kind = "a folder" if stat.S_ISDIR(mode) else "neither a file, a device nor a FIFO"
+        raise PathctlError(f"cannot write {target}: it is {kind}; give a file's path")
+    with tempfile.TemporaryDirectory(prefix="pathctl-") as folder:
+        tmp = Path(folder) / ("out" + (suffix if suffix is not None else target.suffix))
+        yield tmp
+        with open(tmp, "rb") as source, open(target, "wb") as sink:
+            shutil.copyfileobj(source, sink)
 
 
 def write_bytes_atomic(path: str | Path, data: bytes) -> Path:

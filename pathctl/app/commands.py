@@ -215,7 +215,10 @@ def cmd_export(args: argparse.Namespace) -> int:
     if target.exists() and target.resolve() == Path(args.result).resolve():
         raise PathctlError(f"--out {target} is the results file itself; give another name")
     path = export(results, target, args.format, args.rate)
-    print(f"{args.format} trajectory written to {path}")
+    # written into a device or a pipe (--out /dev/stdout): the word goes to stderr, the stream
+    # holds the trajectory alone
+    stream = sys.stdout if path.is_file() else sys.stderr
+    print(f"{args.format} trajectory written to {path}", file=stream)
     return 0
 
 

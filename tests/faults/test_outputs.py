@@ -124,3 +124,51 @@ def test_the_plot_worker_leaves_no_matplotlib_folder(tmp_path):
     assert proc.returncode == 0, err
     assert (tmp_path / "out" / "convergence.png").is_file()
     assert not list(tmp.glob("*matplotlib*")), list(tmp.iterdir())
+
+
+# -- an output that is not a regular file is written into, never replaced ------------------------
+
+
+def test_a_fifo_or_a_link_to_one_is_written_into_and_kept(tmp_path):
+    """``atomic_path`` on a FIFO (directly, and through a symbolic link as /dev/stdout is one):
+    the content arrives through the FIFO, which stays a FIFO (it was renamed over, and as root
+    ``--out /dev/null`` would have replaced the system's node); a link to a regular file keeps
+    the link and replaces its file; a folder is refused in one line."""
+    import threading
+
+    from pathctl.exceptions import PathctlError
+    from pathctl.files import write_text_atomic
+
+    fifo = tmp_path / "fifo"
+    os.mkfifo(fifo)
+    link = tmp_path / "link"
+    link.symlink_to(fifo)
+    for target in (fifo, link):
+        got: list[bytes] = []
+        reader = threading.Thread(target=lambda got=got: got.append(fifo.read_bytes()), daemon=True)
+        reader.start()
+        write_text_atomic(target, "t,q1\n0,1\n")
+        reader.join(timeout=10)
+        assert got == [b"t,q1\n0,1\n"]
+        assert stat.S_ISFIFO(os.lstat(fifo).st_mode) and link.is_symlink()
+    plain = tmp_path / "plain.csv"
+    plain.write_text("old")
+    alias = tmp_path / "alias.csv"
+    alias.symlink_to(plain)
+    write_text_atomic(alias, "new")
+    assert alias.is_symlink() and plain.read_text() == "new"
+    with pytest.raises(PathctlError, match="is a folder"):
+        write_text_atomic(tmp_path, "x")
+
+
+def test_export_to_stdout_writes_the_trajectory_alone(tmp_path):
+    """``pathctl export --out /dev/stdout``: the CSV on stdout (its confirmation on stderr, not
+    in the stream), and /dev/stdout still the link it was."""
+    run_cli("run", *SHORT, "--no-plots", "--no-html", "--out", str(tmp_path), cwd=tmp_path)
+    out = run_cli("export", str(tmp_path / "results.npz"), "--out", "/dev/stdout", cwd=tmp_path)
+    assert out.returncode == 0, out.stderr
+    lines = out.stdout.splitlines()
+    assert lines[0].startswith("t,q1_position") and len(lines) > 10
+    assert all(line[0].isdigit() for line in lines[1:])
+    assert "written to /dev/stdout" in out.stderr
+    assert os.path.islink("/dev/stdout")
