@@ -74,8 +74,8 @@ def atomic_path(path: str | Path, suffix: str | None = None) -> Iterator[Path]:
     except OSError:
         mode = None
     if mode is not None and not stat.S_ISREG(mode):
-        with _written_into(path, mode, suffix) as tmp:
-            yield tmp
+        with _written_into(path, mode, suffix) as into:
+            yield into
         return
     if mode is not None and path.is_symlink():
         path = Path(os.path.realpath(path))
