@@ -7,6 +7,8 @@ exception (``ValueError``, ``KeyError``...), so generic handlers keep working.
 
 from __future__ import annotations
 
+import unicodedata
+
 
 class PathctlError(Exception):
     """Base class of every error pathctl raises on purpose."""
@@ -64,3 +66,17 @@ class DivergedError(PathctlError):
     non-finite command): a control loop stops here; a simulated run ends as ``"diverged"``."""
 
     status = "diverged"
+
+
+def one_line(text: object) -> str:
+    r"""``text`` as one printable line: line breaks, tabs and every other control or separator
+    character shown as their escapes (``\n``, ``\x1b``, ``\u2028``), so that a name read
+    from a file (an SVG id, an obstacle's name) cannot forge a second ``pathctl: error:`` line
+    or move the terminal's cursor."""
+    out = []
+    for ch in str(text):
+        if ch == " " or not unicodedata.category(ch).startswith(("C", "Z")):
+            out.append(ch)
+        else:
+            out.append(repr(ch)[1:-1] if ch.isascii() else f"\\u{ord(ch):04x}")
+    return "".join(out)

@@ -15,7 +15,7 @@ from typing import Any
 
 from pathctl import __version__
 from pathctl.app import commands
-from pathctl.exceptions import PathctlError
+from pathctl.exceptions import PathctlError, one_line
 from pathctl.interrupts import ctrl_c_on_termination, last_signal, received
 
 
@@ -365,7 +365,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 def _one_line_warning(message: Warning | str, category: type[Warning], *_: Any, **__: Any) -> str:
     """A warning as the command line prints it: one line, no source excerpt."""
-    return f"pathctl: warning: {message}\n"
+    return f"pathctl: warning: {one_line(message)}\n"
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -383,7 +383,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             sys.stdout.flush()  # a reader that left shows here, inside the handlers below
             return status
         except PathctlError as exc:
-            print(f"pathctl: error: {exc}", file=sys.stderr)
+            print(f"pathctl: error: {one_line(exc)}", file=sys.stderr)
             return 2
         except commands.Interrupted as exc:
             received()
@@ -397,7 +397,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             return 128 + signal.SIGPIPE
         except OSError as exc:  # a full disk, a folder that vanished...
             where = f" ({exc.filename})" if exc.filename else ""
-            print(f"pathctl: error: {exc.strerror or exc}{where}", file=sys.stderr)
+            print(f"pathctl: error: {one_line(f'{exc.strerror or exc}{where}')}", file=sys.stderr)
             return 2
 
 

@@ -71,3 +71,35 @@ def test_a_file_named_like_a_shipped_scenario_may_extend_it_through_another(tmp_
     write_scenario(tmp_path / "middle.toml", extends="default", control={"Kk": 0.7})
     sc = Scenario.load(tmp_path / "default.toml")
     assert sc["control"]["Kk"] == 0.7 and sc["simulation"]["duration"] == 1.0
+
+
+# -- 3. names read from files are shown on one line ---------------------------------------------
+
+
+def test_a_newline_in_a_files_name_cannot_forge_a_second_error_line(tmp_path):
+    """An SVG path id holding a newline and a fake ``pathctl: error:`` (and a tab, a carriage
+    return): the error naming it stays one line, each shown as its escape."""
+    (tmp_path / "d.svg").write_text(
+        '<svg xmlns="http://www.w3.org/2000/svg" width="100mm" height="100mm"'
+        ' viewBox="0 0 100 100"><path id="a&#10;pathctl: error: forged&#9;x&#13;y"'
+        ' d="M 10 10 L 50 10"/></svg>'
+    )
+    (tmp_path / "t.toml").write_text(
+        '[path]\ntype = "svg"\nfile = "d.svg"\npath = "nothere"\n', encoding="utf-8"
+    )
+    done = run_cli("run", "t.toml", "--no-plots", "--no-html", "--no-progress", cwd=tmp_path)
+    assert_bad_input(done, "no path with id 'nothere'", "a\\npathctl: error: forged\\tx\\ry")
+    assert done.stderr.count("pathctl: error:") == 2  # the real one, and the id shown in it
+
+
+def test_one_line_escapes_every_line_break_and_control_character():
+    """:func:`pathctl.exceptions.one_line` against the characters Unicode calls line and
+    paragraph separators and controls: none is left, printable text (accents, CJK) is kept."""
+    from pathctl.exceptions import one_line
+
+    text = "é 中 a\nb\rc\td\x00e\x1bf\x7fg\x85h\u2028i\u2029j\u200bk"
+    shown = one_line(text)
+    assert shown.isprintable() and "é 中 a" in shown
+    for escape in ("\\n", "\\r", "\\t", "\\x00", "\\x1b", "\\x7f", "\\u0085", "\\u2028", "\\u200b"):
+        assert escape in shown
+    assert one_line("plain text, 1.5 m") == "plain text, 1.5 m"
