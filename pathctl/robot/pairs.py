@@ -139,9 +139,12 @@ class _Chooser:
             [g.name for g in self.geometry.geometryObjects[:n]],
         )
         stored = _read(cache, "collision-pairs", key, "pairs", keyed=False)
-        if stored is not None:
-            kept = {tuple(p) for p in stored if isinstance(p, list)}
+        known = {self.names(p) for p in pairs}
+        if stored and all(isinstance(p, list) and tuple(p) in known for p in stored):
+            kept = {tuple(p) for p in stored}
             return [p for p in pairs if self.names(p) in kept], None
+        # no cache, or one that is empty or names pairs this model does not have (damaged,
+        # another model's, or edited): sampled again, never trusted to switch the checks off
         out = self.sampled(pairs)
         _write(cache, "collision-pairs", key, {"pairs": [list(self.names(p)) for p in out]})
         return out, None
@@ -202,7 +205,8 @@ class _Chooser:
         )
         close = _read(cache, "close-pairs", key, "close")
         fixed = _read(cache, "close-pairs", key, "fixed")
-        if close is None or fixed is None:
+        foreign = any(n not in names for n in (close or []) + (fixed or []))
+        if close is None or fixed is None or foreign:
             geoms, data, kin = self.sampler(links)
             model = self.robot.model
             samples = []

@@ -176,9 +176,28 @@ def test_adjacent_links_are_left_out_and_sampled_pairs_are_cached(two_link, tmp_
     cached = list((tmp_path / "cache").glob("collision-pairs-*.json"))
     assert len(cached) == 1
     assert json.loads(cached[0].read_text())["pairs"] == [["base", "fore"]]
-    # the cache is read: a damaged entry list would change the pairs, a valid one keeps them
-    cached[0].write_text(json.dumps({"pairs": []}))
-    assert Collisions(two_link, cache=tmp_path / "cache").names == []
+    # the cache is read (a valid one is not written again) but never trusted to switch the
+    # checks off: an empty list, or one naming pairs this arm does not have, is sampled again
+    before = cached[0].stat().st_mtime_ns
+    assert Collisions(two_link, cache=tmp_path / "cache").names == ["base – fore"]
+    assert cached[0].stat().st_mtime_ns == before
+    for tampered in ([], [["base", "elsewhere"]], [["base", "fore"], ["x", "y"]], [3]):
+        cached[0].write_text(json.dumps({"pairs": tampered}))
+        assert Collisions(two_link, cache=tmp_path / "cache").names == ["base – fore"]
+        assert json.loads(cached[0].read_text())["pairs"] == [["base", "fore"]]
+
+
+def test_a_tampered_close_pair_cache_is_sampled_again(tmp_path):
+    """ur10's sampled close pairs (held at a smaller margin) and unmoved pairs (not watched):
+    a cache naming pairs the arm does not have is computed again, not read."""
+    first = Collisions(Robot.load("ur10"), cache=tmp_path)
+    path = next(tmp_path.glob("close-pairs-*.json"))
+    stored = json.loads(path.read_text())
+    stored["fixed"] = [*stored["fixed"], "no_link – other_link"]
+    path.write_text(json.dumps(stored))
+    again = Collisions(Robot.load("ur10"), cache=tmp_path)
+    assert again.names == first.names
+    assert "no_link – other_link" not in json.loads(path.read_text())["fixed"]
 
 
 def test_srdf_disables_its_pairs():
