@@ -51,6 +51,14 @@ def scenario_reference() -> str:
         "Top-level keys: " + ", ".join(f"`{k}`" for k in TOP_LEVEL) + " (`extends` names a shipped"
         " scenario or a file, relative to the scenario's own folder).",
         "",
+        "File references (`extends`, `[robot] name` and `package_dirs`, `[path] points` and"
+        " `file`, `[collisions] srdf`, an obstacle's `mesh`) are relative to the scenario's own"
+        " folder, and may leave it (`../shared/base.toml`, a ROS package beside the robot's"
+        " folder): a scenario names files as a script does, so one written by someone else"
+        " reads what it names (an absolute path too). Only regular files are read, and an"
+        " error quotes at most 12 characters of a file's content (the G-code word it could"
+        " not read), escaped, never a line of it.",
+        "",
         "Keys renamed in this release, still read with a warning: "
         + ", ".join(f"`[{a}] {b}` → `[{c}] {d}`" for (a, b), (c, d) in RENAMED.items())
         + ".",

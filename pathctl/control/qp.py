@@ -8,7 +8,7 @@ times per step. DAQP, a dual active-set solver made for such problems in real-ti
 about 5-8 µs on panda's 7-variable projection; through qpsolvers' generic wrapper (its problem
 checks and conversions) the same solve took 23-28 µs. :func:`solve_qp` hands DAQP its own form:
 the bounds as the first rows of its constraint vector, the equalities marked by its ``sense`` 5.
-``start`` warm-starts it from a nearby solution (the last step's).
+:class:`Workspace` keeps one DAQP model across a loop's solves, warm-started from the last.
 """
 
 from __future__ import annotations
@@ -76,16 +76,13 @@ def solve_qp(
     equality: tuple[FloatArray, FloatArray] | None = None,
     inequality: tuple[FloatArray, FloatArray] | None = None,
     bounds: tuple[FloatArray, FloatArray] | None = None,
-    start: FloatArray | None = None,
     ranges: tuple[FloatArray, FloatArray, FloatArray] | None = None,
 ) -> FloatArray | None:
     """The minimiser of the QP above (``equality`` = (A, b), ``inequality`` = (G, h), ``bounds``
-    = (lo, hi), each optional), or None when DAQP finds it infeasible or fails. ``start``: a
-    primal point to warm-start from. ``ranges`` = (R, l, u): two-sided rows l <= R x <= u, one
-    DAQP row each (not the two of G = [R; −R])."""
-    form = daqp_form(P, q, equality, inequality, bounds, ranges)
-    extra = {} if start is None else {"primal_start": _own(start)}
-    x, _, flag, _ = daqp.solve(*form, **extra)
+    = (lo, hi), each optional), or None when DAQP finds it infeasible or fails; solved cold (a
+    :class:`Workspace` warm-starts a loop's QPs). ``ranges`` = (R, l, u): two-sided rows
+    l <= R x <= u, one DAQP row each (not the two of G = [R; −R])."""
+    x, _, flag, _ = daqp.solve(*daqp_form(P, q, equality, inequality, bounds, ranges))
     return np.asarray(x, dtype=float) if flag > 0 else None
 
 

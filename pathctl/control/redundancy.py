@@ -47,7 +47,6 @@ exhausted there, the shortfall is 1, and the pace yields as when the QP is infea
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from typing import Any, NamedTuple, Protocol
 
 import numpy as np
@@ -120,6 +119,9 @@ class BoundedRedundancy:
         #: the last step)
         self.workspace = Workspace()
         self._smallest_of: tuple[FloatArray, float] | None = None
+        self._bounds_of: (
+            tuple[bytes, Ahead | None, tuple[FloatArray, FloatArray, FloatArray, FloatArray]] | None
+        ) = None
 
     def project(
         self,
@@ -146,12 +148,10 @@ class BoundedRedundancy:
         jacobian: tuple[FloatArray, FloatArray],
         nominal: tuple[FloatArray, FloatArray],
         ahead: Ahead | None = None,
-        bounds: Callable[[], tuple[FloatArray, FloatArray, FloatArray, FloatArray]] | None = None,
     ) -> tuple[FloatArray, FloatArray, float]:
         """(q̇_ref, q̈_ref, shortfall) from ``nominal`` = (q̇_n, q̈_n): within the bounds at
-        (x, q̇) (tightened by ``ahead``; ``bounds()``, when given, reads them: a caller's
-        :meth:`state_bounds` kept for the state) and ``rows`` with J q̇_ref = J q̇_n (``jacobian`` =
-        (J, J̇)) and shortfall 0, (q̇_n, q̈_n, 0) when they are within already, or the closest
+        (x, q̇) (tightened by ``ahead``: :meth:`state_bounds`) and ``rows`` with J q̇_ref = J q̇_n
+        (``jacobian`` = (J, J̇)) and shortfall 0, (q̇_n, q̈_n, 0) when they are within already, or the closest
         within the bounds and its shortfall when no q̇_ref keeps the task (1 when the redundancy
         is exhausted: see the module's docstring)."""
         J, Jdot = jacobian
@@ -165,7 +165,7 @@ class BoundedRedundancy:
         rows_ok = not len(h) or bool(np.all(G @ qd <= h + ACTIVE_TOL))
         if rows_ok and self.bounds.velocity_within(x, qd) and (ahead is None or ahead.within(qd)):
             return qd, qdd, 0.0
-        lo, hi, lo_dot, hi_dot = self.state_bounds(x, qdot, ahead) if bounds is None else bounds()
+        lo, hi, lo_dot, hi_dot = self.state_bounds(x, qdot, ahead)
         self.problem = (J, lo, hi, rows)
         if m >= n or np.any(lo > hi):
             return qd, qdd, 0.0
@@ -231,9 +231,15 @@ class BoundedRedundancy:
         self, x: FloatArray, qdot: FloatArray, ahead: Ahead | None = None
     ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
         """(lo, hi, d/dt lo, d/dt hi) of the joint velocity at the state (x, q̇), tightened by
-        ``ahead``: the same at every α of one step."""
+        ``ahead``: the same at every α of one step, so kept for the next call at that state."""
+        key = x.tobytes() + qdot.tobytes()
+        kept = self._bounds_of
+        if kept is not None and kept[0] == key and kept[1] is ahead:
+            return kept[2]
         bounds = self.bounds.velocity_bounds(x, qdot)
-        return bounds if ahead is None else ahead.tighten(bounds)
+        bounds = bounds if ahead is None else ahead.tighten(bounds)
+        self._bounds_of = (key, ahead, bounds)
+        return bounds
 
     def largest_scale(self, low: FloatArray, high: FloatArray, alpha_max: float) -> float | None:
         """The largest α in [0, α_max] at which the last problem's bounds can keep the path task.
@@ -427,18 +433,13 @@ class Ahead(NamedTuple):
         return bool(self.row.approach_within(qd, self.previous, self.period))
 
 
-class RowsProjection:
+class RowsProjection(NamedTuple):
     """A :class:`BoundedRedundancy` with one evaluation's rows (and look-ahead): what the
-    kinematic level calls, at one joint state (the bounds are read once, at the first
-    projection that needs them, for the step's several α)."""
+    kinematic level calls."""
 
-    __slots__ = ("redundancy", "rows", "ahead", "_bounds")
-
-    def __init__(
-        self, redundancy: BoundedRedundancy, rows: Rows | None, ahead: Ahead | None = None
-    ) -> None:
-        self.redundancy, self.rows, self.ahead = redundancy, rows, ahead
-        self._bounds: tuple[FloatArray, FloatArray, FloatArray, FloatArray] | None = None
+    redundancy: BoundedRedundancy
+    rows: Rows | None
+    ahead: Ahead | None = None
 
     def project(
         self,
@@ -450,12 +451,4 @@ class RowsProjection:
         qdd: FloatArray,
     ) -> tuple[FloatArray, FloatArray, float]:
         """:meth:`BoundedRedundancy.project_within` with :attr:`rows` and :attr:`ahead`."""
-
-        def bounds() -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
-            if self._bounds is None:
-                self._bounds = self.redundancy.state_bounds(x, qdot, self.ahead)
-            return self._bounds
-
-        return self.redundancy.project_within(
-            self.rows, x, qdot, (J, Jdot), (qd, qdd), self.ahead, bounds
-        )
+        return self.redundancy.project_within(self.rows, x, qdot, (J, Jdot), (qd, qdd), self.ahead)

@@ -86,6 +86,16 @@ def _fail(line: int, text: str) -> NoReturn:
     raise InvalidParameterError(f"G-code line {line}: {text}")
 
 
+#: The most characters of an unreadable word an error shows: enough to find it in the program,
+#: never a file's content (a scenario naming another file as its program).
+EXCERPT = 12
+
+
+def _excerpt(word: str) -> str:
+    """``word`` as an error shows it: quoted and escaped, cut to :data:`EXCERPT` characters."""
+    return repr(word[:EXCERPT]) + ("…" if len(word) > EXCERPT else "")
+
+
 def _words(text: str, line: int) -> list[tuple[str, float]]:
     """The (letter, number) words of one line, comments removed; anything else refused."""
     text = _COMMENT.sub(" ", text).split(";", 1)[0].strip()
@@ -98,7 +108,9 @@ def _words(text: str, line: int) -> list[tuple[str, float]]:
             rest = text[pos:].strip()
             if not rest:
                 break
-            _fail(line, f"cannot read {rest.split()[0]!r} (words are a letter and a number)")
+            _fail(
+                line, f"cannot read {_excerpt(rest.split()[0])} (words are a letter and a number)"
+            )
         out.append((m.group(1).upper(), float(m.group(2))))
         pos = m.end()
     return out
@@ -135,64 +147,67 @@ def read_gcode(
     GcodeConfig.check("corners", corners)
     GcodeConfig.check("corner_radius", corner_radius)
     stop_at_corners = corners == "stop"
-    text, _ = source_text(source, "G-code")
-    pos = np.array(start, dtype=float)
-    unit, absolute, absolute_centre, plane, motion, feed = 1e-3, True, False, 17, None, None
-    pieces: list[Piece] = []
-    for number, raw in enumerate(text.splitlines(), start=1):
-        words = _words(raw, number)
-        if not words:
-            continue
-        gs = [v for k, v in words if k == "G"]
-        values = {k: v for k, v in words if k != "G"}
-        for g in gs:
-            code = round(g, 1)
-            if code in (0, 1, 2, 3):
-                motion = int(code)
-            elif code in (17, 18, 19):
-                plane = int(code)
-            elif code in (20, 21):
-                unit = 0.0254 if code == 20 else 1e-3
-            elif code in (90, 91):
-                absolute = code == 90
-            elif code in (90.1, 91.1):
-                absolute_centre = code == 90.1
-            elif code not in _PASSED:
-                _fail(number, f"G{g:g} is not read (see pathctl.paths.gcode for what is)")
-        if "F" in values:
-            feed = values["F"] * unit / 60.0
-        if not any(a in values for a in _AXES) and not (motion in (2, 3) and "P" in values):
-            continue
-        if motion is None:
-            _fail(number, "a move before any G0, G1, G2 or G3")
-        target = pos.copy()
-        for i, a in enumerate(_AXES):
-            if a in values:
-                target[i] = values[a] * unit + (0.0 if absolute else pos[i])
-        if motion == 0:
-            if rapids == "refuse" and pieces:
-                _fail(number, "a rapid move (G0) in the path, and rapids = 'refuse'")
-            if rapids == "follow" and np.linalg.norm(target - pos) > 0:
-                pieces.append(Piece.line_from(pos, target, None, number))
-            elif rapids == "skip" and pieces and np.linalg.norm(target - pos) > 1e-12:
-                _fail(
-                    number,
-                    "a rapid move (G0) between cuts would leave a gap in the path: give"
-                    " rapids = 'follow', or split the program",
+    text, name = source_text(source, "G-code")
+    try:
+        pos = np.array(start, dtype=float)
+        unit, absolute, absolute_centre, plane, motion, feed = 1e-3, True, False, 17, None, None
+        pieces: list[Piece] = []
+        for number, raw in enumerate(text.splitlines(), start=1):
+            words = _words(raw, number)
+            if not words:
+                continue
+            gs = [v for k, v in words if k == "G"]
+            values = {k: v for k, v in words if k != "G"}
+            for g in gs:
+                code = round(g, 1)
+                if code in (0, 1, 2, 3):
+                    motion = int(code)
+                elif code in (17, 18, 19):
+                    plane = int(code)
+                elif code in (20, 21):
+                    unit = 0.0254 if code == 20 else 1e-3
+                elif code in (90, 91):
+                    absolute = code == 90
+                elif code in (90.1, 91.1):
+                    absolute_centre = code == 90.1
+                elif code not in _PASSED:
+                    _fail(number, f"G{g:g} is not read (see pathctl.paths.gcode for what is)")
+            if "F" in values:
+                feed = values["F"] * unit / 60.0
+            if not any(a in values for a in _AXES) and not (motion in (2, 3) and "P" in values):
+                continue
+            if motion is None:
+                _fail(number, "a move before any G0, G1, G2 or G3")
+            target = pos.copy()
+            for i, a in enumerate(_AXES):
+                if a in values:
+                    target[i] = values[a] * unit + (0.0 if absolute else pos[i])
+            if motion == 0:
+                if rapids == "refuse" and pieces:
+                    _fail(number, "a rapid move (G0) in the path, and rapids = 'refuse'")
+                if rapids == "follow" and np.linalg.norm(target - pos) > 0:
+                    pieces.append(Piece.line_from(pos, target, None, number))
+                elif rapids == "skip" and pieces and np.linalg.norm(target - pos) > 1e-12:
+                    _fail(
+                        number,
+                        "a rapid move (G0) between cuts would leave a gap in the path: give"
+                        " rapids = 'follow', or split the program",
+                    )
+            elif motion == 1:
+                if np.linalg.norm(target - pos) > 1e-12:
+                    pieces.append(Piece.line_from(pos, target, feed, number))
+            else:
+                pieces.append(
+                    _arc(pos, target, values, motion, plane, unit, absolute_centre, feed, number)
                 )
-        elif motion == 1:
-            if np.linalg.norm(target - pos) > 1e-12:
-                pieces.append(Piece.line_from(pos, target, feed, number))
-        else:
-            pieces.append(
-                _arc(pos, target, values, motion, plane, unit, absolute_centre, feed, number)
-            )
-        pos = pieces[-1].end() if pieces and motion != 0 else target
-    if not pieces:
-        raise InvalidParameterError("the G-code program has no cutting move (G1, G2, G3)")
-    if stop_at_corners:  # kept: a C0 path that a rest-to-rest pace stops on at each corner
-        return Segments(pieces)
-    return Segments(blend_corners(pieces, corner_radius, "G-code lines"))
+            pos = pieces[-1].end() if pieces and motion != 0 else target
+        if not pieces:
+            raise InvalidParameterError("the G-code program has no cutting move (G1, G2, G3)")
+        if stop_at_corners:  # kept: a C0 path that a rest-to-rest pace stops on at each corner
+            return Segments(pieces)
+        return Segments(blend_corners(pieces, corner_radius, "G-code lines"))
+    except InvalidParameterError as exc:  # which program: the file's name, or "the G-code text"
+        raise InvalidParameterError(f"{name}: {exc}") from None
 
 
 def _arc(

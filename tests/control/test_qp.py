@@ -43,8 +43,12 @@ def test_the_qp_is_the_minimiser_scipy_finds(seed):
     np.testing.assert_allclose(x, ref, atol=1e-6)
     assert np.abs(A @ x - b).max() < 1e-9 and np.all(G @ x <= h + 1e-9)
     assert np.all(x >= lo - 1e-12) and np.all(x <= hi + 1e-12)
-    warm = solve_qp(P, q, (A, b), (G, h), (lo, hi), start=x)
-    np.testing.assert_allclose(warm, x, atol=1e-10)  # warm-started from it: the same point
+    from pathctl.control.qp import Workspace
+
+    ws = Workspace()
+    ws.solve(P, q, (A, b), (G, h), (lo, hi))
+    warm = ws.solve(P, q, (A, b), (G, h), (lo, hi))  # warm-started from it: the same point
+    np.testing.assert_allclose(warm, x, atol=1e-10)
     free = solve_qp(P, q)  # no constraint at all: −P⁻¹ q
     np.testing.assert_allclose(free, -np.linalg.solve(P, q), atol=1e-9)
 

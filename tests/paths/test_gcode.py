@@ -279,3 +279,19 @@ def test_a_scaled_program_keeps_its_corner_radius_in_world_metres(tmp_path):
         path = GcodeConfig(file=str(file), corner_radius=0.002, scale=scale).build()
         radii = [p.radius for p in path.pieces if p.radius > 0]
         assert radii == [pytest.approx(0.002, rel=1e-12)]
+
+
+def test_an_unreadable_word_is_quoted_short_and_the_file_named(tmp_path):
+    """A scenario whose program is some other file (a password table, say): the error names
+    that file and the line, and quotes at most 12 characters of the word, escaped; never the
+    line itself."""
+    secret = "root:x:0:0:root:/root:/bin/bash"
+    other = tmp_path / "passwd"
+    other.write_text(secret + "\nalice:x:1000:1000::/home/alice:/bin/sh\n")
+    with pytest.raises(InvalidParameterError) as caught:
+        read_gcode(other)
+    message = str(caught.value)
+    assert message.startswith("passwd: G-code line 1: cannot read 'root:x:0:0:r'…")
+    assert secret not in message and "/bin/bash" not in message and "\n" not in message
+    with pytest.raises(InvalidParameterError, match=r"^the G-code text: G-code line 2: cannot"):
+        read_gcode("G1 X1\nG1 X2 $$\n")
