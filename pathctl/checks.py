@@ -132,10 +132,12 @@ class Texts(Check):
 
 @dataclass(frozen=True)
 class Vector(Check):
-    """A list of finite numbers, of ``size`` entries when given; ``increasing`` for windows."""
+    """A list of finite numbers, of ``size`` entries when given; ``increasing`` for windows;
+    ``positive``: each above 0 (per-joint limits)."""
 
     size: int | None = None
     increasing: bool = False
+    positive: bool = False
 
     def problem(self, value: Any) -> str | None:
         if not isinstance(value, list) or not all(_is_number(v) for v in value):
@@ -148,10 +150,13 @@ class Vector(Check):
             return "is empty"
         if self.increasing and any(b <= a for a, b in zip(value, value[1:], strict=False)):
             return "is not increasing"
+        if self.positive and not all(v > 0 for v in value):
+            return "has an entry that is not positive"
         return None
 
     def describe(self) -> str:
         n = f"a list of {self.size} numbers" if self.size is not None else "a list of numbers"
+        n = n.replace("numbers", "positive numbers") if self.positive else n
         return n + (", increasing" if self.increasing else "")
 
 

@@ -27,7 +27,7 @@ NO_LIMIT = 1e30
 #: The kinds of limit, in the order the tables list them.
 KINDS = ("position", "velocity", "acceleration", "effort")
 
-_PER_JOINT = either(POSITIVE, Vector())
+_PER_JOINT = either(POSITIVE, Vector(positive=True))
 
 
 class LimitsWarning(UserWarning):
@@ -166,7 +166,7 @@ class LimitsConfig(Config):
 
 def _per_joint(value: Any, nv: int, what: str) -> FloatArray:
     arr = np.array(value, dtype=float).reshape(-1)
-    if arr.size == 1:
+    if arr.size == 1 and arr[0] > 0:  # (a frozen arm is no limit: 0, negative or NaN refused)
         return np.full(nv, float(arr[0]))
     if arr.size != nv or not np.all(arr > 0):
         raise InvalidParameterError(

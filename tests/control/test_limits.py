@@ -611,3 +611,22 @@ def test_the_largest_feasible_time_scale_is_what_a_dense_scan_finds():
         np.array([2.0]), np.array([-1.0]), np.array([0.0]), -np.ones(1), np.ones(1), 0.5
     )
     assert not ok and alpha == 0.5
+
+
+@pytest.mark.parametrize(
+    ("key", "value"),
+    [("velocity", [-1.0]), ("velocity", [0.0]), ("acceleration", [0.0]), ("effort", [-5.0])],
+)
+def test_a_one_element_limit_list_is_range_checked(key, value):
+    """``velocity = [-1.0]``, ``[0.0]`` or ``acceleration = [0.0]`` (one number for all joints,
+    as a list) ran with the arm frozen and exit 0: refused in one line, from Python (the config)
+    as from a scenario, naming the key; ``[0.5]`` is one positive limit for every joint."""
+    from pathctl.config import SettingError
+
+    with pytest.raises(SettingError, match=f"{key} = .* positive"):
+        LimitsConfig(**{key: value})
+    with pytest.raises(PathctlError, match=rf"\[limits\] {key} = "):
+        Scenario.load("default", [f"limits.{key}={value}"]).build()
+    robot = Robot.load("panda")
+    kept = LimitsConfig(velocity=[0.5]).joint_limits(robot)
+    assert np.all(kept.velocity == 0.5)
