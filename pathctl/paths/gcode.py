@@ -5,9 +5,14 @@ after G90.1) or their radius (R; negative for more than half a turn), helical ar
 to the plane moving with the arc), full circles, the planes G17 (XY), G18 (ZX), G19 (YZ), units G20
 (inch) and G21 (mm), G90 and G91 (absolute and incremental positions), F (the feed, per minute, kept
 per piece in m/s), comments in parentheses or after a semicolon, line numbers (N) and program
-numbers (O). Words that only set up a machine (M, S, T, H, D, G4 dwell, G43 tool length, G54-G59
-work offsets, G40, G49, G80, G94, G61, G64) are passed over. Anything else (canned cycles, cutter
-compensation, a word that is not a letter and a number) is refused with its line and the word.
+numbers (O). A full circle may be written without its end point (``G2 I5``, LinuxCNC's reading);
+P on an arc is its number of turns (a whole number from 1). Words that only set up a machine (M,
+S, T, H, D, G4 dwell, G43 tool length, G54-G59 work offsets, G40, G49, G80, G94, G61, G64, and the
+P of a dwell, a G64 or an M code) are passed over; M2 and M30 end the program (what follows is not
+read). Anything else is refused with its line and the word: canned cycles, cutter compensation,
+rotary and extra axes (A, B, C, U, V, W, E), a number with an exponent (``X2e1``: RS-274 has
+none), a feed that is not positive, a zero-radius arc, a change of work offset after the first
+move, a word that is not a letter and a number.
 
 ``rapids`` says what G0 becomes: "skip" (default: a rapid only positions the tool, and one that
 would leave a gap in the path is refused), "follow" (a straight piece like G1) or "refuse".
@@ -47,6 +52,15 @@ _COMMENT = re.compile(r"\([^)]*\)")
 _PLANES = {17: ((0, 1, 2), "IJ"), 18: ((2, 0, 1), "KI"), 19: ((1, 2, 0), "JK")}
 _PASSED = {4, 40, 43, 49, 54, 55, 56, 57, 58, 59, 61, 64, 80, 94}
 _AXES = "XYZ"
+#: The words read (G, the axes, the centre, R, F, P) and passed over (line and program numbers,
+#: M, S, T, H, D, L, Q: machine set-up and a canned cycle's words, refused with their G)
+_LETTERS = set("GXYZIJKRFP" + "NOMSTHDLQ")
+#: An exponent right after a number ("X2e1"): RS-274 has none, and it was read as X2 and E1
+_EXPONENT = re.compile(r"[eE][-+]?\d")
+#: M codes after which nothing more is read (M2, M30: the program's end; LinuxCNC stops there)
+_ENDS = {2, 30}
+#: G codes whose P on the same line is theirs (a dwell, a blending tolerance), not an arc's turns
+_OWN_P = {4, 64}
 _OFFSETS = "IJK"
 
 
@@ -111,7 +125,17 @@ def _words(text: str, line: int) -> list[tuple[str, float]]:
             _fail(
                 line, f"cannot read {_excerpt(rest.split()[0])} (words are a letter and a number)"
             )
-        out.append((m.group(1).upper(), float(m.group(2))))
+        letter, number = m.group(1).upper(), m.group(2)
+        if _EXPONENT.match(text, m.end()):
+            word = letter + number + text[m.end() :].split()[0]
+            _fail(line, f"{_excerpt(word)}: G-code numbers have no exponent; write it out")
+        if letter not in _LETTERS:
+            _fail(
+                line,
+                f"{letter}{number} is not read: the axes are X, Y, Z (no rotary or extra axes A,"
+                " B, C, U, V, W, and no extruder E)",
+            )
+        out.append((letter, float(number)))
         pos = m.end()
     return out
 
@@ -151,13 +175,17 @@ def read_gcode(
     try:
         pos = np.array(start, dtype=float)
         unit, absolute, absolute_centre, plane, motion, feed = 1e-3, True, False, 17, None, None
+        offset: float | None = None  # the work offset (G54-G59) in use
         pieces: list[Piece] = []
         for number, raw in enumerate(text.splitlines(), start=1):
             words = _words(raw, number)
             if not words:
                 continue
             gs = [v for k, v in words if k == "G"]
-            values = {k: v for k, v in words if k != "G"}
+            ms = [v for k, v in words if k == "M"]
+            values = {k: v for k, v in words if k not in "GM"}
+            if "P" in values and (ms or any(round(g) in _OWN_P for g in gs)):
+                values.pop("P")  # a dwell's, a blending tolerance's or an M code's P: not turns
             for g in gs:
                 code = round(g, 1)
                 if code in (0, 1, 2, 3):
@@ -172,9 +200,23 @@ def read_gcode(
                     absolute_centre = code == 90.1
                 elif code not in _PASSED:
                     _fail(number, f"G{g:g} is not read (see pathctl.paths.gcode for what is)")
+                elif 54 <= code <= 59.3:  # a work offset: its values are the machine's, not here
+                    if pieces and offset != code:
+                        _fail(
+                            number,
+                            f"G{g:g} changes the work offset after the first move, by an amount"
+                            " the program does not give: split the program at it",
+                        )
+                    offset = code
             if "F" in values:
+                if not values["F"] > 0:
+                    _fail(number, f"F{values['F']:g}: a feed is a positive rate (per minute)")
                 feed = values["F"] * unit / 60.0
-            if not any(a in values for a in _AXES) and not (motion in (2, 3) and "P" in values):
+            # an arc's line: an end point, or (a full circle, "G2 I5") only its centre or turns
+            arc = motion in (2, 3) and any(w in values for w in (*_PLANES[plane][1], "P"))
+            if not any(a in values for a in _AXES) and not arc:
+                if any(round(m) in _ENDS for m in ms):
+                    break  # M2, M30: the program ends; what follows is not read
                 continue
             if motion is None:
                 _fail(number, "a move before any G0, G1, G2 or G3")
@@ -201,6 +243,8 @@ def read_gcode(
                     _arc(pos, target, values, motion, plane, unit, absolute_centre, feed, number)
                 )
             pos = pieces[-1].end() if pieces and motion != 0 else target
+            if any(round(m) in _ENDS for m in ms):
+                break  # M2, M30 after a move on their line: the program ends there
         if not pieces:
             raise InvalidParameterError("the G-code program has no cutting move (G1, G2, G3)")
         if stop_at_corners:  # kept: a C0 path that a rest-to-rest pace stops on at each corner
@@ -247,14 +291,19 @@ def _arc(
         c = np.array(offsets) + (0.0 if absolute_centre else p)
     radius = float(np.linalg.norm(p - c))
     miss = abs(float(np.linalg.norm(q - c)) - radius)
-    if radius < 1e-12 or miss > max(2e-6, 1e-3 * radius):
+    if radius < 1e-12:
+        _fail(line, f"G{motion}'s centre is its start point: an arc of zero radius")
+    if miss > max(2e-6, 1e-3 * radius):
         _fail(line, f"the arc's end misses its circle by {miss / unit:.4g} (program units)")
     theta0 = math.atan2(p[1] - c[1], p[0] - c[0])
     theta1 = math.atan2(q[1] - c[1], q[0] - c[0])
     sweep = (theta1 - theta0) % (2 * math.pi) if ccw else -((theta0 - theta1) % (2 * math.pi))
     if float(np.linalg.norm(q - p)) < 1e-9:  # the same point in the plane: a full turn
         sweep = 2 * math.pi if ccw else -2 * math.pi
-    turns = int(values.get("P", 1))
+    turns = values.get("P", 1.0)
+    if turns != int(turns) or turns < 1:
+        _fail(line, f"P{turns:g}: an arc's P is its number of turns, a whole number from 1")
+    turns = int(turns)
     sweep += math.copysign(2 * math.pi * (turns - 1), sweep)
     axes = np.eye(3)
     normal = axes[n]  # (e1, e2, n) right-handed in each plane: X Y Z, Z X Y, Y Z X

@@ -295,3 +295,42 @@ def test_an_unreadable_word_is_quoted_short_and_the_file_named(tmp_path):
     assert secret not in message and "/bin/bash" not in message and "\n" not in message
     with pytest.raises(InvalidParameterError, match=r"^the G-code text: G-code line 2: cannot"):
         read_gcode("G1 X1\nG1 X2 $$\n")
+
+
+@pytest.mark.parametrize(
+    ("program", "words"),
+    [
+        ("G1 X2e1\n", "'X2e1': G-code numbers have no exponent"),  # was read as X2 (and E1)
+        ("G1 X1e308\n", "no exponent"),  # was read as X1
+        ("G1 X1 A10\n", "A10 is not read"),  # rotary and extra axes were dropped
+        ("G1 X1 E0.5\n", "E0.5 is not read"),
+        ("G1 X1 W2\n", "W2 is not read"),
+        ("G1 X5\nG2 X5 J-5 P0\n", "P0: an arc's P is its number of turns"),  # two turns
+        ("G1 X5\nG2 X5 J-5 P-2\n", "P-2"),  # four turns
+        ("G1 X5\nG2 X5 J-5 P1.5\n", "P1.5"),
+        ("G1 X1 F-100\n", "F-100: a feed is a positive rate"),
+        ("G1 X1 F0\n", "F0"),
+        ("G1 X5\nG2 X5 I0 J0\n", "an arc of zero radius"),  # "misses its circle by 0"
+        ("G54\nG1 X5\nG55\nG1 X6\n", "line 3: G55 changes the work offset"),  # passed over
+    ],
+)
+def test_words_the_reader_cannot_honour_are_refused_with_their_line(program, words):
+    with pytest.raises(InvalidParameterError, match=words):
+        read_gcode(program)
+
+
+def test_full_circles_without_an_end_point_the_program_end_and_others_p_words():
+    """What LinuxCNC reads and the reader once dropped or refused: a full circle written without
+    its end point (``G2 J-5``, and in lower case with leading-dot numbers) is a full turn, M2 ends
+    the program (the move after it was imported), and the P of a dwell, of G64 or of an M code
+    while G2 is modal is not an arc (it was refused as "G2 needs its centre"). Lengths against
+    the closed form: 5 mm, a circle of 5 mm radius (P2: two), 1 mm."""
+    line_circle_line = 5e-3 + 2 * math.pi * 5e-3 + 1e-3
+    for program in ("G1 X5\nG2 J-5\nG1 X6\n", "g1 x5\ng02 j-5.\ng1 x6\n"):
+        assert read_gcode(program).length == pytest.approx(line_circle_line, rel=1e-12)
+    two_turns = read_gcode("G1 X5\nG2 X5 J-5 P2\nG1 X6\n").length
+    assert two_turns == pytest.approx(line_circle_line + 2 * math.pi * 5e-3, rel=1e-12)
+    assert read_gcode("G1 X5\nM2\nG1 X9\n").length == pytest.approx(5e-3, rel=1e-12)
+    assert read_gcode("G1 X5 M30\nG1 X9\n").length == pytest.approx(5e-3, rel=1e-12)
+    dwelt = read_gcode("G1 X5\nG2 X5 J-5\nG4 P1\nG64 P0.01\nM66 P0\nG1 X6\n").length
+    assert dwelt == pytest.approx(line_circle_line, rel=1e-12)
