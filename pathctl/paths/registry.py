@@ -75,16 +75,34 @@ def load_points(value: Any) -> FloatArray | Any:
         raise InvalidParameterError(f"points: no data file at {path}")
     try:
         if path.suffix == ".npy":
-            pts = np.load(path, allow_pickle=False)
-        else:
-            pts = _read_table(path, path.read_text())
-    except (OSError, ValueError) as exc:
+            pts = _read_npy(path)
+        else:  # (a UTF-8 byte-order mark, as spreadsheets write, is not part of the first row)
+            pts = _read_table(path, path.read_text(encoding="utf-8-sig"))
+    except (OSError, ValueError, UnicodeDecodeError) as exc:
         raise InvalidParameterError(f"points: {path} is not a table of numbers: {exc}") from exc
     if pts.ndim != 2 or pts.shape[1] != 3:
         raise InvalidParameterError(
             f"points: {path} must hold one point (x, y, z) per row, got shape {pts.shape}"
         )
     return pts
+
+
+def _read_npy(path: Path) -> FloatArray:
+    """A ``.npy`` array of real numbers, its header checked against the file's size before
+    anything is allocated (a header may claim any shape)."""
+    with open(path, "rb") as fh:
+        fmt = np.lib.format
+        version = fmt.read_magic(fh)
+        read = fmt.read_array_header_1_0 if version == (1, 0) else fmt.read_array_header_2_0
+        shape, _, dtype = read(fh)
+        start = fh.tell()
+    if dtype.kind not in "fiu":
+        raise ValueError(f"it holds {dtype} values; give real numbers (float or int)")
+    claimed = int(np.prod(shape, dtype=np.float64)) * dtype.itemsize
+    held = path.stat().st_size - start
+    if claimed != held:
+        raise ValueError(f"its header claims shape {shape} ({claimed} bytes) but it holds {held}")
+    return np.load(path, allow_pickle=False)
 
 
 def _split(line: str, delimiter: str | None) -> list[str]:

@@ -77,3 +77,33 @@ def test_set_file_values_resolve_from_the_working_directory(tmp_path, monkeypatc
     monkeypatch.chdir(tmp_path)  # the resolved scenario does not depend on where it runs from
     curve = over.make_curve()
     assert np.allclose(curve(curve.s_max), [0.0, 2.0, 0.0])
+
+
+def test_a_byte_order_mark_is_not_part_of_the_first_point(tmp_path):
+    """A CSV saved with a UTF-8 byte-order mark (spreadsheets write one) before a numeric first
+    row: that row is a point (it was taken for a header and dropped)."""
+
+    path = tmp_path / "bom.csv"
+    path.write_text("1,2,3\n4,5,6\n7,8,9\n", encoding="utf-8-sig")
+    assert path.read_bytes().startswith(b"\xef\xbb\xbf")
+    np.testing.assert_array_equal(load_points(str(path)), [[1, 2, 3], [4, 5, 6], [7, 8, 9]])
+
+
+def test_npy_files_of_complex_numbers_or_a_lying_header_are_refused(tmp_path):
+    """A complex ``.npy`` was cast to real with only numpy's warning; one whose header claims
+    (1e11, 3) tried to allocate 2.2 TiB. Both are refused in one line, before any allocation;
+    integers are read as numbers."""
+    import numpy.lib.format as fmt
+
+    np.save(tmp_path / "complex.npy", np.array([[1 + 1j, 2, 3], [4, 5, 6]]))
+    with pytest.raises(InvalidParameterError, match="complex128 values; give real numbers"):
+        load_points(str(tmp_path / "complex.npy"))
+    with open(tmp_path / "huge.npy", "wb") as fh:
+        fmt.write_array_header_1_0(
+            fh, {"descr": "<f8", "fortran_order": False, "shape": (100_000_000_000, 3)}
+        )
+        fh.write(b"\0" * 48)
+    with pytest.raises(InvalidParameterError, match=r"header claims shape \(100000000000, 3\)"):
+        load_points(str(tmp_path / "huge.npy"))
+    np.save(tmp_path / "ints.npy", np.array([[0, 0, 0], [1, 0, 0]]))
+    assert load_points(str(tmp_path / "ints.npy")).shape == (2, 3)
