@@ -183,6 +183,12 @@ def build_parser() -> argparse.ArgumentParser:
         help="csv (default) or jointtrajectory",
     )
     exp.add_argument("--rate", type=POSITIVE_FLOAT, help="resample at this rate, Hz")
+    exp.add_argument(
+        "--unchecked",
+        action="store_true",
+        help="write a run that stopped early or breaks its arm's limits (refused otherwise),"
+        " with a warning per problem",
+    )
     _out(exp, None, "the file to write (default: trajectory.csv or .yaml beside the results)")
 
     view = _command(

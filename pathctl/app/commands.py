@@ -214,7 +214,7 @@ def cmd_export(args: argparse.Namespace) -> int:
     target = check_output_file(target)
     if target.exists() and target.resolve() == Path(args.result).resolve():
         raise PathctlError(f"--out {target} is the results file itself; give another name")
-    path = export(results, target, args.format, args.rate)
+    path = export(results, target, args.format, args.rate, checked=not args.unchecked)
     # written into a device or a pipe (--out /dev/stdout): the word goes to stderr, the stream
     # holds the trajectory alone
     stream = sys.stdout if path.is_file() else sys.stderr

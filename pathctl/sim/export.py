@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import json
 import math
+import warnings
 from pathlib import Path
 from typing import Any
 
@@ -27,7 +28,13 @@ import numpy as np
 from pathctl.exceptions import InvalidParameterError
 from pathctl.files import write_text_atomic
 from pathctl.paths import FloatArray
+from pathctl.robot.limits import JointLimits
 from pathctl.sim.results import Results
+
+
+class ExportWarning(UserWarning):
+    """A trajectory written although it is partial or breaks a limit (``checked=False``)."""
+
 
 #: The formats of :func:`export`.
 FORMATS = ("csv", "jointtrajectory")
@@ -78,9 +85,12 @@ def resampled(results: Results, rate: float | None = None) -> dict[str, FloatArr
     }
 
 
-def joint_trajectory(results: Results, rate: float | None = None) -> dict[str, Any]:
-    """The fields of a ROS 2 ``trajectory_msgs/msg/JointTrajectory`` (see the module)."""
-    data = resampled(results, rate)
+def joint_trajectory(
+    results: Results, rate: float | None = None, data: dict[str, FloatArray] | None = None
+) -> dict[str, Any]:
+    """The fields of a ROS 2 ``trajectory_msgs/msg/JointTrajectory`` (see the module), from
+    ``data`` when given (:func:`resampled` at ``rate`` already)."""
+    data = resampled(results, rate) if data is None else data
     points = []
     for k, t in enumerate(data["t"].tolist()):
         sec = math.floor(t)
@@ -132,15 +142,72 @@ def _scalar(value: Any) -> str:
     return repr(value)
 
 
-def export(results: Results, path: str | Path, fmt: str, rate: float | None = None) -> Path:
+def problems(results: Results, data: dict[str, FloatArray]) -> list[str]:
+    """Why the trajectory ``data`` (:func:`resampled`) should not go to an arm as it is: a run
+    that did not complete (stopped early, interrupted: the trajectory ends where it stopped),
+    and each position, velocity and effort limit of the run's arm it breaks (its metadata's)."""
+    out = []
+    if results.status != "completed":
+        out.append(f"the run {results.status} at t = {results['t'][-1]:.6g} s (partial)")
+    recorded = results.meta.get("limits")
+    if recorded:
+        limits = JointLimits.from_dict(recorded)
+        signals = {
+            "position": data["positions"],
+            "velocity": data["velocities"],
+            "effort": data["effort"],
+        }
+        if all(x.shape[1] == len(limits.names) for x in signals.values()):
+            for kind, joints in limits.violations(data["t"], signals).items():
+                out += [
+                    f"its {kind} of {j} reaches {v['worst']:.4g} (limit {v['limit']:.4g}) at"
+                    f" t = {v['first_t']:.4g} s"
+                    for j, v in joints.items()
+                ]
+    return out
+
+
+def _finite(results: Results, data: dict[str, FloatArray]) -> None:
+    """Refuse a trajectory that holds NaN or inf (JSON has no such numbers, a controller no use
+    for them), naming the first."""
+    names = list(results.meta.get("joint_names", []))
+    for key in ("positions", "velocities", "accelerations", "effort"):
+        bad = np.argwhere(~np.isfinite(data[key]))
+        if len(bad):
+            k, j = (int(i) for i in bad[0])
+            joint = names[j] if j < len(names) else f"joint {j}"
+            raise InvalidParameterError(
+                f"the trajectory's {key} of {joint} is {data[key][k, j]} at t ="
+                f" {data['t'][k]:.6g} s: not written (a record with NaN or inf is no trajectory)"
+            )
+
+
+def export(
+    results: Results,
+    path: str | Path,
+    fmt: str,
+    rate: float | None = None,
+    checked: bool = True,
+) -> Path:
     """Write ``results``' joint trajectory to ``path`` (written atomically) as ``fmt``: "csv"
     (columns t, then per joint its position, velocity, acceleration and effort), or
-    "jointtrajectory" (YAML, or JSON when ``path`` ends in .json)."""
+    "jointtrajectory" (YAML, or JSON when ``path`` ends in .json). A trajectory with a problem
+    (:func:`problems`: partial, or beyond a limit) is refused, ``InvalidParameterError`` naming
+    the first, unless ``checked`` is False: then it is written, and each problem is said by an
+    :class:`ExportWarning`. One holding NaN or inf is never written."""
     if fmt not in FORMATS:
         raise InvalidParameterError(f"format must be one of {', '.join(FORMATS)}, got {fmt!r}")
     path = Path(path)
+    data = resampled(results, rate)
+    _finite(results, data)
+    found = problems(results, data)
+    if found and checked:
+        more = f" (and {len(found) - 1} more)" if len(found) > 1 else ""
+        raise InvalidParameterError(
+            f"not exported for an arm: {found[0]}{more}; export it anyway with --unchecked"
+            " (Python: checked=False), or run the scenario again within its limits"
+        )
     if fmt == "csv":
-        data = resampled(results, rate)
         names = list(results.meta["joint_names"])
         header = ["t"] + [
             f"{name}_{field}"
@@ -158,11 +225,13 @@ def export(results: Results, path: str | Path, fmt: str, rate: float | None = No
         rows = [",".join(header)] + [",".join(f"{v:.12g}" for v in row) for row in table]
         text = "\n".join(rows) + "\n"
     else:
-        message = joint_trajectory(results, rate)
+        message = joint_trajectory(results, rate, data)
         if path.suffix.lower() == ".json":
             text = json.dumps(message, indent=1) + "\n"
         else:
             text = "# trajectory_msgs/msg/JointTrajectory, written by pathctl export\n"
             text += _yaml(message) + "\n"
     write_text_atomic(path, text)
+    for problem in found:
+        warnings.warn(f"{path.name} exported unchecked: {problem}", ExportWarning, stacklevel=2)
     return path

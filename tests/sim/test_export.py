@@ -89,3 +89,50 @@ def test_the_command_writes_beside_the_results_and_refuses_bad_input(tmp_path):
     assert_bad_input(
         run_cli("export", str(out / "results.npz"), "--out", str(out / "results.npz")), "itself"
     )
+
+
+def test_a_partial_run_or_one_beyond_its_limits_is_not_exported_for_an_arm(tmp_path):
+    """A trajectory headed for a real controller: a run that stopped early, or whose arm broke
+    a velocity limit (the loop not keeping them), is refused in one line naming the first
+    problem (one CSV held panda's joint 4 at 3.4x its limit without a word); ``--unchecked``
+    writes it with a warning per problem."""
+    import warnings
+
+    from pathctl.sim.export import ExportWarning
+
+    fast = Scenario.load(
+        "default",
+        ["simulation.duration=1.0", "limits.enabled=false", "limits.velocity=[0.05, 0.05, 0.05]"],
+    ).run()
+    assert fast.status == "completed" and fast.limit_violations()
+    with pytest.raises(InvalidParameterError, match=r"not exported for an arm: its velocity of"):
+        export(fast, tmp_path / "fast.csv", "csv")
+    assert not (tmp_path / "fast.csv").exists()
+    with warnings.catch_warnings(record=True) as said:
+        warnings.simplefilter("always")
+        export(fast, tmp_path / "fast.csv", "csv", checked=False)
+    assert (tmp_path / "fast.csv").is_file()
+    assert said and all(issubclass(w.category, ExportWarning) for w in said)
+    assert "exported unchecked: its velocity of" in str(said[0].message)
+    stopped = Scenario.load("default", ["simulation.duration=1.0"]).run()
+    stopped.meta["status"], stopped.meta["reason"] = "stopped", "the margin fell under 0.05"
+    stopped.save(tmp_path / "stopped.npz")
+    done = run_cli("export", str(tmp_path / "stopped.npz"), "--out", str(tmp_path / "s.csv"))
+    assert_bad_input(done, "the run stopped at t = ", "(partial)", "--unchecked")
+    done = run_cli(
+        "export", str(tmp_path / "stopped.npz"), "--out", str(tmp_path / "s.csv"), "--unchecked"
+    )
+    assert done.returncode == 0 and (tmp_path / "s.csv").is_file()
+    assert "pathctl: warning: s.csv exported unchecked: the run stopped" in done.stderr
+
+
+def test_nan_or_inf_is_never_exported(run, tmp_path):
+    """A record holding NaN or inf (a crafted or damaged results file) is not written as bare
+    NaN/Infinity in JSON or 'nan' in YAML: refused, checked or not, naming the value."""
+    crafted = Results.load(run.save(tmp_path / "r.npz"))
+    crafted.arrays["u"][5, 1] = np.nan
+    for fmt, name in (("csv", "t.csv"), ("jointtrajectory", "t.json")):
+        for checked in (True, False):
+            with pytest.raises(InvalidParameterError, match="effort of q2 is nan"):
+                export(crafted, tmp_path / name, fmt, checked=checked)
+        assert not (tmp_path / name).exists()
