@@ -19,7 +19,7 @@ import re
 import shutil
 import stat
 import tempfile
-from collections.abc import Iterator
+from collections.abc import Iterable, Iterator
 from pathlib import Path
 
 from pathctl.exceptions import PathctlError
@@ -229,6 +229,8 @@ class OutputSet:
     """
 
     LOCK = ".pathctl.lock"
+    #: the names the last committed set wrote, one per line
+    MANIFEST = ".pathctl-files"
 
     def __init__(self, folder: str | Path) -> None:
         self.folder = check_writable(folder)
@@ -266,8 +268,30 @@ class OutputSet:
         """Where ``name`` will be once the set is committed."""
         return self.folder / name
 
-    def commit(self) -> None:
-        """Move every staged file into the folder, one rename each."""
-        for staged in sorted(self.staging.iterdir()):
-            os.replace(staged, self.folder / staged.name)
+    def commit(self, names: Iterable[str] | None = None) -> None:
+        """Move every staged file (or only those of ``names``: the complete ones of a set cut
+        short) into the folder, one rename each; and remove the files the folder's previous set
+        had that this one does not (its :data:`MANIFEST`), so that a run without plots does not
+        leave the last run's plots beside its results. Only plain names the manifest lists are
+        ever removed: a user's own files in the folder stay."""
+        staged = sorted(self.staging.iterdir())
+        if names is not None:
+            wanted = set(names)
+            staged = [p for p in staged if p.name in wanted]
+        previous = self._manifest()
+        for path in staged:
+            os.replace(path, self.folder / path.name)
+        kept = {p.name for p in staged}
+        for name in sorted(previous - kept):
+            with contextlib.suppress(OSError):
+                (self.folder / name).unlink()
+        write_text_atomic(self.folder / self.MANIFEST, "".join(f"{n}\n" for n in sorted(kept)))
         _fsync_folder(self.folder)
+
+    def _manifest(self) -> set[str]:
+        """The names the folder's last committed set wrote (none when it has no manifest)."""
+        try:
+            lines = (self.folder / self.MANIFEST).read_text(encoding="utf-8").splitlines()
+        except (OSError, UnicodeDecodeError):
+            return set()
+        return {n for n in lines if _COMPONENT.fullmatch(n) and not n.startswith(".")}

@@ -28,7 +28,7 @@ from pathctl.files import (
 )
 from pathctl.frames import FRAME_LABELS, FRAME_VARIANTS, make_frame
 from pathctl.frames.orientation import frame_quaternions, trajectory_length
-from pathctl.interrupts import last_signal
+from pathctl.interrupts import last_signal, received
 from pathctl.paths import Helix
 from pathctl.sim.summary_text import summary_text
 
@@ -118,21 +118,31 @@ def cmd_run(args: argparse.Namespace) -> int:
                 f"cannot write the run's files into {out}: {exc.strerror or exc}; the folder's"
                 " previous results are untouched"
             ) from exc
-        print(summary_text(results))
-        if plots is not None:
-            plots.submit(str(saved))
-        if not args.no_html:
-            try:
-                from pathctl.app.scene import write_html
+        try:
+            print(summary_text(results))
+            if plots is not None:
+                plots.submit(str(saved))
+            if not args.no_html:
+                try:
+                    from pathctl.app.scene import write_html
 
-                write_html(results, files.path("animation.html"))
-            except (PathctlError, OSError, ValueError, RuntimeError) as exc:
-                late.append(f"animation.html ({_reason(exc)})")
-        if plots is not None:
-            try:
-                plots.join()
-            except (PathctlError, OSError, ValueError, RuntimeError) as exc:
-                late.append(f"the plots ({_reason(exc)})")
+                    write_html(results, files.path("animation.html"))
+                except (PathctlError, OSError, ValueError, RuntimeError) as exc:
+                    late.append(f"animation.html ({_reason(exc)})")
+            if plots is not None:
+                try:
+                    plots.join()
+                except (PathctlError, OSError, ValueError, RuntimeError) as exc:
+                    late.append(f"the plots ({_reason(exc)})")
+        except KeyboardInterrupt:  # a signal while the plots and the page are made: the run is
+            received()  # kept (its results and summary, complete), the unfinished files are not
+            files.commit(["results.npz", "summary.json"])
+            print(
+                f"pathctl: interrupted while writing the plots and the page; the run is saved in"
+                f" {out / 'results.npz'}",
+                file=sys.stderr,
+            )
+            raise Interrupted(int(last_signal())) from None
         staged = sorted(p.name for p in files.staging.iterdir())
     print(f"results written to {out / 'results.npz'}")
     pngs = [n for n in staged if n.endswith(".png")]

@@ -126,7 +126,8 @@ def test_an_interrupted_run_keeps_the_previous_results(tmp_path):
     assert after == before  # the earlier run's set is untouched
     partial = Results.load(out / "interrupted-results.npz")
     assert partial.status == "interrupted" and partial["t"][-1] > 0
-    assert not [p for p in out.iterdir() if p.name.startswith(".")]  # no staging left
+    left = [p.name for p in out.iterdir() if p.name.startswith(".") and p.name != ".pathctl-files"]
+    assert not left  # no staging folder or lock left (the manifest is the first run's)
 
 
 @pytest.mark.parametrize("where", ["file", "under-file", "proc"])

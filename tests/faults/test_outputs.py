@@ -172,3 +172,41 @@ def test_export_to_stdout_writes_the_trajectory_alone(tmp_path):
     assert all(line[0].isdigit() for line in lines[1:])
     assert "written to /dev/stdout" in out.stderr
     assert os.path.islink("/dev/stdout")
+
+
+def test_a_signal_while_the_plots_are_drawn_keeps_the_run(tmp_path):
+    """SIGTERM once the run is simulated, while its plots and page are made: the results and the
+    summary land in the folder (they were discarded with the unfinished files), the unfinished
+    plots do not, and the exit status says which signal."""
+    out = tmp_path / "out"
+    proc = start_cli(["run", *SHORT, "--out", str(out)], tmp_path)
+    staged = lambda: list(out.glob(".out.staging.*/summary.json"))  # noqa: E731
+    assert wait_for(lambda: bool(staged()) or proc.poll() is not None, timeout=240, every=0.005)
+    proc.send_signal(signal.SIGTERM)
+    proc.communicate(timeout=120)
+    assert proc.returncode == 128 + signal.SIGTERM
+    assert Results.load(out / "results.npz")["t"][-1] == pytest.approx(0.5)
+    assert (out / "summary.json").is_file()
+    assert not list(out.glob("*.png")) and not list(out.glob(".out.staging.*"))
+
+
+def test_a_run_without_plots_removes_the_last_runs_plots(tmp_path):
+    """A run with its plots and page, then one into the same folder with --no-plots --no-html:
+    the first run's PNGs and animation.html (they were left beside the new results, showing
+    another run) are gone; a user's own file in the folder stays."""
+    out = tmp_path / "out"
+    done = run_cli("run", *SHORT, "--out", str(out), cwd=tmp_path)
+    assert done.returncode == 0, done.stderr
+    assert list(out.glob("*.png")) and (out / "animation.html").is_file()
+    (out / "notes.txt").write_text("mine")
+    done = run_cli(
+        "run", *SHORT, "--set", "control.Kk=2.0", "--out", str(out), "--no-plots", "--no-html"
+    )
+    assert done.returncode == 0, done.stderr
+    assert not list(out.glob("*.png")) and not (out / "animation.html").exists()
+    assert (out / "notes.txt").read_text() == "mine"
+    assert sorted(p.name for p in out.iterdir() if not p.name.startswith(".")) == [
+        "notes.txt",
+        "results.npz",
+        "summary.json",
+    ]
