@@ -52,6 +52,9 @@ _COMMENT = re.compile(r"\([^)]*\)")
 _PLANES = {17: ((0, 1, 2), "IJ"), 18: ((2, 0, 1), "KI"), 19: ((1, 2, 0), "JK")}
 _PASSED = {4, 40, 43, 49, 54, 55, 56, 57, 58, 59, 61, 64, 80, 94}
 _AXES = "XYZ"
+#: The most moves a program may hold: each is a piece of the path and of its frame table (1e5
+#: lines did not finish in 120 s); a longer program is refused at the move past it.
+MAX_MOVES = 50_000
 #: The words read (G, the axes, the centre, R, F, P) and passed over (line and program numbers,
 #: M, S, T, H, D, L, Q: machine set-up and a canned cycle's words, refused with their G)
 _LETTERS = set("GXYZIJKRFP" + "NOMSTHDLQ")
@@ -243,6 +246,8 @@ def read_gcode(
                     _arc(pos, target, values, motion, plane, unit, absolute_centre, feed, number)
                 )
             pos = pieces[-1].end() if pieces and motion != 0 else target
+            if len(pieces) > MAX_MOVES:
+                _fail(number, f"the program has more than {MAX_MOVES} moves: split it")
             if any(round(m) in _ENDS for m in ms):
                 break  # M2, M30 after a move on their line: the program ends there
         if not pieces:

@@ -15,6 +15,7 @@ import numpy as np
 
 from pathctl.config import Config, Registry, Vector, setting
 from pathctl.exceptions import InvalidParameterError
+from pathctl.files import check_input_size
 from pathctl.paths.analytic import (
     Circle,
     CircleConfig,
@@ -54,6 +55,11 @@ def make_path(kind: str = PATHS.default, **settings: Any) -> Curve:
     return Placement(offset).place(PATHS.build(kind, **settings))
 
 
+#: The most waypoints a point file may hold: the spline through them and its frame table grow
+#: with them (1e5 points took 54 s and 2.5 GB).
+MAX_POINTS = 20_000
+
+
 def read_points(source: str | Path | Any) -> FloatArray:
     """Waypoints (k, 3) from a data file (``.npy``, or a text table: see :func:`load_points`), or
     given inline (an array-like of points, returned as a float array)."""
@@ -73,6 +79,7 @@ def load_points(value: Any) -> FloatArray | Any:
     path = Path(value)
     if not path.is_file():
         raise InvalidParameterError(f"points: no data file at {path}")
+    check_input_size(path, "the point file")
     try:
         if path.suffix == ".npy":
             pts = _read_npy(path)
@@ -83,6 +90,11 @@ def load_points(value: Any) -> FloatArray | Any:
     if pts.ndim != 2 or pts.shape[1] != 3:
         raise InvalidParameterError(
             f"points: {path} must hold one point (x, y, z) per row, got shape {pts.shape}"
+        )
+    if len(pts) > MAX_POINTS:
+        raise InvalidParameterError(
+            f"points: {path} holds {len(pts)} points, past the {MAX_POINTS} a waypoint path"
+            " takes: thin the table (a spline needs far fewer points than a scan holds)"
         )
     return pts
 

@@ -10,6 +10,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from pathctl.exceptions import InvalidParameterError
+from pathctl.files import MAX_INPUT_BYTES, check_input_size
 
 
 def source_text(source: str | Path, what: str) -> tuple[str, str]:
@@ -23,6 +24,7 @@ def source_text(source: str | Path, what: str) -> tuple[str, str]:
             raise InvalidParameterError(
                 f"no {what} file at {path} (give a file, or the {what} text itself)"
             )
+        check_input_size(path, f"the {what} file")
         try:
             return path.read_text(), path.name
         except (OSError, UnicodeDecodeError) as exc:
@@ -30,5 +32,10 @@ def source_text(source: str | Path, what: str) -> tuple[str, str]:
     if not isinstance(source, str):
         raise InvalidParameterError(
             f"a {what} source is a file (a path) or its text (a str), got {type(source).__name__}"
+        )
+    if len(source) > MAX_INPUT_BYTES:
+        raise InvalidParameterError(
+            f"the {what} text is {len(source) / 2**20:.1f} MiB, past the"
+            f" {MAX_INPUT_BYTES / 2**20:.0f} MiB pathctl reads"
         )
     return source, f"the {what} text"

@@ -37,6 +37,7 @@ import numpy as np
 import pinocchio as pin
 
 from pathctl.exceptions import InvalidParameterError
+from pathctl.files import check_input_size
 from pathctl.robot.geometry import srdf_beside
 from pathctl.robot.robot import FloatArray, Robot
 
@@ -152,6 +153,7 @@ class _Chooser:
     def srdf_pairs(self, pairs: list[Pair], srdf: Path) -> list[Pair]:
         if not srdf.is_file():
             raise InvalidParameterError(f"srdf: no file at {srdf.resolve()}")
+        check_input_size(srdf, "the SRDF")
         try:
             root = ET.parse(srdf).getroot()
         except ET.ParseError as exc:

@@ -24,6 +24,7 @@ from numpy.typing import ArrayLike
 
 from pathctl.arrays import FloatArray
 from pathctl.exceptions import InvalidParameterError, RobotModelError, UnknownNameError
+from pathctl.files import check_input_size
 from pathctl.robot.describe import RobotCard, default_frame, default_start, describe
 from pathctl.robot.loading import (
     DEFAULT_FRAME,
@@ -118,6 +119,7 @@ class Robot:
         if missing:
             raise RobotModelError(f"package_dirs: no folder at {', '.join(missing)}")
         dirs = [str(d) for d in given + [d for d in default_package_dirs(path) if d not in given]]
+        check_input_size(path, "the URDF")
         mimic = mimic_joints(path)  # reads the XML: a file that is not well-formed stops here
         check_urdf(path)
         try:

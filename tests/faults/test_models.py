@@ -90,3 +90,46 @@ def test_the_suggested_n1_0_is_accepted(tmp_path):
     n1 = [float(x) for x in text.strip("[]").split(",")]
     frame = make_frame("bishop-arbitrary", line, n1_0=n1)
     assert abs(np.linalg.norm(frame(0.5).S[:, 1]) - 1) < 1e-12
+
+
+# -- inputs bounded in size before they are parsed ----------------------------------------------
+
+
+def test_inputs_past_their_size_are_refused_before_parsing(tmp_path):
+    """A URDF with a 17 MiB comment (a 100 MB one kept urdfdom busy past 120 s, deaf to
+    SIGTERM), an SVG and a G-code program past 16 MiB, a point table of 20,001 points and a
+    program of 50,001 moves: each refused in one line naming the file and the bound, at once."""
+    import time
+
+    from pathctl.exceptions import InvalidParameterError
+    from pathctl.files import MAX_INPUT_BYTES
+    from pathctl.paths.gcode import MAX_MOVES, read_gcode
+    from pathctl.paths.registry import MAX_POINTS, load_points
+    from pathctl.paths.svg import read_svg
+    from pathctl.robot import Robot
+
+    pad = "x" * (MAX_INPUT_BYTES + 1024)
+    urdf = tmp_path / "big.urdf"
+    urdf.write_text(f'<robot name="r"><!-- {pad} --><link name="base"/></robot>')
+    svg = tmp_path / "big.svg"
+    svg.write_text(f'<svg xmlns="http://www.w3.org/2000/svg"><!-- {pad} --></svg>')
+    program = tmp_path / "big.nc"
+    program.write_text(f"({pad})\nG1 X1\n")
+    started = time.perf_counter()
+    for call, name in (
+        (lambda: Robot.from_urdf(urdf), "big.urdf"),
+        (lambda: read_svg(svg), "big.svg"),
+        (lambda: read_gcode(program), "big.nc"),
+    ):
+        with pytest.raises(InvalidParameterError, match=rf"{name} is 16\.\d MiB, past the 16 MiB"):
+            call()
+    assert time.perf_counter() - started < 5.0  # refused on its size, not parsed
+    table = tmp_path / "many.csv"
+    table.write_text("".join(f"{i},0,0\n" for i in range(MAX_POINTS + 1)))
+    with pytest.raises(InvalidParameterError, match=f"holds {MAX_POINTS + 1} points, past the"):
+        load_points(str(table))
+    table.write_text("0,0,0\n1,0,0\n")
+    assert load_points(str(table)).shape == (2, 3)
+    moves = "".join(f"G1 X{(i % 2) * 1e-3:.3f} Y{i * 1e-3:.3f}\n" for i in range(MAX_MOVES + 2))
+    with pytest.raises(InvalidParameterError, match=f"more than {MAX_MOVES} moves"):
+        read_gcode(moves, corner_radius=1e-5)
