@@ -661,7 +661,7 @@ def mode_table(modes: list[dict]) -> list[str]:
     out = [
         "**The step per mode**, along a closed loop at 250 Hz (an ideal velocity-controlled arm),",
         "every step timed; the p50 against the same scenario's with nothing binding; the",
-        "evaluations of the cascade a step took (`Command.evaluations`, at most 15: the",
+        "evaluations of the cascade a step took (`Command.evaluations`, at most 17: the",
         "time scale's `MAX_EVALUATIONS` and the slope in α), mean and largest, and the share of",
         "steps a limit bound. Compare within a row's arm: on",
         "a shared VM the whole table's speed varies by up to 2x from one run to the next.",

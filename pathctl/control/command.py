@@ -51,7 +51,7 @@ class Command(NamedTuple):
     #: the cascade's evaluations this command took: 1 when no limit binds, 4 when one does
     #: (the quadratic in α), 7 at most where the redundancy's QP sets α (its LP, and up to three
     #: steps back from its edge), at most :data:`~pathctl.control.time_scaling.MAX_EVALUATIONS`
-    #: (14) where the bisection is the last resort; one more for the slope in α when α moved
+    #: (16) where the bisection is the last resort; one more for the slope in α when α moved
     evaluations: int = 1
 
     @property

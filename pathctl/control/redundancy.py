@@ -52,7 +52,7 @@ from typing import Any, NamedTuple, Protocol
 import numpy as np
 
 from pathctl.control.constraints import Rows
-from pathctl.control.qp import Workspace, solve_qp
+from pathctl.control.qp import solve_qp
 from pathctl.paths import FloatArray
 
 #: Weight of the distance to q̇_n when the task cannot be met within the bounds (dimensionless).
@@ -115,9 +115,6 @@ class BoundedRedundancy:
         self.nominal: FloatArray | None = None
         self.problem: tuple[FloatArray, FloatArray, FloatArray, Rows | None] | None = None
         self.solves = 0  #: QPs solved (the nominal was outside the bounds)
-        #: the projection's DAQP model, warm-started from the last solve (the step's other α,
-        #: the last step)
-        self.workspace = Workspace()
         self._smallest_of: tuple[FloatArray, float] | None = None
         self._bounds_of: (
             tuple[bytes, Ahead | None, tuple[FloatArray, FloatArray, FloatArray, FloatArray]] | None
@@ -170,7 +167,10 @@ class BoundedRedundancy:
         if m >= n or np.any(lo > hi):
             return qd, qdd, 0.0
         self.solves += 1
-        y = self.workspace.solve(np.eye(n), -qd, (J, J @ qd), (G, h), (lo, hi))
+        # solved cold: warm-started from the last solve (pathctl.control.qp.Workspace), DAQP's
+        # answers at a bound differ within its tolerance, the held joints read off them change,
+        # and bravo7's circle went 15 -> 52 mm off its path
+        y = solve_qp(np.eye(n), -qd, (J, J @ qd), (G, h), (lo, hi))
         if y is None and m > PRIMARY_ROWS:
             yielded = self._tool_yields(rows, (J, Jdot), qdot, qd, qdd, (lo, hi, lo_dot, hi_dot))
             if yielded is not None:

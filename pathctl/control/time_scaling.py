@@ -65,10 +65,11 @@ BACK_OFF = (2.5e-4, 2e-3, 1.6e-2)
 
 #: The most evaluations of the cascade :meth:`Limiter.scale` makes in one choice of α: where the
 #: closed forms still leave a limit broken (the redundancy's QP and the damped inverse are not
-#: quadratic in α), α is halved until this many are spent (with the LP's three steps back, at
-#: least 6 halvings: α within 1/64 of the bracket; 14 kept panda at 20x its pace within
-#: 0.255 mm of its path, against 0.246 mm with 12 halvings always).
-MAX_EVALUATIONS = 14
+#: quadratic in α), α is halved until this many are spent: 12 halvings after the quadratic, at
+#: least 9 after the LP's three steps back (was 12 always, 19 evaluations at most). Fewer cost
+#: accuracy: at 14, panda at 20x its pace came 0.255 mm from its path (0.246 mm at 16) and
+#: bravo7's circle 15 mm (7.4 mm at 16).
+MAX_EVALUATIONS = 16
 
 
 class Search(NamedTuple):
