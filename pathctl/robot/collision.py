@@ -320,31 +320,23 @@ class Collisions:
         if not len(which):
             return np.zeros((0, self.robot.nv))
         J = pin.computeJointJacobians(model, kin, q)  # every joint's columns, in the world
-        results = self._results
-        # per pair: the normal n and the witness points p_a, p_b, read once into one array
-        read = np.array(
-            [
-                np.concatenate(
-                    (
-                        results[k].normal,
-                        results[k].getNearestPoint1(),
-                        results[k].getNearestPoint2(),
-                    )
-                )
-                for k in which
-            ]
-        )
-        n, pa, pb = read[:, 0:3], read[:, 3:6], read[:, 6:9]
         # nᵀ v_p = nᵀ v + (p × n)ᵀ ω for the point p on a body whose spatial velocity is (v, ω) at
-        # the world's origin: the rows [n, p × n] against the world Jacobian (n's part shared by
-        # both witness points), each body keeping its own columns (its joint's support; none on
-        # the world)
+        # the world's origin: per pair, the rows [n, p_a × n] and [n, p_b × n] (on floats: a few
+        # pairs cost less so than as arrays) against the world Jacobian, each body keeping its
+        # own columns (its joint's support; none on the world)
+        rows = []
+        for k in which:
+            result = self._results[k]
+            nx, ny, nz = result.normal.tolist()
+            row = [nx, ny, nz, 0.0, 0.0, 0.0, nx, ny, nz, 0.0, 0.0, 0.0]
+            for at, point in ((3, result.getNearestPoint1()), (9, result.getNearestPoint2())):
+                px, py, pz = point.tolist()
+                row[at : at + 3] = (py * nz - pz * ny, pz * nx - px * nz, px * ny - py * nx)
+            rows.append(row)
+        W = np.array(rows)
         joints = self._joint_of[which]
-        support_a, support_b = self._support[joints[:, 0]], self._support[joints[:, 1]]
-        linear = n @ J[:3]
-        Ja = J[3:]
-        side_a = (linear + _cross(pa, n) @ Ja) * support_a
-        side_b = (linear + _cross(pb, n) @ Ja) * support_b
+        side_a = (W[:, :6] @ J) * self._support[joints[:, 0]]
+        side_b = (W[:, 6:] @ J) * self._support[joints[:, 1]]
         return side_a - side_b
 
     def metadata(self) -> dict[str, Any]:
@@ -373,10 +365,3 @@ def _supports(model: pin.Model) -> FloatArray:
                 start, width = model.idx_vs[j], model.nvs[j]
                 support[i, start : start + width] = 1.0
     return support
-
-
-def _cross(p: FloatArray, n: FloatArray) -> FloatArray:
-    """Row-wise p × n of two (k, 3) arrays (numpy's cross costs several times this here)."""
-    px, py, pz = p[:, 0], p[:, 1], p[:, 2]
-    nx, ny, nz = n[:, 0], n[:, 1], n[:, 2]
-    return np.stack((py * nz - pz * ny, pz * nx - px * nz, px * ny - py * nx), axis=1)
