@@ -14,6 +14,7 @@ the bounds as the first rows of its constraint vector, the equalities marked by 
 from __future__ import annotations
 
 from functools import lru_cache
+from typing import NamedTuple
 
 import daqp
 import numpy as np
@@ -27,62 +28,60 @@ EQUALITY = 5
 Problem = tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray, np.ndarray]
 
 
-def daqp_form(
-    P: FloatArray,
-    q: FloatArray,
-    equality: tuple[FloatArray, FloatArray] | None = None,
-    inequality: tuple[FloatArray, FloatArray] | None = None,
-    bounds: tuple[FloatArray, FloatArray] | None = None,
-    ranges: tuple[FloatArray, FloatArray, FloatArray] | None = None,
-) -> Problem:
-    """(H, f, A, upper, lower, sense): the QP of :func:`solve_qp` in DAQP's own form, the n
-    bounds first in ``upper``/``lower``, then the equalities (sense 5), the one-sided rows and
-    the two-sided ``ranges``."""
-    n = q.size
-    lo, hi = bounds if bounds is not None else (np.full(n, -np.inf), np.full(n, np.inf))
-    A, b = equality if equality is not None else (None, None)
-    G, h = inequality if inequality is not None else (None, None)
-    m_eq = 0 if b is None else len(b)
-    m_in = 0
-    rows, upper, lower = [], [hi], [lo]
-    if A is not None and b is not None and m_eq:
-        rows.append(A)
-        upper.append(b)
-        lower.append(b)
-    if G is not None and h is not None and len(h):
-        rows.append(G)
-        upper.append(h)
-        lower.append(np.full(len(h), -np.inf))
-        m_in += len(h)
-    if ranges is not None and len(ranges[1]):
-        rows.append(ranges[0])
-        lower.append(ranges[1])
-        upper.append(ranges[2])
-        m_in += len(ranges[1])
-    A_all = np.vstack(rows) if len(rows) > 1 else _own(rows[0]) if rows else np.zeros((0, n))
-    return (
-        _own(P),
-        _own(q),
-        A_all,
-        np.concatenate(upper),
-        np.concatenate(lower),
-        _sense(n, m_eq, m_in),
-    )
+class QP(NamedTuple):
+    """The QP above: ``equality`` = (A, b), ``inequality`` = (G, h), ``bounds`` = (lo, hi),
+    ``ranges`` = (R, l, u), two-sided rows l <= R x <= u (one DAQP row each, not the two of
+    G = [R; −R]); each optional."""
+
+    P: FloatArray
+    q: FloatArray
+    equality: tuple[FloatArray, FloatArray] | None = None
+    inequality: tuple[FloatArray, FloatArray] | None = None
+    bounds: tuple[FloatArray, FloatArray] | None = None
+    ranges: tuple[FloatArray, FloatArray, FloatArray] | None = None
+
+    def daqp_form(self) -> Problem:
+        """(H, f, A, upper, lower, sense) in DAQP's own form: the n bounds first in
+        ``upper``/``lower``, then the equalities (sense 5), the one-sided rows and the ranges."""
+        n = self.q.size
+        lo, hi = (
+            self.bounds if self.bounds is not None else (np.full(n, -np.inf), np.full(n, np.inf))
+        )
+        rows, upper, lower = [], [hi], [lo]
+        m_eq = m_in = 0
+        if self.equality is not None and len(self.equality[1]):
+            A, b = self.equality
+            rows.append(A)
+            upper.append(b)
+            lower.append(b)
+            m_eq = len(b)
+        if self.inequality is not None and len(self.inequality[1]):
+            G, h = self.inequality
+            rows.append(G)
+            upper.append(h)
+            lower.append(np.full(len(h), -np.inf))
+            m_in += len(h)
+        if self.ranges is not None and len(self.ranges[1]):
+            R, low, high = self.ranges
+            rows.append(R)
+            lower.append(low)
+            upper.append(high)
+            m_in += len(low)
+        A_all = np.vstack(rows) if len(rows) > 1 else _own(rows[0]) if rows else np.zeros((0, n))
+        return (
+            _own(self.P),
+            _own(self.q),
+            A_all,
+            np.concatenate(upper),
+            np.concatenate(lower),
+            _sense(n, m_eq, m_in),
+        )
 
 
-def solve_qp(
-    P: FloatArray,
-    q: FloatArray,
-    equality: tuple[FloatArray, FloatArray] | None = None,
-    inequality: tuple[FloatArray, FloatArray] | None = None,
-    bounds: tuple[FloatArray, FloatArray] | None = None,
-    ranges: tuple[FloatArray, FloatArray, FloatArray] | None = None,
-) -> FloatArray | None:
-    """The minimiser of the QP above (``equality`` = (A, b), ``inequality`` = (G, h), ``bounds``
-    = (lo, hi), each optional), or None when DAQP finds it infeasible or fails; solved cold (a
-    :class:`Workspace` warm-starts a loop's QPs). ``ranges`` = (R, l, u): two-sided rows
-    l <= R x <= u, one DAQP row each (not the two of G = [R; −R])."""
-    x, _, flag, _ = daqp.solve(*daqp_form(P, q, equality, inequality, bounds, ranges))
+def solve_qp(problem: QP) -> FloatArray | None:
+    """The minimiser of ``problem``, or None when DAQP finds it infeasible or fails; solved cold
+    (a :class:`Workspace` warm-starts a loop's QPs)."""
+    x, _, flag, _ = daqp.solve(*problem.daqp_form())
     return np.asarray(x, dtype=float) if flag > 0 else None
 
 
@@ -98,17 +97,9 @@ class Workspace:
         self.solves = 0  #: problems solved
         self.iterations = 0  #: DAQP's active-set iterations over them
 
-    def solve(
-        self,
-        P: FloatArray,
-        q: FloatArray,
-        equality: tuple[FloatArray, FloatArray] | None = None,
-        inequality: tuple[FloatArray, FloatArray] | None = None,
-        bounds: tuple[FloatArray, FloatArray] | None = None,
-        ranges: tuple[FloatArray, FloatArray, FloatArray] | None = None,
-    ) -> FloatArray | None:
+    def solve(self, problem: QP) -> FloatArray | None:
         """:func:`solve_qp`'s minimiser, or None; warm-started where the shape is the last's."""
-        H, f, A, upper, lower, sense = daqp_form(P, q, equality, inequality, bounds, ranges)
+        H, f, A, upper, lower, sense = problem.daqp_form()
         shape = (f.size, A.shape[0], int(np.count_nonzero(sense)))
         model = self._model
         if shape == self._shape:

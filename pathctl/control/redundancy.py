@@ -52,7 +52,7 @@ from typing import Any, NamedTuple, Protocol
 import numpy as np
 
 from pathctl.control.constraints import Rows
-from pathctl.control.qp import solve_qp
+from pathctl.control.qp import QP, solve_qp
 from pathctl.paths import FloatArray
 
 #: Weight of the distance to q̇_n when the task cannot be met within the bounds (dimensionless).
@@ -170,7 +170,7 @@ class BoundedRedundancy:
         # solved cold: warm-started from the last solve (pathctl.control.qp.Workspace), DAQP's
         # answers at a bound differ within its tolerance, the held joints read off them change,
         # and bravo7's circle went 15 -> 52 mm off its path
-        y = solve_qp(np.eye(n), -qd, (J, J @ qd), (G, h), (lo, hi))
+        y = solve_qp(QP(np.eye(n), -qd, (J, J @ qd), (G, h), (lo, hi)))
         if y is None and m > PRIMARY_ROWS:
             yielded = self._tool_yields(rows, (J, Jdot), qdot, qd, qdd, (lo, hi, lo_dot, hi_dot))
             if yielded is not None:
@@ -267,7 +267,7 @@ class BoundedRedundancy:
         if rows is not None and len(rows.h):
             damper = (np.hstack([rows.G, np.zeros((len(rows.h), 1))]), rows.h)
         box = (np.append(lo, 0.0), np.append(hi, alpha_max))
-        y = solve_qp(P, q, (A, Jp @ low), damper, box)
+        y = solve_qp(QP(P, q, (A, Jp @ low), damper, box))
         return None if y is None else float(min(max(y[-1], 0.0), alpha_max))
 
     @staticmethod
@@ -317,7 +317,7 @@ class BoundedRedundancy:
         P = Jo.T @ Jo + EPSILON * np.eye(n)
         G, h = (None, None) if rows is None or not len(rows.h) else (rows.G, rows.h)
         damper = None if rows is None or not len(rows.h) else (rows.G, rows.h)
-        y = solve_qp(P, -P @ qd, (Jp, Jp @ qd), damper, (lo, hi))
+        y = solve_qp(QP(P, -P @ qd, (Jp, Jp @ qd), damper, (lo, hi)))
         if y is None:
             return None
         at_hi = y >= hi - ACTIVE_TOL
@@ -370,7 +370,8 @@ class BoundedRedundancy:
         way)."""
         n = qd.size
         P = J.T @ J + EPSILON * np.eye(n)
-        found = solve_qp(P, -P @ qd, None, None if rows is None else (rows.G, rows.h), (lo, hi))
+        damper = None if rows is None else (rows.G, rows.h)
+        found = solve_qp(QP(P, -P @ qd, None, damper, (lo, hi)))
         y = np.clip(qd, lo, hi) if found is None else found
         task = float(np.linalg.norm(J @ qd))
         gap = float(np.linalg.norm(J @ (y - qd)))

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from scipy.optimize import minimize
 
-from pathctl.control.qp import solve_qp
+from pathctl.control.qp import QP, solve_qp
 
 
 def _slsqp(P, q, A, b, G, h, lo, hi):
@@ -37,7 +37,7 @@ def test_the_qp_is_the_minimiser_scipy_finds(seed):
     inside = rng.uniform(-0.3, 0.3, n)  # a point that keeps everything: feasible by construction
     b, h = A @ inside, G @ inside + rng.uniform(0.0, 0.2, k)
     lo, hi = np.full(n, -0.5), np.full(n, 0.5)
-    x = solve_qp(P, q, (A, b), (G, h), (lo, hi))
+    x = solve_qp(QP(P, q, (A, b), (G, h), (lo, hi)))
     ref = _slsqp(P, q, A, b, G, h, lo, hi)
     assert x is not None and ref is not None
     np.testing.assert_allclose(x, ref, atol=1e-6)
@@ -46,10 +46,10 @@ def test_the_qp_is_the_minimiser_scipy_finds(seed):
     from pathctl.control.qp import Workspace
 
     ws = Workspace()
-    ws.solve(P, q, (A, b), (G, h), (lo, hi))
-    warm = ws.solve(P, q, (A, b), (G, h), (lo, hi))  # warm-started from it: the same point
+    ws.solve(QP(P, q, (A, b), (G, h), (lo, hi)))
+    warm = ws.solve(QP(P, q, (A, b), (G, h), (lo, hi)))  # warm-started from it: the same point
     np.testing.assert_allclose(warm, x, atol=1e-10)
-    free = solve_qp(P, q)  # no constraint at all: −P⁻¹ q
+    free = solve_qp(QP(P, q))  # no constraint at all: −P⁻¹ q
     np.testing.assert_allclose(free, -np.linalg.solve(P, q), atol=1e-9)
 
 
@@ -57,7 +57,7 @@ def test_an_infeasible_qp_is_none_not_a_point():
     n = 4
     A = np.ones((1, n))
     assert (
-        solve_qp(np.eye(n), np.zeros(n), (A, np.array([10.0])), None, (-np.ones(n), np.ones(n)))
+        solve_qp(QP(np.eye(n), np.zeros(n), (A, np.array([10.0])), None, (-np.ones(n), np.ones(n))))
         is None
     )
 
@@ -75,8 +75,8 @@ def test_two_sided_rows_are_the_stacked_rows_solution(seed):
     inside = rng.uniform(-0.3, 0.3, n)
     l, u = R @ inside - rng.uniform(0.0, 0.3, n), R @ inside + rng.uniform(0.0, 0.3, n)
     lo, hi = np.full(n, -0.5), np.full(n, 0.5)
-    ranged = solve_qp(P, q, bounds=(lo, hi), ranges=(R, l, u))
-    stacked = solve_qp(P, q, None, (np.vstack([R, -R]), np.concatenate([u, -l])), (lo, hi))
+    ranged = solve_qp(QP(P, q, bounds=(lo, hi), ranges=(R, l, u)))
+    stacked = solve_qp(QP(P, q, None, (np.vstack([R, -R]), np.concatenate([u, -l])), (lo, hi)))
     G, h = np.vstack([R, -R]), np.concatenate([u, -l])
     ref = minimize(
         lambda x: 0.5 * x @ P @ x + q @ x,
@@ -104,7 +104,7 @@ def test_a_warm_started_workspace_gives_the_cold_solvers_answers():
     minimisers, None where the cold solve finds none, fewer iterations than cold solves."""
     import daqp
 
-    from pathctl.control.qp import Workspace, daqp_form
+    from pathctl.control.qp import Workspace
 
     rng = np.random.default_rng(7)
     n = 7
@@ -116,13 +116,15 @@ def test_a_warm_started_workspace_gives_the_cold_solvers_answers():
         scale = 4.0 if k == 20 else 1.0 + 0.002 * k  # one infeasible task at k = 20
         target = scale * qd + 0.02 * np.sin(k) * rng.normal(size=n)
         rows = (rng.normal(size=(2, n)), np.full(2, 3.0)) if k >= 40 else None  # a new shape
-        args = (np.eye(n), -target, (J, J @ target), rows, (lo, hi))
-        warm, cold = ws.solve(*args), solve_qp(*args)
-        _, _, _, info = daqp.solve(*daqp_form(*args))
+        problem = QP(np.eye(n), -target, (J, J @ target), rows, (lo, hi))
+        warm, cold = ws.solve(problem), solve_qp(problem)
+        _, _, _, info = daqp.solve(*problem.daqp_form())
         cold_iterations += info["iterations"]
         assert (warm is None) == (cold is None), k
         if cold is not None:
             assert np.allclose(warm, cold, atol=1e-10), k
             answered += 1
-    assert answered >= 50 and solve_qp(np.eye(n), -4 * qd, (J, 4 * J @ qd), None, (lo, hi)) is None
+    assert (
+        answered >= 50 and solve_qp(QP(np.eye(n), -4 * qd, (J, 4 * J @ qd), None, (lo, hi))) is None
+    )
     assert ws.solves == 60 and ws.iterations < cold_iterations

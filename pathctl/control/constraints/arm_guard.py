@@ -33,7 +33,7 @@ import numpy as np
 import pinocchio as pin
 
 from pathctl.control.constraints.joint_box import VelocityLimit
-from pathctl.control.qp import Workspace
+from pathctl.control.qp import QP, Workspace
 from pathctl.paths import FloatArray
 from pathctl.robot import Robot
 from pathctl.robot.limits import JointLimits
@@ -81,7 +81,7 @@ class ArmGuard:
         b = pin.nonLinearEffects(m, d, q, v)
         effort = self.effort
         kept = self._qp.solve(
-            M, -M @ qdd, bounds=(floor, ceiling), ranges=(M, -effort - b, effort - b)
+            QP(M, -M @ qdd, bounds=(floor, ceiling), ranges=(M, -effort - b, effort - b))
         )
         if kept is None:  # too weak to brake in h: the actuators clip
             return np.clip(u, -self.effort, self.effort), changed
