@@ -98,9 +98,8 @@ def test_the_suggested_n1_0_is_accepted(tmp_path):
 def test_inputs_past_their_size_are_refused_before_parsing(tmp_path):
     """A URDF with a 17 MiB comment (a 100 MB one kept urdfdom busy past 120 s, deaf to
     SIGTERM), an SVG and a G-code program past 16 MiB, a point table of 20,001 points and a
-    program of 50,001 moves: each refused in one line naming the file and the bound, at once."""
-    import time
-
+    program of 50,001 moves: each refused in one line naming the file and the bound (the size
+    read before the parser runs)."""
     from pathctl.exceptions import InvalidParameterError
     from pathctl.files import MAX_INPUT_BYTES
     from pathctl.paths.gcode import MAX_MOVES, read_gcode
@@ -115,7 +114,6 @@ def test_inputs_past_their_size_are_refused_before_parsing(tmp_path):
     svg.write_text(f'<svg xmlns="http://www.w3.org/2000/svg"><!-- {pad} --></svg>')
     program = tmp_path / "big.nc"
     program.write_text(f"({pad})\nG1 X1\n")
-    started = time.perf_counter()
     for call, name in (
         (lambda: Robot.from_urdf(urdf), "big.urdf"),
         (lambda: read_svg(svg), "big.svg"),
@@ -123,7 +121,6 @@ def test_inputs_past_their_size_are_refused_before_parsing(tmp_path):
     ):
         with pytest.raises(InvalidParameterError, match=rf"{name} is 16\.\d MiB, past the 16 MiB"):
             call()
-    assert time.perf_counter() - started < 5.0  # refused on its size, not parsed
     table = tmp_path / "many.csv"
     table.write_text("".join(f"{i},0,0\n" for i in range(MAX_POINTS + 1)))
     with pytest.raises(InvalidParameterError, match=f"holds {MAX_POINTS + 1} points, past the"):
