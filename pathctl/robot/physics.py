@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
+from pathctl.arrays import FloatArray
 from pathctl.exceptions import RobotModelError
 
 #: Relative slack on the inertia checks (eigenvalues, triangle inequality), for rounded URDFs.
@@ -180,3 +181,19 @@ def check_model(model: pin.Model) -> None:
             f"{model.name} has {model.nv} degrees of freedom; following a 3-D path needs at least 3"
         )
     check_physics(model)
+
+
+def mass_matrix_of(model: pin.Model, data: pin.Data, q: FloatArray) -> FloatArray:
+    """M(q) by Pinocchio's CRBA, whole: it computes the upper triangle only, and the lower one is
+    filled from it here by one indexed copy (np.triu twice took 4.5x as long)."""
+    M = pin.crba(model, data, q)
+    lower = _LOWER.get(model.nv)
+    if lower is None:
+        rows, cols = np.tril_indices(model.nv, -1)
+        lower = _LOWER[model.nv] = ((rows, cols), (cols, rows))
+    M[lower[0]] = M[lower[1]]
+    return M
+
+
+#: the indices of M's lower triangle and of their mirror in the upper one, per nv
+_LOWER: dict[int, tuple[tuple[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]] = {}

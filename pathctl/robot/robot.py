@@ -39,7 +39,7 @@ from pathctl.robot.loading import (
     shipped_robots,
     vector_of,
 )
-from pathctl.robot.physics import check_model, check_urdf
+from pathctl.robot.physics import check_model, check_urdf, mass_matrix_of
 
 _LOCAL_WORLD_ALIGNED = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
@@ -503,19 +503,3 @@ def _frame_id(model: pin.Model, name: str) -> int:
         bodies = [i for i in ids if model.frames[i].type == pin.FrameType.BODY]
         return bodies[0] if bodies else ids[-1]
     return ids[0]
-
-
-def mass_matrix_of(model: pin.Model, data: pin.Data, q: FloatArray) -> FloatArray:
-    """M(q) by Pinocchio's CRBA, whole: it computes the upper triangle only, and the lower one is
-    filled from it here by one indexed copy (np.triu twice took 4.5x as long)."""
-    M = pin.crba(model, data, q)
-    lower = _LOWER.get(model.nv)
-    if lower is None:
-        rows, cols = np.tril_indices(model.nv, -1)
-        lower = _LOWER[model.nv] = ((rows, cols), (cols, rows))
-    M[lower[0]] = M[lower[1]]
-    return M
-
-
-#: the indices of M's lower triangle and of their mirror in the upper one, per nv
-_LOWER: dict[int, tuple[tuple[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]] = {}

@@ -21,7 +21,7 @@ from pathctl.exceptions import InvalidParameterError
 from pathctl.paths import FloatArray
 from pathctl.robot import Robot
 from pathctl.robot.friction import JointFriction
-from pathctl.robot.robot import mass_matrix_of
+from pathctl.robot.physics import mass_matrix_of
 
 
 @runtime_checkable

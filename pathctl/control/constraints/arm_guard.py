@@ -37,7 +37,7 @@ from pathctl.control.qp import QP, Workspace
 from pathctl.paths import FloatArray
 from pathctl.robot import Robot
 from pathctl.robot.limits import JointLimits
-from pathctl.robot.robot import mass_matrix_of
+from pathctl.robot.physics import mass_matrix_of
 
 
 class ArmGuard:
