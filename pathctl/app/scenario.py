@@ -66,7 +66,8 @@ def resolve_files(cfg: dict[str, Any], folder: Path) -> dict[str, Any]:
     collisions = cfg.get("collisions")
     if isinstance(collisions, dict) and isinstance(collisions.get("srdf"), str):
         collisions["srdf"] = _resolve(collisions["srdf"], folder)
-    for obstacle in cfg.get("obstacles") or []:
+    obstacles = cfg.get("obstacles")
+    for obstacle in obstacles if isinstance(obstacles, list) else []:  # (else the schema says)
         if isinstance(obstacle, dict) and isinstance(obstacle.get("mesh"), str):
             obstacle["mesh"] = _resolve(obstacle["mesh"], folder)
     return cfg
@@ -93,6 +94,10 @@ def _read(ref: str | Path, seen: tuple[Path, ...] = ()) -> dict[str, Any]:
         cfg = tomllib.loads(path.read_text())
     except tomllib.TOMLDecodeError as exc:
         raise PathctlError(f"{path} is not valid TOML: {exc}") from exc
+    except RecursionError:
+        raise PathctlError(
+            f"{path} nests its arrays or tables too deeply to be a scenario; flatten it"
+        ) from None
     except (OSError, UnicodeDecodeError) as exc:
         raise PathctlError(f"cannot read the scenario {path}: {exc}") from exc
     cfg = resolve_files(renamed(cfg), path.resolve().parent)

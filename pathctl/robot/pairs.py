@@ -158,7 +158,20 @@ class _Chooser:
             root = ET.parse(srdf).getroot()
         except ET.ParseError as exc:
             raise InvalidParameterError(f"srdf: {srdf} is not valid XML ({exc})") from None
+        if root.tag != "robot":
+            raise InvalidParameterError(
+                f"srdf: {srdf.name} is not an SRDF (its root is <{root.tag[:40]}>, not <robot>)"
+            )
+        named = {f.name for f in self.robot.model.frames}
         off = {frozenset((e.get("link1"), e.get("link2"))) for e in root.iter("disable_collisions")}
+        if off and not any(pair <= named for pair in off):
+            # another arm's SRDF (or a typo in the path): none of its pairs is this arm's, so it
+            # would decide nothing; a whole robot's SRDF for one of its arms names some
+            sample = next(iter(sorted(str(n) for pair in off for n in pair)))
+            raise InvalidParameterError(
+                f"srdf: {srdf.name} names no pair of {self.robot.name}'s links (e.g."
+                f" {sample[:60]!r}); give this arm's SRDF"
+            )
         return [p for p in pairs if frozenset(self.links(p)) not in off]
 
     def links(self, pair: Pair) -> tuple[str, str]:

@@ -103,3 +103,14 @@ def test_one_line_escapes_every_line_break_and_control_character():
     for escape in ("\\n", "\\r", "\\t", "\\x00", "\\x1b", "\\x7f", "\\u0085", "\\u2028", "\\u200b"):
         assert escape in shown
     assert one_line("plain text, 1.5 m") == "plain text, 1.5 m"
+
+
+def test_a_scenario_of_the_wrong_shape_is_one_line(tmp_path):
+    """``obstacles = 5`` and a TOML array nested 20,000 deep were tracebacks (a TypeError, a
+    RecursionError): one line each, naming the key or the file."""
+    (tmp_path / "o.toml").write_text("obstacles = 5\n")
+    done = run_cli("run", "o.toml", "--no-plots", "--no-html", "--no-progress", cwd=tmp_path)
+    assert_bad_input(done, "[[obstacles]] must be a list of tables, got int")
+    (tmp_path / "deep.toml").write_text("a = " + "[" * 20_000 + "]" * 20_000 + "\n")
+    done = run_cli("run", "deep.toml", "--no-plots", "--no-html", "--no-progress", cwd=tmp_path)
+    assert_bad_input(done, "deep.toml nests its arrays or tables too deeply")

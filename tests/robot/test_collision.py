@@ -601,3 +601,25 @@ def test_the_damper_rows_of_an_arms_own_pairs_are_the_distances_rate():
             assert -G[row] @ v == pytest.approx(fd, rel=1e-3, abs=1e-5), col.names[k]
             checked += 1
     assert checked > 10
+
+
+def test_an_srdf_of_another_arm_or_not_an_srdf_is_refused(tmp_path):
+    """An SRDF whose root is <html>, or one naming no pair of this arm's links (another arm's),
+    was accepted silently; each is refused in one line. A whole robot's SRDF for one of its arms
+    (talos.srdf for talos_arm: some of its pairs are the arm's) is read."""
+    from pathctl.robot.collision import CollisionConfig
+
+    panda = Robot.load("panda")
+    page = tmp_path / "page.srdf"
+    page.write_text("<html><body>not an SRDF</body></html>")
+    with pytest.raises(InvalidParameterError, match=r"is not an SRDF \(its root is <html>"):
+        Collisions(panda, config=CollisionConfig(srdf=str(page)))
+    other = tmp_path / "other.srdf"
+    other.write_text(
+        '<robot name="r"><disable_collisions link1="arm_a" link2="arm_b" reason="Adjacent"/>'
+        "</robot>"
+    )
+    with pytest.raises(InvalidParameterError, match="names no pair of panda's links"):
+        Collisions(panda, config=CollisionConfig(srdf=str(other)))
+    talos = Collisions(Robot.load("talos_arm"))
+    assert talos.srdf is not None and talos.srdf.name == "talos.srdf" and talos.pairs
