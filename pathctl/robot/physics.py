@@ -58,12 +58,38 @@ def _numbers(text: str | None, n: int, what: str) -> list[float]:
     return values
 
 
+#: A primitive shape's sizes: (attribute, how many numbers)
+_SHAPES = {"box": ("size", 3), "sphere": ("radius", 1), "cylinder": ("radius", 1)}
+
+
+def _check_shape(path: str | Path, link: str, element: ET.Element) -> None:
+    """Refuse a ``<collision>`` or ``<visual>`` primitive whose sizes are not positive finite
+    numbers (urdfdom dropped a NaN box with twelve lines of errors, and the run then checked
+    fewer pairs; a flat box stopped coal's hull with a QhullError)."""
+    geometry = element.find("geometry")
+    if geometry is None:
+        return
+    for shape, (key, n) in _SHAPES.items():
+        for found in geometry.iter(shape):
+            what = f"{path}: link {link!r} <{element.tag}> {shape} {key}"
+            values = _numbers(found.get(key), n, what)
+            if shape == "cylinder":
+                values += _numbers(found.get("length"), 1, f"{what[: -len(key)]}length")
+            if not all(math.isfinite(v) and v > 0 for v in values):
+                raise RobotModelError(
+                    f"{what} = {found.get(key)!r}"
+                    + (f", length = {found.get('length')!r}" if shape == "cylinder" else "")
+                    + " must be positive finite numbers (m)"
+                )
+
+
 def check_urdf(path: str | Path) -> None:
     """Refuse a URDF whose numbers no arm can have; the link or joint is named.
 
     Checked: each ``<inertial>`` (mass finite and >= 0; the inertia finite, positive
-    semi-definite and obeying the triangle inequality), each joint's ``<axis>`` (finite, not of
-    zero length) and ``<limit>`` (finite, lower <= upper; velocity and effort >= 0).
+    semi-definite and obeying the triangle inequality), each ``<collision>`` and ``<visual>``
+    box, sphere and cylinder (sizes positive and finite), each joint's ``<axis>`` (finite, not
+    of zero length) and ``<limit>`` (finite, lower <= upper; velocity and effort >= 0).
     """
     try:
         root = ET.parse(path).getroot()
@@ -95,6 +121,9 @@ def check_urdf(path: str | Path) -> None:
         problem = _inertia_problem(mass, tensor)
         if problem:
             raise RobotModelError(f"{path}: link {name!r} has {problem}; fix its <inertial>")
+    for link in root.iter("link"):
+        for element in (*link.iter("collision"), *link.iter("visual")):
+            _check_shape(path, link.get("name", "?"), element)
     for joint in root.iter("joint"):
         name, kind = joint.get("name", "?"), joint.get("type", "")
         if kind in ("fixed", "floating"):

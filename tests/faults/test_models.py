@@ -130,3 +130,29 @@ def test_inputs_past_their_size_are_refused_before_parsing(tmp_path):
     moves = "".join(f"G1 X{(i % 2) * 1e-3:.3f} Y{i * 1e-3:.3f}\n" for i in range(MAX_MOVES + 2))
     with pytest.raises(InvalidParameterError, match=f"more than {MAX_MOVES} moves"):
         read_gcode(moves, corner_radius=1e-5)
+
+
+@pytest.mark.parametrize(
+    ("shape", "why"),
+    [
+        ('<box size="0.1 nan 0.1"/>', "box size = '0.1 nan 0.1'"),  # urdfdom: 12 lines, dropped
+        ('<box size="0.1 0.0 0.1"/>', "box size"),  # flat: coal's QhullError
+        ('<sphere radius="-0.05"/>', "sphere radius = '-0.05'"),
+        ('<cylinder radius="0.02" length="inf"/>', "cylinder radius = '0.02', length = 'inf'"),
+    ],
+)
+def test_a_collision_shape_that_is_not_positive_and_finite_is_refused(tmp_path, shape, why):
+    """A NaN in a ``<collision>`` box made urdfdom print twelve ``Error:`` lines and drop the
+    element, and the run checked 3 pairs instead of 5 with exit 0; a flat box stopped coal with
+    a QhullError. Each is refused in one line naming the link and the shape."""
+    from pathctl.exceptions import RobotModelError
+    from pathctl.robot import Robot
+    from tests.conftest import ARM4
+
+    text = ARM4.read_text()
+    link = text.index("<link ")
+    at = text.index(">", link) + 1  # inside the first link
+    element = f"<collision><geometry>{shape}</geometry></collision>"
+    (tmp_path / "arm.urdf").write_text(text[:at] + element + text[at:])
+    with pytest.raises(RobotModelError, match=f"<collision> {why}.*positive finite"):
+        Robot.from_urdf(tmp_path / "arm.urdf", "tip")
