@@ -258,6 +258,10 @@ class _Chooser:
             yield np.asarray(pin.integrate(self.robot.model, neutral, rng.uniform(lo, hi)))
 
 
+#: The largest cache file read (bytes): a 300 MB one raised MemoryError; ours hold a few pairs.
+MAX_CACHE_BYTES = 1 << 20
+
+
 def _key(*parts: Any) -> str:
     return hashlib.sha256(json.dumps(list(parts), default=str).encode()).hexdigest()
 
@@ -275,8 +279,10 @@ def _read(
     if path is None or not path.is_file():
         return None
     try:
+        if path.stat().st_size > MAX_CACHE_BYTES:  # no cache of ours is so large: computed again
+            return None
         stored = json.loads(path.read_text())
-    except (OSError, ValueError):
+    except (OSError, ValueError, RecursionError):  # (a deeply nested file: damaged)
         return None
     if not isinstance(stored, dict) or (keyed and stored.get("key") != key):
         return None

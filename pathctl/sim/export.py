@@ -36,6 +36,10 @@ class ExportWarning(UserWarning):
     """A trajectory written although it is partial or breaks a limit (``checked=False``)."""
 
 
+#: The most points an export writes (``export --rate 1e9`` tried 7.45 GiB): an hour at 250 Hz,
+#: a thousand seconds at 1 kHz.
+MAX_SAMPLES = 1_000_000
+
 #: The formats of :func:`export`.
 FORMATS = ("csv", "jointtrajectory")
 
@@ -70,6 +74,12 @@ def resampled(results: Results, rate: float | None = None) -> dict[str, FloatArr
         raise InvalidParameterError("the run recorded fewer than two instants: nothing to export")
     if rate is not None and not (math.isfinite(rate) and rate > 0):
         raise InvalidParameterError(f"rate must be a positive number (Hz), got {rate!r}")
+    if rate is not None and t[-1] * rate > MAX_SAMPLES:
+        raise InvalidParameterError(
+            f"at {rate:g} Hz the trajectory would hold {t[-1] * rate:.3g} points, past the"
+            f" {MAX_SAMPLES:,} an export writes; give a lower --rate (a controller's own rate,"
+            " 1000 Hz, is plenty)"
+        )
     keep = np.concatenate([[True], np.diff(t) > 0])  # a repeated last instant (an early stop)
     t, pos, vel = t[keep], joint_positions(results)[keep], results["qdot"][keep]
     u = results["u"][keep]

@@ -623,3 +623,14 @@ def test_an_srdf_of_another_arm_or_not_an_srdf_is_refused(tmp_path):
         Collisions(panda, config=CollisionConfig(srdf=str(other)))
     talos = Collisions(Robot.load("talos_arm"))
     assert talos.srdf is not None and talos.srdf.name == "talos.srdf" and talos.pairs
+
+
+def test_a_huge_or_deeply_nested_cache_is_computed_again(two_link, tmp_path):
+    """A cache file of 2 MB (a 300 MB one raised MemoryError) or nested 100,000 deep (a
+    RecursionError) is damaged: the pairs are sampled again and the file rewritten."""
+    Collisions(two_link, cache=tmp_path)
+    path = next(tmp_path.glob("collision-pairs-*.json"))
+    for junk in ('{"pairs": [' + "0," * 1_000_000 + "0]}", "[" * 100_000 + "]" * 100_000):
+        path.write_text(junk)
+        assert Collisions(two_link, cache=tmp_path).names == ["base – fore"]
+        assert json.loads(path.read_text())["pairs"] == [["base", "fore"]]

@@ -136,3 +136,12 @@ def test_nan_or_inf_is_never_exported(run, tmp_path):
             with pytest.raises(InvalidParameterError, match="effort of q2 is nan"):
                 export(crafted, tmp_path / name, fmt, checked=checked)
         assert not (tmp_path / name).exists()
+
+
+def test_an_export_rate_past_its_bound_is_refused(run, tmp_path):
+    """``--rate 1e9`` tried 7.45 GiB: refused in one line, before any sample is made."""
+    from pathctl.sim.export import MAX_SAMPLES
+
+    with pytest.raises(InvalidParameterError, match=f"past the {MAX_SAMPLES:,} an export writes"):
+        export(run, tmp_path / "t.csv", "csv", rate=1e9)
+    assert not (tmp_path / "t.csv").exists()
