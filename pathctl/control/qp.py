@@ -88,8 +88,8 @@ def solve_qp(problem: QP) -> FloatArray | None:
 class Workspace:
     """One DAQP model kept from solve to solve (``daqp.Model``: its memory allocated once per
     problem shape) and warm-started from the last solve's active set: a loop's QP changes little
-    from one step (or one time scale) to the next. :meth:`solve` takes :func:`solve_qp`'s
-    arguments and gives its answer; a new shape sets the model up afresh."""
+    from one step (or one time scale) to the next. :meth:`solve` takes a :class:`QP` and gives
+    :func:`solve_qp`'s answer; a new shape sets the model up afresh."""
 
     def __init__(self) -> None:
         self._model = daqp.Model()

@@ -148,9 +148,9 @@ class BoundedRedundancy:
     ) -> tuple[FloatArray, FloatArray, float]:
         """(q̇_ref, q̈_ref, shortfall) from ``nominal`` = (q̇_n, q̈_n): within the bounds at
         (x, q̇) (tightened by ``ahead``: :meth:`state_bounds`) and ``rows`` with J q̇_ref = J q̇_n
-        (``jacobian`` = (J, J̇)) and shortfall 0, (q̇_n, q̈_n, 0) when they are within already, or the closest
-        within the bounds and its shortfall when no q̇_ref keeps the task (1 when the redundancy
-        is exhausted: see the module's docstring)."""
+        (``jacobian`` = (J, J̇)) and shortfall 0; (q̇_n, q̈_n, 0) when they are within already;
+        or the closest within the bounds and its shortfall when no q̇_ref keeps the task (1 when
+        the redundancy is exhausted: see the module's docstring)."""
         J, Jdot = jacobian
         qd, qdd = nominal
         self.nominal = qd
