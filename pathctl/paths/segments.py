@@ -135,18 +135,35 @@ class Piece:
 
 class SplinePiece:
     """A piece that is a quintic spline by arc length through ``points`` (k, 3), m: a Bézier or an
-    elliptical arc of a drawing. It has what :class:`Segments` reads of a piece."""
+    elliptical arc of a drawing. It has what :class:`Segments` reads of a piece.
+
+    ``ends`` ((T0, K0), (T1, K1)): the unit tangent and the curvature vector (1/m) the curve has at
+    its two ends, which the spline then takes as its first and second derivatives there (its
+    parameter is the chord length, nearly the arc length), so that curves which meet tangentially
+    meet so here (G1 exactly, G2 to the sampling's accuracy); without, its ends are not-a-knot."""
 
     is_arc = False
     direction = None
     feed = None
+    ends: Any = None
 
-    def __init__(self, points: np.ndarray, line: int) -> None:
-        from pathctl.paths.splines import WaypointSpline
-
+    def __init__(self, points: np.ndarray, line: int, ends: Any = None) -> None:
         self.points = points
         self.line = line
-        self.curve: Curve = WaypointSpline(points, 5)
+        self.ends = ends
+        if ends is None:
+            from pathctl.paths.splines import WaypointSpline
+
+            self.curve: Curve = WaypointSpline(points, 5)
+        else:
+            from scipy.interpolate import make_interp_spline
+
+            from pathctl.paths.splines import ArcLengthSpline
+
+            u = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(points, axis=0), axis=1))])
+            (t0, k0), (t1, k1) = ends
+            bc = ([(1, t0), (2, k0)], [(1, t1), (2, k1)])
+            self.curve = ArcLengthSpline(make_interp_spline(u, points, k=5, bc_type=bc), "curve")
         self.length = self.curve.s_max
         self.start = points[0]
 
@@ -156,17 +173,24 @@ class SplinePiece:
 
     def trimmed(self, head: float, tail: float) -> SplinePiece:
         """The piece without its first ``head`` and last ``tail`` metres (the spline through as
-        many of its own points over what is kept)."""
+        many of its own points over what is kept, with its tangents and curvatures at the new
+        ends)."""
         s = np.linspace(head, self.length - tail, max(len(self.points), 16))
-        return SplinePiece(self.curve(s), self.line)
+        jets = self.curve.jet(np.array([s[0], s[-1]]), 2)
+        ends = ((jets[1, 0], jets[2, 0]), (jets[1, 1], jets[2, 1]))
+        return SplinePiece(self.curve(s), self.line, ends)
 
     def end(self) -> np.ndarray:
         """r at the piece's end."""
         return self.points[-1]
 
     def placed(self, R: np.ndarray, origin: np.ndarray, scale: float) -> SplinePiece:
-        """The piece moved like :meth:`Piece.placed` (its points moved, the spline made again)."""
-        return SplinePiece(scale * self.points @ R.T + origin, self.line)
+        """The piece moved like :meth:`Piece.placed` (its points moved, the spline made again;
+        tangents turn with R, curvatures also shrink by ``scale``)."""
+        ends = None
+        if self.ends is not None:
+            ends = tuple((R @ t, R @ k / scale) for t, k in self.ends)
+        return SplinePiece(scale * self.points @ R.T + origin, self.line, ends)
 
 
 class Bridge(SplinePiece):

@@ -94,7 +94,7 @@ def test_strokes_are_joined_by_straight_moves_when_asked(tmp_path):
     ("body", "kwargs", "fragment"),
     [
         ('<path id="a" d="M 0 0 L 1 0"/><path id="b" d="M 0 5 L 1 5"/>', {}, "holds 2 paths"),
-        ('<path id="a" d="M 0 0 L 1 0"/>', {"path": "c"}, "no path with id 'c'; its paths: a"),
+        ('<path id="a" d="M 0 0 L 1 0"/>', {"path": "c"}, "no path with id 'c'; its paths: 'a'"),
         ('<path d="M 0 0 L 10 0 M 0 5 L 10 5"/>', {}, "2 subpaths"),
     ],
 )
