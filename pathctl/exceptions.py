@@ -80,3 +80,16 @@ def one_line(text: object) -> str:
         else:
             out.append(repr(ch)[1:-1] if ch.isascii() else f"\\u{ord(ch):04x}")
     return "".join(out)
+
+
+#: Lines a C++ library (coal, pinocchio, assimp) adds around its message: where it was raised.
+_NATIVE_PLACE = ("From file:", "in function:", "at line:")
+
+
+def native_message(exc: BaseException) -> str:
+    """What a C++ library's exception says, without the source file, function and line it
+    prepends, its lines joined by "; " (coal's loader raises six lines for a broken mesh)."""
+    lines = [line.strip() for line in str(exc).splitlines()]
+    kept = [line.removeprefix("message:").strip() for line in lines if line]
+    kept = [line for line in kept if not line.startswith(_NATIVE_PLACE)]
+    return "; ".join(kept) or type(exc).__name__

@@ -28,9 +28,10 @@ _COMPONENT = re.compile(r"\w[\w .+-]{0,99}")
 
 
 #: The largest input file pathctl reads (bytes): a URDF, an SRDF, an SVG drawing, a G-code
-#: program or a point table. Real ones are far smaller (a robot's URDF some 100 kB, a CAM
-#: program of 50,000 moves about 2 MB); a file past it is refused before it is parsed, where a
-#: 100 MB XML comment kept the parser busy past two minutes and deaf to SIGTERM.
+#: program, a point table or an obstacle's mesh (a binary STL of some 330,000 triangles). Real
+#: ones are far smaller (a robot's URDF some 100 kB, a CAM program of 50,000 moves about 2 MB);
+#: a file past it is refused before it is parsed, where a 100 MB XML comment kept the parser
+#: busy past two minutes and deaf to SIGTERM.
 MAX_INPUT_BYTES = 16 * 1024 * 1024
 
 
@@ -41,7 +42,7 @@ def check_input_size(path: str | Path, what: str, limit: int = MAX_INPUT_BYTES) 
     if size > limit:
         raise InvalidParameterError(
             f"{what} {path.name} is {size / 2**20:.1f} MiB, past the {limit / 2**20:.0f} MiB"
-            " pathctl reads: give a smaller file (split a program, thin a table)"
+            " pathctl reads: give a smaller file (split a program, thin a table, decimate a mesh)"
         )
     return path
 

@@ -18,8 +18,9 @@ import coal
 import numpy as np
 import pinocchio as pin
 
-from pathctl.exceptions import RobotModelError
-from pathctl.robot.obstacles import convex_hull
+from pathctl.exceptions import InvalidParameterError, RobotModelError, native_message
+from pathctl.robot.hull import convex_hull
+from pathctl.robot.native import from_urdf
 from pathctl.robot.robot import FloatArray, Robot
 
 
@@ -53,9 +54,11 @@ def _merged(model: pin.Model, geoms: pin.GeometryModel) -> pin.GeometryModel:
         clouds = [_points(g.geometry, g.placement) for g in items]
         hulled = [p for p in clouds if p is not None]
         if hulled:
-            obj = pin.GeometryObject(
-                link, joint, frame, pin.SE3.Identity(), convex_hull(np.vstack(hulled))
-            )
+            try:
+                hull = convex_hull(np.vstack(hulled))
+            except InvalidParameterError as exc:  # flat, or past coal's neighbours
+                raise RobotModelError(f"link {link!r}'s collision geometry: {exc}") from exc
+            obj = pin.GeometryObject(link, joint, frame, pin.SE3.Identity(), hull)
             out.addGeometryObject(obj)
         for i, (g, p) in enumerate(zip(items, clouds, strict=True)):
             if p is None:
@@ -75,13 +78,13 @@ def robot_geometry(robot: Robot) -> pin.GeometryModel:
 
     dirs = robot.package_dirs or [str(d) for d in default_package_dirs(Path(robot.urdf))]
     try:
-        full, geoms = pin.buildModelsFromUrdf(
-            str(robot.urdf), dirs, geometry_types=pin.GeometryType.COLLISION
+        full, geoms = from_urdf(
+            pin.buildModelsFromUrdf, robot.urdf, dirs, geometry_types=pin.GeometryType.COLLISION
         )
     except (ValueError, RuntimeError) as exc:
         raise RobotModelError(
             f"the collision geometry of {robot.urdf} does not load (meshes are looked up in"
-            f" {dirs}): {exc}"
+            f" {dirs}): {native_message(exc)}"
         ) from exc
     names, values = robot.locked_joints
     if names:
@@ -108,7 +111,10 @@ def robot_geometry(robot: Robot) -> pin.GeometryModel:
             CollisionWarning,
             stacklevel=3,
         )
-    return _merged(robot.model, geoms)
+    try:
+        return _merged(robot.model, geoms)
+    except RobotModelError as exc:
+        raise RobotModelError(f"{Path(robot.urdf).name}: {exc}") from exc
 
 
 def srdf_beside(robot: Robot) -> Path | None:

@@ -21,7 +21,9 @@ import numpy as np
 import pinocchio as pin
 
 from pathctl.config import REQUIRED, Choice, Config, Number, Text, Vector, either, setting
-from pathctl.exceptions import InvalidParameterError
+from pathctl.exceptions import InvalidParameterError, native_message
+from pathctl.files import check_input_size
+from pathctl.robot.hull import convex_hull
 
 #: The shapes an obstacle can have, and what its ``size`` is for each.
 SHAPES = {
@@ -30,23 +32,6 @@ SHAPES = {
     "cylinder": "[radius, length], m (axis along the cylinder's z)",
     "mesh": "none: give mesh (a file) and scale",
 }
-
-
-def convex_hull(points: np.ndarray) -> coal.Convex:
-    """The convex hull of ``points`` (k, 3) as a coal shape (qhull through scipy: the vertices
-    and the faces; GJK's support search then visits the hull's vertices only)."""
-    from scipy.spatial import ConvexHull
-
-    hull = ConvexHull(points)
-    vertices = points[hull.vertices]
-    hull = ConvexHull(vertices)
-    bvh = coal.BVHModelOBBRSS()
-    bvh.beginModel(len(hull.simplices), len(vertices))
-    bvh.addVertices(np.ascontiguousarray(vertices))
-    bvh.addTriangles(np.ascontiguousarray(hull.simplices, dtype=np.int64))
-    bvh.endModel()
-    bvh.buildConvexRepresentation(False)
-    return bvh.convex
 
 
 @dataclass(frozen=True)
@@ -121,16 +106,19 @@ class Obstacle(Config):
         if not path.is_file():
             self._fail(f"no mesh file at {path.resolve()}")
         try:
+            check_input_size(path, f"obstacle {self.name!r}'s mesh")
             bvh = coal.MeshLoader().load(str(path), np.full(3, float(self.scale)))
+        except InvalidParameterError:
+            raise
         except Exception as exc:  # coal raises a bare ValueError or RuntimeError
-            self._fail(f"the mesh {path} does not load ({exc}); give an STL, OBJ or DAE file")
-        points = np.array(bvh.vertices())
-        if len(points) < 4 or not np.all(np.isfinite(points)):
-            self._fail(f"the mesh {path} has no volume")
+            self._fail(
+                f"the mesh {path} does not load ({native_message(exc)}); give an STL, OBJ or DAE"
+                " file"
+            )
         try:
-            return convex_hull(points)
-        except Exception as exc:  # qhull: flat or degenerate
-            self._fail(f"the mesh {path} is flat or degenerate ({type(exc).__name__})")
+            return convex_hull(np.array(bvh.vertices()))
+        except InvalidParameterError as exc:  # flat, or a vertex past coal's neighbours
+            self._fail(f"the mesh {path}: {exc}")
         raise AssertionError  # pragma: no cover
 
     def extent(self) -> float:

@@ -23,6 +23,9 @@ from pathctl.exceptions import RobotModelError
 #: Relative slack on the inertia checks (eigenvalues, triangle inequality), for rounded URDFs.
 INERTIA_TOL = 1e-6
 
+#: Moving joints a URDF may have (humanoids have some 40; a 500-joint chain took 8 GB).
+MAX_JOINTS = 100
+
 _TENSOR = ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")
 
 
@@ -124,6 +127,7 @@ def check_urdf(path: str | Path) -> None:
     for link in root.iter("link"):
         for element in (*link.iter("collision"), *link.iter("visual")):
             _check_shape(path, link.get("name", "?"), element)
+    _check_tree(path, root)
     for joint in root.iter("joint"):
         name, kind = joint.get("name", "?"), joint.get("type", "")
         if kind in ("fixed", "floating"):
@@ -161,6 +165,29 @@ def check_urdf(path: str | Path) -> None:
                     f"{path}: joint {name!r} has lower = {values.get('lower', 0.0):g} above"
                     f" upper = {values.get('upper', 0.0):g}; swap them"
                 )
+
+
+def _check_tree(path: str | Path, root: ET.Element) -> None:
+    """Refuse a URDF that is not a tree (a link that is the child of two joints: a kinematic
+    loop), or that has more than :data:`MAX_JOINTS` moving joints."""
+    parents: dict[str, str] = {}
+    for joint in root.iter("joint"):
+        child = joint.find("child")
+        link = child.get("link", "") if child is not None else ""
+        name = joint.get("name", "?")
+        if link in parents:
+            raise RobotModelError(
+                f"{path}: link {link!r} is the child of two joints ({parents[link]!r} and"
+                f" {name!r}), a kinematic loop, which URDF cannot hold: keep one of them (a"
+                " closed chain is not modelled)"
+            )
+        parents[link] = name
+    moving = sum(j.get("type") not in ("fixed", None) for j in root.iter("joint"))
+    if moving > MAX_JOINTS:
+        raise RobotModelError(
+            f"{path} has {moving} moving joints, past the {MAX_JOINTS} pathctl models (its"
+            " collision pairs grow as their square): lock or fix those the task does not use"
+        )
 
 
 def check_physics(model: pin.Model) -> None:

@@ -23,7 +23,12 @@ import pinocchio as pin
 from numpy.typing import ArrayLike
 
 from pathctl.arrays import FloatArray
-from pathctl.exceptions import InvalidParameterError, RobotModelError, UnknownNameError
+from pathctl.exceptions import (
+    InvalidParameterError,
+    RobotModelError,
+    UnknownNameError,
+    native_message,
+)
 from pathctl.files import check_input_size
 from pathctl.robot.describe import RobotCard, default_frame, default_start, describe
 from pathctl.robot.loading import (
@@ -39,6 +44,7 @@ from pathctl.robot.loading import (
     shipped_robots,
     vector_of,
 )
+from pathctl.robot.native import from_urdf
 from pathctl.robot.physics import check_model, check_urdf, mass_matrix_of
 
 _LOCAL_WORLD_ALIGNED = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
@@ -123,9 +129,9 @@ class Robot:
         mimic = mimic_joints(path)  # reads the XML: a file that is not well-formed stops here
         check_urdf(path)
         try:
-            model = pin.buildModelFromUrdf(str(path))
+            model = from_urdf(pin.buildModelFromUrdf, path)
         except (ValueError, RuntimeError) as exc:
-            raise RobotModelError(f"{path} is not a valid URDF: {exc}") from exc
+            raise RobotModelError(f"{path} is not a valid URDF: {native_message(exc)}") from exc
         lock = gripper_joints(model) if lock is None else list(lock)
         bad = sorted(set(mimic) - set(lock))
         if bad:
@@ -463,13 +469,14 @@ class Robot:
             if self.urdf is None:
                 raise RobotModelError(f"{self.name} was built without a URDF: no visual geometry")
             try:
-                full, visual = pin.buildModelsFromUrdf(
-                    str(self.urdf), self.package_dirs, geometry_types=pin.GeometryType.VISUAL
-                )
+                full, visual = from_urdf(
+                    pin.buildModelsFromUrdf, self.urdf, self.package_dirs,
+                    geometry_types=pin.GeometryType.VISUAL,
+                )  # fmt: skip
             except (ValueError, RuntimeError) as exc:
                 raise RobotModelError(
                     f"the visual geometry of {self.urdf} does not load (meshes are looked up in"
-                    f" {self.package_dirs}): {exc}"
+                    f" {self.package_dirs}): {native_message(exc)}"
                 ) from exc
             self._visual_model = locked_model(full, visual, *self._lock)[1]
         return self._visual_model

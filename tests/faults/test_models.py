@@ -156,3 +156,148 @@ def test_a_collision_shape_that_is_not_positive_and_finite_is_refused(tmp_path, 
     (tmp_path / "arm.urdf").write_text(text[:at] + element + text[at:])
     with pytest.raises(RobotModelError, match=f"<collision> {why}.*positive finite"):
         Robot.from_urdf(tmp_path / "arm.urdf", "tip")
+
+
+# -- meshes and URDFs that the C++ libraries misread or explain in many lines ------------------
+
+
+def _stl(path, triangles: np.ndarray) -> None:
+    """An ASCII STL of ``triangles`` (n, 3, 3)."""
+    facets = "".join(
+        "facet normal 0 0 0\nouter loop\n"
+        + "".join(f"vertex {x:.9g} {y:.9g} {z:.9g}\n" for x, y, z in tri)
+        + "endloop\nendfacet\n"
+        for tri in triangles
+    )
+    path.write_text(f"solid m\n{facets}endsolid m\n")
+
+
+def _cylinder(sides: int) -> np.ndarray:
+    """A closed cylinder of radius 1 and height 1 as triangles, its ends fans about a rim point."""
+    t = np.linspace(0.0, 2 * np.pi, sides, endpoint=False)
+    ring = np.c_[np.cos(t), np.sin(t), np.zeros(sides)]
+    top = ring + [0.0, 0.0, 1.0]
+    tris = []
+    for k in range(sides):
+        n = (k + 1) % sides
+        tris += [(ring[k], ring[n], top[n]), (ring[k], top[n], top[k])]
+        if 0 < k < sides - 1:
+            tris += [(ring[0], ring[n], ring[k]), (top[0], top[k], top[n])]
+    return np.array(tris)
+
+
+def test_a_fine_cylinder_mesh_is_an_obstacle_and_a_cone_tip_is_refused_in_one_line(tmp_path):
+    """coal holds 255 neighbours a vertex; qhull cut a flat end into a fan, so a cylinder of 300
+    sides was refused as "flat or degenerate" (coal's "Too many neighbors"). Its ends are now
+    strips; a vertex where 300 facets truly meet is refused saying so."""
+    import coal
+
+    from pathctl.exceptions import InvalidParameterError
+    from pathctl.robot.obstacles import Obstacle
+
+    _stl(tmp_path / "pipe.stl", _cylinder(300))
+    pipe = Obstacle(name="pipe", shape="mesh", mesh=str(tmp_path / "pipe.stl")).geometry()
+    ball, where = coal.Sphere(0.1), coal.Transform3s()
+    where.setTranslation(np.array([3.0, 0.0, 0.5]))
+    gap = coal.distance(
+        pipe, coal.Transform3s(), ball, where, coal.DistanceRequest(), coal.DistanceResult()
+    )
+    assert gap == pytest.approx(3.0 - 1.0 - 0.1, abs=1e-9)  # a rim vertex faces +x
+    t = np.linspace(0.0, 2 * np.pi, 300, endpoint=False)
+    rim = np.c_[np.cos(t), np.sin(t), np.zeros(300)]
+    apex = np.array([0.0, 0.0, 1.0])
+    cone = np.array([(rim[k], rim[(k + 1) % 300], apex) for k in range(300)])
+    cone = np.vstack([cone, [(rim[0], rim[k + 1], rim[k]) for k in range(1, 299)]])
+    _stl(tmp_path / "cone.stl", cone)
+    with pytest.raises(
+        InvalidParameterError,
+        match=r"obstacle 'c': the mesh .*cone.stl: its convex hull has a vertex, at \(0, 0, 1\) m,"
+        " where 300 facets meet, past the 255",
+    ):
+        Obstacle(name="c", shape="mesh", mesh=str(tmp_path / "cone.stl")).geometry()
+
+
+def test_flat_broken_and_oversized_meshes_are_one_line(tmp_path):
+    from pathctl.exceptions import InvalidParameterError
+    from pathctl.robot.obstacles import Obstacle
+
+    _stl(
+        tmp_path / "flat.stl",
+        np.array([[(0, 0, 0), (1, 0, 0), (0, 1, 0)], [(1, 0, 0), (1, 1, 0), (0, 1, 0)]]),
+    )
+    (tmp_path / "broken.stl").write_text("solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\n")
+    with open(tmp_path / "huge.stl", "wb") as f:
+        f.truncate(17 * 2**20)  # sparse: the size is read, never the bytes
+    for file, why in (
+        ("flat.stl", "its points span no volume"),
+        ("broken.stl", "does not load (Could not load resource"),
+        ("huge.stl", "mesh huge.stl is 17.0 MiB, past the 16 MiB"),
+    ):
+        with pytest.raises(InvalidParameterError) as info:
+            Obstacle(name="o", shape="mesh", mesh=str(tmp_path / file)).geometry()
+        message = str(info.value)
+        assert why in message and "\n" not in message and "From file" not in message, message
+
+
+@pytest.mark.parametrize(
+    ("edit", "why"),
+    [
+        (
+            ('<origin xyz="0 0 0.3"/>', '<origin xyz="0 nan 0.3"/>'),
+            "Unable to parse component [nan] to a double",
+        ),
+        (('<child link="tip"/>', '<child link="nolink"/>'), "child link [nolink] of joint"),
+    ],
+)
+def test_urdfdoms_reasons_are_one_line_without_its_source_lines(tmp_path, edit, why):
+    """urdfdom wrote its reasons as 'Error:' lines, each with the C++ file and line, and pinocchio
+    then said only "does not contain a valid URDF model"; the reason is now the error's line."""
+    text = ARM4.read_text()
+    assert edit[0] in text
+    (tmp_path / "arm.urdf").write_text(text.replace(edit[0], edit[1], 1))
+    done = run_cli("robot", "./arm.urdf", cwd=tmp_path, timeout=60)
+    assert_bad_input(done, why)
+    assert "Error:" not in done.stderr and ".cpp" not in done.stderr
+
+
+def test_a_kinematic_loop_and_a_500_joint_chain_are_refused_before_pinocchio(tmp_path):
+    """A loop made pinocchio say "Model does not have any body named l3" of a link the file has;
+    a chain of 500 joints took `pathctl robot` to 8 GB."""
+    text = ARM4.read_text()
+    at = text.rindex("</robot>")
+    loop = '<joint name="back" type="fixed"><parent link="tip"/><child link="upper_arm"/></joint>'
+    assert '<link name="upper_arm"' in text
+    (tmp_path / "loop.urdf").write_text(text[:at] + loop + text[at:])
+    assert_bad_input(
+        run_cli("robot", "./loop.urdf", cwd=tmp_path, timeout=60),
+        "link 'upper_arm' is the child of two joints",
+        "a kinematic loop",
+    )
+    links = "".join(f'<link name="l{k}"/>' for k in range(501))
+    joints = "".join(
+        f'<joint name="j{k}" type="revolute"><parent link="l{k}"/><child link="l{k + 1}"/>'
+        '<axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint>'
+        for k in range(500)
+    )
+    (tmp_path / "chain.urdf").write_text(f'<robot name="c">{links}{joints}</robot>')
+    assert_bad_input(
+        run_cli("robot", "./chain.urdf", cwd=tmp_path, timeout=60),
+        "has 500 moving joints, past the 100",
+    )
+
+
+def test_a_link_whose_collision_mesh_is_flat_is_named(tmp_path):
+    """A flat ``<collision>`` mesh stopped the collision model with a QhullError traceback."""
+    from pathctl.robot.geometry import robot_geometry
+
+    _stl(tmp_path / "plate.stl", np.array([[(0, 0, 0), (0.1, 0, 0), (0, 0.1, 0)]]))
+    text = ARM4.read_text()
+    at = text.index(">", text.index('<link name="forearm"')) + 1
+    mesh = '<collision><geometry><mesh filename="plate.stl"/></geometry></collision>'
+    (tmp_path / "arm.urdf").write_text(text[:at] + mesh + text[at:])
+    robot = Robot.from_urdf(tmp_path / "arm.urdf", "tip")
+    with pytest.raises(
+        RobotModelError,
+        match="arm.urdf: link 'forearm''s collision geometry: its points span no volume",
+    ):
+        robot_geometry(robot)
