@@ -49,6 +49,13 @@ def robot_for(results: Results, robot: str | None = None, frame: str | None = No
             f"the results hold configurations of size {results['q'].shape[1]}, but {model.name}"
             f" has nq = {model.nq}"
         )
+    names = meta.get("joint_names")
+    if names is not None and list(names) != model.joint_names:
+        raise InvalidParameterError(
+            f"the results name the joints {', '.join(map(repr, names[:8]))}, but {model.name}'s"
+            f" are {', '.join(map(repr, model.joint_names[:8]))}: give the robot the run was"
+            " made with, --robot NAME_OR_URDF"
+        )
     return model
 
 

@@ -159,6 +159,12 @@ def problems(results: Results, data: dict[str, FloatArray]) -> list[str]:
     out = []
     if results.status != "completed":
         out.append(f"the run {results.status} at t = {results['t'][-1]:.6g} s (partial)")
+    foreign = _foreign_joints(results)
+    if foreign:
+        out.append(
+            f"its joint names {', '.join(map(repr, foreign[:5]))} are not joints of the URDF the"
+            " run was made on"
+        )
     recorded = results.meta.get("limits")
     if recorded:
         limits = JointLimits.from_dict(recorded)
@@ -175,6 +181,22 @@ def problems(results: Results, data: dict[str, FloatArray]) -> list[str]:
                     for j, v in joints.items()
                 ]
     return out
+
+
+def _foreign_joints(results: Results) -> list[str]:
+    """The recorded joint names that the run's URDF, when it is still there unchanged (the same
+    SHA-256), has no joint of (an edited results file names joints the arm does not have)."""
+    import hashlib
+
+    import pinocchio as pin
+
+    urdf, sha = results.meta.get("urdf"), results.meta.get("urdf_sha256")
+    if not (urdf and sha and Path(urdf).is_file()):
+        return []
+    if hashlib.sha256(Path(urdf).read_bytes()).hexdigest() != sha:
+        return []
+    model = pin.buildModelFromUrdf(str(urdf))  # read when the run was made: it loads
+    return [n for n in results.meta.get("joint_names", []) if not model.existJointName(n)]
 
 
 def _finite(results: Results, data: dict[str, FloatArray]) -> None:
@@ -208,6 +230,11 @@ def export(
     if fmt not in FORMATS:
         raise InvalidParameterError(f"format must be one of {', '.join(FORMATS)}, got {fmt!r}")
     path = Path(path)
+    if not results.meta.get("joint_names"):
+        raise InvalidParameterError(
+            "the results name no joints (meta joint_names): a trajectory cannot say which joint"
+            " each column drives; run the scenario again to record them"
+        )
     data = resampled(results, rate)
     _finite(results, data)
     found = problems(results, data)

@@ -53,6 +53,72 @@ SIGNALS: dict[str, tuple[str, str]] = {
 }
 
 
+#: The dimensions each recorded signal has (rows are instants of t); columns where fixed.
+SHAPES: dict[str, tuple[int | None, ...]] = {
+    **dict.fromkeys(("t", "s", "sdot", "delta", "margin", "scale", "manipulability"), (None,)),
+    **dict.fromkeys(("damping", "V", "clearance", "contact_force"), (None,)),
+    **dict.fromkeys(
+        ("q", "qdot", "u", "qdot_ref", "qddot_ref", "a_hat", "distances"), (None, None)
+    ),
+    **dict.fromkeys(("xi", "xi_d", "e_xi", "d", "p", "r", "e_o", "omega"), (None, 3)),
+    **dict.fromkeys(("S", "R_tool"), (None, 3, 3)),
+}
+
+
+def _texts(v: Any) -> bool:
+    return isinstance(v, list) and all(isinstance(x, str) for x in v)
+
+
+def _numbers(v: Any, none: bool = False) -> bool:
+    return isinstance(v, list) and all(
+        (isinstance(x, (int, float)) and not isinstance(x, bool)) or (none and x is None) for x in v
+    )
+
+
+def _limits(v: Any) -> bool:
+    if not (isinstance(v, dict) and _texts(v.get("names", []))):
+        return False
+    n = len(v.get("names", []))
+    keys = ("lower", "upper", "velocity", "effort", "acceleration")
+    return all(
+        _numbers(v.get(k, [None] * n), True) and len(v.get(k, [None] * n)) == n for k in keys
+    )
+
+
+#: What each metadata key a reader uses must be (others are kept unread): a check, and its words.
+META: dict[str, tuple[Any, str]] = {
+    **{
+        k: (lambda v: v is None or isinstance(v, str), "a string")
+        for k in ("status", "reason", "robot", "urdf", "urdf_sha256", "scenario_name", "method",
+                  "formulation", "guidance_frame", "frame_variant", "Kd_rule")
+    },
+    **{
+        k: (lambda v: isinstance(v, dict), "a table")
+        for k in ("scenario", "pace", "plant", "nonideal", "path_continuity", "controller_friction")
+    },
+    "joint_names": (_texts, "a list of names"),
+    "joint_units": (_texts, "a list of units"),
+    "joint_nq": (lambda v: isinstance(v, list) and all(type(x) is int and x > 0 for x in v),
+                 "a list of positive whole numbers"),
+    "position_limits": (
+        lambda v: isinstance(v, list) and all(
+            isinstance(r, list) and len(r) == 4 and isinstance(r[0], str) and type(r[1]) is int
+            and _numbers(r[2:]) for r in v
+        ),
+        "a list of [name, index, lower, upper]",
+    ),
+    "limits": (_limits, "a table of names and lists as long (lower, upper, velocity, effort)"),
+    "k_limits": (lambda v: _numbers([v]), "a number"),
+    "a_true": (lambda v: _numbers(v), "a list of numbers"),
+    "limits_kept": (lambda v: isinstance(v, bool), "true or false"),
+    "collisions": (
+        lambda v: isinstance(v, dict) and _texts(v.get("pairs", []))
+        and isinstance(v.get("obstacles", []), list) and isinstance(v.get("config", {}), dict)
+        and isinstance(v.get("close_pairs", {}), dict),
+        "a table of pairs, obstacles and config",
+    ),
+}  # fmt: skip
+
 #: The most bytes a results file may hold once decompressed (1 GiB: a default record of a 7-joint
 #: arm holds at most ~0.2 GB); :meth:`Results.load` takes another bound.
 MAX_BYTES = 1 << 30
@@ -150,6 +216,8 @@ class Results:
                     raise ValueError("a single array, not an archive of signals")
                 arrays = {k: f[k] for k in f.files if k != "meta"}
                 meta = json.loads(str(f["meta"])) if "meta" in f.files else {}
+        except RecursionError as exc:
+            raise PathctlError(f"{path} is damaged: its meta nests too deeply") from exc
         except (ValueError, OSError, EOFError, KeyError, zipfile.BadZipFile, zlib.error) as exc:
             why = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
             if "pickle" in why:
@@ -162,15 +230,63 @@ class Results:
         return results
 
     def check(self, source: str | Path = "the results") -> None:
-        """Refuse results a plot or a replay cannot use: no time axis, empty or ragged arrays."""
+        """Refuse results a plot, a replay or an export cannot use, naming the first problem: no
+        time axis or one that does not increase, empty or ragged arrays, a signal of the wrong
+        shape (:data:`SHAPES`), q or q̇ not finite, metadata not as :data:`META` says, joint
+        names, units and sizes that disagree with q."""
         t = self.arrays.get("t")
         if t is None or t.ndim != 1 or t.size == 0 or not np.all(np.isfinite(t)):
             raise PathctlError(f"{source} has no usable time axis t (an empty or damaged run)")
+        back = np.nonzero(np.diff(t) <= 0)[0]
+        if back.size:
+            raise PathctlError(
+                f"{source} is damaged: t does not increase at row {int(back[0]) + 1}"
+                f" ({t[back[0]]:.6g} s, then {t[back[0] + 1]:.6g} s)"
+            )
         ragged = [k for k, v in self.arrays.items() if v.ndim == 0 or len(v) != len(t)]
         if ragged:
             raise PathctlError(
                 f"{source} is inconsistent: {', '.join(ragged)} do not have one row per instant of t"
                 f" ({len(t)})"
+            )
+        for key, shape in SHAPES.items():
+            value = self.arrays.get(key)
+            if value is not None and (
+                value.ndim != len(shape)
+                or any(n is not None and m != n for m, n in zip(value.shape, shape, strict=True))
+            ):
+                want = str((len(t), *("k" if n is None else n for n in shape[1:]))).replace("'", "")
+                raise PathctlError(
+                    f"{source} is damaged: {key} has the shape {value.shape}, not {want}"
+                )
+        for key in ("q", "qdot"):
+            value = self.arrays.get(key)
+            if value is not None and not np.all(np.isfinite(value)):
+                row = int(np.argwhere(~np.isfinite(value))[0, 0])
+                raise PathctlError(
+                    f"{source} is damaged: {key} is not finite at t = {t[row]:.6g} s"
+                )
+        for key, (valid, words) in META.items():
+            if key in self.meta and not valid(self.meta[key]):
+                raise PathctlError(f"{source} is damaged: its meta {key} is not {words}")
+        names = self.meta.get("joint_names")
+        for key in ("joint_units", "joint_nq"):
+            if names is not None and key in self.meta and len(self.meta[key]) != len(names):
+                raise PathctlError(
+                    f"{source} is damaged: its meta {key} has {len(self.meta[key])} entries for"
+                    f" {len(names)} joint_names"
+                )
+        width = {k: self.arrays[k].shape[1] for k in ("q", "qdot") if k in self.arrays}
+        sizes = self.meta.get("joint_nq")
+        if sizes is not None and "q" in width and sum(sizes) != width["q"]:
+            raise PathctlError(
+                f"{source} is damaged: q has {width['q']} columns, its joints {sum(sizes)}"
+                " coordinates (meta joint_nq)"
+            )
+        if names is not None and "qdot" in width and len(names) not in (width["qdot"], 0):
+            raise PathctlError(
+                f"{source} is damaged: qdot has {width['qdot']} columns for {len(names)}"
+                " joint_names"
             )
 
     def joint_limit_violations(self) -> dict[str, dict[str, float]]:
