@@ -24,6 +24,10 @@ from pathctl.exceptions import DomainError, InvalidParameterError, ProjectionErr
 #: Smoothness class of an analytic curve (C-infinity).
 C_INFINITY = math.inf
 
+#: How far from its origin a path's coordinates may lie, m: no arm's path spans 10 km, and a
+#: number past it is an overflow (a G-code word of 400 digits, a point table's 1e308).
+MAX_EXTENT = 1e4
+
 #: Highest derivative order a curve provides (r, r', r'', r''', r'''').
 MAX_ORDER = 4
 

@@ -103,6 +103,9 @@ def _fail(line: int, text: str) -> NoReturn:
     raise InvalidParameterError(f"G-code line {line}: {text}")
 
 
+#: The largest coordinate, centre or radius a word may give (program units).
+MAX_WORD = 1e7
+
 #: The most characters of an unreadable word an error shows: enough to find it in the program,
 #: never a file's content (a scenario naming another file as its program).
 EXCERPT = 12
@@ -138,7 +141,14 @@ def _words(text: str, line: int) -> list[tuple[str, float]]:
                 f"{letter}{number} is not read: the axes are X, Y, Z (no rotary or extra axes A,"
                 " B, C, U, V, W, and no extruder E)",
             )
-        out.append((letter, float(number)))
+        value = float(number)
+        if letter in "XYZIJKR" and not abs(value) <= MAX_WORD:
+            _fail(
+                line,
+                f"{_excerpt(letter + number)} is past {MAX_WORD:.0e} program units (10 km in mm):"
+                " a number that overflows",
+            )
+        out.append((letter, value))
         pos = m.end()
     return out
 

@@ -347,12 +347,63 @@ class Segments(Curve):
     def _jet(self, s: FloatArray, order: int) -> FloatArray:
         if self.period is not None:  # a closed path: s read on the first lap
             s = np.mod(s, self.period)
-        out = np.empty((order + 1, s.size, 3))
         idx = np.clip(np.searchsorted(self._starts, s, side="right") - 1, 0, len(self.pieces) - 1)
-        for k in np.unique(idx):
-            sel = idx == k
-            out[:, sel] = self.pieces[k].jet(s[sel] - self._starts[k], order)
+        return self.local_jet(idx, s - self._starts[idx], order)
+
+    def local_jet(self, idx: np.ndarray, u: FloatArray, order: int) -> FloatArray:
+        """(order + 1, len(u), 3): r and its derivatives at u (m from the start) on the pieces
+        ``idx``, the lines and arcs of all of them in one vectorized pass (a program of 50,000
+        moves: one numpy call a term, not one a piece), other pieces one group each."""
+        t = self._table()
+        out = np.zeros((order + 1, u.size, 3))
+        line, arc = t["line"][idx], t["arc"][idx]
+        i, v = idx[line], u[line]
+        out[0, line] = t["start"][i] + v[:, None] * t["direction"][i]
+        if order >= 1:
+            out[1, line] = t["direction"][i]
+        i, v = idx[arc], u[arc]
+        rate, climb = t["rate"][i], t["climb"][i]
+        theta = t["theta0"][i] + rate * v
+        c, sn = np.cos(theta)[:, None], np.sin(theta)[:, None]
+        e1, e2 = t["e1"][i], t["e2"][i]
+        basis = [(c, sn), (-sn, c), (-c, -sn), (sn, -c)]
+        for k in range(order + 1):
+            bc, bs = basis[k % 4]
+            out[k, arc] = (t["radius"][i] * rate**k)[:, None] * (bc * e1 + bs * e2)
+        out[0, arc] += t["centre"][i] + (climb * v)[:, None] * t["axis"][i]
+        if order >= 1:
+            out[1, arc] += climb[:, None] * t["axis"][i]
+        other = np.nonzero(~(line | arc))[0]
+        if other.size:
+            order_ = other[np.argsort(idx[other], kind="stable")]
+            pieces, first = np.unique(idx[order_], return_index=True)
+            for k, sel in zip(pieces, np.split(order_, first[1:]), strict=True):
+                out[:, sel] = self.pieces[k].jet(u[sel], order)
         return out
+
+    def _table(self) -> dict[str, np.ndarray]:
+        """The lines' and arcs' parameters as arrays over the pieces (zeros elsewhere), once."""
+        if getattr(self, "_params", None) is None:
+            n = len(self.pieces)
+            exact = [isinstance(p, Piece) for p in self.pieces]
+            line = np.array([e and not p.is_arc for e, p in zip(exact, self.pieces, strict=True)])
+            arc = np.array([e and p.is_arc for e, p in zip(exact, self.pieces, strict=True)])
+            t: dict[str, np.ndarray] = {"line": line, "arc": arc}
+            for key in ("start", "direction", "centre", "axis", "e1", "e2"):
+                t[key] = np.zeros((n, 3))
+            for key in ("radius", "theta0", "rate", "climb"):
+                t[key] = np.zeros(n)
+            for k, p in enumerate(self.pieces):
+                if line[k]:
+                    t["start"][k], t["direction"][k] = p.start, p.direction
+                elif arc[k]:
+                    t["centre"][k], t["axis"][k], t["e1"][k], t["e2"][k] = (
+                        p.centre, p.axis, p.e1, p._e2,
+                    )  # fmt: skip
+                    t["radius"][k], t["theta0"][k] = p.radius, p.theta0
+                    t["rate"][k], t["climb"][k] = p.sweep / p.length, p.rise / p.length
+            self._params = t
+        return self._params
 
     def placed(self, R: FloatArray, origin: FloatArray, scale: float = 1.0) -> Segments:
         """The path scaled by ``scale`` about the origin, turned by R and moved to ``origin`` (a
@@ -368,11 +419,17 @@ class Segments(Curve):
         curvature vector's jump in 1/m)."""
         seam = self._seam() if self.period is not None else None
         out = [] if seam is None else [seam]
-        for k in range(1, len(self.pieces)):
-            a = self.pieces[k - 1].jet(np.array([self.pieces[k - 1].length]), 2)[:, 0]
-            b = self.pieces[k].jet(np.array([0.0]), 2)[:, 0]
-            turn = math.atan2(float(np.linalg.norm(cross_vectors(a[1], b[1]))), float(a[1] @ b[1]))
-            jump = float(np.linalg.norm(a[2] - b[2]))
+        n = len(self.pieces)
+        if n == 1:
+            return out
+        lengths = np.array([p.length for p in self.pieces])
+        a = self.local_jet(np.arange(n - 1), lengths[:-1], 2)  # each piece's end
+        b = self.local_jet(np.arange(1, n), np.zeros(n - 1), 2)  # the next one's start
+        cross = np.cross(a[1], b[1])
+        turns = np.arctan2(np.linalg.norm(cross, axis=1), np.sum(a[1] * b[1], axis=1))
+        jumps = np.linalg.norm(a[2] - b[2], axis=1)
+        for k in range(1, n):
+            turn, jump = float(turns[k - 1]), float(jumps[k - 1])
             level = 0 if turn > TANGENT_TOL else (1 if jump > CURVATURE_TOL else 2)
             out.append((float(self._starts[k]), level, turn, jump))
         return out

@@ -19,7 +19,7 @@ from numpy.typing import ArrayLike
 
 from pathctl.config import REQUIRED, Choice, Config, Number, Points, setting
 from pathctl.exceptions import InvalidParameterError
-from pathctl.paths.base import Curve, FloatArray
+from pathctl.paths.base import MAX_EXTENT, Curve, FloatArray
 
 if TYPE_CHECKING:
     from scipy.interpolate import BSpline
@@ -304,7 +304,14 @@ def _points(value: ArrayLike, minimum: int, name: str, what: str) -> FloatArray:
     if pts.ndim != 2 or pts.shape[1] != 3:
         raise InvalidParameterError(f"{name} must have shape (n, 3), got {pts.shape}")
     if not np.all(np.isfinite(pts)):
-        raise InvalidParameterError(f"{name} must be finite numbers")
+        row = int(np.argwhere(~np.isfinite(pts))[0, 0])
+        raise InvalidParameterError(f"{name} must be finite numbers; row {row} is {pts[row]}")
+    far = np.nonzero(np.abs(pts).max(axis=1) > MAX_EXTENT)[0]
+    if far.size:
+        raise InvalidParameterError(
+            f"row {int(far[0])} of the {name} lies {np.abs(pts[far[0]]).max():.3g} m out, past"
+            f" the {MAX_EXTENT:g} m a path may span (an overflowing number?)"
+        )
     if len(pts) < minimum:
         raise InvalidParameterError(f"{what} needs at least {minimum} {name}, got {len(pts)}")
     chords = np.linalg.norm(np.diff(pts, axis=0), axis=1)

@@ -47,6 +47,7 @@ import numpy as np
 
 from pathctl.config import POSITIVE, REQUIRED, Choice, Text, setting
 from pathctl.exceptions import InvalidParameterError
+from pathctl.paths.base import MAX_EXTENT
 from pathctl.paths.gcode import MAX_MOVES, blend_corners
 from pathctl.paths.segments import ImportConfig, Piece, Segments, SplinePiece
 from pathctl.paths.source import source_text
@@ -69,8 +70,6 @@ MAX_NUMBERS = 200_000
 MAX_SEGMENTS = MAX_MOVES
 #: Points sampled on a path's Béziers and elliptical arcs, all together (see ``spacing``).
 MAX_SAMPLES = 20_000
-#: A drawing's coordinates, m, are at most this far from its origin.
-MAX_EXTENT = 1e4
 #: Attributes that hold a length, checked for their unit.
 LENGTHS = ("x", "y", "width", "height", "cx", "cy", "r", "rx", "ry", "x1", "y1", "x2", "y2")
 _LENGTH = re.compile(r"\s*[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?\s*([A-Za-z%]*)\s*")

@@ -171,7 +171,7 @@ def _check_tree(path: str | Path, root: ET.Element) -> None:
     """Refuse a URDF that is not a tree (a link that is the child of two joints: a kinematic
     loop), or that has more than :data:`MAX_JOINTS` moving joints."""
     parents: dict[str, str] = {}
-    for joint in root.iter("joint"):
+    for joint in root.findall("joint"):  # the tree's (a <transmission> names joints too)
         child = joint.find("child")
         link = child.get("link", "") if child is not None else ""
         name = joint.get("name", "?")
@@ -182,7 +182,7 @@ def _check_tree(path: str | Path, root: ET.Element) -> None:
                 " closed chain is not modelled)"
             )
         parents[link] = name
-    moving = sum(j.get("type") not in ("fixed", None) for j in root.iter("joint"))
+    moving = sum(j.get("type") not in ("fixed", None) for j in root.findall("joint"))
     if moving > MAX_JOINTS:
         raise RobotModelError(
             f"{path} has {moving} moving joints, past the {MAX_JOINTS} pathctl models (its"

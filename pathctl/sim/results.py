@@ -267,11 +267,15 @@ class Results:
                     f"{source} is damaged: {key} is not finite at t = {t[row]:.6g} s"
                 )
         for key, (valid, words) in META.items():
-            if key in self.meta and not valid(self.meta[key]):
+            if self.meta.get(key) is not None and not valid(self.meta[key]):  # None: not recorded
                 raise PathctlError(f"{source} is damaged: its meta {key} is not {words}")
         names = self.meta.get("joint_names")
         for key in ("joint_units", "joint_nq"):
-            if names is not None and key in self.meta and len(self.meta[key]) != len(names):
+            if (
+                names is not None
+                and self.meta.get(key) is not None
+                and len(self.meta[key]) != len(names)
+            ):
                 raise PathctlError(
                     f"{source} is damaged: its meta {key} has {len(self.meta[key])} entries for"
                     f" {len(names)} joint_names"

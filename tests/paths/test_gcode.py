@@ -334,3 +334,46 @@ def test_full_circles_without_an_end_point_the_program_end_and_others_p_words():
     assert read_gcode("G1 X5 M30\nG1 X9\n").length == pytest.approx(5e-3, rel=1e-12)
     dwelt = read_gcode("G1 X5\nG2 X5 J-5\nG4 P1\nG64 P0.01\nM66 P0\nG1 X6\n").length
     assert dwelt == pytest.approx(line_circle_line, rel=1e-12)
+
+
+@pytest.mark.parametrize("word", ["X" + "9" * 400, "Y12345678901", "I-99999999"])
+def test_a_number_that_overflows_is_refused_with_its_line(word):
+    """X followed by 400 nines was read as inf: a path of infinite length, no error."""
+    with pytest.raises(InvalidParameterError, match=r"line 2: '.*'…? is past 1e\+07 program units"):
+        read_gcode(f"G21\nG2 {word} Y0 J1\nG1 X0 Y1\n", corner_radius=1e-3)
+
+
+def test_the_vectorized_jet_of_a_program_is_each_pieces_own():
+    """Segments evaluates all its lines and arcs in one numpy pass (a mask per piece made a
+    program of 10,000 moves take 22 s to frame); every derivative at random s agrees with the
+    piece's own jet, and the joins' continuity with one computed piece by piece."""
+    from pathctl.paths.segments import Piece, Segments, SplinePiece, cross_vectors
+
+    program = (
+        "G21 G90\nG0 X0 Y0 Z0\nG1 X10\nG3 X20 Y10 Z2 R10\nG1 Y25\nG2 X30 Y25 I5 J0\nG1 X40 Y30\n"
+    )
+    path = read_gcode(program, corner_radius=1e-3)
+    knots = [[0.04, 0.03, 0.002], [0.05, 0.035, 0.002], [0.06, 0.03, 0.003], [0.07, 0.04, 0.002]]
+    curve = SplinePiece(np.array([*knots, [0.08, 0.03, 0.004], [0.09, 0.05, 0.0]]), 99)
+    mixed = Segments([*path.pieces, curve])
+    assert {type(p).__name__ for p in mixed.pieces} >= {"Piece", "Bridge", "SplinePiece"}
+    assert any(p.is_arc and p.rise != 0 for p in mixed.pieces)  # a helical arc among them
+    rng = np.random.default_rng(3)
+    s = np.sort(rng.uniform(0.0, mixed.s_max, 500))
+    got = mixed.jet(s, 4)
+    starts = np.concatenate([[0.0], np.cumsum([p.length for p in mixed.pieces])[:-1]])
+    for i, si in enumerate(s):
+        k = int(np.searchsorted(starts, si, side="right") - 1)
+        want = mixed.pieces[k].jet(np.array([si - starts[k]]), 4)[:, 0]
+        scale = np.abs(want).max(axis=1, keepdims=True)  # per order of derivative
+        # lines and arcs in closed form: to rounding; a spline's arc length is inverted by
+        # iterations that stop per batch: to 1e-9 of each derivative's size
+        tol = 1e-12 if isinstance(mixed.pieces[k], Piece) else 1e-9 * scale
+        assert np.all(np.abs(got[:, i] - want) <= tol), (k, si)
+    for (_, _, turn, jump), k in zip(mixed.continuity(), range(1, len(mixed.pieces)), strict=True):
+        a = mixed.pieces[k - 1].jet(np.array([mixed.pieces[k - 1].length]), 2)[:, 0]
+        b = mixed.pieces[k].jet(np.array([0.0]), 2)[:, 0]
+        assert turn == pytest.approx(
+            math.atan2(np.linalg.norm(cross_vectors(a[1], b[1])), a[1] @ b[1]), abs=1e-12
+        )
+        assert jump == pytest.approx(float(np.linalg.norm(a[2] - b[2])), abs=1e-9)

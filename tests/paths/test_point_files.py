@@ -107,3 +107,21 @@ def test_npy_files_of_complex_numbers_or_a_lying_header_are_refused(tmp_path):
         load_points(str(tmp_path / "huge.npy"))
     np.save(tmp_path / "ints.npy", np.array([[0, 0, 0], [1, 0, 0]]))
     assert load_points(str(tmp_path / "ints.npy")).shape == (2, 3)
+
+
+@pytest.mark.parametrize(
+    ("row", "why"),
+    [
+        ("1e308,0,0", r"row 1 of the waypoints lies 1e\+308 m out, past the 10000 m"),
+        ("9" * 400 + ",0,0", r"waypoints must be finite numbers; row 1 is \[inf"),
+    ],
+)
+def test_a_row_that_overflows_is_named(tmp_path, row, why):
+    """A 1e308 row was refused as "waypoints 0 and 1 coincide", a 400-digit one as not finite
+    without saying where."""
+    from pathctl.paths.splines import WaypointSpline
+
+    table = tmp_path / "p.csv"
+    table.write_text(f"0,0,0\n{row}\n1,1,0\n0,1,0\n")
+    with pytest.raises(InvalidParameterError, match=why):
+        WaypointSpline(load_points(str(table)), 3)
