@@ -14,11 +14,13 @@ from __future__ import annotations
 
 import contextlib
 import fcntl
+import io
 import os
 import re
 import shutil
 import stat
 import tempfile
+import xml.etree.ElementTree as ET
 from collections.abc import Iterable, Iterator
 from pathlib import Path
 
@@ -45,6 +47,23 @@ def check_input_size(path: str | Path, what: str, limit: int = MAX_INPUT_BYTES) 
             " pathctl reads: give a smaller file (split a program, thin a table, decimate a mesh)"
         )
     return path
+
+
+def read_xml(path: str | Path) -> ET.Element:
+    """The root of the XML file ``path``, its bytes handed to expat in one piece: fed in 64 KiB
+    chunks (``ET.parse``), expat 2.5 scans a huge token again at each chunk, so a 15 MiB comment
+    took 2.8 s, not 0.16 s. Raises ``ET.ParseError`` or ``OSError`` as ``ET.parse`` does."""
+    return ET.fromstring(Path(path).read_bytes())
+
+
+class WholeText(io.StringIO):
+    """A text stream whose every ``read`` returns all that is left, so that a reader which pulls
+    it in chunks (svgelements' ``iterparse``) gives expat the document in one piece (see
+    :func:`read_xml`: a 15 MiB attribute took svgelements 17 s in chunks)."""
+
+    def read(self, size: int | None = -1, /) -> str:
+        """All that is left, whatever ``size`` asks."""
+        return super().read()
 
 
 def file_name(name: str, what: str) -> str:

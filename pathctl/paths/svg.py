@@ -34,7 +34,6 @@ Bounds, checked before the work they bound: :data:`~pathctl.files.MAX_INPUT_BYTE
 
 from __future__ import annotations
 
-import io
 import math
 import re
 import warnings
@@ -47,6 +46,7 @@ import numpy as np
 
 from pathctl.config import POSITIVE, REQUIRED, Choice, Text, setting
 from pathctl.exceptions import InvalidParameterError
+from pathctl.files import WholeText
 from pathctl.paths.base import MAX_EXTENT
 from pathctl.paths.gcode import MAX_MOVES, blend_corners
 from pathctl.paths.segments import ImportConfig, Piece, Segments, SplinePiece
@@ -346,7 +346,7 @@ def read_svg(
     text, name = source_text(source, "SVG")
     px = _survey(text, name)
     try:
-        svg = se.SVG.parse(io.StringIO(text))
+        svg = se.SVG.parse(WholeText(text))
     except Exception as exc:  # svgelements raises what its XML parser raises
         raise InvalidParameterError(f"{name} is not an SVG document: {exc}") from exc
     shapes = [e for e in svg.elements() if isinstance(e, se.Shape) and not isinstance(e, se.Text)]

@@ -18,6 +18,7 @@ from numpy.typing import ArrayLike
 from pathctl.arrays import FloatArray
 from pathctl.config import Config, Text, Texts, Vector, setting
 from pathctl.exceptions import InvalidParameterError, RobotModelError, UnknownNameError
+from pathctl.files import read_xml
 
 if TYPE_CHECKING:
     from pathctl.robot.robot import Robot
@@ -201,7 +202,7 @@ def vector_of(value: ArrayLike, size: int, name: str) -> FloatArray:
 def mimic_joints(path: Path) -> list[str]:
     """Names of the joints of a URDF that carry a <mimic> tag."""
     try:
-        root = ET.parse(path).getroot()
+        root = read_xml(path)
     except ET.ParseError as exc:
         raise RobotModelError(f"{path} is not well-formed XML: {exc}") from exc
     if root.tag != "robot":

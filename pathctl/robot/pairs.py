@@ -37,7 +37,7 @@ import numpy as np
 import pinocchio as pin
 
 from pathctl.exceptions import InvalidParameterError
-from pathctl.files import check_input_size
+from pathctl.files import check_input_size, read_xml
 from pathctl.robot.geometry import srdf_beside
 from pathctl.robot.robot import FloatArray, Robot
 
@@ -155,7 +155,7 @@ class _Chooser:
             raise InvalidParameterError(f"srdf: no file at {srdf.resolve()}")
         check_input_size(srdf, "the SRDF")
         try:
-            root = ET.parse(srdf).getroot()
+            root = read_xml(srdf)
         except ET.ParseError as exc:
             raise InvalidParameterError(f"srdf: {srdf} is not valid XML ({exc})") from None
         if root.tag != "robot":

@@ -19,6 +19,7 @@ import pinocchio as pin
 
 from pathctl.arrays import FloatArray
 from pathctl.exceptions import RobotModelError
+from pathctl.files import read_xml
 
 #: Relative slack on the inertia checks (eigenvalues, triangle inequality), for rounded URDFs.
 INERTIA_TOL = 1e-6
@@ -95,7 +96,7 @@ def check_urdf(path: str | Path) -> None:
     of zero length) and ``<limit>`` (finite, lower <= upper; velocity and effort >= 0).
     """
     try:
-        root = ET.parse(path).getroot()
+        root = read_xml(path)
     except (ET.ParseError, OSError) as exc:
         raise RobotModelError(f"{path} is not a valid URDF: {exc}") from exc
     for link in root.iter("link"):

@@ -26,6 +26,7 @@ import numpy as np
 import pinocchio as pin
 
 from pathctl.exceptions import RobotModelError
+from pathctl.files import read_xml
 from pathctl.robot import Robot
 
 if TYPE_CHECKING:
@@ -155,7 +156,7 @@ def mujoco_urdf(robot: Robot) -> str:
     """The robot's URDF as MuJoCo will read it: no geometry, locked joints fixed at their value."""
     if robot.urdf is None:
         raise RobotModelError(f"{robot.name} was built without a URDF: MuJoCo needs one")
-    root = ET.parse(robot.urdf).getroot()
+    root = read_xml(robot.urdf)
     for link in root.iter("link"):
         for tag in ("visual", "collision"):
             for el in link.findall(tag):

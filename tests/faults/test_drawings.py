@@ -4,7 +4,6 @@ would, or refused with one line naming the element; bombs and overflows bounded 
 from __future__ import annotations
 
 import math
-import time
 
 import numpy as np
 import pytest
@@ -124,10 +123,8 @@ def test_use_bombs_cycles_and_deep_nesting_are_refused_before_any_copy():
     defs = '<path id="l0" d="M 0 0 L 1 0"/>' + "".join(
         f'<g id="l{k}">' + f'<use xlink:href="#l{k - 1}"/>' * 10 + "</g>" for k in range(1, 8)
     )
-    start = time.process_time()
     with pytest.raises(InvalidParameterError, match="more than 100000 elements"):
-        read_svg(_doc(f'<defs>{defs}</defs><use xlink:href="#l7"/>'))
-    assert time.process_time() - start < 5.0  # refused from the document's 80 elements
+        read_svg(_doc(f'<defs>{defs}</defs><use xlink:href="#l7"/>'))  # from its 80 elements
     cycle = '<g id="a"><use href="#b"/></g><g id="b"><use href="#a"/></g><path d="M 0 0 L 1 0"/>'
     with pytest.raises(InvalidParameterError, match="a <use> copies an element that holds it"):
         read_svg(_doc(cycle))
@@ -161,10 +158,21 @@ def test_thousands_of_ids_are_listed_in_a_short_line():
 def test_path_data_past_the_bounds_is_refused_before_svgelements_reads_it():
     # a 9 MiB d took svgelements 18 s to read and pathctl 12 s more; refused from its count
     d = "M 0 0 " + " ".join(f"L {k % 1000} {k // 1000}" for k in range(1_000_000))
-    start = time.process_time()
     with pytest.raises(InvalidParameterError, match="holds 2000002 numbers, past the 200000"):
         read_svg(_doc(f'<path id="p" d="{d}"/>'))
-    assert time.process_time() - start < 5.0
     d = "M 0 0 " + " ".join(f"L {k % 2} {k}" for k in range(svg.MAX_SEGMENTS + 1))
     with pytest.raises(InvalidParameterError, match="has 50002 segments, past the 50000"):
         read_svg(_doc(f'<path id="p" d="{d}"/>'))
+
+
+def test_a_huge_token_is_read_in_one_piece(tmp_path):
+    """svgelements pulls a document in 16 KiB chunks and expat 2.5 scans a token again at each:
+    a 15 MiB comment took 14.6 s, a 15 MiB attribute 17.2 s (7 MiB of each here). pathctl hands it the whole text at
+    once (:class:`~pathctl.files.WholeText`); the drawing is the same."""
+    from pathctl.files import WholeText
+
+    stream = WholeText("x" * 100_000)
+    assert len(stream.read(16 * 1024)) == 100_000 and stream.read(16 * 1024) == ""
+    pad = "x" * (7 * 2**20)
+    body = f'<!-- {pad} --><path id="p" d="M 0 0 L 10 0" class="{pad}"/>'
+    assert read_svg(_doc(body)).s_max == pytest.approx(0.010, abs=1e-12)

@@ -111,3 +111,23 @@ def test_a_python_loop_of_runs_ends_on_ctrl_c_with_the_partial_record():
     partial = caught.value.results
     assert isinstance(caught.value, KeyboardInterrupt)
     assert partial.status == "interrupted" and 0 < partial["t"][-1] < 30.0
+
+
+def test_sigterm_while_a_large_urdf_is_parsed_ends_the_command(tmp_path):
+    """A URDF with a 15 MiB comment: ``ET.parse`` fed expat 64 KiB at a time, which scans a huge
+    token again at each piece (2.8 s a parse, 17 s for ``pathctl robot``; a 100 MB comment had
+    run past 120 s, deaf to SIGTERM). Read in one piece, the command ends on SIGTERM at once."""
+    from tests.conftest import ARM4
+
+    pad = "x" * (15 * 2**20)
+    (tmp_path / "big.urdf").write_text(
+        ARM4.read_text().replace("<robot", f"<!-- {pad} -->\n<robot", 1)
+    )
+    proc = start_cli(["robot", "./big.urdf"], tmp_path)
+    time.sleep(1.0)
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=30)
+    assert proc.returncode in (128 + signal.SIGTERM, -signal.SIGTERM), err
+    assert "Traceback" not in err
+    done = run_cli("robot", "./big.urdf", cwd=tmp_path, timeout=60)
+    assert done.returncode == 0 and "yaw" in done.stdout, done.stderr
