@@ -88,8 +88,11 @@ _NATIVE_PLACE = ("From file:", "in function:", "at line:")
 
 def native_message(exc: BaseException) -> str:
     """What a C++ library's exception says, without the source file, function and line it
-    prepends, its lines joined by "; " (coal's loader raises six lines for a broken mesh)."""
+    prepends, its lines joined by "; " (coal's loader raises six lines for a broken mesh); any
+    other exception's text as it is."""
     lines = [line.strip() for line in str(exc).splitlines()]
+    if not any(line.startswith(_NATIVE_PLACE) for line in lines):
+        return str(exc) or type(exc).__name__
     kept = [line.removeprefix("message:").strip() for line in lines if line]
     kept = [line for line in kept if not line.startswith(_NATIVE_PLACE)]
     return "; ".join(kept) or type(exc).__name__

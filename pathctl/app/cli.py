@@ -15,7 +15,7 @@ from typing import Any
 
 from pathctl import __version__
 from pathctl.app import commands
-from pathctl.exceptions import PathctlError, one_line
+from pathctl.exceptions import PathctlError, native_message, one_line
 from pathctl.interrupts import ctrl_c_on_termination, last_signal, received
 
 
@@ -389,7 +389,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             sys.stdout.flush()  # a reader that left shows here, inside the handlers below
             return status
         except PathctlError as exc:
-            print(f"pathctl: error: {one_line(exc)}", file=sys.stderr)
+            print(f"pathctl: error: {one_line(native_message(exc))}", file=sys.stderr)
             return 2
         except commands.Interrupted as exc:
             received()

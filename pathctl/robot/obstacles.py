@@ -25,6 +25,10 @@ from pathctl.exceptions import InvalidParameterError, native_message
 from pathctl.files import check_input_size
 from pathctl.robot.hull import convex_hull
 
+#: Meshes' hulls by (file, its mtime and size, scale): a scene asks for an obstacle's shape many
+#: times (a run with a mesh obstacle read its file 42 times).
+_HULLS: dict[tuple[str, int, int, float], coal.Convex] = {}
+
 #: The shapes an obstacle can have, and what its ``size`` is for each.
 SHAPES = {
     "box": "[x, y, z] side lengths, m",
@@ -105,6 +109,16 @@ class Obstacle(Config):
         path = Path(str(self.mesh)).expanduser()
         if not path.is_file():
             self._fail(f"no mesh file at {path.resolve()}")
+        stat = path.stat()
+        key = (str(path.resolve()), stat.st_mtime_ns, stat.st_size, float(self.scale))
+        if key not in _HULLS:
+            if len(_HULLS) >= 32:
+                _HULLS.pop(next(iter(_HULLS)))
+            _HULLS[key] = self._mesh_hull(path)
+        return _HULLS[key]
+
+    def _mesh_hull(self, path: Path) -> coal.Convex:
+        """The convex hull of the mesh file ``path``, scaled (read and hulled once a file)."""
         try:
             check_input_size(path, f"obstacle {self.name!r}'s mesh")
             bvh = coal.MeshLoader().load(str(path), np.full(3, float(self.scale)))

@@ -167,8 +167,8 @@ def test_path_data_past_the_bounds_is_refused_before_svgelements_reads_it():
 
 def test_a_huge_token_is_read_in_one_piece(tmp_path):
     """svgelements pulls a document in 16 KiB chunks and expat 2.5 scans a token again at each:
-    a 15 MiB comment took 14.6 s, a 15 MiB attribute 17.2 s (7 MiB of each here). pathctl hands it the whole text at
-    once (:class:`~pathctl.files.WholeText`); the drawing is the same."""
+    a 15 MiB comment took 14.6 s, a 15 MiB attribute 17.2 s (7 MiB of each here). pathctl hands
+    it the whole text at once (:class:`~pathctl.files.WholeText`); the drawing is the same."""
     from pathctl.files import WholeText
 
     stream = WholeText("x" * 100_000)

@@ -301,3 +301,36 @@ def test_a_link_whose_collision_mesh_is_flat_is_named(tmp_path):
         match="arm.urdf: link 'forearm''s collision geometry: its points span no volume",
     ):
         robot_geometry(robot)
+
+
+def test_a_mesh_is_read_once_until_it_changes(tmp_path):
+    """The fault pass saw coal open one obstacle's mesh 42 times in a run."""
+    import os
+
+    from pathctl.robot.obstacles import Obstacle
+
+    _stl(tmp_path / "pipe.stl", _cylinder(40))
+    pipe = Obstacle(name="pipe", shape="mesh", mesh=str(tmp_path / "pipe.stl"))
+    first = pipe.geometry()
+    assert pipe.geometry() is first and pipe.extent() > 0 and pipe.geometry() is first
+    _stl(tmp_path / "pipe.stl", 2.0 * _cylinder(40))  # edited: read again
+    os.utime(tmp_path / "pipe.stl", ns=(1, 1))
+    again = pipe.geometry()
+    assert again is not first
+    assert np.abs(np.array(again.points())).max() == pytest.approx(2.0, abs=1e-6)
+
+
+def test_a_cpp_error_is_said_without_its_source_lines():
+    from pathctl.exceptions import native_message
+
+    coal_says = ValueError(
+        "From file: /project/src/mesh_loader/assimp.cpp\nin function: void load()\nat line: 91\n"
+        "message: Could not load resource m.stl\nSTL: Invalid number of vertices\n"
+    )
+    assert (
+        native_message(coal_says)
+        == "Could not load resource m.stl; STL: Invalid number of vertices"
+    )
+    assert (
+        native_message(ValueError("a name 'x\ny' kept")) == "a name 'x\ny' kept"
+    )  # not C++: as is
