@@ -17,8 +17,10 @@ from pathctl.exceptions import RobotModelError, native_message
 
 T = TypeVar("T")
 
-#: urdfdom's reasons a message keeps, at most.
+#: urdfdom's reasons a message keeps, at most, and the characters of each (it quotes the
+#: attribute it could not read: never a file's content beyond that).
 REASONS = 3
+REASON_CHARS = 160
 
 
 @contextlib.contextmanager
@@ -42,7 +44,7 @@ def urdfdom_reasons(text: str) -> list[str]:
     """The ``Error:`` lines of urdfdom's console output, without where in its source they were
     raised."""
     return [
-        line.removeprefix("Error:").strip()
+        line.removeprefix("Error:").strip()[:REASON_CHARS]
         for line in text.splitlines()
         if line.startswith("Error:")
     ]
