@@ -27,7 +27,7 @@ from pathctl.control.linalg import rotation_of
 from pathctl.exceptions import InvalidParameterError
 from pathctl.frames import Frame, make_frame
 from pathctl.paths import PATHS, Curve, FloatArray
-from pathctl.robot import Robot, load_robot
+from pathctl.robot import Robot, load_robot, mounted
 from pathctl.robot.collision import Collisions
 from pathctl.sim import PLANTS, IntegratorConfig, NonIdeal, Results, RunConfig, simulate
 
@@ -57,8 +57,8 @@ class Built:
 
 
 def make_robot(scenario: Scenario) -> Robot:
-    """The ``[robot]`` section's arm."""
-    return load_robot(scenario.settings.robot)
+    """The ``[robot]`` section's arm, guided by the ``[tool]``'s point when it has one."""
+    return mounted(load_robot(scenario.settings.robot), scenario.settings.tool)
 
 
 def make_curve(scenario: Scenario) -> Curve:

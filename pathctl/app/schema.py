@@ -33,7 +33,7 @@ from pathctl.exceptions import InvalidParameterError, UnknownNameError
 from pathctl.files import file_name
 from pathctl.frames import FRAMES
 from pathctl.paths import PATHS, Placement
-from pathctl.robot import RobotConfig
+from pathctl.robot import RobotConfig, ToolConfig
 from pathctl.robot.collision import CollisionConfig
 from pathctl.robot.limits import LimitsConfig
 from pathctl.robot.obstacles import Obstacle, obstacles_from
@@ -173,6 +173,7 @@ SECTIONS: dict[str, Section] = {
     s.name: s
     for s in (
         Section("robot", (Part(RobotConfig),)),
+        Section("tool", (Part(ToolConfig),)),
         Section("path", (Part(Placement),), PATHS),
         Section("frame", (), FRAMES),
         Section("control", (Part(KinematicConfig),), DYNAMICS),
@@ -285,6 +286,7 @@ class ScenarioConfig:
 
     name: str
     robot: RobotConfig
+    tool: ToolConfig
     path: Tagged
     placement: Placement
     cascade: CascadeConfig
@@ -333,6 +335,7 @@ class ScenarioConfig:
         return cls(
             name=name,
             robot=of(config["robot"], RobotConfig),
+            tool=of(config["tool"], ToolConfig),
             path=_tagged(PATHS, config["path"]),
             placement=of(config["path"], Placement),
             cascade=cascade,

@@ -12,15 +12,18 @@ from pathctl.robot.loading import (
 )
 from pathctl.robot.parameters import UnknownParameters
 from pathctl.robot.robot import Robot, Snapshot
+from pathctl.robot.tool import ToolConfig, mounted
 
 __all__ = [
     "Robot",
     "Snapshot",
     "RobotConfig",
+    "ToolConfig",
     "UnknownParameters",
     "example_robot_names",
     "is_example_robot_data",
     "load_robot",
+    "mounted",
     "shipped_robots",
     "shipped_urdf",
 ]

@@ -493,6 +493,13 @@ class Robot:
             return None
         return hashlib.sha256(Path(self.urdf).read_bytes()).hexdigest()
 
+    def with_tool(self, tool: Any = None, **settings: Any) -> Robot:
+        """This arm guided by a tool's point: a :class:`~pathctl.robot.tool.ToolConfig`, or its
+        settings by keyword (``offset=[0, 0, 0.22]``); see :func:`~pathctl.robot.tool.mounted`."""
+        from pathctl.robot.tool import ToolConfig, mounted
+
+        return mounted(self, tool if tool is not None else ToolConfig.from_mapping(settings))
+
     def describe(self, collisions: Any = None) -> RobotCard:
         """The arm's card: joints, limits, frames, a checked start (:mod:`.describe`)."""
         return describe(self, collisions)
