@@ -147,6 +147,19 @@ class Scenario:
     """A validated scenario configuration: a dict of completed sections (:data:`SECTIONS`)."""
 
     def __init__(self, config: dict[str, Any], name: str = "scenario") -> None:
+        if isinstance(config, dict) and config.get("extends") is not None:
+            # a Python dict extends as a file does (its file values relative to the working
+            # directory); it had been completed from the defaults, its extends passed over
+            over = dict(config)
+            parent = over.pop("extends")
+            if not isinstance(parent, str) or not parent:
+                raise InvalidParameterError(
+                    f"extends = {parent!r} must name a shipped scenario or a .toml file"
+                )
+            base = _read(parent)
+            base.pop("name", None)
+            base.pop("description", None)
+            config = _merge(base, resolve_files(renamed(over), Path.cwd()))
         self.config = complete(config)
         self.name = str(self.config.get("name", name))
         #: the scenario as typed configs, built once (:class:`~pathctl.app.schema.ScenarioConfig`)

@@ -13,6 +13,7 @@ from typing import Any
 import numpy as np
 
 from pathctl.config import Registry
+from pathctl.control.feed_pace import FeedsConfig, feed_profile, piece_speeds, runs
 from pathctl.control.pace import (
     ConstantConfig,
     ConstantPace,
@@ -99,6 +100,18 @@ def _trapezoid(
         pace = SCurvePace(pace, float(c.jerk))  # type: ignore[arg-type]
     label = "trapezoid" if c.jerk is None else "s-curve"
     return pace, {"type": label, "maneuver_time": pace.duration}  # type: ignore[attr-defined]
+
+
+@PACES.register(
+    "feeds", "the tool path's own feeds (G-code F per move), rapids at a rapid speed", FeedsConfig
+)
+def _feeds(c: FeedsConfig, robot: Robot, path: Curve, s0: float, q0: Any) -> tuple[Pace, dict]:
+    s_end = _end(None, path, s0)
+    pieces = piece_speeds(path, c)
+    corners = [s for s, level, _, _ in path.continuity() if level == 0 and s0 < s < s_end]
+    pace = feed_profile(pieces, s0, s_end, float(c.a_max), corners)
+    report = {"type": "feeds", "a_max": float(c.a_max), "feeds": runs(pieces)}
+    return pace, {**report, "maneuver_time": pace.duration, "stops": list(pace.stops)}
 
 
 @PACES.register(

@@ -240,5 +240,9 @@ class Shifted(Curve):
         """The base curve's."""
         return self.base.join_smoothness()
 
+    def feeds(self) -> list[tuple[float, float, float | None, bool, int, bool]] | None:
+        """The base curve's: a translation changes no feed."""
+        return self.base.feeds()
+
     def __repr__(self) -> str:
         return f"{self.base!r} shifted by {self.offset.tolist()}"

@@ -82,6 +82,11 @@ class Curve(ABC):
         class by default (a spline of degree d: d − 1 at every knot)."""
         return np.full(len(self.breakpoints), float(self.smoothness))
 
+    def feeds(self) -> list[tuple[float, float, float | None, bool, int, bool]] | None:
+        """The tool path's own feeds per piece, where it has them (an imported G-code program:
+        :meth:`~pathctl.paths.segments.Segments.feeds`); None for a curve without."""
+        return None
+
     def continuity(self) -> list[tuple[float, int, float, float]]:
         """Per join (breakpoint): (s in m, geometric continuity 0, 1 or 2, the tangent's turn in
         rad, the curvature vector's jump in 1/m), from the pieces on either side (the left one

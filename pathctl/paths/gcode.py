@@ -32,7 +32,7 @@ from __future__ import annotations
 import math
 import re
 import warnings
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any, NoReturn
 
@@ -241,7 +241,7 @@ def read_gcode(
                 if rapids == "refuse" and pieces:
                     _fail(number, "a rapid move (G0) in the path, and rapids = 'refuse'")
                 if rapids == "follow" and np.linalg.norm(target - pos) > 0:
-                    pieces.append(Piece.line_from(pos, target, None, number))
+                    pieces.append(replace(Piece.line_from(pos, target, None, number), rapid=True))
                 elif rapids == "skip" and pieces and np.linalg.norm(target - pos) > 1e-12:
                     _fail(
                         number,
@@ -372,16 +372,32 @@ def blend_corners(pieces: list[Any], radius: float, where_word: str = "lines") -
         e1 = -normal
         out.pop()
         if prev.length - cut > 1e-12:
-            out.append(Piece.line_from(prev.start, a, prev.feed, prev.line))
+            out.append(
+                replace(Piece.line_from(prev.start, a, prev.feed, prev.line), rapid=prev.rapid)
+            )
+        feed = prev.feed if nxt.rapid else nxt.feed  # a blend into or out of a rapid: the cut's
         out.append(
             Piece(
-                a, radius * turn, None, centre, axis, e1, radius, 0.0, turn, 0.0, nxt.feed, nxt.line
-            )
+                a,
+                radius * turn,
+                None,
+                centre,
+                axis,
+                e1,
+                radius,
+                0.0,
+                turn,
+                0.0,
+                feed,
+                nxt.line,
+                prev.rapid and nxt.rapid,
+            )  # fmt: skip
         )
         b = corner + cut * t1
         rest = nxt.length - cut
         if rest > 1e-12:
-            out.append(Piece.line_from(b, b + rest * nxt.direction, nxt.feed, nxt.line))
+            line = Piece.line_from(b, b + rest * nxt.direction, nxt.feed, nxt.line)
+            out.append(replace(line, rapid=nxt.rapid))
     return out
 
 

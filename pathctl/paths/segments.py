@@ -49,6 +49,7 @@ class Piece:
     rise: float = 0.0  #: along n over the piece, m
     feed: float | None = None  #: the program's feed on this piece, m/s
     line: int = 0  #: where it came from (a program's line number)
+    rapid: bool = False  #: a rapid move (G0) followed as a line
     _e2: Any = field(default=None, init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -343,6 +344,16 @@ class Segments(Curve):
         included)."""
         inner = self._starts[1:].copy()
         return inner if self.period is None else np.concatenate([[0.0], inner])
+
+    def feeds(self) -> list[tuple[float, float, float | None, bool, int, bool]]:
+        """Per piece: its start and end s (m), the program's feed (m/s, or None), whether it is
+        a rapid, its line, and whether it is the program's own move (not a corner's bridge or a
+        sampled curve): what a pace that follows the program's feeds reads."""
+        return [
+            (float(a), float(a + p.length), p.feed, bool(getattr(p, "rapid", False)), p.line,
+             isinstance(p, Piece))
+            for a, p in zip(self._starts, self.pieces, strict=True)
+        ]  # fmt: skip
 
     def _jet(self, s: FloatArray, order: int) -> FloatArray:
         if self.period is not None:  # a closed path: s read on the first lap

@@ -31,6 +31,33 @@ def summary_html(results: Results) -> str:
     return f"<pre>{html.escape(summary_text(results))}</pre>{views}"
 
 
+def _feeds_line(results: Results) -> list[str]:
+    """A feeds pace's line: each programmed speed against the one achieved where the profile
+    holds it (:func:`~pathctl.control.feed_pace.achieved_feeds`); none for other paces."""
+    from pathctl.control.feed_pace import achieved_feeds
+
+    pace = results.meta.get("pace") or {}
+    feeds, a_max = pace.get("feeds"), pace.get("a_max")
+    if pace.get("type") != "feeds" or not isinstance(a_max, (int, float)) or a_max <= 0:
+        return []
+    if not isinstance(feeds, list) or not all(
+        isinstance(r, list) and len(r) == 3 and all(isinstance(x, (int, float)) for x in r)
+        for r in feeds
+    ):
+        return []
+    got = achieved_feeds(results["t"], results["s"], feeds, float(a_max))
+    if not got:
+        return ["feeds             none held long enough to measure"]
+    return [
+        "feeds             "
+        + "; ".join(
+            f"{g['feed'] * 1e3:.4g} mm/s programmed, {g['median'] * 1e3:.4g} achieved (least"
+            f" {g['least'] * 1e3:.4g}) over {g['length'] * 1e3:.4g} mm"
+            for g in got
+        )
+    ]
+
+
 def summary_text(results: Results) -> str:
     """The summary of ``results`` as the lines ``pathctl run`` prints, with what to change where
     something went wrong."""
@@ -119,6 +146,7 @@ def summary_text(results: Results) -> str:
             f"path joins        {joins['joins']}: {kinds}"
             + (f" (the curvature jumps by up to {jump:.3g} 1/m)" if joins.get("G1") else "")
         )
+    lines += _feeds_line(results)
     if "min_clearance" in s:
         where = (
             f"{s['min_clearance_pair']} at t = {s['min_clearance_t']:.3g} s"

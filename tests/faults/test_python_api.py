@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from pathctl.app.scenario import Scenario
-from pathctl.exceptions import PathctlError
+from pathctl.exceptions import InvalidParameterError, PathctlError
 from pathctl.robot import Robot
 from pathctl.sim import IntegratorConfig, RunConfig, simulate
 
@@ -88,3 +88,19 @@ def test_an_absurd_recording_rate_is_thinned_at_the_source():
     assert res.meta["recording_decimated"] >= 2**20
     ref = simulate(follower, RunConfig(duration=0.2))
     np.testing.assert_allclose(res["q"][-1], ref["q"][-1], atol=1e-9)
+
+
+def test_a_dict_scenario_extends_as_a_file_does(tmp_path, monkeypatch):
+    """Scenario({"extends": "panda-helix", ...}) was completed from the defaults, its extends
+    passed over: an RTR arm where the user asked for a panda, and no word."""
+    from pathctl.app.scenario import Scenario
+
+    (tmp_path / "s.toml").write_text(
+        'name = "s"\nextends = "panda-helix"\n[simulation]\nduration = 2.0\n'
+    )
+    monkeypatch.chdir(tmp_path)
+    given = Scenario({"name": "s", "extends": "panda-helix", "simulation": {"duration": 2.0}})
+    assert given.config == Scenario.load(tmp_path / "s.toml").config
+    assert given.settings.robot.name == "panda"
+    with pytest.raises(InvalidParameterError, match="extends = 5 must name a shipped scenario"):
+        Scenario({"extends": 5})
