@@ -38,7 +38,7 @@ import pinocchio as pin
 from numpy.typing import ArrayLike
 
 from pathctl.config import POSITIVE, Config, Flag, Number, SettingError, Text, setting
-from pathctl.exceptions import InvalidParameterError
+from pathctl.exceptions import InvalidParameterError, UnknownNameError
 from pathctl.robot.geometry import lever_arms, robot_geometry
 from pathctl.robot.obstacles import obstacles_from
 from pathctl.robot.pairs import label, pairs_of_interest
@@ -150,7 +150,11 @@ class Collisions:
             obj = pin.GeometryObject(obstacle.name, 0, 0, obstacle.placement, obstacle.geometry())
             self.model.addGeometryObject(obj)
         chosen = pairs_of_interest(robot, self.model, self.n_links, self.config, cache)
-        pairs = chosen.pairs
+        allowed = self._allowed(chosen.pairs)
+        keep = [k for k, p in enumerate(chosen.pairs) if p not in allowed]
+        pairs = [chosen.pairs[k] for k in keep]
+        #: the pairs an obstacle's ``touches`` lets touch, by name: not checked
+        self.allowed = [self.label(a, b) for a, b in allowed]
         self.model.removeAllCollisionPairs()
         for a, b in pairs:
             self.model.addCollisionPair(pin.CollisionPair(a, b))
@@ -160,13 +164,32 @@ class Collisions:
         self._neutral = robot.neutral()
         #: each pair's security distance (m): the margin, or a fraction of it for the pairs of
         #: links that sit closer than the margin in most of the arm's configurations
-        self.margins = chosen.margins
+        self.margins = chosen.margins[keep]
         #: the pairs close by construction, by name, and the security distance each keeps (m)
         self.close_pairs = chosen.close
         levers = lever_arms(robot, self.model)
         #: per pair, a bound on |∂d/∂x_j| (m per rad or m): the lever arms of its two bodies
         self._lipschitz = np.array([levers[a] + levers[b] for a, b in pairs]).reshape(-1, robot.nv)
         self.reset()
+
+    def _allowed(self, pairs: list[tuple[int, int]]) -> list[tuple[int, int]]:
+        """The (link, obstacle) pairs among ``pairs`` whose obstacle's ``touches`` names the link;
+        a name that is no link of the arm is refused with the links it has."""
+        objects = self.model.geometryObjects
+        links = sorted({objects[k].name.split("/")[0] for k in range(self.n_links)})
+        out = []
+        for k, obstacle in enumerate(self.obstacles):
+            for name in obstacle.touches or []:
+                if name not in links:
+                    raise UnknownNameError(
+                        f"link in obstacle {obstacle.name!r}'s touches", name, links
+                    )
+            index = self.n_links + k
+            out += [
+                (a, b) for a, b in pairs
+                if b == index and objects[a].name.split("/")[0] in (obstacle.touches or [])
+            ]  # fmt: skip
+        return out
 
     def reset(self) -> None:
         """Forget every query made so far: fresh Pinocchio and coal data (whose GJK starts from
@@ -344,6 +367,7 @@ class Collisions:
         return {
             "pairs": list(self.names),
             "close_pairs": dict(self.close_pairs),
+            "allowed": list(self.allowed),
             "obstacles": [o.as_dict() for o in self.obstacles],
             "config": self.config.as_dict(),
         }

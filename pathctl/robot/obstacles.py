@@ -20,7 +20,7 @@ import coal
 import numpy as np
 import pinocchio as pin
 
-from pathctl.config import REQUIRED, Choice, Config, Number, Text, Vector, either, setting
+from pathctl.config import REQUIRED, Choice, Config, Number, Text, Texts, Vector, either, setting
 from pathctl.exceptions import InvalidParameterError, native_message
 from pathctl.files import check_input_size
 from pathctl.robot.hull import convex_hull
@@ -67,6 +67,12 @@ class Obstacle(Config):
         1.0,
         doc="the mesh's coordinates times this (0.001 for millimetres)",
         check=Number(0, 1e6, open_lo=True),
+    )
+    touches: list[str] | None = setting(
+        None,
+        doc="the arm's links that may touch it (the tool and the part it works on): their pairs"
+        " with it are not checked; the rest of the arm is kept clear",
+        check=Texts(),
     )
 
     def _fail(self, problem: str) -> None:
