@@ -140,7 +140,10 @@ def summary_text(results: Results) -> str:
         lines.append(f"arm limits        {kept} within the limits throughout{slowed}")
     joins = results.meta.get("path_continuity") or {}
     if joins.get("joins"):
-        kinds = ", ".join(f"G{k} at {joins[f'G{k}']}" for k in (0, 1, 2) if joins.get(f"G{k}"))
+        words = {0: "corners (G0)", 1: "tangent (G1)", 2: "smooth (G2)"}  # continuity, not
+        kinds = ", ".join(  # G-code's moves: "G0 at 252" had read like 252 rapids
+            f"{words[k]} at {joins[f'G{k}']}" for k in (0, 1, 2) if joins.get(f"G{k}")
+        )
         jump = joins["largest_curvature_jump"]
         lines.append(
             f"path joins        {joins['joins']}: {kinds}"

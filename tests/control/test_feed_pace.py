@@ -87,4 +87,6 @@ def test_a_run_achieves_its_feeds_and_says_so(tmp_path):
     assert [g["feed"] for g in got] == [pytest.approx(0.005), pytest.approx(0.01)]
     for g in got:
         assert g["median"] == pytest.approx(g["feed"], rel=1e-3)
-    assert "10 mm/s programmed, 10 achieved" in summary_text(results)
+    text = summary_text(results)
+    assert "10 mm/s programmed, 10 achieved" in text
+    assert "path joins        2: tangent (G1) at 2" in text  # a class, not a G-code move
