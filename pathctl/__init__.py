@@ -66,13 +66,14 @@ _EXPORTS = {
     "pathctl.paths.gcode": ("read_gcode",),
     "pathctl.paths.segments": ("WorkFrame",),
     "pathctl.paths.svg": ("read_svg",),
-    "pathctl.robot": ("Robot", "RobotConfig", "UnknownParameters", "load_robot"),
+    "pathctl.robot": ("Robot", "RobotConfig", "ToolConfig", "UnknownParameters", "load_robot"),
     "pathctl.robot.collision": ("CollisionConfig", "Collisions"),
     "pathctl.robot.limits": ("LimitsConfig",),
     "pathctl.robot.obstacles": ("Obstacle",),
     "pathctl.sim": (
         "PLANTS",
         "IntegratorConfig",
+        "LoopRecorder",
         "NonIdeal",
         "RunConfig",
         "PinocchioPlant",
@@ -149,13 +150,14 @@ if TYPE_CHECKING:  # for type checkers and IDEs: the same names, imported eagerl
         WaypointSpline,
         make_path,
     )
-    from pathctl.robot import Robot, RobotConfig, UnknownParameters, load_robot
+    from pathctl.robot import Robot, RobotConfig, ToolConfig, UnknownParameters, load_robot
     from pathctl.robot.collision import CollisionConfig, Collisions
     from pathctl.robot.limits import LimitsConfig
     from pathctl.robot.obstacles import Obstacle
     from pathctl.sim import (
         PLANTS,
         IntegratorConfig,
+        LoopRecorder,
         NonIdeal,
         PinocchioPlant,
         Plant,

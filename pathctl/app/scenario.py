@@ -242,6 +242,15 @@ class Scenario:
         and ready to step (the scenario route to what ``PathFollower(...)`` builds in Python)."""
         return self.build().follower
 
+    def recorder(self, follower: Any, every: int = 1) -> Any:
+        """A :class:`~pathctl.sim.LoopRecorder` for one's own loop over ``follower`` (this
+        scenario's: :meth:`follower`), whose results file holds the scenario, so that ``pathctl
+        view`` and ``plot`` find its robot and path as they do a run's."""
+        from pathctl.sim import LoopRecorder
+
+        meta = {"scenario": self.config, "scenario_name": self.name}
+        return LoopRecorder(follower, meta, every=every)
+
     def run(self, progress: bool = False) -> Any:
         """Build and simulate; the results' metadata holds the resolved scenario."""
         from pathctl.app.build import run

@@ -17,6 +17,7 @@ from typing import TYPE_CHECKING
 
 from pathctl.sim.base import RunConfig, RunInterrupted, SimulationStop
 from pathctl.sim.continuous import METHODS, IntegratorConfig, simulate
+from pathctl.sim.own_loop import LoopRecorder
 from pathctl.sim.plant import PinocchioPlant, PinocchioPlantConfig, Plant, scaled_model
 from pathctl.sim.plants import PLANTS, MujocoPlantConfig, make_plant
 from pathctl.sim.results import SIGNALS, Results
@@ -38,6 +39,7 @@ def __getattr__(name: str):
 __all__ = [
     "PLANTS",
     "IntegratorConfig",
+    "LoopRecorder",
     "MujocoPlantConfig",
     "PinocchioPlantConfig",
     "RunConfig",
