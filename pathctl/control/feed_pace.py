@@ -70,7 +70,7 @@ def piece_speeds(path: Curve, c: FeedsConfig) -> list[tuple[float, float, float]
         elif exact and c.feed is None:
             raise InvalidParameterError(
                 f"G-code line {line} cuts with no feed (no F before it): give the program an F,"
-                " or [pace] feed = a speed (m/s)"
+                " or the pace a feed = a speed (m/s)"
             )
         else:
             speeds.append(c.feed if exact else None)
@@ -80,7 +80,7 @@ def piece_speeds(path: Curve, c: FeedsConfig) -> list[tuple[float, float, float]
             speeds[i] = min(near) if near else c.feed
     if any(v is None for v in speeds):
         raise InvalidParameterError(
-            "the path gives no feeds (an SVG drawing, a curve): give [pace] feed = a speed (m/s),"
+            "the path gives no feeds (an SVG drawing, a curve): give the pace a feed (m/s),"
             " or use another pace"
         )
     return [(a, b, float(v)) for (a, b, *_), v in zip(rows, speeds, strict=True)]  # type: ignore[arg-type]

@@ -57,7 +57,7 @@ class ToolConfig(Config):
         reach = float(np.linalg.norm(self.offset))
         if reach > MAX_OFFSET:
             raise InvalidParameterError(
-                f"[tool] offset = {list(self.offset)} puts the tool {reach:.3g} m from its frame,"
+                f"offset = {list(self.offset)} puts the tool {reach:.3g} m from its frame,"
                 f" past the {MAX_OFFSET:g} m a tool may reach out (m, not mm?)"
             )
 
@@ -79,10 +79,10 @@ def mounted(robot: Robot, tool: ToolConfig | None) -> Robot:
     model = robot.model.copy()
     base = tool.frame if tool.frame is not None else robot.frame
     if not model.existFrame(base):
-        raise UnknownNameError("[tool] frame", base, [f.name for f in model.frames])
+        raise UnknownNameError("tool frame", base, [f.name for f in model.frames])
     if model.existFrame(tool.name):
         raise InvalidParameterError(
-            f"[tool] name = {tool.name!r} is a frame of {robot.name} already: give the tool"
+            f"tool name = {tool.name!r} is a frame of {robot.name} already: give the tool"
             " another name"
         )
     parent = robot.frame_id if base == robot.frame else model.getFrameId(base)
