@@ -22,7 +22,7 @@ from pathctl.app.schema import ScenarioConfig
 from pathctl.app.shared import key_of, shared
 from pathctl.config import Tagged
 from pathctl.control import PathFollower
-from pathctl.control.kinematic_config import HOLD_INITIAL
+from pathctl.control.kinematic_config import HOLD_INITIAL, TANGENT, tangent_rotation
 from pathctl.control.linalg import rotation_of
 from pathctl.exceptions import InvalidParameterError
 from pathctl.frames import Frame, make_frame
@@ -121,8 +121,9 @@ def start_posture(
 ) -> tuple[FloatArray, FloatArray]:
     """(q0, q̇0) of the ``[initial]`` section: its q (default: the card's checked start,
     :meth:`~pathctl.robot.Robot.default_start`, clear of ``collisions``), or with
-    ``place = true`` the configuration that puts the guidance point on r(start) (and a tool held
-    in the world, or along an axis, at that rotation) by inverse kinematics from there."""
+    ``place = true`` the configuration that puts the guidance point on r(start) and the tool at
+    its rotation there (held in the world, along an axis, or relative to the path frame:
+    S(start) R_rel, "tangent" included) by inverse kinematics from there."""
     posture, follow = settings.posture, settings.cascade.follower
     q0 = robot.normalize(posture.q if posture.q is not None else robot.default_start(collisions))
     qdot0 = robot.check_v(posture.v if posture.v is not None else np.zeros(robot.nv), "v")
@@ -135,8 +136,24 @@ def start_posture(
             held = rotation_of(kin.tool_rotation)
         elif kin.tool_axis is not None:  # an axis task: a rotation with that z axis
             held = _with_axis(np.asarray(kin.tool_axis, dtype=float))
+        elif kin.tool_frame == "path" and kin.tool_rotation not in (None, HOLD_INITIAL):
+            held = _path_rotation(settings, curve, float(follow.start))
         q0 = place_on_path(robot, curve, float(follow.start), q0, held)
     return q0, qdot0
+
+
+def _path_rotation(settings: ScenarioConfig, curve: Curve, s0: float) -> FloatArray:
+    """R_d = S(s0) R_rel at the start of a pose task held relative to the path frame: the frame
+    of the scenario's variant at s0 (its start condition: a short span is enough), times the
+    tool's rotation in it ("tangent": its lead and tilt)."""
+    kin = settings.cascade.kinematic
+    span = (s0, s0 + 1e-3) if s0 + 1e-3 <= curve.s_max else (max(curve.s_min, s0 - 1e-3), s0)
+    frame = make_frame(settings.cascade.frame, curve, s0=s0, span=span)
+    if kin.tool_rotation == TANGENT:
+        relative = tangent_rotation(float(kin.tool_lead), float(kin.tool_tilt))
+    else:
+        relative = rotation_of(kin.tool_rotation)
+    return frame.at(s0).S @ relative
 
 
 def build(scenario: Scenario) -> Built:

@@ -180,3 +180,31 @@ def test_a_104_degree_turn_is_no_wrist_flip_with_the_tool_held_in_the_world():
     z = held["R_tool"][:, :, 2]
     assert np.arccos(np.clip(-z[:, 2], -1, 1)).max() < 1e-4
     assert not held.summary()["joint_limit_violations"]
+
+
+def test_place_starts_a_tangent_tool_at_its_lead_and_work_angles(tmp_path):
+    """A UR5 seam with a 10° lead and a 30° work angle held to the path frame: place = true put
+    the tool on r(0) but not at its rotation (2.66 rad off, swinging round); it now starts at
+    S(0) R_rel, so that its z axis makes cos(lead) cos(work) with the seam's down, sin(lead)
+    cos(work) along the travel and −sin(work) across."""
+    import math
+
+    (tmp_path / "seam.toml").write_text(
+        'name = "seam"\nextends = "ur5-helix-pose"\n'
+        '[path]\ntype = "line"\norigin = [0.45, -0.10, 0.25]\ndirection = [0.0, 1.0, 0.0]\n'
+        "length = 0.2\noffset = [0.0, 0.0, 0.0]\n"
+        '[frame]\nvariant = "bishop-arbitrary"\nn1_0 = [0.0, 0.0, 1.0]\n'
+        '[control]\ntool_rotation = "tangent"\ntool_lead = 0.1745\ntool_tilt = 0.5236\n'
+        '[pace]\ntype = "trapezoid"\nv_max = 0.02\na_max = 0.1\n'
+        "[initial]\nplace = true\nstart = 0.0\n[simulation]\nduration = 0.5\n"
+    )
+    res = Scenario.load(tmp_path / "seam.toml").run()
+    assert res.status == "completed", res.reason
+    assert np.linalg.norm(res["e_o"], axis=1).max() < 1e-4  # was 2.66 rad at t = 0
+    z = res["R_tool"][0][:, 2]
+    lead, work = 0.1745, 0.5236
+    travel, up, across = np.array([0, 1.0, 0]), np.array([0, 0, 1.0]), np.array([1.0, 0, 0])
+    assert z @ -up == pytest.approx(math.cos(lead) * math.cos(work), abs=1e-6)
+    assert z @ travel == pytest.approx(math.sin(lead) * math.cos(work), abs=1e-6)
+    assert z @ across == pytest.approx(-math.sin(work), abs=1e-6)
+    assert np.linalg.norm(res["e_xi"][0]) < 1e-9 and res["s"][0] == 0.0
