@@ -147,8 +147,10 @@ def test_tool_axis_and_tool_rotation_together_are_refused():
 
 @pytest.mark.slow
 def test_a_104_degree_turn_is_no_wrist_flip_with_the_tool_held_in_the_world():
-    """A line-arc path that turns by 104°: a tool held in the path frame turns with it (UR5's
-    wrist 3 sweeps 2.85 rad); held in the world it stays down and the wrist barely moves."""
+    """A line-arc path with a 104° corner (its tangent turns by 76°): a tool held in the path
+    frame turns with it (its x axis, along the travel, by those 76°; wrist 3 had swept 2.85 rad
+    when place did not start it at its rotation); held in the world it stays down and the wrist
+    barely moves."""
     import math
 
     ang = math.radians(104)
@@ -175,7 +177,9 @@ def test_a_104_degree_turn_is_no_wrist_flip_with_the_tool_held_in_the_world():
     turned = Scenario.load("ur5-helix-pose", [*base, 'control.tool_rotation="tangent"']).run()
     down = [[1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, -1.0]]
     held = Scenario.load("ur5-helix-pose", [*base, *WORLD, f"control.tool_rotation={down}"]).run()
-    assert np.ptp(turned["q"][:, 5]) > 1.8  # the wrist follows the path's turn
+    x = turned["R_tool"][:, :, 0]  # the tool's x: along the travel
+    heading = np.unwrap(np.arctan2(x[:, 1], x[:, 0]))
+    assert abs(heading[-1] - heading[0]) == pytest.approx(math.pi - ang, abs=math.radians(0.5))
     assert np.ptp(held["q"][:, 5]) < 0.5 and np.ptp(held["q"][:, 4]) < 0.1
     z = held["R_tool"][:, :, 2]
     assert np.arccos(np.clip(-z[:, 2], -1, 1)).max() < 1e-4
