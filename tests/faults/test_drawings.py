@@ -176,3 +176,31 @@ def test_a_huge_token_is_read_in_one_piece(tmp_path):
     pad = "x" * (7 * 2**20)
     body = f'<!-- {pad} --><path id="p" d="M 0 0 L 10 0" class="{pad}"/>'
     assert read_svg(_doc(body)).s_max == pytest.approx(0.010, abs=1e-12)
+
+
+def test_paths_without_ids_are_listed_by_index_and_chosen_by_it():
+    """Paths with no id were listed "among None, None, ..." and only the first could be reached."""
+    body = '<path d="M 0 0 L 10 0"/><path id="b" d="M 0 5 L 30 5"/><path d="M 0 9 L 20 9"/>'
+    with pytest.raises(InvalidParameterError) as info:
+        read_svg(_doc(body))
+    message = str(info.value)
+    assert "index 1 (no id), 'b', index 3 (no id)" in message and "None" not in message
+    assert read_svg(_doc(body), index=3).s_max == pytest.approx(0.020, abs=1e-12)
+    assert read_svg(_doc(body), path="b").s_max == pytest.approx(0.030, abs=1e-12)
+    with pytest.raises(InvalidParameterError, match="index = 4 is past them"):
+        read_svg(_doc(body), index=4)
+    with pytest.raises(
+        InvalidParameterError, match="give path .an id. or index .a place., not both"
+    ):
+        read_svg(_doc(body), path="b", index=1)
+
+
+def test_pen_lifts_are_rapids_a_feeds_pace_runs_at_its_rapid_speed():
+    from pathctl.control.feed_pace import FeedsConfig, piece_speeds
+
+    body = '<path id="p" d="M 0 0 L 10 0 M 10 20 L 30 20"/>'
+    strokes = read_svg(_doc(body), subpaths="join", corner_radius=1e-3)
+    rapids = [p for p in strokes.pieces if getattr(p, "rapid", False)]
+    assert len(rapids) == 1
+    speeds = {round(v, 6) for _, _, v in piece_speeds(strokes, FeedsConfig(feed=0.01, rapid=0.2))}
+    assert speeds == {0.01, 0.2}  # the cuts at the given feed, the lift at the rapid speed
