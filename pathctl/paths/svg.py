@@ -305,7 +305,7 @@ def _ends(seg: Any, px: float) -> Any:
 def _listing(ids: list[str | None]) -> str:
     """The paths for a message, each by its id or, without one, its index: the first ten, then
     how many in all."""
-    named = [repr(i[:24]) if i else f"index {k} (no id)" for k, i in enumerate(ids[:10], 1)]
+    named = [repr(i[:48]) if i else f"index {k} (no id)" for k, i in enumerate(ids[:10], 1)]
     shown = ", ".join(named)
     return (shown + f" … ({len(ids)} in all)" if len(ids) > 10 else shown) or "none"
 

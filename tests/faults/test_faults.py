@@ -75,9 +75,12 @@ def test_static_pages_need_no_server(short_run, tmp_path):
 
 SAVER = """
 import sys
+import numpy as np
 from pathctl.sim.results import Results
 res = Results.load(sys.argv[1])
-big = Results({k: v.repeat(40, axis=0) for k, v in res.arrays.items()}, res.meta)
+arrays = {k: v.repeat(40, axis=0) for k, v in res.arrays.items()}
+arrays["t"] = 1e-3 * np.arange(len(arrays["t"]))  # a record's t increases
+big = Results(arrays, res.meta)
 print("ready", flush=True)
 while True:
     big.save(sys.argv[2])
