@@ -44,7 +44,7 @@ from typing import Any
 
 import numpy as np
 
-from pathctl.config import POSITIVE, REQUIRED, Choice, Number, Text, setting
+from pathctl.config import POSITIVE, REQUIRED, Choice, Number, Text, either, setting
 from pathctl.exceptions import InvalidParameterError
 from pathctl.files import WholeText
 from pathctl.paths.base import MAX_EXTENT
@@ -91,13 +91,11 @@ class SvgConfig(ImportConfig):
     file: str = setting(
         REQUIRED, doc="the document (relative to the scenario's folder)", check=Text()
     )
-    path: str | None = setting(
-        None, doc="the id of the path to follow (default: the only one)", check=Text()
-    )
-    index: int | None = setting(
+    path: str | int | None = setting(
         None,
-        doc="instead of path: the path's place among the document's, from 1 (for paths with no id)",
-        check=Number(1, 1e6, integer=True),
+        doc="the path to follow: its id, or its place among the document's paths (a whole number"
+        " from 1: for paths with no id); default: the only one",
+        check=either(Text(), Number(1, 1e6, integer=True)),
     )
     spacing: float = setting(
         0.5e-3, unit="m", doc="points per Bézier or elliptical arc: one every this", check=POSITIVE
@@ -109,18 +107,12 @@ class SvgConfig(ImportConfig):
         check=Choice(("refuse", "join")),
     )
 
-    def validate(self) -> None:
-        """A path is chosen by its id or by its place, not both."""
-        if self.path is not None and self.index is not None:
-            raise InvalidParameterError("give path (an id) or index (a place), not both")
-
     def build(self) -> Segments:
         """The drawing's path in the world (``spacing`` and ``corner_radius`` are the world's,
         m: the drawing is read at those over ``scale``, then placed)."""
         path = read_svg(
             Path(self.file),
             path=self.path,
-            index=self.index,
             spacing=self.spacing / self.scale,
             subpaths=self.subpaths,
             corner_radius=self.corner_radius / self.scale,
@@ -303,9 +295,9 @@ def _ends(seg: Any, px: float) -> Any:
 
 
 def _listing(ids: list[str | None]) -> str:
-    """The paths for a message, each by its id or, without one, its index: the first ten, then
+    """The paths for a message, each by its id or, without one, its place: the first ten, then
     how many in all."""
-    named = [repr(i[:48]) if i else f"index {k} (no id)" for k, i in enumerate(ids[:10], 1)]
+    named = [repr(i[:48]) if i else f"path = {k} (no id)" for k, i in enumerate(ids[:10], 1)]
     shown = ", ".join(named)
     return (shown + f" … ({len(ids)} in all)" if len(ids) > 10 else shown) or "none"
 
@@ -313,14 +305,13 @@ def _listing(ids: list[str | None]) -> str:
 def read_svg(
     source: str | Path,
     *,
-    path: str | None = SvgConfig.path,
-    index: int | None = SvgConfig.index,
+    path: str | int | None = SvgConfig.path,
     spacing: float = SvgConfig.spacing,
     subpaths: str = SvgConfig.subpaths,
     corner_radius: float = SvgConfig.corner_radius,
     **deprecated: Any,
 ) -> Segments:
-    """The path ``path`` (its id; or the ``index``-th, from 1; default: the only one) of an SVG
+    """The path ``path`` (its id, or its place from 1; default: the only one) of an SVG
     document as exact pieces, in
     the drawing's coordinates (m, y up; place it with a
     :class:`~pathctl.paths.segments.WorkFrame`), see the module's docstring. ``source``: a file or
@@ -332,7 +323,7 @@ def read_svg(
     if deprecated:
         raise InvalidParameterError(
             f"read_svg has no setting {', '.join(sorted(deprecated))}; its settings: path,"
-            " index, spacing, subpaths, corner_radius"
+            " spacing, subpaths, corner_radius"
         )
     if old:
         warnings.warn(
@@ -354,9 +345,6 @@ def read_svg(
         return unplaced.placed(R, origin, scale)
     for name, value in (("path", path), ("spacing", spacing), ("subpaths", subpaths)):
         SvgConfig.check(name, value)
-    SvgConfig.check("index", index)
-    if path is not None and index is not None:
-        raise InvalidParameterError("give path (an id) or index (a place), not both")
     SvgConfig.check("corner_radius", corner_radius)
     path_id, join = path, subpaths == "join"
     import svgelements as se
@@ -376,22 +364,22 @@ def read_svg(
     paths = [abs(se.Path(e)) for e in shapes]
     paths = [p for p in paths if len(p) > 1]
     ids = [str(p.id) if p.id else None for p in paths]
-    if path_id is not None:
+    if isinstance(path_id, str):
         if path_id not in ids:
             raise InvalidParameterError(
                 f"{name} has no path with id {path_id!r}; its paths: {_listing(ids)}"
             )
         chosen = paths[ids.index(path_id)]
-    elif index is not None:
-        if index > len(paths):
+    elif path_id is not None:
+        if path_id > len(paths):
             raise InvalidParameterError(
-                f"{name} holds {len(paths)} paths: index = {index} is past them (from 1)"
+                f"{name} holds {len(paths)} paths: path = {path_id} is past them (from 1)"
             )
-        chosen = paths[index - 1]
+        chosen = paths[int(path_id) - 1]
     elif len(paths) != 1:
         raise InvalidParameterError(
-            f"{name} holds {len(paths)} paths: pick one with path = its id or index = its place"
-            f" (from 1), among {_listing(ids)}"
+            f"{name} holds {len(paths)} paths: pick one with path = its id or its place (from"
+            f" 1), among {_listing(ids)}"
         )
     else:
         chosen = paths[0]

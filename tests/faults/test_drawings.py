@@ -178,21 +178,19 @@ def test_a_huge_token_is_read_in_one_piece(tmp_path):
     assert read_svg(_doc(body)).s_max == pytest.approx(0.010, abs=1e-12)
 
 
-def test_paths_without_ids_are_listed_by_index_and_chosen_by_it():
+def test_paths_without_ids_are_listed_by_their_place_and_chosen_by_it():
     """Paths with no id were listed "among None, None, ..." and only the first could be reached."""
     body = '<path d="M 0 0 L 10 0"/><path id="b" d="M 0 5 L 30 5"/><path d="M 0 9 L 20 9"/>'
     with pytest.raises(InvalidParameterError) as info:
         read_svg(_doc(body))
     message = str(info.value)
-    assert "index 1 (no id), 'b', index 3 (no id)" in message and "None" not in message
-    assert read_svg(_doc(body), index=3).s_max == pytest.approx(0.020, abs=1e-12)
+    assert "path = 1 (no id), 'b', path = 3 (no id)" in message and "None" not in message
+    assert read_svg(_doc(body), path=3).s_max == pytest.approx(0.020, abs=1e-12)
     assert read_svg(_doc(body), path="b").s_max == pytest.approx(0.030, abs=1e-12)
-    with pytest.raises(InvalidParameterError, match="index = 4 is past them"):
-        read_svg(_doc(body), index=4)
-    with pytest.raises(
-        InvalidParameterError, match="give path .an id. or index .a place., not both"
-    ):
-        read_svg(_doc(body), path="b", index=1)
+    with pytest.raises(InvalidParameterError, match="path = 4 is past them"):
+        read_svg(_doc(body), path=4)
+    with pytest.raises(InvalidParameterError, match="path"):
+        read_svg(_doc(body), path=0)
 
 
 def test_pen_lifts_are_rapids_a_feeds_pace_runs_at_its_rapid_speed():

@@ -74,17 +74,23 @@ def _object_array(path: Path) -> Path:
     return path
 
 
-def test_a_results_file_whose_urdf_changed_is_not_shown_on_it(tmp_path):
-    (tmp_path / "arm.urdf").write_text(ARM4.read_text())
+def _short_run(folder: Path) -> Path:
+    """A real run's results file in ``folder`` (the arm of tests/data copied there, 0.5 s)."""
+    (folder / "arm.urdf").write_text(ARM4.read_text())
     write_scenario(
-        tmp_path / "s.toml",
+        folder / "s.toml",
         robot={"name": "arm.urdf", "frame": "tip"},
         path={"type": "circle", "center": [0.3, 0.0, 0.7], "radius": 0.15},
         initial={"q": [0.0, 0.5, 1.0, 0.5]},
         simulation={"duration": 0.5},
     )
-    done = run_cli("run", "s.toml", "--out", "out", "--no-plots", "--no-html", cwd=tmp_path)
+    done = run_cli("run", "s.toml", "--out", "out", "--no-plots", "--no-html", cwd=folder)
     assert done.returncode == 0, done.stderr
+    return folder / "out" / "results.npz"
+
+
+def test_a_results_file_whose_urdf_changed_is_not_shown_on_it(tmp_path):
+    _short_run(tmp_path)
     with (tmp_path / "arm.urdf").open("a") as fh:
         fh.write("<!-- edited -->\n")
     done = run_cli("view", "out/results.npz", "--html", "v.html", cwd=tmp_path)
@@ -97,19 +103,8 @@ def test_a_results_file_whose_urdf_changed_is_not_shown_on_it(tmp_path):
 
 @pytest.fixture(scope="module")
 def recorded(tmp_path_factory) -> Path:
-    """A real run's results file (the arm of tests/data, half a second)."""
-    folder = tmp_path_factory.mktemp("recorded")
-    (folder / "arm.urdf").write_text(ARM4.read_text())
-    write_scenario(
-        folder / "s.toml",
-        robot={"name": "arm.urdf", "frame": "tip"},
-        path={"type": "circle", "center": [0.3, 0.0, 0.7], "radius": 0.15},
-        initial={"q": [0.0, 0.5, 1.0, 0.5]},
-        simulation={"duration": 0.5},
-    )
-    done = run_cli("run", "s.toml", "--out", "out", "--no-plots", "--no-html", cwd=folder)
-    assert done.returncode == 0, done.stderr
-    return folder / "out" / "results.npz"
+    """A real run's results file, shared by the damage cases."""
+    return _short_run(tmp_path_factory.mktemp("recorded"))
 
 
 def _edited(source: Path, target: Path, arrays=None, meta=None, raw_meta=None) -> Path:
