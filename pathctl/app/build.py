@@ -107,6 +107,14 @@ def place_on_path(
     target = curve(s0)
     rotations = None if rotation is None else rotation[None]
     found = reach(robot, target[None, :], q_seed, rotations=rotations, tol=1e-9)
+    if found.gaps[0] > 1e-6 and rotation is not None:
+        alone = reach(robot, target[None, :], q_seed, tol=1e-9)
+        if alone.gaps[0] <= 1e-6:  # the point is reachable: the tool's rotation there is not
+            raise InvalidParameterError(
+                f"[initial] place = true: r(s0) = {np.round(target, 4).tolist()} (s0 = {s0:g} m)"
+                " is in reach, but not with the tool at its rotation there (within the joint"
+                " limits); change the tool's rotation or the frame, or give [initial] q"
+            )
     if found.gaps[0] > 1e-6:
         raise InvalidParameterError(
             f"[initial] place = true: r(s0) = {np.round(target, 4).tolist()} (s0 = {s0:g} m) is"

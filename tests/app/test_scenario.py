@@ -167,3 +167,25 @@ def test_numbers_reach_a_scenario_as_numbers():
         sc.replace(simulations={"duration": 0.5})
     with pytest.raises(InvalidParameterError, match=r"\[simulation\] duration"):
         Scenario.load("default", values={"simulation": {"duration": -1.0}})
+
+
+def test_place_says_when_the_point_is_in_reach_but_the_tool_rotation_is_not():
+    """A 4-joint arm reaches r(s0) but cannot also turn its tool to a given rotation there: the
+    refusal had said the point was "0.2 m out of the guidance point's reach"."""
+    import numpy as np
+
+    from pathctl.app.build import place_on_path
+    from pathctl.exceptions import InvalidParameterError
+    from pathctl.paths import make_path
+    from pathctl.robot import Robot
+    from tests.conftest import ARM4
+
+    arm = Robot.from_urdf(ARM4, "tip")
+    curve = make_path("circle", center=[0.3, 0.0, 0.7], radius=0.15)
+    q = np.array([0.0, 0.5, 1.0, 0.5])
+    placed = place_on_path(arm, curve, 0.0, q)
+    assert np.allclose(arm.position(placed), curve(0.0), atol=1e-6)
+    with pytest.raises(
+        InvalidParameterError, match="is in reach, but not with the tool at its rotation"
+    ):
+        place_on_path(arm, curve, 0.0, q, np.diag([1.0, -1.0, -1.0]))
