@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import bisect
 import math
+import warnings
 
 import numpy as np
 from numpy.polynomial import chebyshev
@@ -42,6 +43,10 @@ _W_REL = chebyshev.chebvander(_CHEB_U, _W_POINTS) @ _W_INT  # (16, 24): at φ's 
 _W_ALL = chebyshev.chebvander(np.array([1.0]), _W_POINTS)[0] @ _W_INT  # (24,): over [-1, 1]
 #: How many times the node table may be refined.
 _MAX_REFINE = 8
+
+
+class FrameWarning(UserWarning):
+    """Said when an initial normal is not a unit vector normal to T(s0) and is made one."""
 
 
 def _clenshaw(u: float, c: list[float]) -> float:
@@ -214,19 +219,30 @@ class Bishop(Frame):
         return default_normal(self.curve, s0)
 
     def _check_initial_normal(self, n1_0: ArrayLike, s0: float) -> FloatArray:
+        """N1(s0) from ``n1_0``: its part normal to T(s0), made unit. A vector written to a few
+        digits is made exact silently; one further off (the work's "up" on a path that starts
+        down a slope) is projected with a :class:`FrameWarning` saying what N1(s0) is; one along
+        T is refused."""
         n1 = as_vector3(n1_0, "n1_0")
         t = self.curve(s0, 1)
-        # A vector written to a few digits is accepted and made exact: unit, and orthogonal to T.
-        if abs(np.linalg.norm(n1) - 1.0) > NORMAL_TOL:
+        size = float(np.linalg.norm(n1))
+        normal = n1 - (n1 @ t) * t
+        if size == 0.0 or np.linalg.norm(normal) < 1e-6 * size:
             raise InvalidParameterError(
-                f"n1_0 must be a unit vector, |n1_0| = {np.linalg.norm(n1):.12g}"
+                f"n1_0 = {n1.round(12).tolist()} lies along T(s0) = {t.round(12).tolist()}: give"
+                " a direction across the path (its normal plane)"
             )
-        if abs(n1 @ t) > NORMAL_TOL:
-            raise InvalidParameterError(
-                f"n1_0 must be orthogonal to T(s0) = {t.round(12).tolist()}: <n1_0, T> = {n1 @ t:.3g}"
+        out = normal / np.linalg.norm(normal)
+        if abs(size - 1.0) > NORMAL_TOL or abs(n1 @ t) > NORMAL_TOL * size:
+            turn = math.degrees(math.acos(min(1.0, float(out @ n1) / size)))
+            warnings.warn(
+                f"n1_0 = {n1.round(6).tolist()} is not a unit vector normal to T(s0) ="
+                f" {t.round(6).tolist()}: N1(s0) is its part normal to T, made unit,"
+                f" {out.round(6).tolist()} ({turn:.3g}° from it)",
+                FrameWarning,
+                stacklevel=4,
             )
-        n1 = n1 - (n1 @ t) * t
-        return n1 / np.linalg.norm(n1)
+        return out
 
     def _reference_frame(
         self, s: FloatArray, jet: FloatArray, axis: np.ndarray

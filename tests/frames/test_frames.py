@@ -230,11 +230,19 @@ def test_frame_errors(helix):
         Bishop(helix)
     t0 = helix(0.0, 1)
     n = helix_closed_form(np.array([0.0]))["N"][0]
-    with pytest.raises(InvalidParameterError, match="unit"):
-        Bishop(helix, 2 * n, span=SPAN)
-    with pytest.raises(InvalidParameterError, match="orthogonal"):
-        Bishop(helix, (n + 0.1 * t0) / np.linalg.norm(n + 0.1 * t0), span=SPAN)
-    f = Bishop(helix, n, span=SPAN)
+    # an n1_0 off the normal plane, or not unit, is projected and made unit, with a note; one
+    # along T is refused
+    from pathctl.frames.bishop import FrameWarning
+
+    exact = Bishop(helix, n, span=SPAN)
+    for given in (2 * n, n + 0.1 * t0):
+        with pytest.warns(FrameWarning, match="N1.s0. is its part normal to T, made unit"):
+            projected = Bishop(helix, given, span=SPAN)
+        s = np.linspace(0.0, 5.0, 7)
+        assert np.allclose(projected(s).S, exact(s).S, atol=1e-12)
+    with pytest.raises(InvalidParameterError, match="lies along T.s0."):
+        Bishop(helix, 3 * t0, span=SPAN)
+    f = exact
     with pytest.raises(DomainError, match="span"):
         f(31.0)
     with pytest.raises(DomainError, match="finite"):
