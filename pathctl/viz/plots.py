@@ -333,9 +333,35 @@ def plot_path(results, path: Path) -> Path:
     return save(fig, path)
 
 
+def plot_tool(results, path: Path) -> Path:
+    """Where the tool is against the path, after a run: the along-path offset d1 = <T, p − r>
+    (mm, signed: negative behind the virtual object, as a tool that backs off at the start), and
+    for a pose task the orientation error |e_o| (°)."""
+    t = results["t"]
+    pose = "e_o" in results.arrays
+    fig, axes = plt.subplots(2 if pose else 1, 1, figsize=(10, 5.6 if pose else 3.2), sharex=True)
+    axes = np.atleast_1d(axes)
+    axes[0].plot(t, 1e3 * results["d"][:, 0], color="C0", lw=1.2)
+    axes[0].axhline(0.0, color="k", lw=0.5)
+    axes[0].set_ylabel("d1 = <T, p − r> [mm]")
+    axes[0].set_title(
+        "the tool along the path: ahead (+) or behind (−) the virtual object", fontsize=9
+    )
+    if pose:
+        e_o = np.degrees(np.linalg.norm(results["e_o"], axis=1))
+        axes[1].plot(t, e_o, color="C1", lw=1.2)
+        axes[1].set_ylabel("|e_o| [°]")
+        axes[1].set_title("the tool's orientation error", fontsize=9)
+    axes[-1].set_xlabel("t [s]")
+    for ax in axes:
+        ax.grid(alpha=0.3)
+    return save(fig, path)
+
+
 def plot_run(results, out: Path, part: int = 0, parts: int = 1) -> list[Path]:
     """The standard figures of one run, written into ``out``: the errors (linear and log), the
-    controls, the singularity margin, the joints against their limits, and the path views. With
+    controls, the singularity margin, the joints against their limits, the path views, and the
+    tool's along-path offset and orientation error. With
     ``parts`` > 1, only the ``part``-th share of them (k = 0 .. parts - 1; the shares take about
     the same time to draw), so that separate processes can draw them side by side."""
     if not (isinstance(parts, int) and parts >= 1 and 0 <= part < parts):
@@ -351,6 +377,7 @@ def plot_run(results, out: Path, part: int = 0, parts: int = 1) -> list[Path]:
         "singularity.png": lambda path: plot_singularity(runs, path),
         "joints.png": lambda path: plot_joints(results, path),
         "path.png": lambda path: plot_path(results, path),
+        "tool.png": lambda path: plot_tool(results, path),
     }
     dealt = sorted(figures, key=lambda name: _SLOWEST_FIRST.index(name))  # the slowest first
     mine = set(dealt[part::parts])
@@ -365,6 +392,7 @@ _SLOWEST_FIRST = (
     "joints.png",
     "path.png",
     "convergence.png",
+    "tool.png",
     "controls.png",
     "velocities.png",
 )

@@ -79,13 +79,34 @@ def test_an_early_stop_is_drawn_without_warnings(tmp_path):
 
 
 def test_shares_of_the_figures_cover_them_once(tmp_path):
-    """plot_run's shares (side-by-side drawing): three shares together are the seven figures,
+    """plot_run's shares (side-by-side drawing): three shares together are the eight figures,
     each once, in the full call's order; a share out of range is refused."""
     run = Scenario.load("default", ["simulation.duration=1.0"]).run()
     full = [p.name for p in plots.plot_run(run, tmp_path / "all")]
     shares = [[p.name for p in plots.plot_run(run, tmp_path / f"s{k}", k, 3)] for k in range(3)]
-    assert sorted(sum(shares, [])) == sorted(full) and len(full) == 7
+    assert sorted(sum(shares, [])) == sorted(full) and len(full) == 8
     assert all(share == [n for n in full if n in share] for share in shares)
     for part, parts in ((2, 2), (-1, 2), (0, 0)):
         with pytest.raises(ValueError, match="part must be"):
             plots.plot_run(run, tmp_path / "bad", part, parts)
+
+
+def test_the_tool_figure_shows_d1_and_for_a_pose_task_e_o(monkeypatch, tmp_path):
+    """tool.png: the signed along-path offset d1 in mm and, for a pose task, |e_o| in degrees;
+    the curves drawn are the record's, scaled."""
+    drawn = {}
+
+    def keep(fig, path):
+        drawn[path.name] = [[line.get_ydata() for line in ax.get_lines()] for ax in fig.axes]
+        return path
+
+    monkeypatch.setattr(plots, "save", keep)
+    position = Scenario.load("default", ["simulation.duration=0.5"]).run()
+    plots.plot_tool(position, tmp_path / "a.png")
+    assert len(drawn["a.png"]) == 1
+    assert np.allclose(drawn["a.png"][0][0], 1e3 * position["d"][:, 0])
+    pose = Scenario.load("ur5-helix-pose", ["simulation.duration=0.5"]).run()
+    plots.plot_tool(pose, tmp_path / "b.png")
+    d1, e_o = drawn["b.png"]
+    assert np.allclose(e_o[0], np.degrees(np.linalg.norm(pose["e_o"], axis=1)))
+    assert np.allclose(d1[0], 1e3 * pose["d"][:, 0])
