@@ -309,6 +309,7 @@ class Segments(Curve):
         if not pieces:
             raise InvalidParameterError("a path of segments needs at least one piece")
         self.pieces = list(pieces)
+        self._params: dict[str, np.ndarray] | None = None  # the pieces as arrays, on first use
         lengths = np.array([p.length for p in self.pieces])
         self._starts = np.concatenate([[0.0], np.cumsum(lengths)[:-1]])
         self.s_min, self.s_max = 0.0, float(lengths.sum())
@@ -394,7 +395,7 @@ class Segments(Curve):
 
     def _table(self) -> dict[str, np.ndarray]:
         """The lines' and arcs' parameters as arrays over the pieces (zeros elsewhere), once."""
-        if getattr(self, "_params", None) is None:
+        if self._params is None:
             n = len(self.pieces)
             exact = [isinstance(p, Piece) for p in self.pieces]
             line = np.array([e and not p.is_arc for e, p in zip(exact, self.pieces, strict=True)])
