@@ -58,6 +58,24 @@ MAX_MOVES = 50_000
 #: The words read (G, the axes, the centre, R, F, P) and passed over (line and program numbers,
 #: M, S, T, H, D, L, Q: machine set-up and a canned cycle's words, refused with their G)
 _LETTERS = set("GXYZIJKRFP" + "NOMSTHDLQ")
+#: An O-word that opens or closes a block of LinuxCNC's programming language.
+_FLOW = re.compile(
+    r"\s*[Oo]\s*\S+\s+(sub|endsub|call|do|while|endwhile|if|elseif|else|endif|repeat|endrepeat"
+    r"|return|break|continue)\b",
+    re.IGNORECASE,
+)
+#: G-codes refused by name: what each stands for.
+_REFUSED: tuple[tuple[tuple[float, ...], str], ...] = (
+    ((41, 42, 41.1, 42.1), "cutter radius compensation"),
+    (tuple(float(c) for c in range(73, 90) if c not in (75, 78, 79, 80)), "a canned cycle"),
+    ((28, 28.1, 30, 30.1), "a move to a stored home position"),
+    ((53,), "a move in machine coordinates"),
+    ((92, 92.1, 92.2, 92.3), "a coordinate system offset"),
+    ((38.2, 38.3, 38.4, 38.5), "probing"),
+    ((33, 33.1, 76), "threading"),
+    ((5, 5.1, 5.2, 5.3), "a spline"),
+    ((10,), "setting offsets"),
+)
 #: An exponent right after a number ("X2e1"): RS-274 has none, and it was read as X2 and E1
 _EXPONENT = re.compile(r"[eE][-+]?\d")
 #: M codes after which nothing more is read (M2, M30: the program's end; LinuxCNC stops there)
@@ -117,10 +135,24 @@ def _excerpt(word: str) -> str:
 
 
 def _words(text: str, line: int) -> list[tuple[str, float]]:
-    """The (letter, number) words of one line, comments removed; anything else refused."""
+    """The (letter, number) words of one line, comments removed; anything else refused (the
+    programming features of LinuxCNC's dialect by name)."""
     text = _COMMENT.sub(" ", text).split(";", 1)[0].strip()
     if text.startswith("%") or not text:
         return []
+    flow = _FLOW.match(text)
+    if flow:
+        _fail(
+            line,
+            f"an O-word {flow.group(1).lower()} (subroutines, loops and conditionals) is not"
+            " interpreted: expand it (post the program without subroutines)",
+        )
+    if "#" in text or "[" in text:
+        _fail(
+            line,
+            "#parameters and [expressions] are not interpreted: write the numbers out (post the"
+            " program without macros)",
+        )
     out, pos = [], 0
     while pos < len(text):
         m = _WORD.match(text, pos)
@@ -212,7 +244,13 @@ def read_gcode(
                 elif code in (90.1, 91.1):
                     absolute_centre = code == 90.1
                 elif code not in _PASSED:
-                    _fail(number, f"G{g:g} is not read (see pathctl.paths.gcode for what is)")
+                    what = next((w for codes, w in _REFUSED if code in codes), None)
+                    named = f" ({what})" if what else ""
+                    _fail(
+                        number,
+                        f"G{g:g}{named} is not read: write the moves it stands for out (see"
+                        " pathctl.paths.gcode for what is read)",
+                    )
                 elif 54 <= code <= 59.3:  # a work offset: its values are the machine's, not here
                     if pieces and offset != code:
                         _fail(

@@ -225,7 +225,7 @@ def test_pathctl_run_draws_the_same_plots_in_the_child(tmp_path):
     assert done.returncode == 0, done.stderr
     here = tmp_path / "here"
     written = plot_run(Results.load(out / "results.npz"), here)
-    assert len(written) == 7
+    assert len(written) == 8
     for png in written:
         np.testing.assert_array_equal(imread(out / png.name), imread(png), err_msg=png.name)
 

@@ -4,6 +4,7 @@ each plane, units and modes, corners, errors by line and word, and an engraving 
 from __future__ import annotations
 
 import math
+import re
 
 import numpy as np
 import pytest
@@ -113,7 +114,7 @@ def test_rapids_are_skipped_followed_or_refused():
     ("program", "fragment"),
     [
         ("G21\nG1 X1.2.3 F100\n", "line 2: cannot read '.3'"),
-        ("G21\nG1 X1 F100\nG81 X2 Z-1 R1\n", "line 3: G81 is not read"),
+        ("G21\nG1 X1 F100\nG81 X2 Z-1 R1\n", "line 3: G81 .a canned cycle. is not read"),
         ("G21\nG0 X0 Y0\nG3 X10 Y0 I3 J0 F100\n", "line 3: the arc's end misses its circle"),
         ("G21\nX10 Y10\n", "line 2: a move before any G0"),
         ("G21\nG1 X10 F100 &\n", "line 2: cannot read '&'"),
@@ -377,3 +378,25 @@ def test_the_vectorized_jet_of_a_program_is_each_pieces_own():
             math.atan2(np.linalg.norm(cross_vectors(a[1], b[1])), a[1] @ b[1]), abs=1e-12
         )
         assert jump == pytest.approx(float(np.linalg.norm(a[2] - b[2])), abs=1e-9)
+
+
+@pytest.mark.parametrize(
+    ("line", "why"),
+    [
+        ("#1 = 5", "#parameters and [expressions] are not interpreted"),
+        ("G1 X[1+2] F100", "#parameters and [expressions] are not interpreted"),
+        ("o100 sub", "an O-word sub (subroutines, loops and conditionals) is not interpreted"),
+        ("O200 call", "an O-word call"),
+        ("o101 while [#1 LT 3]", "an O-word while"),
+        ("G41 D1", "G41 (cutter radius compensation) is not read"),
+        ("G28", "G28 (a move to a stored home position) is not read"),
+        ("G92 X0", "G92 (a coordinate system offset) is not read"),
+        ("G53 G0 X0", "G53 (a move in machine coordinates) is not read"),
+    ],
+)
+def test_linuxcncs_programming_features_are_refused_by_name(line, why):
+    """The report: O-word subroutines were refused as "cannot read 'sub' (words are a letter and
+    a number)", which does not name them; #parameters likewise."""
+    with pytest.raises(InvalidParameterError, match=r"line 2: " + re.escape(why)):
+        read_gcode(f"G21 G90\n{line}\nG1 X1 F100\n")
+    assert read_gcode("G21 G90\nG1 X1 F100 (#1 and [x] in a comment)\nO100\n").s_max > 0
